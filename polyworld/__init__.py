@@ -1,0 +1,65 @@
+"""polyworld: exact polygon geometry in SE(2) and Gymnasium environments built on it.
+
+The geometry follows the seed appendix "Polyhedral Robots in Polyhedral Worlds"
+(sections F.1-F.5): polygons as half-planes (:class:`Polygon`), the contact-based
+intersection test (:func:`intersects`, :func:`contacts`), configuration-space obstacles
+by the star algorithm (:func:`cobstacle`, :func:`cobstacle_slices`) and GJK distances in
+2D and 3D (:func:`distance`, :func:`closest_points`, :func:`signed_distance`).
+
+Public names are loaded lazily, so ``import polyworld`` is cheap: it registers the
+environments (string entry points) and compiles nothing until a name is used.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS = {
+    "GeometryError": "polyworld.errors",
+    "ConvergenceError": "polyworld.errors",
+    "PolyworldError": "polyworld.errors",
+    "Polygon": "polyworld.polygon",
+    "wrap_angle": "polyworld.se2",
+    "transform_points": "polyworld.se2",
+    "intersects": "polyworld.contact",
+    "contacts": "polyworld.contact",
+    "Contact": "polyworld.contact",
+    "cobstacle": "polyworld.cspace",
+    "cobstacle_slices": "polyworld.cspace",
+    "distance": "polyworld.gjk",
+    "closest_points": "polyworld.gjk",
+    "signed_distance": "polyworld.gjk",
+    "DistanceResult": "polyworld.gjk",
+    "Polyhedron": "polyworld.polyhedron",
+    "PolygonSet": "polyworld.batch",
+    "batch_distance": "polyworld.batch",
+    "batch_intersects": "polyworld.batch",
+    "World": "polyworld.world",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name):
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'polyworld' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+def _register():
+    from . import _registration
+
+    _registration.register_all()
+
+
+_register()

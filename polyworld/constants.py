@@ -1,0 +1,119 @@
+"""Every tolerance polyworld uses, in one place.
+
+All lengths are in world units (a default world is about 10 x 10 units).  Where a
+tolerance must follow the size of the numbers involved it is *relative*: it is
+multiplied by a length scale ``s = max(1, max |coordinate|, extent)`` of the shapes
+at hand, because float64 round-off grows with the magnitude of the coordinates
+(one ulp at 1e6 is about 1.2e-10).  No other module defines an epsilon of its own,
+and no epsilon hides in a default argument.
+
+Warning: loosening these makes nearly touching shapes count as touching; tightening
+them below a few hundred ulps makes touching shapes flicker between touching and not
+under round-off.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "REL_EPS",
+    "LENGTH_EPS",
+    "ANGLE_EPS",
+    "GJK_MAX_ITERS",
+    "GJK_REL_TOL",
+    "EPA_MAX_ITERS",
+    "EPA_REL_TOL",
+    "HULL_REL_EPS",
+    "TOUCH_BAND",
+    "ADVANCE_MIN_STEP",
+    "ADVANCE_MAX_ITERS",
+    "CONTACT_SKIN",
+    "length_scale",
+]
+
+#: Relative tolerance for lengths (dimensionless).  A length below
+#: ``REL_EPS * s`` counts as zero: two vertices closer than that are the same vertex,
+#: a vertex that far from the line of its neighbours is collinear with them, a point
+#: that far outside a closed shape is on it.  1e-12 is about 4,500 ulps of float64:
+#: far above round-off of the few operations in a predicate, far below any length a
+#: user means (an edge 1e-3 long at coordinates 1e6 is still 1e9 times larger).
+REL_EPS = 1e-12
+
+#: Absolute length tolerance in world units for shapes near the origin: ``REL_EPS``
+#: times the smallest length scale (1 unit).
+LENGTH_EPS = REL_EPS * 1.0
+
+#: Angle tolerance in radians for comparing edge-normal directions (star algorithm,
+#: parallel-edge tests).  Normals closer than this count as parallel; 1e-12 rad over
+#: a 10-unit edge moves its end by 1e-11 units, below ``REL_EPS`` scale effects.
+ANGLE_EPS = 1e-12
+
+#: GJK iteration cap.  GJK on polygons with n + m vertices converges in at most
+#: n * m iterations in exact arithmetic and in practice in < 10; 64 is a cap against
+#: cycling under round-off, never a normal way to stop.
+GJK_MAX_ITERS = 64
+
+#: GJK duality-gap tolerance (relative).  GJK stops when
+#: ``|x_k|^2 - x_k . s(-x_k) <= GJK_REL_TOL * |x_k|^2`` (seed F.5, step 4, with a
+#: relative gap, Ericson 2005 section 9.5.2).  1e-12 gives distances exact to about
+#: 1e-6 relative in the worst case and to round-off for polygons (the support point
+#: repeats first).
+GJK_REL_TOL = 1e-12
+
+#: EPA iteration cap (penetration depth, 2D and 3D).
+EPA_MAX_ITERS = 128
+
+#: EPA relative tolerance on the gap between the support value and the face
+#: distance.
+EPA_REL_TOL = 1e-10
+
+#: Relative tolerance for 3D convex hulls: a point within ``HULL_REL_EPS * s`` of a
+#: face plane lies on it (coplanar points do not create sliver faces).
+HULL_REL_EPS = 1e-10
+
+#: Width in world units of the band around touching in which polyworld and pymunk
+#: may disagree about collision.  pymunk computes in float64 too but through
+#: different formulas (SAT with its own slop); within 1e-7 of touching either answer
+#: is defensible.  Used by :mod:`polyworld.crosscheck` and its tests.
+TOUCH_BAND = 1e-7
+
+#: Conservative advancement: the smallest fraction of a step the robot advances
+#: before it is declared in contact (dimensionless).  Stops Zeno behaviour when the
+#: robot slides towards a wall.
+ADVANCE_MIN_STEP = 1e-9
+
+#: Conservative advancement iteration cap per step.
+ADVANCE_MAX_ITERS = 64
+
+#: Distance in world units at which conservative advancement stops short of an
+#: obstacle: the robot halts at clearance CONTACT_SKIN, so that the contact test,
+#: which counts touching as intersecting, reports no collision for a robot that
+#: merely reached a wall.  1e-6 is 1e-7 of a default world and far above round-off
+#: at its coordinates.
+CONTACT_SKIN = 1e-6
+
+
+def length_scale(*arrays) -> float:
+    """Return ``max(1, max |coordinate|)`` over the given coordinate arrays.
+
+    Multiply a relative tolerance by this scale to get a length tolerance fit for
+    the magnitude of the coordinates.
+
+    Examples
+    --------
+    >>> length_scale([[0.0, 2.0], [-3.0, 1.0]])
+    3.0
+    >>> length_scale([[0.1, 0.2]])
+    1.0
+    """
+    import numpy as np
+
+    s = 1.0
+    for a in arrays:
+        a = np.asarray(a, dtype=np.float64)
+        if a.size:
+            m = float(np.max(np.abs(a)))
+            if math.isfinite(m) and m > s:
+                s = m
+    return s

@@ -1,0 +1,27 @@
+"""Exceptions raised by polyworld.
+
+The hierarchy is small on purpose::
+
+    PolyworldError
+    ├── GeometryError (also a ValueError)   bad shapes, poses, half-planes
+    └── ConvergenceError (also a RuntimeError)  an iterative solver met its cap
+
+Messages name the offending value and say what is allowed, for example
+``"vertex 3 is (nan, 1.0): coordinates must be finite"``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["PolyworldError", "GeometryError", "ConvergenceError"]
+
+
+class PolyworldError(Exception):
+    """Base class of every exception polyworld raises on purpose."""
+
+
+class GeometryError(PolyworldError, ValueError):
+    """A shape, pose or half-plane set that the geometry cannot accept."""
+
+
+class ConvergenceError(PolyworldError, RuntimeError):
+    """An iterative algorithm stopped at its iteration cap without converging."""

@@ -1,0 +1,112 @@
+"""Poses in SE(2).
+
+A pose is ``q = (x, y, theta)``.  ``R(q)`` rotates a shape's local vertices by
+``theta`` about its local origin (the reference point) and then translates them by
+``(x, y)``: ``R(q) v = Rot(theta) v + (x, y)`` with
+``Rot(theta) = [[cos, -sin], [sin, cos]]``.  Rotations are carried as
+``(cos theta, sin theta)`` so that a composed pose never re-evaluates trigonometry
+on an accumulated angle.  Angles are wrapped to ``(-pi, pi]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .errors import GeometryError
+
+__all__ = ["as_pose", "wrap_angle", "rotation", "transform_points", "inverse_transform_points"]
+
+
+def as_pose(pose, name: str = "pose") -> np.ndarray:
+    """Validate ``pose`` and return it as a float64 array ``(x, y, theta)``.
+
+    ``None`` means the identity pose.
+
+    Examples
+    --------
+    >>> as_pose((1, 2, 0.5)).tolist()
+    [1.0, 2.0, 0.5]
+    >>> as_pose(None).tolist()
+    [0.0, 0.0, 0.0]
+    """
+    if pose is None:
+        return np.zeros(3)
+    try:
+        q = np.asarray(pose, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError(f"{name} (current value: {pose!r}) must be a sequence (x, y, theta) of numbers") from exc
+    if q.shape != (3,):
+        raise GeometryError(f"{name} (current value: {pose!r}) must have exactly three entries (x, y, theta), got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise GeometryError(f"{name} (current value: {tuple(q.tolist())}) must be finite")
+    return q
+
+
+@njit(cache=True)
+def _wrap_angle(theta):
+    """Wrap an angle to ``(-pi, pi]``."""
+    t = math.fmod(theta + math.pi, 2.0 * math.pi)
+    if t <= 0.0:
+        t += 2.0 * math.pi
+    return t - math.pi
+
+
+def wrap_angle(theta):
+    """Wrap an angle (or an array of angles) to ``(-pi, pi]``.
+
+    Examples
+    --------
+    >>> round(wrap_angle(3 * math.pi / 2), 12) == round(-math.pi / 2, 12)
+    True
+    >>> wrap_angle(math.pi) == math.pi and wrap_angle(-math.pi) == math.pi
+    True
+    """
+    a = np.asarray(theta, dtype=np.float64)
+    t = np.fmod(a + np.pi, 2.0 * np.pi)
+    t = np.where(t <= 0.0, t + 2.0 * np.pi, t) - np.pi
+    return float(t) if t.ndim == 0 else t
+
+
+def rotation(theta: float) -> np.ndarray:
+    """Return the 2 x 2 rotation matrix ``Rot(theta)``."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@njit(cache=True)
+def _transform(V, x, y, c, s, out):
+    """``out[i] = Rot V[i] + (x, y)`` with ``Rot = [[c, -s], [s, c]]``."""
+    for i in range(V.shape[0]):
+        vx = V[i, 0]
+        vy = V[i, 1]
+        out[i, 0] = c * vx - s * vy + x
+        out[i, 1] = s * vx + c * vy + y
+
+
+def transform_points(points, pose) -> np.ndarray:
+    """Map local points to the world frame: ``R(q) p``.
+
+    Examples
+    --------
+    >>> transform_points([[1.0, 0.0]], (1.0, 1.0, math.pi / 2)).round(12).tolist()
+    [[1.0, 2.0]]
+    """
+    q = as_pose(pose)
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return P @ rotation(q[2]).T + q[:2]
+
+
+def inverse_transform_points(points, pose) -> np.ndarray:
+    """Map world points to the local frame of pose ``q``: ``R(q)^-1 p``.
+
+    Examples
+    --------
+    >>> inverse_transform_points([[1.0, 2.0]], (1.0, 1.0, math.pi / 2)).round(12).tolist()
+    [[1.0, 0.0]]
+    """
+    q = as_pose(pose)
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return (P - q[:2]) @ rotation(q[2])
