@@ -29,6 +29,7 @@ _EXPORTS = {
     "Contact": "polyworld.contact",
     "cobstacle": "polyworld.cspace",
     "cobstacle_slices": "polyworld.cspace",
+    "cobstacle_parts": "polyworld.cspace",
     "distance": "polyworld.gjk",
     "closest_points": "polyworld.gjk",
     "signed_distance": "polyworld.gjk",
@@ -38,6 +39,8 @@ _EXPORTS = {
     "batch_distance": "polyworld.batch",
     "batch_intersects": "polyworld.batch",
     "World": "polyworld.world",
+    "InfeasibleError": "polyworld.world",
+    "Planner": "polyworld.planning",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

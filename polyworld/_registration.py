@@ -1,12 +1,48 @@
-"""Registration of the polyworld environments with Gymnasium (string entry points: lazy)."""
+"""Registration of the polyworld environments with Gymnasium (string entry points: lazy).
+
+Registering imports neither numba nor :mod:`polyworld.envs.navigate`: each ID maps to
+the string ``"polyworld.envs.navigate:NavigateEnv"`` and a set of keyword arguments,
+and Gymnasium imports the module only when ``gym.make`` is called.  ``import
+polyworld`` calls :func:`register_all`, and ``gym.register_envs(polyworld)`` works
+too (it only needs the import).
+"""
 
 from __future__ import annotations
 
-__all__ = ["register_all", "ENV_IDS"]
+__all__ = ["register_all", "ENV_IDS", "CONFIGS", "ENTRY_POINT", "NAMESPACE"]
+
+NAMESPACE = "polyworld"
+
+#: The one environment class behind every ID.
+ENTRY_POINT = "polyworld.envs.navigate:NavigateEnv"
+
+#: Batched vector environment (issue 4).  When it exists, set it here, e.g.
+#: ``"polyworld.envs.vector:NavigateVectorEnv"``, and every ID gets it as
+#: ``vector_entry_point`` (``gym.make_vec(..., vectorization_mode="vector_entry_point")``).
+VECTOR_ENTRY_POINT: str | None = None
+
+#: ID -> (keyword arguments of NavigateEnv, max_episode_steps), in the README's order.
+CONFIGS: dict[str, tuple[dict, int]] = {
+    "polyworld/Navigate-v0": ({"world": "cluttered", "dynamics": "holonomic"}, 250),
+    "polyworld/NavigateUnicycle-v0": ({"world": "cluttered", "dynamics": "unicycle"}, 300),
+    "polyworld/NavigateDiscrete-v0": ({"world": "cluttered", "action_type": "discrete"}, 250),
+    "polyworld/NavigateLidar-v0": ({"world": "cluttered", "lidar_rays": 32}, 250),
+    "polyworld/NavigateGoal-v0": ({"world": "cluttered", "goal_conditioned": True}, 250),
+    "polyworld/NavigateCorridor-v0": ({"world": "corridor"}, 400),
+    "polyworld/NavigateMaze-v0": ({"world": "maze"}, 500),
+    "polyworld/NavigatePiano-v0": ({"world": "piano", "robot": "rod"}, 400),
+}
 
 #: Every registered environment ID, in the order of the README's table.
-ENV_IDS: list[str] = []
+ENV_IDS: list[str] = list(CONFIGS)
 
 
 def register_all() -> None:
     """Register every polyworld environment ID (idempotent)."""
+    from gymnasium.envs.registration import register, registry
+
+    for env_id, (kwargs, steps) in CONFIGS.items():
+        if env_id in registry:
+            continue
+        extra = {} if VECTOR_ENTRY_POINT is None else {"vector_entry_point": VECTOR_ENTRY_POINT}
+        register(id=env_id, entry_point=ENTRY_POINT, max_episode_steps=steps, kwargs=dict(kwargs), **extra)

@@ -25,10 +25,13 @@ __all__ = [
     "EPA_MAX_ITERS",
     "EPA_REL_TOL",
     "HULL_REL_EPS",
+    "ROTATION_TOL",
     "TOUCH_BAND",
     "ADVANCE_MIN_STEP",
     "ADVANCE_MAX_ITERS",
     "CONTACT_SKIN",
+    "PLAN_MARGIN",
+    "PLAN_MAX_EVALS",
     "length_scale",
 ]
 
@@ -72,6 +75,12 @@ EPA_REL_TOL = 1e-10
 #: face plane lies on it (coplanar points do not create sliver faces).
 HULL_REL_EPS = 1e-10
 
+#: Tolerance (dimensionless) for accepting a 3 x 3 matrix as a rotation: every entry
+#: of ``R^T R - I`` must be within it (and ``det R > 0``).  A rotation built from
+#: angles or quaternions in float64 is orthonormal to ~1e-15; 1e-9 accepts those and
+#: matrices printed with 10 digits, and rejects scalings or shears a user did not mean.
+ROTATION_TOL = 1e-9
+
 #: Width in world units of the band around touching in which polyworld and pymunk
 #: may disagree about collision.  pymunk computes in float64 too but through
 #: different formulas (SAT with its own slop); within 1e-7 of touching either answer
@@ -92,6 +101,19 @@ ADVANCE_MAX_ITERS = 64
 #: merely reached a wall.  1e-6 is 1e-7 of a default world and far above round-off
 #: at its coordinates.
 CONTACT_SKIN = 1e-6
+
+#: Planner safety margin in world units (polyworld.planning): every lattice node and
+#: every certified motion of a plan keeps a clearance above PLAN_MARGIN from every
+#: obstacle, so a follower that deviates from the plan by less than that (round-off,
+#: the env's conservative advancement stopping CONTACT_SKIN short) never touches.
+#: 0.01 is 1e-3 of a default world and a tenth of the default lattice step; passages
+#: narrower than the robot plus 2 * PLAN_MARGIN are treated as closed.
+PLAN_MARGIN = 0.01
+
+#: Budget of clearance evaluations (GJK, seed F.5) for certifying one straight motion
+#: of the planner by bisection (conservative advancement).  A motion still uncertified
+#: when the budget runs out is rejected: conservative, never unsafe.
+PLAN_MAX_EVALS = 256
 
 
 def length_scale(*arrays) -> float:

@@ -1,0 +1,432 @@
+"""Shared helpers of the agents/ scripts: arguments, hyperparameters, environments, curves.
+
+The scripts (``train.py``, ``evaluate.py``, ``record.py``, ``demo.py``) follow CleanRL
+(one readable script per job, a ``@dataclass Args`` whose fields carry docstrings) and
+rl-baselines3-zoo (hyperparameters in YAML keyed by environment ID with a ``default:``
+fallback; every run saves its config, arguments and command beside the model). This
+module holds what they share, so each script reads top to bottom as its job.
+
+Run the scripts from a checkout: ``python agents/train.py --help``. Importing
+``polyworld`` registers every ``polyworld/...`` environment ID; other Gymnasium IDs
+(``CartPole-v1``, ``Pendulum-v1``) work too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import json
+import os
+import re
+import sys
+import textwrap
+import typing
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+#: The repository root (agents/ sits just below it).
+REPO_ROOT = Path(__file__).resolve().parent.parent
+#: Default folder of the runs (each run gets its own sub-folder).
+RUNS_ROOT = REPO_ROOT / "runs"
+#: The hyperparameter file beside the scripts.
+HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams.yml"
+
+# Files of a run folder (train.py writes them; evaluate.py and record.py read them).
+MODEL_FILE = "model.zip"
+VECNORM_FILE = "vecnormalize.pkl"
+CONFIG_FILE = "config.yml"
+ARGS_FILE = "args.json"
+COMMAND_FILE = "command.txt"
+CURVE_CSV = "progress.csv"
+CURVE_PNG = "learning_curve.png"
+
+#: Keys of a hyperparameter entry that configure the script, not the algorithm.
+SCRIPT_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "vec_env", "noise_type", "noise_std", "policy")
+
+
+def ensure_repo_on_path() -> None:
+    """Make ``import polyworld`` resolve to this checkout even without an install."""
+    root = str(REPO_ROOT)
+    if root not in sys.path:
+        sys.path.insert(1, root)
+
+
+# --------------------------------------------------------------------------- arguments
+def _field_docs(cls) -> dict[str, str]:
+    """Return ``{field: docstring}`` for a dataclass whose fields carry CleanRL-style docstrings.
+
+    A field's docstring is the string literal right after its annotated assignment, as
+    in CleanRL's ``ppo.py`` (which tyro reads; tyro is not a dependency here).
+    """
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError):  # no source (frozen app): no help texts
+        return {}
+    body = tree.body[0].body
+    docs = {}
+    for node, nxt in zip(body, body[1:]):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(nxt, ast.Expr)
+            and isinstance(nxt.value, ast.Constant)
+            and isinstance(nxt.value.value, str)
+        ):
+            docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def parse_args(cls, argv=None, description: str | None = None):
+    """Parse command-line arguments into the dataclass ``cls`` (field names as ``--kebab-case``).
+
+    Supported field types: ``str``, ``int``, ``float``, ``bool`` (``--flag/--no-flag``),
+    ``X | None`` (absent -> ``None``) and ``list[str]`` (zero or more values).
+    """
+    hints = typing.get_type_hints(cls)
+    docs = _field_docs(cls)
+    parser = argparse.ArgumentParser(
+        description=description or (inspect.getdoc(cls) or "").split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        args = typing.get_args(tp)
+        if type(None) in args:  # Optional[X]
+            tp = next(a for a in args if a is not type(None))
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        flag = "--" + f.name.replace("_", "-")
+        kw: dict[str, Any] = {"default": default, "help": docs.get(f.name, " ")}
+        if tp is bool:
+            kw["action"] = argparse.BooleanOptionalAction
+        elif typing.get_origin(tp) is list:
+            kw["nargs"] = "*"
+            kw["type"] = typing.get_args(tp)[0]
+        else:
+            kw["type"] = tp
+        parser.add_argument(flag, **kw)
+    ns = parser.parse_args(argv)
+    return cls(**vars(ns))
+
+
+def parse_kv(pairs: list[str] | None, what: str) -> dict[str, Any]:
+    """Turn ``["key=value", ...]`` into a dict, each value parsed as YAML (``3e-4``, ``[64, 64]``, ``true``)."""
+    out: dict[str, Any] = {}
+    for item in pairs or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{what} (current value: {item!r}) must look like key=value, e.g. learning_rate=3e-4")
+        out[key.strip()] = _numbers(yaml.safe_load(value))
+    return out
+
+
+def _numbers(x):
+    """Turn strings that are floats in Python's syntax into floats (YAML 1.1 reads ``3e-4`` as a string)."""
+    if isinstance(x, dict):
+        return {k: _numbers(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_numbers(v) for v in x]
+    if isinstance(x, str):
+        try:
+            return float(x)
+        except ValueError:
+            return x
+    return x
+
+
+# ------------------------------------------------------------------- hyperparameters
+def load_hyperparams(algo: str, env_id: str, path: str | os.PathLike = HYPERPARAMS) -> tuple[dict, str]:
+    """Return the hyperparameters of ``algo`` on ``env_id`` and the key they came from.
+
+    The YAML file maps an algorithm name to entries keyed by environment ID, with a
+    ``default:`` entry for every ID not listed (rl-baselines3-zoo's layout, one file)::
+
+        ppo:
+          default: {n_timesteps: 100000, ...}
+          polyworld/Navigate-v0: {n_timesteps: 400000, ...}
+
+    An ID's entry is merged over ``default`` (the ID's keys win).
+    """
+    with open(path) as fh:
+        table = yaml.safe_load(fh) or {}
+    if algo not in table:
+        raise ValueError(f"algo (current value: {algo!r}) has no section in {path}; sections: {sorted(table)}")
+    section = _numbers(table[algo] or {})
+    hp = dict(section.get("default") or {})
+    source = "default"
+    if env_id in section:
+        hp.update(section[env_id] or {})
+        source = env_id
+    return hp, source
+
+
+def _schedule(value):
+    """``"lin_3e-4"`` -> a linear schedule from 3e-4 to 0 (rl-zoo's notation); numbers pass through."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        start = float(value[4:])
+
+        def linear(progress_remaining: float) -> float:
+            return progress_remaining * start
+
+        return linear
+    if isinstance(value, str):
+        return float(value)
+    return value
+
+
+_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+
+
+def algo_kwargs(hp: dict, algo: str, env) -> dict:
+    """Convert the algorithm's part of a hyperparameter entry into keyword arguments for SB3.
+
+    Strings become objects here: ``lin_<x>`` schedules, ``activation_fn: tanh``, the HER
+    replay buffer of ``algo == "her"``, and TD3/SAC action noise from ``noise_type`` and
+    ``noise_std`` (``env`` gives the action dimension).
+    """
+    import torch.nn as nn
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    kw = {k: v for k, v in hp.items() if k not in SCRIPT_KEYS}
+    for key in ("learning_rate", "clip_range"):
+        if key in kw:
+            kw[key] = _schedule(kw[key])
+    pk = dict(kw.get("policy_kwargs") or {})
+    if isinstance(pk.get("activation_fn"), str):
+        name = pk["activation_fn"]
+        if name not in _ACTIVATIONS:
+            raise ValueError(f"activation_fn (current value: {name!r}) must be one of {sorted(_ACTIVATIONS)}")
+        pk["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+    if pk:
+        kw["policy_kwargs"] = pk
+    if algo == "her":
+        from stable_baselines3 import HerReplayBuffer
+
+        kw["replay_buffer_class"] = HerReplayBuffer
+        kw.setdefault("replay_buffer_kwargs", {"n_sampled_goal": 4, "goal_selection_strategy": "future"})
+    noise = hp.get("noise_type")
+    if noise:
+        n = int(np.prod(env.action_space.shape))
+        sigma = float(hp.get("noise_std", 0.1)) * np.ones(n)
+        if noise == "normal":
+            kw["action_noise"] = NormalActionNoise(np.zeros(n), sigma)
+        elif noise == "ornstein-uhlenbeck":
+            kw["action_noise"] = OrnsteinUhlenbeckActionNoise(np.zeros(n), sigma)
+        else:
+            raise ValueError(f"noise_type (current value: {noise!r}) must be 'normal' or 'ornstein-uhlenbeck'")
+    return kw
+
+
+def algo_class(algo: str):
+    """Return the SB3 class of ``algo`` (``her`` is SAC with a HER replay buffer)."""
+    from stable_baselines3 import DQN, PPO, SAC, TD3
+
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "dqn": DQN, "her": SAC}
+    if algo not in classes:
+        raise ValueError(f"algo (current value: {algo!r}) must be one of {sorted(classes)}")
+    return classes[algo]
+
+
+ALGOS = ("ppo", "sac", "td3", "dqn", "her")
+
+
+# ---------------------------------------------------------------------- environments
+def import_env_module(env_id: str) -> None:
+    """Import what registers ``env_id``: polyworld for ``polyworld/...``, else ``module:ID``."""
+    if env_id.startswith("polyworld/"):
+        ensure_repo_on_path()
+        import polyworld  # noqa: F401  (registers the IDs)
+
+
+def make_env(env_id: str, seed: int | None = None, env_kwargs: dict | None = None, render_mode: str | None = None):
+    """Make one Gymnasium environment (``gym.make``) for evaluation or recording."""
+    import gymnasium as gym
+
+    import_env_module(env_id)
+    kwargs = dict(env_kwargs or {})
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    env = gym.make(env_id, **kwargs)
+    if seed is not None:
+        env.action_space.seed(seed)
+    return env
+
+
+def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None, vec_env: str = "dummy"):
+    """Make a monitored SB3 vector environment of ``n_envs`` copies, seeded ``seed, seed+1, ...``."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    import_env_module(env_id)
+    classes = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+    if vec_env not in classes:
+        raise ValueError(f"vec_env (current value: {vec_env!r}) must be one of {sorted(classes)}")
+    kwargs = {}
+    if vec_env == "subproc":
+        kwargs["vec_env_kwargs"] = {"start_method": "fork" if sys.platform.startswith("linux") else "spawn"}
+    return make_vec_env(
+        env_id, n_envs=n_envs, seed=seed, env_kwargs=dict(env_kwargs or {}), vec_env_cls=classes[vec_env], **kwargs
+    )
+
+
+def slug(env_id: str) -> str:
+    """A file-name-safe form of an environment ID: ``polyworld/Navigate-v0`` -> ``polyworld-Navigate-v0``."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", env_id).strip("-")
+
+
+def resolve_run(path: str | os.PathLike) -> tuple[Path, dict]:
+    """Return ``(run_dir, args)`` of a run folder or of the ``model.zip`` inside one."""
+    p = Path(path)
+    run_dir = p if p.is_dir() else p.parent
+    model = run_dir / MODEL_FILE if p.is_dir() else p
+    if not model.exists():
+        raise FileNotFoundError(f"model (current value: {str(path)!r}) must be a run folder holding {MODEL_FILE} or a .zip file")
+    args = {}
+    if (run_dir / ARGS_FILE).exists():
+        args = json.loads((run_dir / ARGS_FILE).read_text())
+    return run_dir, args
+
+
+def load_model(path: str | os.PathLike, env_id: str | None = None, algo: str | None = None, device: str = "cpu"):
+    """Load a trained model and its VecNormalize statistics (or ``None``) from a run.
+
+    Returns ``(model, obs_rms_normalizer, args)`` where the normalizer is a
+    :class:`~stable_baselines3.common.vec_env.VecNormalize` in evaluation mode (its
+    ``normalize_obs`` is applied to single observations), or ``None``.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    run_dir, args = resolve_run(path)
+    algo = algo or args.get("algo")
+    if algo is None:
+        raise ValueError(f"algo unknown for model {str(path)!r}: pass --algo (one of {list(ALGOS)})")
+    env_id = env_id or args.get("env_id")
+    model_file = Path(path) if Path(path).suffix == ".zip" else run_dir / MODEL_FILE
+    env_kwargs = args.get("env_kwargs_resolved") or {}
+    vecnorm = None
+    env = None
+    if (run_dir / VECNORM_FILE).exists() or algo == "her":
+        env = DummyVecEnv([lambda: make_env(env_id, env_kwargs=env_kwargs)])
+    if (run_dir / VECNORM_FILE).exists():
+        vecnorm = VecNormalize.load(str(run_dir / VECNORM_FILE), env)
+        vecnorm.training = False
+        vecnorm.norm_reward = False
+    model = algo_class(algo).load(str(model_file), env=env if algo == "her" else None, device=device)
+    return model, vecnorm, args
+
+
+# ---------------------------------------------------------------------- learning curve
+def _callback_base():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    return BaseCallback
+
+
+def make_curve_callback(csv_path: str | os.PathLike):
+    """Return an SB3 callback that logs ``(timesteps, return, length, success)`` per finished episode.
+
+    It reads the ``episode`` entry that :class:`~stable_baselines3.common.monitor.Monitor`
+    puts into the info of an episode's last step, and ``is_success`` of that info when the
+    environment reports one (else the success column stays empty). The CSV is written
+    when training ends (and on every ``flush``).
+    """
+    BaseCallback = _callback_base()
+
+    class CurveCallback(BaseCallback):
+        def __init__(self):
+            super().__init__(verbose=0)
+            self.rows: list[tuple] = []
+            self.csv_path = Path(csv_path)
+
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", ()):
+                ep = info.get("episode")
+                if ep is not None:
+                    s = info.get("is_success")
+                    self.rows.append(
+                        (self.num_timesteps, float(ep["r"]), int(ep["l"]), "" if s is None else float(bool(s)))
+                    )
+            return True
+
+        def flush(self) -> None:
+            with open(self.csv_path, "w") as fh:
+                fh.write("timesteps,return,length,success\n")
+                for r in self.rows:
+                    fh.write(",".join(str(x) for x in r) + "\n")
+
+        def _on_training_end(self) -> None:
+            self.flush()
+
+    return CurveCallback()
+
+
+def read_curve(csv_path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a ``progress.csv`` into arrays (``success`` is NaN where the env gave none)."""
+    rows = Path(csv_path).read_text().strip().splitlines()[1:]
+    cols = list(zip(*(r.split(",") for r in rows))) if rows else [(), (), (), ()]
+    tofl = lambda c: np.array([float(x) if x != "" else np.nan for x in c], dtype=float)  # noqa: E731
+    return {"timesteps": tofl(cols[0]), "return": tofl(cols[1]), "length": tofl(cols[2]), "success": tofl(cols[3])}
+
+
+def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over the last ``window`` values (fewer at the start); NaNs are skipped."""
+    out = np.full(len(x), np.nan)
+    for i in range(len(x)):
+        w = x[max(0, i - window + 1) : i + 1]
+        w = w[~np.isnan(w)]
+        if len(w):
+            out[i] = w.mean()
+    return out
+
+
+def plot_curve(csv_path: str | os.PathLike, png_path: str | os.PathLike, title: str = "", window: int = 50) -> None:
+    """Plot episode return and success rate against environment steps (trailing mean over ``window`` episodes)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = read_curve(csv_path)
+    has_success = bool(np.any(~np.isnan(c["success"])))
+    fig, axes = plt.subplots(1, 2 if has_success else 1, figsize=(10 if has_success else 5.5, 3.8), squeeze=False)
+    ax = axes[0, 0]
+    if len(c["timesteps"]):
+        ax.plot(c["timesteps"], c["return"], ".", ms=2, alpha=0.25, color="tab:blue", label="episode")
+        ax.plot(c["timesteps"], rolling_mean(c["return"], window), color="tab:blue", label=f"mean of last {window}")
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("episode return")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    if has_success:
+        ax = axes[0, 1]
+        ax.plot(c["timesteps"], rolling_mean(c["success"], window), color="tab:green")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel(f"success rate (last {window} episodes)")
+        ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
+
+
+def to_jsonable(x):
+    """Make ``x`` JSON-serialisable (numpy scalars and arrays, tuples, paths)."""
+    if isinstance(x, dict):
+        return {str(k): to_jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [to_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x

@@ -1,0 +1,134 @@
+"""The demo (``make demo``): train PPO on polyworld/Navigate-v0, evaluate it, record a rollout.
+
+Steps, all into ``runs/demo/`` (``--out``):
+
+1. train PPO with the tuned defaults of ``agents/hyperparams.yml`` (``train.py``'s run
+   files: model.zip, vecnormalize.pkl, config.yml, args.json, command.txt, progress.csv,
+   learning_curve.png);
+2. evaluate the model beside the planner (scripted expert) and a random policy over the
+   same 100 seeded episodes (``eval.json``, the table printed);
+3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``);
+4. write ``summary.json``: the model's ``success_rate`` over the evaluation episodes, its
+   other metrics, the planner's and the random policy's, the time of each step and the
+   demo's wall time, and print where everything is.
+
+The target (issue 5): success rate at least 0.9, within 10 minutes on 2 cores including
+the install. ``--total-timesteps`` and ``--n-episodes`` shrink it for smoke tests.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import common
+import evaluate
+import record
+import train
+
+#: The success rate the demo must reach (issue 5).
+TARGET_SUCCESS = 0.9
+
+
+@dataclass
+class Args:
+    """Train PPO on polyworld/Navigate-v0, evaluate it beside the planner and a random policy, record a GIF."""
+
+    env_id: str = "polyworld/Navigate-v0"
+    """the environment ID"""
+    out: str = str(common.RUNS_ROOT / "demo")
+    """the demo's folder"""
+    seed: int = 0
+    """training seed"""
+    total_timesteps: int | None = None
+    """training steps (default: the tuned n_timesteps of hyperparams.yml)"""
+    n_episodes: int = 100
+    """evaluation episodes per policy"""
+    eval_seed: int = 10_000
+    """evaluation episode i is reset with eval_seed + i"""
+    record_episodes: int = 2
+    """episodes in the rollout GIF"""
+    progress_bar: bool = True
+    """show the training progress bar"""
+    torch_threads: int = 1
+    """torch CPU threads"""
+
+
+def main(argv=None) -> dict:
+    args = common.parse_args(Args, argv)
+    t0 = time.perf_counter()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    times = {}
+
+    print(f"[1/3] training PPO on {args.env_id} -> {out}", flush=True)
+    t = time.perf_counter()
+    targs = train.Args(env_id=args.env_id, algo="ppo", seed=args.seed, total_timesteps=args.total_timesteps,
+                       run_dir=str(out), progress_bar=args.progress_bar, torch_threads=args.torch_threads)
+    train.train(targs, command=shlex.join([sys.executable, *sys.argv]))
+    times["train_s"] = round(time.perf_counter() - t, 2)
+    tstats = json.loads((out / "train.json").read_text())
+    print(f"      {tstats['timesteps']} steps in {tstats['learn_time_s']} s ({tstats['steps_per_s']} steps/s)", flush=True)
+
+    print(f"[2/3] evaluating model, planner and random policy over {args.n_episodes} episodes", flush=True)
+    t = time.perf_counter()
+    env_kwargs = json.loads((out / common.ARGS_FILE).read_text()).get("env_kwargs_resolved") or {}
+    result = evaluate.evaluate(args.env_id, ["model", "planner", "random"], args.n_episodes, args.eval_seed,
+                               model_path=out, env_kwargs=env_kwargs)
+    (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
+    times["evaluate_s"] = round(time.perf_counter() - t, 2)
+    table = evaluate.format_table(result)
+    print(table, flush=True)
+
+    print(f"[3/3] recording {args.record_episodes} episode(s) of the model", flush=True)
+    t = time.perf_counter()
+    rec = record.record(args.env_id, "model", out / "rollout", model_path=out, n_episodes=args.record_episodes,
+                        seed=args.eval_seed, env_kwargs=env_kwargs, size=400, fps=20, frame_skip=1)
+    times["record_s"] = round(time.perf_counter() - t, 2)
+
+    m = result["policies"]["model"]
+    summary = {
+        "env_id": args.env_id,
+        "algo": "ppo",
+        "n_episodes": args.n_episodes,
+        "success_rate": m["success_rate"],
+        "spl": m["spl"],
+        "mean_return": m["mean_return"],
+        "std_return": m["std_return"],
+        "mean_length": m["mean_length"],
+        "collision_rate": m["collision_rate"],
+        "mean_collisions": m["mean_collisions"],
+        "target_success_rate": TARGET_SUCCESS,
+        "meets_target": m["success_rate"] is not None and m["success_rate"] >= TARGET_SUCCESS,
+        "planner": result["policies"]["planner"],
+        "random": result["policies"]["random"],
+        "timesteps": tstats["timesteps"],
+        "train_steps_per_s": tstats["steps_per_s"],
+        **times,
+        "wall_time_s": round(time.perf_counter() - t0, 2),
+        "files": {
+            "model": str(out / common.MODEL_FILE),
+            "vecnormalize": str(out / common.VECNORM_FILE),
+            "config": str(out / common.CONFIG_FILE),
+            "learning_curve": str(out / common.CURVE_PNG),
+            "eval": str(out / "eval.json"),
+            **{f"rollout_{k}": v for k, v in rec["files"].items()},
+        },
+    }
+    (out / "summary.json").write_text(json.dumps(common.to_jsonable(summary), indent=2) + "\n")
+
+    verdict = "meets" if summary["meets_target"] else "MISSES"
+    print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} episodes ({verdict} the target "
+          f"{TARGET_SUCCESS}); demo wall time {summary['wall_time_s']:.0f} s")
+    print(f"summary:        {out / 'summary.json'}")
+    for k, v in summary["files"].items():
+        print(f"{k + ':':<15} {v}")
+    return summary
+
+
+if __name__ == "__main__":
+    main()

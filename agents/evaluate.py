@@ -1,0 +1,233 @@
+"""Evaluate a trained model, the planner as a scripted expert, and a random policy.
+
+Over ``--n-episodes`` episodes (episode ``i`` is reset with seed ``seed + i``, the same
+tasks for every policy) it measures:
+
+- ``success_rate``: fraction of episodes ending with ``info["is_success"]``;
+- ``mean_return`` (and its standard deviation) and ``mean_length`` in steps;
+- ``collision_rate``: fraction of episodes with at least one step where
+  ``info["collided"]``; ``mean_collisions``: collided steps per episode;
+- ``spl``: success weighted by path length (Anderson et al., "On Evaluation of Embodied
+  Navigation Agents", 2018, arXiv:1807.06757),
+  ``SPL = (1/N) sum_i S_i * l_i / max(p_i, l_i)``, with ``S_i`` the success, ``l_i`` the
+  planner's shortest path length (``info["shortest_path_length"]`` at reset) and ``p_i``
+  the xy path length the agent drove (``info["path_length"]`` at the episode's end, or
+  summed from ``env.unwrapped.pose`` if the env gives none).
+
+The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize statistics;
+deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
+followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
+It prints a table and writes JSON (default: ``<run>/eval.json``).
+
+Examples
+--------
+::
+
+    python agents/evaluate.py --model runs/demo --n-episodes 100
+    python agents/evaluate.py --env-id polyworld/Navigate-v0 --policies planner random
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import common
+
+POLICIES = ("model", "planner", "random")
+
+
+@dataclass
+class Args:
+    """Evaluate a trained model, the planner (scripted expert) and a random policy over seeded episodes."""
+
+    model: str | None = None
+    """a run folder of train.py (or its model.zip); needed for the 'model' policy"""
+    env_id: str | None = None
+    """the environment ID (default: the model's, else polyworld/Navigate-v0)"""
+    policies: list[str] = field(default_factory=list)
+    """policies to evaluate among model, planner, random (default: model (when --model is given), planner, random)"""
+    n_episodes: int = 100
+    """episodes per policy"""
+    seed: int = 10_000
+    """episode i is reset with seed + i (far from training seeds, the same tasks for every policy)"""
+    deterministic: bool = True
+    """use the model's deterministic (mean / greedy) action"""
+    algo: str | None = None
+    """the model's algorithm (default: read from the run's args.json)"""
+    env_kwargs: list[str] = field(default_factory=list)
+    """keyword arguments of gym.make as key=value (default: the model's), e.g. world=my_world.json"""
+    reset_options: list[str] = field(default_factory=list)
+    """options of env.reset as key=value, e.g. 'start=[1, 5, 0]' 'goal=[9, 5, 0]'"""
+    output: str | None = None
+    """JSON file to write (default: <run>/eval.json, else runs/eval_<env>.json)"""
+
+
+def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = True):
+    """Return ``act(obs) -> action`` of the policy ``name`` acting in ``env``."""
+    if name == "model":
+        if model is None:
+            raise ValueError("policy 'model' needs --model (a run folder of train.py)")
+
+        def act(obs):
+            o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
+            action, _ = model.predict(o, deterministic=deterministic)
+            return action
+
+    elif name == "planner":
+        if not hasattr(env.unwrapped, "expert_action"):
+            raise ValueError(f"policy 'planner' needs an environment with expert_action(); {env.spec.id if env.spec else env!r} has none")
+
+        def act(obs):
+            return env.unwrapped.expert_action()
+
+    elif name == "random":
+
+        def act(obs):
+            return env.action_space.sample()
+
+    else:
+        raise ValueError(f"policy (current value: {name!r}) must be one of {list(POLICIES)}")
+    return act
+
+
+def _xy(env):
+    pose = getattr(env.unwrapped, "pose", None)
+    return None if pose is None else np.asarray(pose, dtype=float)[:2].copy()
+
+
+def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
+    """Run one episode and return its record (return, length, success, collisions, SPL terms)."""
+    obs, info = env.reset(seed=seed, options=options or None)
+    ell = info.get("shortest_path_length")
+    xy = _xy(env)
+    driven = 0.0
+    ret, steps, collisions = 0.0, 0, 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(act(obs))
+        ret += float(reward)
+        steps += 1
+        collisions += int(bool(info.get("collided", False)))
+        nxt = _xy(env)
+        if xy is not None and nxt is not None:
+            driven += float(np.hypot(*(nxt - xy)))
+            xy = nxt
+        if terminated or truncated:
+            break
+    success = None if info.get("is_success") is None else bool(info["is_success"])  # None: the env gives none
+    path = float(info["path_length"]) if "path_length" in info else (driven if xy is not None else None)
+    spl = None
+    if ell is not None and path is not None and math.isfinite(float(ell)):
+        ell = float(ell)
+        spl = float(bool(success)) * ell / max(path, ell) if max(path, ell) > 0 else float(bool(success))
+    return {
+        "seed": seed,
+        "return": ret,
+        "length": steps,
+        "success": success,
+        "collisions": collisions,
+        "collided": collisions > 0,
+        "path_length": path,
+        "shortest_path_length": None if ell is None else float(ell),
+        "spl": spl,
+        "min_clearance": None if info.get("min_clearance") is None else float(info["min_clearance"]),
+    }
+
+
+def summarize(records: list[dict]) -> dict:
+    """Aggregate episode records into the table's metrics."""
+    r = np.array([e["return"] for e in records], dtype=float)
+    spl = [e["spl"] for e in records if e["spl"] is not None]
+    succ = [e["success"] for e in records if e["success"] is not None]
+    return {
+        "n_episodes": len(records),
+        "success_rate": float(np.mean(succ)) if len(succ) == len(records) else None,
+        "mean_return": float(r.mean()),
+        "std_return": float(r.std()),
+        "mean_length": float(np.mean([e["length"] for e in records])),
+        "collision_rate": float(np.mean([e["collided"] for e in records])),
+        "mean_collisions": float(np.mean([e["collisions"] for e in records])),
+        "spl": float(np.mean(spl)) if len(spl) == len(records) else None,
+    }
+
+
+def evaluate(
+    env_id: str,
+    policies,
+    n_episodes: int = 100,
+    seed: int = 10_000,
+    model_path=None,
+    algo: str | None = None,
+    env_kwargs: dict | None = None,
+    reset_options: dict | None = None,
+    deterministic: bool = True,
+) -> dict:
+    """Evaluate each policy on the same ``n_episodes`` seeded tasks; return the JSON-ready result."""
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes (current value: {n_episodes!r}) must be at least 1")
+    for p in policies:
+        if p not in POLICIES:
+            raise ValueError(f"policy (current value: {p!r}) must be one of {list(POLICIES)}")
+    model = vecnorm = None
+    if "model" in policies:
+        model, vecnorm, _ = common.load_model(model_path, env_id, algo)
+    out = {"env_id": env_id, "n_episodes": n_episodes, "seed": seed, "model": None if model_path is None else str(model_path),
+           "env_kwargs": env_kwargs or {}, "reset_options": reset_options or {}, "policies": {}, "episodes": {}}
+    for name in policies:
+        env = common.make_env(env_id, seed=seed, env_kwargs=env_kwargs)
+        act = make_policy(name, env, model, vecnorm, deterministic)
+        t0 = time.perf_counter()
+        records = [run_episode(env, act, seed + i, reset_options) for i in range(n_episodes)]
+        env.close()
+        summary = summarize(records)
+        summary["wall_time_s"] = round(time.perf_counter() - t0, 2)
+        out["policies"][name] = summary
+        out["episodes"][name] = records
+    return common.to_jsonable(out)
+
+
+def format_table(result: dict) -> str:
+    """The result as a Markdown table, one row per policy."""
+    cols = [("success_rate", "success", "{:.2f}"), ("mean_return", "return", "{:.2f}"), ("std_return", "± std", "{:.2f}"),
+            ("mean_length", "steps", "{:.1f}"), ("collision_rate", "collided", "{:.2f}"), ("spl", "SPL", "{:.3f}"),
+            ("wall_time_s", "time (s)", "{:.1f}")]
+    lines = [f"{result['env_id']}: {result['n_episodes']} episodes, seeds {result['seed']}..{result['seed'] + result['n_episodes'] - 1}",
+             "| policy | " + " | ".join(c[1] for c in cols) + " |",
+             "|---" * (len(cols) + 1) + "|"]
+    for name, s in result["policies"].items():
+        cells = ["n/a" if s.get(k) is None else fmt.format(s[k]) for k, _, fmt in cols]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> dict:
+    args = common.parse_args(Args, argv)
+    run_args = {}
+    if args.model is not None:
+        _, run_args = common.resolve_run(args.model)
+    env_id = args.env_id or run_args.get("env_id") or "polyworld/Navigate-v0"
+    env_kwargs = dict(run_args.get("env_kwargs_resolved") or {})
+    env_kwargs.update(common.parse_kv(args.env_kwargs, "--env-kwargs"))
+    policies = args.policies or ((["model"] if args.model else []) + ["planner", "random"])
+    result = evaluate(env_id, policies, args.n_episodes, args.seed, args.model, args.algo, env_kwargs,
+                      common.parse_kv(args.reset_options, "--reset-options"), args.deterministic)
+    if args.output:
+        path = Path(args.output)
+    elif args.model:
+        path = common.resolve_run(args.model)[0] / "eval.json"
+    else:
+        path = common.RUNS_ROOT / f"eval_{common.slug(env_id)}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2) + "\n")
+    print(format_table(result))
+    print(f"saved: {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,115 @@
+# Hyperparameters of agents/train.py, keyed by algorithm, then by environment ID.
+# An ID not listed uses its algorithm's `default:`; a listed ID's keys are merged over it.
+# (rl-baselines3-zoo keeps one file per algorithm with the same entries.)
+#
+# Keys read by the script, not the algorithm:
+#   n_timesteps  environment steps to train for        n_envs   parallel environments
+#   vec_env      dummy | subproc                         policy   SB3 policy (default: Mlp/MultiInput)
+#   normalize    false | true | {VecNormalize kwargs}    env_kwargs  keyword arguments of gym.make
+#   noise_type   normal | ornstein-uhlenbeck (TD3/SAC)   noise_std   its standard deviation
+# Every other key goes to the algorithm's constructor. `lin_<x>` is a linear schedule from x to 0;
+# policy_kwargs.activation_fn is a name (tanh, relu, elu, leaky_relu).
+
+ppo:
+  default:
+    n_timesteps: 100000
+    n_envs: 8
+    normalize: true
+    n_steps: 256
+    batch_size: 256
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    ent_coef: 0.0
+    clip_range: 0.2
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}
+  CartPole-v1:
+    n_timesteps: 100000
+    normalize: false
+    n_steps: 32
+    batch_size: 256
+    n_epochs: 20
+    gae_lambda: 0.8
+    gamma: 0.98
+    learning_rate: lin_1e-3
+    clip_range: lin_0.2
+  polyworld/Navigate-v0:
+    # tuned for `make demo`: about 5 minutes of training on 2 cores (see agents/demo.py)
+    n_timesteps: 300000
+    n_envs: 8
+    normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
+    n_steps: 256
+    batch_size: 512
+    n_epochs: 5
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    ent_coef: 0.0
+    clip_range: 0.2
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -0.5}
+
+sac:
+  default:
+    n_timesteps: 50000
+    n_envs: 1
+    normalize: false
+    learning_rate: 1.0e-3
+    buffer_size: 200000
+    learning_starts: 1000
+    batch_size: 256
+    gamma: 0.99
+    tau: 0.02
+    train_freq: 1
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [64, 64]}
+
+td3:
+  default:
+    n_timesteps: 50000
+    n_envs: 1
+    normalize: false
+    learning_rate: 1.0e-3
+    buffer_size: 200000
+    learning_starts: 1000
+    batch_size: 256
+    gamma: 0.98
+    train_freq: 1
+    gradient_steps: 1
+    noise_type: normal
+    noise_std: 0.1
+    policy_kwargs: {net_arch: [64, 64]}
+
+dqn:
+  # for the discrete-action variants (e.g. CartPole-v1, polyworld/NavigateDiscrete-v0)
+  default:
+    n_timesteps: 100000
+    n_envs: 1
+    normalize: false
+    learning_rate: 6.3e-4
+    batch_size: 128
+    buffer_size: 50000
+    learning_starts: 1000
+    gamma: 0.99
+    target_update_interval: 250
+    train_freq: 4
+    gradient_steps: -1
+    exploration_fraction: 0.12
+    exploration_final_eps: 0.1
+    policy_kwargs: {net_arch: [256, 256]}
+
+her:
+  # SAC with a HER replay buffer, for goal-conditioned IDs (Dict observations with
+  # observation / achieved_goal / desired_goal and env.compute_reward)
+  default:
+    n_timesteps: 50000
+    n_envs: 1
+    normalize: false
+    learning_rate: 1.0e-3
+    buffer_size: 200000
+    learning_starts: 1000
+    batch_size: 256
+    gamma: 0.95
+    tau: 0.05
+    replay_buffer_kwargs: {n_sampled_goal: 4, goal_selection_strategy: future}
+    policy_kwargs: {net_arch: [256, 256]}

@@ -1,0 +1,1186 @@
+"""The Navigate environments: a polygon robot drives to a goal among polygon obstacles.
+
+One environment class, :class:`NavigateEnv`, configured by its arguments; the
+registered IDs of :mod:`polyworld._registration` are presets of it.  A step is one
+numba kernel call, :func:`_navigate_step`, over plain arrays (state, packed world,
+parameters, scratch), so that a batched vector environment can call the very same
+function for each of its environments.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections import OrderedDict
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+from numba import njit
+
+from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
+from polyworld.se2 import wrap_angle
+from polyworld.lidar import _cast_rays, ray_angles
+from polyworld.motion import (
+    ACTION_DIM,
+    DYNAMICS,
+    _displacement,
+    _move,
+    _pair_distances,
+    _place,
+    _velocity,
+    _wrap_angle,
+)
+
+__all__ = ["NavigateEnv", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
+
+#: Reward-shaping potentials: "auto" picks "geodesic" for layouts with walls in the way.
+SHAPING = ("auto", "euclidean", "geodesic")
+#: Layouts where "auto" shaping is geodesic (walls between start and goal).
+_GEODESIC_LAYOUTS = ("corridor", "maze", "piano")
+ACTION_TYPES = ("continuous", "discrete")
+
+#: Discrete actions: index -> normalized continuous action, per dynamics model.
+DISCRETE_ACTIONS = {
+    "holonomic": (
+        ("stop", (0.0, 0.0, 0.0)),
+        ("forward", (1.0, 0.0, 0.0)),
+        ("backward", (-1.0, 0.0, 0.0)),
+        ("strafe left", (0.0, 1.0, 0.0)),
+        ("strafe right", (0.0, -1.0, 0.0)),
+        ("rotate left", (0.0, 0.0, 1.0)),
+        ("rotate right", (0.0, 0.0, -1.0)),
+        ("forward + rotate left", (1.0, 0.0, 1.0)),
+        ("forward + rotate right", (1.0, 0.0, -1.0)),
+    ),
+    "unicycle": (
+        ("stop", (0.0, 0.0)),
+        ("forward", (1.0, 0.0)),
+        ("backward", (-1.0, 0.0)),
+        ("rotate left", (0.0, 1.0)),
+        ("rotate right", (0.0, -1.0)),
+        ("forward + rotate left", (1.0, 1.0)),
+        ("forward + rotate right", (1.0, -1.0)),
+    ),
+}
+
+# ------------------------------------------------------------------------------ layout
+# state[] of one environment (float64)
+S_X, S_Y, S_TH = 0, 1, 2  # pose
+S_VX, S_VY, S_W = 3, 4, 5  # body-frame velocity achieved by the last step
+S_PATH = 6  # xy length driven this episode
+S_PHI = 7  # shaping potential Phi(s) of the current state
+S_GX, S_GY = 8, 9  # goal position
+S_FIELD_LAST = 10  # last finite geodesic distance (fallback inside blocked lattice cells)
+N_STATE = 11
+
+# params[] shared by the environments of one configuration (float64)
+P_DT, P_VMAX, P_WMAX, P_DYN = 0, 1, 2, 3
+P_RADIUS = 4  # robot radius about its reference point
+P_SUCCESS_R = 5
+P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 6, 7, 8, 9, 10, 11, 12
+P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 13, 14, 15
+P_K, P_N_OBST, P_GOAL_COND = 16, 17, 18
+P_GEODESIC, P_FX0, P_FY0, P_FH, P_FNT = 19, 20, 21, 22, 23
+N_PARAMS = 24
+
+# out[] of a step (float64)
+O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
+N_OUT = 7
+
+
+# ------------------------------------------------------------------------------ kernels
+try:  # the planner's lookup of a geodesic distance field (engineer E)
+    from polyworld.planning import _field_lookup
+except ImportError:  # pragma: no cover - only before polyworld.planning exists
+
+    @njit(cache=True)
+    def _field_lookup(grid, x0, y0, h, nt, x, y, theta):
+        return math.inf
+
+@njit(cache=True)
+def _field_value(grid, x0, y0, h, nt, x, y, th):
+    """Geodesic distance from a :class:`polyworld.planning.DistanceField` grid."""
+    return _field_lookup(grid, x0, y0, h, nt, x, y, th)
+
+
+@njit(cache=True)
+def _goal_distance(state, params, grid):
+    """Distance to the goal used by the shaping potential: geodesic or Euclidean.
+
+    Geodesic values come from the planner's lattice; where the lattice has no finite
+    value at the robot's cell (a cell the lattice counts blocked although the exact
+    robot is free), the last finite value plus the Euclidean offset since stands in.
+    """
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    if params[P_GEODESIC] == 0.0:
+        return de
+    g = _field_value(
+        grid, params[P_FX0], params[P_FY0], params[P_FH], int(params[P_FNT]), state[S_X], state[S_Y], state[S_TH]
+    )
+    if math.isfinite(g):
+        state[S_FIELD_LAST] = g
+        return g
+    return state[S_FIELD_LAST]
+
+
+@njit(cache=True)
+def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
+    """Write the observation of ``state`` (tables of :class:`NavigateEnv`) into ``obs``.
+
+    ``cache`` holds the pair distances at the current pose; also writes the minimum
+    clearance and the safety cost into ``out`` and ``(x, y, g_x, g_y)`` into
+    ``goal_out``.
+    """
+    x = state[S_X]
+    y = state[S_Y]
+    th = state[S_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    k = int(params[P_K])
+    n_obst = int(params[P_N_OBST])
+    K = owner.shape[0]
+    npairs = cache.shape[0]
+    i = 0
+    if params[P_GOAL_COND] == 0.0:
+        ex = state[S_GX] - x
+        ey = state[S_GY] - y
+        lx = c * ex + s * ey
+        ly = -s * ex + c * ey
+        obs[0] = lx / params[P_GOAL_SCALE]
+        obs[1] = ly / params[P_GOAL_SCALE]
+        dg = math.sqrt(lx * lx + ly * ly)
+        if dg > 0.0:
+            obs[2] = lx / dg
+            obs[3] = ly / dg
+        else:
+            obs[2] = 1.0
+            obs[3] = 0.0
+        i = 4
+    else:
+        obs[0] = c
+        obs[1] = s
+        i = 2
+    obs[i] = state[S_VX] / params[P_VMAX]
+    obs[i + 1] = state[S_VY] / params[P_VMAX]
+    obs[i + 2] = state[S_W] / params[P_WMAX]
+    i += 3
+    # nearest distance and normal per obstacle (min over its parts and the robot's parts)
+    od = np.full(max(n_obst, 1), np.inf)
+    onx = np.zeros(max(n_obst, 1))
+    ony = np.zeros(max(n_obst, 1))
+    clear = np.inf
+    for p in range(npairs):
+        j = p % K
+        o = owner[j]
+        d = cache[p, 0]
+        if d < od[o]:
+            od[o] = d
+            onx[o] = cache[p, 1]
+            ony[o] = cache[p, 2]
+        if d < clear:
+            clear = d
+    sr = params[P_SENSOR_R]
+    used = np.zeros(max(n_obst, 1), dtype=np.bool_)
+    for m in range(k):
+        best = -1
+        bd = np.inf
+        for o in range(n_obst):
+            if not used[o] and od[o] < bd:
+                bd = od[o]
+                best = o
+        if best < 0:
+            obs[i] = 1.0
+            obs[i + 1] = 0.0
+            obs[i + 2] = 0.0
+        else:
+            used[best] = True
+            obs[i] = min(bd / sr, 1.0)
+            # unit direction robot -> obstacle, rotated into the robot's frame
+            obs[i + 1] = c * onx[best] + s * ony[best]
+            obs[i + 2] = -s * onx[best] + c * ony[best]
+        i += 3
+    nr = angles.shape[0]
+    if nr > 0:
+        ranges = np.empty(nr)
+        _cast_rays(W, woff, x, y, th, angles, params[P_LIDAR_R], ranges)
+        for r in range(nr):
+            obs[i + r] = ranges[r] / params[P_LIDAR_R]
+    out[O_CLEARANCE] = clear
+    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
+    goal_out[0] = x
+    goal_out[1] = y
+    goal_out[2] = state[S_GX]
+    goal_out[3] = state[S_GY]
+
+
+@njit(cache=True)
+def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+    """Initialize an episode whose pose and goal are already in ``state``: distances, potential, observation."""
+    state[S_VX] = 0.0
+    state[S_VY] = 0.0
+    state[S_W] = 0.0
+    state[S_PATH] = 0.0
+    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    _place(R, state[S_X], state[S_Y], state[S_TH], RW)
+    _pair_distances(RW, roff, W, woff, np.zeros(1, dtype=np.bool_), False, cache)
+    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
+    for q in range(out.shape[0]):
+        out[q] = 0.0
+    _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+
+
+@njit(cache=True)
+def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+    """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
+
+    Parameters are plain arrays (see the ``S_*``, ``P_*``, ``O_*`` layouts above):
+    ``state`` (N_STATE,) is updated in place; ``action`` is already clipped to
+    ``[-1, 1]``; ``R, roff`` the robot's convex parts (local frame); ``W, woff,
+    owner`` the world's (:attr:`polyworld.world.World.packed`); ``cache``
+    (parts pairs, 7) the pair distances at the current pose, kept up to date; ``RW``
+    scratch of R's shape; ``grid`` the geodesic distance field (unused for Euclidean
+    shaping); ``angles`` the lidar's ray angles; outputs ``obs`` (float32),
+    ``goal_out`` (4,) and ``out`` (N_OUT,).
+
+    Reward (weights in ``params``): potential-based shaping ``gamma Phi(s') - Phi(s)``
+    with ``Phi = -w_progress d_goal`` (Ng, Harada & Russell 1999; ``Phi = 0`` at a
+    success, which ends the episode), minus ``w_clearance max(0, margin - d) / margin``
+    for the GJK clearance ``d``, minus ``w_collision`` at a collision, plus the success
+    bonus, minus ``w_time``.
+    """
+    vel = np.empty(3)
+    _velocity(action, int(params[P_DYN]), params[P_VMAX], params[P_WMAX], vel)
+    dt = params[P_DT]
+    x0 = state[S_X]
+    y0 = state[S_Y]
+    dx, dy, dth = _displacement(state[S_TH], vel[0], vel[1], vel[2], dt)
+    t, collided = _move(R, roff, params[P_RADIUS], W, woff, state, dx, dy, dth, cache, RW)
+    if collided:
+        state[S_VX] = 0.0
+        state[S_VY] = 0.0
+        state[S_W] = 0.0
+    else:
+        state[S_VX] = vel[0]
+        state[S_VY] = vel[1]
+        state[S_W] = vel[2]
+    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
+    _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    success = de <= params[P_SUCCESS_R]
+    if success:
+        phi = 0.0
+    else:
+        phi = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
+    r = params[P_GAMMA] * phi - state[S_PHI]
+    clear = out[O_CLEARANCE]
+    margin = params[P_MARGIN]
+    if margin > 0.0 and clear < margin:
+        r -= params[P_W_CLEAR] * (margin - clear) / margin
+    if collided:
+        r -= params[P_W_COLLIDE]
+    if success:
+        r += params[P_BONUS]
+    r -= params[P_W_TIME]
+    state[S_PHI] = phi
+    out[O_REWARD] = r
+    out[O_COLLIDED] = 1.0 if collided else 0.0
+    out[O_SUCCESS] = 1.0 if success else 0.0
+    out[O_GOAL_DIST] = de
+    out[O_T] = t
+
+
+# ------------------------------------------------------------------------------ caches
+#: Geodesic distance fields kept per planner (goal -> field), least recently used out.
+#: Planners themselves are built once per (world, lattice) and cached by
+#: :func:`polyworld.planning.get_planner`, so a vector of environments on one world
+#: shares one planner and one set of fields.
+_FIELDS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_FIELD_CACHE_SIZE = 64
+
+
+def _planner_for(world, resolution, n_theta):
+    try:
+        from polyworld.planning import get_planner
+    except ImportError:  # pragma: no cover - only before polyworld.planning exists
+        return _FallbackPlanner(world, resolution, n_theta)
+    return get_planner(world, resolution=resolution, n_theta=n_theta)
+
+
+class _FallbackPlanner:
+    """Stand-in for :class:`polyworld.planning.Planner` while that module is missing.
+
+    Rejection-samples collision-free start poses and goals at least ``min_distance``
+    apart (Euclidean, no connectivity guarantee); ``plan`` is the straight segment.
+    """
+
+    def __init__(self, world, resolution=0.1, n_theta=16):
+        self.world = world
+        W = world.packed
+        Rp = world.robot_packed
+        self._W, self._woff = W.vertices, W.offsets
+        self._R, self._roff = Rp.vertices, Rp.offsets
+        self._cache = np.zeros(((Rp.offsets.shape[0] - 1) * (W.offsets.shape[0] - 1), 7))
+        self._RW = np.empty_like(self._R)
+
+    def clearance(self, pose):
+        _place(self._R, float(pose[0]), float(pose[1]), float(pose[2]), self._RW)
+        _pair_distances(self._RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, self._cache)
+        return float(self._cache[:, 0].min()) if self._cache.shape[0] else math.inf
+
+    def is_free(self, pose):
+        return self.clearance(pose) > 0.0
+
+    def sample_task(self, rng, min_distance=2.0, max_distance=None, max_tries=1000):
+        b = self.world.bounds
+        for _ in range(max_tries):
+            s = np.array([rng.uniform(b[0], b[2]), rng.uniform(b[1], b[3]), rng.uniform(-math.pi, math.pi)])
+            g = np.array([rng.uniform(b[0], b[2]), rng.uniform(b[1], b[3]), s[2]])
+            d = math.hypot(g[0] - s[0], g[1] - s[1])
+            if d >= min_distance and (max_distance is None or d <= max_distance) and self.clearance(s) > 0.05 and self.clearance(g) > 0.05:
+                return s, g, d
+        raise RuntimeError(f"no task found in {max_tries} tries")
+
+    def plan(self, start, goal):
+        from types import SimpleNamespace
+
+        P = np.array([start, goal], dtype=np.float64)
+        return SimpleNamespace(success=True, poses=P, length=float(math.hypot(*(P[1, :2] - P[0, :2]))))
+
+
+def _pymunk_intersects_private(A, B) -> bool:
+    """Whether pymunk finds convex world-frame vertex arrays ``A`` and ``B`` in contact.
+
+    Stand-in for :func:`polyworld.crosscheck.pymunk_intersects` while that module is
+    missing.  pymunk 7.4 pitfalls handled: ``shapes_collide`` raises AssertionError
+    for shapes that do not touch; shapes outside a Space need ``cache_bb()``; shapes
+    hold only a weak reference to their body (kept alive here).
+    """
+    import pymunk
+
+    ba = pymunk.Body(body_type=pymunk.Body.STATIC)
+    bb = pymunk.Body(body_type=pymunk.Body.STATIC)
+    sa = pymunk.Poly(ba, [tuple(map(float, v)) for v in A])
+    sb = pymunk.Poly(bb, [tuple(map(float, v)) for v in B])
+    sa.cache_bb()
+    sb.cache_bb()
+    try:
+        cs = sa.shapes_collide(sb)
+    except AssertionError:
+        return False
+    return len(cs.points) > 0
+
+
+class ArgumentError(TypeError, ValueError):
+    """An argument NavigateEnv does not know (a TypeError like Python's, and a ValueError)."""
+
+
+def _choice(name, value, choices):
+    if value not in choices:
+        raise ValueError(f"{name} (current value: {value!r}) must be one of {list(choices)}")
+    return value
+
+
+def _positive(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if isinstance(value, bool) or not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} (current value: {value!r}) must be a positive finite number")
+    return v
+
+
+def _nonneg(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if isinstance(value, bool) or not (math.isfinite(v) and v >= 0.0):
+        raise ValueError(f"{name} (current value: {value!r}) must be a finite number >= 0")
+    return v
+
+
+def _count(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{name} (current value: {value!r}) must be an integer >= 0")
+    return int(value)
+
+
+class NavigateEnv(gym.Env, EzPickle):
+    r"""A polygon robot drives to a goal among polygon obstacles.
+
+    ## Description
+
+    A robot polygon (convex or not) moves in SE(2), pose ``q = (x, y, theta)``, inside
+    a walled world of polygon obstacles, about 10 x 10 units.  Each episode it must
+    bring its reference point within ``success_radius`` of a goal position (the goal
+    heading does not count).  Collisions are decided by polyworld's own geometry: the
+    motion of every step is swept continuously by conservative advancement on GJK
+    distances (:mod:`polyworld.motion`), so the robot stops at first contact, never
+    tunnels through a wall however thin, and never ends a step overlapping an
+    obstacle; the final pose is verified with the contact test (seed F.2).
+    Observations and the reward shaping come from GJK distances (seed F.5).
+
+    ## Action Space
+
+    ``action_type="continuous"``: a ``Box(-1, 1)`` of float32, scaled to a body-frame
+    velocity held for ``dt``; values outside the box are clipped, NaN or infinite
+    values raise ``ValueError``.
+
+    | dynamics    | shape | entries                                                    |
+    |-------------|-------|------------------------------------------------------------|
+    | holonomic   | (3,)  | forward ``v_x / max_speed``, left ``v_y / max_speed``, turn ``w / max_turn_rate`` |
+    | unicycle    | (2,)  | forward ``v / max_speed``, turn ``w / max_turn_rate``      |
+
+    ``action_type="discrete"``: ``Discrete(9)`` (holonomic) or ``Discrete(7)``
+    (unicycle), mapped to the continuous actions of :data:`DISCRETE_ACTIONS`: stop,
+    forward, backward, [strafe left, strafe right,] rotate left, rotate right, forward +
+    rotate left, forward + rotate right.
+
+    ## Observation Space
+
+    A float32 ``Box`` of ``4 + 3 + 3 k + n`` entries (``k = k_nearest``,
+    ``n = lidar_rays``), all inside finite bounds:
+
+    | Num           | Observation                                                     | Min | Max |
+    |---------------|-----------------------------------------------------------------|-----|-----|
+    | 0, 1          | goal position in the robot's frame, divided by ``D`` (the world's diagonal plus twice the robot radius) | -1 | 1 |
+    | 2, 3          | heading error: (cos, sin) of the bearing of the goal in the robot's frame (1, 0 when facing it) | -1 | 1 |
+    | 4, 5, 6       | body-frame velocity of the last step ``v_x / max_speed``, ``v_y / max_speed``, ``w / max_turn_rate`` (0 after a collision) | -1 | 1 |
+    | 7 + 3 i       | GJK distance to the i-th nearest obstacle (walls count), divided by ``sensor_range`` and capped at 1 | 0 | 1 |
+    | 8 + 3 i, 9 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when fewer than k obstacles) | -1 | 1 |
+    | 7 + 3 k + j   | exact lidar: range of ray j (angle ``2 pi j / n`` from the heading, from the reference point) divided by ``lidar_range``, capped at 1 | 0 | 1 |
+
+    With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
+    experience replay: ``"observation"`` is the table above with entries 0-3 replaced
+    by ``(cos theta, sin theta)`` (nothing goal-dependent), ``"achieved_goal"`` the
+    robot's position ``(x, y)`` and ``"desired_goal"`` the goal's, in world units,
+    bounded by the world's bounds widened by the robot radius.
+
+    ## Rewards
+
+    With ``d`` the distance to the goal (geodesic through the planner's lattice of free
+    space for ``shaping="geodesic"``, the default of the corridor, maze and piano
+    layouts; Euclidean otherwise) and ``c`` the GJK clearance to the nearest obstacle,
+    each step earns
+
+    ``gamma * Phi(s') - Phi(s)`` with ``Phi = -progress_weight * d`` (potential-based
+    shaping, Ng, Harada & Russell 1999; ``Phi = 0`` on success),
+    ``- clearance_weight * max(0, clearance_margin - c) / clearance_margin``,
+    ``- collision_penalty`` when the robot hit something this step,
+    ``+ success_bonus`` on success and ``- time_penalty``.
+
+    Goal-conditioned variants use the sparse reward of hindsight experience replay
+    (Andrychowicz et al. 2017), computed by the vectorized :meth:`compute_reward`:
+    ``-1`` until the goal is reached, ``0`` on success, minus ``collision_penalty`` at a
+    collision.
+
+    ## Starting State
+
+    Start pose and goal come from the planner, :meth:`polyworld.planning.Planner.sample_task`:
+    collision-free, connected through free space, at least ``min_goal_distance`` apart
+    (path length), drawn with ``self.np_random``; the world itself is fixed per
+    environment (``world_seed``).  ``reset(options={"start": (x, y, theta), "goal":
+    (x, y)})`` sets either or both; a start pose touching an obstacle raises.
+
+    ## Episode End
+
+    1. Termination: the reference point is within ``success_radius`` of the goal.
+    2. Termination (only with ``terminate_on_collision=True``): a collision.  By
+       default a collision leaves the robot at its last safe pose, at rest, and the
+       episode goes on.
+    3. Truncation: ``max_episode_steps`` of the registration (250 for
+       ``polyworld/Navigate-v0``; see the table below).
+
+    ``info`` holds ``is_success``, ``collided`` (this step), ``min_clearance`` (GJK
+    distance to the nearest obstacle now), ``cost`` (the safety cost
+    ``max(0, clearance_margin - min_clearance)``), ``shortest_path_length`` (the
+    planner's, from the start) and ``path_length`` (xy length driven so far), and with
+    ``info_witnesses=True`` also ``witnesses``, the GJK closest-point pairs to the k
+    nearest obstacles.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import polyworld
+    >>> env = gym.make("polyworld/Navigate-v0")
+    >>> env
+    <TimeLimit<OrderEnforcing<PassiveEnvChecker<NavigateEnv<polyworld/Navigate-v0>>>>>
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, obs.dtype, sorted(info)
+    ((31,), dtype('float32'), ['collided', 'cost', 'is_success', 'min_clearance', 'path_length', 'shortest_path_length'])
+
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `world` | World, str or path | `"cluttered"` | a :class:`polyworld.world.World`, a layout name (`empty`, `cluttered`, `corridor`, `maze`, `piano`) or a `.json`/`.toml` file |
+    | `robot` | str or polygon | `None` | a preset (`box`, `triangle`, `lshape`, `rod`) or vertices in the robot's frame; `None` keeps the world's |
+    | `world_seed` | int | `0` | seed of the random layouts (`cluttered`, `maze`) |
+    | `dynamics` | str | `"holonomic"` | `holonomic` or `unicycle` |
+    | `action_type` | str | `"continuous"` | `continuous` or `discrete` |
+    | `k_nearest` | int | `8` | obstacles reported by GJK distance and direction |
+    | `lidar_rays` | int | `0` | exact lidar rays (0: none) |
+    | `goal_conditioned` | bool | `False` | Dict observation and `compute_reward` for HER |
+    | `dt` | float | `0.1` | step duration (s) |
+    | `max_speed` | float | `1.0` | speed at action 1 (units/s) |
+    | `max_turn_rate` | float | `2.0` | turn rate at action 1 (rad/s) |
+    | `success_radius` | float | `0.3` | goal tolerance (units) |
+    | `min_goal_distance` | float | `2.0` | least straight-line start-goal distance of sampled tasks |
+    | `max_goal_distance` | float | `None` | largest one (`None`: no cap) |
+    | `sensor_range` | float | `2.0` | distance at which obstacle distances saturate |
+    | `lidar_range` | float | `4.0` | lidar range |
+    | `shaping` | str | `"auto"` | `auto`, `euclidean` or `geodesic` |
+    | `gamma` | float | `0.99` | discount of the potential-based shaping (match the learner's) |
+    | `progress_weight` | float | `1.0` | weight of the potential |
+    | `clearance_weight` | float | `0.1` | weight of the clearance penalty |
+    | `clearance_margin` | float | `0.2` | clearance below which the penalty and the safety cost start |
+    | `collision_penalty` | float | `1.0` | penalty of a collision |
+    | `success_bonus` | float | `10.0` | bonus on success |
+    | `time_penalty` | float | `0.0` | penalty per step |
+    | `terminate_on_collision` | bool | `False` | end the episode at a collision |
+    | `planner_resolution`, `planner_n_theta` | float, int | `0.1`, `16` | lattice of the planner |
+    | `render_mode` | str | `None` | `human` or `rgb_array` |
+    | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
+    | `info_witnesses` | bool | `False` | put the GJK witness pairs in `info` |
+    | `check_pymunk` | bool | `False` | mirror every step in pymunk and raise on any disagreement about collision outside `TOUCH_BAND` |
+
+    Unknown arguments, layouts, robots or choices raise an error naming the value and
+    the choices.
+
+    ## Registered Configurations
+
+    See :data:`polyworld._registration.ENV_IDS` and the table in the README:
+
+    | ID | world | robot | dynamics | actions | observation | max steps |
+    |---|---|---|---|---|---|---|
+    | `polyworld/Navigate-v0` | cluttered | box | holonomic | continuous | Box, k = 8 | 250 |
+    | `polyworld/NavigateUnicycle-v0` | cluttered | box | unicycle | continuous | Box, k = 8 | 300 |
+    | `polyworld/NavigateDiscrete-v0` | cluttered | box | holonomic | Discrete(9) | Box, k = 8 | 250 |
+    | `polyworld/NavigateLidar-v0` | cluttered | box | holonomic | continuous | Box, k = 8 + 32 rays | 250 |
+    | `polyworld/NavigateGoal-v0` | cluttered | box | holonomic | continuous | Dict (HER) | 250 |
+    | `polyworld/NavigateCorridor-v0` | corridor | box | holonomic | continuous | Box, k = 8, geodesic shaping | 400 |
+    | `polyworld/NavigateMaze-v0` | maze | box | holonomic | continuous | Box, k = 8, geodesic shaping | 500 |
+    | `polyworld/NavigatePiano-v0` | piano | rod | holonomic | continuous | Box, k = 8, geodesic shaping | 400 |
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    _ARGUMENTS = (
+        "world", "robot", "world_seed", "dynamics", "action_type", "k_nearest", "lidar_rays",
+        "goal_conditioned", "dt", "max_speed", "max_turn_rate", "success_radius", "min_goal_distance", "max_goal_distance",
+        "sensor_range", "lidar_range", "shaping", "gamma", "progress_weight", "clearance_weight",
+        "clearance_margin", "collision_penalty", "success_bonus", "time_penalty", "terminate_on_collision",
+        "planner_resolution", "planner_n_theta", "render_mode", "render_cobstacles", "info_witnesses",
+        "check_pymunk",
+    )  # fmt: skip
+
+    def __new__(cls, *args, **kwargs):
+        # goal_conditioned=True gives the subclass that has compute_reward: tools
+        # (stable-baselines3's checker, HER) take any env with compute_reward for a
+        # goal-conditioned one.
+        gc = kwargs.get("goal_conditioned", args[7] if len(args) > 7 else False)
+        if cls is NavigateEnv and gc:
+            cls = NavigateGoalEnv
+        return super().__new__(cls)
+
+    def __init__(
+        self,
+        world="cluttered",
+        robot=None,
+        world_seed: int = 0,
+        dynamics: str = "holonomic",
+        action_type: str = "continuous",
+        k_nearest: int = 8,
+        lidar_rays: int = 0,
+        goal_conditioned: bool = False,
+        dt: float = 0.1,
+        max_speed: float = 1.0,
+        max_turn_rate: float = 2.0,
+        success_radius: float = 0.3,
+        min_goal_distance: float = 2.0,
+        max_goal_distance: float | None = None,
+        sensor_range: float = 2.0,
+        lidar_range: float = 4.0,
+        shaping: str = "auto",
+        gamma: float = 0.99,
+        progress_weight: float = 1.0,
+        clearance_weight: float = 0.1,
+        clearance_margin: float = 0.2,
+        collision_penalty: float = 1.0,
+        success_bonus: float = 10.0,
+        time_penalty: float = 0.0,
+        terminate_on_collision: bool = False,
+        planner_resolution: float = 0.1,
+        planner_n_theta: int = 16,
+        render_mode: str | None = None,
+        render_cobstacles: bool = False,
+        info_witnesses: bool = False,
+        check_pymunk: bool = False,
+        **unknown,
+    ):
+        if unknown:
+            names = sorted(unknown)
+            raise ArgumentError(
+                f"unknown argument{'s' if len(names) > 1 else ''} {', '.join(map(repr, names))} "
+                f"(current value{'s' if len(names) > 1 else ''}: {', '.join(repr(unknown[n]) for n in names)}): "
+                f"NavigateEnv accepts {list(self._ARGUMENTS)}"
+            )
+        EzPickle.__init__(
+            self, world, robot, world_seed, dynamics, action_type, k_nearest, lidar_rays, goal_conditioned, dt,
+            max_speed, max_turn_rate, success_radius, min_goal_distance, max_goal_distance, sensor_range, lidar_range, shaping,
+            gamma, progress_weight, clearance_weight, clearance_margin, collision_penalty, success_bonus,
+            time_penalty, terminate_on_collision, planner_resolution, planner_n_theta, render_mode,
+            render_cobstacles, info_witnesses, check_pymunk,
+        )  # fmt: skip
+        from polyworld.world import resolve_world
+
+        # ---- validate every argument before changing anything
+        self.dynamics = _choice("dynamics", dynamics, tuple(DYNAMICS))
+        self.action_type = _choice("action_type", action_type, ACTION_TYPES)
+        self.shaping = _choice("shaping", shaping, SHAPING)
+        if render_mode is not None:
+            _choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_mode = render_mode
+        self.k_nearest = _count("k_nearest", k_nearest)
+        self.lidar_rays = _count("lidar_rays", lidar_rays)
+        if isinstance(world_seed, bool) or not isinstance(world_seed, (int, np.integer)):
+            raise ValueError(f"world_seed (current value: {world_seed!r}) must be an integer")
+        self.dt = _positive("dt", dt)
+        self.max_speed = _positive("max_speed", max_speed)
+        self.max_turn_rate = _positive("max_turn_rate", max_turn_rate)
+        self.success_radius = _positive("success_radius", success_radius)
+        self.min_goal_distance = _nonneg("min_goal_distance", min_goal_distance)
+        if max_goal_distance is None:
+            self.max_goal_distance = None
+        else:
+            self.max_goal_distance = _positive("max_goal_distance", max_goal_distance)
+            if self.max_goal_distance < self.min_goal_distance:
+                raise ValueError(
+                    f"max_goal_distance (current value: {max_goal_distance!r}) must be at least "
+                    f"min_goal_distance ({min_goal_distance!r})"
+                )
+        self.sensor_range = _positive("sensor_range", sensor_range)
+        self.lidar_range = _positive("lidar_range", lidar_range)
+        self.gamma = _positive("gamma", gamma)
+        if self.gamma > 1.0:
+            raise ValueError(f"gamma (current value: {gamma!r}) must be in (0, 1]")
+        weights = {}
+        for name, v in (
+            ("progress_weight", progress_weight), ("clearance_weight", clearance_weight),
+            ("clearance_margin", clearance_margin), ("collision_penalty", collision_penalty),
+            ("success_bonus", success_bonus), ("time_penalty", time_penalty),
+        ):  # fmt: skip
+            weights[name] = _nonneg(name, v)
+        self.planner_resolution = _positive("planner_resolution", planner_resolution)
+        if isinstance(planner_n_theta, bool) or not isinstance(planner_n_theta, (int, np.integer)) or planner_n_theta < 1:
+            raise ValueError(f"planner_n_theta (current value: {planner_n_theta!r}) must be an integer >= 1")
+        self.planner_n_theta = int(planner_n_theta)
+        self.goal_conditioned = bool(goal_conditioned)
+        self.terminate_on_collision = bool(terminate_on_collision)
+        self.render_cobstacles = bool(render_cobstacles)
+        self.info_witnesses = bool(info_witnesses)
+        self.check_pymunk = bool(check_pymunk)
+        self.weights = weights
+        self.world = resolve_world(world, robot=robot, seed=int(world_seed))
+        if self.shaping == "auto":
+            self._geodesic = self.world.name in _GEODESIC_LAYOUTS
+        else:
+            self._geodesic = self.shaping == "geodesic"
+
+        # ---- packed geometry
+        W = self.world.packed
+        Rp = self.world.robot_packed
+        self._R = np.ascontiguousarray(Rp.vertices)
+        self._roff = np.ascontiguousarray(Rp.offsets)
+        self._W = np.ascontiguousarray(W.vertices)
+        self._woff = np.ascontiguousarray(W.offsets)
+        self._owner = np.ascontiguousarray(W.owner)
+        self._n_obst = len(self.world.all_obstacles)
+        self._radius = float(self.world.robot.radius)
+        npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
+        self._cache = np.zeros((npairs, 7))
+        self._RW = np.empty_like(self._R)
+        self._angles = ray_angles(self.lidar_rays) if self.lidar_rays else np.zeros(0)
+        b = self.world.bounds
+        self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
+
+        P = np.zeros(N_PARAMS)
+        P[P_DT] = self.dt
+        P[P_VMAX] = self.max_speed
+        P[P_WMAX] = self.max_turn_rate
+        P[P_DYN] = DYNAMICS[self.dynamics]
+        P[P_RADIUS] = self._radius
+        P[P_SUCCESS_R] = self.success_radius
+        P[P_W_PROGRESS] = weights["progress_weight"]
+        P[P_W_CLEAR] = weights["clearance_weight"]
+        P[P_MARGIN] = weights["clearance_margin"]
+        P[P_W_COLLIDE] = weights["collision_penalty"]
+        P[P_BONUS] = weights["success_bonus"]
+        P[P_GAMMA] = self.gamma
+        P[P_W_TIME] = weights["time_penalty"]
+        P[P_SENSOR_R] = self.sensor_range
+        P[P_LIDAR_R] = self.lidar_range
+        P[P_GOAL_SCALE] = self._goal_scale
+        P[P_K] = self.k_nearest
+        P[P_N_OBST] = self._n_obst
+        P[P_GOAL_COND] = 1.0 if self.goal_conditioned else 0.0
+        P[P_GEODESIC] = 1.0 if self._geodesic else 0.0
+        self._params = P
+        self._grid = np.full((1, 1, 1), np.inf)
+
+        # ---- spaces
+        adim = ACTION_DIM[self.dynamics]
+        if self.action_type == "continuous":
+            self.action_space = spaces.Box(-1.0, 1.0, shape=(adim,), dtype=np.float32)
+            self._table = None
+        else:
+            table = DISCRETE_ACTIONS[self.dynamics]
+            self.action_space = spaces.Discrete(len(table))
+            self._table = np.array([a for _, a in table], dtype=np.float64)
+        head = 2 if self.goal_conditioned else 4
+        n_obs = head + 3 + 3 * self.k_nearest + self.lidar_rays
+        lo = np.full(n_obs, -1.0, dtype=np.float32)
+        hi = np.ones(n_obs, dtype=np.float32)
+        i0 = head + 3
+        lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
+        lo[i0 + 3 * self.k_nearest :] = 0.0
+        vec_space = spaces.Box(lo, hi, dtype=np.float32)
+        if self.goal_conditioned:
+            r = self._radius
+            glo = np.array([b[0] - r, b[1] - r], dtype=np.float32)
+            ghi = np.array([b[2] + r, b[3] + r], dtype=np.float32)
+            self.observation_space = spaces.Dict(
+                {
+                    "observation": vec_space,
+                    "achieved_goal": spaces.Box(glo, ghi, dtype=np.float32),
+                    "desired_goal": spaces.Box(glo, ghi, dtype=np.float32),
+                }
+            )
+        else:
+            self.observation_space = vec_space
+
+        # ---- buffers and episode state
+        self._state = np.zeros(N_STATE)
+        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._goal_out = np.zeros(4)
+        self._out = np.zeros(N_OUT)
+        self._action = np.zeros(adim)
+        self._needs_reset = True
+        self._shortest = math.nan
+        self._path = None  # planner path for expert_action
+        self._goal_pose = np.zeros(3)
+        self._path_i = 0
+        self._trail = []
+        self._renderer = None
+        self._pymunk = None
+        self._planner = None
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def planner(self):
+        """The planner of this world (built on first use, shared per process)."""
+        if self._planner is None:
+            self._planner = _planner_for(self.world, self.planner_resolution, self.planner_n_theta)
+        return self._planner
+
+    @property
+    def pose(self) -> np.ndarray:
+        """Current pose ``(x, y, theta)`` (world frame), a copy."""
+        return self._state[S_X : S_TH + 1].copy()
+
+    @property
+    def goal(self) -> np.ndarray:
+        """Goal position ``(x, y)`` (world frame), a copy."""
+        return self._state[S_GX : S_GY + 1].copy()
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        start, goal = None, None
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"options (current value: {options!r}) must be a dict or None")
+            extra = sorted(set(options) - {"start", "goal"})
+            if extra:
+                raise ValueError(f"reset options {extra} are unknown: the choices are ['goal', 'start']")
+            start = options.get("start")
+            goal = options.get("goal")
+        start = None if start is None else self._check_start(start)
+        goal = None if goal is None else self._check_goal(goal)
+        planner = self.planner
+        if start is None or goal is None:
+            s, g, length = self._sample_task(planner)
+            start = s if start is None else start
+            goal = g if goal is None else goal
+        if options:
+            goal = self._goal_heading(goal, start)
+            length = self._plan_length(start, goal)
+        self._goal_pose = goal.copy()
+        st = self._state
+        st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
+        st[S_GX], st[S_GY] = goal[0], goal[1]
+        if self._geodesic and hasattr(planner, "distance_field"):
+            self._set_field(goal)
+        _navigate_reset(
+            st, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache, self._RW,
+            self._grid, self._angles, self._obs, self._goal_out, self._out,
+        )  # fmt: skip
+        if self._cache.shape[0] and float(self._cache[:, 0].min()) <= 0.0:
+            raise ValueError(
+                f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
+            )
+        self._shortest = float(length)
+        self._needs_reset = False
+        self._path = None
+        self._trail = [st[S_X : S_Y + 1].copy()] if self.render_mode is not None else []
+        info = self._info(False)
+        if self.check_pymunk:
+            self._check_pymunk()
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), info
+
+    def step(self, action):
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("step() called before reset(): call env.reset() first")
+        a = self._action
+        if self._table is not None:
+            if isinstance(action, np.ndarray) and action.shape == (1,):
+                action = action[0]
+            if not self.action_space.contains(action) and not (
+                isinstance(action, (int, np.integer)) and 0 <= action < self.action_space.n
+            ):
+                raise ValueError(
+                    f"action (current value: {action!r}) must be an integer in [0, {self.action_space.n - 1}]"
+                )
+            a[:] = self._table[int(action)]
+        else:
+            v = np.asarray(action, dtype=np.float64)
+            if v.shape != a.shape:
+                raise ValueError(f"action (current value: {action!r}) must have shape {a.shape}, got {v.shape}")
+            if not np.isfinite(v).all():
+                raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
+            np.clip(v, -1.0, 1.0, out=a)
+        _navigate_step(
+            self._state, a, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache,
+            self._RW, self._grid, self._angles, self._obs, self._goal_out, self._out,
+        )  # fmt: skip
+        out = self._out
+        success = bool(out[O_SUCCESS] != 0.0)
+        collided = bool(out[O_COLLIDED] != 0.0)
+        terminated = success or (collided and self.terminate_on_collision)
+        if terminated:
+            self._needs_reset = True
+        info = self._info(collided)
+        if self.goal_conditioned:
+            reward = float(self._compute_reward(self._goal_out[:2], self._goal_out[2:], info))
+        else:
+            reward = float(out[O_REWARD])
+        if self.render_mode is not None:
+            self._trail.append(self._state[S_X : S_Y + 1].copy())
+        if self.check_pymunk:
+            self._check_pymunk()
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), reward, terminated, False, info
+
+    def _observation(self):
+        if self.goal_conditioned:
+            g = self._goal_out.astype(np.float32)
+            return {"observation": self._obs.copy(), "achieved_goal": g[:2], "desired_goal": g[2:]}
+        return self._obs.copy()
+
+    def _info(self, collided: bool) -> dict:
+        out = self._out
+        info = {
+            "is_success": bool(out[O_SUCCESS] != 0.0),
+            "collided": bool(collided),
+            "min_clearance": float(out[O_CLEARANCE]),
+            "cost": float(out[O_COST]),
+            "shortest_path_length": self._shortest,
+            "path_length": float(self._state[S_PATH]),
+        }
+        if self.info_witnesses:
+            info["witnesses"] = self.witnesses()
+        return info
+
+    def _compute_reward(self, achieved_goal, desired_goal, info):
+        """Sparse goal-conditioned reward, vectorized over leading dimensions (HER).
+
+        ``-1`` where ``|achieved_goal - desired_goal| > success_radius``, else ``0``,
+        minus ``collision_penalty`` where ``info["collided"]`` (``info`` a dict, a
+        sequence of dicts, or None).
+
+        Examples
+        --------
+        >>> env = NavigateEnv(world="empty", goal_conditioned=True)
+        >>> type(env).__name__
+        'NavigateGoalEnv'
+        >>> env.compute_reward(np.array([[0, 0], [1, 1]]), np.array([[0, 0.1], [3, 1]]), None).tolist()
+        [0.0, -1.0]
+        """
+        ag = np.asarray(achieved_goal, dtype=np.float64)
+        dg = np.asarray(desired_goal, dtype=np.float64)
+        d = np.sqrt(np.sum((ag - dg) ** 2, axis=-1))
+        r = -(d > self.success_radius).astype(np.float64)
+        w = self.weights["collision_penalty"]
+        if info is not None and w:
+            if isinstance(info, dict):
+                col = np.asarray(bool(info.get("collided", False)), dtype=np.float64)
+            else:
+                col = np.array([bool(i.get("collided", False)) for i in np.asarray(info).reshape(-1)], dtype=np.float64)
+                col = col.reshape(r.shape) if col.size == r.size else col
+            r = r - w * col
+        return r
+
+    # ------------------------------------------------------------------ tasks
+    def _check_start(self, start):
+        q = np.asarray(start, dtype=np.float64) if not isinstance(start, str) else np.array([np.nan])
+        if q.shape != (3,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"start (current value: {start!r}) must be a finite pose (x, y, theta)")
+        return q
+
+    def _check_goal(self, goal):
+        g = np.asarray(goal, dtype=np.float64) if not isinstance(goal, str) else np.array([np.nan])
+        if g.shape not in ((2,), (3,)) or not np.all(np.isfinite(g)):
+            raise ValueError(f"goal (current value: {goal!r}) must be a finite position (x, y) or pose (x, y, theta)")
+        b = self.world.bounds
+        if not (b[0] <= g[0] <= b[2] and b[1] <= g[1] <= b[3]):
+            raise ValueError(f"goal (current value: {goal!r}) must lie inside the world's bounds {b}")
+        return g if g.shape == (3,) else np.array([g[0], g[1], np.nan])
+
+    def _goal_heading(self, goal, start):
+        """Give a goal position a heading at which the robot fits (the start's first)."""
+        if math.isfinite(goal[2]):
+            return goal
+        for k in range(self.planner_n_theta + 1):
+            th = start[2] + (2.0 * math.pi * k / self.planner_n_theta if k else 0.0)
+            q = np.array([goal[0], goal[1], _wrap_angle(th)])
+            if self.planner.is_free(q):
+                return q
+        raise ValueError(f"goal (current value: {tuple(goal[:2].tolist())}) leaves the robot no free heading")
+
+    def _sample_task(self, planner):
+        start, goal, length = planner.sample_task(
+            self.np_random, min_distance=self.min_goal_distance, max_distance=self.max_goal_distance
+        )
+        return np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64), float(length)
+
+    def _plan_length(self, start, goal):
+        res = self.planner.plan(start, goal)
+        return float(res.length) if res.success else math.inf
+
+    def _set_field(self, goal):
+        fields = _FIELDS.get(self.planner)
+        if fields is None:
+            fields = _FIELDS[self.planner] = OrderedDict()
+        key = tuple(float(v) for v in goal)
+        f = fields.get(key)
+        if f is None:
+            try:
+                f = self.planner.distance_field(goal)
+            except Exception as exc:  # InfeasibleError: fall back to Euclidean shaping this episode
+                gym.logger.warn(f"no geodesic distance field for goal {key}: {exc}; Euclidean shaping this episode")
+                self._params[P_GEODESIC] = 0.0
+                return
+            fields[key] = f
+            while len(fields) > _FIELD_CACHE_SIZE:
+                fields.popitem(last=False)
+        else:
+            fields.move_to_end(key)
+        self._grid = np.ascontiguousarray(f.grid, dtype=np.float64)
+        P = self._params
+        P[P_GEODESIC] = 1.0
+        P[P_FX0], P[P_FY0] = float(f.origin[0]), float(f.origin[1])
+        P[P_FH] = float(f.resolution)
+        P[P_FNT] = float(f.n_theta)
+
+    # ------------------------------------------------------------------ expert
+    def expert_action(self):
+        """An action that follows the planner's path from the current pose (the scripted expert).
+
+        The path (:meth:`polyworld.planning.Planner.plan` to the goal pose, certified
+        collision-free) is planned on first use in an episode, and again when the
+        robot strays from it, then resampled (:func:`polyworld.planning.densify`) so
+        that consecutive poses are one step of full speed or full turn apart.
+        Holonomic robots move exactly onto the next pose, so they stay on the certified
+        path; unicycles turn towards a point ahead and drive when facing it; discrete
+        actions are the one whose free-space motion ends closest to a point ahead.
+        Returns an action of :attr:`action_space`.
+        """
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("expert_action() called before reset(): call env.reset() first")
+        q = self.pose
+        vstep = self.max_speed * self.dt
+        wstep = self.max_turn_rate * self.dt
+        rho = self.max_speed / self.max_turn_rate  # length per radian: |dp| + rho |dth| <= vstep is one step
+        if self._path is None or self._off_path(q):
+            res = self.planner.plan(q, self._goal_pose)
+            if res.success:
+                P = res.densify(0.95 * vstep, rho)
+            else:  # no plan from here: head straight for the goal
+                P = np.array([q, [self._state[S_GX], self._state[S_GY], q[2]]])
+            self._path = P
+            self._path_i = 0
+        P = self._path
+        # the index of the path pose nearest the robot, searching a little ahead of the last one
+        i0 = self._path_i
+        win = P[i0 : i0 + 8]
+        d = np.hypot(win[:, 0] - q[0], win[:, 1] - q[1]) + rho * np.abs(wrap_angle(win[:, 2] - q[2]))
+        i = i0 + int(np.argmin(d))
+        self._path_i = i
+        if self._table is not None or self.dynamics == "unicycle":
+            target = P[min(i + 3, len(P) - 1)]
+        else:
+            target = P[min(i + 1, len(P) - 1)]
+        ex, ey = target[0] - q[0], target[1] - q[1]
+        dth = float(wrap_angle(target[2] - q[2]))
+        if self._table is not None:
+            # try every action with the real (collision-checked) motion; prefer free ones
+            best, bestd = 0, math.inf
+            st = np.empty(N_STATE)
+            cache = np.empty_like(self._cache)
+            RW = np.empty_like(self._RW)
+            for k, a in enumerate(self._table):
+                vel = (a[0] * self.max_speed, a[1] * self.max_speed if self.dynamics == "holonomic" else 0.0,
+                       a[-1] * self.max_turn_rate)  # fmt: skip
+                dx, dy, dd = _displacement(q[2], vel[0], vel[1], vel[2], self.dt)
+                st[:] = self._state
+                cache[:] = self._cache
+                _t, hit = _move(self._R, self._roff, self._radius, self._W, self._woff, st, dx, dy, dd, cache, RW)
+                e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))
+                e += 10.0 * hit
+                if e < bestd - 1e-12:
+                    best, bestd = k, e
+            return int(best)
+        if self.dynamics == "holonomic":
+            w = dth / wstep
+            hm = q[2] + 0.5 * dth
+            c, s = math.cos(hm), math.sin(hm)
+            bx, by = (c * ex + s * ey) / vstep, (-s * ex + c * ey) / vstep
+            scale = max(1.0, abs(w), math.hypot(bx, by))  # stay on the path: slow down, never deviate
+            return np.array([bx / scale, by / scale, w / scale], dtype=np.float32)
+        bearing = float(wrap_angle(math.atan2(ey, ex) - q[2]))
+        dist = math.hypot(ex, ey)
+        w = max(-1.0, min(1.0, bearing / wstep))
+        v = max(0.0, math.cos(bearing)) ** 2 * min(1.0, dist / vstep)
+        return np.array([v, w], dtype=np.float32)
+
+    def _off_path(self, q) -> bool:
+        P = self._path
+        d = np.hypot(P[:, 0] - q[0], P[:, 1] - q[1])
+        return bool(d.min() > 0.3)
+
+    # ------------------------------------------------------------------ geometry views
+    def witnesses(self) -> list:
+        """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles."""
+        C = self._cache
+        if C.shape[0] == 0 or self.k_nearest == 0:
+            return []
+        K = self._owner.shape[0]
+        owner = self._owner[np.arange(C.shape[0]) % K]
+        order = np.lexsort((C[:, 0], owner))
+        first = np.ones(order.shape[0], dtype=bool)
+        first[1:] = owner[order][1:] != owner[order][:-1]
+        best = order[first]
+        best = best[np.argsort(C[best, 0], kind="stable")][: self.k_nearest]
+        return [(C[p, 3:5].copy(), C[p, 5:7].copy()) for p in best]
+
+    def cobstacles(self) -> list:
+        """The C-obstacles ``CO(theta) = O (-) R(theta)`` at the robot's current heading (Polygons)."""
+        from polyworld.cspace import cobstacle_parts
+
+        th = float(self._state[S_TH])
+        out = []
+        for O in self.world.all_obstacles:
+            out.extend(cobstacle_parts(self.world.robot, O, th))
+        return out
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'You can specify the render_mode at initialization, e.g. gym.make("polyworld/Navigate-v0", render_mode="rgb_array")'
+            )
+            return None
+        if self._renderer is None:
+            from polyworld.render import Renderer
+
+            self._renderer = Renderer(self.world, render_mode=self.render_mode, fps=self.metadata["render_fps"])
+        hud = {
+            "clearance": float(self._out[O_CLEARANCE]),
+            "goal distance": float(self._out[O_GOAL_DIST]),
+            "path": float(self._state[S_PATH]),
+        }
+        return self._renderer.draw(
+            self.pose,
+            goal=self.goal,
+            trail=np.array(self._trail) if len(self._trail) > 1 else None,
+            witnesses=self.witnesses() or None,
+            cobstacles=self.cobstacles() if self.render_cobstacles else None,
+            hud=hud,
+        )
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ pymunk check
+    def _check_pymunk(self):
+        """Raise if pymunk disagrees with polyworld about collision outside ``TOUCH_BAND``."""
+        try:
+            from polyworld.crosscheck import pymunk_intersects
+        except ImportError:  # pragma: no cover - only before polyworld.crosscheck exists
+            pymunk_intersects = _pymunk_intersects_private
+        C = self._cache
+        K = self._owner.shape[0]
+        RWp = self._RW
+        for p in range(C.shape[0]):
+            d = float(C[p, 0])
+            if d <= TOUCH_BAND or d > 4.0 * CONTACT_SKIN + self._radius:
+                continue  # inside the band, or too far for pymunk to be in doubt
+            i, j = divmod(p, K)
+            A = RWp[self._roff[i] : self._roff[i + 1]]
+            B = self._W[self._woff[j] : self._woff[j + 1]]
+            if pymunk_intersects(A, B):
+                raise AssertionError(
+                    f"pymunk finds robot part {i} at pose {tuple(self.pose.tolist())} colliding with part {j} of "
+                    f"obstacle {int(self._owner[j])}, polyworld's GJK distance is {d!r} (> TOUCH_BAND = {TOUCH_BAND})"
+                )
+
+
+class NavigateGoalEnv(NavigateEnv):
+    """:class:`NavigateEnv` with ``goal_conditioned=True``: a Dict observation and
+    :meth:`compute_reward` for hindsight experience replay (see NavigateEnv's docstring).
+
+    ``NavigateEnv(goal_conditioned=True)`` returns one of these.
+    """
+
+    def __init__(self, *args, **kwargs):
+        if len(args) <= 7:
+            kwargs["goal_conditioned"] = True
+        super().__init__(*args, **kwargs)
+        if not self.goal_conditioned:
+            raise ValueError("NavigateGoalEnv needs goal_conditioned=True (current value: False)")
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        return self._compute_reward(achieved_goal, desired_goal, info)
+
+    compute_reward.__doc__ = NavigateEnv._compute_reward.__doc__

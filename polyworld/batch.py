@@ -1,0 +1,428 @@
+"""Batched queries over many polygons: packed sets, elementwise distances and intersections.
+
+A :class:`PolygonSet` packs polygons once into flat arrays, the layout every batched
+kernel of polyworld reads (DESIGN.md, "Speed")::
+
+    vertices      (M, 2) float64   vertices of all convex parts, part after part (CCW)
+    offsets       (K + 1,) int64   part k is vertices[offsets[k]:offsets[k + 1]]
+    owner         (K,) int64       index of the input polygon part k belongs to
+    part_offsets  (N + 1,) int64   polygon i is parts part_offsets[i]:part_offsets[i + 1]
+
+Non-convex polygons are packed as their convex parts (:meth:`Polygon.convex_parts`),
+so a query on a pair of polygons is a query on pairs of convex parts: the distance is
+the minimum over part pairs (GJK, seed F.5) and the shapes intersect when some part
+pair does (seed F.2, last paragraph).  Each public function is one numba kernel call
+over all pairs; there is no Python loop over polygons.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .contact import _intersects_convex
+from .errors import GeometryError
+from .gjk import _gjk2d_range
+from .polygon import Polygon, as_polygon
+from .se2 import _transform, as_pose
+
+__all__ = ["PolygonSet", "batch_distance", "batch_intersects", "distances_to_set"]
+
+#: Batches at least this long use the multi-threaded kernels (prange).  Below it the
+#: thread start-up costs more than it saves (measured by bench/geometry.py).
+_PARALLEL_MIN_PAIRS = 4096
+
+
+class PolygonSet:
+    """Polygons packed into flat arrays of convex parts for batched kernels.
+
+    Parameters
+    ----------
+    polygons : sequence of Polygon or array_like (n, 2)
+        At least one polygon.  Arrays are coerced with :class:`Polygon` (which
+        reorients them CCW and cleans repeated and collinear vertices).
+
+    Attributes
+    ----------
+    polygons : tuple of Polygon
+        The input polygons, in order.
+    vertices : ndarray (M, 2) float64, read-only
+        Vertices of all convex parts, part after part, each part CCW.
+    offsets : ndarray (K + 1,) int64, read-only
+        Part ``k`` is ``vertices[offsets[k]:offsets[k + 1]]``.
+    owner : ndarray (K,) int64, read-only
+        The polygon (index into ``polygons``) that part ``k`` belongs to.
+    part_offsets : ndarray (N + 1,) int64, read-only
+        Polygon ``i`` is made of parts ``part_offsets[i]:part_offsets[i + 1]``.
+
+    Raises
+    ------
+    GeometryError
+        For an empty sequence or an item that is not a valid polygon (the message
+        names its index).
+
+    Examples
+    --------
+    A square and an L-shaped hexagon (two convex parts):
+
+    >>> from polyworld import Polygon
+    >>> L = Polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    >>> S = PolygonSet([Polygon.box(1, 1), L])
+    >>> S
+    PolygonSet(2 polygons, 3 convex parts, 12 vertices)
+    >>> len(S), S.part_offsets.tolist(), S.owner.tolist()
+    (2, [0, 1, 3], [0, 1, 1])
+    >>> S[1] is L
+    True
+    """
+
+    __slots__ = ("_polygons", "_vertices", "_offsets", "_owner", "_part_offsets")
+
+    def __init__(self, polygons):
+        if isinstance(polygons, PolygonSet):
+            items = polygons.polygons
+        elif isinstance(polygons, Polygon):
+            items = (polygons,)
+        else:
+            try:
+                items = tuple(polygons)
+            except TypeError:
+                raise GeometryError(
+                    f"polygons (current value: {polygons!r}) must be a sequence of Polygons"
+                ) from None
+        if len(items) == 0:
+            raise GeometryError("polygons (current value: empty sequence) must hold at least one polygon")
+        polys = []
+        for i, p in enumerate(items):
+            if isinstance(p, Polygon):
+                polys.append(p)
+                continue
+            if isinstance(p, (str, bytes)) or p is None or np.ndim(p) == 0:
+                raise GeometryError(
+                    f"polygons[{i}] (current value: {p!r}) is not a polygon: "
+                    "items must be Polygons or (n, 2) vertex arrays"
+                )
+            polys.append(as_polygon(p, f"polygons[{i}]"))
+        parts = []
+        owner = []
+        part_offsets = [0]
+        for i, p in enumerate(polys):
+            ps = p.convex_parts()
+            parts.extend(q.vertices for q in ps)
+            owner.extend([i] * len(ps))
+            part_offsets.append(len(parts))
+        sizes = np.array([V.shape[0] for V in parts], dtype=np.int64)
+        offsets = np.zeros(len(parts) + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        V = np.ascontiguousarray(np.concatenate(parts, axis=0), dtype=np.float64)
+        self._polygons = tuple(polys)
+        self._vertices = V
+        self._offsets = offsets
+        self._owner = np.array(owner, dtype=np.int64)
+        self._part_offsets = np.array(part_offsets, dtype=np.int64)
+        for a in (self._vertices, self._offsets, self._owner, self._part_offsets):
+            a.setflags(write=False)
+
+    @property
+    def polygons(self) -> tuple:
+        """The packed polygons, in input order."""
+        return self._polygons
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """Vertices of all convex parts, shape (M, 2), read-only."""
+        return self._vertices
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """Part boundaries into :attr:`vertices`, shape (K + 1,), read-only."""
+        return self._offsets
+
+    @property
+    def owner(self) -> np.ndarray:
+        """Owning polygon of each part, shape (K,), read-only."""
+        return self._owner
+
+    @property
+    def part_offsets(self) -> np.ndarray:
+        """Part ranges of each polygon, shape (N + 1,), read-only."""
+        return self._part_offsets
+
+    @property
+    def n_parts(self) -> int:
+        """Number of convex parts K."""
+        return self._owner.shape[0]
+
+    def __len__(self) -> int:
+        return len(self._polygons)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return PolygonSet(self._polygons[i])
+        return self._polygons[i]
+
+    def __iter__(self):
+        return iter(self._polygons)
+
+    def __repr__(self) -> str:
+        n = len(self._polygons)
+        k = self.n_parts
+        m = self._vertices.shape[0]
+        return (
+            f"PolygonSet({n} polygon{'s' if n != 1 else ''}, {k} convex part{'s' if k != 1 else ''}, "
+            f"{m} vertices)"
+        )
+
+    def __getstate__(self):
+        return {"polygons": self._polygons}
+
+    def __setstate__(self, state):
+        self.__init__(state["polygons"])
+
+
+def _as_set(x, name: str) -> PolygonSet:
+    if isinstance(x, PolygonSet):
+        return x
+    if isinstance(x, Polygon):
+        return PolygonSet((x,))
+    if isinstance(x, np.ndarray) and x.ndim == 2:
+        return PolygonSet((as_polygon(x, name),))
+    try:
+        return PolygonSet(x)
+    except GeometryError as exc:
+        raise GeometryError(f"{name}: {exc}") from None
+
+
+def _broadcast(SA: PolygonSet, SB: PolygonSet) -> int:
+    na, nb = len(SA), len(SB)
+    if na == nb or nb == 1:
+        return na
+    if na == 1:
+        return nb
+    raise GeometryError(
+        f"As has {na} polygons and Bs has {nb}: the lengths must be equal, or one of them 1 (broadcast)"
+    )
+
+
+# ============================================================================ kernels
+@njit(cache=True)
+def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
+    """Least GJK distance over the part pairs of polygon ``i`` of A and ``j`` of B."""
+    best = np.inf
+    for ka in range(poA[i], poA[i + 1]):
+        for kb in range(poB[j], poB[j + 1]):
+            d = _gjk2d_range(VA, offA[ka], offA[ka + 1], VB, offB[kb], offB[kb + 1])[0]
+            if d < best:
+                best = d
+                if best == 0.0:
+                    return 0.0
+    return best
+
+
+@njit(cache=True)
+def _batch_distance(VA, offA, poA, VB, offB, poB, out):
+    """``out[p] = d(A_i, B_j)`` with ``i = p`` (or 0 if A has one polygon), same for ``j``."""
+    sa = 1 if poA.shape[0] > 2 else 0
+    sb = 1 if poB.shape[0] > 2 else 0
+    for p in range(out.shape[0]):
+        out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+
+
+@njit(cache=True, parallel=True)
+def _batch_distance_par(VA, offA, poA, VB, offB, poB, out):
+    """:func:`_batch_distance` over threads (prange)."""
+    sa = 1 if poA.shape[0] > 2 else 0
+    sb = 1 if poB.shape[0] > 2 else 0
+    for p in prange(out.shape[0]):
+        out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+
+
+@njit(cache=True)
+def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
+    """Whether some part pair of polygon ``i`` of A and ``j`` of B meets (contact test, seed F.2)."""
+    for ka in range(poA[i], poA[i + 1]):
+        Pa = VA[offA[ka] : offA[ka + 1]]
+        for kb in range(poB[j], poB[j + 1]):
+            if _intersects_convex(Pa, VB[offB[kb] : offB[kb + 1]]):
+                return True
+    return False
+
+
+@njit(cache=True)
+def _batch_intersects(VA, offA, poA, VB, offB, poB, out):
+    """``out[p] = A_i meets B_j`` (closed sets), broadcasting as :func:`_batch_distance`."""
+    sa = 1 if poA.shape[0] > 2 else 0
+    sb = 1 if poB.shape[0] > 2 else 0
+    for p in range(out.shape[0]):
+        out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+
+
+@njit(cache=True, parallel=True)
+def _batch_intersects_par(VA, offA, poA, VB, offB, poB, out):
+    """:func:`_batch_intersects` over threads (prange)."""
+    sa = 1 if poA.shape[0] > 2 else 0
+    sb = 1 if poB.shape[0] > 2 else 0
+    for p in prange(out.shape[0]):
+        out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+
+
+@njit(cache=True)
+def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb):
+    """Distance from one convex polygon ``Rv`` (n, 2) to each polygon of a packed set.
+
+    ``out_dist[i]`` is the least GJK distance (seed F.5) from ``Rv`` to the convex
+    parts ``part_offsets[i]:part_offsets[i + 1]`` of the set; ``out_pa[i]`` (on
+    ``Rv``) and ``out_pb[i]`` (on the polygon) are the witness points of the closest
+    part, all in the frame of the inputs (world).  Overwrites the outputs.
+    """
+    for i in range(part_offsets.shape[0] - 1):
+        best = np.inf
+        for k in range(part_offsets[i], part_offsets[i + 1]):
+            r = _gjk2d_range(Rv, 0, Rv.shape[0], verts, offsets[k], offsets[k + 1])
+            if r[0] < best:
+                best = r[0]
+                out_pa[i, 0] = r[1]
+                out_pa[i, 1] = r[2]
+                out_pb[i, 0] = r[3]
+                out_pb[i, 1] = r[4]
+                if best == 0.0:
+                    break
+        out_dist[i] = best
+
+
+# ============================================================================ wrappers
+def batch_distance(As, Bs, parallel=None) -> np.ndarray:
+    """Return the distances ``d(As[i], Bs[i])`` elementwise (GJK, seed F.5).
+
+    Parameters
+    ----------
+    As, Bs : PolygonSet, sequence of Polygon, or Polygon
+        The pairs.  Lengths must be equal, or one of them 1: that polygon is paired
+        with every polygon of the other side (broadcasting, as in shapely's vectorized
+        functions).  Sequences are packed on the fly; pack once with
+        :class:`PolygonSet` to query the same shapes repeatedly.
+    parallel : bool, optional
+        Run over threads.  ``None`` (default) chooses threads for batches of at least
+        ``_PARALLEL_MIN_PAIRS`` pairs.
+
+    Returns
+    -------
+    ndarray (N,) float64
+        Distances, 0 for pairs that meet.  Non-convex polygons: the least distance over
+        pairs of convex parts.
+
+    Raises
+    ------
+    GeometryError
+        For invalid polygons or mismatched lengths.
+
+    See Also
+    --------
+    polyworld.distance : one pair; ``batch_distance([A], [B])[0] == distance(A, B)``.
+
+    Examples
+    --------
+    >>> from polyworld import Polygon
+    >>> sq = Polygon.box(1, 1)
+    >>> batch_distance(sq, [sq.translated((2, 0)), sq.translated((0, 3)), sq]).tolist()
+    [1.0, 2.0, 0.0]
+    """
+    SA = _as_set(As, "As")
+    SB = _as_set(Bs, "Bs")
+    n = _broadcast(SA, SB)
+    out = np.empty(n, dtype=np.float64)
+    par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    kernel = _batch_distance_par if par else _batch_distance
+    kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
+    return out
+
+
+def batch_intersects(As, Bs, parallel=None) -> np.ndarray:
+    """Return whether ``As[i]`` and ``Bs[i]`` meet, elementwise (contact test, seed F.2).
+
+    Each pair of convex parts is tested with the contact-based test of seed F.2
+    (:func:`polyworld.contact._intersects_convex`: type A and B contacts, F.3-F.6);
+    a pair of polygons meets when some pair of their parts does.  Shapes are closed:
+    touching counts.  Parameters and broadcasting are those of :func:`batch_distance`.
+
+    Returns
+    -------
+    ndarray (N,) bool
+
+    See Also
+    --------
+    polyworld.intersects : one pair; ``batch_intersects([A], [B])[0] == intersects(A, B)``.
+
+    Examples
+    --------
+    >>> from polyworld import Polygon
+    >>> sq = Polygon.box(1, 1)
+    >>> batch_intersects(sq, [sq.translated((2, 0)), sq.translated((1, 1)), sq]).tolist()
+    [False, True, True]
+    """
+    SA = _as_set(As, "As")
+    SB = _as_set(Bs, "Bs")
+    n = _broadcast(SA, SB)
+    out = np.empty(n, dtype=np.bool_)
+    par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    kernel = _batch_intersects_par if par else _batch_intersects
+    kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
+    return out
+
+
+def distances_to_set(polygon, polyset, pose=None, return_points: bool = False):
+    """Return the distance from one polygon to each polygon of a set (GJK, seed F.5).
+
+    Parameters
+    ----------
+    polygon : Polygon or array_like (n, 2)
+        The moving shape, e.g. the robot in its local frame.  Non-convex: the least
+        distance over its convex parts.
+    polyset : PolygonSet or sequence of Polygon
+        The obstacles (world frame).
+    pose : (x, y, theta), optional
+        Places ``polygon`` (``R(q)`` of its vertices); ``None`` leaves it as given.
+    return_points : bool
+        Also return the witness points.
+
+    Returns
+    -------
+    dist : ndarray (N,)
+        ``dist[i] = d(R(q) polygon, polyset[i])``, 0 where they meet.
+    point_a, point_b : ndarray (N, 2)
+        Only with ``return_points``: witness points on the polygon and on
+        ``polyset[i]``, world frame.
+
+    Examples
+    --------
+    >>> from polyworld import Polygon
+    >>> obstacles = PolygonSet([Polygon.box(1, 1, center=(3, 0)), Polygon.box(1, 1, center=(0, -4))])
+    >>> distances_to_set(Polygon.box(1, 1), obstacles, pose=(0.5, 0, 0)).tolist()
+    [1.5, 3.0]
+    """
+    P = as_polygon(polygon, "polygon")
+    S = _as_set(polyset, "polyset")
+    n = len(S)
+    q = None if pose is None else as_pose(pose)
+    dist = np.full(n, np.inf)
+    pa = np.zeros((n, 2))
+    pb = np.zeros((n, 2))
+    d_k = np.empty(n)
+    pa_k = np.empty((n, 2))
+    pb_k = np.empty((n, 2))
+    for part in P.convex_parts():  # a handful of robot parts, not a loop over obstacles
+        V = part.vertices
+        if q is not None:
+            W = np.empty_like(V)
+            _transform(V, q[0], q[1], math.cos(q[2]), math.sin(q[2]), W)
+            V = W
+        _distances_to_set(V, S.vertices, S.offsets, S.part_offsets, d_k, pa_k, pb_k)
+        better = d_k < dist
+        dist[better] = d_k[better]
+        pa[better] = pa_k[better]
+        pb[better] = pb_k[better]
+    if return_points:
+        return dist, pa, pb
+    return dist

@@ -1,0 +1,1118 @@
+"""A planner over theta-slices of the configuration-space obstacles (seed F.4).
+
+The configuration space of a polygon robot is ``Q = SE(2)``; seed F.4 pictures its
+obstacles as a stack of slices ``CO(theta_k)``, one per heading, each the union over
+pairs of convex parts ``(R_l, O_j)`` of the Minkowski differences
+``O_j ⊖ R_l(0, 0, theta_k)`` built by the star algorithm (seed F.3, eq. F.7;
+:func:`polyworld.cspace._star`).  The robot at ``(x, y, theta_k)`` meets an obstacle
+exactly when ``(x, y)`` lies in the slice.
+
+The planner is a lattice over ``(x, y, theta)``: ``nx * ny`` cell centres ``h`` apart
+times ``n_theta`` headings ``theta_k = 2 pi k / n_theta``.
+
+Nodes.  Node ``(i, j, k)`` gets the clearance ``c = d((x_i, y_j), CO(theta_k))``: the
+distance of its cell centre from the slice, which is the distance between the robot
+at that pose and the obstacles (seed eq. F.10: ``d(A, B) = min |z|, z in A ⊖ B``).
+It is computed exactly per convex C-obstacle (0 inside or on the boundary; otherwise
+the least distance to an edge, Ericson 2005, "Real-Time Collision Detection",
+sec. 5.1.2) and capped above the longest lattice motion.  A node is free when
+``c > PLAN_MARGIN``.
+
+Edges.  Neighbours (8 in ``(x, y)``, ``theta_k ± 1`` with wrap-around) are joined when
+the straight motion between them is certified collision-free.  Along the motion
+``q(t) = q_a + t (q_b - q_a)`` (heading along the shorter arc) no robot point moves
+farther than ``D = |Δp| + r |Δθ|`` (``r`` = :attr:`Polygon.radius`, the largest
+distance of a robot point from its reference point), so the clearance at ``q(t)`` is at
+least ``max(c_a - t D, c_b - (1 - t) D)``: the motion keeps clearance above the margin
+``m`` when ``(c_a - m) + (c_b - m) > D``.  Otherwise it is split at its midpoint, whose
+clearance GJK computes (seed F.5, :func:`polyworld.gjk._gjk2d`), and each half is
+certified the same way, up to ``PLAN_MAX_EVALS`` evaluations: conservative
+advancement (Mirtich 1996) used as a certificate.  Every motion of a plan is certified
+this way, including the links from the continuous start and goal poses to the
+lattice and the shortcuts that smooth the path, so a plan is collision-free for the
+continuous robot, not just at its waypoints.
+
+Search.  Edge cost ``|Δp| + rotation_weight |Δθ|``: A* (heuristic: the straight-line
+distance to the goal, admissible and consistent) for :meth:`Planner.plan`, Dijkstra
+from the goal for :meth:`Planner.distance_field`.  Kernels are numba, built once per
+world (:func:`get_planner` caches planners per world).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .constants import PLAN_MARGIN, PLAN_MAX_EVALS
+from .contact import _intersects_convex_pose
+from .cspace import _star
+from .errors import GeometryError
+from .gjk import _gjk2d
+from .se2 import as_pose, wrap_angle
+from .world import InfeasibleError, World, resolve_world
+
+__all__ = ["Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify"]
+
+# Lattice directions (di, dj, dk); bit b of a node's edge mask means "edge along
+# direction b"; the opposite direction of b is b ^ 1.
+_DI = np.array([1, -1, 0, 0, 1, -1, 1, -1, 0, 0], dtype=np.int64)
+_DJ = np.array([0, 0, 1, -1, 1, -1, -1, 1, 0, 0], dtype=np.int64)
+_DK = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, -1], dtype=np.int64)
+_NDIR = 10
+
+#: Radius, in lattice steps, of the neighbourhood searched when a continuous pose is
+#: linked to lattice nodes (two nearest headings).
+_ATTACH_STEPS = 2
+
+#: Largest heading change of one shortcut motion (radians): keeps "the shorter arc"
+#: unambiguous for followers that interpolate between waypoints.
+_SHORTCUT_MAX_DTHETA = 0.5 * math.pi
+
+#: Largest lattice the planner builds (nodes); about 40 MB of grids.
+_MAX_NODES = 4_000_000
+
+#: Default cost of turning, world units per radian (see :class:`Planner`).
+_ROTATION_WEIGHT = 0.05
+
+
+# ============================================================================ kernels
+@njit(cache=True)
+def _wrap(t):
+    """Wrap an angle to ``(-pi, pi]``."""
+    u = t - 2.0 * math.pi * math.floor((t + math.pi) / (2.0 * math.pi))  # in [-pi, pi)
+    return math.pi if u <= -math.pi else u
+
+
+@njit(cache=True)
+def _point_convex_distance(V, s, e, px, py):
+    """Distance from ``(px, py)`` to the closed convex CCW polygon ``V[s:e]``; 0 inside.
+
+    Inside (boundary included) when the point is on the inner side of every edge line
+    (seed F.1: the intersection of the negative half-planes); otherwise the least
+    point-segment distance over the edges (Ericson 2005, sec. 5.1.2).
+    """
+    inside = True
+    best = np.inf
+    n = e - s
+    for a in range(n):
+        i = s + a
+        j = s + (a + 1 if a + 1 < n else 0)
+        ex = V[j, 0] - V[i, 0]
+        ey = V[j, 1] - V[i, 1]
+        wx = px - V[i, 0]
+        wy = py - V[i, 1]
+        if ex * wy - ey * wx < 0.0:  # right of a CCW edge: outside its half-plane
+            inside = False
+        ee = ex * ex + ey * ey
+        t = (wx * ex + wy * ey) / ee if ee > 0.0 else 0.0
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        dx = wx - t * ex
+        dy = wy - t * ey
+        d = math.sqrt(dx * dx + dy * dy)
+        if d < best:
+            best = d
+    return 0.0 if inside else best
+
+
+@njit(cache=True)
+def _build_cobstacles(Rloc, roff, W, woff, cos_t, sin_t, CV, coff, cbox):
+    """Star-algorithm C-obstacles of every (heading, robot part, obstacle part).
+
+    Polygon ``c = (k * P + p) * K + o`` is ``W_o ⊖ R_p(0, 0, theta_k)`` (seed F.3/F.4)
+    with vertices ``CV[coff[c]:coff[c + 1]]`` and bounding box ``cbox[c]``.
+    """
+    P = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    T = cos_t.shape[0]
+    work = np.empty((Rloc.shape[0], 2))
+    pos = 0
+    c = 0
+    coff[0] = 0
+    for k in range(T):
+        ck = cos_t[k]
+        sk = sin_t[k]
+        for p in range(P):
+            rs = roff[p]
+            re = roff[p + 1]
+            n = re - rs
+            for i in range(n):
+                work[i, 0] = ck * Rloc[rs + i, 0] - sk * Rloc[rs + i, 1]
+                work[i, 1] = sk * Rloc[rs + i, 0] + ck * Rloc[rs + i, 1]
+            for o in range(K):
+                cnt = _star(work[:n], W[woff[o]:woff[o + 1]], CV[pos:])
+                x0 = np.inf
+                y0 = np.inf
+                x1 = -np.inf
+                y1 = -np.inf
+                for q in range(pos, pos + cnt):
+                    x0 = min(x0, CV[q, 0])
+                    y0 = min(y0, CV[q, 1])
+                    x1 = max(x1, CV[q, 0])
+                    y1 = max(y1, CV[q, 1])
+                cbox[c, 0] = x0
+                cbox[c, 1] = y0
+                cbox[c, 2] = x1
+                cbox[c, 3] = y1
+                pos += cnt
+                c += 1
+                coff[c] = pos
+    return pos
+
+
+@njit(cache=True)
+def _rasterize_clearance(CV, coff, cbox, per_slice, x0, y0, h, cap, clear):
+    """``clear[i, j, k] = min(cap, d((x_i, y_j), CO(theta_k)))`` over the slice's convex pieces."""
+    nx, ny, T = clear.shape
+    clear[:, :, :] = cap
+    for k in range(T):
+        for c in range(k * per_slice, (k + 1) * per_slice):
+            i0 = max(0, int(math.ceil((cbox[c, 0] - cap - x0) / h)))
+            i1 = min(nx - 1, int(math.floor((cbox[c, 2] + cap - x0) / h)))
+            j0 = max(0, int(math.ceil((cbox[c, 1] - cap - y0) / h)))
+            j1 = min(ny - 1, int(math.floor((cbox[c, 3] + cap - y0) / h)))
+            s = coff[c]
+            e = coff[c + 1]
+            for i in range(i0, i1 + 1):
+                px = x0 + i * h
+                for j in range(j0, j1 + 1):
+                    if clear[i, j, k] == 0.0:
+                        continue
+                    d = _point_convex_distance(CV, s, e, px, y0 + j * h)
+                    if d < clear[i, j, k]:
+                        clear[i, j, k] = d
+
+
+@njit(cache=True)
+def _place_robot(Rloc, x, y, c, s, buf):
+    for i in range(Rloc.shape[0]):
+        buf[i, 0] = c * Rloc[i, 0] - s * Rloc[i, 1] + x
+        buf[i, 1] = s * Rloc[i, 0] + c * Rloc[i, 1] + y
+
+
+@njit(cache=True)
+def _bbox_gap(box, x, y):
+    """Distance from ``(x, y)`` to the box ``(x0, y0, x1, y1)`` (0 inside)."""
+    dx = max(box[0] - x, 0.0, x - box[2])
+    dy = max(box[1] - y, 0.0, y - box[3])
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, x, y, th, cap, buf):
+    """``min(cap, distance between the robot at (x, y, th) and the obstacles)`` by GJK (seed F.5).
+
+    Obstacle parts whose bounding box is farther than ``rrad + best`` from ``(x, y)``
+    are skipped: the robot lies in the disc of radius ``rrad`` about ``(x, y)``.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    _place_robot(Rloc, x, y, c, s, buf)
+    best = cap
+    K = woff.shape[0] - 1
+    P = roff.shape[0] - 1
+    for o in range(K):
+        if _bbox_gap(wbox[o], x, y) - rrad >= best:
+            continue
+        for p in range(P):
+            d = _gjk2d(buf[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]])[0]
+            if d < best:
+                best = d
+                if best <= 0.0:
+                    return 0.0
+    return best
+
+
+@njit(cache=True)
+def _pose_free(Rloc, roff, rrad, W, woff, wbox, bounds, x, y, th, buf):
+    """Exact test (seed F.2 contacts, :func:`polyworld.contact._intersects_convex_pose`):
+    the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part."""
+    c = math.cos(th)
+    s = math.sin(th)
+    _place_robot(Rloc, x, y, c, s, buf)
+    for i in range(buf.shape[0]):
+        if buf[i, 0] < bounds[0] or buf[i, 0] > bounds[2] or buf[i, 1] < bounds[1] or buf[i, 1] > bounds[3]:
+            return False
+    for o in range(woff.shape[0] - 1):
+        if _bbox_gap(wbox[o], x, y) > rrad:
+            continue
+        for p in range(roff.shape[0] - 1):
+            if _intersects_convex_pose(Rloc[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]], x, y, c, s):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
+    """Whether the straight motion ``q(t) = (ax + t dx, ay + t dy, ath + t dth)``, t in [0, 1],
+    keeps clearance above ``margin``, given clearances (or lower bounds) ``ca``, ``cb`` at its ends.
+
+    Bisection on ``(c_0 - m) + (c_1 - m) > D (t_1 - t_0)`` with ``D = |(dx, dy)| + rrad |dth|``
+    (module docstring); midpoint clearances by GJK, at most ``budget`` of them.
+    """
+    if ca <= margin or cb <= margin:
+        return False
+    D = math.sqrt(dx * dx + dy * dy) + rrad * abs(dth)
+    st0 = np.empty(64)
+    st1 = np.empty(64)
+    sc0 = np.empty(64)
+    sc1 = np.empty(64)
+    top = 0
+    st0[0] = 0.0
+    st1[0] = 1.0
+    sc0[0] = ca
+    sc1[0] = cb
+    top = 1
+    evals = 0
+    while top > 0:
+        top -= 1
+        t0 = st0[top]
+        t1 = st1[top]
+        c0 = sc0[top]
+        c1 = sc1[top]
+        if (c0 - margin) + (c1 - margin) > D * (t1 - t0):
+            continue
+        if evals >= budget or top + 2 > 64:
+            return False
+        tm = 0.5 * (t0 + t1)
+        # Capped at margin + the piece's bound: a midpoint that clear certifies both
+        # halves at once ((cm - m) > D (t1 - t0) / 2), and the cap lets the distance
+        # query skip every obstacle part farther away than that.
+        cm = _pose_clearance(
+            Rloc, roff, rrad, W, woff, wbox, ax + tm * dx, ay + tm * dy, ath + tm * dth, margin + D * (t1 - t0), buf
+        )
+        evals += 1
+        if cm <= margin:
+            return False
+        st0[top] = tm
+        st1[top] = t1
+        sc0[top] = cm
+        sc1[top] = c1
+        st0[top + 1] = t0
+        st1[top + 1] = tm
+        sc0[top + 1] = c0
+        sc1[top + 1] = cm
+        top += 2
+    return True
+
+
+@njit(cache=True)
+def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, x0, y0, budget, DI, DJ, DK, edges):
+    """Certify every lattice edge (forward directions 0, 2, 4, 6, 8 and their mirrors).
+
+    Returns the number of edges that needed GJK bisection.
+    """
+    nx, ny, T = clear.shape
+    buf = np.empty((Rloc.shape[0], 2))
+    edges[:, :, :] = 0
+    hard = 0
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(T):
+                ca = clear[i, j, k]
+                if ca <= margin:
+                    continue
+                for b in range(0, 10, 2):
+                    i2 = i + DI[b]
+                    j2 = j + DJ[b]
+                    if i2 < 0 or i2 >= nx or j2 < 0 or j2 >= ny:
+                        continue
+                    k2 = (k + DK[b]) % T
+                    cb = clear[i2, j2, k2]
+                    if cb <= margin:
+                        continue
+                    ddx = DI[b] * h
+                    ddy = DJ[b] * h
+                    ddt = DK[b] * dth
+                    D = math.sqrt(ddx * ddx + ddy * ddy) + rrad * abs(ddt)
+                    ok = (ca - margin) + (cb - margin) > D
+                    if not ok:
+                        hard += 1
+                        ok = _certify(
+                            Rloc, roff, rrad, W, woff, wbox, x0 + i * h, y0 + j * h, k * dth, ddx, ddy, ddt, ca, cb,
+                            margin, budget, buf,
+                        )
+                    if ok:
+                        edges[i, j, k] |= np.uint16(1 << b)
+                        edges[i2, j2, k2] |= np.uint16(1 << (b ^ 1))
+    return hard
+
+
+@njit(cache=True)
+def _heap_push(hk, hv, n, key, val):
+    i = n
+    hk[i] = key
+    hv[i] = val
+    while i > 0:
+        p = (i - 1) >> 1
+        if hk[p] <= hk[i]:
+            break
+        tk = hk[p]
+        hk[p] = hk[i]
+        hk[i] = tk
+        tv = hv[p]
+        hv[p] = hv[i]
+        hv[i] = tv
+        i = p
+    return n + 1
+
+
+@njit(cache=True)
+def _heap_pop(hk, hv, n):
+    key = hk[0]
+    val = hv[0]
+    n -= 1
+    if n > 0:
+        hk[0] = hk[n]
+        hv[0] = hv[n]
+        i = 0
+        while True:
+            l = 2 * i + 1
+            if l >= n:
+                break
+            r = l + 1
+            c = r if r < n and hk[r] < hk[l] else l
+            if hk[i] <= hk[c]:
+                break
+            tk = hk[c]
+            hk[c] = hk[i]
+            hk[i] = tk
+            tv = hv[c]
+            hv[c] = hv[i]
+            hv[i] = tv
+            i = c
+    return key, val, n
+
+
+@njit(cache=True)
+def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx, gy, use_heuristic, dist, parent):
+    """Dijkstra (``use_heuristic`` False) or A* over the certified lattice.
+
+    Multi-source: ``dist[src[q]] = src_cost[q]``.  With A* the heuristic is the
+    straight-line distance from a node to ``(gx, gy)``; the search stops when the
+    smallest ``f`` left reaches the best ``dist[u] + tgt_cost[u]`` found.  Returns
+    ``(best_total, best_node, settled)``; ``parent`` holds the search tree.
+    """
+    nx, ny, T = edges.shape
+    N = nx * ny * T
+    flat = edges.reshape(N)
+    dist[:] = np.inf
+    parent[:] = -1
+    closed = np.zeros(N, dtype=np.bool_)
+    cap = _NDIR * N + src.shape[0] + 1
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    n = 0
+    for q in range(src.shape[0]):
+        u = src[q]
+        if src_cost[q] < dist[u]:
+            dist[u] = src_cost[q]
+            hu = 0.0
+            if use_heuristic:
+                i = u // (ny * T)
+                j = (u // T) % ny
+                hu = math.hypot(x0 + i * h - gx, y0 + j * h - gy)
+            n = _heap_push(hk, hv, n, src_cost[q] + hu, u)
+    best = np.inf
+    best_node = -1
+    settled = 0
+    while n > 0:
+        f, u, n = _heap_pop(hk, hv, n)
+        if closed[u]:
+            continue
+        if use_heuristic and f >= best:
+            break
+        closed[u] = True
+        settled += 1
+        du = dist[u]
+        if tgt_cost[u] < np.inf and du + tgt_cost[u] < best:
+            best = du + tgt_cost[u]
+            best_node = u
+        m = flat[u]
+        if m == 0:
+            continue
+        i = u // (ny * T)
+        j = (u // T) % ny
+        k = u % T
+        for b in range(_NDIR):
+            if not (m >> b) & 1:
+                continue
+            i2 = i + DI[b]
+            j2 = j + DJ[b]
+            k2 = (k + DK[b]) % T
+            v = (i2 * ny + j2) * T + k2
+            if closed[v]:
+                continue
+            nd = du + step_cost[b]
+            if nd < dist[v]:
+                dist[v] = nd
+                parent[v] = u
+                hv_ = 0.0
+                if use_heuristic:
+                    hv_ = math.hypot(x0 + i2 * h - gx, y0 + j2 * h - gy)
+                n = _heap_push(hk, hv, n, nd + hv_, v)
+    return best, best_node, settled
+
+
+@njit(cache=True)
+def _components(edges, DI, DJ, DK, free, labels):
+    """Connected components of the certified lattice (labels -1 for blocked nodes)."""
+    nx, ny, T = edges.shape
+    N = nx * ny * T
+    flat = edges.reshape(N)
+    fr = free.reshape(N)
+    labels[:] = -1
+    stack = np.empty(N, dtype=np.int64)
+    nlab = 0
+    for s in range(N):
+        if labels[s] >= 0 or not fr[s]:
+            continue
+        labels[s] = nlab
+        top = 1
+        stack[0] = s
+        while top > 0:
+            top -= 1
+            u = stack[top]
+            m = flat[u]
+            i = u // (ny * T)
+            j = (u // T) % ny
+            k = u % T
+            for b in range(_NDIR):
+                if (m >> b) & 1:
+                    v = ((i + DI[b]) * ny + (j + DJ[b])) * T + (k + DK[b]) % T
+                    if labels[v] < 0:
+                        labels[v] = nlab
+                        stack[top] = v
+                        top += 1
+        nlab += 1
+    return nlab
+
+
+@njit(cache=True)
+def _attach(clear, x0, y0, h, dth, steps, margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost):
+    """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
+
+    Candidates: the two lattice headings around ``pth`` and the cells within ``steps``
+    lattice steps; each straight motion is certified (:func:`_certify`).  Writes node
+    ids and motion costs; returns their number.
+    """
+    nx, ny, T = clear.shape
+    buf = np.empty((Rloc.shape[0], 2))
+    u = _wrap(pth) / dth
+    if u < 0.0:
+        u += T
+    k0 = int(math.floor(u)) % T
+    ic = int(round((px - x0) / h))
+    jc = int(round((py - y0) / h))
+    cnt = 0
+    for kk in range(2):
+        k = (k0 + kk) % T
+        dt = _wrap(k * dth - pth)
+        for i in range(max(0, ic - steps), min(nx, ic + steps + 1)):
+            for j in range(max(0, jc - steps), min(ny, jc + steps + 1)):
+                cb = clear[i, j, k]
+                if cb <= margin:
+                    continue
+                dx = x0 + i * h - px
+                dy = y0 + j * h - py
+                if _certify(Rloc, roff, rrad, W, woff, wbox, px, py, pth, dx, dy, dt, cp, cb, margin, budget, buf):
+                    out_ids[cnt] = (i * ny + j) * T + k
+                    out_cost[cnt] = math.sqrt(dx * dx + dy * dy) + wrot * abs(dt)
+                    cnt += 1
+    return cnt
+
+
+@njit(cache=True)
+def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, keep):
+    """Greedy shortcutting: from waypoint ``a``, jump to the farthest ``b`` whose direct
+    motion is certified (scanning forward until the first failure).  ``Q`` (K, 3) are the
+    waypoints with headings unwrapped along the path, ``C`` their clearances.  Writes the
+    kept indices into ``keep``; returns their number.
+    """
+    K = Q.shape[0]
+    buf = np.empty((Rloc.shape[0], 2))
+    n = 0
+    keep[n] = 0
+    n += 1
+    a = 0
+    while a < K - 1:
+        best = a + 1
+        for b in range(a + 2, K):
+            dt = Q[b, 2] - Q[a, 2]
+            if abs(dt) > max_dth:
+                break
+            if _certify(Rloc, roff, rrad, W, woff, wbox, Q[a, 0], Q[a, 1], Q[a, 2], Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
+                best = b
+            else:
+                break
+        keep[n] = best
+        n += 1
+        a = best
+    return n
+
+
+@njit(cache=True)
+def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
+    """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
+
+    ``(x0, y0)`` is the centre of cell (0, 0), ``h`` the step, heading ``k`` is
+    ``2 pi k / ntheta``.  Trilinear interpolation over the 8 surrounding nodes when all
+    are finite; otherwise ``min(grid[node] + |(x, y) - node|)`` over the finite ones (an
+    upper estimate that never reads across a C-obstacle thicker than ``h``); ``inf``
+    when none is finite.  Poses off the lattice are clamped to its border cells.
+    """
+    nx = grid.shape[0]
+    ny = grid.shape[1]
+    dth = 2.0 * math.pi / ntheta
+    u = (x - x0) / h
+    v = (y - y0) / h
+    w = _wrap(theta) / dth
+    if w < 0.0:
+        w += ntheta
+    i0 = int(math.floor(u))
+    j0 = int(math.floor(v))
+    k0 = int(math.floor(w)) % ntheta
+    fu = u - i0
+    fv = v - j0
+    fw = w - math.floor(w)
+    if i0 < 0:
+        i0 = 0
+        fu = 0.0
+    if i0 > nx - 2:
+        i0 = max(0, nx - 2)
+        fu = 1.0 if nx > 1 else 0.0
+    if j0 < 0:
+        j0 = 0
+        fv = 0.0
+    if j0 > ny - 2:
+        j0 = max(0, ny - 2)
+        fv = 1.0 if ny > 1 else 0.0
+    fu = min(1.0, max(0.0, fu))
+    fv = min(1.0, max(0.0, fv))
+    acc = 0.0
+    allfin = True
+    best = np.inf
+    for a in range(2):
+        ii = min(i0 + a, nx - 1)
+        wa = fu if a == 1 else 1.0 - fu
+        for b in range(2):
+            jj = min(j0 + b, ny - 1)
+            wb = fv if b == 1 else 1.0 - fv
+            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
+            for c in range(2):
+                kk = (k0 + c) % ntheta
+                wc = fw if c == 1 else 1.0 - fw
+                g = grid[ii, jj, kk]
+                if g < np.inf:
+                    acc += wa * wb * wc * g
+                    if g + dxy < best:
+                        best = g + dxy
+                else:
+                    allfin = False
+    return acc if allfin else best
+
+
+# ============================================================================ results
+@dataclass(frozen=True)
+class PlanResult:
+    """A plan from a start pose to a goal pose.
+
+    Attributes
+    ----------
+    success : bool
+        Whether a certified path was found.
+    poses : ndarray, shape (K, 3)
+        Waypoints ``(x, y, theta)``, world frame, from the start to the goal (empty
+        when ``success`` is False).  Between consecutive waypoints the robot moves in
+        a straight line in ``(x, y)`` while its heading turns along the shorter arc
+        (``wrap_angle(theta_{k+1} - theta_k)``, never more than pi / 2): every such
+        motion is certified to keep clearance above the margin (module docstring).
+        Headings are wrapped to ``(-pi, pi]``.
+    length : float
+        Length of the path in ``(x, y)``, world units (``inf`` on failure).
+    cost : float
+        Length plus ``rotation_weight`` times the total turning (``inf`` on failure).
+    status : str
+        ``"ok"``, or why there is no plan.
+    """
+
+    success: bool
+    poses: np.ndarray
+    length: float
+    cost: float
+    status: str
+
+    def densify(self, max_step: float, radius: float = 1.0) -> np.ndarray:
+        """The path resampled by :func:`densify` (poses ``|Δp| + radius |Δθ| <= max_step`` apart)."""
+        return densify(self.poses, max_step, radius)
+
+
+def densify(poses, max_step: float, radius: float = 1.0) -> np.ndarray:
+    """Resample a path of waypoints: consecutive poses differ by ``|Δp| + radius |Δθ| <= max_step``.
+
+    Headings are interpolated along the shorter arc and wrapped to ``(-pi, pi]``.
+
+    Examples
+    --------
+    >>> densify([(0, 0, 0), (1, 0, 0)], 0.5).tolist()
+    [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    """
+    Q = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    if not (math.isfinite(max_step) and max_step > 0):
+        raise ValueError(f"max_step (current value: {max_step!r}) must be positive and finite")
+    if Q.shape[0] < 2:
+        return Q.copy()
+    out = [Q[0]]
+    for a, b in zip(Q[:-1], Q[1:]):
+        dt = wrap_angle(b[2] - a[2])
+        D = math.hypot(b[0] - a[0], b[1] - a[1]) + radius * abs(dt)
+        n = max(1, int(math.ceil(D / max_step)))
+        t = np.arange(1, n + 1) / n
+        seg = np.column_stack([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), wrap_angle(a[2] + t * dt)])
+        out.extend(seg)
+    return np.array(out).reshape(-1, 3)
+
+
+class DistanceField:
+    """Cost-to-goal over the planner's lattice (Dijkstra from the goal).
+
+    Attributes
+    ----------
+    grid : ndarray, shape (nx, ny, n_theta)
+        ``grid[i, j, k]``: least cost from node ``(x0 + i h, y0 + j h, 2 pi k / n_theta)``
+        to the goal over certified motions (``inf`` where the goal is unreachable).
+        The cost is the ``(x, y)`` path length plus ``rotation_weight`` per radian
+        turned: a geodesic distance in world units.
+    origin : (float, float)
+        ``(x0, y0)``: centre of cell (0, 0).
+    resolution : float
+        ``h``.
+    n_theta : int
+    goal : ndarray, shape (3,)
+
+    Notes
+    -----
+    numba code looks values up with
+    ``_field_lookup(grid, x0, y0, h, n_theta, x, y, theta)``.
+    """
+
+    def __init__(self, planner: "Planner", goal, grid):
+        self._planner = planner
+        self.goal = goal
+        self.grid = grid
+        self.origin = planner.origin
+        self.resolution = planner.resolution
+        self.n_theta = planner.n_theta
+
+    def value(self, pose) -> float:
+        """Cost-to-goal at a continuous pose (world units; 0 at the goal, ``inf`` if unreachable).
+
+        The interpolated lattice value of :func:`_field_lookup`, or, when the pose lies
+        within two lattice steps of the goal and the straight motion to it is
+        certified, that motion's cost if smaller.
+        """
+        q = as_pose(pose)
+        x0, y0 = self.origin
+        v = float(_field_lookup(self.grid, x0, y0, self.resolution, self.n_theta, q[0], q[1], q[2]))
+        g = self.goal
+        d = math.hypot(q[0] - g[0], q[1] - g[1])
+        if d <= _ATTACH_STEPS * self.resolution:
+            dt = float(wrap_angle(g[2] - q[2]))
+            direct = d + self._planner.rotation_weight * abs(dt)
+            if direct < v and self._planner._motion_free(q, g):
+                v = direct
+        return v
+
+
+# ============================================================================ planner
+class Planner:
+    """A certified lattice planner for the world's robot among its obstacles (module docstring).
+
+    Parameters
+    ----------
+    world : World or anything :func:`polyworld.world.resolve_world` accepts
+    resolution : float
+        Lattice step ``h`` in ``(x, y)``, world units.
+    n_theta : int
+        Number of headings (``>= 4``).
+    margin : float, optional
+        Clearance every plan keeps; default ``constants.PLAN_MARGIN``.
+    rotation_weight : float, optional
+        Cost of turning in world units per radian (default 0.05): makes plans prefer
+        not to turn without need.
+
+    Attributes
+    ----------
+    origin, resolution, n_theta, shape
+        The lattice: node ``(i, j, k)`` is ``(x0 + i h, y0 + j h, 2 pi k / n_theta)``.
+    clearance_grid : ndarray (nx, ny, n_theta)
+        Clearance of each node (capped just above the longest lattice motion).
+    free : ndarray of bool (nx, ny, n_theta)
+    edges : ndarray of uint16 (nx, ny, n_theta)
+        Bit ``b`` set when the motion along lattice direction ``b`` is certified.
+    build_seconds : float
+
+    Examples
+    --------
+    >>> from polyworld.world import World
+    >>> P = Planner(World(robot="box"), resolution=0.25, n_theta=8)
+    >>> r = P.plan((1, 1, 0), (9, 9, 1.0))
+    >>> r.success, round(r.length, 6) == round(math.hypot(8, 8), 6)
+    (True, True)
+    """
+
+    def __init__(self, world, resolution: float = 0.1, n_theta: int = 16, margin=None, rotation_weight=None):
+        import time
+
+        t_start = time.perf_counter()
+        if not isinstance(world, World):
+            world = resolve_world(world)
+        if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating)) or not (
+            math.isfinite(resolution) and resolution > 0
+        ):
+            raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number")
+        if isinstance(n_theta, bool) or not isinstance(n_theta, (int, np.integer)) or n_theta < 4:
+            raise ValueError(f"n_theta (current value: {n_theta!r}) must be an integer >= 4")
+        m = PLAN_MARGIN if margin is None else margin
+        if not (isinstance(m, (int, float, np.floating)) and math.isfinite(m) and m >= 0):
+            raise ValueError(f"margin (current value: {margin!r}) must be a finite number >= 0")
+        wr = _ROTATION_WEIGHT if rotation_weight is None else rotation_weight
+        if not (isinstance(wr, (int, float, np.floating)) and math.isfinite(wr) and wr >= 0):
+            raise ValueError(f"rotation_weight (current value: {rotation_weight!r}) must be a finite number >= 0")
+        h = float(resolution)
+        xmin, ymin, xmax, ymax = world.bounds
+        nx = int(math.floor((xmax - xmin) / h))
+        ny = int(math.floor((ymax - ymin) / h))
+        T = int(n_theta)
+        if nx < 2 or ny < 2:
+            raise ValueError(f"resolution (current value: {resolution!r}) must leave at least 2 cells across the bounds {world.bounds!r}")
+        if nx * ny * T > _MAX_NODES:
+            raise ValueError(
+                f"resolution {resolution!r} and n_theta {n_theta!r} give {nx * ny * T} lattice nodes, more than {_MAX_NODES}: "
+                f"use a coarser lattice"
+            )
+        self.world = world
+        self.resolution = h
+        self.n_theta = T
+        self.margin = float(m)
+        self.rotation_weight = float(wr)
+        self.shape = (nx, ny, T)
+        x0 = xmin + 0.5 * ((xmax - xmin) - (nx - 1) * h)
+        y0 = ymin + 0.5 * ((ymax - ymin) - (ny - 1) * h)
+        self.origin = (x0, y0)
+        self.dtheta = 2.0 * math.pi / T
+        # Packed robot (local) and obstacles (world).
+        rp = world.robot_packed
+        self._Rloc, self._roff = rp.vertices, rp.offsets
+        self._rrad = world.robot.radius
+        pk = world.packed
+        self._W, self._woff = pk.vertices, pk.offsets
+        K = self._woff.shape[0] - 1
+        self._wbox = np.empty((K, 4))
+        for o in range(K):
+            V = self._W[self._woff[o]:self._woff[o + 1]]
+            self._wbox[o] = (V[:, 0].min(), V[:, 1].min(), V[:, 0].max(), V[:, 1].max())
+        self._bounds = np.array(world.bounds, dtype=np.float64)
+        # theta-slices of the C-obstacles (seed F.4), star algorithm per part pair (F.3).
+        P = self._roff.shape[0] - 1
+        ks = np.arange(T) * self.dtheta
+        n_pairs = T * P * K
+        max_v = T * (K * self._Rloc.shape[0] + P * self._W.shape[0])
+        CV = np.empty((max_v, 2))
+        coff = np.empty(n_pairs + 1, dtype=np.int64)
+        cbox = np.empty((n_pairs, 4))
+        used = _build_cobstacles(self._Rloc, self._roff, self._W, self._woff, np.cos(ks), np.sin(ks), CV, coff, cbox)
+        self._CV, self._coff, self._cbox, self._per_slice = CV[:used], coff, cbox, P * K
+        # Node clearances, capped just above the longest lattice motion (+ 2 margins).
+        self._cap = max(math.sqrt(2.0) * h, self._rrad * self.dtheta) + 2.0 * self.margin + h
+        clear = np.empty((nx, ny, T))
+        _rasterize_clearance(self._CV, self._coff, self._cbox, self._per_slice, x0, y0, h, self._cap, clear)
+        self.clearance_grid = clear
+        self.free = clear > self.margin
+        edges = np.empty((nx, ny, T), dtype=np.uint16)
+        self.hard_edges = int(
+            _build_edges(
+                clear, h, self.dtheta, self.margin, self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox,
+                x0, y0, PLAN_MAX_EVALS, _DI, _DJ, _DK, edges,
+            )
+        )
+        self.edges = edges
+        self._step_cost = np.hypot(_DI, _DJ) * h + self.rotation_weight * self.dtheta * np.abs(_DK)
+        self._labels = None
+        self._buf = np.empty((self._Rloc.shape[0], 2))
+        self.build_seconds = time.perf_counter() - t_start
+
+    # ------------------------------------------------------------------ geometry
+    def _args(self):
+        return (self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox)
+
+    def node_pose(self, i: int, j: int, k: int) -> np.ndarray:
+        """The pose of lattice node ``(i, j, k)`` (heading wrapped to ``(-pi, pi]``)."""
+        x0, y0 = self.origin
+        return np.array([x0 + i * self.resolution, y0 + j * self.resolution, wrap_angle(k * self.dtheta)])
+
+    def _node_poses(self, ids) -> np.ndarray:
+        nx, ny, T = self.shape
+        ids = np.asarray(ids, dtype=np.int64)
+        i, j, k = ids // (ny * T), (ids // T) % ny, ids % T
+        x0, y0 = self.origin
+        return np.column_stack([x0 + i * self.resolution, y0 + j * self.resolution, k * self.dtheta])
+
+    def is_free(self, pose) -> bool:
+        """Whether the robot at ``pose`` lies inside the bounds and touches no obstacle.
+
+        Exact: the contact test of seed F.2 on every pair of convex parts
+        (touching counts as collision).
+        """
+        q = as_pose(pose)
+        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._bounds, q[0], q[1], q[2], self._buf))
+
+    def clearance(self, pose) -> float:
+        """Distance between the robot at ``pose`` and the nearest obstacle or wall (GJK, seed F.5)."""
+        q = as_pose(pose)
+        return float(_pose_clearance(*self._args(), q[0], q[1], q[2], np.inf, self._buf))
+
+    def _motion_free(self, qa, qb) -> bool:
+        dt = float(wrap_angle(qb[2] - qa[2]))
+        ca = self.clearance(qa)
+        cb = self.clearance(qb)
+        return bool(
+            _certify(*self._args(), qa[0], qa[1], qa[2], qb[0] - qa[0], qb[1] - qa[1], dt, ca, cb, self.margin, PLAN_MAX_EVALS, self._buf)
+        )
+
+    def motion_free(self, qa, qb) -> bool:
+        """Whether the straight motion from ``qa`` to ``qb`` (heading along the shorter arc)
+        is certified to keep clearance above the margin (module docstring)."""
+        return self._motion_free(as_pose(qa, "qa"), as_pose(qb, "qb"))
+
+    def _attach(self, q, cq):
+        n = 2 * (2 * _ATTACH_STEPS + 1) ** 2
+        ids = np.empty(n, dtype=np.int64)
+        cost = np.empty(n)
+        x0, y0 = self.origin
+        cnt = _attach(
+            self.clearance_grid, x0, y0, self.resolution, self.dtheta, _ATTACH_STEPS, self.margin, self.rotation_weight,
+            *self._args(), q[0], q[1], q[2], cq, PLAN_MAX_EVALS, ids, cost,
+        )
+        return ids[:cnt], cost[:cnt]
+
+    def _check_endpoint(self, q, name):
+        """(clearance, status or None) for a start or goal pose."""
+        if not self.is_free(q):
+            return 0.0, f"{name} {tuple(np.round(q, 6).tolist())} is in collision (or outside the bounds)"
+        c = self.clearance(q)
+        if c <= self.margin:
+            return c, f"{name} {tuple(np.round(q, 6).tolist())} has clearance {c:.3g}, not above the planner's margin {self.margin!r}"
+        return c, None
+
+    # ------------------------------------------------------------------ planning
+    def plan(self, start, goal, shortcut: bool = True) -> PlanResult:
+        """A certified path from ``start`` to ``goal`` (poses ``(x, y, theta)``, world frame).
+
+        A* over the lattice between the nodes linked to the start and to the goal,
+        then greedy shortcutting of the waypoints (each shortcut certified).  Never
+        raises for unreachable goals: ``success`` is False and ``status`` says why.
+
+        Raises
+        ------
+        GeometryError
+            When a pose is not three finite numbers.
+        """
+        qs = as_pose(start, "start")
+        qg = as_pose(goal, "goal")
+        qs[2] = wrap_angle(qs[2])
+        qg[2] = wrap_angle(qg[2])
+        fail = lambda status: PlanResult(False, np.zeros((0, 3)), math.inf, math.inf, status)  # noqa: E731
+        cs, st = self._check_endpoint(qs, "start")
+        if st:
+            return fail(st)
+        cg, st = self._check_endpoint(qg, "goal")
+        if st:
+            return fail(st)
+        dt = float(wrap_angle(qg[2] - qs[2]))
+        d = math.hypot(qg[0] - qs[0], qg[1] - qs[1])
+        if abs(dt) <= _SHORTCUT_MAX_DTHETA and _certify(
+            *self._args(), qs[0], qs[1], qs[2], qg[0] - qs[0], qg[1] - qs[1], dt, cs, cg, self.margin, PLAN_MAX_EVALS, self._buf
+        ):
+            return PlanResult(True, np.array([qs, qg]), d, d + self.rotation_weight * abs(dt), "ok")
+        s_ids, s_cost = self._attach(qs, cs)
+        if s_ids.size == 0:
+            return fail(f"start {tuple(np.round(qs, 6).tolist())} cannot be linked to the lattice by a certified motion")
+        g_ids, g_cost = self._attach(qg, cg)
+        if g_ids.size == 0:
+            return fail(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
+        N = int(np.prod(self.shape))
+        tgt = np.full(N, np.inf)
+        np.minimum.at(tgt, g_ids, g_cost)
+        dist = np.empty(N)
+        parent = np.empty(N, dtype=np.int64)
+        x0, y0 = self.origin
+        best, node, _ = _search(
+            self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, s_ids, s_cost, tgt, qg[0], qg[1], True, dist, parent
+        )
+        if node < 0:
+            return fail("no certified path: the goal is not connected to the start in the free configuration space")
+        chain = [int(node)]
+        while parent[chain[-1]] >= 0:
+            chain.append(int(parent[chain[-1]]))
+        chain.reverse()
+        nodes = self._node_poses(chain)
+        Q = np.vstack([qs, nodes, qg])
+        # Unwrap headings along the path: each step turns along the shorter arc.
+        steps = wrap_angle(np.diff(Q[:, 2]))
+        Q[1:, 2] = Q[0, 2] + np.cumsum(steps)
+        if shortcut and Q.shape[0] > 2:
+            C = np.empty(Q.shape[0])
+            for a in range(Q.shape[0]):
+                C[a] = _pose_clearance(*self._args(), Q[a, 0], Q[a, 1], Q[a, 2], np.inf, self._buf)
+            keep = np.empty(Q.shape[0], dtype=np.int64)
+            n = _shortcut(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, _SHORTCUT_MAX_DTHETA, keep)
+            Q = Q[keep[:n]]
+        length = float(np.sum(np.hypot(np.diff(Q[:, 0]), np.diff(Q[:, 1]))))
+        cost = length + self.rotation_weight * float(np.sum(np.abs(np.diff(Q[:, 2]))))
+        Q[:, 2] = wrap_angle(Q[:, 2])
+        return PlanResult(True, Q, length, cost, "ok")
+
+    def distance_field(self, goal) -> DistanceField:
+        """Dijkstra from ``goal`` over the certified lattice: a :class:`DistanceField`.
+
+        Raises
+        ------
+        InfeasibleError
+            When the goal is in collision or cannot be linked to the lattice.
+        """
+        qg = as_pose(goal, "goal")
+        qg[2] = wrap_angle(qg[2])
+        cg, st = self._check_endpoint(qg, "goal")
+        if st:
+            raise InfeasibleError(st)
+        g_ids, g_cost = self._attach(qg, cg)
+        if g_ids.size == 0:
+            raise InfeasibleError(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
+        N = int(np.prod(self.shape))
+        dist = np.empty(N)
+        parent = np.empty(N, dtype=np.int64)
+        x0, y0 = self.origin
+        _search(
+            self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, g_ids, g_cost, np.full(N, np.inf),
+            qg[0], qg[1], False, dist, parent,
+        )
+        return DistanceField(self, qg, dist.reshape(self.shape))
+
+    # ------------------------------------------------------------------ tasks
+    @property
+    def labels(self) -> np.ndarray:
+        """Connected-component label of each lattice node (-1 where blocked), computed once."""
+        if self._labels is None:
+            lab = np.empty(int(np.prod(self.shape)), dtype=np.int64)
+            _components(self.edges, _DI, _DJ, _DK, self.free, lab)
+            self._labels = lab
+        return self._labels
+
+    def _sample_free(self, rng, tries):
+        xmin, ymin, xmax, ymax = self.world.bounds
+        for _ in range(tries):
+            q = np.array([rng.uniform(xmin, xmax), rng.uniform(ymin, ymax), rng.uniform(-math.pi, math.pi)])
+            if not self.is_free(q):
+                continue
+            c = self.clearance(q)
+            if c <= self.margin:
+                continue
+            ids, _ = self._attach(q, c)
+            if ids.size:
+                return q, set(self.labels[ids].tolist())
+        return None, None
+
+    def sample_task(self, rng=None, min_distance: float = 1.0, max_distance=None, max_tries: int = 100):
+        """Draw a feasible task: a start and a goal, collision-free and connected in free space.
+
+        Poses are drawn uniformly over the bounds and headings; a start is kept when it
+        is collision-free (exact test) and linked to the lattice; a goal when it also
+        lies ``min_distance <= |goal - start| <= max_distance`` (in ``(x, y)``) from the
+        start, in the same connected component; then :meth:`plan` must succeed.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator or int or None
+        min_distance, max_distance : float
+            Bounds on the straight-line ``(x, y)`` distance (``max_distance`` None: no cap).
+        max_tries : int
+            Start poses tried (each with up to ``max_tries`` goal draws).
+
+        Returns
+        -------
+        (start, goal, path_length)
+            Two float64 arrays ``(x, y, theta)`` and the plan's ``(x, y)`` length.
+
+        Raises
+        ------
+        InfeasibleError
+            After ``max_tries`` attempts without a feasible task (the count is in the message).
+        """
+        if not isinstance(rng, np.random.Generator):
+            rng = np.random.default_rng(rng)
+        lo = float(min_distance)
+        hi = math.inf if max_distance is None else float(max_distance)
+        if not (math.isfinite(lo) and lo >= 0 and hi >= lo):
+            raise ValueError(f"min_distance {min_distance!r} and max_distance {max_distance!r} must satisfy 0 <= min <= max")
+        if isinstance(max_tries, bool) or not isinstance(max_tries, (int, np.integer)) or max_tries < 1:
+            raise ValueError(f"max_tries (current value: {max_tries!r}) must be an integer >= 1")
+        xmin, ymin, xmax, ymax = self.world.bounds
+        for _ in range(int(max_tries)):
+            qs, labs = self._sample_free(rng, 1)
+            if qs is None:
+                continue
+            for _g in range(int(max_tries)):
+                gx, gy = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+                d = math.hypot(gx - qs[0], gy - qs[1])
+                if d < lo or d > hi:
+                    continue
+                qg = np.array([gx, gy, rng.uniform(-math.pi, math.pi)])
+                if not self.is_free(qg):
+                    continue
+                c = self.clearance(qg)
+                if c <= self.margin:
+                    continue
+                ids, _ = self._attach(qg, c)
+                if not ids.size or not labs.intersection(self.labels[ids].tolist()):
+                    continue
+                r = self.plan(qs, qg)
+                if r.success:
+                    return qs, qg, r.length
+                break
+        raise InfeasibleError(
+            f"no feasible task in {max_tries} tries for world {self.world.name!r} (robot radius {self._rrad:.3g}, "
+            f"min_distance={min_distance!r}, max_distance={max_distance!r}): the free configuration space is empty or "
+            f"has no two connected poses that far apart"
+        )
+
+
+# ============================================================================ cache
+_CACHE: "OrderedDict[tuple, Planner]" = OrderedDict()
+_CACHE_SIZE = 8
+
+
+def get_planner(world, resolution: float = 0.1, n_theta: int = 16, margin=None) -> Planner:
+    """The :class:`Planner` of ``world``, built on first use and cached (per world content, lattice).
+
+    Worlds are immutable and hashable, so two equal worlds share a planner.  Keeps
+    the 8 most recently used planners.
+    """
+    if not isinstance(world, World):
+        world = resolve_world(world)
+    key = (world, float(resolution), int(n_theta), margin)
+    p = _CACHE.get(key)
+    if p is None:
+        p = Planner(world, resolution=resolution, n_theta=n_theta, margin=margin)
+        _CACHE[key] = p
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return p

@@ -1,0 +1,126 @@
+"""agents/ on polyworld's environments: the planner as scripted expert, SPL, HER, DQN, the demo.
+
+The scripts run in subprocesses with tiny budgets, as in ``test_agents.py``; the SPL
+checks also run in-process (``evaluate.evaluate``) to look at the episode records.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parents[1]
+sys.path.insert(0, str(ROOT / "agents"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import evaluate  # noqa: E402
+from test_agents import RUN_FILES, run_script  # noqa: E402
+
+import polyworld  # noqa: E402, F401  (registers the IDs)
+
+NAV = "polyworld/Navigate-v0"
+if NAV not in gym.registry:
+    pytest.skip(f"{NAV} is not registered (yet)", allow_module_level=True)
+
+START, GOAL = (2.0, 5.0, 0.0), (8.0, 5.0)
+
+
+@pytest.fixture(scope="module")
+def empty_world_file(tmp_path_factory):
+    """An obstacle-free 10 x 10 world (walls only), saved as JSON for the command line."""
+    from polyworld.world import World
+
+    path = tmp_path_factory.mktemp("world") / "empty.json"
+    World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0)).save(path)
+    return path
+
+
+def test_planner_spl_is_one_on_a_straight_line(empty_world_file):
+    """Obstacle-free, start and goal on a lattice line: the expert drives the shortest path, SPL = 1."""
+    from polyworld.world import World
+
+    world = World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0))
+    result = evaluate.evaluate(NAV, ["planner"], n_episodes=3, seed=0, env_kwargs={"world": world},
+                               reset_options={"start": START, "goal": GOAL})
+    s = result["policies"]["planner"]
+    assert s["success_rate"] == 1.0 and s["collision_rate"] == 0.0
+    assert s["spl"] == pytest.approx(1.0, abs=1e-9)
+    for e in result["episodes"]["planner"]:
+        # the straight line is the shortest path: l = 6; the robot stops within the success radius
+        assert e["shortest_path_length"] == pytest.approx(6.0, abs=1e-6)
+        assert 6.0 - 0.3 - 0.11 <= e["path_length"] <= 6.0
+
+
+def test_spl_is_below_one_for_a_detour():
+    """A policy that wanders (random) scores SPL 0 when it fails; SPL never exceeds success."""
+    from polyworld.world import World
+
+    world = World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0))
+    result = evaluate.evaluate(NAV, ["random"], n_episodes=2, seed=0, env_kwargs={"world": world},
+                               reset_options={"start": START, "goal": GOAL})
+    s = result["policies"]["random"]
+    assert s["spl"] <= s["success_rate"]
+
+
+def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
+    out = tmp_path / "eval.json"
+    proc = run_script("evaluate.py", "--env-id", NAV, "--policies", "planner", "random", "--n-episodes", 2,
+                      "--env-kwargs", f"world={empty_world_file}", "--reset-options", "start=[2.0, 5.0, 0.0]",
+                      "goal=[8.0, 5.0]", "--output", out)
+    assert "| planner |" in proc.stdout
+    result = json.loads(out.read_text())
+    assert result["policies"]["planner"]["spl"] == pytest.approx(1.0, abs=1e-9)
+    assert set(result["policies"]) == {"planner", "random"}
+
+
+@pytest.mark.slow
+def test_train_evaluate_record_on_navigate(tmp_path):
+    run = tmp_path / "run"
+    run_script("train.py", "--env-id", NAV, "--total-timesteps", 256, "--n-envs", 2, "--hp", "n_steps=64",
+               "batch_size=64", "--run-dir", run, "--no-progress-bar", timeout=300)
+    for name in (*RUN_FILES, "vecnormalize.pkl"):
+        assert (run / name).exists(), name
+    run_script("evaluate.py", "--model", run, "--n-episodes", 2, timeout=300)
+    result = json.loads((run / "eval.json").read_text())
+    assert set(result["policies"]) == {"model", "planner", "random"}
+    for s in result["policies"].values():
+        assert 0.0 <= s["success_rate"] <= 1.0 and 0.0 <= s["spl"] <= s["success_rate"] + 1e-12
+    run_script("record.py", "--model", run, "--size", 160, "--max-steps", 15, "--hold", 1, timeout=300)
+    import imageio.v3 as iio
+
+    gif = iio.imread(run / "rollout.gif")
+    assert gif.shape[1:3] == (160, 160) and 2 <= gif.shape[0] <= 17
+    assert (run / "rollout.mp4").stat().st_size > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo, env_id", [("her", "polyworld/NavigateGoal-v0"), ("dqn", "polyworld/NavigateDiscrete-v0"),
+                                          ("sac", NAV), ("td3", NAV)])
+def test_off_policy_variants(tmp_path, algo, env_id):
+    if env_id not in gym.registry:
+        pytest.skip(f"{env_id} is not registered")
+    run = tmp_path / "run"
+    run_script("train.py", "--algo", algo, "--env-id", env_id, "--total-timesteps", 300, "--hp", "learning_starts=100",
+               "--run-dir", run, "--no-progress-bar", timeout=300)
+    assert (run / "model.zip").exists()
+    run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1, timeout=300)
+    assert json.loads((run / "eval.json").read_text())["policies"]["model"]["n_episodes"] == 1
+
+
+@pytest.mark.slow
+def test_demo_smoke(tmp_path):
+    """The demo's whole pipeline on a tiny budget: every file, summary keys."""
+    out = tmp_path / "demo"
+    proc = run_script("demo.py", "--out", out, "--total-timesteps", 512, "--n-episodes", 2, "--record-episodes", 1,
+                      "--no-progress-bar", timeout=600)
+    assert "summary.json" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("success_rate", "spl", "mean_return", "collision_rate", "wall_time_s", "planner", "random", "files"):
+        assert key in summary, key
+    assert summary["n_episodes"] == 2
+    for path in summary["files"].values():
+        assert Path(path).exists(), path

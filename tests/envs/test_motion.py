@@ -1,0 +1,293 @@
+"""Tests of polyworld.motion (dynamics, conservative advancement) and polyworld.lidar (ray casting).
+
+Every overlap and tunnelling check is made with tests/naive.py (edge-by-edge tests in
+plain Python), independently of the GJK and contact kernels under test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import naive
+import numpy as np
+import pytest
+
+from polyworld.constants import CONTACT_SKIN
+from polyworld.errors import GeometryError
+from polyworld.lidar import cast_rays, ray_angles
+from polyworld.motion import (
+    _gjk2d_private,
+    _intersects_convex_private,
+    _wrap_angle,
+    advance,
+    integrate,
+    pack_parts,
+)
+from polyworld.polygon import Polygon
+
+BOX = Polygon.box(0.5, 0.3)
+LSHAPE = Polygon([(-0.3, -0.3), (0.3, -0.3), (0.3, -0.1), (-0.1, -0.1), (-0.1, 0.3), (-0.3, 0.3)])
+
+
+def random_polygon(rng, convex: bool, radius: float, center=(0.0, 0.0)) -> Polygon:
+    """A random Polygon from tests/naive.py, retried where the generator gives a non-simple one."""
+    while True:
+        V = naive.random_convex(rng, radius=radius, center=center) if convex else naive.random_simple(rng, radius=radius, center=center)
+        try:
+            return Polygon(V)
+        except GeometryError:
+            continue
+
+
+def overlaps(robot: Polygon, pose, obstacles) -> bool:
+    """The robot at ``pose`` meets an obstacle: tests/naive.py, closed shapes."""
+    V = naive.transform(robot.vertices, pose)
+    return any(naive.polygons_intersect(V, np.asarray(O.vertices)) for O in obstacles)
+
+
+def clearance(robot: Polygon, pose, obstacles) -> float:
+    V = naive.transform(robot.vertices, pose)
+    return min(naive.polygon_distance(V, np.asarray(O.vertices)) for O in obstacles)
+
+
+def swept_overlaps(robot, q0, dq, t, obstacles, n=200) -> bool:
+    """Any of ``n + 1`` poses ``q0 + s dq``, ``s`` in ``[0, t]``, meets an obstacle."""
+    q0 = np.asarray(q0, dtype=float)
+    dq = np.asarray(dq, dtype=float)
+    return any(overlaps(robot, q0 + s * dq, obstacles) for s in np.linspace(0.0, t, n + 1))
+
+
+# ----------------------------------------------------------------------------- dynamics
+def test_integrate_hand_cases():
+    # straight ahead, at heading pi/2: moves along +y
+    assert np.allclose(integrate((1, 2, math.pi / 2), (1.0, 0.0, 0.0), 0.5), [1.0, 2.5, math.pi / 2])
+    # strafe left at heading 0: +y
+    assert np.allclose(integrate((0, 0, 0), (0.0, 2.0, 0.0), 0.25), [0.0, 0.5, 0.0])
+    # turning: midpoint heading; w dt = pi/2, heading at midpoint pi/4
+    q = integrate((0, 0, 0), (1.0, 0.0, math.pi), 0.5)
+    assert np.allclose(q, [0.5 * math.cos(math.pi / 4), 0.5 * math.sin(math.pi / 4), math.pi / 2])
+    # angle wraps to (-pi, pi]
+    q = integrate((0, 0, 3.0), (0.0, 0.0, 1.0), 1.0)
+    assert -math.pi < q[2] <= math.pi and math.isclose(q[2], 4.0 - 2 * math.pi)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (dict(velocity=(np.nan, 0, 0)), "velocity"),
+        (dict(velocity=(1, 0)), "velocity"),
+        (dict(dt=0.0), "dt"),
+        (dict(dt=math.inf), "dt"),
+        (dict(pose=(0, 0)), "pose"),
+    ],
+)
+def test_integrate_bad_input(bad, match):
+    args = dict(pose=(0, 0, 0), velocity=(1, 0, 0), dt=0.1) | bad
+    with pytest.raises(GeometryError, match=match):
+        integrate(args["pose"], args["velocity"], args["dt"])
+
+
+def test_wrap_angle_kernel():
+    for t in [0.0, math.pi, -math.pi, 1.5 * math.pi, -1.5 * math.pi, 7.0, -7.0, 1e6, 2 * math.pi]:
+        w = _wrap_angle(t)
+        assert -math.pi < w <= math.pi
+        assert math.isclose(math.cos(w), math.cos(t), abs_tol=1e-9) and math.isclose(math.sin(w), math.sin(t), abs_tol=1e-9)
+    assert _wrap_angle(-math.pi) == math.pi
+
+
+# ----------------------------------------------------------------------------- advancement
+def test_free_motion_is_exact():
+    O = [Polygon.box(1, 1, center=(5, 5))]
+    r = advance(BOX, O, (0, 0, 0.3), (1.0, -0.5, 0.2))
+    assert not r.collided and r.t == 1.0
+    assert np.allclose(r.pose, [1.0, -0.5, 0.5], atol=0, rtol=0)  # nothing in reach: q0 + dq exactly
+    assert math.isclose(r.clearance, clearance(BOX, r.pose, O), rel_tol=1e-9)
+
+
+def test_no_motion():
+    O = [Polygon.box(1, 1, center=(2, 0))]
+    r = advance(BOX, O, (0, 0, 0), (0, 0, 0))
+    assert not r.collided and r.t == 1.0 and np.array_equal(r.pose, [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("shift", [0.0, 1e6])
+@pytest.mark.parametrize("robot", [BOX, LSHAPE, Polygon.box(0.8, 0.05)], ids=["box", "lshape", "rod"])
+@pytest.mark.parametrize("dtheta", [0.0, 0.7, -2.0])
+def test_thin_wall_never_tunnels(robot, dtheta, shift):
+    """Driven far past a wall 0.005 thick, the robot stops before it, never on or beyond it."""
+    wall = Polygon.box(0.005, 6.0, center=(shift + 2.0, shift))
+    for speed in (0.5, 3.0, 50.0):
+        q0 = (shift, shift, 0.2)
+        r = advance(robot, [wall], q0, (speed, 0.0, dtheta))
+        # a speed of 0.5 cannot reach the wall with this robot; the others must hit it
+        assert r.collided == (speed > 1.0)
+        assert r.pose[0] < shift + 2.0  # never on the far side
+        assert not overlaps(robot, r.pose, [wall])
+        assert not swept_overlaps(robot, q0, (speed, 0.0, dtheta), r.t, [wall], n=100)
+        if r.collided:
+            # stopped at first contact: clearance of the order of CONTACT_SKIN
+            assert CONTACT_SKIN * 0.5 <= r.clearance <= 1e-4 * max(1.0, shift * 1e-6)
+
+
+def test_thin_wall_diagonal_and_fast_spin():
+    wall = Polygon([(2, -3), (2.005, -3), (2.005, 3), (2, 3)])
+    robot = Polygon.box(1.0, 0.1)  # a long rod: rotation sweeps far
+    for q0, dq in [((0, 0, 0), (10, 10, 0)), ((1.6, 0, math.pi / 2), (0, 0, 40.0)), ((0, 1, 0), (5, -1, 3))]:
+        r = advance(robot, [wall], q0, dq)
+        assert r.collided
+        assert not overlaps(robot, r.pose, [wall])
+        assert not swept_overlaps(robot, q0, dq, r.t, [wall], n=400)
+
+
+def test_escape_after_contact():
+    """At contact the robot can move away (but not further in)."""
+    wall = Polygon.box(0.005, 6.0, center=(2.0, 0.0))
+    r = advance(BOX, [wall], (0, 0, 0), (3, 0, 0))
+    assert r.collided
+    again = advance(BOX, [wall], r.pose, (0.5, 0, 0))
+    assert again.collided and again.t < 1e-3 and not overlaps(BOX, again.pose, [wall])
+    back = advance(BOX, [wall], r.pose, (-0.5, 0.1, 0))
+    assert not back.collided and back.t == 1.0
+    # sliding along the wall (tangential motion) is not closing in
+    slide = advance(BOX, [wall], r.pose, (0.0, 1.0, 0.0))
+    assert not slide.collided and slide.t == 1.0
+
+
+def test_touching_edge_and_vertex_start_raise():
+    O = [Polygon.box(1, 1, center=(1.0, 0.0))]
+    with pytest.raises(GeometryError, match="contact"):
+        advance(Polygon.box(1, 1), O, (0, 0, 0), (-1, 0, 0))  # edge on edge
+    with pytest.raises(GeometryError, match="contact"):
+        advance(Polygon.box(1, 1), O, (0, 1.0, 0), (-1, 0, 0))  # corner on corner
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_sweeps_against_naive(seed):
+    """Random robots (convex and not), obstacles and motions: no overlap anywhere along the path."""
+    rng = np.random.default_rng(seed)
+    n_collided = 0
+    for trial in range(25):
+        robot = random_polygon(rng, convex=trial % 2 == 0, radius=0.4)
+        obstacles = [random_polygon(rng, rng.random() < 0.5, 0.6, rng.uniform(-3, 3, 2)) for _ in range(5)]
+        if rng.random() < 0.5:  # a sliver 1e-3 thick
+            c = rng.uniform(-2, 2, 2)
+            obstacles.append(Polygon.box(1e-3, 3.0, center=c))
+        for _ in range(50):
+            q0 = np.array([*rng.uniform(-4, 4, 2), rng.uniform(-math.pi, math.pi)])
+            if not overlaps(robot, q0, obstacles):
+                break
+        dq = np.array([*rng.uniform(-4, 4, 2), rng.uniform(-3, 3)])
+        r = advance(robot, obstacles, q0, dq)
+        n_collided += r.collided
+        assert 0.0 <= r.t <= 1.0
+        assert not overlaps(robot, r.pose, obstacles)
+        assert not swept_overlaps(robot, q0, dq, r.t, obstacles, n=60)
+        if not r.collided:
+            assert r.t == 1.0
+        else:
+            assert r.clearance <= 1e-4
+    assert n_collided >= 3  # the test exercised contacts
+
+
+def test_advance_bad_input():
+    O = [Polygon.box(1, 1, center=(5, 5))]
+    with pytest.raises(GeometryError, match="delta"):
+        advance(BOX, O, (0, 0, 0), (np.nan, 0, 0))
+    with pytest.raises(GeometryError, match="pose"):
+        advance(BOX, O, (0, np.inf, 0), (1, 0, 0))
+    with pytest.raises(GeometryError, match="robot"):
+        advance([(0, 0), (1, 0)], O, (0, 0, 0), (1, 0, 0))
+
+
+def test_pack_parts_nonconvex():
+    V, off, own = pack_parts([LSHAPE, BOX])
+    assert off[0] == 0 and off[-1] == V.shape[0]
+    assert own.tolist().count(1) == 1 and own.tolist().count(0) >= 2
+    area = sum(naive.polygon_area(V[off[j] : off[j + 1]]) for j in range(len(off) - 1) if own[j] == 0)
+    assert math.isclose(area, LSHAPE.area)
+
+
+# ----------------------------------------------------------------------------- private kernels
+@pytest.mark.parametrize("seed", range(3))
+def test_private_gjk_and_sat_match_naive(seed):
+    """The stand-ins used before polyworld.gjk / polyworld.contact existed stay correct."""
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(300):
+        A = naive.random_convex(rng, center=rng.uniform(-2, 2, 2))
+        B = naive.random_convex(rng, center=rng.uniform(-2, 2, 2))
+        d, ax, ay, bx, by, _, st = _gjk2d_private(A, B)
+        dn = naive.polygon_distance(A, B)
+        assert math.isclose(d, dn, abs_tol=1e-9)
+        assert math.isclose(math.hypot(bx - ax, by - ay), d, abs_tol=1e-9)
+        assert naive.point_polygon_distance((ax, ay), A) <= 1e-9 and naive.point_polygon_distance((bx, by), B) <= 1e-9
+        assert _intersects_convex_private(A, B) == (dn == 0.0)
+    # touching along an edge and at a vertex counts as intersecting
+    S = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    assert _intersects_convex_private(S, S + [1, 0]) and _intersects_convex_private(S, S + [1, 1])
+    assert not _intersects_convex_private(S, S + [1.001, 0])
+    assert _gjk2d_private(S, S + [1, 1])[0] == 0.0
+
+
+# ----------------------------------------------------------------------------- lidar
+def naive_ray(p, u, obstacles, max_range):
+    """Smallest t >= 0 with p + t u on an obstacle edge, by solving each edge's 2x2 system."""
+    best = max_range
+    for O in obstacles:
+        V = np.asarray(O.vertices)
+        for i in range(len(V)):
+            a, b = V[i], V[(i + 1) % len(V)]
+            M = np.array([[u[0], a[0] - b[0]], [u[1], a[1] - b[1]]])
+            if abs(np.linalg.det(M)) < 1e-15:
+                for q in (a, b):  # parallel: the end vertices, if on the ray
+                    w = q - p
+                    t = float(w @ u)
+                    if t >= 0 and abs(w[0] * u[1] - w[1] * u[0]) < 1e-12:
+                        best = min(best, t)
+                continue
+            t, s = np.linalg.solve(M, a - p)
+            if t >= 0 and -1e-12 <= s <= 1 + 1e-12:
+                best = min(best, t)
+    return best
+
+
+def test_lidar_hand_cases():
+    sq = Polygon.box(1, 1, center=(2.0, 0.0))
+    # straight at the face, grazing the corner (1.5, 0.5) exactly, and missing
+    r = cast_rays([sq], (0.0, 0.0), [0.0, math.atan2(0.5, 1.5), math.atan2(0.6, 1.5)], 10.0)
+    assert math.isclose(r[0], 1.5) and math.isclose(r[1], math.hypot(1.5, 0.5)) and r[2] == 10.0
+    # a ray along an edge's line hits the edge's near end vertex
+    assert math.isclose(cast_rays([sq], (0.0, 0.5), [0.0], 10.0)[0], 1.5)
+    # the ray starts on an edge: range 0
+    assert cast_rays([sq], (1.5, 0.0), [0.0], 10.0)[0] == 0.0
+    # with a pose, angles are relative to the heading
+    assert math.isclose(cast_rays([sq], (0.0, 0.0, math.pi / 2), [-math.pi / 2], 10.0)[0], 1.5)
+    # capped at max_range
+    assert cast_rays([sq], (0.0, 0.0), [0.0], 1.0)[0] == 1.0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_lidar_against_naive(seed):
+    rng = np.random.default_rng(seed)
+    obstacles = [random_polygon(rng, False, 0.8, rng.uniform(-4, 4, 2)) for _ in range(6)]
+    angles = ray_angles(24)
+    for _ in range(10):
+        p = rng.uniform(-5, 5, 2)
+        if any(naive.point_in_polygon(p, O.vertices) for O in obstacles):
+            continue
+        theta = rng.uniform(-math.pi, math.pi)
+        r = cast_rays(obstacles, (*p, theta), angles, 6.0)
+        for a, ri in zip(angles, r):
+            u = np.array([math.cos(theta + a), math.sin(theta + a)])
+            assert math.isclose(ri, naive_ray(p, u, obstacles, 6.0), abs_tol=1e-9)
+
+
+def test_lidar_bad_input():
+    sq = Polygon.box(1, 1)
+    with pytest.raises(GeometryError, match="origin"):
+        cast_rays([sq], (np.nan, 0.0), [0.0], 1.0)
+    with pytest.raises(GeometryError, match="angles"):
+        cast_rays([sq], (5.0, 0.0), [np.inf], 1.0)
+    with pytest.raises(GeometryError, match="max_range"):
+        cast_rays([sq], (5.0, 0.0), [0.0], -1.0)
+    with pytest.raises(GeometryError, match="n "):
+        ray_angles(0)
