@@ -383,27 +383,42 @@ def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
     return out
 
 
-def plot_curve(csv_path: str | os.PathLike, png_path: str | os.PathLike, title: str = "", window: int = 50) -> None:
-    """Plot episode return and success rate against environment steps (trailing mean over ``window`` episodes)."""
+def plot_curve(csv_path: str | os.PathLike, png_path: str | os.PathLike, title: str = "", window: int = 50,
+               evaluations: str | os.PathLike | None = None) -> None:
+    """Plot episode return and success rate against environment steps (trailing mean over ``window`` episodes).
+
+    Training episodes are those of the exploring policy; when ``evaluations`` (SB3's
+    ``evaluations.npz``) exists, the periodic deterministic evaluations are drawn too.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     c = read_curve(csv_path)
+    ev = None
+    if evaluations is not None and Path(evaluations).exists():
+        z = np.load(evaluations)
+        ev = {"timesteps": z["timesteps"], "return": z["results"].mean(axis=1),
+              "success": z["successes"].mean(axis=1) if "successes" in z and z["successes"].size else None}
     has_success = bool(np.any(~np.isnan(c["success"])))
     fig, axes = plt.subplots(1, 2 if has_success else 1, figsize=(10 if has_success else 5.5, 3.8), squeeze=False)
     ax = axes[0, 0]
     if len(c["timesteps"]):
         ax.plot(c["timesteps"], c["return"], ".", ms=2, alpha=0.25, color="tab:blue", label="episode")
         ax.plot(c["timesteps"], rolling_mean(c["return"], window), color="tab:blue", label=f"mean of last {window}")
+    if ev is not None:
+        ax.plot(ev["timesteps"], ev["return"], "o-", ms=4, color="tab:red", label="deterministic evaluation")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
     if has_success:
         ax = axes[0, 1]
-        ax.plot(c["timesteps"], rolling_mean(c["success"], window), color="tab:green")
+        ax.plot(c["timesteps"], rolling_mean(c["success"], window), color="tab:green", label="training episodes")
+        if ev is not None and ev["success"] is not None:
+            ax.plot(ev["timesteps"], ev["success"], "o-", ms=4, color="tab:red", label="deterministic evaluation")
+        ax.legend(loc="lower right", fontsize=8)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("environment steps")
         ax.set_ylabel(f"success rate (last {window} episodes)")

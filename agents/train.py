@@ -10,6 +10,7 @@ its own folder (``runs/<algo>_<env>_s<seed>_<time>/`` unless ``--run-dir`` is gi
     args.json           the parsed arguments
     command.txt         the command line that made the run
     progress.csv        one row per training episode: timesteps, return, length, success
+    evaluations.npz     periodic deterministic evaluations (with --eval-freq; SB3's EvalCallback)
     learning_curve.png  return and success rate against environment steps
     train.json          wall time, steps per second, versions
 
@@ -59,6 +60,10 @@ class Args:
     """hyperparameter overrides as key=value (values parsed as YAML), e.g. --hp learning_rate=1e-3 n_steps=128"""
     env_kwargs: list[str] = field(default_factory=list)
     """keyword arguments of gym.make as key=value, merged over the entry's env_kwargs"""
+    eval_freq: int = 0
+    """every this many environment steps, evaluate the deterministic policy on a separate env (0: never)"""
+    eval_episodes: int = 20
+    """episodes of each periodic evaluation (its success rate and return join the learning curve)"""
     run_dir: str | None = None
     """folder of this run (default: runs/<algo>_<env>_s<seed>_<time>)"""
     progress_bar: bool = True
@@ -122,9 +127,18 @@ def train(args: Args, command: str | None = None) -> Path:
     model = cls(policy, env, seed=args.seed, device=args.device, verbose=args.verbose, **kwargs)
 
     curve = common.make_curve_callback(run_dir / common.CURVE_CSV)
+    callbacks = [curve]
+    if args.eval_freq > 0:
+        from stable_baselines3.common.callbacks import EvalCallback
+
+        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy")
+        if isinstance(env, VecNormalize):  # EvalCallback copies the training statistics into it
+            eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+        callbacks.append(EvalCallback(eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
+                                      log_path=str(run_dir), deterministic=True, verbose=0))
     t_learn = time.perf_counter()
     try:
-        model.learn(total_timesteps=total, callback=curve, progress_bar=args.progress_bar)
+        model.learn(total_timesteps=total, callback=callbacks, progress_bar=args.progress_bar)
     finally:
         curve.flush()
     learn_s = time.perf_counter() - t_learn
@@ -134,7 +148,8 @@ def train(args: Args, command: str | None = None) -> Path:
         env.save(str(run_dir / common.VECNORM_FILE))
     env.close()
     common.plot_curve(
-        run_dir / common.CURVE_CSV, run_dir / common.CURVE_PNG, title=f"{args.algo.upper()} on {args.env_id} (seed {args.seed})"
+        run_dir / common.CURVE_CSV, run_dir / common.CURVE_PNG, title=f"{args.algo.upper()} on {args.env_id} (seed {args.seed})",
+        evaluations=run_dir / "evaluations.npz",
     )
     import stable_baselines3
 

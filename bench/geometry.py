@@ -3,11 +3,14 @@
 Run from a checkout: ``.venv/bin/python bench/geometry.py [--pairs N] [--repeats R]``.
 
 Workload: N pairs of random convex 8-gons (8 points on an ellipse of radius 0.5-1.5,
-random orientation), centres uniform in a 6 x 6 square, so about a third of the pairs
-overlap.  Timings are the best of R repeats after a warm-up (numba compiles on first
-call; the cache makes later runs start fast).  Figures are per pair, and the last
-column is the ratio to pymunk's ``Shape.shapes_collide`` on the same pairs measured in
-this process (pymunk is called from Python, one pair per call, as a user would).
+random orientation), centres uniform in a 6 x 6 square, so about a sixth of the
+pairs overlap.  Timings are the best of R repeats after a warm-up (numba compiles on
+first call; the cache makes later runs start fast).  Figures are per pair, with
+ratios to two peers measured on the same pairs in
+this process: the same GJK ported line by line to C and compiled with ``cc -O2``
+(skipped without a compiler), and pymunk's ``Shape.shapes_collide`` (called from
+Python, one pair per call, as a user would).  Contenders are timed round-robin, so
+the load of a shared machine hits them alike and the ratios stay meaningful.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import os
 import sys
 import time
 
+import numba
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -46,13 +50,127 @@ def random_octagons(rng, n):
     return P + rng.uniform(-3.0, 3.0, (n, 1, 2))
 
 
-def best_time(f, repeats):
-    f()  # warm-up (compile or load from cache)
-    best = math.inf
+C_SOURCE = r"""
+/* The GJK of polyworld/gjk.py (_gjk2d) ported line by line to C, for timing only. */
+#include <math.h>
+#include <stdint.h>
+
+#define REL_EPS 1e-12
+#define GJK_MAX_ITERS 64
+#define GJK_REL_TOL 1e-12
+
+static int support(const double *V, int64_t n, double dx, double dy) {
+    int best = 0;
+    double bv = V[0] * dx + V[1] * dy;
+    for (int64_t i = 1; i < n; i++) {
+        double v = V[2 * i] * dx + V[2 * i + 1] * dy;
+        if (v > bv) { bv = v; best = (int)i; }
+    }
+    return best;
+}
+
+static double gjk2d(const double *A, int64_t n, const double *B, int64_t m) {
+    double ox = A[0], oy = A[1];
+    double s = fmax(1.0, fmax(fabs(ox), fabs(oy)));
+    int a1 = 0, b1 = 0, a2 = 0, b2 = 0, a3 = 0, b3 = 0;
+    double w1x = (A[0] - ox) - (B[0] - ox), w1y = (A[1] - oy) - (B[1] - oy);
+    double w2x = 0, w2y = 0, w3x = 0, w3y = 0, l1 = 1, l2 = 0, l3 = 0;
+    int count = 1, iters = 0, status = 3;
+    double xx = w1x, xy = w1y;
+    s = fmax(s, fmax(fabs(w1x), fabs(w1y)));
+    for (;;) {
+        if (count == 2) {
+            double ex = w2x - w1x, ey = w2y - w1y;
+            double v12 = -(w1x * ex + w1y * ey), u12 = w2x * ex + w2y * ey;
+            if (v12 <= 0) { l1 = 1; count = 1; }
+            else if (u12 <= 0) { w1x = w2x; w1y = w2y; a1 = a2; b1 = b2; l1 = 1; count = 1; }
+            else { double inv = 1.0 / (u12 + v12); l1 = u12 * inv; l2 = v12 * inv; }
+        } else if (count == 3) {
+            double e12x = w2x - w1x, e12y = w2y - w1y;
+            double u12 = w2x * e12x + w2y * e12y, v12 = -(w1x * e12x + w1y * e12y);
+            double e13x = w3x - w1x, e13y = w3y - w1y;
+            double u13 = w3x * e13x + w3y * e13y, v13 = -(w1x * e13x + w1y * e13y);
+            double e23x = w3x - w2x, e23y = w3y - w2y;
+            double u23 = w3x * e23x + w3y * e23y, v23 = -(w2x * e23x + w2y * e23y);
+            double n123 = e12x * e13y - e12y * e13x;
+            double u123 = n123 * (w2x * w3y - w2y * w3x);
+            double v123 = n123 * (w3x * w1y - w3y * w1x);
+            double t123 = n123 * (w1x * w2y - w1y * w2x);
+            if (v12 <= 0 && v13 <= 0) { l1 = 1; count = 1; }
+            else if (u12 > 0 && v12 > 0 && t123 <= 0) { double inv = 1.0 / (u12 + v12); l1 = u12 * inv; l2 = v12 * inv; count = 2; }
+            else if (u13 > 0 && v13 > 0 && v123 <= 0) { double inv = 1.0 / (u13 + v13); l1 = u13 * inv; l2 = v13 * inv; w2x = w3x; w2y = w3y; a2 = a3; b2 = b3; count = 2; }
+            else if (u12 <= 0 && v23 <= 0) { w1x = w2x; w1y = w2y; a1 = a2; b1 = b2; l1 = 1; count = 1; }
+            else if (u13 <= 0 && u23 <= 0) { w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; l1 = 1; count = 1; }
+            else if (u23 > 0 && v23 > 0 && u123 <= 0) { double inv = 1.0 / (u23 + v23); l1 = v23 * inv; l2 = u23 * inv; w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; count = 2; }
+            else {
+                double den = u123 + v123 + t123;
+                if (den > 0) { double inv = 1.0 / den; l1 = u123 * inv; l2 = v123 * inv; l3 = t123 * inv; }
+                else { w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; l1 = 1; count = 1; }
+            }
+        }
+        if (count == 3) { status = 2; break; }
+        if (count == 1) { xx = w1x; xy = w1y; }
+        else { xx = l1 * w1x + l2 * w2x; xy = l1 * w1y + l2 * w2y; }
+        double vv = xx * xx + xy * xy, eps = REL_EPS * s;
+        if (vv <= eps * eps) { status = 2; break; }
+        if (iters >= GJK_MAX_ITERS) { status = 3; break; }
+        double dx, dy;
+        if (count == 2) {
+            double ex = w2x - w1x, ey = w2y - w1y;
+            if (ey * w1x - ex * w1y > 0) { dx = -ey; dy = ex; } else { dx = ey; dy = -ex; }
+        } else { dx = -xx; dy = -xy; }
+        int ia = support(A, n, dx, dy), ib = support(B, m, -dx, -dy);
+        iters++;
+        double wx = (A[2 * ia] - ox) - (B[2 * ib] - ox), wy = (A[2 * ia + 1] - oy) - (B[2 * ib + 1] - oy);
+        if (vv - (xx * wx + xy * wy) <= GJK_REL_TOL * vv) { status = 0; break; }
+        if ((ia == a1 && ib == b1) || (count == 2 && ia == a2 && ib == b2)) { status = 1; break; }
+        s = fmax(s, fmax(fabs(wx), fabs(wy)));
+        if (count == 1) { w2x = wx; w2y = wy; a2 = ia; b2 = ib; count = 2; }
+        else { w3x = wx; w3y = wy; a3 = ia; b3 = ib; count = 3; }
+    }
+    (void)l3; (void)status;
+    return status == 2 ? 0.0 : sqrt(xx * xx + xy * xy);
+}
+
+/* out[p] = distance of polygon p of A to polygon p of B (convex, one part each). */
+void batch_gjk2d(const double *VA, const int64_t *offA, const double *VB, const int64_t *offB, int64_t N, double *out) {
+    for (int64_t p = 0; p < N; p++)
+        out[p] = gjk2d(VA + 2 * offA[p], offA[p + 1] - offA[p], VB + 2 * offB[p], offB[p + 1] - offB[p]);
+}
+"""
+
+
+def build_c_peer():
+    """Compile the C port of _gjk2d with ``cc -O2``; None when no compiler is found."""
+    import ctypes
+    import shutil
+    import subprocess
+    import tempfile
+
+    cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if cc is None:
+        return None
+    d = tempfile.mkdtemp(prefix="polyworld-bench-")
+    src, lib = os.path.join(d, "gjk2d.c"), os.path.join(d, "libgjk2d.so")
+    with open(src, "w") as f:
+        f.write(C_SOURCE)
+    try:
+        subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", lib, src, "-lm"], check=True, capture_output=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return ctypes.CDLL(lib)
+
+
+def interleaved_best(fns, repeats):
+    """Best wall time of each callable, timed round-robin so load drift hits all alike."""
+    for f in fns.values():
+        f()  # warm-up (compile or load from the cache)
+    best = {k: math.inf for k in fns}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t0)
+        for k, f in fns.items():
+            t0 = time.perf_counter()
+            f()
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best
 
 
@@ -60,7 +178,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pairs", type=int, default=100_000)
     ap.add_argument("--pymunk-pairs", type=int, default=20_000)
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--calls", type=int, default=5_000, help="pairs for the one-call-from-Python rows")
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
@@ -72,27 +191,41 @@ def main(argv=None):
     SB = PolygonSet([Polygon._from_clean(V) for V in B])
     aa = (SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets)
     dist = np.empty(N)
+    dist_c = np.empty(N)
     hit = np.empty(N, dtype=np.bool_)
-
-    rows = []  # (name, seconds per pair)
-    rows.append(("batch_distance kernel, 1 thread", best_time(lambda: _batch_distance(*aa, dist), args.repeats) / N))
-    rows.append(("batch_distance kernel, prange", best_time(lambda: _batch_distance_par(*aa, dist), args.repeats) / N))
-    rows.append(("pw.batch_distance(PolygonSet, PolygonSet)", best_time(lambda: pw.batch_distance(SA, SB), args.repeats) / N))
-    rows.append(("batch_intersects kernel, 1 thread", best_time(lambda: _batch_intersects(*aa, hit), args.repeats) / N))
-    rows.append(("batch_intersects kernel, prange", best_time(lambda: _batch_intersects_par(*aa, hit), args.repeats) / N))
-    # distances_to_set: one robot to all N obstacles (the environment's query).
     d_k = np.empty(N)
     pa = np.empty((N, 2))
     pb = np.empty((N, 2))
     R0 = np.ascontiguousarray(A[0])
-    rows.append(
-        (
-            "_distances_to_set (1 robot, N obstacles)",
-            best_time(lambda: _distances_to_set(R0, SB.vertices, SB.offsets, SB.part_offsets, d_k, pa, pb), args.repeats) / N,
+
+    batched = {
+        "batch_distance kernel, 1 thread": lambda: _batch_distance(*aa, dist),
+        "batch_distance kernel, prange": lambda: _batch_distance_par(*aa, dist),
+        "pw.batch_distance(PolygonSet, PolygonSet)": lambda: pw.batch_distance(SA, SB),
+        "batch_intersects kernel, 1 thread": lambda: _batch_intersects(*aa, hit),
+        "batch_intersects kernel, prange": lambda: _batch_intersects_par(*aa, hit),
+        "_distances_to_set, 1 robot to N obstacles": lambda: _distances_to_set(
+            R0, SB.vertices, SB.offsets, SB.part_offsets, d_k, pa, pb
+        ),
+    }
+    lib = build_c_peer()
+    if lib is not None:
+        import ctypes
+
+        P = ctypes.c_void_p
+        c_args = (
+            P(SA.vertices.ctypes.data),
+            P(SA.offsets.ctypes.data),
+            P(SB.vertices.ctypes.data),
+            P(SB.offsets.ctypes.data),
+            ctypes.c_int64(N),
+            P(dist_c.ctypes.data),
         )
-    )
+        batched["same GJK in C (cc -O2), 1 thread"] = lambda: lib.batch_gjk2d(*c_args)
+    t_batched = {k: v / N for k, v in interleaved_best(batched, args.repeats).items()}
+
     # One call from Python: the public wrappers on Polygons.
-    k = min(N, 5_000)
+    k = min(N, args.calls)
     PA, PB = SA.polygons[:k], SB.polygons[:k]
 
     def one_by_one(f):
@@ -101,10 +234,6 @@ def main(argv=None):
                 f(a, b)
 
         return run
-
-    rows.append(("pw.distance(A, B), one call", best_time(one_by_one(pw.distance), args.repeats) / k))
-    rows.append(("pw.closest_points(A, B), one call", best_time(one_by_one(pw.closest_points), args.repeats) / k))
-    rows.append(("pw.intersects(A, B), one call", best_time(one_by_one(pw.intersects), args.repeats) / k))
 
     # pymunk: Shape.shapes_collide on the same pairs (a static body holds the shapes).
     import pymunk
@@ -120,15 +249,23 @@ def main(argv=None):
         shapes.append((sa, sb))
 
     def pymunk_run():
-        for sa, sb in shapes:
+        for sa, sb in shapes[:k]:
             try:
                 sa.shapes_collide(sb)
             except AssertionError:  # pymunk 7.4 raises for shapes that do not touch
                 pass
 
-    t_pm = best_time(pymunk_run, max(1, args.repeats // 2)) / kp
+    calls = {
+        "pw.distance(A, B), one call": one_by_one(pw.distance),
+        "pw.closest_points(A, B), one call": one_by_one(pw.closest_points),
+        "pw.intersects(A, B), one call": one_by_one(pw.intersects),
+        "pymunk Shape.shapes_collide, one call": pymunk_run,
+    }
+    t_calls = {name: v / k for name, v in interleaved_best(calls, max(1, args.repeats // 2)).items()}
+    t_pm = t_calls["pymunk Shape.shapes_collide, one call"]
+    t_c = t_batched.get("same GJK in C (cc -O2), 1 thread")
 
-    # Consistency of what was timed (not a test: a sanity line).
+    # Consistency of what was timed (a sanity line, not a test).
     ref = pw.batch_intersects(SA[:kp], SB[:kp])
     pm_hit = np.zeros(kp, dtype=bool)
     for i, (sa, sb) in enumerate(shapes):
@@ -137,22 +274,27 @@ def main(argv=None):
         except AssertionError:
             pm_hit[i] = False
     _batch_distance(*aa, dist)
-    agree = float(np.mean(pm_hit == ref))
-    agree_d = float(np.mean((dist[:kp] == 0.0) == ref))
 
-    print(f"polyworld geometry benchmark: {N:,} pairs of random convex 8-gons, best of {args.repeats}")
-    print(f"numba threads: {os.environ.get('NUMBA_NUM_THREADS', 'default')}, overlapping pairs: {np.mean(dist == 0):.1%}")
+    print(f"polyworld geometry benchmark: {N:,} pairs of random convex 8-gons ({np.mean(dist == 0):.0%} overlap)")
+    print(f"best of {args.repeats} interleaved repeats; numba threads: {numba.get_num_threads()}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
     print()
+    rows = list(t_batched.items()) + list(t_calls.items())
     w = max(len(r[0]) for r in rows) + 2
-    print(f"{'query':<{w}}{'ns / pair':>12}{'x pymunk':>12}")
-    print("-" * (w + 24))
+    print(f"{'query':<{w}}{'ns / pair':>11}{'x C GJK':>10}{'x pymunk':>10}")
+    print("-" * (w + 31))
     for name, t in rows:
-        print(f"{name:<{w}}{t * 1e9:>12.1f}{t / t_pm:>12.4f}")
-    print(f"{'pymunk Shape.shapes_collide, one call':<{w}}{t_pm * 1e9:>12.1f}{1.0:>12.4f}")
+        xc = f"{t / t_c:>10.2f}" if t_c else f"{'-':>10}"
+        print(f"{name:<{w}}{t * 1e9:>11.1f}{xc}{t / t_pm:>10.4f}")
     print()
-    t_call = rows[6][1] - rows[0][1]
-    print(f"one-call overhead of pw.distance over the batched kernel: {t_call * 1e9:.0f} ns")
-    print(f"agreement on {kp:,} pairs: contact test vs pymunk {agree:.4%}, GJK distance == 0 vs contact test {agree_d:.4%}")
+    t_over = t_calls["pw.distance(A, B), one call"] - t_batched["batch_distance kernel, 1 thread"]
+    print(f"one-call overhead of pw.distance over the batched kernel: {t_over * 1e9:.0f} ns per call")
+    if t_c:
+        print(f"C port agrees with the numba kernel: max |difference| {np.max(np.abs(dist_c - dist)):.1e}")
+    print(
+        f"agreement on {kp:,} pairs: contact test vs pymunk {np.mean(pm_hit == ref):.4%}, "
+        f"(GJK distance == 0) vs contact test {np.mean((dist[:kp] == 0.0) == ref):.4%}"
+    )
 
 
 if __name__ == "__main__":

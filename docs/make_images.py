@@ -8,7 +8,8 @@ piano layout shows a fixed task instead (rod along the wall on both sides) with 
 robot drawn in the gap, turned across the wall, and the plan up to there.  It saves
 ``docs/img/layout_<name>.png``, and ``docs/img/cobstacles_<name>.png`` for the layouts
 in ``--cspace`` with the C-obstacles at the robot's heading drawn translucent (the
-reference-point positions where the robot, at that heading, would collide).
+reference-point positions where the robot, at that heading, would collide), and
+``docs/img/cobstacles_cluttered_lshape.png`` for the non-convex L-shaped robot.
 
 Run from a checkout::
 
@@ -104,19 +105,19 @@ def cobstacles(world, theta):
     return [C for O in world.all_obstacles for C in cobstacle_parts(world.robot, O, theta)]
 
 
-def render_layout(name, size, seed, show_cspace):
-    world = pw.World.layout(name, seed=seed)
+def render_layout(name, size, seed, show_cspace, robot=None):
+    world = pw.World.layout(name, seed=seed, robot=robot)
     rng = np.random.default_rng(seed)
     start, goal, path = piano_task(world) if name == "piano" else sample_task(world, rng)
     if any(pw.intersects(world.robot, O, start) for O in world.all_obstacles):
         raise RuntimeError(f"layout {name!r}: the pose drawn, {start.tolist()}, collides (contact test)")
     witnesses, clearance = nearest_witnesses(world, start)
-    hud = {"layout": name, "clearance": clearance}
+    hud = {"layout": name, "robot": robot or ("rod" if name == "piano" else "box"), "clearance": clearance}
     renderer = Renderer(world, size=(size, size), show_parts=True)
     frames = {"layout": renderer.draw(start, goal=goal, trail=path, witnesses=witnesses, hud=hud)}
     if show_cspace:
         C = cobstacles(world, start[2])
-        hud = {"layout": name, "C-obstacles at theta": f"{math.degrees(start[2]):.0f} deg"}
+        hud = {"layout": name, "robot": hud["robot"], "C-obstacles at theta": f"{math.degrees(start[2]):.0f} deg"}
         frames["cobstacles"] = renderer.draw(start, goal=goal, witnesses=witnesses, cobstacles=C, hud=hud)
     renderer.close()
     return frames
@@ -135,6 +136,9 @@ def main(argv=None):
         frames = render_layout(name, args.size, args.seed, name in args.cspace)
         for kind, frame in frames.items():
             print(save_png(frame, args.out / f"{kind}_{name}.png"))
+    # A non-convex robot: its C-obstacles are not the obstacles grown evenly.
+    frames = render_layout("cluttered", args.size, args.seed, True, robot="lshape")
+    print(save_png(frames["cobstacles"], args.out / "cobstacles_cluttered_lshape.png"))
 
 
 if __name__ == "__main__":

@@ -207,7 +207,7 @@ def _broadcast(SA: PolygonSet, SB: PolygonSet) -> int:
 
 
 # ============================================================================ kernels
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
     """Least GJK distance over the part pairs of polygon ``i`` of A and ``j`` of B."""
     best = np.inf
@@ -219,6 +219,29 @@ def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
                 if best == 0.0:
                     return 0.0
     return best
+
+
+@njit(cache=True)
+def _batch_distance_convex(VA, offA, VB, offB, sa, sb, out):
+    """:func:`_batch_distance` when every polygon is one convex part (part = polygon).
+
+    ``sa`` (``sb``) is 1, or 0 to broadcast polygon 0 of A (B).  A flat loop with one
+    call site of the GJK: measured 1.3x the C port against 1.8x for the part-pair
+    loop of :func:`_batch_distance` (bench/geometry.py).
+    """
+    for p in range(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
+
+
+@njit(cache=True, parallel=True)
+def _batch_distance_convex_par(VA, offA, VB, offB, sa, sb, out):
+    """:func:`_batch_distance_convex` over threads (prange)."""
+    for p in prange(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
 
 
 @njit(cache=True)
@@ -239,7 +262,7 @@ def _batch_distance_par(VA, offA, poA, VB, offB, poB, out):
         out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
     """Whether some part pair of polygon ``i`` of A and ``j`` of B meets (contact test, seed F.2)."""
     for ka in range(poA[i], poA[i + 1]):
@@ -248,6 +271,25 @@ def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
             if _intersects_convex(Pa, VB[offB[kb] : offB[kb + 1]]):
                 return True
     return False
+
+
+@njit(cache=True)
+def _batch_intersects_convex(VA, offA, VB, offB, sa, sb, out):
+    """:func:`_batch_intersects` when every polygon is one convex part (see
+    :func:`_batch_distance_convex`)."""
+    for p in range(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
+
+
+@njit(cache=True, parallel=True)
+def _batch_intersects_convex_par(VA, offA, VB, offB, sa, sb, out):
+    """:func:`_batch_intersects_convex` over threads (prange)."""
+    for p in prange(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
 
 
 @njit(cache=True)
@@ -277,7 +319,18 @@ def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb
     ``Rv``) and ``out_pb[i]`` (on the polygon) are the witness points of the closest
     part, all in the frame of the inputs (world).  Overwrites the outputs.
     """
-    for i in range(part_offsets.shape[0] - 1):
+    n = part_offsets.shape[0] - 1
+    if offsets.shape[0] - 1 == n:
+        # Every polygon is one convex part: a flat loop (one GJK call site, faster).
+        for i in range(n):
+            r = _gjk2d_range(Rv, 0, Rv.shape[0], verts, offsets[i], offsets[i + 1])
+            out_dist[i] = r[0]
+            out_pa[i, 0] = r[1]
+            out_pa[i, 1] = r[2]
+            out_pb[i, 0] = r[3]
+            out_pb[i, 1] = r[4]
+        return
+    for i in range(n):
         best = np.inf
         for k in range(part_offsets[i], part_offsets[i + 1]):
             r = _gjk2d_range(Rv, 0, Rv.shape[0], verts, offsets[k], offsets[k + 1])
@@ -334,6 +387,10 @@ def batch_distance(As, Bs, parallel=None) -> np.ndarray:
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.float64)
     par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
+        kernel = _batch_distance_convex_par if par else _batch_distance_convex
+        kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
+        return out
     kernel = _batch_distance_par if par else _batch_distance
     kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
     return out
@@ -367,6 +424,10 @@ def batch_intersects(As, Bs, parallel=None) -> np.ndarray:
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.bool_)
     par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
+        kernel = _batch_intersects_convex_par if par else _batch_intersects_convex
+        kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
+        return out
     kernel = _batch_intersects_par if par else _batch_intersects
     kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
     return out

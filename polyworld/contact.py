@@ -283,30 +283,51 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
 #
 # With n the un-normalized normal (e_y, -e_x) of edge e, f / |e| is the signed
 # distance in world units, and the contact half-space counts as holding when
-# f / |e| <= REL_EPS * s, tested without a square root as f <= 0 or f^2 <= tol^2 |e|^2.
+# f / |e| <= REL_EPS * s, tested without a square root as f <= 0 or
+# f^2 <= (REL_EPS s)^2 |e|^2.  The scale s = max(1, |p_i|, |p_{i+1}|, |q_j|) (max-norm)
+# is the magnitude of the coordinates that enter this f, hence of its round-off; it
+# is computed only when f > 0 (most overlapping pairs never need it), and in a world
+# of about 10 x 10 units it is within a factor 10 of length_scale() of the two shapes.
 #
 # Round-off: every dot product is taken with coordinate *differences* (o_j - r_i,
 # edge vectors), which are small even when the shapes sit at 1e6: that is the shift to
-# a local origin.  Cost: n * m + m * n multiply-adds with early exit; for the few-sided
-# polygons of the environments this beats an O(n + m) walk of the supports (measured
-# in bench/, see the project report).
+# a local origin.  Cost: a scan of all vertex pairs is n * m + m * n multiply-adds
+# with early exit, and beats the O(n + m) walk of the supports for the few-sided
+# polygons of the environments; the walk wins from about 10-gons on
+# (_SCAN_MAX_PAIRS below).
 
 
 #: Largest ``n * m`` for which :func:`_intersects_convex` scans all vertex pairs;
 #: above it, the supports are found by the O(n + m) walk.  Measured with numba on
-#: this project's machine (random regular n-gons, 40 % overlapping): 4-gons
-#: 60 ns (scan) vs 103 ns (walk), 8-gons 127 vs 138 ns, 16-gons 374 vs 233 ns,
-#: 32-gons 1239 vs 424 ns.  A performance switch, not a tolerance.
-_SCAN_MAX_PAIRS = 100
+#: this project's machine, a shared 2-core machine under load (figures noisy by
+#: +-30 %; pairs of randomly turned regular n-gons, 30-40 % overlapping): 4-gons
+#: 47-60 ns (scan) vs 61-103 ns (walk); 8-gons 117-145 vs 92-138 ns (a tie);
+#: 16-gons 370-1100 vs 155-430 ns; 32-gons 1240-3900 vs 420-690 ns.  A performance
+#: switch, not a tolerance: both give the same answer (tests/geometry/test_contact.py).
+_SCAN_MAX_PAIRS = 64
 
 
-@njit(cache=True)
-def _separated_scan(P, Q, tol2):
+@njit(cache=True, inline="always")
+def _beyond(f, ex, ey, a, b):
+    """Whether ``f = n . (q - p) > 0`` (``n`` of length ``|e|``) exceeds ``REL_EPS * s * |e|``.
+
+    ``s = max(1, a, b)``, with ``a`` and ``b`` the magnitudes (max-norm) of the
+    edge's and the vertex's coordinates.
+    """
+    if f <= 0.0:
+        return False
+    tol = REL_EPS * max(1.0, max(a, b))
+    return f * f > tol * tol * (ex * ex + ey * ey)
+
+
+@njit(cache=True, inline="always")
+def _separated_scan(P, Q, pm):
     """Whether an edge normal of ``P`` separates ``Q``: ``min_j n_i . (q_j - p_i) > tol``.
 
     Eq. F.4 (P the robot) or F.6 (P the obstacle) at the applicable vertex, found
     by scanning all of ``Q``: n * m multiply-adds, early exit on the first
-    separating edge.
+    separating edge.  ``pm`` is added to every coordinate magnitude of the scale
+    (0 in the world frame; ``max(|x|, |y|)`` in a robot frame placed at ``(x, y)``).
     """
     n = P.shape[0]
     m = Q.shape[0]
@@ -319,17 +340,22 @@ def _separated_scan(P, Q, tol2):
         px = P[i, 0]
         py = P[i, 1]
         f = nx * (Q[0, 0] - px) + ny * (Q[0, 1] - py)
+        jm = 0
         for j in range(1, m):
             g = nx * (Q[j, 0] - px) + ny * (Q[j, 1] - py)
             if g < f:
                 f = g
-        if f > 0.0 and f * f > tol2 * (ex * ex + ey * ey):
-            return True
+                jm = j
+        if f > 0.0:
+            ma = pm + max(max(abs(px), abs(py)), max(abs(P[i1, 0]), abs(P[i1, 1])))
+            mb = pm + max(abs(Q[jm, 0]), abs(Q[jm, 1]))
+            if _beyond(f, ex, ey, ma, mb):
+                return True
     return False
 
 
-@njit(cache=True)
-def _separated_walk(P, Q, tol2):
+@njit(cache=True, inline="always")
+def _separated_walk(P, Q, pm):
     """:func:`_separated_scan` with the applicable vertices found by a monotone walk.
 
     The support ``s_Q(-n_i)`` of the first edge is found by a scan; as ``i`` runs
@@ -367,8 +393,11 @@ def _separated_walk(P, Q, tol2):
             else:
                 break
         f = nx * (Q[j, 0] - P[i, 0]) + ny * (Q[j, 1] - P[i, 1])
-        if f > 0.0 and f * f > tol2 * (ex * ex + ey * ey):
-            return True
+        if f > 0.0:
+            ma = pm + max(max(abs(P[i, 0]), abs(P[i, 1])), max(abs(P[i1, 0]), abs(P[i1, 1])))
+            mb = pm + max(abs(Q[j, 0]), abs(Q[j, 1]))
+            if _beyond(f, ex, ey, ma, mb):
+                return True
     return False
 
 
@@ -378,23 +407,16 @@ def _intersects_convex(R, O):
 
     The contact test of seed F.2: every robot edge ``i`` with its applicable obstacle
     vertex (eqs. F.3, F.4) and every obstacle edge ``j`` with its applicable robot
-    vertex (eqs. F.5, F.6) must satisfy ``f <= REL_EPS * s`` (closed shapes: touching
-    counts), ``s = max(1, max |coordinate|)``.  Allocation-free.  Scans all vertex
-    pairs when ``n * m <= _SCAN_MAX_PAIRS``, walks the supports otherwise.
+    vertex (eqs. F.5, F.6) must satisfy ``f <= REL_EPS * s * |e|`` (closed shapes:
+    touching counts; ``s`` the magnitude of the coordinates involved, see above).
+    Allocation-free.  Scans all vertex pairs when ``n * m <= _SCAN_MAX_PAIRS``,
+    walks the supports otherwise.  The result does not depend on the order of the
+    arguments.
     """
-    n = R.shape[0]
-    m = O.shape[0]
-    s = 1.0
-    for i in range(n):
-        s = max(s, max(abs(R[i, 0]), abs(R[i, 1])))
-    for j in range(m):
-        s = max(s, max(abs(O[j, 0]), abs(O[j, 1])))
-    tol = REL_EPS * s
-    tol2 = tol * tol
-    if n * m <= _SCAN_MAX_PAIRS:
+    if R.shape[0] * O.shape[0] <= _SCAN_MAX_PAIRS:
         # Type A (robot edges, F.3/F.4), then type B (obstacle edges, F.5/F.6).
-        return not (_separated_scan(R, O, tol2) or _separated_scan(O, R, tol2))
-    return not (_separated_walk(R, O, tol2) or _separated_walk(O, R, tol2))
+        return not (_separated_scan(R, O, 0.0) or _separated_scan(O, R, 0.0))
+    return not (_separated_walk(R, O, 0.0) or _separated_walk(O, R, 0.0))
 
 
 @njit(cache=True)
@@ -402,21 +424,29 @@ def _intersects_convex_pose(Rlocal, O, x, y, c, s):
     """:func:`_intersects_convex` for the robot ``Rlocal`` (local frame) placed at a pose.
 
     The robot's world vertices are ``r_i = Rot r_i^loc + p`` with ``Rot = [[c, -s],
-    [s, c]]`` and ``p = (x, y)``; nothing is allocated.  Eq. F.4 becomes
+    [s, c]]`` and ``p = (x, y)``.  Eq. F.4 becomes
     ``f = n_i(theta) . (o_j - p) - n_i^loc . r_i^loc`` and eq. F.6 becomes
     ``f = (Rot^T n_j^W) . r_i^loc + n_j^W . (p - o_j)``: one rotation per edge, and
-    the differences ``o_j - p`` stay small for far-away shapes.
+    the differences ``o_j - p`` stay small for far-away shapes.  The tolerance is
+    that of the world frame: a robot vertex counts with magnitude
+    ``max(|x|, |y|) + |r_i^loc|_1``, a bound on its world coordinates.
+
+    Up to ``n * m <= _SCAN_MAX_PAIRS`` all vertex pairs are scanned and nothing is
+    allocated.  Larger pairs take the O(n + m) walk in the robot's frame: the
+    obstacle is mapped there, ``o_j' = Rot^T (o_j - p)`` (one (m, 2) array; a rigid
+    motion changes no f), with ``max(|x|, |y|)`` added to the magnitudes.
     """
     n = Rlocal.shape[0]
     m = O.shape[0]
-    sc = max(1.0, abs(x), abs(y))
-    rad = 0.0
-    for i in range(n):
-        rad = max(rad, abs(Rlocal[i, 0]) + abs(Rlocal[i, 1]))
-    sc = max(sc, max(abs(x), abs(y)) + rad)
-    for j in range(m):
-        sc = max(sc, abs(O[j, 0]), abs(O[j, 1]))
-    tol2 = (REL_EPS * sc) ** 2
+    pm = max(abs(x), abs(y))
+    if n * m > _SCAN_MAX_PAIRS:
+        Ol = np.empty((m, 2))
+        for j in range(m):
+            dx = O[j, 0] - x
+            dy = O[j, 1] - y
+            Ol[j, 0] = c * dx + s * dy
+            Ol[j, 1] = -s * dx + c * dy
+        return not (_separated_walk(Rlocal, Ol, pm) or _separated_walk(Ol, Rlocal, pm))
     # Type A (F.3, F.4).
     for i in range(n):
         i1 = i + 1 if i + 1 < n else 0
@@ -428,13 +458,17 @@ def _intersects_convex_pose(Rlocal, O, x, y, c, s):
         nx = c * kx - s * ky  # n_i(theta) = Rot n_i^loc
         ny = s * kx + c * ky
         f = nx * (O[0, 0] - x) + ny * (O[0, 1] - y)
+        jm = 0
         for j in range(1, m):
             g = nx * (O[j, 0] - x) + ny * (O[j, 1] - y)
             if g < f:
                 f = g
+                jm = j
         f -= k
-        if f > 0.0 and f * f > tol2 * (lx * lx + ly * ly):
-            return False
+        if f > 0.0:
+            ma = pm + max(abs(Rlocal[i, 0]) + abs(Rlocal[i, 1]), abs(Rlocal[i1, 0]) + abs(Rlocal[i1, 1]))
+            if _beyond(f, lx, ly, ma, max(abs(O[jm, 0]), abs(O[jm, 1]))):
+                return False
     # Type B (F.5, F.6).
     for j in range(m):
         j1 = j + 1 if j + 1 < m else 0
@@ -445,13 +479,17 @@ def _intersects_convex_pose(Rlocal, O, x, y, c, s):
         mx = c * nx + s * ny  # Rot^T n_j^W
         my = -s * nx + c * ny
         f = mx * Rlocal[0, 0] + my * Rlocal[0, 1]
+        im = 0
         for i in range(1, n):
             g = mx * Rlocal[i, 0] + my * Rlocal[i, 1]
             if g < f:
                 f = g
+                im = i
         f += nx * (x - O[j, 0]) + ny * (y - O[j, 1])
-        if f > 0.0 and f * f > tol2 * (ex * ex + ey * ey):
-            return False
+        if f > 0.0:
+            ma = max(max(abs(O[j, 0]), abs(O[j, 1])), max(abs(O[j1, 0]), abs(O[j1, 1])))
+            if _beyond(f, ex, ey, ma, pm + abs(Rlocal[im, 0]) + abs(Rlocal[im, 1])):
+                return False
     return True
 
 

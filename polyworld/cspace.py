@@ -191,9 +191,12 @@ def _star_slices(Rlocal, Ov, cos_t, sin_t, out, counts):
 
 
 # ---------------------------------------------------------------------- wrappers
-def _rotated(V: np.ndarray, theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.ascontiguousarray(np.column_stack([c * V[:, 0] - s * V[:, 1], s * V[:, 0] + c * V[:, 1]]))
+def _star_at(Rlocal: np.ndarray, Ov: np.ndarray, theta: float) -> Polygon:
+    """One slice through the kernel: ``CO(theta)`` of convex CCW vertex arrays."""
+    out = np.empty((1, Rlocal.shape[0] + Ov.shape[0], 2))
+    counts = np.empty(1, dtype=np.int64)
+    _star_slices(Rlocal, Ov, np.array([np.cos(theta)]), np.array([np.sin(theta)]), out, counts)
+    return Polygon._from_clean(out[0, : counts[0]].copy())
 
 
 def _convex_pair(robot, obstacle):
@@ -260,11 +263,7 @@ def cobstacle(robot, obstacle, theta=0.0) -> Polygon:
     (7, 8.912386)
     """
     R, O = _convex_pair(robot, obstacle)
-    t = _theta(theta)
-    Rv = _rotated(R.vertices, t)
-    out = np.empty((Rv.shape[0] + O.n, 2))
-    k = _star(Rv, O.vertices, out)
-    return Polygon._from_clean(out[:k].copy())
+    return _star_at(R.vertices, O.vertices, _theta(theta))
 
 
 def cobstacle_parts(robot, obstacle, theta=0.0) -> list[Polygon]:
@@ -295,14 +294,7 @@ def cobstacle_parts(robot, obstacle, theta=0.0) -> list[Polygon]:
     O = as_polygon(obstacle, "obstacle")
     t = _theta(theta)
     Oparts = O.convex_parts()
-    res = []
-    for Rp in R.convex_parts():
-        Rv = _rotated(Rp.vertices, t)
-        for Op in Oparts:
-            out = np.empty((Rv.shape[0] + Op.n, 2))
-            k = _star(Rv, Op.vertices, out)
-            res.append(Polygon._from_clean(out[:k].copy()))
-    return res
+    return [_star_at(Rp.vertices, Op.vertices, t) for Rp in R.convex_parts() for Op in Oparts]
 
 
 def cobstacle_slices(robot, obstacle, thetas) -> list:

@@ -503,14 +503,28 @@ def _placed_parts(shape, pose, name):
     parts = [p.vertices for p in P.convex_parts()]
     if pose is None:
         return parts
-    q = as_pose(pose)
-    c, s = math.cos(q[2]), math.sin(q[2])
+    x, y, t = _pose3(pose)
+    c, s = math.cos(t), math.sin(t)
     out = []
     for V in parts:
         W = np.empty_like(V)
-        _transform(V, q[0], q[1], c, s, W)
+        _transform(V, x, y, c, s, W)
         out.append(W)
     return out
+
+
+_REAL = (int, float, np.integer, np.floating)
+
+
+def _pose3(pose):
+    """``(x, y, theta)`` as Python floats; tuples of finite numbers skip numpy (a fast path
+    for one-call use), anything else goes through :func:`polyworld.se2.as_pose`."""
+    if type(pose) is tuple and len(pose) == 3 and all(isinstance(v, _REAL) for v in pose):
+        x, y, t = float(pose[0]), float(pose[1]), float(pose[2])
+        if math.isfinite(x) and math.isfinite(y) and math.isfinite(t):
+            return x, y, t
+    q = as_pose(pose)
+    return float(q[0]), float(q[1]), float(q[2])
 
 
 def _gjk_parts(PA, PB):

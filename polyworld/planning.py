@@ -50,8 +50,8 @@ from numba import njit
 from .constants import PLAN_MARGIN, PLAN_MAX_EVALS
 from .contact import _intersects_convex_pose
 from .cspace import _star
-from .errors import GeometryError
 from .gjk import _gjk2d
+from .polygon import Polygon
 from .se2 import as_pose, wrap_angle
 from .world import InfeasibleError, World, resolve_world
 
@@ -391,23 +391,26 @@ def _heap_pop(hk, hv, n):
 
 
 @njit(cache=True)
-def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx, gy, use_heuristic, dist, parent):
+def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx, gy, use_heuristic, dist, parent, hk, hv):
     """Dijkstra (``use_heuristic`` False) or A* over the certified lattice.
 
     Multi-source: ``dist[src[q]] = src_cost[q]``.  With A* the heuristic is the
     straight-line distance from a node to ``(gx, gy)``; the search stops when the
     smallest ``f`` left reaches the best ``dist[u] + tgt_cost[u]`` found.  Returns
-    ``(best_total, best_node, settled)``; ``parent`` holds the search tree.
+    ``(best_total, best_node, settled)``; ``parent`` holds the search tree.  Heap
+    entries (arrays ``hk``, ``hv``) are lazy: an entry whose key exceeds the node's
+    current ``f`` is stale.  ``best_node`` is -2 when the heap arrays are too small.
     """
     nx, ny, T = edges.shape
     N = nx * ny * T
     flat = edges.reshape(N)
+    # Flat index step of each lattice direction (headings wrap: see below).
+    step = np.empty(_NDIR, dtype=np.int64)
+    for b in range(_NDIR):
+        step[b] = (DI[b] * ny + DJ[b]) * T + DK[b]
     dist[:] = np.inf
     parent[:] = -1
-    closed = np.zeros(N, dtype=np.bool_)
-    cap = _NDIR * N + src.shape[0] + 1
-    hk = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
+    cap = hk.shape[0]
     n = 0
     for q in range(src.shape[0]):
         u = src[q]
@@ -415,47 +418,46 @@ def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx
             dist[u] = src_cost[q]
             hu = 0.0
             if use_heuristic:
-                i = u // (ny * T)
-                j = (u // T) % ny
-                hu = math.hypot(x0 + i * h - gx, y0 + j * h - gy)
+                hu = math.hypot(x0 + (u // (ny * T)) * h - gx, y0 + ((u // T) % ny) * h - gy)
             n = _heap_push(hk, hv, n, src_cost[q] + hu, u)
     best = np.inf
     best_node = -1
     settled = 0
     while n > 0:
         f, u, n = _heap_pop(hk, hv, n)
-        if closed[u]:
-            continue
-        if use_heuristic and f >= best:
-            break
-        closed[u] = True
-        settled += 1
         du = dist[u]
+        hu = 0.0
+        if use_heuristic:
+            if f >= best:
+                break
+            hu = math.hypot(x0 + (u // (ny * T)) * h - gx, y0 + ((u // T) % ny) * h - gy)
+        if f > du + hu:
+            continue  # stale entry
+        settled += 1
         if tgt_cost[u] < np.inf and du + tgt_cost[u] < best:
             best = du + tgt_cost[u]
             best_node = u
         m = flat[u]
         if m == 0:
             continue
-        i = u // (ny * T)
-        j = (u // T) % ny
         k = u % T
         for b in range(_NDIR):
             if not (m >> b) & 1:
                 continue
-            i2 = i + DI[b]
-            j2 = j + DJ[b]
-            k2 = (k + DK[b]) % T
-            v = (i2 * ny + j2) * T + k2
-            if closed[v]:
-                continue
+            v = u + step[b]
+            if b == 8 and k == T - 1:
+                v -= T  # heading T - 1 -> 0
+            elif b == 9 and k == 0:
+                v += T  # heading 0 -> T - 1
             nd = du + step_cost[b]
             if nd < dist[v]:
                 dist[v] = nd
                 parent[v] = u
                 hv_ = 0.0
                 if use_heuristic:
-                    hv_ = math.hypot(x0 + i2 * h - gx, y0 + j2 * h - gy)
+                    hv_ = math.hypot(x0 + (v // (ny * T)) * h - gx, y0 + ((v // T) % ny) * h - gy)
+                if n == cap:
+                    return np.inf, -2, settled  # heap full: the caller retries with more room
                 n = _heap_push(hk, hv, n, nd + hv_, v)
     return best, best_node, settled
 
@@ -495,11 +497,12 @@ def _components(edges, DI, DJ, DK, free, labels):
 
 
 @njit(cache=True)
-def _attach(clear, x0, y0, h, dth, steps, margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost):
+def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost):
     """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
 
     Candidates: the two lattice headings around ``pth`` and the cells within ``steps``
-    lattice steps; each straight motion is certified (:func:`_certify`).  Writes node
+    lattice steps whose clearance exceeds ``margin``; each straight motion is
+    certified (:func:`_certify`) to keep clearance above ``link_margin``.  Writes node
     ids and motion costs; returns their number.
     """
     nx, ny, T = clear.shape
@@ -521,7 +524,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, wrot, Rloc, roff, rrad, W, wof
                     continue
                 dx = x0 + i * h - px
                 dy = y0 + j * h - py
-                if _certify(Rloc, roff, rrad, W, woff, wbox, px, py, pth, dx, dy, dt, cp, cb, margin, budget, buf):
+                if _certify(Rloc, roff, rrad, W, woff, wbox, px, py, pth, dx, dy, dt, cp, cb, link_margin, budget, buf):
                     out_ids[cnt] = (i * ny + j) * T + k
                     out_cost[cnt] = math.sqrt(dx * dx + dy * dy) + wrot * abs(dt)
                     cnt += 1
@@ -668,7 +671,7 @@ def densify(poses, max_step: float, radius: float = 1.0) -> np.ndarray:
         raise ValueError(f"max_step (current value: {max_step!r}) must be positive and finite")
     if Q.shape[0] < 2:
         return Q.copy()
-    out = [Q[0]]
+    out = [np.array([Q[0, 0], Q[0, 1], wrap_angle(Q[0, 2])])]
     for a, b in zip(Q[:-1], Q[1:]):
         dt = wrap_angle(b[2] - a[2])
         D = math.hypot(b[0] - a[0], b[1] - a[1]) + radius * abs(dt)
@@ -878,6 +881,28 @@ class Planner:
         q = as_pose(pose)
         return float(_pose_clearance(*self._args(), q[0], q[1], q[2], np.inf, self._buf))
 
+    def cobstacles(self, theta) -> list:
+        """The C-obstacle slice at heading ``theta`` (seed F.4): convex Polygons, world frame.
+
+        One polygon ``O_j ⊖ R_l(0, 0, theta)`` per pair of convex parts (robot part
+        ``l``, obstacle or wall part ``j``), by the star algorithm (seed F.3); the
+        robot at ``(x, y, theta)`` meets an obstacle iff ``(x, y)`` lies in their union.
+        For drawing (``Renderer.draw(cobstacles=...)``) and for tests.
+        """
+        t = float(as_pose((0.0, 0.0, theta), "theta")[2])
+        c, s_ = math.cos(t), math.sin(t)
+        out = []
+        W, woff = self._W, self._woff
+        for p in range(self._roff.shape[0] - 1):
+            Rp = self._Rloc[self._roff[p]:self._roff[p + 1]]
+            Rv = np.ascontiguousarray(np.column_stack([c * Rp[:, 0] - s_ * Rp[:, 1], s_ * Rp[:, 0] + c * Rp[:, 1]]))
+            for o in range(woff.shape[0] - 1):
+                Ov = W[woff[o]:woff[o + 1]]
+                buf = np.empty((Rv.shape[0] + Ov.shape[0], 2))
+                k = _star(Rv, Ov, buf)
+                out.append(Polygon._from_clean(buf[:k].copy()))
+        return out
+
     def _motion_free(self, qa, qb) -> bool:
         dt = float(wrap_angle(qb[2] - qa[2]))
         ca = self.clearance(qa)
@@ -891,25 +916,56 @@ class Planner:
         is certified to keep clearance above the margin (module docstring)."""
         return self._motion_free(as_pose(qa, "qa"), as_pose(qb, "qb"))
 
+    def _link_margin(self, c: float) -> float:
+        """Margin of the motions that link an endpoint of clearance ``c`` to the lattice.
+
+        An endpoint closer to an obstacle than the margin (a robot that stopped
+        ``CONTACT_SKIN`` short of a wall, say) is still linked, by motions certified
+        to keep half its clearance: collision-free, only with less room.
+        """
+        return min(self.margin, 0.5 * c)
+
     def _attach(self, q, cq):
         n = 2 * (2 * _ATTACH_STEPS + 1) ** 2
         ids = np.empty(n, dtype=np.int64)
         cost = np.empty(n)
         x0, y0 = self.origin
         cnt = _attach(
-            self.clearance_grid, x0, y0, self.resolution, self.dtheta, _ATTACH_STEPS, self.margin, self.rotation_weight,
-            *self._args(), q[0], q[1], q[2], cq, PLAN_MAX_EVALS, ids, cost,
+            self.clearance_grid, x0, y0, self.resolution, self.dtheta, _ATTACH_STEPS, self.margin, self._link_margin(cq),
+            self.rotation_weight, *self._args(), q[0], q[1], q[2], cq, PLAN_MAX_EVALS, ids, cost,
         )
         return ids[:cnt], cost[:cnt]
 
     def _check_endpoint(self, q, name):
-        """(clearance, status or None) for a start or goal pose."""
+        """(clearance, status or None) for a start or goal pose: it must be collision-free."""
         if not self.is_free(q):
             return 0.0, f"{name} {tuple(np.round(q, 6).tolist())} is in collision (or outside the bounds)"
         c = self.clearance(q)
-        if c <= self.margin:
-            return c, f"{name} {tuple(np.round(q, 6).tolist())} has clearance {c:.3g}, not above the planner's margin {self.margin!r}"
+        if c <= 0.0:
+            return c, f"{name} {tuple(np.round(q, 6).tolist())} touches an obstacle (clearance {c!r})"
         return c, None
+
+    def _run_search(self, src, src_cost, tgt, gx, gy, use_heuristic):
+        """:func:`_search` with heap arrays that grow (x4) if they prove too small.
+
+        The lazy heap holds one entry per improvement: at most ``10 N`` plus the
+        sources, in practice about ``2 N``.
+        """
+        N = int(np.prod(self.shape))
+        dist = np.empty(N)
+        parent = np.empty(N, dtype=np.int64)
+        x0, y0 = self.origin
+        cap = 3 * N + src.shape[0] + 16
+        while True:
+            hk = np.empty(cap)
+            hv = np.empty(cap, dtype=np.int64)
+            best, node, settled = _search(
+                self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, src, src_cost, tgt, gx, gy,
+                use_heuristic, dist, parent, hk, hv,
+            )
+            if node != -2:
+                return best, int(node), dist, parent
+            cap *= 4
 
     # ------------------------------------------------------------------ planning
     def plan(self, start, goal, shortcut: bool = True) -> PlanResult:
@@ -918,6 +974,8 @@ class Planner:
         A* over the lattice between the nodes linked to the start and to the goal,
         then greedy shortcutting of the waypoints (each shortcut certified).  Never
         raises for unreachable goals: ``success`` is False and ``status`` says why.
+        Endpoints must be collision-free; one closer to an obstacle than the margin
+        is linked by motions that keep half its clearance (:meth:`_link_margin`).
 
         Raises
         ------
@@ -938,7 +996,8 @@ class Planner:
         dt = float(wrap_angle(qg[2] - qs[2]))
         d = math.hypot(qg[0] - qs[0], qg[1] - qs[1])
         if abs(dt) <= _SHORTCUT_MAX_DTHETA and _certify(
-            *self._args(), qs[0], qs[1], qs[2], qg[0] - qs[0], qg[1] - qs[1], dt, cs, cg, self.margin, PLAN_MAX_EVALS, self._buf
+            *self._args(), qs[0], qs[1], qs[2], qg[0] - qs[0], qg[1] - qs[1], dt, cs, cg,
+            min(self._link_margin(cs), self._link_margin(cg)), PLAN_MAX_EVALS, self._buf,
         ):
             return PlanResult(True, np.array([qs, qg]), d, d + self.rotation_weight * abs(dt), "ok")
         s_ids, s_cost = self._attach(qs, cs)
@@ -950,12 +1009,7 @@ class Planner:
         N = int(np.prod(self.shape))
         tgt = np.full(N, np.inf)
         np.minimum.at(tgt, g_ids, g_cost)
-        dist = np.empty(N)
-        parent = np.empty(N, dtype=np.int64)
-        x0, y0 = self.origin
-        best, node, _ = _search(
-            self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, s_ids, s_cost, tgt, qg[0], qg[1], True, dist, parent
-        )
+        best, node, dist, parent = self._run_search(s_ids, s_cost, tgt, qg[0], qg[1], True)
         if node < 0:
             return fail("no certified path: the goal is not connected to the start in the free configuration space")
         chain = [int(node)]
@@ -996,13 +1050,7 @@ class Planner:
         if g_ids.size == 0:
             raise InfeasibleError(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
         N = int(np.prod(self.shape))
-        dist = np.empty(N)
-        parent = np.empty(N, dtype=np.int64)
-        x0, y0 = self.origin
-        _search(
-            self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, g_ids, g_cost, np.full(N, np.inf),
-            qg[0], qg[1], False, dist, parent,
-        )
+        _, _, dist, _ = self._run_search(g_ids, g_cost, np.full(N, np.inf), qg[0], qg[1], False)
         return DistanceField(self, qg, dist.reshape(self.shape))
 
     # ------------------------------------------------------------------ tasks

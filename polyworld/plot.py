@@ -19,6 +19,7 @@ import math
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
+from .errors import GeometryError
 from .polygon import as_polygon
 
 __all__ = ["PlotsNotInstalled", "plot_cobstacle_slices", "plot_polygons"]
@@ -155,6 +156,8 @@ def plot_cobstacle_slices(robot, obstacle, thetas=None, path=None, ax=None):
     T = np.linspace(-math.pi, math.pi, 25) if thetas is None else thetas
     slices = cobstacle_slices(R, O, T)
     T = np.atleast_1d(np.asarray(T, dtype=np.float64))
+    if T.size == 0:
+        raise GeometryError("thetas (current value: []) must hold at least one heading")
     pieces = [s if isinstance(s, list) else [s] for s in slices]
 
     if ax is None:

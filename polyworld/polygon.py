@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .constants import REL_EPS, length_scale
+from .constants import ANGLE_EPS, REL_EPS, length_scale
 from .errors import GeometryError
 from .se2 import as_pose, rotation
 
@@ -31,7 +31,8 @@ def _fmt(p) -> str:
 def _signed_area2(V: np.ndarray) -> float:
     """Twice the signed area (shoelace formula); positive for CCW."""
     x, y = V[:, 0], V[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    # np.concatenate, not np.roll: the same numbers, a tenth of the call overhead.
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))
     # Shift to a local origin first: the products stay small for far-away polygons.
     x0, y0 = x[0], y[0]
     return float(np.sum((x - x0) * (yn - y0) - (xn - x0) * (y - y0)))
@@ -275,9 +276,15 @@ class Polygon:
 
         Notes
         -----
-        The intersection is found by clipping a box that surely contains it (if it
-        is bounded) with each half-plane in turn (Sutherland-Hodgman for one clip
-        line).  If the result still reaches the box, the intersection is unbounded.
+        The intersection is bounded exactly when the unit normals positively span the
+        plane: every angular gap between consecutive normals is below pi (a gap within
+        ``ANGLE_EPS`` of pi counts as unbounded).  Then every point ``p`` of it has
+        ``|p| <= max|c| / cos(g / 2)`` for the widest gap ``g`` (some normal is within
+        ``g / 2`` of ``p``'s direction), so a box of twice that size contains it.  The
+        box is clipped by each half-plane in turn (Sutherland-Hodgman for one clip
+        line), remembering which line carries each edge; each vertex is then
+        recomputed as the intersection of the lines of its two edges (Cramer's rule),
+        so its accuracy does not depend on the size of the box.
 
         Examples
         --------
@@ -307,30 +314,42 @@ class Polygon:
         ang = np.sort(np.arctan2(H[:, 1], H[:, 0]))
         gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))
         g = int(np.argmax(gaps))
-        if gaps[g] >= math.pi - 1e-15:
+        if gaps[g] >= math.pi - ANGLE_EPS:
             mid = ang[g] + 0.5 * gaps[g]
             d = np.array([math.cos(mid), math.sin(mid)]).round(15) + 0.0
             raise GeometryError(
                 f"the half-planes leave the direction ({float(d[0])!r}, {float(d[1])!r}) free: their intersection is unbounded"
             )
-        # A bounded intersection lies within |p| <= L for L larger than every |c|
-        # divided by the sine of the worst gap; take a generous box.
-        L = 4.0 * (1.0 + float(np.max(np.abs(H[:, 2])))) / max(1e-12, math.sin(min(math.pi - gaps.max(), math.pi / 2)))
+        cmax = float(np.max(np.abs(H[:, 2])))
+        L = 2.0 * cmax / math.cos(0.5 * float(gaps[g])) + 1.0
         poly = np.array([[-L, -L], [L, -L], [L, L], [-L, L]])
-        tol = REL_EPS * max(1.0, float(np.max(np.abs(H[:, 2]))))
-        for a, b, c in H:
-            poly = _clip(poly, a, b, c)
+        label = np.array([-1, -2, -3, -4], dtype=np.int64)  # box edges: negative labels
+        for k in range(H.shape[0]):
+            poly, label = _clip(poly, label, H[k, 0], H[k, 1], H[k, 2], k)
             if poly.shape[0] == 0:
-                break
-        if poly.shape[0] < 3:
-            raise GeometryError("the half-planes have an empty intersection")
-        if np.any(np.abs(poly) >= L * (1 - 1e-9)):
-            raise GeometryError("the half-planes have an unbounded intersection")
-        V, _ = _dedupe(poly, tol)
+                raise GeometryError("the half-planes have an empty intersection")
+        tol = REL_EPS * max(1.0, cmax)
+        V, keep = _dedupe(poly[::-1], tol)  # keep the *last* of a run of equal points ...
+        V, label = V[::-1], label[::-1][keep][::-1]  # ... which carries the outgoing edge
         if V.shape[0] < 3 or abs(_signed_area2(V)) <= tol * tol:
             raise GeometryError("the half-planes intersect in a point or a segment: the intersection has zero area")
-        # Canonical start: the lowest vertex, leftmost among equals.
-        start = int(np.lexsort((V[:, 0].round(12), V[:, 1].round(12)))[0])
+        if np.any(label < 0):
+            # Cannot happen for normals that positively span the plane (box large
+            # enough); kept as a guard.
+            raise GeometryError("the half-planes have an unbounded intersection")
+        # Each vertex is where the line of its incoming edge meets that of its outgoing
+        # edge: a_i x + b_i y = c_i for both rows (Cramer's rule).
+        A = H[np.roll(label, 1)]
+        B = H[label]
+        det = A[:, 0] * B[:, 1] - A[:, 1] * B[:, 0]
+        ok = np.abs(det) > ANGLE_EPS  # lines not parallel (|det| = |sin| of their angle)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = (A[:, 2] * B[:, 1] - B[:, 2] * A[:, 1]) / det
+            y = (A[:, 0] * B[:, 2] - B[:, 0] * A[:, 2]) / det
+        V = np.where(ok[:, None], np.column_stack([x, y]), V) + 0.0  # + 0.0: no -0.0
+        # Canonical start: the lowest vertex, leftmost among those within tol of lowest.
+        low = np.nonzero(V[:, 1] <= V[:, 1].min() + tol)[0]
+        start = int(low[np.argmin(V[low, 0])])
         return cls(np.roll(V, -start, axis=0))
 
     @classmethod
@@ -342,9 +361,9 @@ class Polygon:
         >>> round(Polygon.regular(4, math.sqrt(2), phase=math.pi / 4).area, 12)
         4.0
         """
-        if int(n) != n or n < 3:
+        if not isinstance(n, (int, np.integer, float, np.floating)) or not math.isfinite(n) or int(n) != n or n < 3:
             raise GeometryError(f"n (current value: {n!r}) must be an integer >= 3")
-        if not (math.isfinite(radius) and radius > 0):
+        if not isinstance(radius, (int, np.integer, float, np.floating)) or not (math.isfinite(radius) and radius > 0):
             raise GeometryError(f"radius (current value: {radius!r}) must be positive and finite")
         t = phase + 2 * math.pi * np.arange(int(n)) / int(n)
         return cls(np.column_stack([np.cos(t), np.sin(t)]) * radius + np.asarray(center, dtype=float))
@@ -379,7 +398,14 @@ class Polygon:
         >>> P.contains((1, 0.5)), P.contains((1, 1.5)), P.contains((2, 1))
         (True, False, True)
         """
-        p = np.asarray(point, dtype=np.float64)
+        try:
+            p = np.asarray(point, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise GeometryError(f"point (current value: {point!r}) must be numbers (x, y) or an array of shape (k, 2)") from exc
+        if not (p.shape == (2,) or (p.ndim == 2 and p.shape[1] == 2)):
+            raise GeometryError(
+                f"point (current value: {point!r}) must be (x, y) or an array of shape (k, 2), got shape {p.shape}"
+            )
         single = p.ndim == 1
         P = p.reshape(-1, 2)
         if not np.all(np.isfinite(P)):
@@ -473,22 +499,33 @@ def as_polygon(shape, name: str = "shape") -> Polygon:
 
 
 # ---------------------------------------------------------------------- helpers
-def _clip(poly: np.ndarray, a: float, b: float, c: float) -> np.ndarray:
-    """Clip a convex polygon by ``a x + b y - c <= 0`` (Sutherland-Hodgman, one line)."""
+def _clip(poly: np.ndarray, label: np.ndarray, a: float, b: float, c: float, k: int):
+    """Clip a convex CCW polygon by ``a x + b y - c <= 0`` (Sutherland-Hodgman, one line).
+
+    ``label[i]`` names the line carrying the edge from ``poly[i]`` to ``poly[i + 1]``;
+    edges created along the clip line get label ``k``.  Returns the clipped polygon
+    and its labels (possibly with repeated points, removed by the caller).
+    """
     n = poly.shape[0]
-    if n == 0:
-        return poly
     h = poly @ np.array([a, b]) - c
-    out = []
+    out, lab = [], []
     for i in range(n):
         j = (i + 1) % n
         hi, hj = h[i], h[j]
         if hi <= 0.0:
-            out.append(poly[i])
-        if (hi < 0.0 < hj) or (hj < 0.0 < hi):
-            t = hi / (hi - hj)
-            out.append(poly[i] + t * (poly[j] - poly[i]))
-    return np.array(out).reshape(-1, 2)
+            if hj > 0.0 and hi == 0.0:
+                out.append(poly[i])  # leaves along the clip line from this very point
+                lab.append(k)
+            else:
+                out.append(poly[i])
+                lab.append(label[i])
+                if hj > 0.0:  # exits: the boundary continues along the clip line
+                    out.append(poly[i] + hi / (hi - hj) * (poly[j] - poly[i]))
+                    lab.append(k)
+        elif hj < 0.0:  # enters: the boundary continues along this edge
+            out.append(poly[i] + hi / (hi - hj) * (poly[j] - poly[i]))
+            lab.append(label[i])
+    return np.array(out).reshape(-1, 2), np.array(lab, dtype=np.int64)
 
 
 def _dedupe(V: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -586,7 +623,7 @@ def _check_simple(V: np.ndarray, index: np.ndarray) -> None:
 
 
 def _is_convex_ccw(V: np.ndarray) -> bool:
-    a = V - np.roll(V, 1, axis=0)
-    b = np.roll(V, -1, axis=0) - V
+    a = V - np.concatenate((V[-1:], V[:-1]))
+    b = np.concatenate((V[1:], V[:1])) - V
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     return bool(np.all(cross > 0.0))

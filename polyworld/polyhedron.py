@@ -831,12 +831,13 @@ def _hull(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if code != _HULL_OK:  # pragma: no cover - the incremental hull cannot run out of room on valid input
             raise GeometryError("the convex hull construction failed (inconsistent visibility under round-off)")
         used = np.unique(F)
-        # A used point lying on fewer than three distinct face planes sits inside a
-        # face or an edge (coplanar input, e.g. face centres of a cube): not a vertex.
-        planes, _ = _merge_planes(Q[idx], F, tol)
-        Qu = Q[idx[used]]
-        on = np.abs(Qu @ planes[:, :3].T - planes[:, 3]) <= tol
-        extreme = used[on.sum(axis=1) >= 3]
+        # A used point whose triangles lie in fewer than three distinct face planes
+        # sits inside a face or an edge (coplanar input, e.g. face centres of a
+        # cube): it is no vertex.
+        _, label = _merge_planes(Q[idx], F, tol)
+        inc = np.unique(np.column_stack([F.ravel(), np.repeat(label, 3)]), axis=0)
+        nplanes = np.bincount(inc[:, 0], minlength=idx.size)
+        extreme = used[nplanes[used] >= 3]
         if extreme.size == used.size:
             remap = -np.ones(idx.size, dtype=np.int64)
             remap[used] = np.arange(used.size)
@@ -845,33 +846,68 @@ def _hull(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     raise GeometryError("the convex hull construction did not settle on its extreme points")  # pragma: no cover
 
 
+def _twins(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each directed edge ``r`` (row ``e * f_count + f``: edge ``e`` of face ``f``), the face across it.
+
+    Returns ``(face, across)`` arrays of length ``3 f``; in a closed outward-oriented
+    mesh every directed edge ``(u, v)`` has exactly one twin ``(v, u)``.
+    """
+    nf = F.shape[0]
+    U = np.concatenate([F[:, 0], F[:, 1], F[:, 2]])
+    V = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
+    face = np.tile(np.arange(nf), 3)
+    m = int(max(U.max(), V.max())) + 1
+    key = U * m + V
+    order = np.argsort(key)
+    pos = np.searchsorted(key[order], V * m + U)
+    across = face[order[np.minimum(pos, key.size - 1)]]
+    return face, across
+
+
 def _merge_planes(V: np.ndarray, F: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """Group coplanar triangles: rows ``(nx, ny, nz, c)`` of the distinct face planes and the plane of each triangle.
 
-    A triangle joins a plane when its three vertices lie within ``tol`` of it and its
-    normal points the same way; the plane's normal is the area-weighted mean of its
-    triangles' normals and ``c`` the mean of ``n . v`` over their vertices.
+    Two triangles sharing an edge lie in one plane when each one's third vertex is
+    within ``tol`` of the other's plane and their normals point the same way; the
+    planes are the connected groups of such pairs (a facet of a convex polytope is a
+    convex polygon, so its triangles are connected).  A plane's normal is the
+    area-weighted mean of its triangles' normals and ``c`` the mean of ``n . v`` over
+    their vertices.
     """
     T = V[F]
     Nn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
     area2 = np.linalg.norm(Nn, axis=1)
     Nu = Nn / np.where(area2 > 0, area2, 1.0)[:, None]
     cu = np.einsum("ij,ij->i", Nu, T[:, 0])
-    label = -np.ones(F.shape[0], dtype=np.int64)
-    planes = []
-    for f in np.argsort(-area2):  # largest triangles first: best-conditioned normals
-        if label[f] >= 0:
-            continue
-        n, c = Nu[f], cu[f]
-        dist = np.abs(np.einsum("fkj,j->fk", T, n) - c).max(axis=1)
-        members = np.nonzero((label < 0) & (dist <= tol) & (Nu @ n > 0))[0]
-        members = np.union1d(members, [f])
-        label[members] = len(planes)
-        nm = (Nn[members]).sum(axis=0)
-        nm = nm / np.linalg.norm(nm)
-        cm = float(np.mean(T[members].reshape(-1, 3) @ nm))
-        planes.append(np.concatenate([nm, [cm]]))
-    return np.array(planes).reshape(-1, 4), label
+    face, across = _twins(F)
+    f, g = face, across
+    # the third vertex of g (opposite the shared edge) against f's plane, and back
+    dist_g = np.abs(np.einsum("fkj,fj->fk", T[g], Nu[f]) - cu[f][:, None]).max(axis=1)
+    dist_f = np.abs(np.einsum("fkj,fj->fk", T[f], Nu[g]) - cu[g][:, None]).max(axis=1)
+    same = (dist_g <= tol) & (dist_f <= tol) & (np.einsum("ij,ij->i", Nu[f], Nu[g]) > 0) & (f < g)
+    # union-find over the coplanar pairs
+    parent = np.arange(F.shape[0])
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in zip(f[same].tolist(), g[same].tolist()):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([root(i) for i in range(F.shape[0])], dtype=np.int64)
+    _, label = np.unique(roots, return_inverse=True)
+    k = int(label.max()) + 1
+    Nm = np.zeros((k, 3))
+    np.add.at(Nm, label, Nn)
+    Nm /= np.linalg.norm(Nm, axis=1)[:, None]
+    csum = np.zeros(k)
+    np.add.at(csum, label, np.einsum("fkj,fj->f", T, Nm[label]) / 3.0)
+    cnt = np.bincount(label, minlength=k)
+    return np.column_stack([Nm, csum / cnt]), label.astype(np.int64)
 
 
 class Polyhedron:
@@ -946,15 +982,16 @@ class Polyhedron:
         H[:, 3] += H[:, :3] @ o
         # Edges: boundaries between triangles of different planes (each undirected once).
         E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        Ef = np.tile(np.arange(F.shape[0]), 3)
-        key = {(int(a), int(b)): int(f) for (a, b), f in zip(E, Ef)}
-        edges = [(a, b) for (a, b), f in key.items() if a < b and label[key[(b, a)]] != label[f]]
+        face, across = _twins(F)
+        keep = (E[:, 0] < E[:, 1]) & (label[face] != label[across])
+        Ea = E[keep]
+        Ea = Ea[np.lexsort((Ea[:, 1], Ea[:, 0]))]
         vol6 = np.einsum("ij,ij->i", T[:, 0], np.cross(T[:, 1], T[:, 2]))
         volume = float(vol6.sum()) / 6.0
         centroid = (vol6[:, None] * T.sum(axis=1)).sum(axis=0) / (4.0 * vol6.sum()) + o
         for a in (V, F, fn, fc, H, centroid):
             a.setflags(write=False)
-        Ea = np.array(sorted(edges), dtype=np.int64).reshape(-1, 2)
+        Ea = np.ascontiguousarray(Ea, dtype=np.int64)
         Ea.setflags(write=False)
         self._v, self._f, self._fn, self._fc, self._h, self._e = V, F, fn, fc, H, Ea
         self._volume, self._centroid = volume, centroid

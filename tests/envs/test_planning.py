@@ -285,8 +285,16 @@ def test_plan_failures_say_why():
     assert not r.success and "start" in r.status and "collision" in r.status
     r = P.plan((2, 5, 0), (5.0, 5.0, 0))
     assert not r.success and "goal" in r.status
-    r = P.plan((2, 5, 0), (4.8 - 0.25 - P.margin / 2, 5.0, 0))  # free but closer than the margin
-    assert not r.success and "margin" in r.status
+    r = P.plan((2, 5, 0), (4.8 - 0.25 - 1e-12, 5.0, 0))  # touching within round-off: GJK says 0
+    assert not r.success and "goal" in r.status
+    # Free but closer than the margin (a robot stopped just short of the wall): still
+    # planned, by links that keep half the clearance.
+    near = (4.8 - 0.25 - P.margin / 4, 5.0, 0.0)
+    r = P.plan(near, (1.0, 2.0, 1.0))
+    assert r.success
+    assert_path_collision_free(P.world, r.poses, step=0.002)
+    r = P.plan((1.0, 2.0, 1.0), near)
+    assert r.success
     with pytest.raises(GeometryError, match="start"):
         P.plan((2, 5), (8, 5, 0))
     with pytest.raises(GeometryError, match="goal"):
@@ -436,3 +444,57 @@ def test_densify_bounds_the_motion():
     assert np.all(np.abs(Q[:, 2]) >= 3.0 - 1e-12)
     with pytest.raises(ValueError, match="max_step"):
         densify(Q, 0.0)
+
+
+# ============================================================================ properties
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_coord = st.floats(-50, 50, allow_nan=False)
+_angle = st.floats(-10, 10, allow_nan=False)
+
+
+@given(st.lists(st.tuples(_coord, _coord, _angle), min_size=2, max_size=6), st.floats(0.01, 2.0), st.floats(0.0, 2.0))
+def test_densify_property(waypoints, step, radius):
+    Q = densify(waypoints, step, radius=radius)
+    W = np.asarray(waypoints, dtype=float)
+    np.testing.assert_allclose(Q[0, :2], W[0, :2])
+    np.testing.assert_allclose(Q[-1, :2], W[-1, :2], atol=1e-9)
+    dth = np.angle(np.exp(1j * np.diff(Q[:, 2])))
+    assert np.all(np.hypot(np.diff(Q[:, 0]), np.diff(Q[:, 1])) + radius * np.abs(dth) <= step * (1 + 1e-9) + 1e-9)
+    assert np.all((Q[:, 2] > -math.pi) & (Q[:, 2] <= math.pi))
+
+
+def test_planner_pickles(cluttered):
+    import pickle
+
+    P2 = pickle.loads(pickle.dumps(cluttered))
+    assert P2.world == cluttered.world
+    np.testing.assert_array_equal(P2.edges, cluttered.edges)
+    s, g = (1.0, 1.0, 0.0), (9.0, 9.0, 1.0)
+    np.testing.assert_array_equal(P2.plan(s, g).poses, cluttered.plan(s, g).poses)
+
+
+def test_cobstacles_slice_agrees_with_the_exact_test(cluttered):
+    """(x, y) in the union of the slice at theta iff the robot at (x, y, theta) meets something."""
+    rng = np.random.default_rng(10)
+    theta = 0.7
+    polys = cluttered.cobstacles(theta)
+    assert len(polys) == (len(cluttered.world.robot.convex_parts()) * len(cluttered.world.packed.owner))
+    for _ in range(300):
+        x, y = rng.uniform(0.2, 9.8, 2)
+        inside = any(naive.point_in_polygon((x, y), P.vertices) for P in polys)
+        assert inside == collides_naive(cluttered.world, (x, y, theta)) or abs(cluttered.clearance((x, y, theta))) < 1e-9
+
+
+def test_search_reports_a_full_heap(cluttered):
+    from polyworld.planning import _DI, _DJ, _DK, _search
+
+    P = cluttered
+    N = int(np.prod(P.shape))
+    node = int(np.ravel_multi_index((50, 50, 0), P.shape))
+    out = _search(
+        P.edges, P._step_cost, _DI, _DJ, _DK, P.origin[0], P.origin[1], P.resolution, np.array([node]), np.zeros(1),
+        np.full(N, np.inf), 0.0, 0.0, False, np.empty(N), np.empty(N, dtype=np.int64), np.empty(2), np.empty(2, dtype=np.int64),
+    )
+    assert out[1] == -2

@@ -373,3 +373,17 @@ def test_resolve_world_unknown_robot():
 def test_public_namespace():
     assert pw.World is World
     assert pw.InfeasibleError is InfeasibleError
+
+
+# ============================================================================ properties
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(0, 6), st.sampled_from(ROBOT_PRESETS))
+def test_random_worlds_round_trip(seed, n, robot):
+    rng = np.random.default_rng(seed)
+    obs = [naive.random_simple_checked(rng, center=rng.uniform(1, 9, 2)) for _ in range(n)]
+    w = World(obs, robot=robot, name=f"w{seed}")
+    assert World.from_dict(json.loads(json.dumps(w.to_dict()))) == w
+    assert len(w.packed.owner) >= n + 4 and set(w.packed.owner.tolist()) == set(range(n + 4))

@@ -11,7 +11,6 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon
-from polyworld.constants import REL_EPS
 from polyworld.contact import (
     _SCAN_MAX_PAIRS,
     Contact,
@@ -160,9 +159,8 @@ def test_scan_and_walk_agree_on_large_polygons():
         n, m = int(rng.integers(3, 40)), int(rng.integers(3, 40))
         P = naive.random_convex(rng, n)
         Q = naive.random_convex(rng, m, radius=rng.uniform(0.2, 2), center=rng.uniform(-2.5, 2.5, 2))
-        tol2 = (REL_EPS * 4) ** 2
-        assert _separated_scan(P, Q, tol2) == _separated_walk(P, Q, tol2)
-        assert _separated_scan(Q, P, tol2) == _separated_walk(Q, P, tol2)
+        assert _separated_scan(P, Q, 0.0) == _separated_walk(P, Q, 0.0)
+        assert _separated_scan(Q, P, 0.0) == _separated_walk(Q, P, 0.0)
         if len(P) * len(Q) > _SCAN_MAX_PAIRS:
             assert _intersects_convex(P, Q) == naive.polygons_intersect(P, Q)
 
@@ -183,12 +181,14 @@ def test_walk_on_large_touching_polygons(shift):
     assert not intersects(rolled, rolled.translated((2.0 + 1e-5, 0.0)))
 
 
-def test_pose_kernel_matches_world_kernel():
+@pytest.mark.parametrize("nmax", [10, 40])  # scan, then mostly the walk in the robot frame
+def test_pose_kernel_matches_world_kernel(nmax):
     rng = np.random.default_rng(4)
     for _ in range(500):
-        R, O, (x, y, t) = random_pair(rng)
+        R, O, (x, y, t) = random_pair(rng, nmax=nmax)
         got = _intersects_convex_pose(R, O, x, y, math.cos(t), math.sin(t))
         assert got == _intersects_convex(naive.transform(R, (x, y, t)), O)
+        assert got == naive.polygons_intersect(naive.transform(R, (x, y, t)), O)
 
 
 # ---------------------------------------------------------------------- degenerate geometry

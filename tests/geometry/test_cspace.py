@@ -277,8 +277,9 @@ def test_slices_match_single_calls():
     counts = np.empty(3, dtype=np.int64)
     _star_slices(R, O, np.cos(T[:3]), np.sin(T[:3]), out, counts)
     assert_same_polygon(S[1], out[1, : counts[1]], atol=1e-12)
-    # a scalar theta gives one slice
+    # a scalar theta gives one slice, no theta none
     assert len(cobstacle_slices(R, O, 0.5)) == 1
+    assert cobstacle_slices(R, O, []) == []
 
 
 def test_slices_nonconvex_give_parts():

@@ -69,6 +69,8 @@ def test_plot_polygons(tmp_path):
 def test_bad_input():
     with pytest.raises(GeometryError, match="thetas"):
         plot_cobstacle_slices(ROBOT, PENTAGON, thetas=[0.0, float("nan")])
+    with pytest.raises(GeometryError, match="at least one heading"):
+        plot_cobstacle_slices(ROBOT, PENTAGON, thetas=[])
     with pytest.raises(GeometryError, match="obstacle"):
         plot_cobstacle_slices(ROBOT, [(0, 0), (1, 1)])
 

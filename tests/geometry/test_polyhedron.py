@@ -471,3 +471,101 @@ def test_iterations_and_status_reported():
     assert r.status in (Status.CONVERGED, Status.REPEATED_SUPPORT) and 1 <= r.iterations <= 64
     s = signed_distance3d(C, C.transformed(rot_z(0.3), (0.3, 0.2, 0.1)))
     assert s.status is Status.OVERLAP and s.iterations >= 1
+
+
+# ====================================================================== more degenerate
+def test_crossing_edges_touching_and_apart():
+    """A's top edge runs along y, B's bottom edge along x: they cross at one point."""
+    c, s = math.cos(math.pi / 4), math.sin(math.pi / 4)
+    Ry = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    Rx = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    C = Polyhedron.box(1, 1, 1)
+    A = C.transformed(Ry)  # top edge along y at z = sqrt(1/2)
+    h = math.sqrt(0.5)
+    for gap in (0.0, 1e-7, 0.3):
+        B = C.transformed(Rx, (0, 0, 2 * h + gap))  # bottom edge along x at z = sqrt(1/2) + gap
+        r = closest_points3d(A, B)
+        assert r.distance == pytest.approx(gap, abs=1e-12)
+        if gap > 0:
+            np.testing.assert_allclose(r.point_a, [0, 0, h], atol=1e-9)
+            np.testing.assert_allclose(r.point_b, [0, 0, h + gap], atol=1e-9)
+            np.testing.assert_allclose(r.normal, [0, 0, 1], atol=1e-9)
+        assert signed_distance3d(A, B).distance == pytest.approx(gap, abs=1e-12)
+    B = C.transformed(Rx, (0, 0, 2 * h - 0.1))  # crossing edges pushed 0.1 into each other
+    sd = signed_distance3d(A, B)
+    assert sd.distance == pytest.approx(-0.1, abs=1e-10)
+    np.testing.assert_allclose(sd.normal, [0, 0, 1], atol=1e-9)
+    assert sd.distance == pytest.approx(-naive.sat_overlap_3d(A.vertices, B.vertices), abs=1e-12)
+
+
+def test_identical_and_shared_vertex_overlaps():
+    """Deep overlaps, and GJK's first vertex a_0 - b_0 = 0 (EPA grows a one-point simplex)."""
+    for P in (Polyhedron.box(1, 2, 3), Polyhedron.tetrahedron(1.0), Polyhedron(naive.random_convex_points_3d(np.random.default_rng(4), 9))):
+        sd = signed_distance3d(P, P)
+        assert -sd.distance == pytest.approx(naive.sat_overlap_3d(P.vertices, P.vertices), rel=1e-9)
+        v0 = P.vertices[0]
+        Q = P.transformed(rot_z(0.5), v0 - rot_z(0.5) @ v0)  # rotated about its own vertex 0
+        assert np.allclose(Q.vertices[0], v0)
+        sd = signed_distance3d(P, Q)
+        assert -sd.distance == pytest.approx(naive.sat_overlap_3d(P.vertices, Q.vertices), rel=1e-9, abs=1e-12)
+        assert closest_points3d(P, Q).distance == 0.0
+
+
+def test_regression_witness_in_coplanar_neighbour_triangle():
+    """Regression (found by test_random_pairs_1000 when it drew translations in +-2.5: pair 635, seed 2026).
+
+    EPA took the triangle of its polytope with the smallest plane distance and read
+    the witness points off that triangle.  The nearest facet of Z here is split into
+    coplanar triangles and the origin's projection ``p = depth * n`` fell in the
+    neighbour triangle, so the nearest point of the chosen triangle was on its edge:
+    the depth and normal were right but ``point_a - point_b`` was off by 0.106.  The
+    witness now comes from the triangle nearest the origin among the nearest planes.
+    """
+    A = [
+        [1.827846105999543, -1.4692672740279276, 0.10631659841560476],
+        [1.2335685846317856, 0.22958762178885717, 0.7064869077741206],
+        [1.2259514727304182, 0.14694240744262554, 1.1467900018587711],
+        [1.6175969074909333, 0.17225961930598344, 0.7579361120616357],
+        [1.574436975238548, -1.4961953746063845, 0.12108243638013583],
+        [-0.07127913726542934, 0.0327751381145327, 0.4290160409240585],
+        [-0.15233550084841108, -1.2083489426691076, -0.03710688677877738],
+        [0.7871332371818266, -1.2550829680571907, 1.2626107160159437],
+    ]
+    B = [
+        [0.10271578939318697, -0.8705835725738087, -0.4597375139892769],
+        [0.19499633879808345, 1.1966917042352765, -0.0191828590493839],
+        [-0.09912004865958757, -0.7859684903292176, 0.7627788419119915],
+        [0.0022021883921921823, 0.5768629093410974, 0.6630882962740213],
+        [-0.5629933418572656, 0.2687465645380087, 0.26211152642484187],
+    ]
+    sd = signed_distance3d(A, B)
+    depth = naive.sat_overlap_3d(np.array(A), np.array(B))
+    assert -sd.distance == pytest.approx(depth, rel=1e-9)
+    np.testing.assert_allclose(sd.point_a - sd.point_b, depth * sd.normal, atol=1e-12)
+
+
+_int_points = st.lists(st.tuples(*[st.integers(-2, 2)] * 3), min_size=4, max_size=8, unique=True)
+
+
+@settings(max_examples=80)
+@given(_int_points, _int_points, st.tuples(*[st.integers(-3, 3)] * 3))
+def test_hypothesis_integer_pairs(pa, pb, shift):
+    """Small integer polytopes: touching faces, edges and vertices and parallel faces are common."""
+    PA, PB = np.array(pa, dtype=float), np.array(pb, dtype=float) + np.array(shift, dtype=float)
+    if min(np.linalg.matrix_rank(P - P.mean(0), tol=1e-9) for P in (PA, PB)) < 3:
+        return
+    A, B = Polyhedron(PA), Polyhedron(PB)
+    sat = naive.sat_overlap_3d(A.vertices, B.vertices)
+    r = closest_points3d(A, B)
+    sd = signed_distance3d(A, B)
+    if sat < 0:
+        assert r.distance == pytest.approx(naive.hull_distance_3d(A.vertices, B.vertices), rel=1e-9)
+        assert sd.distance == pytest.approx(r.distance, rel=1e-12)
+    elif sat == 0:  # exactly touching
+        assert r.distance == 0.0 and abs(sd.distance) <= 1e-12
+    else:
+        assert r.distance == 0.0
+        assert -sd.distance == pytest.approx(sat, rel=1e-9)
+        np.testing.assert_allclose(sd.point_a - sd.point_b, sat * sd.normal, atol=1e-9)
+    # swapped: same distance
+    assert signed_distance3d(B, A).distance == pytest.approx(sd.distance, rel=1e-9, abs=1e-12)

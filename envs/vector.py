@@ -1,0 +1,668 @@
+"""A native batched vector environment of Navigate: every environment stepped in one numba call.
+
+:class:`NavigateVectorEnv` serves ``gym.make_vec(id, num_envs=N)`` for every registered
+ID (``vector_entry_point``), and :class:`SB3VecEnv` adapts it to stable-baselines3.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numba import njit, prange
+
+from polyworld.motion import _wrap_angle
+from polyworld.tasks import STREAM_WORDS, _draw_index, get_task_pool, stream_state
+
+from .navigate import (
+    N_OUT,
+    N_STATE,
+    O_CLEARANCE,
+    O_COLLIDED,
+    O_COST,
+    O_GOAL_DIST,
+    O_REWARD,
+    O_SUCCESS,
+    P_FH,
+    P_FNT,
+    P_FX0,
+    P_FY0,
+    P_GEODESIC,
+    P_W_COLLIDE,
+    S_GX,
+    S_GY,
+    S_PATH,
+    S_TH,
+    S_X,
+    S_Y,
+    NavigateEnv,
+    _navigate_reset,
+    _navigate_step,
+)
+
+__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES"]
+
+#: Autoreset modes served (Gymnasium's names): NEXT_STEP is the default.
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+#: Environments drawn by :meth:`NavigateVectorEnv.render` unless told otherwise.
+RENDER_ENVS = 4
+#: Pixel size of one environment's tile in :meth:`NavigateVectorEnv.render`.
+RENDER_TILE = 300
+#: Keys of the info dict (same as the single environment's, witnesses excepted).
+INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
+
+
+# ------------------------------------------------------------------------------ kernels
+@njit(cache=True)
+def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+               steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
+    """Start a new episode of environment ``i`` on the task its stream draws from the pool.
+
+    Mirrors :meth:`NavigateEnv.reset` without options: the task index is
+    ``_draw_index(rng[i], pool size)``, the pose and goal are the pool's, and
+    :func:`_navigate_reset` computes distances, potential and observation.
+    """
+    k = _draw_index(rng[i], pool_starts.shape[0])
+    task[i] = k
+    st = states[i]
+    st[S_X] = pool_starts[k, 0]
+    st[S_Y] = pool_starts[k, 1]
+    st[S_TH] = _wrap_angle(pool_starts[k, 2])
+    st[S_GX] = pool_goals[k, 0]
+    st[S_GY] = pool_goals[k, 1]
+    _navigate_reset(
+        st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[k]], angles, obs[i], goal_out[i], outs[i]
+    )
+    steps[i] = 0
+    pending[i] = False
+
+
+@njit(cache=True, parallel=True)
+def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                  steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
+    """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
+    for i in prange(states.shape[0]):
+        if mask[i]:
+            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                       steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                 steps, pending, rng, task, pool_starts, pool_goals, pool_field,
+                 max_steps, term_on_collision, goal_cond, same_step,
+                 rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
+    """Step (or autoreset) all environments: one parallel loop over them.
+
+    For each environment ``i`` (``A[i]`` its action, already clipped to ``[-1, 1]``
+    and mapped from the discrete table where there is one):
+
+    * NEXT_STEP mode, ``pending[i]`` (it ended at the previous step): reset it
+      (:func:`_reset_one`), reward 0, not terminated, not truncated; ``A[i]`` unused.
+    * otherwise :func:`_navigate_step`, the single environment's kernel; the reward is
+      its shaped reward, or for goal-conditioned environments ``compute_reward``'s
+      sparse one, ``(0 if success else -1) - collision_penalty * collided``;
+      terminated on success (or collision with ``term_on_collision``); truncated when
+      the episode reaches ``max_steps`` steps (``max_steps <= 0``: never), as
+      Gymnasium's TimeLimit does.  An environment that ended is marked ``pending``
+      (NEXT_STEP) or, in SAME_STEP mode, has its final observation, goal, outputs, path
+      length and task copied to the ``final_*`` rows and is reset at once.
+    """
+    for i in prange(states.shape[0]):
+        ended[i] = False
+        if pending[i]:
+            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                       steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+            rewards[i] = 0.0
+            terminated[i] = False
+            truncated[i] = False
+            continue
+        out = outs[i]
+        _navigate_step(
+            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[task[i]]], angles,
+            obs[i], goal_out[i], out,
+        )  # fmt: skip
+        success = out[O_SUCCESS] != 0.0
+        collided = out[O_COLLIDED] != 0.0
+        if goal_cond:
+            r = -0.0 if success else -1.0
+            r = r - params[P_W_COLLIDE] * out[O_COLLIDED]
+        else:
+            r = out[O_REWARD]
+        term = success or (collided and term_on_collision)
+        steps[i] += 1
+        trunc = max_steps > 0 and steps[i] >= max_steps
+        rewards[i] = r
+        terminated[i] = term
+        truncated[i] = trunc
+        if term or trunc:
+            if same_step:
+                ended[i] = True
+                final_obs[i, :] = obs[i, :]
+                final_goal[i, :] = goal_out[i, :]
+                final_out[i, :] = out[:]
+                final_path[i] = states[i, S_PATH]
+                final_task[i] = task[i]
+                _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                           steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+            else:
+                pending[i] = True
+
+
+# ------------------------------------------------------------------------------ vector env
+def _as_mode(value):
+    if isinstance(value, AutoresetMode) and value in AUTORESET_MODES:
+        return value
+    for m in AUTORESET_MODES:
+        if value == m.value or value == m.name:
+            return m
+    raise ValueError(
+        f"autoreset_mode (current value: {value!r}) must be one of {[m.name for m in AUTORESET_MODES]} "
+        f"(gymnasium.vector.AutoresetMode)"
+    )
+
+
+class NavigateVectorEnv(VectorEnv):
+    r"""``num_envs`` Navigate environments stepped together in compiled code.
+
+    ## Description
+
+    The batched form of :class:`polyworld.envs.navigate.NavigateEnv`, for the same
+    arguments and registered IDs: ``gym.make_vec("polyworld/Navigate-v0", num_envs=N)``
+    returns one (``vector_entry_point``).  A step is one numba kernel call
+    (``parallel=True``, a ``prange`` loop over the environments) that for each
+    environment either autoresets it or calls the single environment's own step kernel
+    ``_navigate_step`` — dynamics, continuous collision by conservative advancement,
+    GJK observations and rewards — so no Python loop runs over environments or
+    obstacles.  Buffers are allocated once; ``step`` returns copies.
+
+    ## Equivalence with single environments
+
+    Environment ``i`` of a vector reset with ``seed=s`` follows exactly the trajectory
+    of ``NavigateEnv`` reset with ``seed=s + i`` given the same actions, autoresets
+    included (the single environment reset with no seed where the vector resets it):
+    observations, rewards, terminations, truncations and infos are equal **bit for
+    bit**, because both run the same per-environment kernels on the same data, the
+    per-environment sums are evaluated in the same order, and both draw their tasks
+    the same way (below).  ``reset(seed=[s_0, ..., s_{N-1}])`` seeds each one.
+
+    ## Starting State: certified tasks without stalling the batch
+
+    Drawing a task with the planner (and, for geodesic shaping, the goal's distance
+    field) takes milliseconds, so every configuration draws its tasks from a
+    :class:`polyworld.tasks.TaskPool`: :data:`polyworld.tasks.TASK_POOL_SIZE` tasks
+    certified by :meth:`polyworld.planning.Planner.sample_task` (fields stored as
+    float32), built once per process from a fixed seed and shared by all environments
+    and by the single environment.  Each environment keeps an MRG32k3a stream (seeded
+    from its integer seed through ``numpy.random.SeedSequence``) that picks the pool
+    index of each new episode inside the kernel, exactly as the single environment
+    picks it on ``reset``.
+
+    ## Autoreset
+
+    ``metadata["autoreset_mode"]`` is ``AutoresetMode.NEXT_STEP`` (default): the step
+    after an environment terminates or is truncated resets it, returning its first
+    observation with reward 0 and both flags False (its action is ignored).
+    ``autoreset_mode=AutoresetMode.SAME_STEP`` resets it in the step that ended it and
+    returns the final observation in ``infos["final_obs"]`` and the final infos in
+    ``infos["final_info"]`` (dense arrays, rows valid where ``infos["_final_obs"]``).
+    Truncation at ``max_episode_steps`` (given by ``gym.make_vec`` from the
+    registration) happens inside the kernel: it replaces Gymnasium's TimeLimit.
+
+    ## Spaces, infos, rendering
+
+    ``single_observation_space`` and ``single_action_space`` are the single
+    environment's; the batched spaces have ``num_envs`` rows (a Dict of batched Boxes
+    for goal-conditioned IDs).  Rewards are float64, flags bool.  With
+    ``full_info=True`` (default) ``infos`` is a dict of arrays of :data:`INFO_KEYS`
+    (Gymnasium's vector convention; the ``_key`` masks are all True: every environment
+    reports every key every step); ``full_info=False`` returns ``{}`` for speed.
+    ``render()`` (``render_mode="rgb_array"``) draws the first ``render_envs``
+    environments with :class:`polyworld.render.Renderer` and tiles them into one
+    ``(H, W, 3)`` uint8 frame.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import polyworld
+    >>> envs = gym.make_vec("polyworld/Navigate-v0", num_envs=4)
+    >>> envs.metadata["autoreset_mode"]
+    <AutoresetMode.NEXT_STEP: 'NextStep'>
+    >>> obs, infos = envs.reset(seed=0)
+    >>> obs.shape, infos["is_success"].shape
+    ((4, 31), (4,))
+
+    ```
+
+    | Parameter | Default | Description |
+    |---|---|---|
+    | `num_envs` | `1` | number of environments |
+    | `max_episode_steps` | `None` | truncation length (`None`: none; `gym.make_vec` passes the registered one) |
+    | `autoreset_mode` | `NEXT_STEP` | `AutoresetMode.NEXT_STEP` or `SAME_STEP` (or their names) |
+    | `full_info` | `True` | infos as arrays of every key (else `{}`) |
+    | `render_mode` | `None` | `"rgb_array"` or `None` |
+    | `render_envs` | `4` | environments drawn by `render()` |
+    | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
+
+    Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
+    shape, NaN or infinite, discrete actions out of range.
+
+    Every registered ID is served, continuous, discrete, lidar and goal-conditioned
+    alike.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, **kwargs):  # fmt: skip
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
+        mode = _as_mode(autoreset_mode)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
+        if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
+            raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
+        for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
+            if kwargs.get(name):
+                raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+        # the template validates every other argument and builds the packed tables
+        tpl = NavigateEnv(**kwargs)
+        self._template = tpl
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.render_envs = int(render_envs)
+        self.full_info = bool(full_info)
+        self.metadata = dict(self.metadata, autoreset_mode=mode)
+        self.world = tpl.world
+        self.goal_conditioned = tpl.goal_conditioned
+        self.single_observation_space = tpl.observation_space
+        self.single_action_space = tpl.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        # ---- the task pool (built once per process, shared with NavigateEnv)
+        pool = get_task_pool(tpl.planner, tpl.min_goal_distance, tpl.max_goal_distance, geodesic=tpl._geodesic)
+        self._pool = pool
+        P = tpl._params.copy()
+        if pool.geodesic:
+            P[P_GEODESIC] = 1.0
+            P[P_FX0], P[P_FY0] = pool.origin
+            P[P_FH] = pool.resolution
+            P[P_FNT] = float(pool.n_theta)
+        self._params = P
+
+        # ---- buffers
+        N = self.num_envs
+        self._R, self._roff, self._W, self._woff, self._owner = tpl._R, tpl._roff, tpl._W, tpl._woff, tpl._owner
+        self._angles = tpl._angles
+        self._table = tpl._table
+        self._adim = tpl._action.shape[0]
+        self._states = np.zeros((N, N_STATE))
+        self._caches = np.zeros((N,) + tpl._cache.shape)
+        self._RWs = np.zeros((N,) + tpl._RW.shape)
+        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
+        self._goal_out = np.zeros((N, 4))
+        self._outs = np.zeros((N, N_OUT))
+        self._A = np.zeros((N, self._adim))
+        self._steps = np.zeros(N, dtype=np.int64)
+        self._pending = np.zeros(N, dtype=np.bool_)
+        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
+        self._task = np.zeros(N, dtype=np.int64)
+        self._rewards = np.zeros(N)
+        self._terminated = np.zeros(N, dtype=np.bool_)
+        self._truncated = np.zeros(N, dtype=np.bool_)
+        self._ended = np.zeros(N, dtype=np.bool_)
+        self._final_obs = np.zeros_like(self._obs)
+        self._final_goal = np.zeros_like(self._goal_out)
+        self._final_out = np.zeros_like(self._outs)
+        self._final_path = np.zeros(N)
+        self._final_task = np.zeros(N, dtype=np.int64)
+        self._all = np.ones(N, dtype=np.bool_)
+        self._all.setflags(write=False)
+        self._seeded = False
+        self._needs_reset = True
+        self._renderer = None
+        self.closed = False
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def autoreset_mode(self) -> AutoresetMode:
+        return self.metadata["autoreset_mode"]
+
+    @property
+    def task_pool(self):
+        """The :class:`polyworld.tasks.TaskPool` the environments draw their tasks from."""
+        return self._pool
+
+    @property
+    def poses(self) -> np.ndarray:
+        """Current poses ``(N, 3)`` (world frame), a copy."""
+        return self._states[:, S_X : S_TH + 1].copy()
+
+    @property
+    def goals(self) -> np.ndarray:
+        """Goal positions ``(N, 2)`` (world frame), a copy."""
+        return self._states[:, S_GX : S_GY + 1].copy()
+
+    def _kernel_args(self):
+        pool = self._pool
+        return (
+            self._states, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._caches, self._RWs,
+            pool.fields, self._angles, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
+            self._task, pool.starts, pool.goals, pool.field_index,
+        )  # fmt: skip
+
+    def _observations(self, obs, goal):
+        if self.goal_conditioned:
+            g = goal.astype(np.float32)
+            return {"observation": obs.copy(), "achieved_goal": g[:, :2].copy(), "desired_goal": g[:, 2:].copy()}
+        return obs.copy()
+
+    def _info_arrays(self, out, path, task) -> dict:
+        return {
+            "is_success": out[:, O_SUCCESS] != 0.0,
+            "collided": out[:, O_COLLIDED] != 0.0,
+            "min_clearance": out[:, O_CLEARANCE].copy(),
+            "cost": out[:, O_COST].copy(),
+            "shortest_path_length": self._pool.lengths[task],
+            "path_length": path.copy(),
+        }
+
+    def _infos(self) -> dict:
+        infos = {}
+        if self.full_info:
+            for k, v in self._info_arrays(self._outs, self._states[:, S_PATH], self._task).items():
+                infos[k] = v
+                infos["_" + k] = self._all
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            ended = self._ended.copy()
+            infos["final_obs"] = self._observations(self._final_obs, self._final_goal)
+            infos["_final_obs"] = ended
+            fi = self._info_arrays(self._final_out, self._final_path, self._final_task)
+            for k in list(fi):
+                fi["_" + k] = ended
+            infos["final_info"] = fi
+            infos["_final_info"] = ended
+        return infos
+
+    def _seed_streams(self, seed, mask):
+        N = self.num_envs
+        if seed is None:
+            if self._seeded:
+                return
+            seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=N, dtype=np.int64)]
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            if seed < 0:
+                raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
+            seeds = [int(seed) + i for i in range(N)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != N or not all(isinstance(s, (int, np.integer)) and not isinstance(s, bool) for s in seeds):
+                raise ValueError(f"seed (current value: {seed!r}) must be an int, None or a list of {N} ints")
+        for i in np.flatnonzero(mask):
+            self._rng[i] = stream_state(seeds[i])
+        self._seeded = True
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed=None, options=None):
+        """Reset the environments: new tasks from the pool, first observations.
+
+        ``seed``: an int ``s`` (environment ``i`` gets ``s + i``), a list of
+        ``num_envs`` ints, or None (streams continue; on the first reset they are
+        seeded from fresh entropy).  ``options``: None or ``{"reset_mask": bool array
+        (num_envs,)}`` to reset only some environments.
+        """
+        mask = self._all
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"options (current value: {options!r}) must be a dict or None")
+            extra = sorted(set(options) - {"reset_mask"})
+            if extra:
+                raise ValueError(f"reset options {extra} are unknown: the vector environment accepts ['reset_mask']")
+            if "reset_mask" in options:
+                m = np.asarray(options["reset_mask"])
+                if m.shape != (self.num_envs,) or m.dtype != np.bool_:
+                    raise ValueError(
+                        f"reset_mask (current value: {options['reset_mask']!r}) must be a bool array of shape ({self.num_envs},)"
+                    )
+                if self._needs_reset and not m.all():
+                    raise ValueError("reset_mask must select every environment at the first reset")
+                mask = m
+        if seed is not None or not self._seeded:
+            int_seed = seed if isinstance(seed, (int, np.integer)) else None
+            super().reset(seed=int_seed)
+        self._seed_streams(seed, mask)
+        _vector_reset(mask, *self._kernel_args())
+        self._needs_reset = False
+        self._ended[:] = False
+        return self._observations(self._obs, self._goal_out), self._infos()
+
+    def _convert_actions(self, actions):
+        N = self.num_envs
+        if self._table is not None:
+            a = np.asarray(actions)
+            if a.shape == (N, 1):
+                a = a[:, 0]
+            if a.shape != (N,) or not (np.issubdtype(a.dtype, np.integer) or (
+                np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a))
+            )):  # fmt: skip
+                raise ValueError(f"actions (current value: {actions!r}) must be {N} integers in [0, {self._table.shape[0] - 1}]")
+            ai = a.astype(np.int64)
+            bad = (ai < 0) | (ai >= self._table.shape[0])
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise ValueError(
+                    f"actions (current value: {actions!r}) must be integers in [0, {self._table.shape[0] - 1}]: "
+                    f"environment {i} has {a[i]!r}"
+                )
+            np.take(self._table, ai, axis=0, out=self._A)
+        else:
+            try:
+                a = np.asarray(actions, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"actions (current value: {actions!r}) must be an array of shape ({N}, {self._adim})") from None
+            if a.shape != (N, self._adim):
+                raise ValueError(f"actions (current value: {actions!r}) must have shape ({N}, {self._adim}), got {a.shape}")
+            fin = np.isfinite(a)
+            if not fin.all():
+                i = int(np.flatnonzero(~fin.all(axis=1))[0])
+                raise ValueError(
+                    f"actions (current value: {actions!r}) must be finite (no NaN or infinity): environment {i} has {a[i]!r}"
+                )
+            np.clip(a, -1.0, 1.0, out=self._A)
+
+    def step(self, actions):
+        """Step every environment (autoresetting those that ended: see the class docstring)."""
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
+        self._convert_actions(actions)
+        mode = self.autoreset_mode
+        _vector_step(
+            self._A, *self._kernel_args(),
+            -1 if self.max_episode_steps is None else self.max_episode_steps,
+            self._template.terminate_on_collision, self.goal_conditioned, mode is AutoresetMode.SAME_STEP,
+            self._rewards, self._terminated, self._truncated, self._ended,
+            self._final_obs, self._final_goal, self._final_out, self._final_path, self._final_task,
+        )  # fmt: skip
+        return (
+            self._observations(self._obs, self._goal_out),
+            self._rewards.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            self._infos(),
+        )
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        """The goal-conditioned sparse reward (:meth:`NavigateEnv.compute_reward`), vectorized."""
+        if not self.goal_conditioned:
+            raise AttributeError("compute_reward is only defined for goal-conditioned environments (goal_conditioned=True)")
+        return self._template._compute_reward(achieved_goal, desired_goal, info)
+
+    # ------------------------------------------------------------------ rendering
+    def _frames(self) -> list:
+        from polyworld.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.world, size=(RENDER_TILE, RENDER_TILE), render_mode="rgb_array")
+        n = min(self.render_envs, self.num_envs)
+        frames = []
+        for i in range(n):  # drawing only: a handful of environments
+            st = self._states[i]
+            hud = {"env": i, "clearance": float(self._outs[i, O_CLEARANCE]), "goal distance": float(self._outs[i, O_GOAL_DIST])}
+            frames.append(self._renderer.draw(st[S_X : S_TH + 1].copy(), goal=st[S_GX : S_GY + 1].copy(), hud=hud))
+        return frames
+
+    def render(self):
+        """The first ``render_envs`` environments tiled into one ``(H, W, 3)`` uint8 frame (``rgb_array``)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. You can specify the render_mode "
+                'at initialization, e.g. gym.make_vec("polyworld/Navigate-v0", num_envs=4, render_mode="rgb_array")'
+            )
+            return None
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("render() called before reset(): call envs.reset() first")
+        frames = self._frames()
+        n = len(frames)
+        cols = int(math.ceil(math.sqrt(n)))
+        rows = int(math.ceil(n / cols))
+        h, w = frames[0].shape[:2]
+        tile = np.full((rows * h, cols * w, 3), 255, dtype=np.uint8)
+        for k, f in enumerate(frames):
+            r, c = divmod(k, cols)
+            tile[r * h : (r + 1) * h, c * w : (c + 1) * w] = f
+        return tile
+
+    def close_extras(self, **kwargs):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self._template.close()
+
+
+# ------------------------------------------------------------------------------ SB3 adapter
+def _sb3_base():
+    try:
+        from stable_baselines3.common.vec_env import VecEnv
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise gym.error.DependencyNotInstalled(
+            'stable-baselines3 is not installed: run `pip install "polyworld[train]"`'
+        ) from exc
+    return VecEnv
+
+
+_SB3_CLASS = None
+
+
+def _sb3_class():
+    global _SB3_CLASS
+    if _SB3_CLASS is not None:
+        return _SB3_CLASS
+    VecEnv = _sb3_base()
+
+    class SB3VecEnv(VecEnv):
+        """Adapt a :class:`NavigateVectorEnv` to stable-baselines3's ``VecEnv`` interface.
+
+        SB3 resets an environment in the step that ends it, so the adapter switches the
+        vector environment to ``AutoresetMode.SAME_STEP`` (a reset must follow).
+        ``step_wait`` returns ``(obs, rewards float32, dones, infos)``: ``infos`` a list
+        of ``num_envs`` dicts, empty except for environments that ended, which hold
+        ``terminal_observation``, ``TimeLimit.truncated`` (truncated and not
+        terminated) and their final step's infos (``is_success``, ...).  The class is
+        made on first access of ``polyworld.envs.vector.SB3VecEnv`` (a module
+        ``__getattr__``), so stable-baselines3 and torch are imported then, never by
+        ``import polyworld.envs`` or ``gym.make_vec``.
+
+        Examples
+        --------
+        >>> import gymnasium as gym, polyworld
+        >>> from polyworld.envs.vector import SB3VecEnv
+        >>> venv = SB3VecEnv(gym.make_vec("polyworld/Navigate-v0", num_envs=2))
+        >>> venv.reset().shape
+        (2, 31)
+        """
+
+        def __init__(self, vector_env):
+            venv = getattr(vector_env, "unwrapped", vector_env)
+            if not isinstance(venv, NavigateVectorEnv):
+                raise ValueError(
+                    f"vector_env (current value: {vector_env!r}) must be a NavigateVectorEnv (gym.make_vec of a polyworld ID)"
+                )
+            self.venv = venv
+            venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
+            venv._needs_reset = True
+            self._actions = None
+            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+        def reset(self):
+            seeds = self._seeds
+            seed = None if all(s is None for s in seeds) else [0 if s is None else int(s) for s in seeds]
+            obs, _ = self.venv.reset(seed=seed)
+            self._reset_seeds()
+            self._reset_options()
+            return obs
+
+        def step_async(self, actions):
+            self._actions = actions
+
+        def step_wait(self):
+            v = self.venv
+            obs, rew, term, trunc, infos = v.step(self._actions)
+            dones = term | trunc
+            out = [{} for _ in range(self.num_envs)]
+            idx = np.flatnonzero(dones)
+            if idx.size:
+                fo = infos["final_obs"]
+                fi = v._info_arrays(v._final_out, v._final_path, v._final_task)
+                for i in idx:  # only the environments that ended (about num_envs / episode length)
+                    d = out[i]
+                    d["terminal_observation"] = {k: a[i] for k, a in fo.items()} if isinstance(fo, dict) else fo[i]
+                    d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+                    for k, a in fi.items():
+                        d[k] = a[i].item()
+            return obs, rew.astype(np.float32), dones, out
+
+        def close(self):
+            self.venv.close()
+
+        def _indices(self, indices):
+            return list(self._get_indices(indices))
+
+        def get_attr(self, attr_name, indices=None):
+            return [getattr(self.venv, attr_name)] * len(self._indices(indices))
+
+        def set_attr(self, attr_name, value, indices=None):
+            setattr(self.venv, attr_name, value)
+
+        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+            f = getattr(self.venv, method_name)
+            return [f(*method_args, **method_kwargs) for _ in self._indices(indices)]
+
+        def env_is_wrapped(self, wrapper_class, indices=None):
+            return [False] * len(self._indices(indices))
+
+        def get_images(self):
+            if self.venv.render_mode != "rgb_array":
+                return [None] * self.num_envs
+            return self.venv._frames()
+
+    SB3VecEnv.__module__ = __name__
+    SB3VecEnv.__qualname__ = "SB3VecEnv"
+    _SB3_CLASS = SB3VecEnv
+    return _SB3_CLASS
+
+
+def __getattr__(name):
+    if name == "SB3VecEnv":
+        return _sb3_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,231 @@
+"""Packed polygon sets and the batched kernels, against single calls and tests/naive.py."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import naive
+import polyworld as pw
+from polyworld.batch import (
+    PolygonSet,
+    _batch_distance,
+    _batch_distance_convex,
+    _batch_intersects,
+    _batch_intersects_convex,
+    batch_distance,
+    batch_intersects,
+    distances_to_set,
+)
+
+SEED = 4242
+L_SHAPE = pw.Polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+
+
+def simple(make, rng, **kw):
+    """A random polygon Polygon accepts (naive.random_simple may cross itself; skip those)."""
+    while True:
+        V = make(rng, **kw)
+        try:
+            return pw.Polygon(V)
+        except pw.GeometryError:
+            continue
+
+
+def random_polygons(rng, n, convex_share=0.5, spread=3.0):
+    out = []
+    for _ in range(n):
+        make = naive.random_convex if rng.uniform() < convex_share else naive.random_simple
+        out.append(simple(make, rng, radius=rng.uniform(0.3, 1.5), center=rng.uniform(-spread, spread, 2)))
+    return out
+
+
+# ----------------------------------------------------------------- PolygonSet
+def test_packing_layout():
+    rng = np.random.default_rng(SEED)
+    polys = random_polygons(rng, 40) + [L_SHAPE]
+    S = PolygonSet(polys)
+    assert len(S) == 41 and S.polygons == tuple(polys)
+    assert S.part_offsets[0] == 0 and S.part_offsets[-1] == S.n_parts == len(S.owner)
+    assert S.offsets[0] == 0 and S.offsets[-1] == len(S.vertices)
+    assert S.vertices.dtype == np.float64 and S.vertices.flags.c_contiguous
+    for arr in (S.offsets, S.owner, S.part_offsets):
+        assert arr.dtype == np.int64
+    for i, P in enumerate(polys):
+        parts = P.convex_parts()
+        ks = range(S.part_offsets[i], S.part_offsets[i + 1])
+        assert len(ks) == len(parts)
+        for k, part in zip(ks, parts):
+            assert S.owner[k] == i
+            np.testing.assert_array_equal(S.vertices[S.offsets[k] : S.offsets[k + 1]], part.vertices)
+    assert S.n_parts > len(S)  # some polygons were split
+    for arr in (S.vertices, S.offsets, S.owner, S.part_offsets):
+        with pytest.raises(ValueError):
+            arr[0] = 0
+
+
+def test_indexing_repr_pickle():
+    S = PolygonSet([pw.Polygon.box(1, 1), L_SHAPE, [(0, 0), (1, 0), (0, 1)]])
+    assert S[1] is L_SHAPE and S[-1].vertices.tolist() == [[0, 0], [1, 0], [0, 1]]
+    assert isinstance(S[1:], PolygonSet) and len(S[1:]) == 2
+    assert list(S) == list(S.polygons)
+    assert repr(S) == "PolygonSet(3 polygons, 4 convex parts, 15 vertices)"
+    assert repr(PolygonSet([pw.Polygon.box(1, 1)])) == "PolygonSet(1 polygon, 1 convex part, 4 vertices)"
+    T = pickle.loads(pickle.dumps(S))
+    np.testing.assert_array_equal(T.vertices, S.vertices)
+    np.testing.assert_array_equal(T.part_offsets, S.part_offsets)
+    assert PolygonSet(S).polygons == S.polygons
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ([], "at least one polygon"),
+        ((), "at least one polygon"),
+        ([pw.Polygon.box(1, 1), "square"], r"polygons\[1\]"),
+        ([pw.Polygon.box(1, 1), None], r"polygons\[1\]"),
+        ([pw.Polygon.box(1, 1), 3.0], r"polygons\[1\]"),
+        ([pw.Polygon.box(1, 1), pw.Polygon.box(2, 2), [(0, 0), (1, np.nan), (0, 1)]], r"polygons\[2\].*finite"),
+        ([[(0, 0), (1, 0)]], r"polygons\[0\]"),
+        (5, "sequence of Polygons"),
+    ],
+)
+def test_bad_sets_raise(bad, match):
+    with pytest.raises(pw.GeometryError, match=match):
+        PolygonSet(bad)
+
+
+# ----------------------------------------------------------------- batch_distance
+def test_batch_distance_equals_single_calls_and_naive():
+    rng = np.random.default_rng(SEED + 1)
+    As = random_polygons(rng, 400)
+    Bs = random_polygons(rng, 400)
+    d = batch_distance(As, Bs)
+    single = np.array([pw.distance(a, b) for a, b in zip(As, Bs)])
+    np.testing.assert_array_equal(d, single)
+    ref = np.array([naive.polygon_distance_vec(a.vertices, b.vertices) for a, b in zip(As, Bs)])
+    np.testing.assert_allclose(d, ref, atol=1e-9, rtol=0)
+    assert 0 < np.count_nonzero(d == 0) < 400
+
+
+def test_batch_distance_broadcasts():
+    rng = np.random.default_rng(SEED + 2)
+    Bs = PolygonSet(random_polygons(rng, 50))
+    A = L_SHAPE
+    want = np.array([pw.distance(A, b) for b in Bs])
+    np.testing.assert_array_equal(batch_distance(A, Bs), want)
+    np.testing.assert_array_equal(batch_distance([A], Bs), want)
+    np.testing.assert_array_equal(batch_distance(Bs, A), np.array([pw.distance(b, A) for b in Bs]))
+    assert batch_distance(A, A.vertices).tolist() == [0.0]
+    with pytest.raises(pw.GeometryError, match="As has 3 polygons and Bs has 50"):
+        batch_distance(Bs[:3], Bs)
+
+
+def test_convex_fast_path_equals_part_pair_kernel():
+    """All-convex sets take the flat kernel; it must equal the general part-pair kernel."""
+    rng = np.random.default_rng(SEED + 6)
+    As = PolygonSet(random_polygons(rng, 300, convex_share=1.0))
+    Bs = PolygonSet(random_polygons(rng, 300, convex_share=1.0))
+    assert As.n_parts == len(As) and Bs.n_parts == len(Bs)
+    for SA, SB, n in ((As, Bs, 300), (As[:1], Bs, 300), (As, Bs[:1], 300)):
+        fast = np.empty(n)
+        general = np.empty(n)
+        _batch_distance_convex(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), fast)
+        _batch_distance(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, general)
+        np.testing.assert_array_equal(fast, general)
+        np.testing.assert_array_equal(fast, batch_distance(SA, SB))
+        hit_fast = np.empty(n, dtype=np.bool_)
+        hit_general = np.empty(n, dtype=np.bool_)
+        _batch_intersects_convex(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), hit_fast)
+        _batch_intersects(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, hit_general)
+        np.testing.assert_array_equal(hit_fast, hit_general)
+        assert 0 < hit_fast.sum() < n
+
+
+def test_batch_distance_parallel_equals_serial():
+    rng = np.random.default_rng(SEED + 3)
+    for share in (0.5, 1.0):  # the part-pair kernels and the all-convex flat kernels
+        As = PolygonSet(random_polygons(rng, 300, convex_share=share))
+        Bs = PolygonSet(random_polygons(rng, 300, convex_share=share))
+        np.testing.assert_array_equal(batch_distance(As, Bs, parallel=True), batch_distance(As, Bs, parallel=False))
+        np.testing.assert_array_equal(
+            batch_intersects(As, Bs, parallel=True), batch_intersects(As, Bs, parallel=False)
+        )
+
+
+def test_batch_distance_degenerate_pairs():
+    sq = pw.Polygon.box(1, 1, center=(0.5, 0.5))
+    Bs = [
+        pw.Polygon.box(1, 1, center=(1.5, 1.5)),  # corner touch
+        pw.Polygon.box(1, 1, center=(1.5, 0.5)),  # edge touch
+        pw.Polygon.box(1, 3, center=(1.5 + 1e-9, 0.2)),  # parallel edges 1e-9 apart
+        sq,  # identical
+        pw.Polygon.box(0.1, 0.1, center=(0.5, 0.5)),  # inside
+        pw.Polygon([(3, 0), (3.001, 0), (3.0005, 1)]),  # an edge 1e-3 long
+    ]
+    d = batch_distance(sq, Bs)
+    np.testing.assert_allclose(d, [0, 0, 1e-9, 0, 0, 2.0], atol=1e-14, rtol=0)
+    shift = (1e6, -1e6)
+    d_far = batch_distance(sq.translated(shift), [b.translated(shift) for b in Bs])
+    np.testing.assert_allclose(d_far, d, atol=1e-6, rtol=0)
+
+
+# ----------------------------------------------------------------- batch_intersects
+def test_batch_intersects_equals_single_calls_and_naive():
+    rng = np.random.default_rng(SEED + 4)
+    As = random_polygons(rng, 300)
+    Bs = random_polygons(rng, 300)
+    hit = batch_intersects(As, Bs)
+    assert hit.dtype == np.bool_
+    np.testing.assert_array_equal(hit, [pw.intersects(a, b) for a, b in zip(As, Bs)])
+    ref = np.array([naive.polygons_intersect(a.vertices, b.vertices) for a, b in zip(As, Bs)])
+    np.testing.assert_array_equal(hit, ref)
+    # The contact test and GJK agree away from touching.
+    d = batch_distance(As, Bs)
+    clear = (d == 0) | (d > 1e-7)
+    np.testing.assert_array_equal(hit[clear], (d == 0)[clear])
+
+
+def test_batch_intersects_touching_and_broadcast():
+    sq = pw.Polygon.box(1, 1, center=(0.5, 0.5))
+    Bs = [
+        pw.Polygon.box(1, 1, center=(1.5, 1.5)),
+        pw.Polygon.box(1, 1, center=(1.5, 0.5)),
+        pw.Polygon.box(1, 1, center=(1.5 + 1e-6, 0.5)),
+        L_SHAPE.translated((0.5, 0.5)),
+    ]
+    assert batch_intersects(sq, Bs).tolist() == [True, True, False, True]
+    assert batch_intersects(Bs, sq).tolist() == [True, True, False, True]
+    with pytest.raises(pw.GeometryError, match="As has 4 polygons and Bs has 2"):
+        batch_intersects(Bs, Bs[:2])
+
+
+# ----------------------------------------------------------------- distances_to_set
+def test_distances_to_set_matches_distance_with_pose():
+    rng = np.random.default_rng(SEED + 5)
+    mixed = PolygonSet(random_polygons(rng, 60, spread=5.0))
+    convex = PolygonSet(random_polygons(rng, 60, convex_share=1.0, spread=5.0))  # the flat path
+    for robot, obstacles in ((pw.Polygon.regular(5, 0.5), mixed), (L_SHAPE, mixed), (L_SHAPE, convex)):
+        for _ in range(10):
+            pose = (rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-3, 3))
+            d, pa, pb = distances_to_set(robot, obstacles, pose=pose, return_points=True)
+            want = np.array([pw.distance(robot, o, pose=pose) for o in obstacles])
+            np.testing.assert_allclose(d, want, atol=1e-12, rtol=0)
+            np.testing.assert_allclose(np.hypot(*(pb - pa).T), d, atol=1e-12)
+            placed = naive.transform(robot.vertices, pose)
+            for i in range(len(obstacles)):
+                assert naive.point_polygon_distance(pa[i], placed) <= 1e-9
+                assert naive.point_polygon_distance(pb[i], obstacles[i].vertices) <= 1e-9
+            np.testing.assert_array_equal(distances_to_set(robot, obstacles, pose=pose), d)
+
+
+def test_distances_to_set_errors():
+    S = PolygonSet([pw.Polygon.box(1, 1)])
+    with pytest.raises(pw.GeometryError, match="finite"):
+        distances_to_set(pw.Polygon.box(1, 1), S, pose=(np.inf, 0, 0))
+    with pytest.raises(pw.GeometryError, match="finite"):
+        distances_to_set([(0, 0), (1, np.nan), (0, 1)], S)
+    with pytest.raises(pw.GeometryError, match="at least one polygon"):
+        distances_to_set(pw.Polygon.box(1, 1), [])
