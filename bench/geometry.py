@@ -30,9 +30,11 @@ import polyworld as pw  # noqa: E402
 from polyworld.batch import (  # noqa: E402
     PolygonSet,
     _batch_distance,
-    _batch_distance_par,
+    _batch_distance_convex,
+    _batch_distance_convex_par,
     _batch_intersects,
-    _batch_intersects_par,
+    _batch_intersects_convex,
+    _batch_intersects_convex_par,
     _distances_to_set,
 )
 from polyworld.polygon import Polygon  # noqa: E402
@@ -198,12 +200,15 @@ def main(argv=None):
     pb = np.empty((N, 2))
     R0 = np.ascontiguousarray(A[0])
 
+    cc = (SA.vertices, SA.offsets, SB.vertices, SB.offsets, 1, 1)
     batched = {
-        "batch_distance kernel, 1 thread": lambda: _batch_distance(*aa, dist),
-        "batch_distance kernel, prange": lambda: _batch_distance_par(*aa, dist),
+        "batch_distance convex kernel, 1 thread": lambda: _batch_distance_convex(*cc, dist),
+        "batch_distance convex kernel, prange": lambda: _batch_distance_convex_par(*cc, dist),
+        "batch_distance part-pair kernel, 1 thread": lambda: _batch_distance(*aa, dist),
         "pw.batch_distance(PolygonSet, PolygonSet)": lambda: pw.batch_distance(SA, SB),
-        "batch_intersects kernel, 1 thread": lambda: _batch_intersects(*aa, hit),
-        "batch_intersects kernel, prange": lambda: _batch_intersects_par(*aa, hit),
+        "batch_intersects convex kernel, 1 thread": lambda: _batch_intersects_convex(*cc, hit),
+        "batch_intersects convex kernel, prange": lambda: _batch_intersects_convex_par(*cc, hit),
+        "batch_intersects part-pair kernel, 1 thread": lambda: _batch_intersects(*aa, hit),
         "_distances_to_set, 1 robot to N obstacles": lambda: _distances_to_set(
             R0, SB.vertices, SB.offsets, SB.part_offsets, d_k, pa, pb
         ),
@@ -273,7 +278,7 @@ def main(argv=None):
             pm_hit[i] = len(sa.shapes_collide(sb).points) > 0
         except AssertionError:
             pm_hit[i] = False
-    _batch_distance(*aa, dist)
+    _batch_distance_convex(*cc, dist)
 
     print(f"polyworld geometry benchmark: {N:,} pairs of random convex 8-gons ({np.mean(dist == 0):.0%} overlap)")
     print(f"best of {args.repeats} interleaved repeats; numba threads: {numba.get_num_threads()}; "
@@ -287,7 +292,7 @@ def main(argv=None):
         xc = f"{t / t_c:>10.2f}" if t_c else f"{'-':>10}"
         print(f"{name:<{w}}{t * 1e9:>11.1f}{xc}{t / t_pm:>10.4f}")
     print()
-    t_over = t_calls["pw.distance(A, B), one call"] - t_batched["batch_distance kernel, 1 thread"]
+    t_over = t_calls["pw.distance(A, B), one call"] - t_batched["batch_distance convex kernel, 1 thread"]
     print(f"one-call overhead of pw.distance over the batched kernel: {t_over * 1e9:.0f} ns per call")
     if t_c:
         print(f"C port agrees with the numba kernel: max |difference| {np.max(np.abs(dist_c - dist)):.1e}")

@@ -85,6 +85,12 @@ ROTATION_TOL = 1e-9
 #: may disagree about collision.  pymunk computes in float64 too but through
 #: different formulas (SAT with its own slop); within 1e-7 of touching either answer
 #: is defensible.  Used by :mod:`polyworld.crosscheck` and its tests.
+#: Measured (pymunk 7.4, 12,000 random pairs, most placed within 1e-13..1e-2 of
+#: touching): every disagreement had ``|signed GJK distance| <= 3.5e-12`` at
+#: coordinates below 5, ``<= 6.9e-12`` at 1e5, always polyworld "touching" (it counts
+#: ``REL_EPS * s`` as touching) against pymunk "apart" (Chipmunk misses some exact
+#: and round-off touching contacts; shapes_collide has no slop).  1e-7 keeps a wide
+#: margin for coordinates up to ~1e4.
 TOUCH_BAND = 1e-7
 
 #: Conservative advancement: the smallest fraction of a step the robot advances

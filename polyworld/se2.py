@@ -48,9 +48,10 @@ def as_pose(pose, name: str = "pose") -> np.ndarray:
 @njit(cache=True)
 def _wrap_angle(theta):
     """Wrap an angle to ``(-pi, pi]``."""
-    t = math.fmod(theta + math.pi, 2.0 * math.pi)
+    t = theta + math.pi
+    t = t - 2.0 * math.pi * math.floor(t / (2.0 * math.pi))  # in [0, 2 pi)
     if t <= 0.0:
-        t += 2.0 * math.pi
+        t += 2.0 * math.pi  # -pi maps to pi: the interval is (-pi, pi]
     return t - math.pi
 
 
@@ -65,7 +66,8 @@ def wrap_angle(theta):
     True
     """
     a = np.asarray(theta, dtype=np.float64)
-    t = np.fmod(a + np.pi, 2.0 * np.pi)
+    t = a + np.pi
+    t = t - 2.0 * np.pi * np.floor(t / (2.0 * np.pi))  # the same formula as _wrap_angle
     t = np.where(t <= 0.0, t + 2.0 * np.pi, t) - np.pi
     return float(t) if t.ndim == 0 else t
 

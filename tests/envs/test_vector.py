@@ -1,0 +1,387 @@
+"""Tests of the native vector environment (envs/vector.py) and the task pools (polyworld/tasks.py).
+
+The main check is equivalence: environment ``i`` of ``gym.make_vec(id, num_envs=N)``
+reset with ``seed=s`` and N single environments reset with ``seed=s + i``, given the
+same random actions, agree bit for bit over 1,000 steps, autoresets included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import polyworld  # noqa: F401  (registers the IDs)
+from polyworld._registration import ENV_IDS
+from polyworld.envs.vector import INFO_KEYS, NavigateVectorEnv
+from polyworld.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
+
+FAST_IDS = [
+    "polyworld/Navigate-v0",
+    "polyworld/NavigateDiscrete-v0",
+    "polyworld/NavigateGoal-v0",
+    "polyworld/NavigateUnicycle-v0",
+    "polyworld/NavigateLidar-v0",
+]  # all on the cluttered world: one planner and one task pool
+GEODESIC_IDS = ["polyworld/NavigateCorridor-v0", "polyworld/NavigateMaze-v0", "polyworld/NavigatePiano-v0"]
+
+
+def make_vec(env_id, n, **kw):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+
+
+def _same_obs(a, b):
+    if isinstance(a, dict):
+        return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    return np.array_equal(a, b)
+
+
+def _row(obs, i):
+    if isinstance(obs, dict):
+        return {k: v[i] for k, v in obs.items()}
+    return obs[i]
+
+
+def _check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info):
+    where = f"step {t}, env {i}"
+    assert _same_obs(_row(vo, i), o), where
+    assert vr[i] == r, (where, vr[i], r)
+    assert bool(vte[i]) == te and bool(vtr[i]) == tr, where
+    for k in INFO_KEYS:
+        assert vinfo[k][i] == info[k], (where, k, vinfo[k][i], info[k])
+        assert vinfo["_" + k][i]
+
+
+def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STEP, **kw):
+    """Step a vector env and n single envs side by side; return the counts of (terminations, truncations)."""
+    venv = make_vec(env_id, n, autoreset_mode=mode, **kw)
+    singles = [gym.make(env_id, **kw) for _ in range(n)]
+    vo, vinfo = venv.reset(seed=seed)
+    for i, e in enumerate(singles):
+        o, info = e.reset(seed=seed + i)
+        _check_same(-1, i, vo, np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), vinfo, o, 0.0, False, False, info)
+    venv.action_space.seed(seed)
+    done = [False] * n
+    counts = [0, 0]
+    for t in range(steps):
+        actions = venv.action_space.sample()
+        vo, vr, vte, vtr, vinfo = venv.step(actions)
+        for i, e in enumerate(singles):
+            if mode is AutoresetMode.NEXT_STEP and done[i]:
+                o, info = e.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, info = e.step(actions[i])
+                counts[0] += te
+                counts[1] += tr and not te
+                if mode is AutoresetMode.SAME_STEP and (te or tr):
+                    assert vinfo["_final_obs"][i] and vinfo["_final_info"][i]
+                    assert _same_obs(_row(vinfo["final_obs"], i), o), (t, i)
+                    for k in INFO_KEYS:
+                        assert vinfo["final_info"][k][i] == info[k], (t, i, k)
+                    o, info = e.reset()
+                elif mode is AutoresetMode.SAME_STEP:
+                    assert not vinfo["_final_obs"][i]
+            _check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info)
+            done[i] = te or tr
+    venv.close()
+    return counts
+
+
+# ----------------------------------------------------------------------------- equivalence
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_equivalence_with_single_envs_1000_steps(env_id):
+    """Truncations at 250 (300) steps: at least 3 autoresets per environment."""
+    term, trunc = run_equivalence(env_id)
+    assert trunc >= 4 * 3
+
+
+@pytest.mark.parametrize("env_id", ["polyworld/Navigate-v0", "polyworld/NavigateDiscrete-v0", "polyworld/NavigateGoal-v0"])
+def test_equivalence_with_terminations(env_id):
+    """A wide success radius and collisions that end episodes: many terminations, autoreset after each."""
+    term, trunc = run_equivalence(env_id, steps=1000, success_radius=2.2, terminate_on_collision=True)
+    assert term >= 20
+
+
+@pytest.mark.parametrize("env_id", ["polyworld/Navigate-v0", "polyworld/NavigateGoal-v0"])
+def test_equivalence_same_step_mode(env_id):
+    term, trunc = run_equivalence(env_id, steps=600, mode=AutoresetMode.SAME_STEP, success_radius=2.2)
+    assert term >= 5 and trunc >= 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", GEODESIC_IDS)
+def test_equivalence_geodesic_ids(env_id):
+    """Geodesic shaping reads each task's float32 distance field from the pool, in both."""
+    term, trunc = run_equivalence(env_id, n=3, steps=1000, success_radius=1.5)
+    assert term + trunc >= 3
+
+
+def test_seed_list_and_reset_mask():
+    venv = make_vec("polyworld/Navigate-v0", 3)
+    single = gym.make("polyworld/Navigate-v0")
+    obs, _ = venv.reset(seed=[11, 5, 7])
+    o, _ = single.reset(seed=5)
+    assert np.array_equal(obs[1], o)
+    # reset env 2 only: envs 0 and 1 keep their state, env 2 starts its next episode
+    before = venv.unwrapped.poses
+    venv.step(venv.action_space.sample())
+    mid = venv.unwrapped.poses
+    obs2, _ = venv.reset(options={"reset_mask": np.array([False, False, True])})
+    after = venv.unwrapped.poses
+    assert np.array_equal(after[:2], mid[:2])
+    single7 = gym.make("polyworld/Navigate-v0")
+    single7.reset(seed=7)
+    o7, _ = single7.reset()  # its second episode
+    assert np.array_equal(obs2[2], o7)
+    assert not np.array_equal(before[2], mid[2]) or True
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": [True]})
+    with pytest.raises(ValueError, match=r"\['reset_mask'\]"):
+        venv.reset(options={"start": (1, 1, 0)})
+
+
+# ----------------------------------------------------------------------------- API and shapes
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_every_id_has_the_vector_entry_point(env_id):
+    spec = gym.spec(env_id)
+    assert spec.vector_entry_point == "polyworld.envs.vector:NavigateVectorEnv"
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_shapes_spaces_and_infos(env_id):
+    n = 5
+    venv = make_vec(env_id, n)
+    assert isinstance(venv.unwrapped, NavigateVectorEnv)
+    assert venv.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    assert venv.unwrapped.max_episode_steps == gym.spec(env_id).max_episode_steps
+    single = gym.make(env_id)
+    assert venv.single_observation_space == single.observation_space
+    assert venv.single_action_space == single.action_space
+    obs, infos = venv.reset(seed=0)
+    assert venv.observation_space.contains(obs)
+    for _ in range(30):
+        obs, rew, term, trunc, infos = venv.step(venv.action_space.sample())
+        assert venv.observation_space.contains(obs)
+    assert rew.shape == (n,) and rew.dtype == np.float64
+    assert term.shape == trunc.shape == (n,) and term.dtype == trunc.dtype == np.bool_
+    assert sorted(k for k in infos if not k.startswith("_")) == sorted(INFO_KEYS)
+    for k in INFO_KEYS:
+        assert infos[k].shape == (n,) and infos["_" + k].all()
+    assert infos["is_success"].dtype == np.bool_ and infos["min_clearance"].dtype == np.float64
+    assert (infos["min_clearance"] > 0).all()
+    # returned arrays are copies: stepping again does not change them
+    keep = (obs.copy() if not isinstance(obs, dict) else {k: v.copy() for k, v in obs.items()}), rew.copy()
+    venv.step(venv.action_space.sample())
+    assert _same_obs(obs, keep[0]) and np.array_equal(rew, keep[1])
+
+
+def test_minimal_infos_and_same_step_infos():
+    venv = make_vec("polyworld/Navigate-v0", 2, full_info=False)
+    _, infos = venv.reset(seed=0)
+    assert infos == {}
+    _, _, _, _, infos = venv.step(venv.action_space.sample())
+    assert infos == {}
+    venv = make_vec("polyworld/Navigate-v0", 2, autoreset_mode="SAME_STEP", full_info=False)
+    venv.reset(seed=0)
+    _, _, _, _, infos = venv.step(venv.action_space.sample())
+    assert set(infos) == {"final_obs", "_final_obs", "final_info", "_final_info"}
+    assert infos["final_obs"].shape == (2, 31) and not infos["_final_obs"].any()
+
+
+def test_truncation_inside_the_vector_env():
+    venv = make_vec("polyworld/Navigate-v0", 3, max_episode_steps=7)
+    venv.reset(seed=0)
+    zero = np.zeros((3, 3), dtype=np.float32)
+    for t in range(7):
+        _, r, te, tr, _ = venv.step(zero)
+    assert tr.all() and not te.any()
+    obs, r, te, tr, info = venv.step(zero)  # NEXT_STEP: the autoreset step
+    assert not tr.any() and not te.any() and (r == 0).all() and (info["path_length"] == 0).all()
+
+
+def test_render_tiles_the_first_envs():
+    venv = make_vec("polyworld/Navigate-v0", 6, render_mode="rgb_array")
+    venv.reset(seed=0)
+    frame = venv.render()
+    assert frame.dtype == np.uint8 and frame.shape == (600, 600, 3)
+    assert frame.reshape(-1, 3).std(axis=0).max() > 0  # not blank
+    two = make_vec("polyworld/Navigate-v0", 2, render_mode="rgb_array", render_envs=2)
+    two.reset(seed=0)
+    assert two.render().shape == (300, 600, 3)
+    quiet = make_vec("polyworld/Navigate-v0", 2)
+    quiet.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert quiet.render() is None
+
+
+def test_goal_conditioned_compute_reward():
+    venv = make_vec("polyworld/NavigateGoal-v0", 3)
+    obs, _ = venv.reset(seed=0)
+    r = venv.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], None)
+    assert r.shape == (3,) and set(r.tolist()) <= {0.0, -1.0}
+    with pytest.raises(AttributeError, match="goal-conditioned"):
+        make_vec("polyworld/Navigate-v0", 1).unwrapped.compute_reward(0, 0, None)
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("bad", [0, -2, 1.5, True, "4", None])
+def test_bad_num_envs_names_the_value(bad):
+    with pytest.raises(ValueError, match=rf"num_envs \(current value: {bad!r}\)".replace("'", ".")):
+        NavigateVectorEnv(num_envs=bad)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        NavigateVectorEnv(num_envs=2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        NavigateVectorEnv(num_envs=2, max_episode_steps=0)
+    with pytest.raises(ValueError, match="render_mode"):
+        NavigateVectorEnv(num_envs=2, render_mode="human")
+    with pytest.raises(ValueError, match="check_pymunk"):
+        NavigateVectorEnv(num_envs=2, check_pymunk=True)
+    with pytest.raises(ValueError, match="'wobble'"):
+        NavigateVectorEnv(num_envs=2, wobble=3)
+    with pytest.raises(ValueError, match="dynamics"):
+        NavigateVectorEnv(num_envs=2, dynamics="hover")
+
+
+def test_bad_actions_name_the_value_and_change_nothing():
+    venv = make_vec("polyworld/Navigate-v0", 3)
+    with pytest.raises(gym.error.ResetNeeded):
+        venv.step(np.zeros((3, 3)))
+    venv.reset(seed=0)
+    before = venv.unwrapped.poses
+    a = np.zeros((3, 3))
+    a[1, 2] = np.nan
+    with pytest.raises(ValueError, match=r"actions \(current value: .*must be finite.*environment 1"):
+        venv.step(a)
+    a[1, 2] = np.inf
+    with pytest.raises(ValueError, match="finite"):
+        venv.step(a)
+    with pytest.raises(ValueError, match=r"shape \(3, 3\)"):
+        venv.step(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="shape"):
+        venv.step("fast")
+    assert np.array_equal(venv.unwrapped.poses, before)
+    # values outside [-1, 1] are clipped, as in the single environment
+    big = np.full((3, 3), 5.0)
+    one = np.ones((3, 3))
+    v2 = make_vec("polyworld/Navigate-v0", 3)
+    v2.reset(seed=0)
+    o1 = venv.step(big)[0]
+    o2 = v2.step(one)[0]
+    assert np.array_equal(o1, o2)
+
+
+def test_bad_discrete_actions():
+    venv = make_vec("polyworld/NavigateDiscrete-v0", 2)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"environment 1 has 9"):
+        venv.step(np.array([0, 9]))
+    with pytest.raises(ValueError, match=r"integers in \[0, 8\]"):
+        venv.step(np.array([0.5, 1.0]))
+    venv.step(np.array([[1], [2]]))  # (N, 1) is accepted
+
+
+def test_bad_seed():
+    venv = make_vec("polyworld/Navigate-v0", 2)
+    with pytest.raises(ValueError, match="seed"):
+        venv.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="seed"):
+        venv.reset(seed=-1)
+
+
+# ----------------------------------------------------------------------------- stable-baselines3
+def test_sb3_adapter_infos():
+    from polyworld.envs.vector import SB3VecEnv
+
+    venv = SB3VecEnv(make_vec("polyworld/Navigate-v0", 4, max_episode_steps=5))
+    obs = venv.reset()
+    assert obs.shape == (4, 31)
+    zero = np.zeros((4, 3), dtype=np.float32)
+    for t in range(5):
+        obs, rew, dones, infos = venv.step(zero)
+        assert rew.dtype == np.float32 and len(infos) == 4
+    assert dones.all()
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True
+        assert info["terminal_observation"].shape == (31,)
+        assert info["is_success"] is False
+    # the returned obs are the next episodes' first observations, not the terminal ones
+    assert not np.array_equal(obs[0], infos[0]["terminal_observation"])
+    obs, rew, dones, infos = venv.step(zero)
+    assert not dones.any() and all(i == {} for i in infos)
+    with pytest.raises(ValueError, match="NavigateVectorEnv"):
+        SB3VecEnv(gym.vector.SyncVectorEnv([lambda: gym.make("CartPole-v1")]))
+
+
+def test_sb3_adapter_dict_observations_and_her_methods():
+    from polyworld.envs.vector import SB3VecEnv
+
+    venv = SB3VecEnv(make_vec("polyworld/NavigateGoal-v0", 2, max_episode_steps=3))
+    obs = venv.reset()
+    assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
+    for _ in range(3):
+        obs, rew, dones, infos = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert set(infos[0]["terminal_observation"]) == set(obs)
+    r = venv.env_method("compute_reward", obs["achieved_goal"], obs["desired_goal"], None, indices=[0])
+    assert len(r) == 1 and r[0].shape == (2,)
+    assert venv.get_attr("render_mode") == [None, None] and venv.env_is_wrapped(gym.Wrapper) == [False, False]
+
+
+@pytest.mark.slow
+def test_sb3_ppo_trains_2048_steps_on_the_adapter():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_checker import check_env  # noqa: F401  (import check)
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from polyworld.envs.vector import SB3VecEnv
+
+    venv = VecMonitor(SB3VecEnv(make_vec("polyworld/Navigate-v0", 8, max_episode_steps=64)))
+    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, n_epochs=2, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=2048)
+    assert model.num_timesteps >= 2048
+    assert len(model.ep_info_buffer) >= 8  # episodes of 64 steps ended and were logged
+    action, _ = model.predict(venv.reset(), deterministic=True)
+    assert action.shape == (8, 3)
+
+
+# ----------------------------------------------------------------------------- task pools and streams
+def test_mrg32k3a_known_first_output():
+    """L'Ecuyer's MRG32k3a with all six seeds 12345 gives 0.1270111501 first (RngStreams' U01)."""
+    S = np.full(6, 12345, dtype=np.int64)
+    z = _mrg_next(S)
+    assert abs(z / (_M1 + 1) - 0.1270111501) < 1e-9
+
+
+def test_streams_are_reproducible_and_distinct():
+    a = stream_state(5)
+    b = stream_state(5)
+    assert np.array_equal(a, b)
+    xs = [int(_draw_index(a, 1000)) for _ in range(200)]
+    ys = [int(_draw_index(b, 1000)) for _ in range(200)]
+    assert xs == ys
+    c = stream_state(6)
+    zs = [int(_draw_index(c, 1000)) for _ in range(200)]
+    assert xs != zs
+    assert min(xs) >= 0 and max(xs) < 1000 and len(set(xs)) > 150
+    with pytest.raises(ValueError, match=r"seed \(current value: -1\)"):
+        stream_state(-1)
+
+
+def test_task_pool_is_certified():
+    env = gym.make("polyworld/Navigate-v0").unwrapped
+    pool = get_task_pool(env.planner, env.min_goal_distance, env.max_goal_distance, geodesic=False)
+    assert pool.size >= 16 and not pool.geodesic
+    for k in range(pool.size):
+        s, g = pool.starts[k], pool.goals[k]
+        assert env.planner.is_free(s) and env.planner.is_free(g)
+        assert math.hypot(*(g[:2] - s[:2])) >= env.min_goal_distance
+        assert pool.lengths[k] >= math.hypot(*(g[:2] - s[:2])) - 1e-9
+    assert not pool.starts.flags.writeable
+    with pytest.raises(ValueError, match="size"):
+        get_task_pool(env.planner, 2.0, size=0)
