@@ -154,6 +154,14 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
 
 
 # ------------------------------------------------------------------------------ vector env
+def _brief(x) -> str:
+    """A short repr of an action batch for error messages (large arrays by shape and dtype)."""
+    a = x if isinstance(x, np.ndarray) else None
+    if a is not None and a.size > 12:
+        return f"array of shape {a.shape}, dtype {a.dtype}"
+    return " ".join(repr(x).split())
+
+
 def _as_mode(value):
     if isinstance(value, AutoresetMode) and value in AUTORESET_MODES:
         return value
@@ -395,23 +403,24 @@ class NavigateVectorEnv(VectorEnv):
             infos["_final_info"] = ended
         return infos
 
-    def _seed_streams(self, seed, mask):
+    def _check_seed(self, seed):
+        """The list of per-environment seeds of ``seed`` (None stays None); raises naming a bad one."""
         N = self.num_envs
         if seed is None:
-            if self._seeded:
-                return
-            seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=N, dtype=np.int64)]
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            return None
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             if seed < 0:
                 raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
-            seeds = [int(seed) + i for i in range(N)]
-        else:
+            return [int(seed) + i for i in range(N)]
+        try:
             seeds = list(seed)
-            if len(seeds) != N or not all(isinstance(s, (int, np.integer)) and not isinstance(s, bool) for s in seeds):
-                raise ValueError(f"seed (current value: {seed!r}) must be an int, None or a list of {N} ints")
-        for i in np.flatnonzero(mask):
-            self._rng[i] = stream_state(seeds[i])
-        self._seeded = True
+        except TypeError:
+            seeds = None
+        if seeds is None or len(seeds) != N or not all(
+            isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0 for s in seeds
+        ):
+            raise ValueError(f"seed (current value: {seed!r}) must be an int >= 0, None or a list of {N} ints >= 0")
+        return [int(s) for s in seeds]
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed=None, options=None):
@@ -438,10 +447,15 @@ class NavigateVectorEnv(VectorEnv):
                 if self._needs_reset and not m.all():
                     raise ValueError("reset_mask must select every environment at the first reset")
                 mask = m
-        if seed is not None or not self._seeded:
-            int_seed = seed if isinstance(seed, (int, np.integer)) else None
-            super().reset(seed=int_seed)
-        self._seed_streams(seed, mask)
+        seeds = self._check_seed(seed)
+        if seeds is not None or not self._seeded:
+            super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
+        if seeds is None and not self._seeded:
+            seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=self.num_envs, dtype=np.int64)]
+        if seeds is not None:
+            for i in np.flatnonzero(mask):
+                self._rng[i] = stream_state(seeds[i])
+            self._seeded = True
         _vector_reset(mask, *self._kernel_args())
         self._needs_reset = False
         self._ended[:] = False
@@ -456,28 +470,35 @@ class NavigateVectorEnv(VectorEnv):
             if a.shape != (N,) or not (np.issubdtype(a.dtype, np.integer) or (
                 np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a)) and np.all(a == np.round(a))
             )):  # fmt: skip
-                raise ValueError(f"actions (current value: {actions!r}) must be {N} integers in [0, {self._table.shape[0] - 1}]")
+                raise ValueError(
+                    f"actions (current value: {_brief(actions)}) must be {N} integers in [0, {self._table.shape[0] - 1}]"
+                )
             ai = a.astype(np.int64)
             bad = (ai < 0) | (ai >= self._table.shape[0])
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
                 raise ValueError(
-                    f"actions (current value: {actions!r}) must be integers in [0, {self._table.shape[0] - 1}]: "
-                    f"environment {i} has {a[i]!r}"
+                    f"actions (current value: {_brief(actions)}) must be integers in [0, {self._table.shape[0] - 1}]: "
+                    f"environment {i} has {a[i].item()!r}"
                 )
             np.take(self._table, ai, axis=0, out=self._A)
         else:
             try:
                 a = np.asarray(actions, dtype=np.float64)
             except (TypeError, ValueError):
-                raise ValueError(f"actions (current value: {actions!r}) must be an array of shape ({N}, {self._adim})") from None
+                raise ValueError(
+                    f"actions (current value: {_brief(actions)}) must be an array of shape ({N}, {self._adim})"
+                ) from None
             if a.shape != (N, self._adim):
-                raise ValueError(f"actions (current value: {actions!r}) must have shape ({N}, {self._adim}), got {a.shape}")
+                raise ValueError(
+                    f"actions (current value: {_brief(actions)}) must have shape ({N}, {self._adim}), got {a.shape}"
+                )
             fin = np.isfinite(a)
             if not fin.all():
                 i = int(np.flatnonzero(~fin.all(axis=1))[0])
                 raise ValueError(
-                    f"actions (current value: {actions!r}) must be finite (no NaN or infinity): environment {i} has {a[i]!r}"
+                    f"actions (current value: {_brief(actions)}) must be finite (no NaN or infinity): "
+                    f"environment {i} has {' '.join(repr(a[i]).split())}"
                 )
             np.clip(a, -1.0, 1.0, out=self._A)
 

@@ -38,8 +38,9 @@ _EXPORTS = {
     "PolygonSet": "polyworld.batch",
     "batch_distance": "polyworld.batch",
     "batch_intersects": "polyworld.batch",
+    "distances_to_set": "polyworld.batch",
     "World": "polyworld.world",
-    "InfeasibleError": "polyworld.world",
+    "InfeasibleError": "polyworld.errors",
     "Planner": "polyworld.planning",
 }
 

@@ -30,9 +30,11 @@ from .se2 import _transform, as_pose
 
 __all__ = ["PolygonSet", "batch_distance", "batch_intersects", "distances_to_set"]
 
-#: Batches at least this long use the multi-threaded kernels (prange).  Below it the
-#: thread start-up costs more than it saves (measured by bench/geometry.py).
-_PARALLEL_MIN_PAIRS = 4096
+# Threads (``parallel=True``) are opt-in.  Measured on this project's shared 2-core
+# machine under load (bench/geometry.py, random 8-gons): the prange kernels ran
+# 1.2x faster than one thread at 100,000 pairs but 6-50x slower at 1,000-16,000
+# pairs, where the busy second core stalls the work-sharing barrier.  On an idle
+# multi-core machine they pay from about 10,000 pairs on.
 
 
 class PolygonSet:
@@ -346,7 +348,7 @@ def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb
 
 
 # ============================================================================ wrappers
-def batch_distance(As, Bs, parallel=None) -> np.ndarray:
+def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
     """Return the distances ``d(As[i], Bs[i])`` elementwise (GJK, seed F.5).
 
     Parameters
@@ -356,9 +358,9 @@ def batch_distance(As, Bs, parallel=None) -> np.ndarray:
         with every polygon of the other side (broadcasting, as in shapely's vectorized
         functions).  Sequences are packed on the fly; pack once with
         :class:`PolygonSet` to query the same shapes repeatedly.
-    parallel : bool, optional
-        Run over threads.  ``None`` (default) chooses threads for batches of at least
-        ``_PARALLEL_MIN_PAIRS`` pairs.
+    parallel : bool
+        Run over numba's threads (prange).  Off by default: it pays only for large
+        batches on an otherwise idle multi-core machine (see the module source).
 
     Returns
     -------
@@ -386,7 +388,7 @@ def batch_distance(As, Bs, parallel=None) -> np.ndarray:
     SB = _as_set(Bs, "Bs")
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.float64)
-    par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    par = bool(parallel)
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
         kernel = _batch_distance_convex_par if par else _batch_distance_convex
         kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
@@ -396,7 +398,7 @@ def batch_distance(As, Bs, parallel=None) -> np.ndarray:
     return out
 
 
-def batch_intersects(As, Bs, parallel=None) -> np.ndarray:
+def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
     """Return whether ``As[i]`` and ``Bs[i]`` meet, elementwise (contact test, seed F.2).
 
     Each pair of convex parts is tested with the contact-based test of seed F.2
@@ -423,7 +425,7 @@ def batch_intersects(As, Bs, parallel=None) -> np.ndarray:
     SB = _as_set(Bs, "Bs")
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.bool_)
-    par = n >= _PARALLEL_MIN_PAIRS if parallel is None else bool(parallel)
+    par = bool(parallel)
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
         kernel = _batch_intersects_convex_par if par else _batch_intersects_convex
         kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)

@@ -4,7 +4,8 @@ The hierarchy is small on purpose::
 
     PolyworldError
     ├── GeometryError (also a ValueError)   bad shapes, poses, half-planes
-    └── ConvergenceError (also a RuntimeError)  an iterative solver met its cap
+    ├── ConvergenceError (also a RuntimeError)  an iterative solver met its cap
+    └── InfeasibleError (also a RuntimeError)   a world admits no feasible task
 
 Messages name the offending value and say what is allowed, for example
 ``"vertex 3 is (nan, 1.0): coordinates must be finite"``.
@@ -12,7 +13,7 @@ Messages name the offending value and say what is allowed, for example
 
 from __future__ import annotations
 
-__all__ = ["PolyworldError", "GeometryError", "ConvergenceError"]
+__all__ = ["PolyworldError", "GeometryError", "ConvergenceError", "InfeasibleError"]
 
 
 class PolyworldError(Exception):
@@ -25,3 +26,7 @@ class GeometryError(PolyworldError, ValueError):
 
 class ConvergenceError(PolyworldError, RuntimeError):
     """An iterative algorithm stopped at its iteration cap without converging."""
+
+
+class InfeasibleError(PolyworldError, RuntimeError):
+    """A world or layout admits no feasible task (or no placement) within the tries allowed."""

@@ -16,7 +16,7 @@ vertices that do not support ``x_k`` (seed Algorithm 23, step 6), and adds the s
 point ``z_k = s_Z(-x_k)`` (step 5).  The witness points on A and on B are the same
 barycentric combination of the A- and B-vertices that made up the simplex points.
 
-Termination (in this order, each an explicit branch of :func:`_gjk2d`):
+Termination (in this order, each an explicit branch of :func:`_gjk2d_range`):
 
 - the simplex is a triangle containing the origin, or ``|x_k| <= REL_EPS * s``: the
   shapes meet (closed sets: touching counts), distance 0, status ``OVERLAP``;
@@ -25,6 +25,11 @@ Termination (in this order, each an explicit branch of :func:`_gjk2d`):
 - the support point repeats a vertex of the simplex (no progress is possible):
   ``REPEATED_SUPPORT``;
 - ``GJK_MAX_ITERS`` support evaluations: ``MAX_ITERATIONS`` (best bound so far).
+
+Kernels (numba, for other kernels to call): :func:`_gjk2d` ``(A, B)`` on two vertex
+arrays, :func:`_gjk2d_normal` which also returns the normal, :func:`_gjk2d_range` on
+index ranges of packed arrays (:mod:`polyworld.batch`), :func:`_support2d`, and
+:func:`_penetration2d`.
 
 Penetration depth (:func:`signed_distance` of overlapping shapes) is exact, not EPA:
 for convex polygons the edge normals of ``Z = A ⊕ (-B)`` are those of A and of ``-B``
@@ -45,7 +50,7 @@ from numba import njit
 
 from .constants import GJK_MAX_ITERS, GJK_REL_TOL, REL_EPS
 from .errors import GeometryError
-from .polygon import Polygon, as_polygon
+from .polygon import as_polygon
 from .results import DistanceResult, Status
 from .se2 import _transform, as_pose
 
@@ -118,8 +123,8 @@ def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
 
     Any point sets work: only support functions are used (seed eqs. F.13-F.14).
     Taking index ranges instead of array slices lets the batched kernels of
-    :mod:`polyworld.batch` walk packed arrays without making array views (whose
-    reference counting costs more than the GJK itself).
+    :mod:`polyworld.batch` walk packed arrays without making array views (each view
+    costs numba reference counting on every call).
 
     Returns
     -------
@@ -137,6 +142,11 @@ def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
     formed, so shapes far from the world origin keep their relative precision.  The
     simplex lives in scalars ``(w_i, a_i, b_i, l_i)``: point of Z, indices of the A
     and B vertices that made it, barycentric coordinate.  Allocation-free.
+
+    The shapes count as meeting when ``|x_k| <= REL_EPS * s`` with
+    ``s = max(1, |o|, max |w_i|)`` (the length-scale convention of
+    :mod:`polyworld.constants`): at coordinates near 1e6, shapes closer than about
+    1e-6 touch.
     """
     ox = VA[ia0, 0]
     oy = VA[ia0, 1]

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .constants import ANGLE_EPS, REL_EPS, length_scale
 from .errors import GeometryError
@@ -28,14 +29,34 @@ def _fmt(p) -> str:
     return f"({float(p[0])!r}, {float(p[1])!r})"
 
 
+@njit(cache=True)
+def _shape_kernel(V):
+    """Twice the signed area (shoelace, about ``v_0`` for round-off) and strict convexity.
+
+    Returns ``(2 A, convex)``; ``2 A > 0`` for CCW.  ``convex`` is true when every turn
+    ``(v_i - v_{i-1}) x (v_{i+1} - v_i)`` is positive.
+    """
+    n = V.shape[0]
+    x0 = V[0, 0]
+    y0 = V[0, 1]
+    a2 = 0.0
+    convex = True
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        h = i - 1 if i > 0 else n - 1
+        a2 += (V[i, 0] - x0) * (V[j, 1] - y0) - (V[j, 0] - x0) * (V[i, 1] - y0)
+        ex0 = V[i, 0] - V[h, 0]
+        ey0 = V[i, 1] - V[h, 1]
+        ex1 = V[j, 0] - V[i, 0]
+        ey1 = V[j, 1] - V[i, 1]
+        if ex0 * ey1 - ey0 * ex1 <= 0.0:
+            convex = False
+    return a2, convex
+
+
 def _signed_area2(V: np.ndarray) -> float:
     """Twice the signed area (shoelace formula); positive for CCW."""
-    x, y = V[:, 0], V[:, 1]
-    # np.concatenate, not np.roll: the same numbers, a tenth of the call overhead.
-    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))
-    # Shift to a local origin first: the products stay small for far-away polygons.
-    x0, y0 = x[0], y[0]
-    return float(np.sum((x - x0) * (yn - y0) - (xn - x0) * (y - y0)))
+    return float(_shape_kernel(np.ascontiguousarray(V, dtype=np.float64))[0])
 
 
 def _segments_intersect(p1, p2, q1, q2, tol: float) -> bool:
@@ -133,9 +154,10 @@ class Polygon:
     def _init_clean(self, V: np.ndarray, a2: float | None = None) -> None:
         V = np.ascontiguousarray(V, dtype=np.float64)
         V.setflags(write=False)
+        area2, convex = _shape_kernel(V)
         self._v = V
-        self._area = 0.5 * (_signed_area2(V) if a2 is None else a2)
-        self._convex = _is_convex_ccw(V)
+        self._area = 0.5 * (area2 if a2 is None else a2)
+        self._convex = bool(convex)
         self._parts = None
         self._halfplanes = None
         self._centroid = None
@@ -620,10 +642,3 @@ def _check_simple(V: np.ndarray, index: np.ndarray) -> None:
                 f"(input vertex indices); a polygon must be simple"
             )
     # Adjacent edges folding back onto each other are removed as spikes by _clean.
-
-
-def _is_convex_ccw(V: np.ndarray) -> bool:
-    a = V - np.concatenate((V[-1:], V[:-1]))
-    b = np.concatenate((V[1:], V[:1])) - V
-    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return bool(np.all(cross > 0.0))

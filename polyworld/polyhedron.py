@@ -634,8 +634,8 @@ def _gjk3d(A, B):
 
 
 @njit(cache=True)
-def _epa3d(As, Bs, s, W, IA, IB, n):
-    """Penetration depth of shifted ``As``, ``Bs`` from GJK's final simplex ``W[:n]`` (EPA).
+def _epa3d(As, Bs, s, W, IA, IB, lam, n):
+    """Penetration depth of shifted ``As``, ``Bs`` from GJK's final simplex ``W[:n]`` (weights ``lam``) (EPA).
 
     See the module docstring (van den Bergen 2001, 2003).  Returns
     ``(depth, ax, ay, az, bx, by, bz, nx, ny, nz, iterations, status_code)`` in the
@@ -683,8 +683,8 @@ def _epa3d(As, Bs, s, W, IA, IB, n):
     vis = np.zeros(fcap, dtype=np.bool_)
     hor = np.empty((3 * fcap, 2), dtype=np.int64)
     i0, i1, i2, i3, code = _initial_tetrahedron(P, m, tol)
-    if code != _HULL_OK:  # Z is flat: the depth is zero
-        ax, ay, az, bx, by, bz = _witness(As, Bs, IA, IB, np.ones(n) / n, n)
+    if code != _HULL_OK:  # Z is flat (degenerate input arrays): the depth is zero, GJK's witnesses stand
+        ax, ay, az, bx, by, bz = _witness(As, Bs, IA, IB, lam, n)
         return 0.0, ax, ay, az, bx, by, bz, 0.0, 0.0, 0.0, 0, _CONVERGED
     nf = _hull_start(P, i0, i1, i2, i3, F, N)
     for p in range(m):
@@ -789,7 +789,7 @@ def _signed3d(A, B):
         d = math.sqrt(xx)
         nx, ny, nz = (bx - ax) / d, (by - ay) / d, (bz - az) / d
         return d, ax + o0, ay + o1, az + o2, bx + o0, by + o1, bz + o2, nx, ny, nz, it, status
-    depth, ax, ay, az, bx, by, bz, nx, ny, nz, it2, st2 = _epa3d(As, Bs, s, W, IA, IB, n)
+    depth, ax, ay, az, bx, by, bz, nx, ny, nz, it2, st2 = _epa3d(As, Bs, s, W, IA, IB, lam, n)
     sd = -depth if depth > 0.0 else 0.0
     st = _OVERLAP if st2 != _MAXITER else _MAXITER
     return sd, ax + o0, ay + o1, az + o2, bx + o0, by + o1, bz + o2, nx, ny, nz, it + it2, st

@@ -35,9 +35,10 @@ class DistanceResult:
         then ``-distance`` is the penetration depth.
     point_a, point_b : ndarray, shape (d,)
         Witness points, on A and on B (d = 2 or 3).  When the shapes overlap
-        (signed distance), they are the deepest points: ``point_b`` on B's surface
-        inside A and ``point_a`` on A's surface, with
-        ``point_a - point_b = -distance * normal``.
+        (signed distance), each lies on its own shape's boundary and
+        ``point_a - point_b = depth * normal`` with ``depth = -distance``: moving B
+        by ``depth * normal`` brings ``point_b`` onto ``point_a`` and leaves the
+        shapes touching.
     normal : ndarray, shape (d,)
         Unit vector from A towards B: ``(point_b - point_a) / distance`` when
         separated.  When they overlap, translating B by ``-distance * normal``

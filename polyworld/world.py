@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GeometryError, PolyworldError
+from .errors import GeometryError, InfeasibleError
 from .polygon import Polygon
 
 __all__ = [
@@ -73,10 +73,6 @@ _CLUTTERED_SIZE = (0.5, 1.5)
 
 #: Keys of a world file (see the module docstring).
 _FILE_KEYS = ("name", "bounds", "robot", "obstacles")
-
-
-class InfeasibleError(PolyworldError, RuntimeError):
-    """A world or layout admits no feasible task (or no placement) within the tries allowed."""
 
 
 #: The convex parts of a world's obstacles packed for numba kernels: part ``k`` has

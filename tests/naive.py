@@ -158,8 +158,13 @@ def random_convex(rng: np.random.Generator, n: int | None = None, radius: float 
 def random_simple(rng: np.random.Generator, n: int | None = None, radius: float = 1.0, center=(0.0, 0.0)) -> np.ndarray:
     """A random star-shaped (hence simple) polygon, usually non-convex (CCW)."""
     k = int(n) if n is not None else int(rng.integers(4, 12))
+    # Sorted angles around the origin give a simple polygon when every angular gap is
+    # in (0, pi): each vertex is then visible from the origin (star-shaped).
     t = np.sort(rng.uniform(0, 2 * math.pi, k))
-    while np.any(np.diff(np.concatenate([t, [t[0] + 2 * math.pi]])) < 1e-2):
+    while True:
+        gaps = np.diff(np.concatenate([t, [t[0] + 2 * math.pi]]))
+        if gaps.min() >= 1e-2 and gaps.max() < math.pi - 1e-2:
+            break
         t = np.sort(rng.uniform(0, 2 * math.pi, k))
     r = radius * rng.uniform(0.3, 1.0, k)
     return np.column_stack([r * np.cos(t), r * np.sin(t)]) + np.asarray(center, dtype=float)

@@ -7,6 +7,8 @@ import math
 import naive
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon, cobstacle, cobstacle_slices, contacts, intersects
 from polyworld.cspace import _star, _star_slices, cobstacle_parts
@@ -128,6 +130,27 @@ def test_swap_is_point_reflection():
         A = cobstacle(R, O)
         B = cobstacle(O, R)
         assert_same_polygon(A, -B.vertices, atol=1e-12)
+
+
+ipoints = st.lists(st.tuples(st.integers(-4, 4), st.integers(-4, 4)), min_size=3, max_size=9)
+
+
+@given(ipoints, ipoints, st.sampled_from([0.0, math.pi / 2, math.pi, -math.pi / 2]))
+def test_star_integer_shapes_exact(A, B, theta):
+    """Small integer shapes: many parallel and collinear edges, every difference exact.
+
+    At multiples of pi/2 the rotation is exact up to 6e-17 terms, and the star
+    polygon must equal the reference hull (collinear points dropped) vertex for vertex.
+    """
+    R = naive.convex_hull(A)
+    O = naive.convex_hull(B)
+    if len(R) < 3 or len(O) < 3 or naive.polygon_area(R) <= 0 or naive.polygon_area(O) <= 0:
+        return
+    CO = cobstacle(R, O, theta)
+    ref = naive.convex_hull(np.round(naive.minkowski_difference(O, rot(R, theta)), 9))
+    assert_same_polygon(CO, ref, atol=1e-9)
+    assert_strictly_convex(CO.vertices)
+    assert intersects(Polygon(R), Polygon(O), (*ref[0], theta))  # a vertex of CO: touching
 
 
 # ---------------------------------------------------------------------- degenerate geometry

@@ -410,3 +410,15 @@ def test_polyhedron_dispatch(monkeypatch):
             f(P, SQ)
         with pytest.raises(pw.GeometryError, match="both shapes must be"):
             f(SQ, Q)
+
+
+def test_polyhedron_dispatch_real_module():
+    """With the real polyworld.polyhedron: two unit tetrahedra 2 apart along x."""
+    ph = pytest.importorskip("polyworld.polyhedron")
+    T = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    P, Q = ph.Polyhedron(T), ph.Polyhedron(T + [3.0, 0.0, 0.0])
+    assert pw.distance(P, Q) == pytest.approx(2.0, abs=1e-12)
+    r = pw.closest_points(P, Q)
+    np.testing.assert_allclose(r.normal, [1, 0, 0], atol=1e-12)
+    with pytest.raises(pw.GeometryError, match="both shapes must be"):
+        pw.distance(P, SQ)
