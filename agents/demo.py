@@ -5,8 +5,9 @@ Steps, all into ``runs/demo/`` (``--out``):
 1. train PPO with the tuned defaults of ``agents/hyperparams.yml`` (``train.py``'s run
    files: model.zip, vecnormalize.pkl, config.yml, args.json, command.txt, progress.csv,
    learning_curve.png);
-2. evaluate the model beside the planner (scripted expert) and a random policy over the
-   same 100 seeded episodes (``eval.json``, the table printed);
+2. evaluate the model (deterministic actions) beside the planner (scripted expert) and a
+   random policy over the same 100 seeded episodes of the ID as registered (``eval.json``,
+   the table printed);
 3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``);
 4. write ``summary.json``: the model's ``success_rate`` over the evaluation episodes, its
    other metrics, the planner's and the random policy's, the time of each step and the
@@ -50,6 +51,8 @@ class Args:
     """evaluation episodes per policy"""
     eval_seed: int = 10_000
     """evaluation episode i is reset with eval_seed + i"""
+    eval_freq: int = 50_000
+    """during training, evaluate the deterministic policy every this many steps (drawn on the learning curve; 0: never)"""
     record_episodes: int = 2
     """episodes in the rollout GIF"""
     progress_bar: bool = True
@@ -68,7 +71,8 @@ def main(argv=None) -> dict:
     print(f"[1/3] training PPO on {args.env_id} -> {out}", flush=True)
     t = time.perf_counter()
     targs = train.Args(env_id=args.env_id, algo="ppo", seed=args.seed, total_timesteps=args.total_timesteps,
-                       run_dir=str(out), progress_bar=args.progress_bar, torch_threads=args.torch_threads)
+                       run_dir=str(out), progress_bar=args.progress_bar, torch_threads=args.torch_threads,
+                       eval_freq=args.eval_freq, eval_episodes=20)
     train.train(targs, command=shlex.join([sys.executable, *sys.argv]))
     times["train_s"] = round(time.perf_counter() - t, 2)
     tstats = json.loads((out / "train.json").read_text())
@@ -76,7 +80,10 @@ def main(argv=None) -> dict:
 
     print(f"[2/3] evaluating model, planner and random policy over {args.n_episodes} episodes", flush=True)
     t = time.perf_counter()
-    env_kwargs = json.loads((out / common.ARGS_FILE).read_text()).get("env_kwargs_resolved") or {}
+    # Evaluated on the ID as registered: the training's env_kwargs (reward shaping, termination
+    # at a collision; see hyperparams.yml) change rewards and episode ends, not the task.
+    train_env_kwargs = json.loads((out / common.ARGS_FILE).read_text()).get("env_kwargs_resolved") or {}
+    env_kwargs = {}
     result = evaluate.evaluate(args.env_id, ["model", "planner", "random"], args.n_episodes, args.eval_seed,
                                model_path=out, env_kwargs=env_kwargs)
     (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
@@ -95,6 +102,10 @@ def main(argv=None) -> dict:
         "env_id": args.env_id,
         "algo": "ppo",
         "n_episodes": args.n_episodes,
+        "eval_seeds": [args.eval_seed, args.eval_seed + args.n_episodes - 1],
+        "deterministic": True,
+        "train_env_kwargs": train_env_kwargs,
+        "eval_env_kwargs": env_kwargs,
         "success_rate": m["success_rate"],
         "spl": m["spl"],
         "mean_return": m["mean_return"],

@@ -35,14 +35,18 @@ ppo:
     learning_rate: lin_1e-3
     clip_range: lin_0.2
   polyworld/Navigate-v0:
-    # tuned for `make demo`: about 5 minutes of training on 2 cores (see agents/demo.py)
+    # Tuned for `make demo`: about 5 minutes of training on 2 cores (agents/demo.py).
+    # Training ends an episode at a collision and charges a little time, so the policy learns
+    # to keep clear and not dawdle; evaluation runs the ID as registered (same task).
     n_timesteps: 300000
     n_envs: 8
+    vec_env: subproc
+    env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
-    n_steps: 256
+    n_steps: 512
     batch_size: 512
-    n_epochs: 5
-    learning_rate: 3.0e-4
+    n_epochs: 10
+    learning_rate: 6.0e-4
     gamma: 0.99
     gae_lambda: 0.95
     ent_coef: 0.0

@@ -53,7 +53,8 @@ def random_octagons(rng, n):
 
 
 C_SOURCE = r"""
-/* The GJK of polyworld/gjk.py (_gjk2d) ported line by line to C, for timing only. */
+/* The GJK of polyworld/gjk.py (_gjk2d_range) ported line by line to C, for timing
+   only: same simplex solver, termination tests, witness points and normal. */
 #include <math.h>
 #include <stdint.h>
 
@@ -71,7 +72,7 @@ static int support(const double *V, int64_t n, double dx, double dy) {
     return best;
 }
 
-static double gjk2d(const double *A, int64_t n, const double *B, int64_t m) {
+static double gjk2d(const double *A, int64_t n, const double *B, int64_t m, double *out7) {
     double ox = A[0], oy = A[1];
     double s = fmax(1.0, fmax(fabs(ox), fabs(oy)));
     int a1 = 0, b1 = 0, a2 = 0, b2 = 0, a3 = 0, b3 = 0;
@@ -130,14 +131,42 @@ static double gjk2d(const double *A, int64_t n, const double *B, int64_t m) {
         if (count == 1) { w2x = wx; w2y = wy; a2 = ia; b2 = ib; count = 2; }
         else { w3x = wx; w3y = wy; a3 = ia; b3 = ib; count = 3; }
     }
-    (void)l3; (void)status;
-    return status == 2 ? 0.0 : sqrt(xx * xx + xy * xy);
+    /* Witness points and normal, as the numba kernel computes them. */
+    const double *A1 = A + 2 * a1, *A2 = A + 2 * a2, *A3 = A + 2 * a3;
+    const double *B1 = B + 2 * b1, *B2 = B + 2 * b2, *B3 = B + 2 * b3;
+    double pax, pay, pbx, pby;
+    if (count == 1) { pax = A1[0]; pay = A1[1]; pbx = B1[0]; pby = B1[1]; }
+    else if (count == 2) {
+        pax = ox + l1 * (A1[0] - ox) + l2 * (A2[0] - ox); pay = oy + l1 * (A1[1] - oy) + l2 * (A2[1] - oy);
+        pbx = ox + l1 * (B1[0] - ox) + l2 * (B2[0] - ox); pby = oy + l1 * (B1[1] - oy) + l2 * (B2[1] - oy);
+    } else {
+        pax = ox + l1 * (A1[0] - ox) + l2 * (A2[0] - ox) + l3 * (A3[0] - ox);
+        pay = oy + l1 * (A1[1] - oy) + l2 * (A2[1] - oy) + l3 * (A3[1] - oy);
+        pbx = ox + l1 * (B1[0] - ox) + l2 * (B2[0] - ox) + l3 * (B3[0] - ox);
+        pby = oy + l1 * (B1[1] - oy) + l2 * (B2[1] - oy) + l3 * (B3[1] - oy);
+    }
+    double dist, nx = 0, ny = 0;
+    if (status == 2) { dist = 0; pax = 0.5 * (pax + pbx); pay = 0.5 * (pay + pby); pbx = pax; pby = pay; }
+    else {
+        dist = sqrt(xx * xx + xy * xy);
+        double ex = w2x - w1x, ey = w2y - w1y, L = sqrt(ex * ex + ey * ey);
+        if (count == 2 && L > 0) { nx = -ey / L; ny = ex / L; if (nx * xx + ny * xy > 0) { nx = -nx; ny = -ny; } }
+        else if (dist > 0) { nx = -xx / dist; ny = -xy / dist; }
+    }
+    out7[0] = pax; out7[1] = pay; out7[2] = pbx; out7[3] = pby; out7[4] = nx; out7[5] = ny; out7[6] = iters;
+    return dist;
 }
 
 /* out[p] = distance of polygon p of A to polygon p of B (convex, one part each). */
+volatile double gjk2d_sink; /* keeps the witness computation alive */
+
 void batch_gjk2d(const double *VA, const int64_t *offA, const double *VB, const int64_t *offB, int64_t N, double *out) {
-    for (int64_t p = 0; p < N; p++)
-        out[p] = gjk2d(VA + 2 * offA[p], offA[p + 1] - offA[p], VB + 2 * offB[p], offB[p + 1] - offB[p]);
+    double w[7], acc = 0;
+    for (int64_t p = 0; p < N; p++) {
+        out[p] = gjk2d(VA + 2 * offA[p], offA[p + 1] - offA[p], VB + 2 * offB[p], offB[p + 1] - offB[p], w);
+        acc += w[0] + w[5];
+    }
+    gjk2d_sink = acc;
 }
 """
 

@@ -159,7 +159,9 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
         else:
             obs[2] = 1.0
             obs[3] = 0.0
-        i = 4
+        # goal distance at sensor resolution: fine-grained where the goal is near
+        obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+        i = 5
     else:
         obs[0] = c
         obs[1] = s
@@ -448,21 +450,22 @@ class NavigateEnv(gym.Env, EzPickle):
 
     ## Observation Space
 
-    A float32 ``Box`` of ``4 + 3 + 3 k + n`` entries (``k = k_nearest``,
+    A float32 ``Box`` of ``5 + 3 + 3 k + n`` entries (``k = k_nearest``,
     ``n = lidar_rays``), all inside finite bounds:
 
     | Num           | Observation                                                     | Min | Max |
     |---------------|-----------------------------------------------------------------|-----|-----|
     | 0, 1          | goal position in the robot's frame, divided by ``D`` (the world's diagonal plus twice the robot radius) | -1 | 1 |
     | 2, 3          | heading error: (cos, sin) of the bearing of the goal in the robot's frame (1, 0 when facing it) | -1 | 1 |
-    | 4, 5, 6       | body-frame velocity of the last step ``v_x / max_speed``, ``v_y / max_speed``, ``w / max_turn_rate`` (0 after a collision) | -1 | 1 |
-    | 7 + 3 i       | GJK distance to the i-th nearest obstacle (walls count), divided by ``sensor_range`` and capped at 1 | 0 | 1 |
-    | 8 + 3 i, 9 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when fewer than k obstacles) | -1 | 1 |
-    | 7 + 3 k + j   | exact lidar: range of ray j (angle ``2 pi j / n`` from the heading, from the reference point) divided by ``lidar_range``, capped at 1 | 0 | 1 |
+    | 4             | distance to the goal divided by ``sensor_range``, capped at 1 (fine-grained near the goal) | 0 | 1 |
+    | 5, 6, 7       | body-frame velocity of the last step ``v_x / max_speed``, ``v_y / max_speed``, ``w / max_turn_rate`` (0 after a collision; ``v_y = 0`` for the unicycle) | -1 | 1 |
+    | 8 + 3 i       | GJK distance to the i-th nearest obstacle (walls count), divided by ``sensor_range`` and capped at 1 (1 when fewer than k obstacles) | 0 | 1 |
+    | 9 + 3 i, 10 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when fewer than k obstacles) | -1 | 1 |
+    | 8 + 3 k + j   | exact lidar: range of ray j (angle ``2 pi j / n`` from the heading, from the reference point) divided by ``lidar_range``, capped at 1 | 0 | 1 |
 
     With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
-    experience replay: ``"observation"`` is the table above with entries 0-3 replaced
-    by ``(cos theta, sin theta)`` (nothing goal-dependent), ``"achieved_goal"`` the
+    experience replay: ``"observation"`` is the table above with entries 0-4 replaced
+    by ``(cos theta, sin theta)`` (nothing goal-dependent; 2 + 3 + 3 k + n entries), ``"achieved_goal"`` the
     robot's position ``(x, y)`` and ``"desired_goal"`` the goal's, in world units,
     bounded by the world's bounds widened by the robot radius.
 
@@ -518,7 +521,7 @@ class NavigateEnv(gym.Env, EzPickle):
     <TimeLimit<OrderEnforcing<PassiveEnvChecker<NavigateEnv<polyworld/Navigate-v0>>>>>
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape, obs.dtype, sorted(info)
-    ((31,), dtype('float32'), ['collided', 'cost', 'is_success', 'min_clearance', 'path_length', 'shortest_path_length'])
+    ((32,), dtype('float32'), ['collided', 'cost', 'is_success', 'min_clearance', 'path_length', 'shortest_path_length'])
 
     ```
 
@@ -752,11 +755,13 @@ class NavigateEnv(gym.Env, EzPickle):
             table = DISCRETE_ACTIONS[self.dynamics]
             self.action_space = spaces.Discrete(len(table))
             self._table = np.array([a for _, a in table], dtype=np.float64)
-        head = 2 if self.goal_conditioned else 4
+        head = 2 if self.goal_conditioned else 5
         n_obs = head + 3 + 3 * self.k_nearest + self.lidar_rays
         lo = np.full(n_obs, -1.0, dtype=np.float32)
         hi = np.ones(n_obs, dtype=np.float32)
         i0 = head + 3
+        if not self.goal_conditioned:
+            lo[4] = 0.0
         lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
         lo[i0 + 3 * self.k_nearest :] = 0.0
         vec_space = spaces.Box(lo, hi, dtype=np.float32)

@@ -242,8 +242,8 @@ class NavigateVectorEnv(VectorEnv):
     >>> envs.metadata["autoreset_mode"]
     <AutoresetMode.NEXT_STEP: 'NextStep'>
     >>> obs, infos = envs.reset(seed=0)
-    >>> obs.shape, infos["is_success"].shape
-    ((4, 31), (4,))
+    >>> obs.shape == (4,) + envs.single_observation_space.shape, infos["is_success"].shape
+    (True, (4,))
 
     ```
 
@@ -609,8 +609,8 @@ def _sb3_class():
         >>> import gymnasium as gym, polyworld
         >>> from polyworld.envs.vector import SB3VecEnv
         >>> venv = SB3VecEnv(gym.make_vec("polyworld/Navigate-v0", num_envs=2))
-        >>> venv.reset().shape
-        (2, 31)
+        >>> venv.reset().shape[0]
+        2
         """
 
         def __init__(self, vector_env):

@@ -4,7 +4,7 @@ The seed handles non-convex robots and obstacles by partitioning them into conve
 polygons ``{R_l}`` and ``{W_k}`` and testing every pair (seed F.2, last paragraph).
 This module produces that partition in two steps.
 
-1. **Ear clipping** (Meisters' two-ears theorem; O'Rourke, "Computational Geometry in
+1. **Ear clipping** (Meisters' two-ears theorem, 1975; O'Rourke, "Computational Geometry in
    C", 2nd ed. 1998, section 1.6).  A vertex ``b`` with neighbours ``a`` and ``c`` is
    an *ear* when it is strictly convex and the closed triangle ``a b c`` contains no
    other vertex of the remaining polygon; then ``a c`` is an interior diagonal, and
@@ -12,11 +12,12 @@ This module produces that partition in two steps.
    is closed with a tolerance: a vertex within ``REL_EPS * s`` of the triangle counts
    as inside, so a diagonal never grazes the boundary.  Among the ears the one with
    the smallest interior angle is cut first, which keeps slivers away.
-2. **Hertel-Mehlhorn merging** (Hertel & Mehlhorn 1983; O'Rourke 1998, section 2.5).  Each diagonal of
-   the triangulation is removed when both its endpoints stay convex in the merged
-   piece.  A diagonal that stays is *essential* at a reflex vertex, and a reflex
-   vertex has at most two essential diagonals, so at most ``2 r + 1`` convex pieces
-   remain for ``r`` reflex vertices (and at most four times the optimum).
+2. **Hertel-Mehlhorn merging** (Hertel & Mehlhorn 1983; O'Rourke 1998, section 2.5).
+   Each diagonal of the triangulation is removed when both its endpoints stay convex
+   in the merged piece.  A diagonal that stays is *essential* at one of its endpoints,
+   which must be reflex, and a reflex vertex has at most two essential diagonals, so
+   at most ``2 r`` diagonals and ``2 r + 1`` convex pieces remain for ``r`` reflex
+   vertices (and at most four times the optimum, O'Rourke's Theorem 2.5.1).
 
 A merged piece can end with a vertex at exactly 180 degrees (the two sides of the
 removed diagonal line up); such vertices are dropped, so every piece satisfies the
@@ -244,14 +245,30 @@ def _left_or_straight(X, a: int, b: int, c: int, tol: float) -> bool:
     return turn >= -tol * lac
 
 
+def _strictly_left(X, a: int, b: int, c: int) -> bool:
+    """Polygon's own convexity test at ``b``: ``(b - a) x (c - b) > 0``, raw coordinates."""
+    ex0 = X[b, 0] - X[a, 0]
+    ey0 = X[b, 1] - X[a, 1]
+    ex1 = X[c, 0] - X[b, 0]
+    ey1 = X[c, 1] - X[b, 1]
+    return ex0 * ey1 - ey0 * ex1 > 0.0
+
+
 def _clean_piece(X, piece: list[int], tol: float) -> list[int]:
-    """Drop vertices collinear with their neighbours until none is left."""
+    """Drop vertices until every one is strictly convex and not collinear (Polygon's tests).
+
+    The merge accepted only angles that turn left or are straight within ``tol``
+    (evaluated about a local origin); here, on the raw coordinates Polygon will see,
+    the straight ones are dropped, and so is any vertex that round-off between the
+    two evaluations left turning right by less than ``tol``.
+    """
     changed = True
     while changed and len(piece) >= 3:
         changed = False
         k = len(piece)
         for i in range(k):
-            if _collinear(X, piece[i - 1], piece[i], piece[(i + 1) % k], tol):
+            a, b, c = piece[i - 1], piece[i], piece[(i + 1) % k]
+            if _collinear(X, a, b, c, tol) or not _strictly_left(X, a, b, c):
                 del piece[i]
                 changed = True
                 break

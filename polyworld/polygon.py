@@ -465,8 +465,12 @@ class Polygon:
         [[1.5, -1.0], [1.5, 1.0], [0.5, 1.0], [0.5, -1.0]]
         """
         q = as_pose(pose)
-        V = self._v @ rotation(q[2]).T + q[:2]
-        return Polygon._from_clean(V)
+        M = rotation(q[2]).T
+        P = Polygon._from_clean(self._v @ M + q[:2])
+        if self._parts is not None and not self._convex:
+            # A rigid motion maps a convex decomposition to one: carry it over.
+            P._parts = tuple(Polygon._from_clean(part._v @ M + q[:2]) for part in self._parts)
+        return P
 
     def translated(self, offset) -> "Polygon":
         """The polygon moved by ``offset = (dx, dy)``."""

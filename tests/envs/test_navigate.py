@@ -213,7 +213,7 @@ def test_collision_stops_and_penalizes():
         if info["collided"]:
             break
     assert info["collided"] and not te
-    assert np.all(obs[4:7] == 0.0)  # at rest after a collision
+    assert np.all(obs[5:8] == 0.0)  # at rest after a collision
     assert info["min_clearance"] < 1e-5
     # pushing on changes nothing and costs the penalty each time
     obs2, r2, _, _, info2 = env.step(np.array([1.0, 0.0, 0.0]))
@@ -254,11 +254,12 @@ def test_observation_content_against_naive():
         d = sorted(naive.polygon_distance(V, np.asarray(O.vertices)) for O in world.all_obstacles)
         assert math.isclose(info["min_clearance"], d[0], abs_tol=1e-9)
         assert math.isclose(info["cost"], max(0.0, 0.2 - d[0]), abs_tol=1e-9)
-        k = obs[7 : 7 + 15].reshape(5, 3)
+        assert math.isclose(obs[4], min(1.0, np.linalg.norm(local) / env.sensor_range), abs_tol=1e-6)
+        k = obs[8 : 8 + 15].reshape(5, 3)
         assert np.allclose(k[:, 0], np.minimum(np.array(d[:5]) / env.sensor_range, 1.0), atol=1e-6)
         assert np.allclose(np.hypot(k[:, 1], k[:, 2]), 1.0, atol=1e-6)
         ranges = cast_rays(world.all_obstacles, env.pose, ray_angles(12), env.lidar_range)
-        assert np.allclose(obs[22:], ranges / env.lidar_range, atol=1e-6)
+        assert np.allclose(obs[23:], ranges / env.lidar_range, atol=1e-6)
         if te or tr:
             break
 
@@ -266,7 +267,7 @@ def test_observation_content_against_naive():
 def test_fewer_obstacles_than_k_pads():
     env = NavigateEnv(world="empty", k_nearest=6)
     obs, _ = env.reset(seed=0)
-    k = obs[7:].reshape(6, 3)
+    k = obs[8:].reshape(6, 3)
     assert np.all(k[4:] == [1.0, 0.0, 0.0])  # 4 walls only
     assert np.all(k[:4, 0] <= 1.0)
 
@@ -279,6 +280,8 @@ def test_shaping_telescopes():
         assert env._geodesic == geodesic
         env.reset(seed=1)
         phi0 = env._state[7]
+        if not geodesic:  # Phi = -|goal - p|
+            assert math.isclose(phi0, -float(np.hypot(*(env.goal - env.pose[:2]))), rel_tol=1e-12)
         total = 0.0
         for t in range(80):
             _, r, te, tr, info = env.step(env.expert_action())
@@ -287,9 +290,6 @@ def test_shaping_telescopes():
                 break
         phiT = 0.0 if info["is_success"] else env._state[7]
         assert math.isclose(total, phiT - phi0, abs_tol=1e-9)
-        if not geodesic:
-            assert math.isclose(phi0, -info["shortest_path_length"], rel_tol=1.0)  # same scale
-            assert math.isclose(-phi0, np.hypot(*(env._goal_pose[:2] - env._state[:2])) if False else -phi0)
 
 
 def test_geodesic_potential_is_the_planner_field():
@@ -432,7 +432,7 @@ def test_discrete_and_unicycle_spaces():
     u.reset(seed=0)
     for _ in range(20):
         obs, *_ = u.step(u.action_space.sample())
-        assert obs[5] == 0.0  # no sideways velocity
+        assert obs[6] == 0.0  # no sideways velocity
 
 
 def test_render_rgb_array_and_cobstacles():

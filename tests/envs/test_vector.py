@@ -189,7 +189,7 @@ def test_minimal_infos_and_same_step_infos():
     venv.reset(seed=0)
     _, _, _, _, infos = venv.step(venv.action_space.sample())
     assert set(infos) == {"final_obs", "_final_obs", "final_info", "_final_info"}
-    assert infos["final_obs"].shape == (2, 31) and not infos["_final_obs"].any()
+    assert infos["final_obs"].shape == venv.observation_space.shape and not infos["_final_obs"].any()
 
 
 def test_truncation_inside_the_vector_env():
@@ -301,7 +301,8 @@ def test_sb3_adapter_infos():
 
     venv = SB3VecEnv(make_vec("polyworld/Navigate-v0", 4, max_episode_steps=5))
     obs = venv.reset()
-    assert obs.shape == (4, 31)
+    n_obs = venv.observation_space.shape[0]
+    assert obs.shape == (4, n_obs)
     zero = np.zeros((4, 3), dtype=np.float32)
     for t in range(5):
         obs, rew, dones, infos = venv.step(zero)
@@ -309,7 +310,7 @@ def test_sb3_adapter_infos():
     assert dones.all()
     for info in infos:
         assert info["TimeLimit.truncated"] is True
-        assert info["terminal_observation"].shape == (31,)
+        assert info["terminal_observation"].shape == (n_obs,)
         assert info["is_success"] is False
     # the returned obs are the next episodes' first observations, not the terminal ones
     assert not np.array_equal(obs[0], infos[0]["terminal_observation"])
@@ -333,7 +334,6 @@ def test_sb3_adapter_dict_observations_and_her_methods():
     assert venv.get_attr("render_mode") == [None, None] and venv.env_is_wrapped(gym.Wrapper) == [False, False]
 
 
-@pytest.mark.slow
 def test_sb3_ppo_trains_2048_steps_on_the_adapter():
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_checker import check_env  # noqa: F401  (import check)
@@ -351,11 +351,18 @@ def test_sb3_ppo_trains_2048_steps_on_the_adapter():
 
 
 # ----------------------------------------------------------------------------- task pools and streams
-def test_mrg32k3a_known_first_output():
-    """L'Ecuyer's MRG32k3a with all six seeds 12345 gives 0.1270111501 first (RngStreams' U01)."""
-    S = np.full(6, 12345, dtype=np.int64)
-    z = _mrg_next(S)
-    assert abs(z / (_M1 + 1) - 0.1270111501) < 1e-9
+def test_mrg32k3a_known_outputs():
+    """The recurrence of L'Ecuyer (1999) against published values.
+
+    Rosetta Code's task "Pseudo-random numbers/Combined recursive generator MRG32k3a"
+    (after NAG's g05 chapter) seeds ``x_{n-1} = y_{n-1} = 1234567``, the older words 0,
+    and returns ``((x_n - y_n) mod m1) + 1``: 1459213977, 2827710106, 4245671317,
+    3877608661, 2595287583.  ``_mrg_next`` returns ``z`` in ``[1, m1]``, equal to
+    ``(x_n - y_n) mod m1`` except ``m1`` for 0, so ``z mod m1 + 1`` must match.
+    """
+    S = np.array([0, 0, 1234567, 0, 0, 1234567], dtype=np.int64)
+    got = [int(_mrg_next(S)) % _M1 + 1 for _ in range(5)]
+    assert got == [1459213977, 2827710106, 4245671317, 3877608661, 2595287583]
 
 
 def test_streams_are_reproducible_and_distinct():

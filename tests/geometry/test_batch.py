@@ -25,7 +25,7 @@ L_SHAPE = pw.Polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
 
 
 def simple(make, rng, **kw):
-    """A random polygon Polygon accepts (naive.random_simple may cross itself; skip those)."""
+    """A random polygon that Polygon accepts (a guard: any draw it rejects is redrawn)."""
     while True:
         V = make(rng, **kw)
         try:

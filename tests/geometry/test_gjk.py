@@ -31,8 +31,7 @@ def C(V):
 
 
 def simple(make, rng, **kw):
-    """A random polygon that Polygon accepts (naive.random_simple can cross itself when
-    an angular gap between its vertices exceeds pi; such draws are skipped)."""
+    """A random polygon that Polygon accepts (a guard: any draw it rejects is redrawn)."""
     while True:
         V = make(rng, **kw)
         try:
@@ -422,3 +421,24 @@ def test_polyhedron_dispatch_real_module():
     np.testing.assert_allclose(r.normal, [1, 0, 0], atol=1e-12)
     with pytest.raises(pw.GeometryError, match="both shapes must be"):
         pw.distance(P, SQ)
+
+
+def test_kernels_callable_from_other_kernels():
+    """Other modules call _gjk2d / _gjk2d_range from their own njit kernels: the return
+    tuples keep their layout (dist, ax, ay, bx, by, iters, status) and
+    (dist, ax, ay, bx, by, nx, ny, iters, status)."""
+    from numba import njit
+
+    from polyworld.gjk import _gjk2d_range
+
+    @njit
+    def caller(A, B, V):
+        r = _gjk2d(A, B)
+        q = _gjk2d_range(V, 0, 4, V, 4, 8)  # two squares packed in one array
+        return r[0], r[5], r[6], q[0], q[5], q[6]
+
+    sq = SQ.vertices
+    far = sq + np.array([2.0, 0.0])
+    d, it, st, d2, nx, ny = caller(sq, far, np.ascontiguousarray(np.vstack([sq, far])))
+    assert d == 1.0 and d2 == 1.0 and (nx, ny) == (1.0, 0.0)
+    assert it >= 1 and st in (0, 1)

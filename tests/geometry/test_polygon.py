@@ -6,7 +6,6 @@ import math
 import pickle
 
 import naive
-import numba
 import numpy as np
 import pytest
 from hypothesis import assume, given
@@ -15,7 +14,15 @@ from hypothesis import strategies as st
 from polyworld import GeometryError, Polygon
 from polyworld.constants import REL_EPS, length_scale
 from polyworld.polygon import as_polygon
-from polyworld.se2 import _transform, _wrap_angle, as_pose, inverse_transform_points, rotation, transform_points, wrap_angle
+from polyworld.se2 import (
+    _transform,
+    _wrap_angle,
+    as_pose,
+    inverse_transform_points,
+    rotation,
+    transform_points,
+    wrap_angle,
+)
 
 SQUARE = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
 
@@ -288,7 +295,10 @@ def test_from_halfplanes_seed_figure_f2():
 
 
 def test_from_halfplanes_exact_vertices_for_small_and_far_polygons():
-    # Vertices are recomputed from their two lines, not from the clipped big box.
+    # Regression: vertices used to be the points where a big box (about 10 units
+    # across here) was clipped, so the 1e-9 square came out with the corner
+    # 1.000000082740371e-09 (relative error 8e-8).  They are now recomputed from
+    # their two lines (Cramer's rule) and exact for these inputs.
     for s in (1e-9, 1e-3, 1.0, 1e3):
         P = Polygon.from_halfplanes([(1, 0, s), (-1, 0, 0), (0, 1, s), (0, -1, 0)])
         assert P.vertices.tolist() == [[0, 0], [s, 0], [s, s], [0, s]]
@@ -319,7 +329,7 @@ def test_from_halfplanes_cuts_corner():
         ([(1, 0, 1), (-1, 0, -1), (0, 1, 1), (0, -1, 0)], r"point or a segment: the intersection has zero area"),
         ([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0)], r"point or a segment"),
         ([(1, 1, 0), (-1, 0, 0), (0, -1, 0)], r"point or a segment"),
-        ([(1, 0, 1), (-1, 0, 0), (0, 1, 1)], r"leave the direction \(0.0, -1.0\) free: their intersection is unbounded"),
+        ([(1, 0, 1), (-1, 0, 0), (0, 1, 1)], r"direction \(0.0, -1.0\) free: their intersection is unbounded"),
         ([(1, 0, 1), (-1, 0, 0)], r"direction \(0.0, 1.0\) free"),
         ([(1, 0, 1)], r"unbounded"),
         ([(1, 0, 1), (0, 1, 1), (1, 1, 1)], r"unbounded"),
@@ -386,7 +396,8 @@ def test_contains_boundary_vertices_edges():
     quarter = 0.75 * V + 0.25 * np.roll(V, -1, axis=0)
     assert P.contains(quarter).all()
     # Within REL_EPS * s outside still counts as on the boundary; 1e-9 outside does not.
-    assert P.contains((3 + 1e-13, 1.5)) and not P.contains((3 + 1e-9, 1.5))
+    tol = REL_EPS * length_scale(V)
+    assert P.contains((3 + 0.5 * tol, 1.5)) and not P.contains((3 + 1e3 * tol, 1.5))
     assert not P.contains((1.5, 2.0))  # in the U's notch
     assert P.contains((1.5, 1.0)) and not P.contains((1.5, 1.0 + 1e-9))  # notch floor
 
@@ -491,15 +502,9 @@ def test_wrap_angle_range():
     assert isinstance(wrap_angle(1.0), float)
 
 
-@pytest.mark.xfail(
-    not numba.config.DISABLE_JIT,
-    strict=True,
-    reason="polyworld.se2._wrap_angle calls math.fmod, which numba does not support: the kernel does not compile "
-    "(motion.py keeps a private copy for that reason); passes under NUMBA_DISABLE_JIT",
-    raises=Exception,
-)
 @given(st.floats(-1e4, 1e4))
 def test_wrap_angle_kernel_matches(theta):
+    # Regression: the kernel once called math.fmod, which numba does not compile.
     w = wrap_angle(theta)
     assert -math.pi < w <= math.pi
     assert _wrap_angle(theta) == pytest.approx(w, abs=1e-9)
