@@ -942,7 +942,7 @@ class NavigateEnv(gym.Env, EzPickle):
         ag = np.asarray(achieved_goal, dtype=np.float64)
         dg = np.asarray(desired_goal, dtype=np.float64)
         d = np.sqrt(np.sum((ag - dg) ** 2, axis=-1))
-        r = -(d > self.success_radius).astype(np.float64)
+        r = np.where(d > self.success_radius, -1.0, 0.0)
         w = self.weights["collision_penalty"]
         if info is not None and w:
             if isinstance(info, dict):

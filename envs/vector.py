@@ -7,6 +7,7 @@ ID (``vector_entry_point``), and :class:`SB3VecEnv` adapts it to stable-baseline
 from __future__ import annotations
 
 import math
+import types
 
 import gymnasium as gym
 import numpy as np
@@ -81,8 +82,7 @@ def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, 
     pending[i] = False
 
 
-@njit(cache=True, parallel=True)
-def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_reset_impl(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                   steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
     for i in prange(states.shape[0]):
@@ -91,8 +91,7 @@ def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fi
                        steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
 
 
-@njit(cache=True, parallel=True)
-def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                  steps, pending, rng, task, pool_starts, pool_goals, pool_field,
                  max_steps, term_on_collision, goal_cond, same_step,
                  rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
@@ -151,6 +150,25 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
                            steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
             else:
                 pending[i] = True
+
+
+#: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
+#: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
+#: Environments are independent, so both give the same results.
+def _renamed(f, name):
+    """A copy of function ``f`` named ``name`` (numba's on-disk cache is keyed by name)."""
+    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
+    g.__qualname__ = name
+    g.__doc__ = f.__doc__
+    return g
+
+
+_vector_reset = njit(cache=True, parallel=True)(_renamed(_vector_reset_impl, "_vector_reset"))
+_vector_step = njit(cache=True, parallel=True)(_renamed(_vector_step_impl, "_vector_step"))
+_vector_reset_serial = njit(cache=True)(_renamed(_vector_reset_impl, "_vector_reset_serial"))
+_vector_step_serial = njit(cache=True)(_renamed(_vector_step_impl, "_vector_step_serial"))
+#: Batches smaller than this run the serial kernels (a parallel launch costs tens of us).
+PARALLEL_MIN_ENVS = 32
 
 
 # ------------------------------------------------------------------------------ vector env
@@ -337,6 +355,7 @@ class NavigateVectorEnv(VectorEnv):
         self._final_task = np.zeros(N, dtype=np.int64)
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
+        self._parallel = self.num_envs >= PARALLEL_MIN_ENVS
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -456,7 +475,7 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        _vector_reset(mask, *self._kernel_args())
+        (_vector_reset if self._parallel else _vector_reset_serial)(mask, *self._kernel_args())
         self._needs_reset = False
         self._ended[:] = False
         return self._observations(self._obs, self._goal_out), self._infos()
@@ -508,7 +527,7 @@ class NavigateVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
         mode = self.autoreset_mode
-        _vector_step(
+        (_vector_step if self._parallel else _vector_step_serial)(
             self._A, *self._kernel_args(),
             -1 if self.max_episode_steps is None else self.max_episode_steps,
             self._template.terminate_on_collision, self.goal_conditioned, mode is AutoresetMode.SAME_STEP,

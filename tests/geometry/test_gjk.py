@@ -113,6 +113,10 @@ def test_corner_to_corner_hand_worked():
 
 
 def test_pose_places_first_shape():
+    """Regression: while the search direction on a segment simplex was being changed to
+    the segment's perpendicular (exact for tiny distances), a flipped sign made GJK
+    search away from the origin and stop at 0.77 for shapes that overlap; this test
+    caught it (seed SEED + 1, first pairs)."""
     rng = np.random.default_rng(SEED + 1)
     for _ in range(50):
         A, B = random_pair(rng)
