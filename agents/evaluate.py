@@ -64,6 +64,8 @@ class Args:
     """keyword arguments of gym.make as key=value (default: the model's), e.g. world=my_world.json"""
     reset_options: list[str] = field(default_factory=list)
     """options of env.reset as key=value, e.g. 'start=[1, 5, 0]' 'goal=[9, 5, 0]'"""
+    tasks: str = "env"
+    """env: the tasks reset(seed) draws (polyworld: its fixed pool of tasks, which training sees too); fresh: held-out tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
     output: str | None = None
     """JSON file to write (default: <run>/eval.json, else runs/eval_<env>.json)"""
 
@@ -99,6 +101,28 @@ def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = 
 def _xy(env):
     pose = getattr(env.unwrapped, "pose", None)
     return None if pose is None else np.asarray(pose, dtype=float)[:2].copy()
+
+
+TASKS = ("env", "fresh")
+
+
+def fresh_task(env, seed: int) -> dict:
+    """A held-out task for episode ``seed``: ``{"start", "goal"}`` drawn by the environment's planner.
+
+    polyworld's environments draw ``reset(seed)`` tasks from a fixed pool built once per
+    process (:mod:`polyworld.tasks`), so training and evaluation share those tasks. This
+    draws new ones with :meth:`polyworld.planning.Planner.sample_task` (collision-free,
+    connected, as far apart as the environment asks) from ``default_rng(seed)``.
+    """
+    base = env.unwrapped
+    if not hasattr(base, "planner"):
+        raise ValueError(f"tasks='fresh' needs an environment with a planner; {env.spec.id if env.spec else env!r} has none")
+    rng = np.random.default_rng(seed)
+    kw = {"min_distance": base.min_goal_distance}
+    if getattr(base, "max_goal_distance", None) is not None:
+        kw["max_distance"] = base.max_goal_distance
+    start, goal, _ = base.planner.sample_task(rng, **kw)
+    return {"start": np.asarray(start, dtype=float), "goal": np.asarray(goal, dtype=float)}
 
 
 def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
@@ -166,8 +190,15 @@ def evaluate(
     env_kwargs: dict | None = None,
     reset_options: dict | None = None,
     deterministic: bool = True,
+    tasks: str = "env",
 ) -> dict:
-    """Evaluate each policy on the same ``n_episodes`` seeded tasks; return the JSON-ready result."""
+    """Evaluate each policy on the same ``n_episodes`` seeded tasks; return the JSON-ready result.
+
+    ``tasks="env"`` resets with ``seed + i`` (and ``reset_options``); ``tasks="fresh"``
+    also passes a held-out task of :func:`fresh_task` as the reset options.
+    """
+    if tasks not in TASKS:
+        raise ValueError(f"tasks (current value: {tasks!r}) must be one of {list(TASKS)}")
     if n_episodes < 1:
         raise ValueError(f"n_episodes (current value: {n_episodes!r}) must be at least 1")
     for p in policies:
@@ -177,12 +208,17 @@ def evaluate(
     if "model" in policies:
         model, vecnorm, _ = common.load_model(model_path, env_id, algo)
     out = {"env_id": env_id, "n_episodes": n_episodes, "seed": seed, "model": None if model_path is None else str(model_path),
-           "env_kwargs": env_kwargs or {}, "reset_options": reset_options or {}, "policies": {}, "episodes": {}}
+           "env_kwargs": env_kwargs or {}, "reset_options": reset_options or {}, "tasks": tasks,
+           "policies": {}, "episodes": {}}
     for name in policies:
         env = common.make_env(env_id, seed=seed, env_kwargs=env_kwargs)
         act = make_policy(name, env, model, vecnorm, deterministic)
         t0 = time.perf_counter()
-        records = [run_episode(env, act, seed + i, reset_options) for i in range(n_episodes)]
+        if tasks == "fresh":
+            options = [{**(reset_options or {}), **fresh_task(env, seed + i)} for i in range(n_episodes)]
+        else:
+            options = [reset_options] * n_episodes
+        records = [run_episode(env, act, seed + i, options[i]) for i in range(n_episodes)]
         env.close()
         summary = summarize(records)
         summary["wall_time_s"] = round(time.perf_counter() - t0, 2)
@@ -196,7 +232,8 @@ def format_table(result: dict) -> str:
     cols = [("success_rate", "success", "{:.2f}"), ("mean_return", "return", "{:.2f}"), ("std_return", "± std", "{:.2f}"),
             ("mean_length", "steps", "{:.1f}"), ("collision_rate", "collided", "{:.2f}"), ("spl", "SPL", "{:.3f}"),
             ("wall_time_s", "time (s)", "{:.1f}")]
-    lines = [f"{result['env_id']}: {result['n_episodes']} episodes, seeds {result['seed']}..{result['seed'] + result['n_episodes'] - 1}",
+    lines = [f"{result['env_id']}: {result['n_episodes']} episodes, seeds {result['seed']}..{result['seed'] + result['n_episodes'] - 1}"
+             + (", held-out tasks" if result.get("tasks") == "fresh" else ""),
              "| policy | " + " | ".join(c[1] for c in cols) + " |",
              "|---" * (len(cols) + 1) + "|"]
     for name, s in result["policies"].items():
@@ -215,7 +252,7 @@ def main(argv=None) -> dict:
     env_kwargs.update(common.parse_kv(args.env_kwargs, "--env-kwargs"))
     policies = args.policies or ((["model"] if args.model else []) + ["planner", "random"])
     result = evaluate(env_id, policies, args.n_episodes, args.seed, args.model, args.algo, env_kwargs,
-                      common.parse_kv(args.reset_options, "--reset-options"), args.deterministic)
+                      common.parse_kv(args.reset_options, "--reset-options"), args.deterministic, args.tasks)
     if args.output:
         path = Path(args.output)
     elif args.model:

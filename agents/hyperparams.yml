@@ -38,7 +38,7 @@ ppo:
     # Tuned for `make demo`: about 5 minutes of training on 2 cores (agents/demo.py).
     # Training ends an episode at a collision and charges a little time, so the policy learns
     # to keep clear and not dawdle; evaluation runs the ID as registered (same task).
-    n_timesteps: 300000
+    n_timesteps: 500000
     n_envs: 8
     vec_env: subproc
     env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
@@ -46,7 +46,7 @@ ppo:
     n_steps: 512
     batch_size: 512
     n_epochs: 10
-    learning_rate: 6.0e-4
+    learning_rate: lin_6e-4
     gamma: 0.99
     gae_lambda: 0.95
     ent_coef: 0.0

@@ -116,7 +116,8 @@ def train(args: Args, command: str | None = None) -> Path:
     (run_dir / common.CONFIG_FILE).write_text(yaml.safe_dump(common.to_jsonable(config), sort_keys=False))
 
     set_random_seed(args.seed)
-    env = common.make_vec(args.env_id, n_envs, args.seed, env_kwargs, vec_env)
+    fresh = bool(hp.get("fresh_tasks", False))
+    env = common.make_vec(args.env_id, n_envs, args.seed, env_kwargs, vec_env, fresh_tasks=fresh)
     normalize = hp.get("normalize", False)
     if normalize:
         nkw = dict(normalize) if isinstance(normalize, dict) else {}
@@ -131,7 +132,7 @@ def train(args: Args, command: str | None = None) -> Path:
     if args.eval_freq > 0:
         from stable_baselines3.common.callbacks import EvalCallback
 
-        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy")
+        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy", fresh_tasks=fresh)
         if isinstance(env, VecNormalize):  # EvalCallback copies the training statistics into it
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),

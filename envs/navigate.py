@@ -21,6 +21,7 @@ from numba import njit
 
 from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
 from polyworld.se2 import wrap_angle
+from polyworld.tasks import _draw_index, stream_state
 from polyworld.lidar import _cast_rays, ray_angles
 from polyworld.motion import (
     ACTION_DIM,
@@ -300,6 +301,21 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     out[O_T] = t
 
 
+@njit(cache=True)
+def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+    """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
+
+    ``raw`` (any float dtype) is clipped to ``[-1, 1]`` into ``action`` first.
+    """
+    for i in range(raw.shape[0]):
+        if not math.isfinite(raw[i]):
+            return False
+    for i in range(raw.shape[0]):
+        action[i] = min(1.0, max(-1.0, float(raw[i])))
+    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out)
+    return True
+
+
 # ------------------------------------------------------------------------------ caches
 #: Geodesic distance fields kept per planner (goal -> field), least recently used out.
 #: Planners themselves are built once per (world, lattice) and cached by
@@ -310,52 +326,9 @@ _FIELD_CACHE_SIZE = 64
 
 
 def _planner_for(world, resolution, n_theta):
-    try:
-        from polyworld.planning import get_planner
-    except ImportError:  # pragma: no cover - only before polyworld.planning exists
-        return _FallbackPlanner(world, resolution, n_theta)
+    from polyworld.planning import get_planner
+
     return get_planner(world, resolution=resolution, n_theta=n_theta)
-
-
-class _FallbackPlanner:
-    """Stand-in for :class:`polyworld.planning.Planner` while that module is missing.
-
-    Rejection-samples collision-free start poses and goals at least ``min_distance``
-    apart (Euclidean, no connectivity guarantee); ``plan`` is the straight segment.
-    """
-
-    def __init__(self, world, resolution=0.1, n_theta=16):
-        self.world = world
-        W = world.packed
-        Rp = world.robot_packed
-        self._W, self._woff = W.vertices, W.offsets
-        self._R, self._roff = Rp.vertices, Rp.offsets
-        self._cache = np.zeros(((Rp.offsets.shape[0] - 1) * (W.offsets.shape[0] - 1), 7))
-        self._RW = np.empty_like(self._R)
-
-    def clearance(self, pose):
-        _place(self._R, float(pose[0]), float(pose[1]), float(pose[2]), self._RW)
-        _pair_distances(self._RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, self._cache)
-        return float(self._cache[:, 0].min()) if self._cache.shape[0] else math.inf
-
-    def is_free(self, pose):
-        return self.clearance(pose) > 0.0
-
-    def sample_task(self, rng, min_distance=2.0, max_distance=None, max_tries=1000):
-        b = self.world.bounds
-        for _ in range(max_tries):
-            s = np.array([rng.uniform(b[0], b[2]), rng.uniform(b[1], b[3]), rng.uniform(-math.pi, math.pi)])
-            g = np.array([rng.uniform(b[0], b[2]), rng.uniform(b[1], b[3]), s[2]])
-            d = math.hypot(g[0] - s[0], g[1] - s[1])
-            if d >= min_distance and (max_distance is None or d <= max_distance) and self.clearance(s) > 0.05 and self.clearance(g) > 0.05:
-                return s, g, d
-        raise RuntimeError(f"no task found in {max_tries} tries")
-
-    def plan(self, start, goal):
-        from types import SimpleNamespace
-
-        P = np.array([start, goal], dtype=np.float64)
-        return SimpleNamespace(success=True, poses=P, length=float(math.hypot(*(P[1, :2] - P[0, :2]))))
 
 
 def _pymunk_intersects_private(A, B) -> bool:
@@ -489,11 +462,21 @@ class NavigateEnv(gym.Env, EzPickle):
 
     ## Starting State
 
-    Start pose and goal come from the planner, :meth:`polyworld.planning.Planner.sample_task`:
-    collision-free, connected through free space, at least ``min_goal_distance`` apart
-    (path length), drawn with ``self.np_random``; the world itself is fixed per
-    environment (``world_seed``).  ``reset(options={"start": (x, y, theta), "goal":
-    (x, y)})`` sets either or both; a start pose touching an obstacle raises.
+    Tasks (start pose, goal pose, shortest path length) come from the planner,
+    :meth:`polyworld.planning.Planner.sample_task`: collision-free, connected through
+    certified free space, at least ``min_goal_distance`` (and at most
+    ``max_goal_distance``) apart in a straight line.  Drawing one takes milliseconds, so
+    each configuration draws from a :class:`polyworld.tasks.TaskPool` of
+    :data:`polyworld.tasks.TASK_POOL_SIZE` certified tasks built once per process from
+    a fixed seed (with each goal's geodesic distance field when the shaping is
+    geodesic); an episode's task is the pool index drawn by the environment's MRG32k3a
+    task stream, seeded by ``reset(seed=s)`` (``seed=None`` first time: from
+    ``self.np_random``'s entropy).  The same seed gives the same tasks, here and in
+    environment ``i`` of the vector environment reset with ``seed=s - i``.  The world
+    itself is fixed per environment (``world_seed``).  ``reset(options={"start": (x,
+    y, theta), "goal": (x, y) or (x, y, theta)})`` sets either or both (the other comes
+    from the pool; the shortest path length is planned); a start pose touching an
+    obstacle, or a goal outside the bounds, raises ``ValueError``.
 
     ## Episode End
 
@@ -744,7 +727,7 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_GOAL_COND] = 1.0 if self.goal_conditioned else 0.0
         P[P_GEODESIC] = 1.0 if self._geodesic else 0.0
         self._params = P
-        self._grid = np.full((1, 1, 1), np.inf)
+        self._grid = np.full((1, 1, 1), np.inf, dtype=np.float32)
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -794,6 +777,8 @@ class NavigateEnv(gym.Env, EzPickle):
         self._renderer = None
         self._pymunk = None
         self._planner = None
+        self._pool = None
+        self._stream = None  # MRG32k3a state of the task stream (polyworld.tasks)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -815,7 +800,13 @@ class NavigateEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
+        """Start an episode: a task from the pool, or the start / goal of ``options``.
+
+        ``seed`` (an int >= 0) seeds ``self.np_random`` and the episode's task stream
+        (see Starting State); ``options`` is None or a dict with ``"start"`` (a pose)
+        and / or ``"goal"`` (a position or pose).  Bad options raise ``ValueError``
+        before anything changes.
+        """
         start, goal = None, None
         if options is not None:
             if not isinstance(options, dict):
@@ -827,28 +818,44 @@ class NavigateEnv(gym.Env, EzPickle):
             goal = options.get("goal")
         start = None if start is None else self._check_start(start)
         goal = None if goal is None else self._check_goal(goal)
-        planner = self.planner
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0 or None")
+        if start is not None and self._touches(start):
+            raise ValueError(
+                f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
+            )
+        pool = self.task_pool
+        if goal is not None and start is not None:
+            goal = self._goal_heading(goal, start)
+        super().reset(seed=seed)
+        if seed is not None:
+            self._stream = stream_state(int(seed))
+        elif self._stream is None:
+            self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
+        k = -1
         if start is None or goal is None:
-            s, g, length = self._sample_task(planner)
-            start = s if start is None else start
-            goal = g if goal is None else goal
-        if options:
+            k = int(_draw_index(self._stream, pool.size))
+            if start is None:
+                start = np.array(pool.starts[k])
+            if goal is None:
+                goal = np.array(pool.goals[k])
+        if options:  # a task of the caller's (or half of one): plan it
             goal = self._goal_heading(goal, start)
             length = self._plan_length(start, goal)
-        self._goal_pose = goal.copy()
+            if self._geodesic:
+                self._set_field(goal)
+        else:
+            length = float(pool.lengths[k])
+            self._grid = pool.field(k)
+            self._params[P_GEODESIC] = 1.0 if self._geodesic else 0.0
+        self._goal_pose = np.array(goal, dtype=np.float64)
         st = self._state
         st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
         st[S_GX], st[S_GY] = goal[0], goal[1]
-        if self._geodesic and hasattr(planner, "distance_field"):
-            self._set_field(goal)
         _navigate_reset(
             st, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache, self._RW,
             self._grid, self._angles, self._obs, self._goal_out, self._out,
         )  # fmt: skip
-        if self._cache.shape[0] and float(self._cache[:, 0].min()) <= 0.0:
-            raise ValueError(
-                f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
-            )
         self._shortest = float(length)
         self._needs_reset = False
         self._path = None
@@ -860,48 +867,79 @@ class NavigateEnv(gym.Env, EzPickle):
             self.render()
         return self._observation(), info
 
+    @property
+    def task_pool(self):
+        """The :class:`polyworld.tasks.TaskPool` episodes draw their tasks from (built on first use)."""
+        if self._pool is None:
+            from polyworld.tasks import get_task_pool
+
+            self._pool = get_task_pool(
+                self.planner, self.min_goal_distance, self.max_goal_distance, geodesic=self._geodesic
+            )
+            if self._pool.geodesic:
+                P = self._params
+                P[P_FX0], P[P_FY0] = self._pool.origin
+                P[P_FH] = self._pool.resolution
+                P[P_FNT] = float(self._pool.n_theta)
+        return self._pool
+
+    def _touches(self, pose) -> bool:
+        """The robot at ``pose`` meets an obstacle (GJK distance 0; nothing of the episode changes)."""
+        cache = np.empty_like(self._cache)
+        RW = np.empty_like(self._RW)
+        _place(self._R, float(pose[0]), float(pose[1]), float(pose[2]), RW)
+        _pair_distances(RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, cache)
+        return bool(cache.shape[0]) and float(cache[:, 0].min()) <= 0.0
+
     def step(self, action):
         if self._needs_reset:
             raise gym.error.ResetNeeded("step() called before reset(): call env.reset() first")
-        a = self._action
         if self._table is not None:
             if isinstance(action, np.ndarray) and action.shape == (1,):
                 action = action[0]
-            if not self.action_space.contains(action) and not (
-                isinstance(action, (int, np.integer)) and 0 <= action < self.action_space.n
+            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not (
+                0 <= action < self._table.shape[0]
             ):
                 raise ValueError(
-                    f"action (current value: {action!r}) must be an integer in [0, {self.action_space.n - 1}]"
+                    f"action (current value: {action!r}) must be an integer in [0, {self._table.shape[0] - 1}]"
                 )
-            a[:] = self._table[int(action)]
+            v = self._table[int(action)]
         else:
-            v = np.asarray(action, dtype=np.float64)
-            if v.shape != a.shape:
-                raise ValueError(f"action (current value: {action!r}) must have shape {a.shape}, got {v.shape}")
-            if not np.isfinite(v).all():
-                raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
-            np.clip(v, -1.0, 1.0, out=a)
-        _navigate_step(
-            self._state, a, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache,
-            self._RW, self._grid, self._angles, self._obs, self._goal_out, self._out,
+            v = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+            if v.shape != self._action.shape:
+                raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
+        ok = _navigate_step_checked(
+            v, self._action, self._state, self._params, self._R, self._roff, self._W, self._woff, self._owner,
+            self._cache, self._RW, self._grid, self._angles, self._obs, self._goal_out, self._out,
         )  # fmt: skip
-        out = self._out
-        success = bool(out[O_SUCCESS] != 0.0)
-        collided = bool(out[O_COLLIDED] != 0.0)
+        if not ok:
+            raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
+        out = self._out.tolist()
+        success = out[O_SUCCESS] != 0.0
+        collided = out[O_COLLIDED] != 0.0
         terminated = success or (collided and self.terminate_on_collision)
         if terminated:
             self._needs_reset = True
-        info = self._info(collided)
+        info = {
+            "is_success": success,
+            "collided": collided,
+            "min_clearance": out[O_CLEARANCE],
+            "cost": out[O_COST],
+            "shortest_path_length": self._shortest,
+            "path_length": float(self._state[S_PATH]),
+        }
+        if self.info_witnesses:
+            info["witnesses"] = self.witnesses()
         if self.goal_conditioned:
             reward = float(self._compute_reward(self._goal_out[:2], self._goal_out[2:], info))
         else:
-            reward = float(out[O_REWARD])
+            reward = out[O_REWARD]
         if self.render_mode is not None:
             self._trail.append(self._state[S_X : S_Y + 1].copy())
+            if self.render_mode == "human":
+                self.render()
         if self.check_pymunk:
             self._check_pymunk()
-        if self.render_mode == "human":
-            self.render()
         return self._observation(), reward, terminated, False, info
 
     def _observation(self):
@@ -980,12 +1018,6 @@ class NavigateEnv(gym.Env, EzPickle):
                 return q
         raise ValueError(f"goal (current value: {tuple(goal[:2].tolist())}) leaves the robot no free heading")
 
-    def _sample_task(self, planner):
-        start, goal, length = planner.sample_task(
-            self.np_random, min_distance=self.min_goal_distance, max_distance=self.max_goal_distance
-        )
-        return np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64), float(length)
-
     def _plan_length(self, start, goal):
         res = self.planner.plan(start, goal)
         return float(res.length) if res.success else math.inf
@@ -1008,7 +1040,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 fields.popitem(last=False)
         else:
             fields.move_to_end(key)
-        self._grid = np.ascontiguousarray(f.grid, dtype=np.float64)
+        self._grid = np.ascontiguousarray(f.grid, dtype=np.float32)  # as the task pool stores them
         P = self._params
         P[P_GEODESIC] = 1.0
         P[P_FX0], P[P_FY0] = float(f.origin[0]), float(f.origin[1])

@@ -42,6 +42,7 @@ _EXPORTS = {
     "World": "polyworld.world",
     "InfeasibleError": "polyworld.errors",
     "Planner": "polyworld.planning",
+    "TaskPool": "polyworld.tasks",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

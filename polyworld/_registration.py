@@ -16,10 +16,10 @@ NAMESPACE = "polyworld"
 #: The one environment class behind every ID.
 ENTRY_POINT = "polyworld.envs.navigate:NavigateEnv"
 
-#: Batched vector environment (issue 4).  When it exists, set it here, e.g.
-#: ``"polyworld.envs.vector:NavigateVectorEnv"``, and every ID gets it as
-#: ``vector_entry_point`` (``gym.make_vec(..., vectorization_mode="vector_entry_point")``).
-VECTOR_ENTRY_POINT: str | None = None
+#: Batched vector environment (issue 4): every ID gets it as ``vector_entry_point``
+#: (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``); set
+#: it to None to register without one.
+VECTOR_ENTRY_POINT: str | None = "polyworld.envs.vector:NavigateVectorEnv"
 
 #: ID -> (keyword arguments of NavigateEnv, max_episode_steps), in the README's order.
 CONFIGS: dict[str, tuple[dict, int]] = {

@@ -300,7 +300,9 @@ def test_geodesic_potential_is_the_planner_field():
 
     x0, y0 = f.origin
     v = _field_lookup(f.grid, x0, y0, f.resolution, f.n_theta, *env.pose)
-    assert math.isclose(env._state[7], -v, rel_tol=1e-12)
+    assert math.isclose(env._state[7], -v, rel_tol=1e-6)  # the pool stores fields as float32
+    v32 = _field_lookup(f.grid.astype(np.float32), x0, y0, f.resolution, f.n_theta, *env.pose)
+    assert env._state[7] == -v32
     euclid = float(np.hypot(*(env.goal - env.pose[:2])))
     assert v >= euclid - 2 * f.resolution  # a geodesic is never (much) shorter than the straight line
 

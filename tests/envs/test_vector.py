@@ -108,8 +108,10 @@ def test_equivalence_with_terminations(env_id):
 
 @pytest.mark.parametrize("env_id", ["polyworld/Navigate-v0", "polyworld/NavigateGoal-v0"])
 def test_equivalence_same_step_mode(env_id):
-    term, trunc = run_equivalence(env_id, steps=600, mode=AutoresetMode.SAME_STEP, success_radius=2.2)
-    assert term >= 5 and trunc >= 0
+    term, trunc = run_equivalence(
+        env_id, steps=1000, mode=AutoresetMode.SAME_STEP, success_radius=2.2, terminate_on_collision=True
+    )
+    assert term >= 20 and trunc >= 4
 
 
 @pytest.mark.slow
