@@ -6,10 +6,11 @@ Steps, all into ``runs/demo/`` (``--out``):
    files: model.zip, vecnormalize.pkl, config.yml, args.json, command.txt, progress.csv,
    learning_curve.png);
 2. evaluate the model (deterministic actions) beside the planner (scripted expert) and a
-   random policy over the same 100 seeded episodes of the ID as registered (``eval.json``,
-   the table printed);
+   random policy on the ID as registered, over the same 100 held-out tasks (drawn by the
+   planner, ``evaluate.fresh_task``; ``eval.json``) and over the ID's own 100 seeded
+   episodes (whose tasks come from the env's fixed pool; ``eval_env_tasks.json``);
 3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``);
-4. write ``summary.json``: the model's ``success_rate`` over the evaluation episodes, its
+4. write ``summary.json``: the model's ``success_rate`` over the held-out episodes, its
    other metrics, the planner's and the random policy's, the time of each step and the
    demo's wall time, and print where everything is.
 
@@ -84,17 +85,26 @@ def main(argv=None) -> dict:
     # at a collision; see hyperparams.yml) change rewards and episode ends, not the task.
     train_env_kwargs = json.loads((out / common.ARGS_FILE).read_text()).get("env_kwargs_resolved") or {}
     env_kwargs = {}
-    result = evaluate.evaluate(args.env_id, ["model", "planner", "random"], args.n_episodes, args.eval_seed,
-                               model_path=out, env_kwargs=env_kwargs)
+    policies = ["model", "planner", "random"]
+    # 1. held-out tasks: 100 distinct tasks drawn by the planner (evaluate.fresh_task)
+    result = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,
+                               env_kwargs=env_kwargs, tasks="fresh")
     (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
+    print(evaluate.format_table(result), flush=True)
+    # 2. the ID's own episodes: reset(seed) draws from the env's fixed task pool (repeats)
+    env_tasks = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,
+                                  env_kwargs=env_kwargs, tasks="env")
+    (out / "eval_env_tasks.json").write_text(json.dumps(env_tasks, indent=2) + "\n")
+    n_distinct = len({round(e["shortest_path_length"], 9) for e in env_tasks["episodes"]["planner"]})
+    print(f"the ID's own reset(seed) episodes ({n_distinct} distinct tasks of its pool):", flush=True)
+    print(evaluate.format_table(env_tasks), flush=True)
     times["evaluate_s"] = round(time.perf_counter() - t, 2)
-    table = evaluate.format_table(result)
-    print(table, flush=True)
 
-    print(f"[3/3] recording {args.record_episodes} episode(s) of the model", flush=True)
+    print(f"[3/3] recording {args.record_episodes} held-out episode(s) of the model", flush=True)
     t = time.perf_counter()
     rec = record.record(args.env_id, "model", out / "rollout", model_path=out, n_episodes=args.record_episodes,
-                        seed=args.eval_seed, env_kwargs=env_kwargs, size=400, fps=20, frame_skip=1)
+                        seed=args.eval_seed, env_kwargs=env_kwargs, size=400, fps=20, frame_skip=1,
+                        tasks="fresh")
     times["record_s"] = round(time.perf_counter() - t, 2)
 
     m = result["policies"]["model"]
@@ -106,6 +116,7 @@ def main(argv=None) -> dict:
         "deterministic": True,
         "train_env_kwargs": train_env_kwargs,
         "eval_env_kwargs": env_kwargs,
+        "tasks": "held-out: planner.sample_task(default_rng(seed)) per episode, passed as reset options",
         "success_rate": m["success_rate"],
         "spl": m["spl"],
         "mean_return": m["mean_return"],
@@ -117,6 +128,8 @@ def main(argv=None) -> dict:
         "meets_target": m["success_rate"] is not None and m["success_rate"] >= TARGET_SUCCESS,
         "planner": result["policies"]["planner"],
         "random": result["policies"]["random"],
+        "env_tasks": {"note": f"reset(seed) episodes of the ID: its fixed task pool, {n_distinct} distinct tasks",
+                      **{k: v for k, v in env_tasks["policies"].items()}},
         "timesteps": tstats["timesteps"],
         "train_steps_per_s": tstats["steps_per_s"],
         **times,
@@ -127,13 +140,14 @@ def main(argv=None) -> dict:
             "config": str(out / common.CONFIG_FILE),
             "learning_curve": str(out / common.CURVE_PNG),
             "eval": str(out / "eval.json"),
+            "eval_env_tasks": str(out / "eval_env_tasks.json"),
             **{f"rollout_{k}": v for k, v in rec["files"].items()},
         },
     }
     (out / "summary.json").write_text(json.dumps(common.to_jsonable(summary), indent=2) + "\n")
 
     verdict = "meets" if summary["meets_target"] else "MISSES"
-    print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} episodes ({verdict} the target "
+    print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} held-out episodes ({verdict} the target "
           f"{TARGET_SUCCESS}); demo wall time {summary['wall_time_s']:.0f} s")
     print(f"summary:        {out / 'summary.json'}")
     for k, v in summary["files"].items():

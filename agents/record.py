@@ -66,6 +66,8 @@ class Args:
     """extra copies of each episode's last frame (a pause before the next episode)"""
     n_witnesses: int = 3
     """witness segments to draw (the nearest obstacles)"""
+    tasks: str = "env"
+    """env: the tasks reset(seed) draws; fresh: held-out planner tasks (as evaluate.py --tasks fresh)"""
     max_steps: int | None = None
     """stop an episode after this many steps (default: the environment's time limit)"""
 
@@ -148,10 +150,13 @@ def record(
     n_witnesses: int = 3,
     deterministic: bool = True,
     max_steps: int | None = None,
+    tasks: str = "env",
 ) -> dict:
     """Roll out ``policy`` for ``n_episodes`` and write ``output.<fmt>`` files; return a summary dict."""
     import imageio.v2 as imageio
 
+    if tasks not in evaluate.TASKS:
+        raise ValueError(f"tasks (current value: {tasks!r}) must be one of {list(evaluate.TASKS)}")
     for f in formats:
         if f not in ("gif", "mp4"):
             raise ValueError(f"format (current value: {f!r}) must be 'gif' or 'mp4'")
@@ -172,7 +177,10 @@ def record(
 
     frames, episodes = [], []
     for ep in range(n_episodes):
-        obs, info = env.reset(seed=seed + ep, options=reset_options or None)
+        options = dict(reset_options or {})
+        if tasks == "fresh":
+            options.update(evaluate.fresh_task(env, seed + ep))
+        obs, info = env.reset(seed=seed + ep, options=options or None)
         trail = [np.asarray(base.pose, float)[:2].copy()] if world is not None else []
         ret, step, reward, done = 0.0, 0, 0.0, False
         while True:
@@ -246,7 +254,7 @@ def main(argv=None) -> dict:
         output = common.RUNS_ROOT / f"rollout_{policy}_{common.slug(env_id)}"
     out = record(env_id, policy, output, args.model, args.n_episodes, args.seed, env_kwargs,
                  common.parse_kv(args.reset_options, "--reset-options"), args.formats, args.size, args.fps,
-                 args.frame_skip, args.hold, args.n_witnesses, args.deterministic, args.max_steps)
+                 args.frame_skip, args.hold, args.n_witnesses, args.deterministic, args.max_steps, args.tasks)
     print(json.dumps(common.to_jsonable(out["episodes"])))
     for f, p in out["files"].items():
         print(f"saved {f}: {p}")

@@ -20,9 +20,8 @@ from gymnasium.utils import EzPickle
 from numba import njit
 
 from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
-from polyworld.se2 import wrap_angle
-from polyworld.tasks import _draw_index, stream_state
 from polyworld.lidar import _cast_rays, ray_angles
+from polyworld.planning import _field_lookup
 from polyworld.motion import (
     ACTION_DIM,
     DYNAMICS,
@@ -33,8 +32,10 @@ from polyworld.motion import (
     _velocity,
     _wrap_angle,
 )
+from polyworld.se2 import wrap_angle
+from polyworld.tasks import _draw_index, stream_state
 
-__all__ = ["NavigateEnv", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
+__all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
 
 #: Reward-shaping potentials: "auto" picks "geodesic" for layouts with walls in the way.
 SHAPING = ("auto", "euclidean", "geodesic")
@@ -92,14 +93,6 @@ N_OUT = 7
 
 
 # ------------------------------------------------------------------------------ kernels
-try:  # the planner's lookup of a geodesic distance field (engineer E)
-    from polyworld.planning import _field_lookup
-except ImportError:  # pragma: no cover - only before polyworld.planning exists
-
-    @njit(cache=True)
-    def _field_lookup(grid, x0, y0, h, nt, x, y, theta):
-        return math.inf
-
 @njit(cache=True)
 def _field_value(grid, x0, y0, h, nt, x, y, th):
     """Geodesic distance from a :class:`polyworld.planning.DistanceField` grid."""
@@ -329,29 +322,6 @@ def _planner_for(world, resolution, n_theta):
     from polyworld.planning import get_planner
 
     return get_planner(world, resolution=resolution, n_theta=n_theta)
-
-
-def _pymunk_intersects_private(A, B) -> bool:
-    """Whether pymunk finds convex world-frame vertex arrays ``A`` and ``B`` in contact.
-
-    Stand-in for :func:`polyworld.crosscheck.pymunk_intersects` while that module is
-    missing.  pymunk 7.4 pitfalls handled: ``shapes_collide`` raises AssertionError
-    for shapes that do not touch; shapes outside a Space need ``cache_bb()``; shapes
-    hold only a weak reference to their body (kept alive here).
-    """
-    import pymunk
-
-    ba = pymunk.Body(body_type=pymunk.Body.STATIC)
-    bb = pymunk.Body(body_type=pymunk.Body.STATIC)
-    sa = pymunk.Poly(ba, [tuple(map(float, v)) for v in A])
-    sb = pymunk.Poly(bb, [tuple(map(float, v)) for v in B])
-    sa.cache_bb()
-    sb.cache_bb()
-    try:
-        cs = sa.shapes_collide(sb)
-    except AssertionError:
-        return False
-    return len(cs.points) > 0
 
 
 class ArgumentError(TypeError, ValueError):
@@ -1182,10 +1152,8 @@ class NavigateEnv(gym.Env, EzPickle):
     # ------------------------------------------------------------------ pymunk check
     def _check_pymunk(self):
         """Raise if pymunk disagrees with polyworld about collision outside ``TOUCH_BAND``."""
-        try:
-            from polyworld.crosscheck import pymunk_intersects
-        except ImportError:  # pragma: no cover - only before polyworld.crosscheck exists
-            pymunk_intersects = _pymunk_intersects_private
+        from polyworld.crosscheck import pymunk_intersects
+
         C = self._cache
         K = self._owner.shape[0]
         RWp = self._RW

@@ -40,6 +40,8 @@ _EXPORTS = {
     "batch_intersects": "polyworld.batch",
     "distances_to_set": "polyworld.batch",
     "World": "polyworld.world",
+    "advance": "polyworld.motion",
+    "cast_rays": "polyworld.lidar",
     "InfeasibleError": "polyworld.errors",
     "Planner": "polyworld.planning",
     "TaskPool": "polyworld.tasks",

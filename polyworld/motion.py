@@ -54,16 +54,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .constants import (
-    ADVANCE_MAX_ITERS,
-    ADVANCE_MIN_STEP,
-    CONTACT_SKIN,
-    GJK_MAX_ITERS,
-    GJK_REL_TOL,
-    REL_EPS,
-)
+from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
+from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
-from .se2 import as_pose
+from .gjk import _gjk2d  # GJK distance of seed F.5
+from .se2 import _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
 __all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "pack_parts"]
 
@@ -77,236 +72,8 @@ ACTION_DIM = {"holonomic": 3, "unicycle": 2}
 
 
 # ---------------------------------------------------------------------------------
-# Geometry kernels: the project's GJK (polyworld.gjk) and contact test
-# (polyworld.contact) when present; a minimal private version otherwise, so that this
-# module can be developed and tested before those modules land.
-# ---------------------------------------------------------------------------------
-@njit(cache=True)
-def _support_index(V, dx, dy):
-    """Index of the vertex of ``V`` maximizing ``v . (dx, dy)``: ``s_V`` of seed eq. F.12."""
-    best = 0
-    hb = V[0, 0] * dx + V[0, 1] * dy
-    for i in range(1, V.shape[0]):
-        h = V[i, 0] * dx + V[i, 1] * dy
-        if h > hb:
-            hb = h
-            best = i
-    return best
-
-
-@njit(cache=True)
-def _gjk2d_private(A, B):
-    """GJK distance of convex vertex sets ``A`` and ``B`` (seed F.5, Algorithm 23).
-
-    Returns ``(dist, ax, ay, bx, by, iters, status)`` with status 0 converged,
-    1 repeated support, 2 overlap, 3 iteration cap.  The support function of
-    ``Z = A ⊖ B`` is ``s_Z(x) = s_A(x) - s_B(-x)`` (eq. F.14); the sub-simplex
-    nearest the origin follows Ericson 2005, sections 5.1.2 and 5.1.5.
-    """
-    wa = np.empty((3, 2))
-    wb = np.empty((3, 2))
-    lam = np.zeros(3)
-    # length scale for the overlap test
-    s = 1.0
-    for i in range(A.shape[0]):
-        s = max(s, abs(A[i, 0]), abs(A[i, 1]))
-    for i in range(B.shape[0]):
-        s = max(s, abs(B[i, 0]), abs(B[i, 1]))
-    tiny = (REL_EPS * s) ** 2
-    wa[0, 0] = A[0, 0]
-    wa[0, 1] = A[0, 1]
-    wb[0, 0] = B[0, 0]
-    wb[0, 1] = B[0, 1]
-    n = 1
-    lam[0] = 1.0
-    vx = A[0, 0] - B[0, 0]
-    vy = A[0, 1] - B[0, 1]
-    status = 3
-    it = 0
-    while it < GJK_MAX_ITERS:
-        it += 1
-        vv = vx * vx + vy * vy
-        if vv <= tiny:
-            status = 2
-            break
-        ia = _support_index(A, -vx, -vy)
-        ib = _support_index(B, vx, vy)
-        wx = A[ia, 0] - B[ib, 0]
-        wy = A[ia, 1] - B[ib, 1]
-        # seed F.5 step 4 with a relative duality gap (Ericson 2005, 9.5.2)
-        if vv - (vx * wx + vy * wy) <= GJK_REL_TOL * vv:
-            status = 0
-            break
-        rep = False
-        for k in range(n):
-            if wa[k, 0] - wb[k, 0] == wx and wa[k, 1] - wb[k, 1] == wy:
-                rep = True
-        if rep:
-            status = 1
-            break
-        wa[n, 0] = A[ia, 0]
-        wa[n, 1] = A[ia, 1]
-        wb[n, 0] = B[ib, 0]
-        wb[n, 1] = B[ib, 1]
-        n += 1
-        if n == 2:
-            # segment w0 w1: t = -w0.(w1 - w0) / |w1 - w0|^2 clamped
-            p0x = wa[0, 0] - wb[0, 0]
-            p0y = wa[0, 1] - wb[0, 1]
-            ex = (wa[1, 0] - wb[1, 0]) - p0x
-            ey = (wa[1, 1] - wb[1, 1]) - p0y
-            ee = ex * ex + ey * ey
-            t = 0.0 if ee == 0.0 else -(p0x * ex + p0y * ey) / ee
-            if t <= 0.0:
-                n = 1
-                lam[0] = 1.0
-            elif t >= 1.0:
-                wa[0] = wa[1]
-                wb[0] = wb[1]
-                n = 1
-                lam[0] = 1.0
-            else:
-                lam[0] = 1.0 - t
-                lam[1] = t
-        else:
-            # triangle a=w0, b=w1, c=w2, point p = origin (Ericson 5.1.5)
-            ax_ = wa[0, 0] - wb[0, 0]
-            ay_ = wa[0, 1] - wb[0, 1]
-            bx_ = wa[1, 0] - wb[1, 0]
-            by_ = wa[1, 1] - wb[1, 1]
-            cx_ = wa[2, 0] - wb[2, 0]
-            cy_ = wa[2, 1] - wb[2, 1]
-            abx, aby = bx_ - ax_, by_ - ay_
-            acx, acy = cx_ - ax_, cy_ - ay_
-            apx, apy = -ax_, -ay_
-            d1 = abx * apx + aby * apy
-            d2 = acx * apx + acy * apy
-            bpx, bpy = -bx_, -by_
-            d3 = abx * bpx + aby * bpy
-            d4 = acx * bpx + acy * bpy
-            cpx, cpy = -cx_, -cy_
-            d5 = abx * cpx + aby * cpy
-            d6 = acx * cpx + acy * cpy
-            va = d3 * d6 - d5 * d4
-            vb = d5 * d2 - d1 * d6
-            vc = d1 * d4 - d3 * d2
-            if d1 <= 0.0 and d2 <= 0.0:
-                n = 1
-                lam[0] = 1.0
-            elif d3 >= 0.0 and d4 <= d3:
-                wa[0] = wa[1]
-                wb[0] = wb[1]
-                n = 1
-                lam[0] = 1.0
-            elif d6 >= 0.0 and d5 <= d6:
-                wa[0] = wa[2]
-                wb[0] = wb[2]
-                n = 1
-                lam[0] = 1.0
-            elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-                t = d1 / (d1 - d3)
-                n = 2
-                lam[0] = 1.0 - t
-                lam[1] = t
-            elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-                t = d2 / (d2 - d6)
-                wa[1] = wa[2]
-                wb[1] = wb[2]
-                n = 2
-                lam[0] = 1.0 - t
-                lam[1] = t
-            elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-                t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-                wa[0] = wa[1]
-                wb[0] = wb[1]
-                wa[1] = wa[2]
-                wb[1] = wb[2]
-                n = 2
-                lam[0] = 1.0 - t
-                lam[1] = t
-            else:
-                # origin inside the triangle: the shapes overlap
-                den = va + vb + vc
-                lam[0] = va / den
-                lam[1] = vb / den
-                lam[2] = vc / den
-                n = 3
-                status = 2
-                break
-        vx = 0.0
-        vy = 0.0
-        for k in range(n):
-            vx += lam[k] * (wa[k, 0] - wb[k, 0])
-            vy += lam[k] * (wa[k, 1] - wb[k, 1])
-    ax = 0.0
-    ay = 0.0
-    bx = 0.0
-    by = 0.0
-    for k in range(n):
-        ax += lam[k] * wa[k, 0]
-        ay += lam[k] * wa[k, 1]
-        bx += lam[k] * wb[k, 0]
-        by += lam[k] * wb[k, 1]
-    if status == 2:
-        return 0.0, ax, ay, ax, ay, it, status
-    dist = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
-    return dist, ax, ay, bx, by, it, status
-
-
-@njit(cache=True)
-def _intersects_convex_private(R, O):
-    """Closed convex CCW polygons meet (separating-axis test over both edge sets)."""
-    s = 1.0
-    for i in range(R.shape[0]):
-        s = max(s, abs(R[i, 0]), abs(R[i, 1]))
-    for i in range(O.shape[0]):
-        s = max(s, abs(O[i, 0]), abs(O[i, 1]))
-    tol = REL_EPS * s
-    for P, Q in ((R, O), (O, R)):
-        m = P.shape[0]
-        for i in range(m):
-            j = i + 1 if i + 1 < m else 0
-            ex = P[j, 0] - P[i, 0]
-            ey = P[j, 1] - P[i, 1]
-            L = math.sqrt(ex * ex + ey * ey)
-            nx = ey / L
-            ny = -ex / L
-            lo = np.inf
-            for k in range(Q.shape[0]):
-                h = nx * (Q[k, 0] - P[i, 0]) + ny * (Q[k, 1] - P[i, 1])
-                if h < lo:
-                    lo = h
-            if lo > tol:
-                return False
-    return True
-
-
-try:  # the project's kernels (engineers of polyworld.gjk and polyworld.contact)
-    from .gjk import _gjk2d
-except ImportError:  # pragma: no cover - only before polyworld.gjk exists
-    _gjk2d = _gjk2d_private
-try:
-    from .contact import _intersects_convex
-except ImportError:  # pragma: no cover - only before polyworld.contact exists
-    _intersects_convex = _intersects_convex_private
-
-
-# ---------------------------------------------------------------------------------
 # kernels
 # ---------------------------------------------------------------------------------
-@njit(cache=True)
-def _wrap_angle(theta):
-    """Wrap an angle to ``(-pi, pi]``: ``theta - 2 pi ceil((theta - pi) / (2 pi))``.
-
-    (A private copy: :func:`polyworld.se2._wrap_angle` uses ``math.fmod``, which
-    numba 0.68 does not compile.)
-    """
-    t = theta - 2.0 * math.pi * math.ceil((theta - math.pi) / (2.0 * math.pi))
-    if t <= -math.pi:
-        t += 2.0 * math.pi
-    return t
-
-
 #: placeholder mask for :func:`_pair_distances` calls that compute every pair
 _NO_MASK = np.zeros(1, dtype=np.bool_)
 
@@ -603,7 +370,7 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     cache = np.zeros((npairs, 7))
     RW = np.empty_like(Rv)
     if npairs == 0:
-        return AdvanceResult(as_pose(integrate_delta(q, dq)), 1.0, False, math.inf)
+        return AdvanceResult(as_pose(_integrate_delta(q, dq)), 1.0, False, math.inf)
     _place(Rv, q[0], q[1], q[2], RW)
     _pair_distances(RW, roff, W, woff, np.ones(npairs, dtype=np.bool_), False, cache)
     if np.min(cache[:, 0]) <= 0.0:
@@ -612,6 +379,6 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 
 
-def integrate_delta(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+def _integrate_delta(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """``q + dq`` with the angle wrapped (helper of :func:`advance`)."""
     return np.array([q[0] + dq[0], q[1] + dq[1], float(_wrap_angle(q[2] + dq[2]))])

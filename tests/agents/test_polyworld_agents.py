@@ -77,6 +77,56 @@ def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
     assert set(result["policies"]) == {"planner", "random"}
 
 
+def test_fresh_tasks_are_distinct_and_seeded():
+    """Held-out tasks: one per seed, reproducible, all different (the env's own pool repeats)."""
+    import common
+
+    env = common.make_env(NAV)
+    env.reset(seed=0)
+    a = [evaluate.fresh_task(env, s) for s in range(5)]
+    b = [evaluate.fresh_task(env, s) for s in range(5)]
+    for x, y in zip(a, b):
+        assert (x["start"] == y["start"]).all() and (x["goal"] == y["goal"]).all()
+    assert len({tuple(t["start"].round(9)) for t in a}) == 5
+    obs, info = env.reset(seed=0, options=a[0])
+    assert env.unwrapped.pose[:2] == pytest.approx(a[0]["start"][:2])
+    assert info["shortest_path_length"] >= env.unwrapped.min_goal_distance - 1e-9
+    with pytest.raises(ValueError, match="tasks \\(current value: 'pool'\\)"):
+        evaluate.evaluate(NAV, ["random"], 1, tasks="pool")
+
+
+def test_fresh_tasks_wrapper_in_training_envs():
+    import common
+
+    venv = common.make_vec(NAV, 2, seed=5, vec_env="dummy", fresh_tasks=True)
+    venv.reset()
+    starts = [e.unwrapped.pose.copy() for e in venv.envs]
+    venv2 = common.make_vec(NAV, 2, seed=5, vec_env="dummy", fresh_tasks=True)
+    venv2.reset()
+    for e, q in zip(venv2.envs, starts):
+        assert (e.unwrapped.pose == q).all()  # seeded
+    assert not (starts[0] == starts[1]).all()
+    with pytest.raises(ValueError, match="fresh_tasks needs an environment with a planner"):
+        common.make_vec("CartPole-v1", 1, seed=0, fresh_tasks=True)
+
+
+def test_record_draws_witnesses_and_hud(tmp_path):
+    """A recorded frame of the planner holds the witness segments' colour and the HUD's box."""
+    import imageio.v3 as iio
+    import numpy as np
+    import record
+    from polyworld.render import COLORS
+
+    out = record.record(NAV, "planner", tmp_path / "clip", n_episodes=1, seed=3, formats=("gif",), size=200,
+                        max_steps=6, hold=0)
+    frame = iio.imread(out["files"]["png"])
+    assert frame.shape == (200, 200, 3)
+    assert np.all(frame == COLORS["witness"], axis=-1).sum() > 5
+    # the HUD's text (top left) is drawn in its own colour, which nothing else uses
+    assert np.all(frame[:60, :100] == COLORS["hud"], axis=-1).sum() > 10
+    assert out["frames"] == 7 and out["episodes"][0]["length"] == 6
+
+
 @pytest.mark.slow
 def test_train_evaluate_record_on_navigate(tmp_path):
     run = tmp_path / "run"
@@ -121,7 +171,8 @@ def test_demo_smoke(tmp_path):
                       "--no-progress-bar", timeout=600)
     assert "summary.json" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("success_rate", "spl", "mean_return", "collision_rate", "wall_time_s", "planner", "random", "files"):
+    for key in ("success_rate", "spl", "mean_return", "collision_rate", "wall_time_s", "planner", "random", "files",
+                "env_tasks", "meets_target"):
         assert key in summary, key
     assert summary["n_episodes"] == 2
     for path in summary["files"].values():

@@ -15,14 +15,7 @@ import pytest
 from polyworld.constants import CONTACT_SKIN
 from polyworld.errors import GeometryError
 from polyworld.lidar import cast_rays, ray_angles
-from polyworld.motion import (
-    _gjk2d_private,
-    _intersects_convex_private,
-    _wrap_angle,
-    advance,
-    integrate,
-    pack_parts,
-)
+from polyworld.motion import _wrap_angle, advance, integrate, pack_parts
 from polyworld.polygon import Polygon
 
 BOX = Polygon.box(0.5, 0.3)
@@ -205,27 +198,6 @@ def test_pack_parts_nonconvex():
     assert own.tolist().count(1) == 1 and own.tolist().count(0) >= 2
     area = sum(naive.polygon_area(V[off[j] : off[j + 1]]) for j in range(len(off) - 1) if own[j] == 0)
     assert math.isclose(area, LSHAPE.area)
-
-
-# ----------------------------------------------------------------------------- private kernels
-@pytest.mark.parametrize("seed", range(3))
-def test_private_gjk_and_sat_match_naive(seed):
-    """The stand-ins used before polyworld.gjk / polyworld.contact existed stay correct."""
-    rng = np.random.default_rng(100 + seed)
-    for _ in range(300):
-        A = naive.random_convex(rng, center=rng.uniform(-2, 2, 2))
-        B = naive.random_convex(rng, center=rng.uniform(-2, 2, 2))
-        d, ax, ay, bx, by, _, st = _gjk2d_private(A, B)
-        dn = naive.polygon_distance(A, B)
-        assert math.isclose(d, dn, abs_tol=1e-9)
-        assert math.isclose(math.hypot(bx - ax, by - ay), d, abs_tol=1e-9)
-        assert naive.point_polygon_distance((ax, ay), A) <= 1e-9 and naive.point_polygon_distance((bx, by), B) <= 1e-9
-        assert _intersects_convex_private(A, B) == (dn == 0.0)
-    # touching along an edge and at a vertex counts as intersecting
-    S = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
-    assert _intersects_convex_private(S, S + [1, 0]) and _intersects_convex_private(S, S + [1, 1])
-    assert not _intersects_convex_private(S, S + [1.001, 0])
-    assert _gjk2d_private(S, S + [1, 1])[0] == 0.0
 
 
 # ----------------------------------------------------------------------------- lidar

@@ -480,3 +480,13 @@ def test_pymunk_check_mode():
     env._cache[:, 0] = 1e-3
     with pytest.raises(AssertionError, match="pymunk"):
         env._check_pymunk()
+
+
+def test_render_human_mode():
+    """render_mode="human" draws to a window (SDL dummy driver in tests) and returns None."""
+    env = gym.make("polyworld/NavigatePiano-v0", render_mode="human")
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(env.unwrapped.expert_action())
+    assert env.render() is None
+    env.close()
