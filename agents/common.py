@@ -47,7 +47,7 @@ CURVE_PNG = "learning_curve.png"
 
 #: Keys of a hyperparameter entry that configure the script, not the algorithm.
 SCRIPT_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "vec_env", "noise_type", "noise_std", "policy",
-               "fresh_tasks")
+               "fresh_tasks", "train_env_kwargs")
 
 
 def ensure_repo_on_path() -> None:
@@ -455,7 +455,8 @@ def plot_curve(csv_path: str | os.PathLike, png_path: str | os.PathLike, title: 
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower right", fontsize=8)
     if has_success:
         ax = axes[0, 1]
         ax.plot(c["timesteps"], rolling_mean(c["success"], window), color="tab:green", label="training episodes")

@@ -81,10 +81,12 @@ def main(argv=None) -> dict:
 
     print(f"[2/3] evaluating model, planner and random policy over {args.n_episodes} episodes", flush=True)
     t = time.perf_counter()
-    # Evaluated on the ID as registered: the training's env_kwargs (reward shaping, termination
-    # at a collision; see hyperparams.yml) change rewards and episode ends, not the task.
-    train_env_kwargs = json.loads((out / common.ARGS_FILE).read_text()).get("env_kwargs_resolved") or {}
-    env_kwargs = {}
+    # Evaluated on the task the model was trained for (for the demo: the ID as registered);
+    # train_env_kwargs (reward shaping, termination at a collision; see hyperparams.yml) change
+    # rewards and episode ends during training only.
+    run_args = json.loads((out / common.ARGS_FILE).read_text())
+    env_kwargs = run_args.get("env_kwargs_resolved") or {}
+    train_env_kwargs = run_args.get("train_env_kwargs_resolved") or {}
     policies = ["model", "planner", "random"]
     # 1. held-out tasks: 100 distinct tasks drawn by the planner (evaluate.fresh_task)
     result = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,

@@ -17,13 +17,18 @@ tasks for every policy) it measures:
 The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize statistics;
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
 followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
-It prints a table and writes JSON (default: ``<run>/eval.json``).
+Tasks: ``--tasks env`` (default) resets episode ``i`` with ``seed + i``; polyworld's
+environments then draw from their fixed pool of tasks (:mod:`polyworld.tasks`, 64
+tasks, so 100 episodes repeat some). ``--tasks fresh`` passes a held-out task drawn by
+the planner from ``default_rng(seed + i)`` as the reset options (:func:`fresh_task`):
+100 distinct tasks. A model is evaluated with its run's task ``env_kwargs`` (not its
+``train_env_kwargs``). It prints a table and writes JSON (default: ``<run>/eval.json``).
 
 Examples
 --------
 ::
 
-    python agents/evaluate.py --model runs/demo --n-episodes 100
+    python agents/evaluate.py --model runs/demo --n-episodes 100 --tasks fresh
     python agents/evaluate.py --env-id polyworld/Navigate-v0 --policies planner random
 """
 
@@ -76,10 +81,14 @@ def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = 
         if model is None:
             raise ValueError("policy 'model' needs --model (a run folder of train.py)")
 
+        import gymnasium as gym
+
+        discrete = isinstance(env.action_space, gym.spaces.Discrete)
+
         def act(obs):
             o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
             action, _ = model.predict(o, deterministic=deterministic)
-            return action
+            return int(action) if discrete else action  # predict gives a 0-d array for Discrete
 
     elif name == "planner":
         if not hasattr(env.unwrapped, "expert_action"):

@@ -5,7 +5,9 @@
 # Keys read by the script, not the algorithm:
 #   n_timesteps  environment steps to train for        n_envs   parallel environments
 #   vec_env      dummy | subproc                         policy   SB3 policy (default: Mlp/MultiInput)
-#   normalize    false | true | {VecNormalize kwargs}    env_kwargs  keyword arguments of gym.make
+#   normalize    false | true | {VecNormalize kwargs}    env_kwargs  keyword arguments of gym.make (the task)
+#   train_env_kwargs  keyword arguments of gym.make for training only (evaluate.py and record.py
+#                leave them out: reward shaping, termination at a collision)
 #   noise_type   normal | ornstein-uhlenbeck (TD3/SAC)   noise_std   its standard deviation
 #   fresh_tasks  true: every training episode starts on a new planner task (polyworld; else the
 #                env's fixed pool of 64 tasks, which a policy learns to fit)
@@ -45,7 +47,7 @@ ppo:
     n_envs: 8
     vec_env: subproc
     fresh_tasks: true
-    env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
+    train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
     n_steps: 512
     batch_size: 512

@@ -59,9 +59,11 @@ class Args:
     hp: list[str] = field(default_factory=list)
     """hyperparameter overrides as key=value (values parsed as YAML), e.g. --hp learning_rate=1e-3 n_steps=128"""
     env_kwargs: list[str] = field(default_factory=list)
-    """keyword arguments of gym.make as key=value, merged over the entry's env_kwargs"""
+    """keyword arguments of gym.make as key=value, merged over the entry's env_kwargs (the task: evaluate.py and record.py use them too)"""
+    train_env_kwargs: list[str] = field(default_factory=list)
+    """keyword arguments of gym.make for training only (reward shaping, termination), merged over the entry's train_env_kwargs"""
     eval_freq: int = 0
-    """every this many environment steps, evaluate the deterministic policy on a separate env (0: never)"""
+    """every this many environment steps, evaluate the deterministic policy on a separate env with the task's env_kwargs (0: never)"""
     eval_episodes: int = 20
     """episodes of each periodic evaluation (its success rate and return join the learning curve)"""
     run_dir: str | None = None
@@ -90,6 +92,8 @@ def train(args: Args, command: str | None = None) -> Path:
     hp.update(common.parse_kv(args.hp, "--hp"))
     env_kwargs = dict(hp.get("env_kwargs") or {})
     env_kwargs.update(common.parse_kv(args.env_kwargs, "--env-kwargs"))
+    train_only = dict(hp.get("train_env_kwargs") or {})
+    train_only.update(common.parse_kv(args.train_env_kwargs, "--train-env-kwargs"))
     n_envs = int(args.n_envs or hp.get("n_envs", 1))
     total = int(args.total_timesteps or hp.get("n_timesteps", 100_000))
     vec_env = args.vec_env or hp.get("vec_env", "dummy")
@@ -104,6 +108,7 @@ def train(args: Args, command: str | None = None) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     argd = asdict(args)
     argd["env_kwargs_resolved"] = env_kwargs
+    argd["train_env_kwargs_resolved"] = train_only
     (run_dir / common.ARGS_FILE).write_text(json.dumps(common.to_jsonable(argd), indent=2) + "\n")
     (run_dir / common.COMMAND_FILE).write_text((command or shlex.join([sys.executable, *sys.argv])) + "\n")
     config = {
@@ -111,13 +116,14 @@ def train(args: Args, command: str | None = None) -> Path:
         "env_id": args.env_id,
         "hyperparams_source": f"{args.hyperparams} [{args.algo}][{source}]",
         "overrides": common.parse_kv(args.hp, "--hp"),
-        "hyperparams": {**hp, "n_envs": n_envs, "n_timesteps": total, "vec_env": vec_env, "env_kwargs": env_kwargs},
+        "hyperparams": {**hp, "n_envs": n_envs, "n_timesteps": total, "vec_env": vec_env, "env_kwargs": env_kwargs,
+                        "train_env_kwargs": train_only},
     }
     (run_dir / common.CONFIG_FILE).write_text(yaml.safe_dump(common.to_jsonable(config), sort_keys=False))
 
     set_random_seed(args.seed)
     fresh = bool(hp.get("fresh_tasks", False))
-    env = common.make_vec(args.env_id, n_envs, args.seed, env_kwargs, vec_env, fresh_tasks=fresh)
+    env = common.make_vec(args.env_id, n_envs, args.seed, {**env_kwargs, **train_only}, vec_env, fresh_tasks=fresh)
     normalize = hp.get("normalize", False)
     if normalize:
         nkw = dict(normalize) if isinstance(normalize, dict) else {}

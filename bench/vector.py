@@ -59,10 +59,15 @@ def _rate(envs, n_envs, seconds=SECONDS, seed=0):
 
 
 def main():
-    print(f"numba threads: {numba.get_num_threads()}, cpu count: {os.cpu_count()}")
     t = time.perf_counter()
-    gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point").reset(seed=0)
-    print(f"first make_vec + reset (planner, task pool, compilation): {time.perf_counter() - t:.1f} s")
+    warm = gym.make_vec(ENV_ID, num_envs=64, vectorization_mode="vector_entry_point")
+    warm.reset(seed=0)
+    warm.step(warm.action_space.sample())
+    print(f"first make_vec + reset + step (planner, task pool, compilation): {time.perf_counter() - t:.1f} s")
+    print(
+        f"numba threads: {numba.get_num_threads()}, threading layer: {numba.threading_layer()}, "
+        f"cpu count: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}"
+    )
     rows = []
     for n in SIZES:
         pw_full = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")

@@ -437,8 +437,8 @@ class NavigateEnv(gym.Env, EzPickle):
     certified free space, at least ``min_goal_distance`` (and at most
     ``max_goal_distance``) apart in a straight line.  Drawing one takes milliseconds, so
     each configuration draws from a :class:`polyworld.tasks.TaskPool` of
-    :data:`polyworld.tasks.TASK_POOL_SIZE` certified tasks built once per process from
-    a fixed seed (with each goal's geodesic distance field when the shaping is
+    :data:`polyworld.tasks.TASK_POOL_SIZE` certified tasks (64 with geodesic shaping),
+    each built on first use from a fixed seed (with each goal's geodesic distance field when the shaping is
     geodesic); an episode's task is the pool index drawn by the environment's MRG32k3a
     task stream, seeded by ``reset(seed=s)`` (``seed=None`` first time: from
     ``self.np_random``'s entropy).  The same seed gives the same tasks, here and in
@@ -805,17 +805,18 @@ class NavigateEnv(gym.Env, EzPickle):
         k = -1
         if start is None or goal is None:
             k = int(_draw_index(self._stream, pool.size))
+            task_start, task_goal, task_length = pool.task(k)
             if start is None:
-                start = np.array(pool.starts[k])
+                start = task_start
             if goal is None:
-                goal = np.array(pool.goals[k])
+                goal = task_goal
         if options:  # a task of the caller's (or half of one): plan it
             goal = self._goal_heading(goal, start)
             length = self._plan_length(start, goal)
             if self._geodesic:
                 self._set_field(goal)
         else:
-            length = float(pool.lengths[k])
+            length = task_length
             self._grid = pool.field(k)
             self._params[P_GEODESIC] = 1.0 if self._geodesic else 0.0
         self._goal_pose = np.array(goal, dtype=np.float64)

@@ -7,13 +7,14 @@ ID (``vector_entry_point``), and :class:`SB3VecEnv` adapts it to stable-baseline
 from __future__ import annotations
 
 import math
+import os
 import types
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+import numba
 from numba import njit, prange
 
 from polyworld.motion import _wrap_angle
@@ -53,8 +54,27 @@ AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 RENDER_ENVS = 4
 #: Pixel size of one environment's tile in :meth:`NavigateVectorEnv.render`.
 RENDER_TILE = 300
+#: numba threading layer used unless the user picks one (``NUMBA_THREADING_LAYER``):
+#: numba's own pool.  On this project's shared 2-core machines the GNU OpenMP layer
+#: (numba's default choice when libgomp is present) stalled the batch at every
+#: launch while another process held a core (8,000 env-steps/s at N = 64 against
+#: 280,000 with ``workqueue``, bench/vector.py); ``workqueue`` does not allow
+#: parallel kernels launched from several Python threads at once.
+THREADING_LAYER = "workqueue"
 #: Keys of the info dict (same as the single environment's, witnesses excepted).
 INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
+
+
+def _prefer_threading_layer():
+    """Select :data:`THREADING_LAYER` unless the user chose one or numba's threads already run."""
+    from numba.np.ufunc import parallel
+
+    if parallel._is_initialized or "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
+        return
+    numba.config.THREADING_LAYER = THREADING_LAYER
+
+
+_prefer_threading_layer()
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -204,7 +224,11 @@ class NavigateVectorEnv(VectorEnv):
     environment either autoresets it or calls the single environment's own step kernel
     ``_navigate_step`` — dynamics, continuous collision by conservative advancement,
     GJK observations and rewards — so no Python loop runs over environments or
-    obstacles.  Buffers are allocated once; ``step`` returns copies.
+    obstacles.  Buffers are allocated once; ``step`` returns copies.  The kernel runs
+    on numba's threads (``numba.set_num_threads``; this module selects numba's own
+    ``workqueue`` layer unless ``NUMBA_THREADING_LAYER`` is set, see
+    :data:`THREADING_LAYER`); batches under :data:`PARALLEL_MIN_ENVS` environments
+    run a serial build of the same kernel.
 
     ## Equivalence with single environments
 
@@ -221,9 +245,11 @@ class NavigateVectorEnv(VectorEnv):
     Drawing a task with the planner (and, for geodesic shaping, the goal's distance
     field) takes milliseconds, so every configuration draws its tasks from a
     :class:`polyworld.tasks.TaskPool`: :data:`polyworld.tasks.TASK_POOL_SIZE` tasks
-    certified by :meth:`polyworld.planning.Planner.sample_task` (fields stored as
-    float32), built once per process from a fixed seed and shared by all environments
-    and by the single environment.  Each environment keeps an MRG32k3a stream (seeded
+    (64 with geodesic shaping) certified by
+    :meth:`polyworld.planning.Planner.sample_task` (fields stored as float32), each a
+    function of a fixed seed and its index, shared by all environments and by the
+    single environment; the vector environment builds them all when it is made (about
+    4 s for 1,024 tasks), the single environment each on first use.  Each environment keeps an MRG32k3a stream (seeded
     from its integer seed through ``numpy.random.SeedSequence``) that picks the pool
     index of each new episode inside the kernel, exactly as the single environment
     picks it on ``reset``.
@@ -318,6 +344,7 @@ class NavigateVectorEnv(VectorEnv):
 
         # ---- the task pool (built once per process, shared with NavigateEnv)
         pool = get_task_pool(tpl.planner, tpl.min_goal_distance, tpl.max_goal_distance, geodesic=tpl._geodesic)
+        pool.build_all()  # the kernel reads every task: build them before it runs
         self._pool = pool
         P = tpl._params.copy()
         if pool.geodesic:

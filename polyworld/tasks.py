@@ -34,11 +34,16 @@ from collections import OrderedDict
 import numpy as np
 from numba import njit
 
-__all__ = ["TaskPool", "get_task_pool", "stream_state", "stream_states", "TASK_POOL_SIZE", "TASK_POOL_SEED"]
+__all__ = ["TaskPool", "get_task_pool", "stream_state", "stream_states", "TASK_POOL_SIZE", "GEODESIC_TASK_POOL_SIZE", "TASK_POOL_SEED"]
 
-#: Tasks per pool.  Each geodesic task holds a float32 distance field
-#: (nx * ny * n_theta * 4 bytes: 640 kB on the default 100 x 100 x 16 lattice).
-TASK_POOL_SIZE = 64
+#: Tasks per pool with Euclidean shaping: enough that a policy cannot fit the pool
+#: itself (PPO trained on a pool of 64 reached 0.97 on it and 0.85 on fresh tasks).
+#: Building one takes about 4 ms (a certified plan), so a pool costs ~4 s per process.
+TASK_POOL_SIZE = 1024
+#: Tasks per pool with geodesic shaping.  Each holds a float32 distance field
+#: (nx * ny * n_theta * 4 bytes: 640 kB on the default 100 x 100 x 16 lattice) that
+#: takes ~70 ms to compute, so these pools are smaller.
+GEODESIC_TASK_POOL_SIZE = 64
 #: Seed of the generator that draws a pool's tasks (the pool is the same in every process).
 TASK_POOL_SEED = 20_261_213
 #: Pools kept per process (least recently used out).
@@ -114,12 +119,21 @@ def stream_states(seeds) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ pools
 class TaskPool:
-    """A fixed set of certified tasks of one world and planner configuration.
+    """A fixed set of certified tasks of one world and planner configuration, built lazily.
+
+    Task ``k`` is a pure function of the pool's configuration, its ``seed`` and ``k``:
+    it is drawn by ``planner.sample_task(numpy.random.default_rng([seed, k]), ...)``
+    (with the goal's distance field when the pool is geodesic; a task whose goal has
+    none is redrawn from the same generator).  So a task is built the first time it is
+    needed (:meth:`task`), in any order, and every process builds the same pool.
+    Reading :attr:`starts`, :attr:`goals`, :attr:`lengths`, :attr:`field_index` or
+    :attr:`fields` builds all the tasks first (:meth:`build_all`): the vector
+    environment does that once, before its kernel reads them.
 
     Attributes
     ----------
     starts, goals : ndarray, shape (size, 3)
-        Start and goal poses ``(x, y, theta)``, world frame, float64.
+        Start and goal poses ``(x, y, theta)``, world frame, float64 (read-only).
     lengths : ndarray, shape (size,)
         The planner's ``(x, y)`` path length of each task (world units).
     field_index : ndarray of int64, shape (size,)
@@ -136,67 +150,102 @@ class TaskPool:
     size : int
     """
 
-    def __init__(self, starts, goals, lengths, field_index, fields, origin, resolution, n_theta, geodesic):
-        self.starts = starts
-        self.goals = goals
-        self.lengths = lengths
-        self.field_index = field_index
-        self.fields = fields
-        self.origin = (float(origin[0]), float(origin[1]))
-        self.resolution = float(resolution)
-        self.n_theta = int(n_theta)
+    def __init__(self, planner, min_distance, max_distance, geodesic, size, seed):
+        self._planner = planner
+        self._bounds = (min_distance, max_distance)
+        self.seed = int(seed)
         self.geodesic = bool(geodesic)
-        self.size = int(starts.shape[0])
-        for a in (starts, goals, lengths, field_index, fields):
-            a.setflags(write=False)
+        self.size = int(size)
+        self.origin = (float(planner.origin[0]), float(planner.origin[1]))
+        self.resolution = float(planner.resolution)
+        self.n_theta = int(planner.n_theta)
+        self._starts = np.zeros((size, 3))
+        self._goals = np.zeros((size, 3))
+        self._lengths = np.zeros(size)
+        self._ready = np.zeros(size, dtype=bool)
+        if self.geodesic:
+            self._fields = None  # allocated at the first field (its lattice shape)
+            self._field_index = np.arange(size, dtype=np.int64)
+        else:
+            self._fields = np.full((1, 1, 1, 1), np.inf, dtype=np.float32)
+            self._field_index = np.zeros(size, dtype=np.int64)
+
+    def task(self, k: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """Task ``k``: ``(start, goal, shortest path length)``, built on first use."""
+        k = int(k)
+        if not 0 <= k < self.size:
+            raise IndexError(f"task index (current value: {k}) must be in [0, {self.size - 1}]")
+        if not self._ready[k]:
+            self._build(k)
+        return self._starts[k].copy(), self._goals[k].copy(), float(self._lengths[k])
+
+    def _build(self, k: int) -> None:
+        from polyworld.errors import InfeasibleError
+
+        rng = np.random.default_rng([self.seed, k])
+        lo, hi = self._bounds
+        for _ in range(100):
+            s, g, length = self._planner.sample_task(rng, min_distance=lo, max_distance=hi)
+            if self.geodesic:
+                try:
+                    f = self._planner.distance_field(g)
+                except InfeasibleError:  # goal not linkable to the lattice: draw another task
+                    continue
+                grid = np.asarray(f.grid, dtype=np.float32)
+                if self._fields is None:
+                    self._fields = np.empty((self.size,) + grid.shape, dtype=np.float32)
+                self._fields[k] = grid
+            break
+        else:
+            raise InfeasibleError(f"task {k} of the pool: no goal with a distance field in 100 draws")
+        self._starts[k] = s
+        self._goals[k] = g
+        self._lengths[k] = length
+        self._ready[k] = True
+
+    def build_all(self) -> "TaskPool":
+        """Build every task not built yet (about 4 ms each; 70 ms more with a field)."""
+        for k in np.flatnonzero(~self._ready):
+            self._build(int(k))
+        return self
+
+    @property
+    def n_built(self) -> int:
+        """How many tasks are built."""
+        return int(self._ready.sum())
+
+    def _ro(self, a):
+        self.build_all()
+        v = a.view()
+        v.setflags(write=False)
+        return v
+
+    starts = property(lambda self: self._ro(self._starts), doc="Start poses, shape (size, 3).")
+    goals = property(lambda self: self._ro(self._goals), doc="Goal poses, shape (size, 3).")
+    lengths = property(lambda self: self._ro(self._lengths), doc="Shortest path lengths, shape (size,).")
+    field_index = property(lambda self: self._ro(self._field_index), doc="Field row of each task.")
+    fields = property(lambda self: self._ro(self._fields), doc="Distance field grids (float32).")
 
     def field(self, k: int) -> np.ndarray:
-        """The distance field grid of task ``k`` (a read-only float32 view)."""
-        return self.fields[self.field_index[k]]
+        """The distance field grid of task ``k`` (a read-only float32 view; built on first use)."""
+        self.task(k)
+        v = self._fields[self._field_index[int(k)]].view()
+        v.setflags(write=False)
+        return v
 
     def __repr__(self) -> str:
-        return f"TaskPool(size={self.size}, geodesic={self.geodesic}, fields={self.fields.shape[0]})"
+        return f"TaskPool(size={self.size}, geodesic={self.geodesic}, built={self.n_built})"
 
 
 def _build_pool(planner, min_distance, max_distance, geodesic, size, seed) -> TaskPool:
-    from polyworld.world import InfeasibleError
-
-    rng = np.random.default_rng(seed)
-    starts = np.empty((size, 3))
-    goals = np.empty((size, 3))
-    lengths = np.empty(size)
-    grids = []
-    k = 0
-    failures = 0
-    while k < size:
-        s, g, length = planner.sample_task(rng, min_distance=min_distance, max_distance=max_distance)
-        if geodesic:
-            try:
-                f = planner.distance_field(g)
-            except InfeasibleError:  # goal not linkable to the lattice: draw another task
-                failures += 1
-                if failures > 10 * size:
-                    raise
-                continue
-            grids.append(np.asarray(f.grid, dtype=np.float32))
-        starts[k] = s
-        goals[k] = g
-        lengths[k] = length
-        k += 1
-    if geodesic:
-        fields = np.ascontiguousarray(np.stack(grids))
-        field_index = np.arange(size, dtype=np.int64)
-    else:
-        fields = np.full((1, 1, 1, 1), np.inf, dtype=np.float32)
-        field_index = np.zeros(size, dtype=np.int64)
-    return TaskPool(starts, goals, lengths, field_index, fields, planner.origin, planner.resolution, planner.n_theta, geodesic)
+    return TaskPool(planner, min_distance, max_distance, geodesic, size, seed)
 
 
 _POOLS: "OrderedDict[tuple, TaskPool]" = OrderedDict()
 
 
 def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: bool = False,
-                  size: int = TASK_POOL_SIZE, seed: int = TASK_POOL_SEED) -> TaskPool:  # fmt: skip
+                  size: int | None = None, seed: int = TASK_POOL_SEED) -> TaskPool:  # fmt: skip
     """The :class:`TaskPool` of ``planner``'s world for these task bounds, built once per process.
 
     Tasks are drawn by ``planner.sample_task(rng, min_distance, max_distance)`` with
@@ -211,8 +260,9 @@ def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: boo
     min_distance : float
     max_distance : float or None
     geodesic : bool
-    size : int
-        Number of tasks (``>= 1``).
+    size : int or None
+        Number of tasks (``>= 1``); None: :data:`TASK_POOL_SIZE`, or
+        :data:`GEODESIC_TASK_POOL_SIZE` with ``geodesic``.
     seed : int
 
     Examples
@@ -225,6 +275,8 @@ def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: boo
     >>> get_task_pool(P, 2.0, size=4, seed=1) is pool
     True
     """
+    if size is None:
+        size = GEODESIC_TASK_POOL_SIZE if geodesic else TASK_POOL_SIZE
     if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
         raise ValueError(f"size (current value: {size!r}) must be an integer >= 1")
     lo = float(min_distance)

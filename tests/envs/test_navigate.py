@@ -136,13 +136,17 @@ def test_expert_reaches_the_goal(env_id):
     wins = 0
     for ep in range(4):
         env.reset(seed=100 + ep)
+        start = env.unwrapped.pose[:2]
         for _ in range(env.spec.max_episode_steps):
             _, _, te, tr, info = env.step(env.unwrapped.expert_action())
             if te or tr:
                 break
         wins += info["is_success"]
-        if env.unwrapped.dynamics == "holonomic" and env.unwrapped.action_type == "continuous":
-            assert info["path_length"] >= info["shortest_path_length"] - env.unwrapped.success_radius - 1e-9
+        # No path is shorter than the straight line to the goal's disc.  (The planner's
+        # shortest_path_length is an upper estimate (lattice A* plus shortcuts): a
+        # driven path may beat it.)
+        line = float(np.hypot(*(env.unwrapped.goal - start)))
+        assert info["path_length"] >= line - env.unwrapped.success_radius - 1e-9
     assert wins >= 3
 
 

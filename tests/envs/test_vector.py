@@ -139,7 +139,7 @@ def test_seed_list_and_reset_mask():
     single7.reset(seed=7)
     o7, _ = single7.reset()  # its second episode
     assert np.array_equal(obs2[2], o7)
-    assert not np.array_equal(before[2], mid[2]) or True
+    assert not np.array_equal(before[:2], mid[:2])  # the step moved them (the test is not vacuous)
     with pytest.raises(ValueError, match="reset_mask"):
         venv.reset(options={"reset_mask": [True]})
     with pytest.raises(ValueError, match=r"\['reset_mask'\]"):
@@ -338,7 +338,6 @@ def test_sb3_adapter_dict_observations_and_her_methods():
 
 def test_sb3_ppo_trains_2048_steps_on_the_adapter():
     from stable_baselines3 import PPO
-    from stable_baselines3.common.env_checker import check_env  # noqa: F401  (import check)
     from stable_baselines3.common.vec_env import VecMonitor
 
     from polyworld.envs.vector import SB3VecEnv
