@@ -18,8 +18,8 @@ The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize sta
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
 followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
 Tasks: ``--tasks env`` (default) resets episode ``i`` with ``seed + i``; polyworld's
-environments then draw from their fixed pool of tasks (:mod:`polyworld.tasks`, 64
-tasks, so 100 episodes repeat some). ``--tasks fresh`` passes a held-out task drawn by
+environments then draw from their fixed pool of tasks (:mod:`polyworld.tasks`: 1,024
+tasks, 64 with geodesic shaping, which training sees too). ``--tasks fresh`` passes a held-out task drawn by
 the planner from ``default_rng(seed + i)`` as the reset options (:func:`fresh_task`):
 100 distinct tasks. A model is evaluated with its run's task ``env_kwargs`` (not its
 ``train_env_kwargs``). It prints a table and writes JSON (default: ``<run>/eval.json``).

@@ -10,7 +10,7 @@
 #                leave them out: reward shaping, termination at a collision)
 #   noise_type   normal | ornstein-uhlenbeck (TD3/SAC)   noise_std   its standard deviation
 #   fresh_tasks  true: every training episode starts on a new planner task (polyworld; else the
-#                env's fixed pool of 64 tasks, which a policy learns to fit)
+#                env's fixed task pool, polyworld.tasks, which a policy can learn to fit)
 # Every other key goes to the algorithm's constructor. `lin_<x>` is a linear schedule from x to 0;
 # policy_kwargs.activation_fn is a name (tanh, relu, elu, leaky_relu).
 
@@ -42,7 +42,7 @@ ppo:
     # Tuned for `make demo`: about 5 minutes of training on 2 cores (agents/demo.py).
     # Training ends an episode at a collision and charges a little time, so the policy learns
     # to keep clear and not dawdle; evaluation runs the ID as registered (same task). Fresh
-    # tasks: 0.95 on held-out tasks instead of 0.84 when trained on the env's pool of 64.
+    # tasks: 0.95 on held-out tasks, against 0.84 when trained on the env's former pool of 64.
     n_timesteps: 500000
     n_envs: 8
     vec_env: subproc

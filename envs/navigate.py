@@ -28,9 +28,11 @@ from polyworld.motion import (
     _displacement,
     _move,
     _pair_distances,
+    _pair_distances_near,
     _place,
-    _velocity,
+    _velocity3,
     _wrap_angle,
+    part_bounds,
 )
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import _draw_index, stream_state
@@ -86,6 +88,7 @@ P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 13, 14, 15
 P_K, P_N_OBST, P_GOAL_COND = 16, 17, 18
 P_GEODESIC, P_FX0, P_FY0, P_FH, P_FNT = 19, 20, 21, 22, 23
 N_PARAMS = 24
+# params[N_PARAMS:] holds the world parts' broad-phase bounds (polyworld.motion.part_bounds)
 
 # out[] of a step (float64)
 O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
@@ -122,12 +125,24 @@ def _goal_distance(state, params, grid):
 
 
 @njit(cache=True)
+def _sense_cutoff(params):
+    """Distance within which the step computes exact pair distances: ``max(sensor_range, clearance_margin)``.
+
+    Obstacles beyond ``sensor_range`` are reported "not sensed"; the clearance is
+    exact below the cutoff (so the clearance penalty and the safety cost are exact)
+    and capped at it.
+    """
+    return max(params[P_SENSOR_R], params[P_MARGIN])
+
+
+@njit(cache=True)
 def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     """Write the observation of ``state`` (tables of :class:`NavigateEnv`) into ``obs``.
 
-    ``cache`` holds the pair distances at the current pose; also writes the minimum
-    clearance and the safety cost into ``out`` and ``(x, y, g_x, g_y)`` into
-    ``goal_out``.
+    ``cache`` holds the pair distances at the current pose, exact up to
+    :func:`_sense_cutoff` (``inf`` marks pairs not computed, farther than it); also
+    writes the minimum clearance (capped at the cutoff) and the safety cost into
+    ``out`` and ``(x, y, g_x, g_y)`` into ``goal_out``.
     """
     x = state[S_X]
     y = state[S_Y]
@@ -135,7 +150,6 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     c = math.cos(th)
     s = math.sin(th)
     k = int(params[P_K])
-    n_obst = int(params[P_N_OBST])
     K = owner.shape[0]
     npairs = cache.shape[0]
     i = 0
@@ -164,41 +178,64 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     obs[i + 1] = state[S_VY] / params[P_VMAX]
     obs[i + 2] = state[S_W] / params[P_WMAX]
     i += 3
-    # nearest distance and normal per obstacle (min over its parts and the robot's parts)
-    od = np.full(max(n_obst, 1), np.inf)
-    onx = np.zeros(max(n_obst, 1))
-    ony = np.zeros(max(n_obst, 1))
+    # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
+    # obstacle's parts and the robot's parts); the cache marks pairs beyond the
+    # sensing cutoff with inf.  Obstacles are taken in increasing (distance, index)
+    # order, one scan of the pairs per reported obstacle (no allocation; the parts of
+    # an obstacle are consecutive in the packed world).
+    nrp = npairs // K if K > 0 else 0
+    sr = params[P_SENSOR_R]
     clear = np.inf
     for p in range(npairs):
-        j = p % K
-        o = owner[j]
         d = cache[p, 0]
-        if d < od[o]:
-            od[o] = d
-            onx[o] = cache[p, 1]
-            ony[o] = cache[p, 2]
         if d < clear:
             clear = d
-    sr = params[P_SENSOR_R]
-    used = np.zeros(max(n_obst, 1), dtype=np.bool_)
-    for m in range(k):
+    prev_d = -np.inf
+    prev_o = -1
+    m = 0
+    while m < k:
         best = -1
         bd = np.inf
-        for o in range(n_obst):
-            if not used[o] and od[o] < bd:
-                bd = od[o]
-                best = o
+        bp = -1
+        if clear <= sr:
+            j = 0
+            while j < K:
+                o = owner[j]
+                do = np.inf
+                dp = -1
+                while j < K and owner[j] == o:
+                    for ir in range(nrp):
+                        q = ir * K + j
+                        d = cache[q, 0]
+                        if d < do or (d == do and q < dp):
+                            do = d
+                            dp = q
+                    j += 1
+                if do <= sr and (do > prev_d or (do == prev_d and o > prev_o)):
+                    if do < bd or (do == bd and o < best):
+                        bd = do
+                        best = o
+                        bp = dp
         if best < 0:
-            obs[i] = 1.0
-            obs[i + 1] = 0.0
-            obs[i + 2] = 0.0
-        else:
-            used[best] = True
-            obs[i] = min(bd / sr, 1.0)
-            # unit direction robot -> obstacle, rotated into the robot's frame
-            obs[i + 1] = c * onx[best] + s * ony[best]
-            obs[i + 2] = -s * onx[best] + c * ony[best]
+            break
+        prev_d = bd
+        prev_o = best
+        obs[i] = bd / sr
+        # unit direction robot -> obstacle, rotated into the robot's frame
+        onx = cache[bp, 1]
+        ony = cache[bp, 2]
+        obs[i + 1] = c * onx + s * ony
+        obs[i + 2] = -s * onx + c * ony
         i += 3
+        m += 1
+    while m < k:  # fewer than k obstacles within sensor_range: "not sensed"
+        obs[i] = 1.0
+        obs[i + 1] = 0.0
+        obs[i + 2] = 0.0
+        i += 3
+        m += 1
+    # clearance: exact up to the sensing cutoff, which it is capped at
+    clear = min(clear, _sense_cutoff(params))
     nr = angles.shape[0]
     if nr > 0:
         ranges = np.empty(nr)
@@ -222,7 +259,9 @@ def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, ang
     state[S_PATH] = 0.0
     state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
     _place(R, state[S_X], state[S_Y], state[S_TH], RW)
-    _pair_distances(RW, roff, W, woff, np.zeros(1, dtype=np.bool_), False, cache)
+    _pair_distances_near(
+        RW, roff, W, woff, params, N_PARAMS, state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), cache
+    )
     state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
     for q in range(out.shape[0]):
         out[q] = 0.0
@@ -240,7 +279,8 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     ``state`` (N_STATE,) is updated in place; ``action`` is already clipped to
     ``[-1, 1]``; ``R, roff`` the robot's convex parts (local frame); ``W, woff,
     owner`` the world's (:attr:`polyworld.world.World.packed`); ``cache``
-    (parts pairs, 7) the pair distances at the current pose, kept up to date; ``RW``
+    (parts pairs, 7) the pair distances at the current pose, kept up to date (exact
+    within :func:`_sense_cutoff`, ``inf`` for pairs beyond it); ``RW``
     scratch of R's shape; ``grid`` the geodesic distance field (unused for Euclidean
     shaping); ``angles`` the lidar's ray angles; outputs ``obs`` (float32),
     ``goal_out`` (4,) and ``out`` (N_OUT,).
@@ -251,21 +291,22 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     for the GJK clearance ``d``, minus ``w_collision`` at a collision, plus the success
     bonus, minus ``w_time``.
     """
-    vel = np.empty(3)
-    _velocity(action, int(params[P_DYN]), params[P_VMAX], params[P_WMAX], vel)
+    vx, vy, w = _velocity3(action, int(params[P_DYN]), params[P_VMAX], params[P_WMAX])
     dt = params[P_DT]
     x0 = state[S_X]
     y0 = state[S_Y]
-    dx, dy, dth = _displacement(state[S_TH], vel[0], vel[1], vel[2], dt)
-    t, collided = _move(R, roff, params[P_RADIUS], W, woff, state, dx, dy, dth, cache, RW)
+    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
+    t, collided = _move(
+        R, roff, params[P_RADIUS], W, woff, params, N_PARAMS, _sense_cutoff(params), state, dx, dy, dth, cache, RW
+    )
     if collided:
         state[S_VX] = 0.0
         state[S_VY] = 0.0
         state[S_W] = 0.0
     else:
-        state[S_VX] = vel[0]
-        state[S_VY] = vel[1]
-        state[S_W] = vel[2]
+        state[S_VX] = vx
+        state[S_VY] = vy
+        state[S_W] = w
     state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
     _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
     ex = state[S_GX] - state[S_X]
@@ -402,9 +443,16 @@ class NavigateEnv(gym.Env, EzPickle):
     | 2, 3          | heading error: (cos, sin) of the bearing of the goal in the robot's frame (1, 0 when facing it) | -1 | 1 |
     | 4             | distance to the goal divided by ``sensor_range``, capped at 1 (fine-grained near the goal) | 0 | 1 |
     | 5, 6, 7       | body-frame velocity of the last step ``v_x / max_speed``, ``v_y / max_speed``, ``w / max_turn_rate`` (0 after a collision; ``v_y = 0`` for the unicycle) | -1 | 1 |
-    | 8 + 3 i       | GJK distance to the i-th nearest obstacle (walls count), divided by ``sensor_range`` and capped at 1 (1 when fewer than k obstacles) | 0 | 1 |
-    | 9 + 3 i, 10 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when fewer than k obstacles) | -1 | 1 |
+    | 8 + 3 i       | GJK distance to the i-th nearest obstacle (walls count) within ``sensor_range``, divided by ``sensor_range`` (1 when fewer than k obstacles are within ``sensor_range``: "not sensed") | 0 | 1 |
+    | 9 + 3 i, 10 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when not sensed) | -1 | 1 |
     | 8 + 3 k + j   | exact lidar: range of ray j (angle ``2 pi j / n`` from the heading, from the reference point) divided by ``lidar_range``, capped at 1 | 0 | 1 |
+
+    Obstacles farther than ``sensor_range`` (exact GJK distance) are not sensed: they
+    fill the slots after the sensed ones as ``(1, 0, 0)``.  The sensed ones come
+    first, nearest first (ties: lower obstacle index first), so the k entries are
+    the k nearest obstacles whenever those are within ``sensor_range``.  Sensing
+    only what is near lets the step skip the GJK calls of far obstacles (a
+    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`).
 
     With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
     experience replay: ``"observation"`` is the table above with entries 0-4 replaced
@@ -458,7 +506,9 @@ class NavigateEnv(gym.Env, EzPickle):
        ``polyworld/Navigate-v0``; see the table below).
 
     ``info`` holds ``is_success``, ``collided`` (this step), ``min_clearance`` (GJK
-    distance to the nearest obstacle now), ``cost`` (the safety cost
+    distance to the nearest obstacle now, capped at ``max(sensor_range,
+    clearance_margin)``: exact wherever the clearance penalty and the cost depend on
+    it), ``cost`` (the safety cost
     ``max(0, clearance_margin - min_clearance)``), ``shortest_path_length`` (the
     planner's, from the start) and ``path_length`` (xy length driven so far), and with
     ``info_witnesses=True`` also ``witnesses``, the GJK closest-point pairs to the k
@@ -666,6 +716,9 @@ class NavigateEnv(gym.Env, EzPickle):
         self._W = np.ascontiguousarray(W.vertices)
         self._woff = np.ascontiguousarray(W.offsets)
         self._owner = np.ascontiguousarray(W.owner)
+        # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
+        assert np.all(np.diff(self._owner) >= 0), "packed world parts must be grouped by obstacle"
+        self._wb = part_bounds(self._W, self._woff)
         self._n_obst = len(self.world.all_obstacles)
         self._radius = float(self.world.robot.radius)
         npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
@@ -675,7 +728,8 @@ class NavigateEnv(gym.Env, EzPickle):
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
 
-        P = np.zeros(N_PARAMS)
+        P = np.zeros(N_PARAMS + self._wb.shape[0])
+        P[N_PARAMS:] = self._wb
         P[P_DT] = self.dt
         P[P_VMAX] = self.max_speed
         P[P_WMAX] = self.max_turn_rate
@@ -866,8 +920,8 @@ class NavigateEnv(gym.Env, EzPickle):
         if self._needs_reset:
             raise gym.error.ResetNeeded("step() called before reset(): call env.reset() first")
         if self._table is not None:
-            if isinstance(action, np.ndarray) and action.shape == (1,):
-                action = action[0]
+            if isinstance(action, np.ndarray) and action.shape in ((), (1,)):
+                action = action.reshape(-1)[0]  # SB3's predict returns a 0-d array
             if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not (
                 0 <= action < self._table.shape[0]
             ):
@@ -1070,7 +1124,10 @@ class NavigateEnv(gym.Env, EzPickle):
                 dx, dy, dd = _displacement(q[2], vel[0], vel[1], vel[2], self.dt)
                 st[:] = self._state
                 cache[:] = self._cache
-                _t, hit = _move(self._R, self._roff, self._radius, self._W, self._woff, st, dx, dy, dd, cache, RW)
+                _t, hit = _move(
+                    self._R, self._roff, self._radius, self._W, self._woff, self._params, N_PARAMS, 0.0,
+                    st, dx, dy, dd, cache, RW,
+                )  # fmt: skip
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))
                 e += 10.0 * hit
                 if e < bestd - 1e-12:
@@ -1096,10 +1153,17 @@ class NavigateEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ geometry views
     def witnesses(self) -> list:
-        """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles."""
-        C = self._cache
+        """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles.
+
+        Computed afresh for every pair (the step's cache holds only the pairs within
+        the sensing cutoff), so the k nearest are reported however far they are.
+        """
+        C = np.empty_like(self._cache)
         if C.shape[0] == 0 or self.k_nearest == 0:
             return []
+        RW = np.empty_like(self._RW)
+        _place(self._R, float(self._state[S_X]), float(self._state[S_Y]), float(self._state[S_TH]), RW)
+        _pair_distances(RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, C)
         K = self._owner.shape[0]
         owner = self._owner[np.arange(C.shape[0]) % K]
         order = np.lexsort((C[:, 0], owner))
@@ -1161,7 +1225,7 @@ class NavigateEnv(gym.Env, EzPickle):
         for p in range(C.shape[0]):
             d = float(C[p, 0])
             if d <= TOUCH_BAND or d > 4.0 * CONTACT_SKIN + self._radius:
-                continue  # inside the band, or too far for pymunk to be in doubt
+                continue  # inside the band, too far for pymunk to be in doubt, or not computed (inf)
             i, j = divmod(p, K)
             A = RWp[self._roff[i] : self._roff[i + 1]]
             B = self._W[self._woff[j] : self._woff[j + 1]]

@@ -38,6 +38,19 @@ boundary of ``Z`` is ``min_n h_Z(n)`` over those normals.  :func:`_penetration2d
 evaluates ``h_B(-n)`` for each edge normal ``n`` of A by walking B's vertices forward
 (the support vertex advances monotonically as ``n`` turns), and symmetrically, in
 ``O(n + m)``.
+
+Speed (bench/geometry.py, random 8-gons): the GJK kernels are compiled with
+``error_model="numpy"`` and ``_nrt=False``, and :func:`_support_range` is inlined
+(``inline="always"``).  None changes a result: every division is guarded by a
+positive denominator, so numba's ZeroDivisionError checks (a branch per division
+and an exception exit) never fire; the kernels allocate nothing, so numba's reference
+counting (``_nrt``) only cost two atomic increments and decrements of the array
+arguments per call, which numba's pruning pass fails to remove here (about 15 ns of
+the ~160 ns per pair); the support loop indexes with unsigned integers, which skips
+numba's negative-index wraparound.  No fastmath: the floating-point operations are
+those written.  Numba's cache does not see edits of this file from the cached
+kernels that call these (batch, motion, planning embed a copy): clear their
+``__pycache__/*.nbi``/``*.nbc`` after editing it.
 """
 
 from __future__ import annotations
@@ -65,24 +78,28 @@ _STATUS = (Status.CONVERGED, Status.REPEATED_SUPPORT, Status.OVERLAP, Status.MAX
 
 
 # ============================================================================ kernels
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _support_range(V, i0, i1, dx, dy):
     """Index ``i`` in ``[i0, i1)`` of the row of ``V`` with the largest ``V[i] . (dx, dy)``.
 
     ``s_V(d)`` of seed eq. F.12 over the rows ``i0 <= i < i1`` (one part of a packed
     array, see :mod:`polyworld.batch`); ties go to the lowest index; ``i1 > i0``.
+    Rows are indexed as ``np.uint64`` (``0 <= i0``), which spares numba's
+    negative-index wraparound in the loop; inlined into the callers.
     """
     best = i0
-    bv = V[i0, 0] * dx + V[i0, 1] * dy
+    u = np.uint64(i0)
+    bv = V[u, 0] * dx + V[u, 1] * dy
     for i in range(i0 + 1, i1):
-        v = V[i, 0] * dx + V[i, 1] * dy
+        u = np.uint64(i)
+        v = V[u, 0] * dx + V[u, 1] * dy
         if v > bv:
             bv = v
             best = i
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _support2d(V, dx, dy):
     """Index of the vertex of ``V`` (k, 2) with the largest ``v . (dx, dy)``: ``s_V(d)``, seed eq. F.12.
 
@@ -91,7 +108,7 @@ def _support2d(V, dx, dy):
     return _support_range(V, 0, V.shape[0], dx, dy)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _gjk2d(A, B):
     """GJK distance between the convex hulls of point sets ``A`` (n, 2) and ``B`` (m, 2).
 
@@ -110,13 +127,13 @@ def _gjk2d(A, B):
     return r[0], r[1], r[2], r[3], r[4], r[7], r[8]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _gjk2d_normal(A, B):
     """:func:`_gjk2d` that also returns the unit normal: see :func:`_gjk2d_range`."""
     return _gjk2d_range(A, 0, A.shape[0], B, 0, B.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
     """GJK distance between the convex hulls of the point sets ``A = VA[ia0:ia1]`` and
     ``B = VB[ib0:ib1]`` (rows of (., 2) float64 arrays, world frame, finite, non-empty).

@@ -34,7 +34,11 @@ reference point) moves by ``s dp`` plus a rotation displacement of length at mos
 The robot can therefore advance by ``s = (d - skin) / mu`` (``CONTACT_SKIN``) without
 any pair coming closer than ``skin``; pairs with ``mu <= 0`` cannot close in at all.
 Pairs farther than ``|dp| + r |dtheta| + 2 skin`` at the start cannot be reached in
-the step and are skipped.  Iterating stops when the whole step is certified, or at
+the step and are skipped; a broad phase (:func:`part_bounds`: a bounding circle and
+box per world part, the disc of radius ``r`` about the reference point for the
+robot) skips them without a GJK call when its lower bound on the distance already
+exceeds that reach, and the end-of-step distances are computed only for the pairs
+that may lie within the caller's cutoff (``inf`` marks the others).  Iterating stops when the whole step is certified, or at
 contact: a pair closing in (``mu > 0``) within ``2 skin``, an advance below
 ``ADVANCE_MIN_STEP``, or ``ADVANCE_MAX_ITERS`` iterations.  At contact the robot
 stays at the last certified pose, so it never tunnels through a thin wall and never
@@ -57,10 +61,10 @@ from numba import njit
 from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
-from .gjk import _gjk2d  # GJK distance of seed F.5
+from .gjk import _gjk2d_range  # GJK distance of seed F.5
 from .se2 import _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
-__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "pack_parts"]
+__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "pack_parts", "part_bounds"]
 
 #: Dynamics model name -> kernel code.
 DYNAMICS = {"holonomic": 0, "unicycle": 1}
@@ -74,9 +78,6 @@ ACTION_DIM = {"holonomic": 3, "unicycle": 2}
 # ---------------------------------------------------------------------------------
 # kernels
 # ---------------------------------------------------------------------------------
-#: placeholder mask for :func:`_pair_distances` calls that compute every pair
-_NO_MASK = np.zeros(1, dtype=np.bool_)
-
 @njit(cache=True)
 def _velocity(action, dynamics, v_max, w_max, out):
     """Body-frame velocity ``out = (v_x, v_y, w)`` of an action already in ``[-1, 1]``."""
@@ -110,6 +111,89 @@ def _place(R, x, y, th, out):
         out[i, 1] = s * R[i, 0] + c * R[i, 1] + y
 
 
+#: Entries per world part in a broad-phase bounds array (:func:`part_bounds`):
+#: ``(c_x, c_y, rho, x_min, y_min, x_max, y_max)``.
+BOUND_STRIDE = 7
+
+
+@njit(cache=True)
+def _velocity3(action, dynamics, v_max, w_max):
+    """Body-frame velocity ``(v_x, v_y, w)`` of an action already in ``[-1, 1]`` (allocation-free)."""
+    if dynamics == HOLONOMIC:
+        return action[0] * v_max, action[1] * v_max, action[2] * w_max
+    return action[0] * v_max, 0.0, action[1] * w_max
+
+
+@njit(cache=True)
+def _part_bounds(W, woff, out):
+    """Broad-phase bounds of every packed convex part into ``out`` (flat, ``BOUND_STRIDE`` per part).
+
+    Part ``j`` gets its axis-aligned box ``[x_min, x_max] x [y_min, y_max]`` and the
+    circle about the box centre ``c`` through its farthest vertex (radius ``rho``).
+    """
+    K = woff.shape[0] - 1
+    for j in range(K):
+        x0 = np.inf
+        y0 = np.inf
+        x1 = -np.inf
+        y1 = -np.inf
+        for v in range(woff[j], woff[j + 1]):
+            x0 = min(x0, W[v, 0])
+            y0 = min(y0, W[v, 1])
+            x1 = max(x1, W[v, 0])
+            y1 = max(y1, W[v, 1])
+        cx = 0.5 * (x0 + x1)
+        cy = 0.5 * (y0 + y1)
+        rho = 0.0
+        for v in range(woff[j], woff[j + 1]):
+            rho = max(rho, math.sqrt((W[v, 0] - cx) ** 2 + (W[v, 1] - cy) ** 2))
+        o = BOUND_STRIDE * j
+        out[o] = cx
+        out[o + 1] = cy
+        out[o + 2] = rho
+        out[o + 3] = x0
+        out[o + 4] = y0
+        out[o + 5] = x1
+        out[o + 6] = y1
+
+
+@njit(cache=True)
+def _lower_bound(wb, b0, j, x, y, radius):
+    """A lower bound on the distance from the robot at reference point ``(x, y)`` to world part ``j``.
+
+    The robot lies in the disc of ``radius`` about ``(x, y)`` (:attr:`Polygon.radius`)
+    and part ``j`` in its bounding circle and box (``wb[b0 + BOUND_STRIDE j:]``,
+    :func:`_part_bounds`), so the distance is at least the larger of the
+    disc-to-circle and disc-to-box distances.  Callers compare it with a threshold
+    plus ``CONTACT_SKIN`` of slack, far above its round-off.
+    """
+    o = b0 + BOUND_STRIDE * j
+    ex = x - wb[o]
+    ey = y - wb[o + 1]
+    lc = math.sqrt(ex * ex + ey * ey) - wb[o + 2]
+    bx = max(wb[o + 3] - x, x - wb[o + 5], 0.0)
+    by = max(wb[o + 4] - y, y - wb[o + 6], 0.0)
+    lb = math.sqrt(bx * bx + by * by)
+    return max(lc, lb) - radius
+
+
+@njit(cache=True)
+def _pair_gjk(RW, roff, W, woff, i, j, p, cache):
+    """GJK distance of robot part ``i`` and world part ``j`` into ``cache[p]`` (see :func:`_pair_distances`)."""
+    d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])
+    cache[p, 0] = d
+    if d > 0.0:
+        cache[p, 1] = (bx - ax) / d
+        cache[p, 2] = (by - ay) / d
+    else:
+        cache[p, 1] = 0.0
+        cache[p, 2] = 0.0
+    cache[p, 3] = ax
+    cache[p, 4] = ay
+    cache[p, 5] = bx
+    cache[p, 6] = by
+
+
 @njit(cache=True)
 def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
     """GJK distances of every (robot part, world part) pair into ``cache``.
@@ -122,33 +206,49 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     for i in range(nr):
-        A = RW[roff[i] : roff[i + 1]]
         for j in range(K):
             p = i * K + j
             if use_mask and not mask[p]:
                 continue
-            B = W[woff[j] : woff[j + 1]]
-            d, ax, ay, bx, by, _it, _st = _gjk2d(A, B)
-            cache[p, 0] = d
-            if d > 0.0:
-                cache[p, 1] = (bx - ax) / d
-                cache[p, 2] = (by - ay) / d
-            else:
-                cache[p, 1] = 0.0
-                cache[p, 2] = 0.0
-            cache[p, 3] = ax
-            cache[p, 4] = ay
-            cache[p, 5] = bx
-            cache[p, 6] = by
+            _pair_gjk(RW, roff, W, woff, i, j, p, cache)
 
 
 @njit(cache=True)
-def _advance(R, roff, radius, W, woff, x, y, th, dx, dy, dth, cache, RW):
+def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache):
+    """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
+
+    The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
+    part whose :func:`_lower_bound` exceeds ``cutoff + CONTACT_SKIN`` is farther than
+    ``cutoff`` from every robot part: its pairs get ``cache[p, 0] = inf`` ("not
+    computed, farther than cutoff") and no GJK call.  Every pair at distance
+    ``<= cutoff`` is computed exactly; so are some a little farther.
+    """
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    lim = cutoff + CONTACT_SKIN
+    for j in range(K):
+        if _lower_bound(wb, b0, j, x, y, radius) > lim:
+            for i in range(nr):
+                cache[i * K + j, 0] = np.inf
+        else:
+            for i in range(nr):
+                _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
+
+
+@njit(cache=True)
+def _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
-    ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances`) and
-    is left holding them at the returned pose for the pairs that can be reached in
-    the step (the others are unchanged and stale).  ``RW`` is scratch of R's shape.
+    ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances` or
+    :func:`_pair_distances_near`: ``inf`` marks a pair not computed); ``RW`` is
+    scratch of R's shape.  Pairs that can be reached in the step (distance at most
+    ``reach = |dp| + r |dtheta| + 2 CONTACT_SKIN``) are the candidates: a pair not
+    computed whose :func:`_lower_bound` is within ``reach`` is computed first; the
+    others are farther than ``reach``.  Each iteration recomputes the candidates at
+    the new pose; one found farther than ``reach`` there stays farther than
+    ``CONTACT_SKIN`` over the rest of the step and drops out.  On return ``cache``
+    holds the candidates' distances at the last pose computed (the other entries
+    are stale).
 
     Returns ``(t, collided, iterations)``: the robot ends at ``q(t)``; ``collided``
     when it stopped at contact before ``t = 1``.  The CA bound of the module
@@ -158,13 +258,26 @@ def _advance(R, roff, radius, W, woff, x, y, th, dx, dy, dth, cache, RW):
     if L == 0.0:
         return 1.0, False, 0
     npairs = cache.shape[0]
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
     reach = L + 2.0 * CONTACT_SKIN
-    mask = np.zeros(npairs, dtype=np.bool_)
     ncand = 0
-    for p in range(npairs):
-        if cache[p, 0] <= reach:
-            mask[p] = True
-            ncand += 1
+    placed = False
+    for j in range(K):
+        near = False
+        for i in range(nr):
+            d = cache[i * K + j, 0]
+            if d == np.inf:
+                if not near:
+                    near = _lower_bound(wb, b0, j, x, y, radius) <= reach + CONTACT_SKIN
+                if near:
+                    if not placed:
+                        _place(R, x, y, th, RW)
+                        placed = True
+                    _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
+                    d = cache[i * K + j, 0]
+            if d <= reach:
+                ncand += 1
     if ncand == 0:
         return 1.0, False, 0
     rot = radius * abs(dth)
@@ -176,9 +289,9 @@ def _advance(R, roff, radius, W, woff, x, y, th, dx, dy, dth, cache, RW):
         tau = rem
         contact = False
         for p in range(npairs):
-            if not mask[p]:
-                continue
             d = cache[p, 0]
+            if not d <= reach:
+                continue  # not a candidate (or dropped out)
             if d <= 0.0:
                 contact = True
                 break
@@ -203,32 +316,50 @@ def _advance(R, roff, radius, W, woff, x, y, th, dx, dy, dth, cache, RW):
         t += tau
         it += 1
         _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
-        _pair_distances(RW, roff, W, woff, mask, True, cache)
+        for p in range(npairs):
+            if cache[p, 0] <= reach:
+                _pair_gjk(RW, roff, W, woff, p // K, p % K, p, cache)
     return t, collided, it
 
 
 @njit(cache=True)
-def _move(R, roff, radius, W, woff, state, dx, dy, dth, cache, RW):
+def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, RW):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
-    Updates ``state[0:3]`` to the final pose and ``cache`` to every pair distance
-    there (``RW`` holds the robot's placed vertices on return).  Returns
-    ``(t, collided)``.  The final pose is verified with the contact test; were it to
-    intersect anything (it cannot, by the CA bound, beyond round-off), the robot is
-    put back at its start pose, which was verified by the previous step.
+    ``cache`` holds the pair distances at the start pose (``inf``: not computed,
+    farther than ``cutoff``); ``RW`` is scratch of R's shape.  Updates
+    ``state[0:3]`` to the final pose and ``cache`` to the pair distances there by
+    :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
+    every pair); ``RW`` holds the robot's placed vertices on return.  Returns
+    ``(t, collided)``.  When the robot does not move (zero motion, or ``t = 0``)
+    the start pose's distances are kept.
+    The final pose is verified with the contact test; were it to intersect
+    anything (it cannot, by the CA bound, beyond round-off), the robot is put back
+    at its start pose, which was verified by the previous step.
     """
     x = state[0]
     y = state[1]
     th = state[2]
-    t, collided, _it = _advance(R, roff, radius, W, woff, x, y, th, dx, dy, dth, cache, RW)
+    if dx == 0.0 and dy == 0.0 and dth == 0.0:
+        # nothing moves: the pose and its distances stand
+        _place(R, x, y, th, RW)
+        state[2] = _wrap_angle(th)
+        return 1.0, False
+    t, collided, _it = _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW)
+    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
+    reach = L + 2.0 * CONTACT_SKIN
+    cut = max(cutoff, reach)
+    if t == 0.0:
+        # stopped where it was: the start pose's distances stand; put RW back there
+        _place(R, x, y, th, RW)
+        state[2] = _wrap_angle(th)
+        return t, collided
     nx_ = x + t * dx
     ny_ = y + t * dy
     nth = th + t * dth
     _place(R, nx_, ny_, nth, RW)
-    _pair_distances(RW, roff, W, woff, _NO_MASK, False, cache)
+    _pair_distances_near(RW, roff, W, woff, wb, b0, nx_, ny_, radius, cut, cache)
     # verify with the contact test (seed F.2) every pair the motion could reach
-    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
-    reach = L + 2.0 * CONTACT_SKIN
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     bad = False
@@ -243,7 +374,7 @@ def _move(R, roff, radius, W, woff, state, dx, dy, dth, cache, RW):
         collided = True
         nx_, ny_, nth = x, y, th
         _place(R, x, y, th, RW)
-        _pair_distances(RW, roff, W, woff, _NO_MASK, False, cache)
+        _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cut, cache)
     state[0] = nx_
     state[1] = ny_
     state[2] = _wrap_angle(nth)
@@ -277,6 +408,28 @@ def pack_parts(polygons) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             owner.append(k)
     V = np.ascontiguousarray(np.concatenate(verts, axis=0) if verts else np.zeros((0, 2)), dtype=np.float64)
     return V, np.asarray(offsets, dtype=np.int64), np.asarray(owner, dtype=np.int64)
+
+
+def part_bounds(W, woff) -> np.ndarray:
+    """Broad-phase bounds of packed convex parts: ``BOUND_STRIDE`` floats per part, flat.
+
+    Part ``j``'s entries ``[7 j : 7 j + 7]`` are ``(c_x, c_y, rho, x_min, y_min, x_max,
+    y_max)``: its axis-aligned bounding box and the circle about the box centre
+    through its farthest vertex.  The motion kernels skip GJK for pairs whose lower
+    bound from these exceeds what the step needs (module docstring).
+
+    Examples
+    --------
+    >>> from polyworld.polygon import Polygon
+    >>> V, off, _ = pack_parts([Polygon.box(2, 1)])
+    >>> part_bounds(V, off).round(4).tolist()
+    [0.0, 0.0, 1.118, -1.0, -0.5, 1.0, 0.5]
+    """
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    woff = np.ascontiguousarray(woff, dtype=np.int64)
+    out = np.zeros(BOUND_STRIDE * (woff.shape[0] - 1))
+    _part_bounds(W, woff, out)
+    return out
 
 
 def integrate(pose, velocity, dt: float) -> np.ndarray:
@@ -375,7 +528,8 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     _pair_distances(RW, roff, W, woff, np.ones(npairs, dtype=np.bool_), False, cache)
     if np.min(cache[:, 0]) <= 0.0:
         raise GeometryError(f"pose (current value: {tuple(q.tolist())}) puts the robot in contact with an obstacle")
-    t, collided = _move(Rv, roff, R.radius, W, woff, state, dq[0], dq[1], dq[2], cache, RW)
+    wb = part_bounds(W, woff)
+    t, collided = _move(Rv, roff, R.radius, W, woff, wb, 0, math.inf, state, dq[0], dq[1], dq[2], cache, RW)
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 
 

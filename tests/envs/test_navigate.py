@@ -494,3 +494,17 @@ def test_render_human_mode():
         env.step(env.unwrapped.expert_action())
     assert env.render() is None
     env.close()
+
+
+def test_discrete_action_accepts_zero_d_array():
+    """SB3's predict returns a 0-d integer array: the same step as the plain integer."""
+    a = gym.make("polyworld/NavigateDiscrete-v0")
+    b = gym.make("polyworld/NavigateDiscrete-v0")
+    a.reset(seed=3)
+    b.reset(seed=3)
+    for act in (6, 1, 3, 0):
+        oa = a.step(np.array(act))[0]
+        ob = b.step(act)[0]
+        assert np.array_equal(oa, ob)
+    with pytest.raises(ValueError, match="must be an integer in"):
+        a.step(np.array(9))

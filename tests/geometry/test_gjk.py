@@ -446,3 +446,33 @@ def test_kernels_callable_from_other_kernels():
     d, it, st, d2, nx, ny = caller(sq, far, np.ascontiguousarray(np.vstack([sq, far])))
     assert d == 1.0 and d2 == 1.0 and (nx, ny) == (1.0, 0.0)
     assert it >= 1 and st in (0, 1)
+
+
+def test_compiled_kernel_matches_its_python_source_bit_for_bit():
+    """The kernels are compiled with error_model="numpy", _nrt=False and unsigned row
+    indices (speed, see the module docstring): none may change a result.  The compiled
+    _gjk2d_range must return exactly what its Python source returns, on read-only packed
+    arrays with ranges that do not start at row 0 (the batch layout), and on degenerate
+    point sets (repeated and collinear points, where a missing division guard would
+    now give inf or nan silently instead of raising)."""
+    from polyworld.gjk import _gjk2d_normal, _gjk2d_range
+
+    rng = np.random.default_rng(SEED + 11)
+    shapes = [C(naive.random_convex(rng)) + rng.uniform(-3, 3, 2) for _ in range(60)]
+    shapes += [
+        np.zeros((3, 2)),
+        np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]),
+        np.array([[0.5, 1.0], [3.0, 1.0], [3.0, 1.0]]),
+        np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]),
+        np.array([[1e6, 1e6]]),
+    ]
+    offs = np.cumsum([0] + [len(V) for V in shapes])
+    V = np.ascontiguousarray(np.vstack(shapes))
+    V.setflags(write=False)
+    for i in range(len(shapes)):
+        for j in rng.choice(len(shapes), 8, replace=False):
+            args = (V, offs[i], offs[i + 1], V, offs[j], offs[j + 1])
+            r = _gjk2d_range(*args)
+            assert r == getattr(_gjk2d_range, "py_func", _gjk2d_range)(*args)  # NUMBA_DISABLE_JIT: no py_func
+            assert all(math.isfinite(v) for v in r)
+            assert r == _gjk2d_normal(C(shapes[i]), C(shapes[j]))
