@@ -179,61 +179,54 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     obs[i + 2] = state[S_W] / params[P_WMAX]
     i += 3
     # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
-    # obstacle's parts and the robot's parts); the cache marks pairs beyond the
-    # sensing cutoff with inf.  Obstacles are taken in increasing (distance, index)
-    # order, one scan of the pairs per reported obstacle (no allocation; the parts of
-    # an obstacle are consecutive in the packed world).
+    # obstacle's parts and the robot's parts; the cache marks pairs beyond the sensing
+    # cutoff with inf), in one scan over the obstacles: the parts of an obstacle are
+    # consecutive in the packed world.  The slots being filled hold, meanwhile, the
+    # index of each sensed obstacle's nearest pair (an integer, exact in float32),
+    # kept sorted by distance; ties keep the lower obstacle index first.
     nrp = npairs // K if K > 0 else 0
     sr = params[P_SENSOR_R]
     clear = np.inf
-    for p in range(npairs):
-        d = cache[p, 0]
-        if d < clear:
-            clear = d
-    prev_d = -np.inf
-    prev_o = -1
-    m = 0
-    while m < k:
-        best = -1
-        bd = np.inf
-        bp = -1
-        if clear <= sr:
-            j = 0
-            while j < K:
-                o = owner[j]
-                do = np.inf
-                dp = -1
-                while j < K and owner[j] == o:
-                    for ir in range(nrp):
-                        q = ir * K + j
-                        d = cache[q, 0]
-                        if d < do or (d == do and q < dp):
-                            do = d
-                            dp = q
-                    j += 1
-                if do <= sr and (do > prev_d or (do == prev_d and o > prev_o)):
-                    if do < bd or (do == bd and o < best):
-                        bd = do
-                        best = o
-                        bp = dp
-        if best < 0:
-            break
-        prev_d = bd
-        prev_o = best
-        obs[i] = bd / sr
-        # unit direction robot -> obstacle, rotated into the robot's frame
-        onx = cache[bp, 1]
-        ony = cache[bp, 2]
-        obs[i + 1] = c * onx + s * ony
-        obs[i + 2] = -s * onx + c * ony
+    cnt = 0
+    j = 0
+    while j < K:
+        o = owner[j]
+        do = np.inf
+        dp = -1
+        while j < K and owner[j] == o:
+            for ir in range(nrp):
+                q = ir * K + j
+                d = cache[q, 0]
+                if d < do or (d == do and q < dp):
+                    do = d
+                    dp = q
+            j += 1
+        if do < clear:
+            clear = do
+        if do <= sr and k > 0:
+            if cnt == k and not do < cache[int(obs[i + 3 * (k - 1)]), 0]:
+                continue  # not nearer than the k-th sensed so far
+            m = cnt if cnt < k else k - 1
+            while m > 0 and cache[int(obs[i + 3 * (m - 1)]), 0] > do:
+                obs[i + 3 * m] = obs[i + 3 * (m - 1)]
+                m -= 1
+            obs[i + 3 * m] = dp
+            if cnt < k:
+                cnt += 1
+    for m in range(k):
+        if m < cnt:
+            q = int(obs[i])
+            obs[i] = cache[q, 0] / sr
+            # unit direction robot -> obstacle, rotated into the robot's frame
+            onx = cache[q, 1]
+            ony = cache[q, 2]
+            obs[i + 1] = c * onx + s * ony
+            obs[i + 2] = -s * onx + c * ony
+        else:  # fewer than k obstacles within sensor_range: "not sensed"
+            obs[i] = 1.0
+            obs[i + 1] = 0.0
+            obs[i + 2] = 0.0
         i += 3
-        m += 1
-    while m < k:  # fewer than k obstacles within sensor_range: "not sensed"
-        obs[i] = 1.0
-        obs[i + 1] = 0.0
-        obs[i + 2] = 0.0
-        i += 3
-        m += 1
     # clearance: exact up to the sensing cutoff, which it is capped at
     clear = min(clear, _sense_cutoff(params))
     nr = angles.shape[0]

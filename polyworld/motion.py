@@ -331,8 +331,9 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
     ``state[0:3]`` to the final pose and ``cache`` to the pair distances there by
     :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
     every pair); ``RW`` holds the robot's placed vertices on return.  Returns
-    ``(t, collided)``.  When the robot does not move (zero motion, or ``t = 0``)
-    the start pose's distances are kept.
+    ``(t, collided)``.  (The distances are recomputed even when the robot did not
+    move: the cache was computed at the previous step's unwrapped heading, and
+    reusing it would change results in the last bits.)
     The final pose is verified with the contact test; were it to intersect
     anything (it cannot, by the CA bound, beyond round-off), the robot is put back
     at its start pose, which was verified by the previous step.
@@ -340,20 +341,10 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
     x = state[0]
     y = state[1]
     th = state[2]
-    if dx == 0.0 and dy == 0.0 and dth == 0.0:
-        # nothing moves: the pose and its distances stand
-        _place(R, x, y, th, RW)
-        state[2] = _wrap_angle(th)
-        return 1.0, False
     t, collided, _it = _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW)
     L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
     reach = L + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
-    if t == 0.0:
-        # stopped where it was: the start pose's distances stand; put RW back there
-        _place(R, x, y, th, RW)
-        state[2] = _wrap_angle(th)
-        return t, collided
     nx_ = x + t * dx
     ny_ = y + t * dy
     nth = th + t * dth

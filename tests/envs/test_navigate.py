@@ -256,12 +256,17 @@ def test_observation_content_against_naive():
         assert np.allclose(obs[2:4], local / np.linalg.norm(local), atol=1e-6)
         V = naive.transform(world.robot.vertices, env.pose)
         d = sorted(naive.polygon_distance(V, np.asarray(O.vertices)) for O in world.all_obstacles)
-        assert math.isclose(info["min_clearance"], d[0], abs_tol=1e-9)
+        # min_clearance is exact up to max(sensor_range, clearance_margin) and capped there
+        assert math.isclose(info["min_clearance"], min(d[0], env.sensor_range), abs_tol=1e-9)
         assert math.isclose(info["cost"], max(0.0, 0.2 - d[0]), abs_tol=1e-9)
         assert math.isclose(obs[4], min(1.0, np.linalg.norm(local) / env.sensor_range), abs_tol=1e-6)
         k = obs[8 : 8 + 15].reshape(5, 3)
         assert np.allclose(k[:, 0], np.minimum(np.array(d[:5]) / env.sensor_range, 1.0), atol=1e-6)
-        assert np.allclose(np.hypot(k[:, 1], k[:, 2]), 1.0, atol=1e-6)
+        # sensed obstacles (within sensor_range) have a unit direction; the others are (1, 0, 0)
+        sensed = np.array(d[:5]) < env.sensor_range - 1e-9
+        far = np.array(d[:5]) > env.sensor_range + 1e-9
+        assert np.allclose(np.hypot(k[sensed, 1], k[sensed, 2]), 1.0, atol=1e-6)
+        assert np.all(k[far] == [1.0, 0.0, 0.0])
         ranges = cast_rays(world.all_obstacles, env.pose, ray_angles(12), env.lidar_range)
         assert np.allclose(obs[23:], ranges / env.lidar_range, atol=1e-6)
         if te or tr:
