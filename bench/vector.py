@@ -12,7 +12,8 @@ For N = 1, 64, 1024 and 4096 environments of ``polyworld/Navigate-v0``:
 
 Actions are random and drawn before timing; each measurement runs for about
 ``SECONDS`` seconds after a warm-up (numba compilation excluded).  Prints env-steps
-per second and the ratios; the run takes about a minute.  Numba uses
+per second and the ratios (and the time per env-step and thread, with the load
+average: another process on the machine shows there first); the run takes about a minute.  Numba uses
 ``numba.get_num_threads()`` threads (set ``NUMBA_NUM_THREADS`` to change it).
 
 Run: ``.venv/bin/python bench/vector.py``.
@@ -84,7 +85,9 @@ def main():
         rows.append((n, r_vec, r_min, r_sync, r_cp))
         print(
             f"N={n:5d}  polyworld vector {r_vec:12,.0f}/s  (no infos {r_min:12,.0f}/s)  "
-            f"SyncVectorEnv {r_sync:10,.0f}/s  CartPole vector {r_cp:12,.0f}/s",
+            f"SyncVectorEnv {r_sync:10,.0f}/s  CartPole vector {r_cp:12,.0f}/s  "
+            f"({1e9 * numba.get_num_threads() / r_vec:,.0f} ns per env-step and thread; "
+            f"load average {os.getloadavg()[0]:.1f})",
             flush=True,
         )
     print()

@@ -125,14 +125,25 @@ def _goal_distance(state, params, grid):
 
 
 @njit(cache=True)
-def _sense_cutoff(params):
-    """Distance within which the step computes exact pair distances: ``max(sensor_range, clearance_margin)``.
-
-    Obstacles beyond ``sensor_range`` are reported "not sensed"; the clearance is
-    exact below the cutoff (so the clearance penalty and the safety cost are exact)
-    and capped at it.
-    """
+def _clearance_cap(params):
+    """``max(sensor_range, clearance_margin)``: the reported clearance is exact below it and capped at it."""
     return max(params[P_SENSOR_R], params[P_MARGIN])
+
+
+@njit(cache=True)
+def _sense_cutoff(params):
+    """Distance within which a step computes exact pair distances (the others are marked ``inf``).
+
+    At least :func:`_clearance_cap` (obstacles beyond ``sensor_range`` are "not
+    sensed"; the clearance penalty and the safety cost need the exact clearance
+    below ``clearance_margin``) and at least the reach of any one step,
+    ``dt (sqrt(2) max_speed + radius max_turn_rate)`` plus slack: then the next
+    step's conservative advancement finds every pair it can reach already computed
+    at the pose the previous step placed the robot at (computing one later, at the
+    wrapped heading, would change results in the last bits).
+    """
+    reach = params[P_DT] * (math.sqrt(2.0) * params[P_VMAX] + params[P_RADIUS] * params[P_WMAX])
+    return max(_clearance_cap(params), reach + 4.0 * CONTACT_SKIN)
 
 
 @njit(cache=True)
@@ -141,7 +152,7 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
 
     ``cache`` holds the pair distances at the current pose, exact up to
     :func:`_sense_cutoff` (``inf`` marks pairs not computed, farther than it); also
-    writes the minimum clearance (capped at the cutoff) and the safety cost into
+    writes the minimum clearance (capped at :func:`_clearance_cap`) and the safety cost into
     ``out`` and ``(x, y, g_x, g_y)`` into ``goal_out``.
     """
     x = state[S_X]
@@ -180,39 +191,50 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     i += 3
     # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
     # obstacle's parts and the robot's parts; the cache marks pairs beyond the sensing
-    # cutoff with inf), in one scan over the obstacles: the parts of an obstacle are
-    # consecutive in the packed world.  The slots being filled hold, meanwhile, the
-    # index of each sensed obstacle's nearest pair (an integer, exact in float32),
-    # kept sorted by distance; ties keep the lower obstacle index first.
-    nrp = npairs // K if K > 0 else 0
+    # cutoff with inf), in one scan over the pairs.  The slots being filled hold,
+    # meanwhile, each sensed obstacle's nearest pair so far and its index (integers,
+    # exact in float32), kept sorted by (distance, obstacle index); the first pair of
+    # an obstacle to reach its minimum distance is the one reported.
     sr = params[P_SENSOR_R]
     clear = np.inf
     cnt = 0
-    j = 0
-    while j < K:
-        o = owner[j]
-        do = np.inf
-        dp = -1
-        while j < K and owner[j] == o:
-            for ir in range(nrp):
-                q = ir * K + j
-                d = cache[q, 0]
-                if d < do or (d == do and q < dp):
-                    do = d
-                    dp = q
-            j += 1
-        if do < clear:
-            clear = do
-        if do <= sr and k > 0:
-            if cnt == k and not do < cache[int(obs[i + 3 * (k - 1)]), 0]:
+    for p in range(npairs):
+        d = cache[p, 0]
+        if d < clear:
+            clear = d
+        if not d <= sr or k == 0:
+            continue
+        o = owner[p % K]
+        for m in range(cnt):  # already in a slot: keep the nearer pair
+            if int(obs[i + 3 * m + 1]) == o:
+                if not d < cache[int(obs[i + 3 * m]), 0]:
+                    o = -1
+                    break
+                for m2 in range(m, cnt - 1):
+                    obs[i + 3 * m2] = obs[i + 3 * m2 + 3]
+                    obs[i + 3 * m2 + 1] = obs[i + 3 * m2 + 4]
+                cnt -= 1
+                break
+        if o < 0:
+            continue
+        if cnt == k:
+            dl = cache[int(obs[i + 3 * (k - 1)]), 0]
+            if not (d < dl or (d == dl and o < int(obs[i + 3 * (k - 1) + 1]))):
                 continue  # not nearer than the k-th sensed so far
-            m = cnt if cnt < k else k - 1
-            while m > 0 and cache[int(obs[i + 3 * (m - 1)]), 0] > do:
+            m = k - 1
+        else:
+            m = cnt
+            cnt += 1
+        while m > 0:
+            ds = cache[int(obs[i + 3 * (m - 1)]), 0]
+            if ds > d or (ds == d and int(obs[i + 3 * (m - 1) + 1]) > o):
                 obs[i + 3 * m] = obs[i + 3 * (m - 1)]
+                obs[i + 3 * m + 1] = obs[i + 3 * (m - 1) + 1]
                 m -= 1
-            obs[i + 3 * m] = dp
-            if cnt < k:
-                cnt += 1
+            else:
+                break
+        obs[i + 3 * m] = p
+        obs[i + 3 * m + 1] = o
     for m in range(k):
         if m < cnt:
             q = int(obs[i])
@@ -227,8 +249,8 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
             obs[i + 1] = 0.0
             obs[i + 2] = 0.0
         i += 3
-    # clearance: exact up to the sensing cutoff, which it is capped at
-    clear = min(clear, _sense_cutoff(params))
+    # clearance: exact below max(sensor_range, clearance_margin), capped there
+    clear = min(clear, _clearance_cap(params))
     nr = angles.shape[0]
     if nr > 0:
         ranges = np.empty(nr)
@@ -1118,7 +1140,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 st[:] = self._state
                 cache[:] = self._cache
                 _t, hit = _move(
-                    self._R, self._roff, self._radius, self._W, self._woff, self._params, N_PARAMS, 0.0,
+                    self._R, self._roff, self._radius, self._W, self._woff, self._params, N_PARAMS, _sense_cutoff(self._params),
                     st, dx, dy, dd, cache, RW,
                 )  # fmt: skip
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))

@@ -158,23 +158,24 @@ def _part_bounds(W, woff, out):
 
 
 @njit(cache=True)
-def _lower_bound(wb, b0, j, x, y, radius):
-    """A lower bound on the distance from the robot at reference point ``(x, y)`` to world part ``j``.
+def _far(wb, b0, j, x, y, radius, lim):
+    """Whether the broad phase shows world part ``j`` farther than ``lim`` (``>= 0``) from the robot.
 
-    The robot lies in the disc of ``radius`` about ``(x, y)`` (:attr:`Polygon.radius`)
-    and part ``j`` in its bounding circle and box (``wb[b0 + BOUND_STRIDE j:]``,
-    :func:`_part_bounds`), so the distance is at least the larger of the
-    disc-to-circle and disc-to-box distances.  Callers compare it with a threshold
-    plus ``CONTACT_SKIN`` of slack, far above its round-off.
+    The robot lies in the disc of ``radius`` about its reference point ``(x, y)``
+    (:attr:`Polygon.radius`) and part ``j`` in its bounding box and circle
+    (``wb[b0 + BOUND_STRIDE j:]``, :func:`_part_bounds`), so their distance is at
+    least the larger of the disc-to-box and disc-to-circle distances: a lower
+    bound.  Tests whether that bound exceeds ``lim``, on squared lengths (no square
+    root); callers add ``CONTACT_SKIN`` of slack to ``lim``, far above the round-off.
     """
     o = b0 + BOUND_STRIDE * j
+    bx = max(max(wb[o + 3] - x, x - wb[o + 5]), 0.0)
+    by = max(max(wb[o + 4] - y, y - wb[o + 6]), 0.0)
+    e = lim + radius
     ex = x - wb[o]
     ey = y - wb[o + 1]
-    lc = math.sqrt(ex * ex + ey * ey) - wb[o + 2]
-    bx = max(wb[o + 3] - x, x - wb[o + 5], 0.0)
-    by = max(wb[o + 4] - y, y - wb[o + 6], 0.0)
-    lb = math.sqrt(bx * bx + by * by)
-    return max(lc, lb) - radius
+    ec = e + wb[o + 2]
+    return (bx * bx + by * by > e * e) | (ex * ex + ey * ey > ec * ec)
 
 
 @njit(cache=True)
@@ -218,7 +219,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
 
     The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
-    part whose :func:`_lower_bound` exceeds ``cutoff + CONTACT_SKIN`` is farther than
+    part shown (:func:`_far`) farther than ``cutoff + CONTACT_SKIN`` is farther than
     ``cutoff`` from every robot part: its pairs get ``cache[p, 0] = inf`` ("not
     computed, farther than cutoff") and no GJK call.  Every pair at distance
     ``<= cutoff`` is computed exactly; so are some a little farther.
@@ -227,7 +228,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
     K = woff.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
     for j in range(K):
-        if _lower_bound(wb, b0, j, x, y, radius) > lim:
+        if _far(wb, b0, j, x, y, radius, lim):
             for i in range(nr):
                 cache[i * K + j, 0] = np.inf
         else:
@@ -236,14 +237,15 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
 
 
 @njit(cache=True)
-def _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW):
+def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, cache, RW):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
     ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances` or
-    :func:`_pair_distances_near`: ``inf`` marks a pair not computed); ``RW`` is
-    scratch of R's shape.  Pairs that can be reached in the step (distance at most
-    ``reach = |dp| + r |dtheta| + 2 CONTACT_SKIN``) are the candidates: a pair not
-    computed whose :func:`_lower_bound` is within ``reach`` is computed first; the
+    :func:`_pair_distances_near` with ``cutoff``: ``inf`` marks a pair not computed,
+    whose lower bound exceeds ``cutoff + CONTACT_SKIN``); ``RW`` is scratch of R's
+    shape.  Pairs that can be reached in the step (distance at most ``reach = |dp| +
+    r |dtheta| + 2 CONTACT_SKIN``) are the candidates.  When ``reach > cutoff``, a
+    pair not computed whose lower bound is within ``reach`` is computed first; the
     others are farther than ``reach``.  Each iteration recomputes the candidates at
     the new pose; one found farther than ``reach`` there stays farther than
     ``CONTACT_SKIN`` over the rest of the step and drops out.  On return ``cache``
@@ -263,13 +265,14 @@ def _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW)
     reach = L + 2.0 * CONTACT_SKIN
     ncand = 0
     placed = False
+    wide = reach > cutoff  # pairs not computed may be within reach
     for j in range(K):
         near = False
         for i in range(nr):
             d = cache[i * K + j, 0]
-            if d == np.inf:
+            if wide and d == np.inf:
                 if not near:
-                    near = _lower_bound(wb, b0, j, x, y, radius) <= reach + CONTACT_SKIN
+                    near = not _far(wb, b0, j, x, y, radius, reach + CONTACT_SKIN)
                 if near:
                     if not placed:
                         _place(R, x, y, th, RW)
@@ -326,8 +329,9 @@ def _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW)
 def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, RW):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
-    ``cache`` holds the pair distances at the start pose (``inf``: not computed,
-    farther than ``cutoff``); ``RW`` is scratch of R's shape.  Updates
+    ``cache`` holds the pair distances at the start pose as
+    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all of them);
+    ``RW`` is scratch of R's shape.  Updates
     ``state[0:3]`` to the final pose and ``cache`` to the pair distances there by
     :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
     every pair); ``RW`` holds the robot's placed vertices on return.  Returns
@@ -341,7 +345,7 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
     x = state[0]
     y = state[1]
     th = state[2]
-    t, collided, _it = _advance(R, roff, radius, W, woff, wb, b0, x, y, th, dx, dy, dth, cache, RW)
+    t, collided, _it = _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, cache, RW)
     L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
     reach = L + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
