@@ -228,7 +228,7 @@ def _batch_distance_convex(VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_distance` when every polygon is one convex part (part = polygon).
 
     ``sa`` (``sb``) is 1, or 0 to broadcast polygon 0 of A (B).  A flat loop with one
-    call site of the GJK: measured 1.3x the C port against 1.8x for the part-pair
+    call site of the GJK: measured 1.08x the C port against 1.8x for the part-pair
     loop of :func:`_batch_distance` (bench/geometry.py).
     """
     for p in range(out.shape[0]):
