@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: demo test test-nojit bench clean
+.PHONY: demo test test-nojit bench clean clean-numba
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,5 +34,10 @@ bench: $(STAMP)
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 
-clean:
+# numba's on-disk cache does not track kernels inlined from other modules: after editing
+# one (e.g. polyworld/gjk.py), drop the caches so every caller recompiles.
+clean-numba:
+	find polyworld envs -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-numba
 	rm -rf $(VENV) build *.egg-info .pytest_cache
