@@ -78,7 +78,7 @@ _prefer_threading_layer()
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Start a new episode of environment ``i`` on the task its stream draws from the pool.
@@ -183,10 +183,10 @@ def _renamed(f, name):
     return g
 
 
-_vector_reset = njit(cache=True, parallel=True)(_renamed(_vector_reset_impl, "_vector_reset"))
-_vector_step = njit(cache=True, parallel=True)(_renamed(_vector_step_impl, "_vector_step"))
-_vector_reset_serial = njit(cache=True)(_renamed(_vector_reset_impl, "_vector_reset_serial"))
-_vector_step_serial = njit(cache=True)(_renamed(_vector_step_impl, "_vector_step_serial"))
+_vector_reset = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset"))
+_vector_step = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step"))
+_vector_reset_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset_serial"))
+_vector_step_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step_serial"))
 #: Batches smaller than this run the serial kernels (a parallel launch costs tens of us).
 PARALLEL_MIN_ENVS = 32
 
