@@ -605,12 +605,9 @@ def _witness(As, Bs, IA, IB, lam, n):
 
 
 @njit(cache=True)
-def _gjk3d(A, B):
-    """GJK distance between the convex hulls of world-frame vertex arrays ``A`` (n, 3) and ``B`` (m, 3).
-
-    Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
-    witness points in the world frame; ``dist = 0`` when they meet.
-    """
+def _to_local(A, B):
+    """Copies of ``A`` and ``B`` shifted so that ``A[0]`` is the origin (round-off at large
+    coordinates), the shift ``(o0, o1, o2)`` and the length scale of both."""
     o0, o1, o2 = A[0, 0], A[0, 1], A[0, 2]
     s = _scale(A, B)
     As = A.copy()
@@ -623,6 +620,17 @@ def _gjk3d(A, B):
         Bs[i, 0] -= o0
         Bs[i, 1] -= o1
         Bs[i, 2] -= o2
+    return As, Bs, o0, o1, o2, s
+
+
+@njit(cache=True)
+def _gjk3d(A, B):
+    """GJK distance between the convex hulls of world-frame vertex arrays ``A`` (n, 3) and ``B`` (m, 3).
+
+    Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
+    witness points in the world frame; ``dist = 0`` when they meet.
+    """
+    As, Bs, o0, o1, o2, s = _to_local(A, B)
     W = np.empty((4, 3))
     IA = np.empty(4, dtype=np.int64)
     IB = np.empty(4, dtype=np.int64)
@@ -767,18 +775,7 @@ def _signed3d(A, B):
     the world frame: ``sd > 0`` separated (normal ``(b - a) / sd``), ``sd <= 0`` overlap
     with depth ``-sd`` (normal of the nearest face of ``Z``, ``a - b = -sd n``).
     """
-    o0, o1, o2 = A[0, 0], A[0, 1], A[0, 2]
-    s = _scale(A, B)
-    As = A.copy()
-    Bs = B.copy()
-    for i in range(As.shape[0]):
-        As[i, 0] -= o0
-        As[i, 1] -= o1
-        As[i, 2] -= o2
-    for i in range(Bs.shape[0]):
-        Bs[i, 0] -= o0
-        Bs[i, 1] -= o1
-        Bs[i, 2] -= o2
+    As, Bs, o0, o1, o2, s = _to_local(A, B)
     W = np.empty((4, 3))
     IA = np.empty(4, dtype=np.int64)
     IB = np.empty(4, dtype=np.int64)
