@@ -34,9 +34,10 @@ bench: $(STAMP)
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 
-# numba's on-disk cache does not track kernels inlined from other modules: after editing
-# one (e.g. polyworld/gjk.py), drop the caches so every caller recompiles.
+# Drop every compiled kernel (never needed for correctness: the cache is stamped with a
+# hash of all sources, so an edit anywhere recompiles; this frees disk or forces a cold start).
 clean-numba:
+	test ! -x $(BIN)/python || $(BIN)/python -c "import polyworld; print(polyworld.clear_cache(), 'cached kernel files deleted')"
 	find polyworld envs -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-numba

@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
-from numba import njit
+from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
 from polyworld.lidar import _cast_rays, ray_angles
@@ -96,13 +96,13 @@ N_OUT = 7
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _field_value(grid, x0, y0, h, nt, x, y, th):
     """Geodesic distance from a :class:`polyworld.planning.DistanceField` grid."""
     return _field_lookup(grid, x0, y0, h, nt, x, y, th)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _goal_distance(state, params, grid):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
@@ -124,13 +124,13 @@ def _goal_distance(state, params, grid):
     return state[S_FIELD_LAST]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _clearance_cap(params):
     """``max(sensor_range, clearance_margin)``: the reported clearance is exact below it and capped at it."""
     return max(params[P_SENSOR_R], params[P_MARGIN])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _sense_cutoff(params):
     """Distance within which a step computes exact pair distances (the others are marked ``inf``).
 
@@ -146,7 +146,7 @@ def _sense_cutoff(params):
     return max(_clearance_cap(params), reach + 4.0 * CONTACT_SKIN)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     """Write the observation of ``state`` (tables of :class:`NavigateEnv`) into ``obs``.
 
@@ -265,7 +265,7 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
     goal_out[3] = state[S_GY]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
     """Initialize an episode whose pose and goal are already in ``state``: distances, potential, observation."""
     state[S_VX] = 0.0
@@ -286,7 +286,7 @@ def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, ang
     out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
     """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
 
@@ -350,7 +350,7 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     out[O_T] = t
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
     """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
 

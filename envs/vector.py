@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import math
 import os
-import types
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 import numba
-from numba import njit, prange
+from numba import prange
+
+from polyworld._numba import kernel, twins
 
 from polyworld.motion import _wrap_angle
 from polyworld.tasks import STREAM_WORDS, _draw_index, get_task_pool, stream_state
@@ -78,7 +79,7 @@ _prefer_threading_layer()
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Start a new episode of environment ``i`` on the task its stream draws from the pool.
@@ -102,7 +103,7 @@ def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, 
     pending[i] = False
 
 
-def _vector_reset_impl(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                   steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
     for i in prange(states.shape[0]):
@@ -111,7 +112,7 @@ def _vector_reset_impl(mask, states, params, R, roff, W, woff, owner, caches, RW
                        steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
 
 
-def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                  steps, pending, rng, task, pool_starts, pool_goals, pool_field,
                  max_steps, term_on_collision, goal_cond, same_step,
                  rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
@@ -148,7 +149,7 @@ def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, f
         success = out[O_SUCCESS] != 0.0
         collided = out[O_COLLIDED] != 0.0
         if goal_cond:
-            r = -0.0 if success else -1.0
+            r = 0.0 if success else -1.0
             r = r - params[P_W_COLLIDE] * out[O_COLLIDED]
         else:
             r = out[O_REWARD]
@@ -175,18 +176,8 @@ def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, f
 #: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
 #: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
 #: Environments are independent, so both give the same results.
-def _renamed(f, name):
-    """A copy of function ``f`` named ``name`` (numba's on-disk cache is keyed by name)."""
-    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
-    g.__qualname__ = name
-    g.__doc__ = f.__doc__
-    return g
-
-
-_vector_reset = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset"))
-_vector_step = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step"))
-_vector_reset_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset_serial"))
-_vector_step_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step_serial"))
+_vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True)
+_vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True)
 #: Batches smaller than this run the serial kernels (a parallel launch costs tens of us).
 PARALLEL_MIN_ENVS = 32
 
@@ -502,7 +493,7 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        (_vector_reset if self._parallel else _vector_reset_serial)(mask, *self._kernel_args())
+        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args())
         self._needs_reset = False
         self._ended[:] = False
         return self._observations(self._obs, self._goal_out), self._infos()
@@ -554,7 +545,7 @@ class NavigateVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
         mode = self.autoreset_mode
-        (_vector_step if self._parallel else _vector_step_serial)(
+        (_vector_step_par if self._parallel else _vector_step)(
             self._A, *self._kernel_args(),
             -1 if self.max_episode_steps is None else self.max_episode_steps,
             self._template.terminate_on_collision, self.goal_conditioned, mode is AutoresetMode.SAME_STEP,

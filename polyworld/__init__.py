@@ -45,6 +45,7 @@ _EXPORTS = {
     "InfeasibleError": "polyworld.errors",
     "Planner": "polyworld.planning",
     "TaskPool": "polyworld.tasks",
+    "clear_cache": "polyworld._numba",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

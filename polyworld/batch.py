@@ -20,7 +20,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from ._numba import kernel, twins
 
 from .contact import _intersects_convex
 from .errors import GeometryError
@@ -209,7 +211,7 @@ def _broadcast(SA: PolygonSet, SB: PolygonSet) -> int:
 
 
 # ============================================================================ kernels
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
     """Least GJK distance over the part pairs of polygon ``i`` of A and ``j`` of B."""
     best = np.inf
@@ -223,7 +225,6 @@ def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
     return best
 
 
-@njit(cache=True)
 def _batch_distance_convex(VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_distance` when every polygon is one convex part (part = polygon).
 
@@ -231,40 +232,30 @@ def _batch_distance_convex(VA, offA, VB, offB, sa, sb, out):
     call site of the GJK: measured 1.08x the C port against 1.8x for the part-pair
     loop of :func:`_batch_distance` (bench/geometry.py).
     """
-    for p in range(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
-
-
-@njit(cache=True, parallel=True)
-def _batch_distance_convex_par(VA, offA, VB, offB, sa, sb, out):
-    """:func:`_batch_distance_convex` over threads (prange)."""
     for p in prange(out.shape[0]):
         i = p * sa
         j = p * sb
         out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
 
 
-@njit(cache=True)
+_batch_distance_convex, _batch_distance_convex_par = twins(_batch_distance_convex)
+
+
 def _batch_distance(VA, offA, poA, VB, offB, poB, out):
-    """``out[p] = d(A_i, B_j)`` with ``i = p`` (or 0 if A has one polygon), same for ``j``."""
-    sa = 1 if poA.shape[0] > 2 else 0
-    sb = 1 if poB.shape[0] > 2 else 0
-    for p in range(out.shape[0]):
-        out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+    """``out[p] = d(A_i, B_j)`` with ``i = p`` (or 0 if A has one polygon), same for ``j``.
 
-
-@njit(cache=True, parallel=True)
-def _batch_distance_par(VA, offA, poA, VB, offB, poB, out):
-    """:func:`_batch_distance` over threads (prange)."""
+    Compiled twice (:func:`polyworld._numba.twins`): serial, and ``_par`` over threads.
+    """
     sa = 1 if poA.shape[0] > 2 else 0
     sb = 1 if poB.shape[0] > 2 else 0
     for p in prange(out.shape[0]):
         out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
-@njit(cache=True, inline="always")
+_batch_distance, _batch_distance_par = twins(_batch_distance)
+
+
+@kernel(inline=True)
 def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
     """Whether some part pair of polygon ``i`` of A and ``j`` of B meets (contact test, seed F.2)."""
     for ka in range(poA[i], poA[i + 1]):
@@ -275,44 +266,30 @@ def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
     return False
 
 
-@njit(cache=True)
 def _batch_intersects_convex(VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_intersects` when every polygon is one convex part (see
     :func:`_batch_distance_convex`)."""
-    for p in range(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
-
-
-@njit(cache=True, parallel=True)
-def _batch_intersects_convex_par(VA, offA, VB, offB, sa, sb, out):
-    """:func:`_batch_intersects_convex` over threads (prange)."""
     for p in prange(out.shape[0]):
         i = p * sa
         j = p * sb
         out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
 
 
-@njit(cache=True)
+_batch_intersects_convex, _batch_intersects_convex_par = twins(_batch_intersects_convex)
+
+
 def _batch_intersects(VA, offA, poA, VB, offB, poB, out):
     """``out[p] = A_i meets B_j`` (closed sets), broadcasting as :func:`_batch_distance`."""
     sa = 1 if poA.shape[0] > 2 else 0
     sb = 1 if poB.shape[0] > 2 else 0
-    for p in range(out.shape[0]):
-        out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
-
-
-@njit(cache=True, parallel=True)
-def _batch_intersects_par(VA, offA, poA, VB, offB, poB, out):
-    """:func:`_batch_intersects` over threads (prange)."""
-    sa = 1 if poA.shape[0] > 2 else 0
-    sb = 1 if poB.shape[0] > 2 else 0
     for p in prange(out.shape[0]):
         out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
-@njit(cache=True)
+_batch_intersects, _batch_intersects_par = twins(_batch_intersects)
+
+
+@kernel
 def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb):
     """Distance from one convex polygon ``Rv`` (n, 2) to each polygon of a packed set.
 

@@ -42,7 +42,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import REL_EPS, length_scale
 from .errors import GeometryError
@@ -307,7 +307,7 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
 _SCAN_MAX_PAIRS = 64
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _beyond(f, ex, ey, a, b):
     """Whether ``f = n . (q - p) > 0`` (``n`` of length ``|e|``) exceeds ``REL_EPS * s * |e|``.
 
@@ -320,7 +320,7 @@ def _beyond(f, ex, ey, a, b):
     return f * f > tol * tol * (ex * ex + ey * ey)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _separated_scan(P, Q, pm):
     """Whether an edge normal of ``P`` separates ``Q``: ``min_j n_i . (q_j - p_i) > tol``.
 
@@ -354,7 +354,7 @@ def _separated_scan(P, Q, pm):
     return False
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _separated_walk(P, Q, pm):
     """:func:`_separated_scan` with the applicable vertices found by a monotone walk.
 
@@ -401,7 +401,7 @@ def _separated_walk(P, Q, pm):
     return False
 
 
-@njit(cache=True)
+@kernel
 def _intersects_convex(R, O):
     """Whether convex CCW polygons ``R`` (n, 2) and ``O`` (m, 2), world frame, meet.
 
@@ -419,7 +419,7 @@ def _intersects_convex(R, O):
     return not (_separated_walk(R, O, 0.0) or _separated_walk(O, R, 0.0))
 
 
-@njit(cache=True)
+@kernel
 def _intersects_convex_pose(Rlocal, O, x, y, c, s):
     """:func:`_intersects_convex` for the robot ``Rlocal`` (local frame) placed at a pose.
 

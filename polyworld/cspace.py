@@ -28,7 +28,7 @@ from __future__ import annotations
 import math  # noqa: F401  (used by the doctests)
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import ANGLE_EPS, REL_EPS
 from .contact import _theta
@@ -63,7 +63,7 @@ __all__ = ["cobstacle", "cobstacle_parts", "cobstacle_slices"]
 # vertex differences, small for far-away shapes: the shift to a local origin.
 
 
-@njit(cache=True)
+@kernel
 def _star(Rv, Ov, out):
     """Star algorithm (seed F.3): write the vertices of ``Ov ⊖ Rv`` into ``out``; return k.
 
@@ -171,7 +171,7 @@ def _star(Rv, Ov, out):
     return k
 
 
-@njit(cache=True)
+@kernel
 def _star_slices(Rlocal, Ov, cos_t, sin_t, out, counts):
     """:func:`_star` for each heading: ``out[t, :counts[t]]`` is ``CO(theta_t)``.
 

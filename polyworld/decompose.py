@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import REL_EPS, length_scale
 from .errors import GeometryError
@@ -45,7 +45,7 @@ __all__ = ["convex_decomposition", "triangulate"]
 
 
 # ---------------------------------------------------------------------- kernels
-@njit(cache=True)
+@kernel
 def _turn(X, a, b, c):
     """``(b - a) x (c - a)`` (positive when ``a b c`` turns left) and ``|c - a|``."""
     acx = X[c, 0] - X[a, 0]
@@ -53,7 +53,7 @@ def _turn(X, a, b, c):
     return (X[b, 0] - X[a, 0]) * acy - (X[b, 1] - X[a, 1]) * acx, math.hypot(acx, acy)
 
 
-@njit(cache=True)
+@kernel
 def _is_ear(X, prv, nxt, b, tol, closed):
     """Whether vertex ``b`` of the remaining polygon is an ear.
 
@@ -90,7 +90,7 @@ def _is_ear(X, prv, nxt, b, tol, closed):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _angle(X, prv, nxt, b):
     """Interior angle at ``b`` in ``[0, pi]`` for a left turn (the ear's sharpness)."""
     a = prv[b]
@@ -100,7 +100,7 @@ def _angle(X, prv, nxt, b):
     return math.atan2(abs(ux * wy - uy * wx), ux * wx + uy * wy)
 
 
-@njit(cache=True)
+@kernel
 def _ear_clip(X, tol):
     """Triangulate the simple CCW polygon ``X`` by ear clipping (O'Rourke 1998, 1.6).
 

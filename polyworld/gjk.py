@@ -59,7 +59,7 @@ import math
 import sys
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import GJK_MAX_ITERS, GJK_REL_TOL, REL_EPS
 from .errors import GeometryError
@@ -78,7 +78,7 @@ _STATUS = (Status.CONVERGED, Status.REPEATED_SUPPORT, Status.OVERLAP, Status.MAX
 
 
 # ============================================================================ kernels
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True, numpy_errors=True)
 def _support_range(V, i0, i1, dx, dy):
     """Index ``i`` in ``[i0, i1)`` of the row of ``V`` with the largest ``V[i] . (dx, dy)``.
 
@@ -99,7 +99,7 @@ def _support_range(V, i0, i1, dx, dy):
     return best
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _support2d(V, dx, dy):
     """Index of the vertex of ``V`` (k, 2) with the largest ``v . (dx, dy)``: ``s_V(d)``, seed eq. F.12.
 
@@ -108,7 +108,7 @@ def _support2d(V, dx, dy):
     return _support_range(V, 0, V.shape[0], dx, dy)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _gjk2d(A, B):
     """GJK distance between the convex hulls of point sets ``A`` (n, 2) and ``B`` (m, 2).
 
@@ -127,13 +127,13 @@ def _gjk2d(A, B):
     return r[0], r[1], r[2], r[3], r[4], r[7], r[8]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _gjk2d_normal(A, B):
     """:func:`_gjk2d` that also returns the unit normal: see :func:`_gjk2d_range`."""
     return _gjk2d_range(A, 0, A.shape[0], B, 0, B.shape[0])
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
     """GJK distance between the convex hulls of the point sets ``A = VA[ia0:ia1]`` and
     ``B = VB[ib0:ib1]`` (rows of (., 2) float64 arrays, world frame, finite, non-empty).
@@ -405,7 +405,7 @@ def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
     return dist, pax, pay, pbx, pby, nx, ny, iters, status
 
 
-@njit(cache=True)
+@kernel
 def _edge_depth(P, Q, ox, oy):
     """Smallest ``c_i - min_q n_i . q`` over the edges ``i`` of convex CCW polygon ``P``.
 
@@ -459,7 +459,7 @@ def _edge_depth(P, Q, ox, oy):
     return best, bi, bk
 
 
-@njit(cache=True)
+@kernel
 def _penetration2d(A, B):
     """Penetration depth of overlapping convex CCW polygons ``A`` (n, 2), ``B`` (m, 2).
 

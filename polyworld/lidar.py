@@ -19,14 +19,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .errors import GeometryError
 
 __all__ = ["cast_rays", "ray_angles"]
 
 
-@njit(cache=True)
+@kernel
 def _cast_ray(W, woff, ox, oy, ux, uy, max_range):
     """Distance along the ray ``o + t u`` to the first edge of any part, capped at ``max_range``."""
     best = max_range
@@ -54,7 +54,7 @@ def _cast_ray(W, woff, ox, oy, ux, uy, max_range):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _cast_rays(W, woff, ox, oy, theta, angles, max_range, out):
     """``out[r]`` = range of the ray at angle ``theta + angles[r]`` from ``(ox, oy)``."""
     for r in range(angles.shape[0]):

@@ -56,7 +56,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
@@ -78,7 +78,7 @@ ACTION_DIM = {"holonomic": 3, "unicycle": 2}
 # ---------------------------------------------------------------------------------
 # kernels
 # ---------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _velocity(action, dynamics, v_max, w_max, out):
     """Body-frame velocity ``out = (v_x, v_y, w)`` of an action already in ``[-1, 1]``."""
     if dynamics == HOLONOMIC:
@@ -91,7 +91,7 @@ def _velocity(action, dynamics, v_max, w_max, out):
         out[2] = action[1] * w_max
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _displacement(theta, vx, vy, w, dt):
     """Step displacement ``(dx, dy, dtheta)`` with the midpoint heading (module doc)."""
     dth = w * dt
@@ -101,7 +101,7 @@ def _displacement(theta, vx, vy, w, dt):
     return (c * vx - s * vy) * dt, (s * vx + c * vy) * dt, dth
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _place(R, x, y, th, out):
     """``out = Rot(th) R + (x, y)`` (the robot's local vertices placed at a pose)."""
     c = math.cos(th)
@@ -116,7 +116,7 @@ def _place(R, x, y, th, out):
 BOUND_STRIDE = 7
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _velocity3(action, dynamics, v_max, w_max):
     """Body-frame velocity ``(v_x, v_y, w)`` of an action already in ``[-1, 1]`` (allocation-free)."""
     if dynamics == HOLONOMIC:
@@ -124,7 +124,7 @@ def _velocity3(action, dynamics, v_max, w_max):
     return action[0] * v_max, 0.0, action[1] * w_max
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _part_bounds(W, woff, out):
     """Broad-phase bounds of every packed convex part into ``out`` (flat, ``BOUND_STRIDE`` per part).
 
@@ -157,7 +157,7 @@ def _part_bounds(W, woff, out):
         out[o + 6] = y1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _far(wb, b0, j, x, y, radius, lim):
     """Whether the broad phase shows world part ``j`` farther than ``lim`` (``>= 0``) from the robot.
 
@@ -178,7 +178,7 @@ def _far(wb, b0, j, x, y, radius, lim):
     return (bx * bx + by * by > e * e) | (ex * ex + ey * ey > ec * ec)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _pair_gjk(RW, roff, W, woff, i, j, p, cache):
     """GJK distance of robot part ``i`` and world part ``j`` into ``cache[p]`` (see :func:`_pair_distances`)."""
     d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])
@@ -195,7 +195,7 @@ def _pair_gjk(RW, roff, W, woff, i, j, p, cache):
     cache[p, 6] = by
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
     """GJK distances of every (robot part, world part) pair into ``cache``.
 
@@ -214,7 +214,7 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
             _pair_gjk(RW, roff, W, woff, i, j, p, cache)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
 
@@ -236,7 +236,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
                 _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, cache, RW):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
@@ -325,7 +325,7 @@ def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, ca
     return t, collided, it
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(numpy_errors=True, allocates=False)
 def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, RW):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 

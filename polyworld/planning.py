@@ -45,7 +45,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import PLAN_MARGIN, PLAN_MAX_EVALS
 from .contact import _intersects_convex_pose
@@ -80,14 +80,14 @@ _ROTATION_WEIGHT = 0.05
 
 
 # ============================================================================ kernels
-@njit(cache=True)
+@kernel
 def _wrap(t):
     """Wrap an angle to ``(-pi, pi]``."""
     u = t - 2.0 * math.pi * math.floor((t + math.pi) / (2.0 * math.pi))  # in [-pi, pi)
     return math.pi if u <= -math.pi else u
 
 
-@njit(cache=True)
+@kernel
 def _point_convex_distance(V, s, e, px, py):
     """Distance from ``(px, py)`` to the closed convex CCW polygon ``V[s:e]``; 0 inside.
 
@@ -121,7 +121,7 @@ def _point_convex_distance(V, s, e, px, py):
     return 0.0 if inside else best
 
 
-@njit(cache=True)
+@kernel
 def _build_cobstacles(Rloc, roff, W, woff, cos_t, sin_t, CV, coff, cbox):
     """Star-algorithm C-obstacles of every (heading, robot part, obstacle part).
 
@@ -166,7 +166,7 @@ def _build_cobstacles(Rloc, roff, W, woff, cos_t, sin_t, CV, coff, cbox):
     return pos
 
 
-@njit(cache=True)
+@kernel
 def _rasterize_clearance(CV, coff, cbox, per_slice, x0, y0, h, cap, clear):
     """``clear[i, j, k] = min(cap, d((x_i, y_j), CO(theta_k)))`` over the slice's convex pieces."""
     nx, ny, T = clear.shape
@@ -189,14 +189,14 @@ def _rasterize_clearance(CV, coff, cbox, per_slice, x0, y0, h, cap, clear):
                         clear[i, j, k] = d
 
 
-@njit(cache=True)
+@kernel
 def _place_robot(Rloc, x, y, c, s, buf):
     for i in range(Rloc.shape[0]):
         buf[i, 0] = c * Rloc[i, 0] - s * Rloc[i, 1] + x
         buf[i, 1] = s * Rloc[i, 0] + c * Rloc[i, 1] + y
 
 
-@njit(cache=True)
+@kernel
 def _bbox_gap(box, x, y):
     """Distance from ``(x, y)`` to the box ``(x0, y0, x1, y1)`` (0 inside)."""
     dx = max(box[0] - x, 0.0, x - box[2])
@@ -204,7 +204,7 @@ def _bbox_gap(box, x, y):
     return math.sqrt(dx * dx + dy * dy)
 
 
-@njit(cache=True)
+@kernel
 def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, x, y, th, cap, buf):
     """``min(cap, distance between the robot at (x, y, th) and the obstacles)`` by GJK (seed F.5).
 
@@ -229,7 +229,7 @@ def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, x, y, th, cap, buf):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _pose_free(Rloc, roff, rrad, W, woff, wbox, bounds, x, y, th, buf):
     """Exact test (seed F.2 contacts, :func:`polyworld.contact._intersects_convex_pose`):
     the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part."""
@@ -248,7 +248,7 @@ def _pose_free(Rloc, roff, rrad, W, woff, wbox, bounds, x, y, th, buf):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
     """Whether the straight motion ``q(t) = (ax + t dx, ay + t dy, ath + t dth)``, t in [0, 1],
     keeps clearance above ``margin``, given clearances (or lower bounds) ``ca``, ``cb`` at its ends.
@@ -302,7 +302,7 @@ def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, 
     return True
 
 
-@njit(cache=True)
+@kernel
 def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, x0, y0, budget, DI, DJ, DK, edges):
     """Certify every lattice edge (forward directions 0, 2, 4, 6, 8 and their mirrors).
 
@@ -344,7 +344,7 @@ def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, x0, y0,
     return hard
 
 
-@njit(cache=True)
+@kernel
 def _heap_push(hk, hv, n, key, val):
     i = n
     hk[i] = key
@@ -363,7 +363,7 @@ def _heap_push(hk, hv, n, key, val):
     return n + 1
 
 
-@njit(cache=True)
+@kernel
 def _heap_pop(hk, hv, n):
     key = hk[0]
     val = hv[0]
@@ -390,7 +390,7 @@ def _heap_pop(hk, hv, n):
     return key, val, n
 
 
-@njit(cache=True)
+@kernel
 def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx, gy, use_heuristic, dist, parent, hk, hv):
     """Dijkstra (``use_heuristic`` False) or A* over the certified lattice.
 
@@ -462,7 +462,7 @@ def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx
     return best, best_node, settled
 
 
-@njit(cache=True)
+@kernel
 def _components(edges, DI, DJ, DK, free, labels):
     """Connected components of the certified lattice (labels -1 for blocked nodes)."""
     nx, ny, T = edges.shape
@@ -496,7 +496,7 @@ def _components(edges, DI, DJ, DK, free, labels):
     return nlab
 
 
-@njit(cache=True)
+@kernel
 def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost):
     """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
 
@@ -531,7 +531,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
     return cnt
 
 
-@njit(cache=True)
+@kernel
 def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, keep):
     """Greedy shortcutting: from waypoint ``a``, jump to the farthest ``b`` whose direct
     motion is certified (scanning forward until the first failure).  ``Q`` (K, 3) are the
@@ -560,7 +560,7 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, ke
     return n
 
 
-@njit(cache=True)
+@kernel
 def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
     """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import ANGLE_EPS, REL_EPS, length_scale
 from .errors import GeometryError
@@ -29,7 +29,7 @@ def _fmt(p) -> str:
     return f"({float(p[0])!r}, {float(p[1])!r})"
 
 
-@njit(cache=True)
+@kernel
 def _shape_kernel(V):
     """Twice the signed area (shoelace, about ``v_0`` for round-off) and strict convexity.
 

@@ -60,7 +60,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .constants import (
     EPA_MAX_ITERS,
@@ -86,7 +86,7 @@ _HULL_OK, _HULL_COINCIDENT, _HULL_COLLINEAR, _HULL_COPLANAR, _HULL_BROKEN = 0, 1
 
 
 # ============================================================================ hull kernels
-@njit(cache=True)
+@kernel
 def _face_plane(P, i, j, k):
     """Plane ``(nx, ny, nz, c)`` of triangle ``P[i] P[j] P[k]``: unit normal by the right-hand rule, ``c = n . P[i]``.
 
@@ -108,7 +108,7 @@ def _face_plane(P, i, j, k):
     return nx, ny, nz, nx * ax + ny * ay + nz * az
 
 
-@njit(cache=True)
+@kernel
 def _initial_tetrahedron(P, m, tol):
     """Four points of ``P[:m]`` spanning a large tetrahedron, greedily, and a code.
 
@@ -157,7 +157,7 @@ def _initial_tetrahedron(P, m, tol):
     return i0, i1, i2, i3, _HULL_OK
 
 
-@njit(cache=True)
+@kernel
 def _set_face(P, F, N, f, i, j, k):
     F[f, 0] = i
     F[f, 1] = j
@@ -169,7 +169,7 @@ def _set_face(P, F, N, f, i, j, k):
     N[f, 3] = c
 
 
-@njit(cache=True)
+@kernel
 def _hull_start(P, a, b, c, d, F, N):
     """Write the tetrahedron ``a b c d`` as four outward faces into ``F``, ``N``; return 4.
 
@@ -187,7 +187,7 @@ def _hull_start(P, a, b, c, d, F, N):
     return 4
 
 
-@njit(cache=True)
+@kernel
 def _hull_add(P, p, F, N, nf, tol, vis, hor):
     """Add point ``P[p]`` to the hull held in ``F[:nf]``, ``N[:nf]`` (incremental hull).
 
@@ -246,7 +246,7 @@ def _hull_add(P, p, F, N, nf, tol, vis, hor):
     return k, True
 
 
-@njit(cache=True)
+@kernel
 def _hull3d(P, tol):
     """Convex hull of the points ``P`` (shape (m, 3)) as outward triangles ``(f, 3)`` and a code.
 
@@ -274,13 +274,13 @@ def _hull3d(P, tol):
 
 
 # ============================================================ signed-volume sub-algorithm
-@njit(cache=True)
+@kernel
 def _same_sign(a, b):
     """Montanari et al. 2017, ``compareSigns``: both strictly positive or both strictly negative."""
     return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0)
 
 
-@njit(cache=True)
+@kernel
 def _s1d(W, i, j):
     """Nearest point to the origin on segment ``W[i] W[j]``: ``(lambda_i, lambda_j, x, y, z)``.
 
@@ -303,7 +303,7 @@ def _s1d(W, i, j):
     return la, mu, la * ax + mu * W[j, 0], la * ay + mu * W[j, 1], la * az + mu * W[j, 2]
 
 
-@njit(cache=True)
+@kernel
 def _s2d(W, i, j, k):
     """Nearest point to the origin on triangle ``W[i] W[j] W[k]``: ``(l_i, l_j, l_k, x, y, z)``.
 
@@ -384,13 +384,13 @@ def _s2d(W, i, j, k):
     return r1, r2, r3, x, y, z
 
 
-@njit(cache=True)
+@kernel
 def _det3(ax, ay, az, bx, by, bz, cx, cy, cz):
     """``a . (b x c)``."""
     return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
 
 
-@njit(cache=True)
+@kernel
 def _s3d(W):
     """Nearest point to the origin in tetrahedron ``W[0..3]``: ``(l0, l1, l2, l3, x, y, z)``.
 
@@ -453,7 +453,7 @@ def _s3d(W):
     return r0, r1, r2, r3, x, y, z
 
 
-@njit(cache=True)
+@kernel
 def _nearest_on_simplex(W, IA, IB, lam, n):
     """Nearest point ``x`` to the origin in ``hull(W[:n])``; keep only the vertices with ``lambda > 0``.
 
@@ -485,7 +485,7 @@ def _nearest_on_simplex(W, IA, IB, lam, n):
 
 
 # ================================================================================ GJK / EPA
-@njit(cache=True)
+@kernel
 def _support(V, dx, dy, dz):
     """Index of a vertex of ``V`` maximising ``v . d``: the support point ``s_V(d)`` (seed eq. F.12)."""
     best = 0
@@ -498,7 +498,7 @@ def _support(V, dx, dy, dz):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _scale(A, B):
     """``max(1, max |coordinate|)`` of both vertex arrays (constants.length_scale)."""
     s = 1.0
@@ -511,7 +511,7 @@ def _scale(A, B):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _gjk3d_core(As, Bs, s, W, IA, IB, lam):
     """GJK on shifted vertex arrays (module docstring, seed Algorithm 23 in 3D).
 
@@ -589,7 +589,7 @@ def _gjk3d_core(As, Bs, s, W, IA, IB, lam):
     return n, xx, it, status
 
 
-@njit(cache=True)
+@kernel
 def _witness(As, Bs, IA, IB, lam, n):
     """``a = sum lambda_i a_i``, ``b = sum lambda_i b_i`` (shifted frame)."""
     ax = ay = az = bx = by = bz = 0.0
@@ -604,7 +604,7 @@ def _witness(As, Bs, IA, IB, lam, n):
     return ax, ay, az, bx, by, bz
 
 
-@njit(cache=True)
+@kernel
 def _to_local(A, B):
     """Copies of ``A`` and ``B`` shifted so that ``A[0]`` is the origin (round-off at large
     coordinates), the shift ``(o0, o1, o2)`` and the length scale of both."""
@@ -623,7 +623,7 @@ def _to_local(A, B):
     return As, Bs, o0, o1, o2, s
 
 
-@njit(cache=True)
+@kernel
 def _gjk3d(A, B):
     """GJK distance between the convex hulls of world-frame vertex arrays ``A`` (n, 3) and ``B`` (m, 3).
 
@@ -641,7 +641,7 @@ def _gjk3d(A, B):
     return d, ax + o0, ay + o1, az + o2, bx + o0, by + o1, bz + o2, it, status
 
 
-@njit(cache=True)
+@kernel
 def _epa3d(As, Bs, s, W, IA, IB, lam, n):
     """Penetration depth of shifted ``As``, ``Bs`` from GJK's final simplex ``W[:n]`` (weights ``lam``) (EPA).
 
@@ -767,7 +767,7 @@ def _epa3d(As, Bs, s, W, IA, IB, lam, n):
     return d, ax, ay, az, bx, by, bz, N[fb, 0], N[fb, 1], N[fb, 2], it, status
 
 
-@njit(cache=True)
+@kernel
 def _signed3d(A, B):
     """Signed distance of world-frame vertex arrays: GJK, then EPA when they meet.
 

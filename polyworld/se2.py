@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 from .errors import GeometryError
 
@@ -45,7 +45,7 @@ def as_pose(pose, name: str = "pose") -> np.ndarray:
     return q
 
 
-@njit(cache=True)
+@kernel
 def _wrap_angle(theta):
     """Wrap an angle to ``(-pi, pi]``."""
     t = theta + math.pi
@@ -78,7 +78,7 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-@njit(cache=True)
+@kernel
 def _transform(V, x, y, c, s, out):
     """``out[i] = Rot V[i] + (x, y)`` with ``Rot = [[c, -s], [s, c]]``."""
     for i in range(V.shape[0]):

@@ -32,7 +32,7 @@ from __future__ import annotations
 from collections import OrderedDict
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
 __all__ = ["TaskPool", "get_task_pool", "stream_state", "stream_states", "TASK_POOL_SIZE", "GEODESIC_TASK_POOL_SIZE", "TASK_POOL_SEED"]
 
@@ -61,7 +61,7 @@ STREAM_WORDS = 6
 
 
 # ------------------------------------------------------------------------------ streams
-@njit(cache=True)
+@kernel
 def _mrg_next(S):
     """Advance MRG32k3a state ``S`` (int64, 6 words) one step and return ``z`` in ``[1, m1]``.
 
@@ -82,7 +82,7 @@ def _mrg_next(S):
     return p1 - p2 + _M1
 
 
-@njit(cache=True)
+@kernel
 def _draw_index(S, n):
     """Draw a task index in ``[0, n)`` from stream ``S`` (advances it; bias below ``n / 2**32``)."""
     return (_mrg_next(S) - 1) % n

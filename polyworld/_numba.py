@@ -1,0 +1,259 @@
+"""The numba decorator presets of polyworld, and an on-disk cache that cannot go stale.
+
+Every kernel of the package is compiled through :func:`kernel`; no module calls
+``numba.njit`` itself.  Two things live here so that they live in one place:
+
+**Presets.** The flags a kernel may need, each with its meaning:
+
+``inline=True``
+    numba inlines the function into its callers at the IR level (small helpers of hot
+    loops: a support search, a placement).
+``parallel=True``
+    ``prange`` loops run on numba's threads.
+``numpy_errors=True``
+    numba's ``error_model="numpy"``: a float division by zero gives ``inf``/``nan``
+    instead of raising, so the loop carries no exception checks.  Use it only where
+    every division is guarded or its ``inf`` is harmless.
+``allocates=False``
+    the kernel creates no array, list or other reference-counted object (it only reads
+    and writes arrays it is given), so it is compiled without numba's reference
+    counting (the private option ``_nrt=False``, tested on the numba versions that
+    ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).
+
+:func:`twins` compiles one Python function twice, serial and parallel, under two
+names (numba's cache keys on the name).
+
+**The cache.** numba's own on-disk cache checks only the file that defines a kernel:
+an edit to ``constants.py`` (module globals are compile-time constants) or to a
+kernel of another module that this one calls or inlines leaves old machine code
+running.  Every polyworld kernel is therefore cached under a stamp that is a hash of
+*all* the package's source files (``polyworld`` and ``polyworld.envs``): any edit to
+any of them recompiles everything on next use, and nothing stale is ever loaded.
+
+Where the cache lives, first match wins:
+
+1. ``$POLYWORLD_CACHE_DIR`` if set;
+2. ``$NUMBA_CACHE_DIR`` if set (numba's own setting);
+3. ``__pycache__`` beside each source file, when that directory is writable (a
+   checkout, an editable install);
+4. the user's cache directory (``~/.cache/polyworld/numba`` on Linux) otherwise, e.g.
+   for a wheel installed into a read-only site-packages.
+
+:func:`clear_cache` deletes every cached kernel of the package from all of them.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.util
+import os
+import tempfile
+import types
+from pathlib import Path
+
+import numba
+from numba.core import caching
+
+__all__ = ["kernel", "twins", "clear_cache", "cache_dirs", "source_stamp"]
+
+#: numba versions whose private ``_nrt`` option polyworld was tested with; the bound in
+#: ``pyproject.toml`` is the same.
+TESTED_NUMBA = ((0, 68), (0, 69))
+
+
+def _numba_version() -> tuple[int, int]:
+    major, minor = numba.__version__.split(".")[:2]
+    return int(major), int(minor)
+
+
+def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool) -> dict:
+    flags: dict = {"cache": True}
+    if inline:
+        flags["inline"] = "always"
+    if parallel:
+        flags["parallel"] = True
+    if numpy_errors:
+        flags["error_model"] = "numpy"
+    if not allocates:
+        lo, hi = TESTED_NUMBA
+        if not lo <= _numba_version() < hi:  # pragma: no cover - guarded by pyproject's bound
+            raise RuntimeError(
+                f"numba {numba.__version__} is outside the range polyworld is tested with "
+                f"(>= {lo[0]}.{lo[1]}, < {hi[0]}.{hi[1]}): its kernels compiled without "
+                "reference counting rely on a private numba option; install a tested numba "
+                "(pip install -c constraints.txt -e .)"
+            )
+        flags["_nrt"] = False
+    return flags
+
+
+def kernel(func=None, /, *, inline: bool = False, parallel: bool = False,
+           numpy_errors: bool = False, allocates: bool = True):
+    """Compile ``func`` with numba under polyworld's cache (see the module docstring).
+
+    Use as ``@kernel`` or ``@kernel(inline=True)`` and so on.
+    """
+    _install_locator()
+    flags = _flags(inline, parallel, numpy_errors, allocates)
+    if func is None:
+        return numba.njit(**flags)
+    return numba.njit(**flags)(func)
+
+
+def _renamed(f, name: str):
+    """A copy of function ``f`` named ``name`` (numba's on-disk cache is keyed by name)."""
+    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
+    g.__qualname__ = name
+    g.__doc__ = f.__doc__
+    g.__module__ = f.__module__
+    return g
+
+
+def twins(func, **flags):
+    """``(serial, parallel)`` kernels of one Python function whose loop is a ``prange``.
+
+    The serial one (``prange`` runs as ``range``) keeps the function's name, the
+    parallel one is named ``name + "_par"``: numba's on-disk cache keys on the name.
+    ``flags`` are :func:`kernel`'s, without ``parallel``.
+    """
+    name = func.__name__
+    serial = kernel(_renamed(func, name), **flags)
+    par = kernel(_renamed(func, name + "_par"), parallel=True, **flags)
+    return serial, par
+
+
+# ------------------------------------------------------------------------------ the cache
+@functools.lru_cache(maxsize=1)
+def _package_roots() -> tuple[Path, ...]:
+    """The directories of ``polyworld`` and ``polyworld.envs`` (they differ in a checkout)."""
+    roots = [Path(__file__).resolve().parent]
+    spec = importlib.util.find_spec("polyworld.envs")
+    if spec is not None and spec.submodule_search_locations:
+        for loc in spec.submodule_search_locations:
+            p = Path(loc).resolve()
+            if p not in roots and not any(r in p.parents for r in roots):
+                roots.append(p)
+    return tuple(roots)
+
+
+def _sources() -> list[Path]:
+    files = []
+    for root in _package_roots():
+        files.extend(sorted(root.rglob("*.py")))
+    return files
+
+
+@functools.lru_cache(maxsize=1)
+def source_stamp() -> str:
+    """A hash of every source file of the package (paths relative to their root and
+    contents); the freshness stamp of every cached kernel."""
+    h = hashlib.sha256()
+    for root in _package_roots():
+        for f in sorted(root.rglob("*.py")):
+            h.update(str(f.relative_to(root)).encode())
+            h.update(b"\0")
+            h.update(f.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()
+
+
+def _user_cache_root() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "polyworld" / "numba"
+
+
+def _explicit_root() -> Path | None:
+    for var in ("POLYWORLD_CACHE_DIR", "NUMBA_CACHE_DIR"):
+        value = os.environ.get(var)
+        if value:
+            return Path(value)
+    return None
+
+
+def _subdir(py_file: Path) -> str:
+    """A directory name for a source file's folder under a shared cache root."""
+    folder = py_file.parent
+    return f"{folder.name}_{hashlib.sha1(str(folder).encode()).hexdigest()[:16]}"
+
+
+def _writable(path: Path) -> bool:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+        return True
+    except OSError:
+        return False
+
+
+def _within_package(py_file: Path) -> bool:
+    return any(root == py_file.parent or root in py_file.parents for root in _package_roots())
+
+
+class _StampedLocator(caching._CacheLocator):
+    """numba cache locator for polyworld's kernels: the package-wide source stamp."""
+
+    def __init__(self, py_func, cache_path: Path):
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(cache_path)
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    def get_source_stamp(self):
+        return source_stamp()
+
+    def get_disambiguator(self):
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        path = Path(py_file).resolve()
+        if not path.exists() or not _within_package(path):
+            return None  # not polyworld's: numba's own locators handle it
+        explicit = _explicit_root()
+        candidates = (
+            [explicit / _subdir(path)] if explicit is not None
+            else [path.parent / "__pycache__", _user_cache_root() / _subdir(path)]
+        )
+        for candidate in candidates:
+            if _writable(candidate):
+                return cls(py_func, candidate)
+        return None  # nowhere writable: numba falls back to its own locators
+
+
+@functools.lru_cache(maxsize=1)
+def _install_locator() -> None:
+    if _StampedLocator not in caching.CacheImpl._locator_classes:
+        caching.CacheImpl._locator_classes.insert(0, _StampedLocator)
+
+
+def cache_dirs() -> list[Path]:
+    """Every directory that may hold polyworld's cached kernels."""
+    dirs = []
+    explicit = _explicit_root()
+    if explicit is not None:
+        dirs.extend(explicit / _subdir(f) for f in _sources())
+    dirs.extend(f.parent / "__pycache__" for f in _sources())
+    dirs.extend(_user_cache_root() / _subdir(f) for f in _sources())
+    return sorted(set(dirs))
+
+
+def clear_cache() -> int:
+    """Delete every cached polyworld kernel (``*.nbi`` index and ``*.nbc`` data files)
+    from every place :func:`cache_dirs` lists; returns the number of files deleted.
+
+    Never needed for correctness (a stale kernel is never loaded); it frees disk space
+    and makes the next use compile every kernel afresh.
+    """
+    count = 0
+    for d in cache_dirs():
+        if not d.is_dir():
+            continue
+        for f in list(d.glob("*.nbi")) + list(d.glob("*.nbc")):
+            try:
+                f.unlink()
+                count += 1
+            except FileNotFoundError:
+                pass
+    return count
