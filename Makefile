@@ -30,6 +30,7 @@ test-nojit: $(STAMP)
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -n 2 -m "not slow" tests/geometry
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install -q -c constraints.txt -e ".[bench]" || echo "coal (the 3D peer) could not be installed: bench/geometry.py runs without it"
 	$(BIN)/python bench/geometry.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py

@@ -11,6 +11,15 @@ this process: the same GJK ported line by line to C and compiled with ``cc -O2``
 (skipped without a compiler), and pymunk's ``Shape.shapes_collide`` (called from
 Python, one pair per call, as a user would).  Contenders are timed round-robin, so
 the load of a shared machine hits them alike and the ratios stay meaningful.
+
+3D: ``--pairs3d`` pairs of random convex polyhedra, each the hull of 8 points on a
+random ellipsoid (semi-axes 0.5-1.5, randomly rotated; all 8 points are hull
+vertices), centres uniform in a 4 x 4 x 4 cube.  The batched 3D kernels are timed
+beside coal's ``coal.distance`` (called from Python, one pair per call, default
+request), the peer of polyworld's 3D GJK, on the same pairs.  coal is an optional
+benchmark dependency (``pip install -e ".[bench]"``); without it the 3D rows are
+printed without their peer.  Accuracy lines compare the distances with coal's (run
+with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
 """
 
 from __future__ import annotations
@@ -37,7 +46,14 @@ from polyworld.batch import (  # noqa: E402
     _batch_intersects_convex_par,
     _distances_to_set,
 )
+from polyworld.batch import (  # noqa: E402
+    PolyhedronSet,
+    _batch_distance3d,
+    _batch_distance3d_par,
+    _batch_intersects3d,
+)
 from polyworld.polygon import Polygon  # noqa: E402
+from polyworld.polyhedron import Polyhedron  # noqa: E402
 
 
 def random_octagons(rng, n):
@@ -50,6 +66,118 @@ def random_octagons(rng, n):
     c, s = np.cos(phi), np.sin(phi)
     P = np.stack([c * x - s * y, s * x + c * y], axis=-1)
     return P + rng.uniform(-3.0, 3.0, (n, 1, 2))
+
+
+def random_hulls8(rng, n):
+    """n random convex polyhedra, (n, 8, 3): 8 points on a randomly rotated ellipsoid."""
+    d = rng.normal(size=(n, 8, 3))
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    P = d * rng.uniform(0.5, 1.5, (n, 1, 3))
+    Q, R = np.linalg.qr(rng.normal(size=(n, 3, 3)))
+    P = np.einsum("nij,nkj->nki", Q, P)
+    return P + rng.uniform(-2.0, 2.0, (n, 1, 3))
+
+
+def coal_peer():
+    """The coal module, or None when it is not installed."""
+    try:
+        import coal
+    except ImportError:
+        return None
+    return coal
+
+
+def coal_convex(coal, V):
+    """A coal convex hull of the points V (k, 3)."""
+    pts = coal.StdVec_Vec3s()
+    for p in V:
+        pts.append(np.array(p, dtype=np.float64))
+    return coal.Convex.convexHull(pts, False, "")
+
+
+def bench3d(args):
+    """The 3D rows: batched kernels and one-call distances beside coal, same pairs."""
+    rng = np.random.default_rng(args.seed + 1)
+    N = args.pairs3d
+    A = random_hulls8(rng, N)
+    B = random_hulls8(rng, N)
+    SA = PolyhedronSet([Polyhedron(V) for V in A])
+    SB = PolyhedronSet([Polyhedron(V) for V in B])
+    nverts = (np.diff(SA.offsets).mean() + np.diff(SB.offsets).mean()) / 2
+    dist = np.empty(N)
+    hit = np.empty(N, dtype=np.bool_)
+    kk = (SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales, 1, 1)
+    batched = {
+        "3D batch_distance kernel, 1 thread": lambda: _batch_distance3d(*kk, dist),
+        "3D batch_distance kernel, prange": lambda: _batch_distance3d_par(*kk, dist),
+        "pw.batch_distance(PolyhedronSet, PolyhedronSet)": lambda: pw.batch_distance(SA, SB),
+        "3D batch_intersects kernel, 1 thread": lambda: _batch_intersects3d(*kk, hit),
+    }
+    t_batched = {k: v / N for k, v in interleaved_best(batched, args.repeats).items()}
+    _batch_distance3d(*kk, dist)
+
+    k = min(N, args.calls)
+    PA, PB = SA.polyhedra[:k], SB.polyhedra[:k]
+
+    def pw_run():
+        for a, b in zip(PA, PB):
+            pw.distance(a, b)
+
+    calls = {"pw.distance(A, B) 3D, one call": pw_run}
+    coal = coal_peer()
+    if coal is not None:
+        CA = [coal_convex(coal, V) for V in A[:k]]
+        CB = [coal_convex(coal, V) for V in B[:k]]
+        T = coal.Transform3s()
+        req = coal.DistanceRequest()
+        res = coal.DistanceResult()
+
+        def coal_run():
+            for a, b in zip(CA, CB):
+                coal.distance(a, T, b, T, req, res)
+
+        calls["coal.distance (default request), one call"] = coal_run
+    t_calls = {name: v / k for name, v in interleaved_best(calls, max(1, args.repeats // 2)).items()}
+    t_coal = t_calls.get("coal.distance (default request), one call")
+
+    print()
+    print(f"3D: {N:,} pairs of random convex polyhedra, {nverts:.2f} hull vertices on average "
+          f"({np.mean(dist == 0):.0%} overlap)")
+    print()
+    rows = list(t_batched.items()) + list(t_calls.items())
+    w = max(len(r[0]) for r in rows) + 2
+    print(f"{'query':<{w}}{'ns / pair':>11}{'x coal':>10}")
+    print("-" * (w + 21))
+    for name, t in rows:
+        xc = f"{t / t_coal:>10.3f}" if t_coal else f"{'-':>10}"
+        print(f"{name:<{w}}{t * 1e9:>11.1f}{xc}")
+    print()
+    if t_coal:
+        t_b = t_batched["3D batch_distance kernel, 1 thread"]
+        print(f"batched 3D distance, 1 thread, is {t_coal / t_b:.1f}x faster than coal.distance per call")
+        # Accuracy against coal, with a GJK tolerance tight enough to compare at 1e-9.
+        tight = coal.DistanceRequest()
+        tight.gjk_tolerance = 1e-12
+        dc = np.array([max(0.0, coal.distance(a, T, b, T, tight, res)) for a, b in zip(CA, CB)])
+        dd = np.array([max(0.0, coal.distance(a, T, b, T, req, res)) for a, b in zip(CA, CB)])
+        sep = dist[:k] > 0
+        print(f"|polyworld - coal| on {k:,} pairs: max {np.max(np.abs(dist[:k] - dc)):.1e} with coal's "
+              f"gjk_tolerance 1e-12, max {np.max(np.abs(dist[:k] - dd)):.1e} with its default "
+              f"{req.gjk_tolerance:g}; (distance == 0) agrees with coal on {np.mean((dc[~sep] <= 0)):.2%} of "
+              f"overlaps, {np.mean(dc[sep] > 0):.2%} of separated pairs")
+    else:
+        print("coal is not installed (pip install coal, or pip install -e \".[bench]\"): "
+              "the 3D rows have no peer")
+    try:
+        sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+        import naive
+    except ImportError:  # pragma: no cover - bench run outside a checkout
+        return
+    m = min(N, args.naive_pairs)
+    sep_idx = np.nonzero(dist[:m] > 0)[0]
+    ref = np.array([naive.hull_distance_3d(A[i], B[i]) for i in sep_idx])
+    print(f"|polyworld - brute force (tests/naive.py)| on the {len(sep_idx):,} separated pairs of the first "
+          f"{m:,}: max {np.max(np.abs(dist[sep_idx] - ref)):.1e}")
 
 
 C_SOURCE = r"""
@@ -212,6 +340,8 @@ def main(argv=None):
     ap.add_argument("--calls", type=int, default=5_000, help="pairs for the one-call-from-Python rows")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--pairs3d", type=int, default=100_000, help="pairs of 8-vertex polyhedra (0: skip 3D)")
+    ap.add_argument("--naive-pairs", type=int, default=1_000, help="3D pairs checked against brute force")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     N = args.pairs
@@ -329,6 +459,8 @@ def main(argv=None):
         f"agreement on {kp:,} pairs: contact test vs pymunk {np.mean(pm_hit == ref):.4%}, "
         f"(GJK distance == 0) vs contact test {np.mean((dist[:kp] == 0.0) == ref):.4%}"
     )
+    if args.pairs3d > 0:
+        bench3d(args)
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ _EXPORTS = {
     "DistanceResult": "polyworld.gjk",
     "Polyhedron": "polyworld.polyhedron",
     "PolygonSet": "polyworld.batch",
+    "PolyhedronSet": "polyworld.batch",
     "batch_distance": "polyworld.batch",
     "batch_intersects": "polyworld.batch",
     "distances_to_set": "polyworld.batch",

@@ -13,6 +13,19 @@ so a query on a pair of polygons is a query on pairs of convex parts: the distan
 the minimum over part pairs (GJK, seed F.5) and the shapes intersect when some part
 pair does (seed F.2, last paragraph).  Each public function is one numba kernel call
 over all pairs; there is no Python loop over polygons.
+
+A :class:`PolyhedronSet` does the same for convex polyhedra in 3D::
+
+    vertices      (M, 3) float64   hull vertices of all polyhedra, one after another
+    offsets       (N + 1,) int64   polyhedron i is vertices[offsets[i]:offsets[i + 1]]
+    scales        (N,) float64     max(1, max |coordinate|) of polyhedron i
+
+and :func:`batch_distance` / :func:`batch_intersects` accept either kind of set (both
+sides of one kind).  The 3D kernel runs the allocation-free GJK of
+:func:`polyworld.polyhedron._gjk3d_range` on each pair, with the length scale of the
+pair ``max(scales[i], scales[j])`` read from the set instead of recomputed, which is
+the scale :func:`polyworld.polyhedron.distance3d` computes, so a batched distance
+equals the single-pair one bit for bit.
 """
 
 from __future__ import annotations
@@ -28,9 +41,10 @@ from .contact import _intersects_convex
 from .errors import GeometryError
 from .gjk import _gjk2d_range
 from .polygon import Polygon, as_polygon
+from .polyhedron import _OVERLAP, Polyhedron, _gjk3d_range, as_polyhedron
 from .se2 import _transform, as_pose
 
-__all__ = ["PolygonSet", "batch_distance", "batch_intersects", "distances_to_set"]
+__all__ = ["PolygonSet", "PolyhedronSet", "batch_distance", "batch_intersects", "distances_to_set"]
 
 # Threads (``parallel=True``) are opt-in.  Measured on this project's shared 2-core
 # machine under load (bench/geometry.py, random 8-gons): the prange kernels ran
@@ -186,6 +200,178 @@ class PolygonSet:
         self.__init__(state["polygons"])
 
 
+class PolyhedronSet:
+    """Convex polyhedra packed into flat arrays for the batched 3D kernels.
+
+    Parameters
+    ----------
+    polyhedra : sequence of Polyhedron or array_like (k, 3)
+        At least one polyhedron.  Point arrays are taken as the convex hull of their
+        points (:class:`polyworld.Polyhedron`, which drops interior, repeated and
+        coplanar points).
+
+    Attributes
+    ----------
+    polyhedra : tuple of Polyhedron
+        The input polyhedra, in order.
+    vertices : ndarray (M, 3) float64, read-only
+        Hull vertices of all polyhedra, one polyhedron after another.
+    offsets : ndarray (N + 1,) int64, read-only
+        Polyhedron ``i`` is ``vertices[offsets[i]:offsets[i + 1]]``.
+    scales : ndarray (N,) float64, read-only
+        ``max(1, max |coordinate|)`` of each polyhedron
+        (:func:`polyworld.constants.length_scale`), the length scale of GJK's
+        tolerances, packed once.
+
+    Raises
+    ------
+    GeometryError
+        For an empty sequence or an item that is not a valid polyhedron (the message
+        names its index).
+
+    Examples
+    --------
+    >>> from polyworld import Polyhedron
+    >>> C = Polyhedron.box(1, 1, 1)
+    >>> S = PolyhedronSet([C, Polyhedron.tetrahedron(1.0, center=(3, 0, 0))])
+    >>> S
+    PolyhedronSet(2 polyhedra, 12 vertices)
+    >>> S.offsets.tolist(), S.scales.tolist()
+    ([0, 8, 12], [1.0, 3.353553390593274])
+    >>> batch_distance(C, S.polyhedra[1:]).round(12).tolist()
+    [2.146446609407]
+    """
+
+    __slots__ = ("_polyhedra", "_vertices", "_offsets", "_scales")
+
+    def __init__(self, polyhedra):
+        if isinstance(polyhedra, PolyhedronSet):
+            items = polyhedra.polyhedra
+        elif isinstance(polyhedra, Polyhedron):
+            items = (polyhedra,)
+        else:
+            try:
+                items = tuple(polyhedra)
+            except TypeError:
+                raise GeometryError(
+                    f"polyhedra (current value: {polyhedra!r}) must be a sequence of Polyhedra"
+                ) from None
+        if len(items) == 0:
+            raise GeometryError("polyhedra (current value: empty sequence) must hold at least one polyhedron")
+        polys = []
+        for i, p in enumerate(items):
+            if isinstance(p, Polyhedron):
+                polys.append(p)
+                continue
+            if isinstance(p, (str, bytes)) or p is None or np.ndim(p) == 0:
+                raise GeometryError(
+                    f"polyhedra[{i}] (current value: {p!r}) is not a polyhedron: "
+                    "items must be Polyhedra or (k, 3) point arrays"
+                )
+            polys.append(as_polyhedron(p, f"polyhedra[{i}]"))
+        sizes = np.array([len(p) for p in polys], dtype=np.int64)
+        offsets = np.zeros(len(polys) + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        V = np.ascontiguousarray(np.concatenate([p.vertices for p in polys], axis=0), dtype=np.float64)
+        # max(1, max |coordinate|) per polyhedron: the same value the single-pair kernel computes
+        scales = np.maximum(1.0, np.maximum.reduceat(np.abs(V).max(axis=1), offsets[:-1]))
+        self._polyhedra = tuple(polys)
+        self._vertices = V
+        self._offsets = offsets
+        self._scales = np.ascontiguousarray(scales, dtype=np.float64)
+        for a in (self._vertices, self._offsets, self._scales):
+            a.setflags(write=False)
+
+    @property
+    def polyhedra(self) -> tuple:
+        """The packed polyhedra, in input order."""
+        return self._polyhedra
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """Hull vertices of all polyhedra, shape (M, 3), read-only."""
+        return self._vertices
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """Polyhedron boundaries into :attr:`vertices`, shape (N + 1,), read-only."""
+        return self._offsets
+
+    @property
+    def scales(self) -> np.ndarray:
+        """``max(1, max |coordinate|)`` of each polyhedron, shape (N,), read-only."""
+        return self._scales
+
+    def __len__(self) -> int:
+        return len(self._polyhedra)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return PolyhedronSet(self._polyhedra[i])
+        return self._polyhedra[i]
+
+    def __iter__(self):
+        return iter(self._polyhedra)
+
+    def __repr__(self) -> str:
+        n = len(self._polyhedra)
+        return f"PolyhedronSet({n} polyhedr{'a' if n != 1 else 'on'}, {self._vertices.shape[0]} vertices)"
+
+    def __getstate__(self):
+        return {"polyhedra": self._polyhedra}
+
+    def __setstate__(self, state):
+        self.__init__(state["polyhedra"])
+
+
+def _kind(x) -> str | None:
+    """"2D" or "3D" for a set, a shape or a sequence whose first item is one; None if unknown."""
+    if isinstance(x, (PolyhedronSet, Polyhedron)):
+        return "3D"
+    if isinstance(x, (PolygonSet, Polygon)):
+        return "2D"
+    if isinstance(x, np.ndarray) and x.ndim == 2:
+        return "3D" if x.shape[1] == 3 else "2D"
+    if isinstance(x, (list, tuple)) and len(x) > 0:
+        first = x[0]
+        if isinstance(first, (Polyhedron, PolyhedronSet)):
+            return "3D"
+        if isinstance(first, (Polygon, PolygonSet)):
+            return "2D"
+        if isinstance(first, np.ndarray) and first.ndim == 2:
+            return "3D" if first.shape[1] == 3 else "2D"
+    return None
+
+
+_KIND_NAMES = {"2D": "2D polygons (PolygonSet)", "3D": "3D polyhedra (PolyhedronSet)"}
+
+
+def _as_sets(As, Bs):
+    """Both sides packed as sets of one kind: two PolygonSets or two PolyhedronSets."""
+    ka, kb = _kind(As), _kind(Bs)
+    if ka is not None and kb is not None and ka != kb:
+        raise GeometryError(
+            f"As holds {_KIND_NAMES[ka]} and Bs holds {_KIND_NAMES[kb]}: "
+            "both sides must be 2D polygons or both 3D polyhedra"
+        )
+    if "3D" in (ka, kb):
+        return _as_set3d(As, "As"), _as_set3d(Bs, "Bs")
+    return _as_set(As, "As"), _as_set(Bs, "Bs")
+
+
+def _as_set3d(x, name: str) -> PolyhedronSet:
+    if isinstance(x, PolyhedronSet):
+        return x
+    if isinstance(x, Polyhedron):
+        return PolyhedronSet((x,))
+    if isinstance(x, np.ndarray) and x.ndim == 2:
+        return PolyhedronSet((as_polyhedron(x, name),))
+    try:
+        return PolyhedronSet(x)
+    except GeometryError as exc:
+        raise GeometryError(f"{name}: {exc}") from None
+
+
 def _as_set(x, name: str) -> PolygonSet:
     if isinstance(x, PolygonSet):
         return x
@@ -199,14 +385,15 @@ def _as_set(x, name: str) -> PolygonSet:
         raise GeometryError(f"{name}: {exc}") from None
 
 
-def _broadcast(SA: PolygonSet, SB: PolygonSet) -> int:
+def _broadcast(SA, SB) -> int:
     na, nb = len(SA), len(SB)
     if na == nb or nb == 1:
         return na
     if na == 1:
         return nb
+    what = "polyhedra" if isinstance(SA, PolyhedronSet) else "polygons"
     raise GeometryError(
-        f"As has {na} polygons and Bs has {nb}: the lengths must be equal, or one of them 1 (broadcast)"
+        f"As has {na} {what} and Bs has {nb}: the lengths must be equal, or one of them 1 (broadcast)"
     )
 
 
@@ -289,6 +476,33 @@ def _batch_intersects(VA, offA, poA, VB, offB, poB, out):
 _batch_intersects, _batch_intersects_par = twins(_batch_intersects)
 
 
+def _batch_distance3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
+    """``out[p] = d(A_i, B_j)`` for convex polyhedra, ``i = p * sa``, ``j = p * sb``
+    (``sa``, ``sb`` 1, or 0 to broadcast polyhedron 0): GJK (seed F.5) per pair,
+    allocation-free (:func:`polyworld.polyhedron._gjk3d_range`)."""
+    for p in prange(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        out[p] = _gjk3d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
+
+
+_batch_distance3d, _batch_distance3d_par = twins(_batch_distance3d, numpy_errors=True, allocates=False)
+
+
+def _batch_intersects3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
+    """``out[p] = A_i meets B_j`` for convex polyhedra (closed sets): GJK ends with
+    status overlap, i.e. ``|x_k| <= REL_EPS * s`` or a tetrahedron of ``Z`` holds the
+    origin, exactly when :func:`_batch_distance3d` gives 0."""
+    for p in prange(out.shape[0]):
+        i = p * sa
+        j = p * sb
+        r = _gjk3d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))
+        out[p] = r[8] == _OVERLAP
+
+
+_batch_intersects3d, _batch_intersects3d_par = twins(_batch_intersects3d, numpy_errors=True, allocates=False)
+
+
 @kernel
 def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb):
     """Distance from one convex polygon ``Rv`` (n, 2) to each polygon of a packed set.
@@ -330,11 +544,12 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
 
     Parameters
     ----------
-    As, Bs : PolygonSet, sequence of Polygon, or Polygon
-        The pairs.  Lengths must be equal, or one of them 1: that polygon is paired
-        with every polygon of the other side (broadcasting, as in shapely's vectorized
-        functions).  Sequences are packed on the fly; pack once with
-        :class:`PolygonSet` to query the same shapes repeatedly.
+    As, Bs : PolygonSet, sequence of Polygon, or Polygon; or PolyhedronSet, sequence of Polyhedron, or Polyhedron
+        The pairs, both sides 2D or both 3D.  Lengths must be equal, or one of them
+        1: that shape is paired with every shape of the other side (broadcasting, as
+        in shapely's vectorized functions).  Sequences are packed on the fly; pack
+        once with :class:`PolygonSet` or :class:`PolyhedronSet` to query the same
+        shapes repeatedly.
     parallel : bool
         Run over numba's threads (prange).  Off by default: it pays only for large
         batches on an otherwise idle multi-core machine (see the module source).
@@ -343,12 +558,14 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
     -------
     ndarray (N,) float64
         Distances, 0 for pairs that meet.  Non-convex polygons: the least distance over
-        pairs of convex parts.
+        pairs of convex parts.  Polyhedra: the 3D GJK of
+        :func:`polyworld.polyhedron.distance3d`, bit for bit.
 
     Raises
     ------
     GeometryError
-        For invalid polygons or mismatched lengths.
+        For invalid shapes, mismatched lengths, or 2D shapes on one side and 3D on
+        the other.
 
     See Also
     --------
@@ -356,16 +573,23 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
 
     Examples
     --------
-    >>> from polyworld import Polygon
+    >>> from polyworld import Polygon, Polyhedron
     >>> sq = Polygon.box(1, 1)
     >>> batch_distance(sq, [sq.translated((2, 0)), sq.translated((0, 3)), sq]).tolist()
     [1.0, 2.0, 0.0]
+    >>> C = Polyhedron.box(1, 1, 1)
+    >>> batch_distance(C, [C.transformed(translation=(2, 0, 0)), C]).tolist()
+    [1.0, 0.0]
     """
-    SA = _as_set(As, "As")
-    SB = _as_set(Bs, "Bs")
+    SA, SB = _as_sets(As, Bs)
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.float64)
     par = bool(parallel)
+    if isinstance(SA, PolyhedronSet):
+        kernel = _batch_distance3d_par if par else _batch_distance3d
+        kernel(SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
+               int(len(SA) > 1), int(len(SB) > 1), out)
+        return out
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
         kernel = _batch_distance_convex_par if par else _batch_distance_convex
         kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
@@ -376,12 +600,16 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
 
 
 def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
-    """Return whether ``As[i]`` and ``Bs[i]`` meet, elementwise (contact test, seed F.2).
+    """Return whether ``As[i]`` and ``Bs[i]`` meet, elementwise (contact test, seed F.2; GJK in 3D).
 
     Each pair of convex parts is tested with the contact-based test of seed F.2
     (:func:`polyworld.contact._intersects_convex`: type A and B contacts, F.3-F.6);
-    a pair of polygons meets when some pair of their parts does.  Shapes are closed:
-    touching counts.  Parameters and broadcasting are those of :func:`batch_distance`.
+    a pair of polygons meets when some pair of their parts does.  Polyhedra meet when
+    their GJK distance is 0 (seed F.5): ``|x_k| <= REL_EPS * s`` or a tetrahedron of
+    the Minkowski difference holds the origin (:mod:`polyworld.constants`), so
+    ``batch_intersects(As, Bs) == (batch_distance(As, Bs) == 0)`` for polyhedra.
+    Shapes are closed: touching counts.  Parameters and broadcasting are those of
+    :func:`batch_distance`.
 
     Returns
     -------
@@ -397,12 +625,20 @@ def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
     >>> sq = Polygon.box(1, 1)
     >>> batch_intersects(sq, [sq.translated((2, 0)), sq.translated((1, 1)), sq]).tolist()
     [False, True, True]
+    >>> from polyworld import Polyhedron
+    >>> C = Polyhedron.box(1, 1, 1)
+    >>> batch_intersects(C, [C.transformed(translation=(1, 0, 0)), C.transformed(translation=(1.5, 0, 0))]).tolist()
+    [True, False]
     """
-    SA = _as_set(As, "As")
-    SB = _as_set(Bs, "Bs")
+    SA, SB = _as_sets(As, Bs)
     n = _broadcast(SA, SB)
     out = np.empty(n, dtype=np.bool_)
     par = bool(parallel)
+    if isinstance(SA, PolyhedronSet):
+        kernel = _batch_intersects3d_par if par else _batch_intersects3d
+        kernel(SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
+               int(len(SA) > 1), int(len(SB) > 1), out)
+        return out
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
         kernel = _batch_intersects_convex_par if par else _batch_intersects_convex
         kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)

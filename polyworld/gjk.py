@@ -614,10 +614,8 @@ def distance(A, B, pose=None) -> float:
     >>> distance(sq, sq, pose=(1.0, 0.0, 0.0))   # A moved to touch B along an edge
     0.0
     """
-    if _dispatch3d(A, B):
-        from .polyhedron import distance3d
-
-        return distance3d(A, B, pose)
+    if _dispatch3d(A, B):  # both Polyhedra: their module is loaded
+        return sys.modules["polyworld.polyhedron"].distance3d(A, B, pose)
     PA = _placed_parts(A, pose, "A")
     PB = _placed_parts(B, None, "B")
     return float(_gjk_parts(PA, PB)[0])
@@ -656,10 +654,8 @@ def closest_points(A, B, pose=None) -> DistanceResult:
     >>> bool(0.0 <= r.point_a[1] <= 1.0 and abs(r.point_a[1] - r.point_b[1]) < 1e-12)
     True
     """
-    if _dispatch3d(A, B):
-        from .polyhedron import closest_points3d
-
-        return closest_points3d(A, B, pose)
+    if _dispatch3d(A, B):  # both Polyhedra: their module is loaded
+        return sys.modules["polyworld.polyhedron"].closest_points3d(A, B, pose)
     PA = _placed_parts(A, pose, "A")
     PB = _placed_parts(B, None, "B")
     return _result(_gjk_parts(PA, PB))
@@ -700,10 +696,8 @@ def signed_distance(A, B, pose=None) -> DistanceResult:
     >>> r.distance, r.normal.tolist(), r.status.value
     (-0.25, [1.0, 0.0], 'overlap')
     """
-    if _dispatch3d(A, B):
-        from .polyhedron import signed_distance3d
-
-        return signed_distance3d(A, B, pose)
+    if _dispatch3d(A, B):  # both Polyhedra: their module is loaded
+        return sys.modules["polyworld.polyhedron"].signed_distance3d(A, B, pose)
     PA = _placed_parts(A, pose, "A")
     PB = _placed_parts(B, None, "B")
     best = None  # (signed distance, result)

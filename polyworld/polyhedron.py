@@ -274,23 +274,25 @@ def _hull3d(P, tol):
 
 
 # ============================================================ signed-volume sub-algorithm
-@kernel
+# Points of Z travel as 3-tuples ``(x, y, z)``: numba keeps them in registers, so the
+# GJK kernel below allocates nothing (no simplex arrays, no shifted copies).
+@kernel(inline=True)
 def _same_sign(a, b):
     """Montanari et al. 2017, ``compareSigns``: both strictly positive or both strictly negative."""
     return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0)
 
 
-@kernel
-def _s1d(W, i, j):
-    """Nearest point to the origin on segment ``W[i] W[j]``: ``(lambda_i, lambda_j, x, y, z)``.
+@kernel(inline=True, numpy_errors=True)
+def _s1d(a, b):
+    """Nearest point to the origin on segment ``a b`` (3-tuples): ``(lambda_a, lambda_b, x, y, z)``.
 
-    With ``t = W[j] - W[i]`` the origin projects on the line at
-    ``W[i] + mu t``, ``mu = -(W[i] . t) / (t . t)`` (Ericson 2005, section 5.1.2); the
-    barycentric coordinates are ``(1 - mu, mu)`` when ``0 < mu < 1``, else the nearer
-    end is the answer (Montanari et al. 2017, S1D).  A zero-length segment is a point.
+    With ``t = b - a`` the origin projects on the line at ``a + mu t``,
+    ``mu = -(a . t) / (t . t)`` (Ericson 2005, section 5.1.2); the barycentric
+    coordinates are ``(1 - mu, mu)`` when ``0 < mu < 1``, else the nearer end is the
+    answer (Montanari et al. 2017, S1D).  A zero-length segment is a point.
     """
-    ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
-    tx, ty, tz = W[j, 0] - ax, W[j, 1] - ay, W[j, 2] - az
+    ax, ay, az = a
+    tx, ty, tz = b[0] - ax, b[1] - ay, b[2] - az
     tt = tx * tx + ty * ty + tz * tz
     if tt == 0.0:
         return 1.0, 0.0, ax, ay, az
@@ -298,14 +300,20 @@ def _s1d(W, i, j):
     if mu <= 0.0:
         return 1.0, 0.0, ax, ay, az
     if mu >= 1.0:
-        return 0.0, 1.0, W[j, 0], W[j, 1], W[j, 2]
+        return 0.0, 1.0, b[0], b[1], b[2]
     la = 1.0 - mu
-    return la, mu, la * ax + mu * W[j, 0], la * ay + mu * W[j, 1], la * az + mu * W[j, 2]
+    return la, mu, la * ax + mu * b[0], la * ay + mu * b[1], la * az + mu * b[2]
 
 
-@kernel
-def _s2d(W, i, j, k):
-    """Nearest point to the origin on triangle ``W[i] W[j] W[k]``: ``(l_i, l_j, l_k, x, y, z)``.
+@kernel(inline=True)
+def _pick(t, U):
+    """``t[U]`` of a 3-tuple for a run-time axis ``U`` in 0, 1, 2."""
+    return t[0] if U == 0 else (t[1] if U == 1 else t[2])
+
+
+@kernel(inline=True, numpy_errors=True)
+def _s2d(a, b, c):
+    """Nearest point to the origin on triangle ``a b c`` (3-tuples): ``(l_a, l_b, l_c, x, y, z)``.
 
     Montanari et al. 2017, S2D: project the origin on the plane,
     ``p = (a . n / n . n) n`` with ``n = (b - a) x (c - a)``; drop the coordinate axis
@@ -316,9 +324,9 @@ def _s2d(W, i, j, k):
     ``C_r`` has the wrong sign (all three for a degenerate triangle): the nearest of
     their :func:`_s1d` answers.
     """
-    ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
-    ux, uy, uz = W[j, 0] - ax, W[j, 1] - ay, W[j, 2] - az
-    vx, vy, vz = W[k, 0] - ax, W[k, 1] - ay, W[k, 2] - az
+    ax, ay, az = a
+    ux, uy, uz = b[0] - ax, b[1] - ay, b[2] - az
+    vx, vy, vz = c[0] - ax, c[1] - ay, c[2] - az
     n0 = uy * vz - uz * vy
     n1 = uz * vx - ux * vz
     n2 = ux * vy - uy * vx
@@ -327,8 +335,8 @@ def _s2d(W, i, j, k):
     mu_max = 0.0
     if nn > 0.0:
         f = (ax * n0 + ay * n1 + az * n2) / nn
-        p0, p1, p2 = f * n0, f * n1, f * n2
-        # axis J of largest |n_J|; (u, v) = (J + 1, J + 2) mod 3 keeps the orientation
+        p = (f * n0, f * n1, f * n2)
+        # axis J of largest |n_J|; (U, V) = (J + 1, J + 2) mod 3 keeps the orientation
         if abs(n0) >= abs(n1) and abs(n0) >= abs(n2):
             J = 0
             mu_max = n0
@@ -340,11 +348,11 @@ def _s2d(W, i, j, k):
             mu_max = n2
         U = (J + 1) % 3
         V = (J + 2) % 3
-        pu = p0 if U == 0 else (p1 if U == 1 else p2)
-        pv = p0 if V == 0 else (p1 if V == 1 else p2)
-        au, av = W[i, U] - pu, W[i, V] - pv
-        bu, bv = W[j, U] - pu, W[j, V] - pv
-        cu, cv = W[k, U] - pu, W[k, V] - pv
+        pu = _pick(p, U)
+        pv = _pick(p, V)
+        au, av = _pick(a, U) - pu, _pick(a, V) - pv
+        bu, bv = _pick(b, U) - pu, _pick(b, V) - pv
+        cu, cv = _pick(c, U) - pu, _pick(c, V) - pv
         c1 = bu * cv - bv * cu
         c2 = cu * av - cv * au
         c3 = au * bv - av * bu
@@ -355,28 +363,28 @@ def _s2d(W, i, j, k):
                 l1,
                 l2,
                 l3,
-                l1 * ax + l2 * W[j, 0] + l3 * W[k, 0],
-                l1 * ay + l2 * W[j, 1] + l3 * W[k, 1],
-                l1 * az + l2 * W[j, 2] + l3 * W[k, 2],
+                l1 * ax + l2 * b[0] + l3 * c[0],
+                l1 * ay + l2 * b[1] + l3 * c[1],
+                l1 * az + l2 * b[2] + l3 * c[2],
             )
     # Outside (or degenerate): the nearest of the candidate edges.
     best = np.inf
     r1 = r2 = r3 = 0.0
     x = y = z = 0.0
-    if not _same_sign(mu_max, c1):  # edge j k, opposite i
-        la, lb, px, py, pz = _s1d(W, j, k)
+    if not _same_sign(mu_max, c1):  # edge b c, opposite a
+        la, lb, px, py, pz = _s1d(b, c)
         d2 = px * px + py * py + pz * pz
         if d2 < best:
             best = d2
             r1, r2, r3, x, y, z = 0.0, la, lb, px, py, pz
-    if not _same_sign(mu_max, c2):  # edge k i, opposite j
-        la, lb, px, py, pz = _s1d(W, k, i)
+    if not _same_sign(mu_max, c2):  # edge c a, opposite b
+        la, lb, px, py, pz = _s1d(c, a)
         d2 = px * px + py * py + pz * pz
         if d2 < best:
             best = d2
             r1, r2, r3, x, y, z = lb, 0.0, la, px, py, pz
-    if not _same_sign(mu_max, c3):  # edge i j, opposite k
-        la, lb, px, py, pz = _s1d(W, i, j)
+    if not _same_sign(mu_max, c3):  # edge a b, opposite c
+        la, lb, px, py, pz = _s1d(a, b)
         d2 = px * px + py * py + pz * pz
         if d2 < best:
             best = d2
@@ -384,15 +392,15 @@ def _s2d(W, i, j, k):
     return r1, r2, r3, x, y, z
 
 
-@kernel
+@kernel(inline=True)
 def _det3(ax, ay, az, bx, by, bz, cx, cy, cz):
     """``a . (b x c)``."""
     return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
 
 
-@kernel
-def _s3d(W):
-    """Nearest point to the origin in tetrahedron ``W[0..3]``: ``(l0, l1, l2, l3, x, y, z)``.
+@kernel(inline=True, numpy_errors=True)
+def _s3d(w0, w1, w2, w3):
+    """Nearest point to the origin in tetrahedron ``w0 w1 w2 w3`` (3-tuples): ``(l0, l1, l2, l3, x, y, z)``.
 
     Montanari et al. 2017, S3D: the barycentric coordinates of the origin are
     ``lambda_r = C_r / det M`` with ``M`` the 4 x 4 matrix of the vertices with a row of
@@ -402,10 +410,10 @@ def _s3d(W):
     answer lies on a face opposite a vertex whose ``C_r`` has the wrong sign (all four
     for a flat tetrahedron): the nearest of their :func:`_s2d` answers.
     """
-    a0, a1, a2 = W[0, 0], W[0, 1], W[0, 2]
-    b0, b1, b2 = W[1, 0] - a0, W[1, 1] - a1, W[1, 2] - a2
-    c0, c1, c2 = W[2, 0] - a0, W[2, 1] - a1, W[2, 2] - a2
-    d0, d1, d2 = W[3, 0] - a0, W[3, 1] - a1, W[3, 2] - a2
+    a0, a1, a2 = w0
+    b0, b1, b2 = w1[0] - a0, w1[1] - a1, w1[2] - a2
+    c0, c1, c2 = w2[0] - a0, w2[1] - a1, w2[2] - a2
+    d0, d1, d2 = w3[0] - a0, w3[1] - a1, w3[2] - a2
     # signed volumes relative to vertex 0 (shifted: better conditioned)
     C1 = _det3(-a0, -a1, -a2, c0, c1, c2, d0, d1, d2)
     C2 = _det3(b0, b1, b2, -a0, -a1, -a2, d0, d1, d2)
@@ -419,33 +427,33 @@ def _s3d(W):
             l1,
             l2,
             l3,
-            l0 * W[0, 0] + l1 * W[1, 0] + l2 * W[2, 0] + l3 * W[3, 0],
-            l0 * W[0, 1] + l1 * W[1, 1] + l2 * W[2, 1] + l3 * W[3, 1],
-            l0 * W[0, 2] + l1 * W[1, 2] + l2 * W[2, 2] + l3 * W[3, 2],
+            l0 * w0[0] + l1 * w1[0] + l2 * w2[0] + l3 * w3[0],
+            l0 * w0[1] + l1 * w1[1] + l2 * w2[1] + l3 * w3[1],
+            l0 * w0[2] + l1 * w1[2] + l2 * w2[2] + l3 * w3[2],
         )
     best = np.inf
     r0 = r1 = r2 = r3 = 0.0
     x = y = z = 0.0
     if not _same_sign(D, C0):
-        la, lb, lc, px, py, pz = _s2d(W, 1, 2, 3)
+        la, lb, lc, px, py, pz = _s2d(w1, w2, w3)
         dd = px * px + py * py + pz * pz
         if dd < best:
             best = dd
             r0, r1, r2, r3, x, y, z = 0.0, la, lb, lc, px, py, pz
     if not _same_sign(D, C1):
-        la, lb, lc, px, py, pz = _s2d(W, 0, 2, 3)
+        la, lb, lc, px, py, pz = _s2d(w0, w2, w3)
         dd = px * px + py * py + pz * pz
         if dd < best:
             best = dd
             r0, r1, r2, r3, x, y, z = la, 0.0, lb, lc, px, py, pz
     if not _same_sign(D, C2):
-        la, lb, lc, px, py, pz = _s2d(W, 0, 1, 3)
+        la, lb, lc, px, py, pz = _s2d(w0, w1, w3)
         dd = px * px + py * py + pz * pz
         if dd < best:
             best = dd
             r0, r1, r2, r3, x, y, z = la, lb, 0.0, lc, px, py, pz
     if not _same_sign(D, C3):
-        la, lb, lc, px, py, pz = _s2d(W, 0, 1, 2)
+        la, lb, lc, px, py, pz = _s2d(w0, w1, w2)
         dd = px * px + py * py + pz * pz
         if dd < best:
             best = dd
@@ -453,45 +461,22 @@ def _s3d(W):
     return r0, r1, r2, r3, x, y, z
 
 
-@kernel
-def _nearest_on_simplex(W, IA, IB, lam, n):
-    """Nearest point ``x`` to the origin in ``hull(W[:n])``; keep only the vertices with ``lambda > 0``.
-
-    Writes the barycentric coordinates to ``lam``, compacts ``W``, ``IA``, ``IB``,
-    ``lam`` to the support set and returns ``(n, x, y, z)``.
-    """
-    if n == 1:
-        lam[0] = 1.0
-        return 1, W[0, 0], W[0, 1], W[0, 2]
-    if n == 2:
-        l0, l1, x, y, z = _s1d(W, 0, 1)
-        lam[0], lam[1] = l0, l1
-    elif n == 3:
-        l0, l1, l2, x, y, z = _s2d(W, 0, 1, 2)
-        lam[0], lam[1], lam[2] = l0, l1, l2
-    else:
-        l0, l1, l2, l3, x, y, z = _s3d(W)
-        lam[0], lam[1], lam[2], lam[3] = l0, l1, l2, l3
-    k = 0
-    for i in range(n):
-        if lam[i] > 0.0:
-            for r in range(3):
-                W[k, r] = W[i, r]
-            IA[k] = IA[i]
-            IB[k] = IB[i]
-            lam[k] = lam[i]
-            k += 1
-    return k, x, y, z
-
-
 # ================================================================================ GJK / EPA
-@kernel
-def _support(V, dx, dy, dz):
-    """Index of a vertex of ``V`` maximising ``v . d``: the support point ``s_V(d)`` (seed eq. F.12)."""
-    best = 0
-    hb = V[0, 0] * dx + V[0, 1] * dy + V[0, 2] * dz
-    for i in range(1, V.shape[0]):
-        h = V[i, 0] * dx + V[i, 1] * dy + V[i, 2] * dz
+@kernel(inline=True, numpy_errors=True)
+def _support_range3d(V, i0, i1, dx, dy, dz):
+    """Index ``i`` in ``[i0, i1)`` of the row of ``V`` with the largest ``V[i] . d``:
+    the support point ``s_V(d)`` (seed eq. F.12) of one shape of a packed array.
+
+    Ties go to the lowest index; ``i1 > i0 >= 0``.  Rows are indexed as ``np.uint64``,
+    which spares numba's negative-index wraparound in the loop (as in
+    :func:`polyworld.gjk._support_range`).
+    """
+    best = i0
+    u = np.uint64(i0)
+    hb = V[u, 0] * dx + V[u, 1] * dy + V[u, 2] * dz
+    for i in range(i0 + 1, i1):
+        u = np.uint64(i)
+        h = V[u, 0] * dx + V[u, 1] * dy + V[u, 2] * dz
         if h > hb:
             hb = h
             best = i
@@ -499,39 +484,62 @@ def _support(V, dx, dy, dz):
 
 
 @kernel
-def _scale(A, B):
-    """``max(1, max |coordinate|)`` of both vertex arrays (constants.length_scale)."""
+def _support(V, dx, dy, dz):
+    """Index of a vertex of ``V`` maximising ``v . d``: the support point ``s_V(d)`` (seed eq. F.12)."""
+    return _support_range3d(V, 0, V.shape[0], dx, dy, dz)
+
+
+@kernel(inline=True, numpy_errors=True)
+def _scale_range(V, i0, i1):
+    """``max(1, max |coordinate|)`` of the rows ``i0 <= i < i1`` of ``V`` (constants.length_scale)."""
     s = 1.0
-    for i in range(A.shape[0]):
-        for r in range(3):
-            s = max(s, abs(A[i, r]))
-    for i in range(B.shape[0]):
-        for r in range(3):
-            s = max(s, abs(B[i, r]))
+    for i in range(i0, i1):
+        s = max(s, abs(V[i, 0]), abs(V[i, 1]), abs(V[i, 2]))
     return s
 
 
-@kernel
-def _gjk3d_core(As, Bs, s, W, IA, IB, lam):
-    """GJK on shifted vertex arrays (module docstring, seed Algorithm 23 in 3D).
+@kernel(numpy_errors=True, allocates=False)
+def _scale(A, B):
+    """``max(1, max |coordinate|)`` of both vertex arrays (constants.length_scale)."""
+    return max(_scale_range(A, 0, A.shape[0]), _scale_range(B, 0, B.shape[0]))
 
-    Fills the final simplex ``W[:n]`` (points of ``Z``), its vertex pairs ``IA``, ``IB``
-    and barycentric coordinates ``lam``; returns ``(n, |x|^2, iterations, status)``.
+
+@kernel(inline=True, numpy_errors=True)
+def _z_point(VA, ia, VB, ib, o0, o1, o2):
+    """The point ``(a - o) - (b - o)`` of ``Z`` from vertex ``ia`` of A and ``ib`` of B, local origin ``o``."""
+    return (
+        (VA[ia, 0] - o0) - (VB[ib, 0] - o0),
+        (VA[ia, 1] - o1) - (VB[ib, 1] - o1),
+        (VA[ia, 2] - o2) - (VB[ib, 2] - o2),
+    )
+
+
+@kernel(inline=True, numpy_errors=True)
+def _gjk3d_simplex(VA, ia0, ia1, VB, ib0, ib1, s):
+    """GJK (module docstring, seed Algorithm 23 in 3D) between the hulls of the rows
+    ``A = VA[ia0:ia1]`` and ``B = VB[ib0:ib1]`` (world frame, finite, non-empty).
+
+    ``s`` is the length scale ``max(1, max |coordinate|)`` of both shapes
+    (:func:`_scale_range`).  Differences are taken about the local origin
+    ``o = VA[ia0]``.  The simplex ``V_k`` lives in scalars: slot ``r`` holds the point
+    ``w_r`` of ``Z``, the indices ``a_r``, ``b_r`` of the A and B vertices that made it,
+    and its barycentric coordinate ``l_r``; the newest point is always the last slot.
+    Allocation-free.
+
+    Returns ``(n, |x|^2, iterations, status, a_1..a_4, b_1..b_4, l_1..l_4)`` for the
+    final simplex of ``n`` slots.
     """
+    o0, o1, o2 = VA[ia0, 0], VA[ia0, 1], VA[ia0, 2]
     eps2 = (REL_EPS * s) ** 2
     # step 1: V_0 = {a_0 - b_0}, a vertex of Z
-    for r in range(3):
-        W[0, r] = As[0, r] - Bs[0, r]
-    IA[0] = 0
-    IB[0] = 0
-    lam[0] = 1.0
+    w1 = _z_point(VA, ia0, VB, ib0, o0, o1, o2)
+    a1, b1, l1 = ia0, ib0, 1.0
+    w2 = w3 = w4 = (0.0, 0.0, 0.0)
+    a2 = a3 = a4 = b2 = b3 = b4 = 0
+    l2 = l3 = l4 = 0.0
     n = 1
-    x0, x1, x2 = W[0, 0], W[0, 1], W[0, 2]
+    x0, x1, x2 = w1
     xx = x0 * x0 + x1 * x1 + x2 * x2
-    Wp = np.empty((4, 3))
-    IAp = np.empty(4, dtype=np.int64)
-    IBp = np.empty(4, dtype=np.int64)
-    lamp = np.empty(4)
     status = _MAXITER
     it = 0
     while it < GJK_MAX_ITERS:
@@ -540,53 +548,116 @@ def _gjk3d_core(As, Bs, s, W, IA, IB, lam):
             status = _OVERLAP
             break
         # step 5: z_k = s_Z(-x_k) = s_A(-x_k) - s_B(x_k)  (F.14)
-        ia = _support(As, -x0, -x1, -x2)
-        ib = _support(Bs, x0, x1, x2)
-        z0, z1, z2 = As[ia, 0] - Bs[ib, 0], As[ia, 1] - Bs[ib, 1], As[ia, 2] - Bs[ib, 2]
+        ia = _support_range3d(VA, ia0, ia1, -x0, -x1, -x2)
+        ib = _support_range3d(VB, ib0, ib1, x0, x1, x2)
+        z = _z_point(VA, ia, VB, ib, o0, o1, o2)
         # step 4: stop on the duality gap |x|^2 - x.z, where x.z = -h_Z(-x) (F.13)
-        if xx - (x0 * z0 + x1 * z1 + x2 * z2) <= GJK_REL_TOL * xx:
+        if xx - (x0 * z[0] + x1 * z[1] + x2 * z[2]) <= GJK_REL_TOL * xx:
             status = _CONVERGED
             break
-        repeated = False
-        for i in range(n):
-            if IA[i] == ia and IB[i] == ib:
-                repeated = True
-        if repeated:  # z_k already in V_k: no progress possible
+        if (
+            (a1 == ia and b1 == ib)
+            or (n >= 2 and a2 == ia and b2 == ib)
+            or (n >= 3 and a3 == ia and b3 == ib)
+        ):  # z_k already in V_k: no progress possible
             status = _REPEATED
             break
-        # keep V_k in case round-off makes V_{k+1} no better
-        np_ = n
-        for i in range(n):
-            for r in range(3):
-                Wp[i, r] = W[i, r]
-            IAp[i] = IA[i]
-            IBp[i] = IB[i]
-            lamp[i] = lam[i]
-        # step 6: V_{k+1} = support set of hull(V_k + z_k)
-        W[n, 0], W[n, 1], W[n, 2] = z0, z1, z2
-        IA[n] = ia
-        IB[n] = ib
+        # keep V_k (n <= 3 slots) in case round-off makes V_{k+1} no better
+        pn = n
+        pw1, pa1, pb1, pl1 = w1, a1, b1, l1
+        pw2, pa2, pb2, pl2 = w2, a2, b2, l2
+        pw3, pa3, pb3, pl3 = w3, a3, b3, l3
+        # step 6: V_{k+1} = support set of hull(V_k + z_k), by signed volumes
+        if n == 1:
+            w2, a2, b2 = z, ia, ib
+            l1, l2, y0, y1, y2 = _s1d(w1, w2)
+        elif n == 2:
+            w3, a3, b3 = z, ia, ib
+            l1, l2, l3, y0, y1, y2 = _s2d(w1, w2, w3)
+        else:
+            w4, a4, b4 = z, ia, ib
+            l1, l2, l3, l4, y0, y1, y2 = _s3d(w1, w2, w3, w4)
         n += 1
-        n, y0, y1, y2 = _nearest_on_simplex(W, IA, IB, lam, n)
+        # drop the slots with lambda_r = 0, from the last to the first (order kept)
+        if n >= 4 and not l4 > 0.0:
+            n -= 1
+        if n >= 3 and not l3 > 0.0:
+            w3, a3, b3, l3 = w4, a4, b4, l4
+            n -= 1
+        if n >= 2 and not l2 > 0.0:
+            w2, a2, b2, l2 = w3, a3, b3, l3
+            w3, a3, b3, l3 = w4, a4, b4, l4
+            n -= 1
+        if not l1 > 0.0:
+            w1, a1, b1, l1 = w2, a2, b2, l2
+            w2, a2, b2, l2 = w3, a3, b3, l3
+            w3, a3, b3, l3 = w4, a4, b4, l4
+            n -= 1
         yy = y0 * y0 + y1 * y1 + y2 * y2
         if n == 4:  # the tetrahedron holds the origin
             x0, x1, x2, xx = y0, y1, y2, yy
             status = _OVERLAP
             break
         if yy >= xx:  # no decrease (round-off): restore V_k and stop
-            n = np_
-            for i in range(n):
-                for r in range(3):
-                    W[i, r] = Wp[i, r]
-                IA[i] = IAp[i]
-                IB[i] = IBp[i]
-                lam[i] = lamp[i]
+            n = pn
+            w1, a1, b1, l1 = pw1, pa1, pb1, pl1
+            w2, a2, b2, l2 = pw2, pa2, pb2, pl2
+            w3, a3, b3, l3 = pw3, pa3, pb3, pl3
             status = _REPEATED
             break
         x0, x1, x2, xx = y0, y1, y2, yy
     if status == _MAXITER and xx <= eps2:
         status = _OVERLAP
-    return n, xx, it, status
+    return n, xx, it, status, a1, a2, a3, a4, b1, b2, b3, b4, l1, l2, l3, l4
+
+
+@kernel(inline=True, numpy_errors=True)
+def _witness_range(V, o0, o1, o2, n, i1, i2, i3, i4, l1, l2, l3, l4):
+    """``o + sum_r l_r (V[i_r] - o)`` over the first ``n`` slots: a witness point in the world frame."""
+    px = l1 * (V[i1, 0] - o0)
+    py = l1 * (V[i1, 1] - o1)
+    pz = l1 * (V[i1, 2] - o2)
+    if n >= 2:
+        px += l2 * (V[i2, 0] - o0)
+        py += l2 * (V[i2, 1] - o1)
+        pz += l2 * (V[i2, 2] - o2)
+    if n >= 3:
+        px += l3 * (V[i3, 0] - o0)
+        py += l3 * (V[i3, 1] - o1)
+        pz += l3 * (V[i3, 2] - o2)
+    if n >= 4:
+        px += l4 * (V[i4, 0] - o0)
+        py += l4 * (V[i4, 1] - o1)
+        pz += l4 * (V[i4, 2] - o2)
+    return px + o0, py + o1, pz + o2
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _gjk3d_range(VA, ia0, ia1, VB, ib0, ib1, s):
+    """GJK distance between the hulls of the rows ``VA[ia0:ia1]`` and ``VB[ib0:ib1]``
+    (world frame), with the length scale ``s`` of both (:func:`_gjk3d_simplex`).
+
+    Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
+    witness points in the world frame; ``dist = 0`` exactly when the status is
+    ``_OVERLAP`` (the shapes meet).  Allocation-free: the kernel the batched queries
+    of :mod:`polyworld.batch` call per pair.
+    """
+    n, xx, it, status, a1, a2, a3, a4, b1, b2, b3, b4, l1, l2, l3, l4 = _gjk3d_simplex(VA, ia0, ia1, VB, ib0, ib1, s)
+    o0, o1, o2 = VA[ia0, 0], VA[ia0, 1], VA[ia0, 2]
+    ax, ay, az = _witness_range(VA, o0, o1, o2, n, a1, a2, a3, a4, l1, l2, l3, l4)
+    bx, by, bz = _witness_range(VB, o0, o1, o2, n, b1, b2, b3, b4, l1, l2, l3, l4)
+    d = 0.0 if status == _OVERLAP else math.sqrt(xx)
+    return d, ax, ay, az, bx, by, bz, it, status
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _gjk3d(A, B):
+    """GJK distance between the convex hulls of world-frame vertex arrays ``A`` (n, 3) and ``B`` (m, 3).
+
+    Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
+    witness points in the world frame; ``dist = 0`` when they meet.  Allocation-free.
+    """
+    return _gjk3d_range(A, 0, A.shape[0], B, 0, B.shape[0], _scale(A, B))
 
 
 @kernel
@@ -623,22 +694,10 @@ def _to_local(A, B):
     return As, Bs, o0, o1, o2, s
 
 
-@kernel
-def _gjk3d(A, B):
-    """GJK distance between the convex hulls of world-frame vertex arrays ``A`` (n, 3) and ``B`` (m, 3).
-
-    Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
-    witness points in the world frame; ``dist = 0`` when they meet.
-    """
-    As, Bs, o0, o1, o2, s = _to_local(A, B)
-    W = np.empty((4, 3))
-    IA = np.empty(4, dtype=np.int64)
-    IB = np.empty(4, dtype=np.int64)
-    lam = np.empty(4)
-    n, xx, it, status = _gjk3d_core(As, Bs, s, W, IA, IB, lam)
-    ax, ay, az, bx, by, bz = _witness(As, Bs, IA, IB, lam, n)
-    d = 0.0 if status == _OVERLAP else math.sqrt(xx)
-    return d, ax + o0, ay + o1, az + o2, bx + o0, by + o1, bz + o2, it, status
+@kernel(inline=True)
+def _row(P, i):
+    """Row ``i`` of an (m, 3) array as a 3-tuple."""
+    return (P[i, 0], P[i, 1], P[i, 2])
 
 
 @kernel
@@ -747,12 +806,12 @@ def _epa3d(As, Bs, s, W, IA, IB, lam, n):
     # The witness: the point of the polytope's boundary nearest the origin, ``p = d n``.
     # It lies in the nearest facet of Z, but that facet may be split into coplanar
     # triangles and ``p`` in a neighbour of ``fb``: take the triangle nearest the origin.
-    la, lb, lc, px, py, pz = _s2d(P, F[fb, 0], F[fb, 1], F[fb, 2])
+    la, lb, lc, px, py, pz = _s2d(_row(P, F[fb, 0]), _row(P, F[fb, 1]), _row(P, F[fb, 2]))
     dd = px * px + py * py + pz * pz
     for f in range(nf):
         if N[f, 3] > d + tol or (N[f, 0] == 0.0 and N[f, 1] == 0.0 and N[f, 2] == 0.0):
             continue
-        qa, qb, qc, qx, qy, qz = _s2d(P, F[f, 0], F[f, 1], F[f, 2])
+        qa, qb, qc, qx, qy, qz = _s2d(_row(P, F[f, 0]), _row(P, F[f, 1]), _row(P, F[f, 2]))
         q2 = qx * qx + qy * qy + qz * qz
         if q2 < dd:
             dd = q2
@@ -776,11 +835,17 @@ def _signed3d(A, B):
     with depth ``-sd`` (normal of the nearest face of ``Z``, ``a - b = -sd n``).
     """
     As, Bs, o0, o1, o2, s = _to_local(A, B)
+    # GJK on the shifted copies (their local origin As[0] is 0: the same points of Z)
+    n, xx, it, status, a1, a2, a3, a4, b1, b2, b3, b4, l1, l2, l3, l4 = _gjk3d_simplex(
+        As, 0, As.shape[0], Bs, 0, Bs.shape[0], s
+    )
+    IA = np.array([a1, a2, a3, a4], dtype=np.int64)
+    IB = np.array([b1, b2, b3, b4], dtype=np.int64)
+    lam = np.array([l1, l2, l3, l4])
     W = np.empty((4, 3))
-    IA = np.empty(4, dtype=np.int64)
-    IB = np.empty(4, dtype=np.int64)
-    lam = np.empty(4)
-    n, xx, it, status = _gjk3d_core(As, Bs, s, W, IA, IB, lam)
+    for i in range(4):
+        for r in range(3):
+            W[i, r] = As[IA[i], r] - Bs[IB[i], r]
     if status != _OVERLAP:
         ax, ay, az, bx, by, bz = _witness(As, Bs, IA, IB, lam, n)
         d = math.sqrt(xx)
@@ -956,7 +1021,7 @@ class Polyhedron:
     polyworld.errors.GeometryError: the 4 points are coplanar (within 1e-10): the polyhedron has zero volume
     """
 
-    __slots__ = ("_v", "_f", "_fn", "_fc", "_h", "_e", "_volume", "_centroid", "__weakref__")
+    __slots__ = ("_v", "_vk", "_f", "_fn", "_fc", "_h", "_e", "_volume", "_centroid", "__weakref__")
 
     def __init__(self, points):
         P = _as_points(points)
@@ -991,6 +1056,9 @@ class Polyhedron:
         Ea = np.ascontiguousarray(Ea, dtype=np.int64)
         Ea.setflags(write=False)
         self._v, self._f, self._fn, self._fc, self._h, self._e = V, F, fn, fc, H, Ea
+        # A private writable copy for the kernels: numba types a read-only array
+        # argument on a slow path (about 1 us per call); nothing ever writes to it.
+        self._vk = np.array(V, dtype=np.float64, order="C")
         self._volume, self._centroid = volume, centroid
 
     @classmethod
@@ -1214,12 +1282,15 @@ def _as_pose3d(pose) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _world_arrays(A, B, pose) -> tuple[np.ndarray, np.ndarray]:
-    PA = as_polyhedron(A, "A")
-    PB = as_polyhedron(B, "B")
-    q = _as_pose3d(pose)
-    VA = PA.vertices if q is None else PA.vertices @ q[0].T + q[1]
-    # writable copies: the kernels are compiled for writable C arrays only
-    return np.array(VA, dtype=np.float64, order="C"), np.array(PB.vertices, dtype=np.float64, order="C")
+    """World-frame vertex arrays of A (placed by ``pose``) and B for the kernels: the
+    polyhedra's private writable arrays, so that a call without a pose copies nothing
+    (the kernels are compiled for writable C arrays only)."""
+    PA = A if type(A) is Polyhedron else as_polyhedron(A, "A")
+    PB = B if type(B) is Polyhedron else as_polyhedron(B, "B")
+    if pose is None:
+        return PA._vk, PB._vk
+    R, t = _as_pose3d(pose)
+    return np.ascontiguousarray(PA._vk @ R.T + t), PB._vk
 
 
 # ================================================================================ public

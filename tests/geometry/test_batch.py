@@ -1,4 +1,4 @@
-"""Packed polygon sets and the batched kernels, against single calls and tests/naive.py."""
+"""Packed polygon and polyhedron sets and the batched kernels, against single calls and tests/naive.py."""
 
 from __future__ import annotations
 
@@ -11,14 +11,21 @@ import naive
 import polyworld as pw
 from polyworld.batch import (
     PolygonSet,
+    PolyhedronSet,
     _batch_distance,
+    _batch_distance3d,
+    _batch_distance3d_par,
     _batch_distance_convex,
     _batch_intersects,
+    _batch_intersects3d,
+    _batch_intersects3d_par,
     _batch_intersects_convex,
     batch_distance,
     batch_intersects,
     distances_to_set,
 )
+from polyworld.constants import length_scale
+from polyworld.polyhedron import _gjk3d
 
 SEED = 4242
 L_SHAPE = pw.Polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
@@ -229,3 +236,147 @@ def test_distances_to_set_errors():
         distances_to_set([(0, 0), (1, np.nan), (0, 1)], S)
     with pytest.raises(pw.GeometryError, match="at least one polygon"):
         distances_to_set(pw.Polygon.box(1, 1), [])
+
+
+# ----------------------------------------------------------------- 3D: PolyhedronSet
+def random_polyhedra(rng, n, spread=2.0, k=None):
+    """n random convex polyhedra (hulls of 4-10 points on a shell), centres in a cube."""
+    return [
+        pw.Polyhedron(
+            naive.random_convex_points_3d(
+                rng, k if k is not None else int(rng.integers(4, 11)),
+                radius=rng.uniform(0.3, 1.5), center=rng.uniform(-spread, spread, 3),
+            )
+        )
+        for _ in range(n)
+    ]
+
+
+def test_polyhedron_set_layout_repr_pickle():
+    rng = np.random.default_rng(SEED + 10)
+    polys = random_polyhedra(rng, 30) + [pw.Polyhedron.box(1, 1, 1, center=(-2e5, 3, 0))]
+    S = PolyhedronSet(polys)
+    assert len(S) == 31 and S.polyhedra == tuple(polys) and list(S) == polys
+    assert S.offsets[0] == 0 and S.offsets[-1] == len(S.vertices)
+    assert S.vertices.dtype == np.float64 and S.vertices.flags.c_contiguous and S.vertices.shape[1] == 3
+    assert S.offsets.dtype == np.int64 and S.scales.dtype == np.float64
+    for i, P in enumerate(polys):
+        np.testing.assert_array_equal(S.vertices[S.offsets[i] : S.offsets[i + 1]], P.vertices)
+        assert S.scales[i] == length_scale(P.vertices)
+    assert S.scales[-1] == 2e5 + 0.5
+    for arr in (S.vertices, S.offsets, S.scales):
+        with pytest.raises(ValueError):
+            arr[0] = 0
+    assert S[3] is polys[3] and isinstance(S[1:4], PolyhedronSet) and len(S[1:4]) == 3
+    assert repr(S) == f"PolyhedronSet(31 polyhedra, {len(S.vertices)} vertices)"
+    assert repr(PolyhedronSet(polys[0])) == f"PolyhedronSet(1 polyhedron, {len(polys[0])} vertices)"
+    T = pickle.loads(pickle.dumps(S))
+    np.testing.assert_array_equal(T.vertices, S.vertices)
+    np.testing.assert_array_equal(T.scales, S.scales)
+    assert PolyhedronSet(S).polyhedra == S.polyhedra
+    # point arrays are hulled: interior and repeated points dropped
+    cube = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+    U = PolyhedronSet([cube + [(0.5, 0.5, 0.5), (0, 0, 0)]])
+    assert len(U.vertices) == 8
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ([], "at least one polyhedron"),
+        ([pw.Polyhedron.box(1, 1, 1), "cube"], r"polyhedra\[1\]"),
+        ([pw.Polyhedron.box(1, 1, 1), None], r"polyhedra\[1\]"),
+        ([pw.Polyhedron.tetrahedron(), [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)]], r"polyhedra\[1\].*coplanar"),
+        ([[(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, np.nan)]], r"polyhedra\[0\].*finite"),
+        (7, "sequence of Polyhedra"),
+    ],
+)
+def test_bad_polyhedron_sets_raise(bad, match):
+    with pytest.raises(pw.GeometryError, match=match):
+        PolyhedronSet(bad)
+
+
+def test_mixing_2d_and_3d_is_a_clear_error():
+    S2 = PolygonSet([pw.Polygon.box(1, 1)])
+    S3 = PolyhedronSet([pw.Polyhedron.box(1, 1, 1)])
+    for f in (batch_distance, batch_intersects):
+        with pytest.raises(pw.GeometryError, match=r"As holds 2D polygons \(PolygonSet\) and Bs holds 3D polyhedra"):
+            f(S2, S3)
+        with pytest.raises(pw.GeometryError, match=r"As holds 3D polyhedra \(PolyhedronSet\) and Bs holds 2D polygons"):
+            f([pw.Polyhedron.box(1, 1, 1)], pw.Polygon.box(1, 1))
+    with pytest.raises(pw.GeometryError, match="As has 3 polyhedra and Bs has 2"):
+        batch_distance(PolyhedronSet([pw.Polyhedron.box(1, 1, 1)] * 3), [pw.Polyhedron.box(1, 1, 1)] * 2)
+
+
+# ----------------------------------------------------------------- 3D: batch queries
+def test_batch_distance_3d_equals_single_calls_and_naive():
+    rng = np.random.default_rng(SEED + 11)
+    As = random_polyhedra(rng, 300, spread=0.6)
+    Bs = random_polyhedra(rng, 300, spread=0.6)
+    d = batch_distance(As, Bs)
+    single = np.array([pw.distance(a, b) for a, b in zip(As, Bs)])
+    np.testing.assert_array_equal(d, single)  # bit for bit
+    np.testing.assert_array_equal(d, [_gjk3d(a.vertices.copy(), b.vertices.copy())[0] for a, b in zip(As, Bs)])
+    sep = over = 0
+    for a, b, di in zip(As, Bs, d):
+        sat = naive.sat_overlap_3d(a.vertices, b.vertices)
+        if sat < -1e-9:
+            assert di == pytest.approx(naive.hull_distance_3d(a.vertices, b.vertices), abs=1e-9, rel=0)
+            sep += 1
+        elif sat > 1e-9:
+            assert di == 0.0
+            over += 1
+    assert sep >= 60 and over >= 60
+    hit = batch_intersects(As, Bs)
+    assert hit.dtype == np.bool_
+    np.testing.assert_array_equal(hit, d == 0.0)
+
+
+def test_batch_3d_broadcasts_and_parallel_equals_serial():
+    rng = np.random.default_rng(SEED + 12)
+    Bs = PolyhedronSet(random_polyhedra(rng, 200))
+    A = Bs[0]
+    want = np.array([pw.distance(A, b) for b in Bs])
+    np.testing.assert_array_equal(batch_distance(A, Bs), want)
+    np.testing.assert_array_equal(batch_distance([A], Bs), want)
+    np.testing.assert_array_equal(batch_distance(Bs, A), [pw.distance(b, A) for b in Bs])
+    np.testing.assert_array_equal(batch_distance(A.vertices, Bs), want)  # a (k, 3) array is one polyhedron
+    As = PolyhedronSet(random_polyhedra(rng, 200))
+    np.testing.assert_array_equal(batch_distance(As, Bs, parallel=True), batch_distance(As, Bs))
+    np.testing.assert_array_equal(batch_intersects(As, Bs, parallel=True), batch_intersects(As, Bs))
+    np.testing.assert_array_equal(batch_intersects(Bs, A), batch_distance(Bs, A) == 0.0)
+
+
+def test_batch_3d_degenerate_pairs():
+    C = pw.Polyhedron.box(1, 1, 1)
+    cube = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    Bs = [
+        C.transformed(translation=(1, 0, 0)),  # face to face, touching
+        C.transformed(translation=(1, 1, 0)),  # edge to edge, touching
+        C.transformed(translation=(1, 1, 1)),  # corner to corner, touching
+        C.transformed(translation=(1 + 1e-9, 0.3, 0)),  # parallel faces 1e-9 apart
+        C,  # identical
+        pw.Polyhedron.box(0.1, 0.2, 0.3),  # inside
+        pw.Polyhedron.box(5, 5, 5),  # containing
+        pw.Polyhedron(cube + cube + [(0.5, 0.5, 0.5 + 1e-14)] + [(2.5, 0, 0)]),  # duplicates, a near-duplicate
+        pw.Polyhedron.tetrahedron(1.0, center=(3, 0, 0)),  # apart along x
+    ]
+    gap_tet = 3 - 1 / (2 * 2**0.5) - 0.5  # nearest tetrahedron vertex to the face x = 0.5
+    want = [0, 0, 0, 1e-9, 0, 0, 0, 0, gap_tet]
+    d = batch_distance(C, Bs)
+    np.testing.assert_allclose(d, want, atol=1e-14, rtol=0)
+    assert batch_intersects(C, Bs).tolist() == [True, True, True, False, True, True, True, True, False]
+    np.testing.assert_array_equal(d, [pw.distance(C, b) for b in Bs])
+    # far from the origin: the same gaps, to the round-off of coordinates near 1e5
+    t = np.array([1e5, -1e5, 1e5])
+    far = batch_distance(C.transformed(translation=t), [b.transformed(translation=t) for b in Bs])
+    np.testing.assert_allclose(far, want, atol=1e-9, rtol=0)
+    np.testing.assert_array_equal(far, [pw.distance(C.transformed(translation=t), b.transformed(translation=t)) for b in Bs])
+
+
+def test_batch_3d_kernels_allocate_nothing():
+    """Compiled without numba's reference counting: such a kernel cannot allocate (numba
+    refuses to compile an allocation without NRT), so no pair allocates."""
+    for k in (_batch_distance3d, _batch_distance3d_par, _batch_intersects3d, _batch_intersects3d_par, _gjk3d):
+        assert k.targetoptions.get("_nrt") is False
+        assert k.targetoptions.get("error_model") == "numpy"
