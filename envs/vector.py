@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -47,7 +48,7 @@ from .navigate import (
     _navigate_step,
 )
 
-__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES"]
+__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES", "select_threading_layer"]
 
 #: Autoreset modes served (Gymnasium's names): NEXT_STEP is the default.
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
@@ -55,27 +56,49 @@ AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 RENDER_ENVS = 4
 #: Pixel size of one environment's tile in :meth:`NavigateVectorEnv.render`.
 RENDER_TILE = 300
-#: numba threading layer used unless the user picks one (``NUMBA_THREADING_LAYER``):
-#: numba's own pool.  On this project's shared 2-core machines the GNU OpenMP layer
-#: (numba's default choice when libgomp is present) stalled the batch at every
-#: launch while another process held a core (8,000 env-steps/s at N = 64 against
-#: 280,000 with ``workqueue``, bench/vector.py); ``workqueue`` does not allow
-#: parallel kernels launched from several Python threads at once.
+#: numba threading layer :class:`NavigateVectorEnv` selects when its
+#: ``threading_layer`` argument is None and ``NUMBA_THREADING_LAYER`` is not set:
+#: numba's own pool.  numba's default choice, OpenMP when libgomp is present, can
+#: stall the batch at every launch while another process holds a core
+#: (``bench/vector.py --threading-layers workqueue omp`` compares them);
+#: ``workqueue`` does not allow parallel kernels launched from several Python threads
+#: at once (choose ``"tbb"`` or ``"omp"`` for that).
 THREADING_LAYER = "workqueue"
 #: Keys of the info dict (same as the single environment's, witnesses excepted).
 INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
 
 
-def _prefer_threading_layer():
-    """Select :data:`THREADING_LAYER` unless the user chose one or numba's threads already run."""
-    from numba.np.ufunc import parallel
+def select_threading_layer(layer=None) -> str:
+    """Choose numba's (process-wide) threading layer for the parallel kernels.
 
-    if parallel._is_initialized or "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
-        return
-    numba.config.THREADING_LAYER = THREADING_LAYER
+    ``layer`` is a numba layer name (``"workqueue"``, ``"omp"``, ``"tbb"``, or one of
+    numba's selectors ``"default"``, ``"safe"``, ``"threadsafe"``, ``"forksafe"``);
+    None means ``$NUMBA_THREADING_LAYER`` if set, else :data:`THREADING_LAYER`.  The
+    choice takes effect only before numba starts its threads (the first parallel
+    kernel launch of the process); afterwards a different request warns and the
+    running layer stays.  Returns the layer requested (or running, once started).
+    """
+    if layer is None:
+        if "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
+            return str(numba.config.THREADING_LAYER)
+        layer = THREADING_LAYER
+    if layer not in _LAYERS:
+        raise ValueError(f"threading_layer (current value: {layer!r}) must be one of {list(_LAYERS)} or None")
+    try:
+        running = numba.threading_layer()  # raises ValueError until numba's threads start
+    except ValueError:
+        numba.config.THREADING_LAYER = layer
+        return layer
+    if layer != running and layer not in ("default", "safe", "threadsafe", "forksafe"):
+        warnings.warn(
+            f"threading_layer={layer!r} ignored: numba's threads already run on {running!r} in this process "
+            "(choose the layer before the first parallel kernel runs)",
+            stacklevel=3,
+        )
+    return running
 
 
-_prefer_threading_layer()
+_LAYERS = ("workqueue", "omp", "tbb", "default", "safe", "threadsafe", "forksafe")
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -216,9 +239,9 @@ class NavigateVectorEnv(VectorEnv):
     ``_navigate_step`` — dynamics, continuous collision by conservative advancement,
     GJK observations and rewards — so no Python loop runs over environments or
     obstacles.  Buffers are allocated once; ``step`` returns copies.  The kernel runs
-    on numba's threads (``numba.set_num_threads``; this module selects numba's own
-    ``workqueue`` layer unless ``NUMBA_THREADING_LAYER`` is set, see
-    :data:`THREADING_LAYER`); batches under :data:`PARALLEL_MIN_ENVS` environments
+    on numba's threads (``numba.set_num_threads``; the layer is the
+    ``threading_layer`` argument, see :func:`select_threading_layer`: numba's own
+    ``workqueue`` unless told otherwise); batches under :data:`PARALLEL_MIN_ENVS` environments
     run a serial build of the same kernel.
 
     ## Equivalence with single environments
@@ -290,6 +313,7 @@ class NavigateVectorEnv(VectorEnv):
     | `full_info` | `True` | infos as arrays of every key (else `{}`) |
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
+    | `threading_layer` | `None` | numba's threading layer, chosen when the environment is made (:func:`select_threading_layer`; `None`: `$NUMBA_THREADING_LAYER`, else `"workqueue"`) |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
@@ -302,7 +326,8 @@ class NavigateVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, **kwargs):  # fmt: skip
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, threading_layer=None,
+                 **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -310,6 +335,8 @@ class NavigateVectorEnv(VectorEnv):
         ):
             raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
         mode = _as_mode(autoreset_mode)
+        if threading_layer is not None and threading_layer not in _LAYERS:
+            raise ValueError(f"threading_layer (current value: {threading_layer!r}) must be one of {list(_LAYERS)} or None")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
         if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
@@ -374,6 +401,8 @@ class NavigateVectorEnv(VectorEnv):
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS
+        if self._parallel:
+            self.threading_layer = select_threading_layer(threading_layer)
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -696,15 +725,25 @@ def _sb3_class():
         def _indices(self, indices):
             return list(self._get_indices(indices))
 
+        # The batched environment holds one copy of each attribute and method for all
+        # its environments: reads give that value for every index, a write must cover
+        # every environment, and a method runs once (its result given for each index).
         def get_attr(self, attr_name, indices=None):
             return [getattr(self.venv, attr_name)] * len(self._indices(indices))
 
         def set_attr(self, attr_name, value, indices=None):
+            chosen = sorted(set(self._indices(indices)))
+            if chosen != list(range(self.num_envs)):
+                raise ValueError(
+                    f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} environments: "
+                    f"the batched environment has one {attr_name!r} for all of them"
+                )
             setattr(self.venv, attr_name, value)
 
         def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            f = getattr(self.venv, method_name)
-            return [f(*method_args, **method_kwargs) for _ in self._indices(indices)]
+            chosen = self._indices(indices)
+            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+            return [result] * len(chosen)
 
         def env_is_wrapped(self, wrapper_class, indices=None):
             return [False] * len(self._indices(indices))

@@ -6,6 +6,16 @@ intersection test (:func:`intersects`, :func:`contacts`), configuration-space ob
 by the star algorithm (:func:`cobstacle`, :func:`cobstacle_slices`) and GJK distances in
 2D and 3D (:func:`distance`, :func:`closest_points`, :func:`signed_distance`).
 
+Two layers, dependencies pointing one way:
+
+* **geometry** — ``errors``, ``constants``, ``results``, ``se2``, ``polygon``,
+  ``decompose``, ``contact``, ``cspace``, ``gjk``, ``polyhedron``, ``batch``,
+  ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
+  queries, no notion of a world, a robot's motion or an environment;
+* **simulation** — ``world``, ``motion``, ``planning``, ``tasks``, ``lidar``,
+  ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the
+  geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).
+
 Public names are loaded lazily, so ``import polyworld`` is cheap: it registers the
 environments (string entry points) and compiles nothing until a name is used.
 """
@@ -19,7 +29,6 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _EXPORTS = {
     "GeometryError": "polyworld.errors",
-    "ConvergenceError": "polyworld.errors",
     "PolyworldError": "polyworld.errors",
     "Polygon": "polyworld.polygon",
     "wrap_angle": "polyworld.se2",

@@ -16,7 +16,7 @@ NAMESPACE = "polyworld"
 #: The one environment class behind every ID.
 ENTRY_POINT = "polyworld.envs.navigate:NavigateEnv"
 
-#: Batched vector environment (issue 4): every ID gets it as ``vector_entry_point``
+#: Batched vector environment: every ID gets it as ``vector_entry_point``
 #: (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``); set
 #: it to None to register without one.
 VECTOR_ENTRY_POINT: str | None = "polyworld.envs.vector:NavigateVectorEnv"

@@ -18,7 +18,6 @@ import math
 
 __all__ = [
     "REL_EPS",
-    "LENGTH_EPS",
     "ANGLE_EPS",
     "GJK_MAX_ITERS",
     "GJK_REL_TOL",
@@ -42,10 +41,6 @@ __all__ = [
 #: far above round-off of the few operations in a predicate, far below any length a
 #: user means (an edge 1e-3 long at coordinates 1e6 is still 1e9 times larger).
 REL_EPS = 1e-12
-
-#: Absolute length tolerance in world units for shapes near the origin: ``REL_EPS``
-#: times the smallest length scale (1 unit).
-LENGTH_EPS = REL_EPS * 1.0
 
 #: Angle tolerance in radians for comparing edge-normal directions (star algorithm,
 #: parallel-edge tests).  Normals closer than this count as parallel; 1e-12 rad over

@@ -44,9 +44,10 @@ from dataclasses import dataclass
 import numpy as np
 from ._numba import kernel
 
+from ._checks import convex, finite
 from .constants import REL_EPS, length_scale
 from .errors import GeometryError
-from .polygon import Polygon, as_polygon
+from .polygon import Polygon, as_polygon  # noqa: F401  (Polygon: used by the doctests)
 from .se2 import as_pose, rotation
 
 __all__ = ["Contact", "contacts", "intersects"]
@@ -144,25 +145,6 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
-def _convex(shape, name: str, hint: str) -> Polygon:
-    P = as_polygon(shape, name)
-    if not P.is_convex:
-        raise GeometryError(
-            f"{name} is not convex (reflex vertices {P.reflex_vertices().tolist()}): {hint}"
-        )
-    return P
-
-
-def _theta(theta, name: str = "theta") -> float:
-    try:
-        t = float(theta)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {theta!r}) must be a finite number") from exc
-    if not math.isfinite(t):
-        raise GeometryError(f"{name} (current value: {theta!r}) must be finite")
-    return t
-
-
 def contacts(robot, obstacle, theta) -> list[Contact]:
     """List every applicable type A and type B contact at heading ``theta`` (seed F.2).
 
@@ -228,9 +210,9 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
     >>> intersects(robot, obstacle, (0.0, 2.8, 0.0))
     False
     """
-    R = _convex(robot, "robot", "use robot.convex_parts() and test each convex part")
-    O = _convex(obstacle, "obstacle", "use obstacle.convex_parts() and test each convex part")
-    t = _theta(theta)
+    R = convex(as_polygon(robot, "robot"), "robot", "use robot.convex_parts() and test each convex part")
+    O = convex(as_polygon(obstacle, "obstacle"), "obstacle", "use obstacle.convex_parts() and test each convex part")
+    t = finite(theta, "theta")
     Rot = rotation(t)
     Rw = R.vertices @ Rot.T  # r_i(0, 0, theta)
     NR = R.normals @ Rot.T  # n_i^R(theta)

@@ -30,8 +30,8 @@ import math  # noqa: F401  (used by the doctests)
 import numpy as np
 from ._numba import kernel
 
+from ._checks import convex, finite
 from .constants import ANGLE_EPS, REL_EPS
-from .contact import _theta
 from .errors import GeometryError
 from .polygon import Polygon, as_polygon
 
@@ -200,15 +200,8 @@ def _star_at(Rlocal: np.ndarray, Ov: np.ndarray, theta: float) -> Polygon:
 
 
 def _convex_pair(robot, obstacle):
-    R = as_polygon(robot, "robot")
-    O = as_polygon(obstacle, "obstacle")
-    for name, P in (("robot", R), ("obstacle", O)):
-        if not P.is_convex:
-            raise GeometryError(
-                f"{name} is not convex (reflex vertices {P.reflex_vertices().tolist()}): the star algorithm "
-                f"needs convex shapes; use cobstacle_parts(robot, obstacle, theta) for non-convex ones"
-            )
-    return R, O
+    hint = "the star algorithm needs convex shapes; use cobstacle_parts(robot, obstacle, theta) for non-convex ones"
+    return (convex(as_polygon(robot, "robot"), "robot", hint), convex(as_polygon(obstacle, "obstacle"), "obstacle", hint))
 
 
 def cobstacle(robot, obstacle, theta=0.0) -> Polygon:
@@ -263,7 +256,7 @@ def cobstacle(robot, obstacle, theta=0.0) -> Polygon:
     (7, 8.912386)
     """
     R, O = _convex_pair(robot, obstacle)
-    return _star_at(R.vertices, O.vertices, _theta(theta))
+    return _star_at(R.vertices, O.vertices, finite(theta, "theta"))
 
 
 def cobstacle_parts(robot, obstacle, theta=0.0) -> list[Polygon]:
@@ -292,7 +285,7 @@ def cobstacle_parts(robot, obstacle, theta=0.0) -> list[Polygon]:
     """
     R = as_polygon(robot, "robot")
     O = as_polygon(obstacle, "obstacle")
-    t = _theta(theta)
+    t = finite(theta, "theta")
     Oparts = O.convex_parts()
     return [_star_at(Rp.vertices, Op.vertices, t) for Rp in R.convex_parts() for Op in Oparts]
 

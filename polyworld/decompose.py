@@ -207,10 +207,7 @@ def _ear_clip(X, tol):
 
 # ---------------------------------------------------------------------- helpers
 def _validate(V) -> np.ndarray:
-    from .polygon import Polygon
-
-    if isinstance(V, Polygon):
-        return V.vertices
+    """``V`` (an array or a Polygon, through its ``__array__``) as CCW float64 vertices."""
     try:
         X = np.array(V, dtype=np.float64)
     except (TypeError, ValueError) as exc:

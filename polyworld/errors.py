@@ -4,8 +4,11 @@ The hierarchy is small on purpose::
 
     PolyworldError
     ├── GeometryError (also a ValueError)   bad shapes, poses, half-planes
-    ├── ConvergenceError (also a RuntimeError)  an iterative solver met its cap
     └── InfeasibleError (also a RuntimeError)   a world admits no feasible task
+
+Iterative solvers (GJK, EPA, conservative advancement) do not raise at their
+iteration caps: they return their best bound and say so in their result's ``status``
+(:class:`polyworld.results.Status`).
 
 Messages name the offending value and say what is allowed, for example
 ``"vertex 3 is (nan, 1.0): coordinates must be finite"``.
@@ -13,7 +16,7 @@ Messages name the offending value and say what is allowed, for example
 
 from __future__ import annotations
 
-__all__ = ["PolyworldError", "GeometryError", "ConvergenceError", "InfeasibleError"]
+__all__ = ["PolyworldError", "GeometryError", "InfeasibleError"]
 
 
 class PolyworldError(Exception):
@@ -22,10 +25,6 @@ class PolyworldError(Exception):
 
 class GeometryError(PolyworldError, ValueError):
     """A shape, pose or half-plane set that the geometry cannot accept."""
-
-
-class ConvergenceError(PolyworldError, RuntimeError):
-    """An iterative algorithm stopped at its iteration cap without converging."""
 
 
 class InfeasibleError(PolyworldError, RuntimeError):

@@ -79,19 +79,6 @@ ACTION_DIM = {"holonomic": 3, "unicycle": 2}
 # kernels
 # ---------------------------------------------------------------------------------
 @kernel(numpy_errors=True, allocates=False)
-def _velocity(action, dynamics, v_max, w_max, out):
-    """Body-frame velocity ``out = (v_x, v_y, w)`` of an action already in ``[-1, 1]``."""
-    if dynamics == HOLONOMIC:
-        out[0] = action[0] * v_max
-        out[1] = action[1] * v_max
-        out[2] = action[2] * w_max
-    else:
-        out[0] = action[0] * v_max
-        out[1] = 0.0
-        out[2] = action[1] * w_max
-
-
-@kernel(numpy_errors=True, allocates=False)
 def _displacement(theta, vx, vy, w, dt):
     """Step displacement ``(dx, dy, dtheta)`` with the midpoint heading (module doc)."""
     dth = w * dt

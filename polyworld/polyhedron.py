@@ -60,6 +60,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from ._checks import as_points
 from ._numba import kernel
 
 from .constants import (
@@ -794,19 +795,11 @@ def _signed3d(A, B):
 
 # ============================================================================= Polyhedron
 def _as_points(points, name: str = "points") -> np.ndarray:
-    try:
-        P = np.array(points, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {points!r}) must be an array of (x, y, z) rows of numbers") from exc
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise GeometryError(f"{name} must have shape (k, 3), got shape {P.shape}")
+    P = as_points(points, name, ncols=(3,))
     if P.shape[0] < 4:
         raise GeometryError(
             f"{name} has {P.shape[0]} rows: a polyhedron needs at least 4 points that are not coplanar"
         )
-    bad = np.nonzero(~np.all(np.isfinite(P), axis=1))[0]
-    if bad.size:
-        raise GeometryError(f"{name} rows {bad.tolist()} are not finite: {P[bad].tolist()}: coordinates must be finite")
     return P
 
 

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import as_points as _as_points
 from .se2 import as_pose
 
 __all__ = ["Renderer", "save_png", "RENDER_MODES", "RENDER_FPS", "COLORS", "COBSTACLE_ALPHA"]
@@ -101,25 +102,6 @@ def _import_pygame():
 
 
 # ---------------------------------------------------------------------- validation
-def _as_points(value, name: str, ncols=(2,), min_rows: int = 0) -> np.ndarray:
-    """``value`` as a finite float64 (n, k) array with k in ``ncols``; names it on error."""
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} (current value: {value!r}) must be an array of numbers") from exc
-    if a.size == 0:
-        return np.zeros((0, ncols[0]))
-    if a.ndim != 2 or a.shape[1] not in ncols:
-        shapes = " or ".join(f"(n, {k})" for k in ncols)
-        raise ValueError(f"{name} must have shape {shapes}, got shape {a.shape}")
-    if a.shape[0] < min_rows:
-        raise ValueError(f"{name} must have at least {min_rows} rows, got {a.shape[0]}")
-    if not np.all(np.isfinite(a)):
-        bad = int(np.argwhere(~np.isfinite(a))[0, 0])
-        raise ValueError(f"{name} row {bad} (current value: {a[bad].tolist()}) must be finite")
-    return a
-
-
 def _as_witnesses(witnesses) -> np.ndarray:
     """Witness pairs as a (k, 2, 2) array: [i, 0] on the robot, [i, 1] on the obstacle."""
     if witnesses is None:

@@ -15,34 +15,9 @@ import math
 import numpy as np
 from ._numba import kernel
 
-from .errors import GeometryError
+from ._checks import as_pose
 
 __all__ = ["as_pose", "wrap_angle", "rotation", "transform_points", "inverse_transform_points"]
-
-
-def as_pose(pose, name: str = "pose") -> np.ndarray:
-    """Validate ``pose`` and return it as a float64 array ``(x, y, theta)``.
-
-    ``None`` means the identity pose.
-
-    Examples
-    --------
-    >>> as_pose((1, 2, 0.5)).tolist()
-    [1.0, 2.0, 0.5]
-    >>> as_pose(None).tolist()
-    [0.0, 0.0, 0.0]
-    """
-    if pose is None:
-        return np.zeros(3)
-    try:
-        q = np.asarray(pose, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {pose!r}) must be a sequence (x, y, theta) of numbers") from exc
-    if q.shape != (3,):
-        raise GeometryError(f"{name} (current value: {pose!r}) must have exactly three entries (x, y, theta), got shape {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise GeometryError(f"{name} (current value: {tuple(q.tolist())}) must be finite")
-    return q
 
 
 @kernel

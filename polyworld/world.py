@@ -435,13 +435,20 @@ class World:
         FileNotFoundError
             When the file does not exist.
         ValueError
-            For a bad suffix, unparsable content, or a wrong key (named in the message).
+            For a bad suffix, a file that is not UTF-8 text, unparsable content, or a
+            wrong key (named in the message).
         """
         p = Path(path)
         suffix = p.suffix.lower()
         if suffix not in (".json", ".toml"):
             raise ValueError(f"path (current value: {str(path)!r}) must end in '.json' or '.toml'")
-        text = p.read_text()
+        try:
+            text = p.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(
+                f"{str(path)!r} is not a UTF-8 text file (byte {exc.start}: {exc.object[exc.start:exc.start + 1]!r}): "
+                f"a world file is JSON or TOML text, as World.save writes"
+            ) from None
         try:
             if suffix == ".json":
                 data = json.loads(text)

@@ -170,7 +170,7 @@ def random_simple(rng: np.random.Generator, n: int | None = None, radius: float 
     return np.column_stack([r * np.cos(t), r * np.sin(t)]) + np.asarray(center, dtype=float)
 
 
-# --------------------------------------------------------------------- decomposition (engineer C)
+# --------------------------------------------------------------------- decomposition
 def clip_convex(P, Q) -> np.ndarray:
     """``P ∩ Q`` of convex CCW polygons: clip P by each edge line of Q (Sutherland-Hodgman)."""
     out = [tuple(map(float, p)) for p in np.asarray(P, dtype=float)]
@@ -295,7 +295,7 @@ def support_value(V, d) -> float:
     return max(float(v[0] * d[0] + v[1] * d[1]) for v in np.asarray(V, dtype=float))
 
 
-# --------------------------------------------------------------------- contact / cspace (engineer B)
+# --------------------------------------------------------------------- contact / cspace
 def is_simple(P) -> bool:
     """No two non-adjacent edges of the closed polygon P meet (exact predicates)."""
     P = np.asarray(P, dtype=float)
@@ -321,7 +321,7 @@ def random_simple_checked(rng: np.random.Generator, **kw) -> np.ndarray:
             return P
 
 
-# --------------------------------------------------------------------- 3D polyhedra (engineer D)
+# --------------------------------------------------------------------- 3D polyhedra
 # Brute force over all point triples / pairs of the INPUT points, so nothing here
 # depends on a hull: a triangle or segment of points of a set lies in its convex hull,
 # and the hull's boundary is covered by such triangles.  Written with numpy

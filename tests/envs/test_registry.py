@@ -44,12 +44,9 @@ def test_register_envs_and_idempotence():
     assert sum(1 for k in gym.registry if k.startswith("polyworld/")) == len(ENV_IDS)
 
 
-def test_vector_entry_point_placeholder():
-    # issue 4 sets VECTOR_ENTRY_POINT; until then no ID claims one
-    if VECTOR_ENTRY_POINT is None:
-        assert all(gym.spec(i).vector_entry_point is None for i in ENV_IDS)
-    else:
-        assert all(gym.spec(i).vector_entry_point == VECTOR_ENTRY_POINT for i in ENV_IDS)
+def test_every_id_has_the_native_vector_entry_point():
+    assert VECTOR_ENTRY_POINT == "polyworld.envs.vector:NavigateVectorEnv"
+    assert all(gym.spec(i).vector_entry_point == VECTOR_ENTRY_POINT for i in ENV_IDS)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

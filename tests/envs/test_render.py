@@ -471,7 +471,7 @@ def test_bad_world():
         (dict(goal="home"), r"goal \(current value: 'home'\)"),
         (dict(goal=("a", "b")), r"goal \(current value: \('a', 'b'\)\)"),
         (dict(trail=np.zeros((3, 4))), r"trail must have shape \(n, 2\) or \(n, 3\), got shape \(3, 4\)"),
-        (dict(trail=[(0.0, 0.0), (1.0, float("nan"))]), r"trail row 1 \(current value: \[1.0, nan\]\) must be finite"),
+        (dict(trail=[(0.0, 0.0), (1.0, float("nan"))]), r"trail rows \[1\] are not finite \(current values: \[\[1.0, nan\]\]\)"),
         (dict(witnesses=[((0, 0), (1, 1), (2, 2))]), r"witnesses\[0\] must be a pair .* got shape \(3, 2\)"),
         (dict(witnesses=[((0, 0), (1, 1)), ((0, 0), (1, float("nan")))]), r"witnesses\[1\] \(current value: .*nan.*\) must be finite"),
         (dict(witnesses=[("a", "b")]), r"witnesses\[0\] \(current value: \('a', 'b'\)\)"),

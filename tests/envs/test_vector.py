@@ -336,6 +336,22 @@ def test_sb3_adapter_dict_observations_and_her_methods():
     assert venv.get_attr("render_mode") == [None, None] and venv.env_is_wrapped(gym.Wrapper) == [False, False]
 
 
+def test_sb3_adapter_attributes_and_methods_are_shared_by_all_environments():
+    from polyworld.envs.vector import SB3VecEnv
+
+    venv = SB3VecEnv(make_vec("polyworld/Navigate-v0", 3))
+    calls = []
+    venv.venv.probe = lambda x: calls.append(x) or 2 * x
+    assert venv.env_method("probe", 5) == [10, 10, 10] and calls == [5]  # once, not once per environment
+    assert venv.env_method("probe", 1, indices=[2]) == [2] and calls == [5, 1]
+    venv.set_attr("marker", 7)
+    venv.set_attr("marker", 8, indices=[2, 0, 1])
+    assert venv.get_attr("marker", indices=[1]) == [8]
+    with pytest.raises(ValueError, match=r"indices \(current value: \[0, 2\]\) must be None or cover all 3 environments"):
+        venv.set_attr("marker", 9, indices=[0, 2])
+    assert venv.venv.marker == 8  # nothing changed
+
+
 def test_sb3_ppo_trains_2048_steps_on_the_adapter():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
@@ -393,3 +409,45 @@ def test_task_pool_is_certified():
     assert not pool.starts.flags.writeable
     with pytest.raises(ValueError, match="size"):
         get_task_pool(env.planner, 2.0, size=0)
+
+
+THREADING_PROBE = r"""
+import json, warnings
+import numba
+import gymnasium as gym
+import polyworld
+import polyworld.envs.vector as V
+out = {"after_import": numba.config.THREADING_LAYER}
+try:
+    gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer="openmp")
+except ValueError as e:
+    out["bad"] = str(e)
+envs = gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer=LAYER)
+envs.reset(seed=0)
+envs.step(envs.action_space.sample())
+out["running"] = numba.threading_layer()
+with warnings.catch_warnings(record=True) as w:
+    warnings.simplefilter("always")
+    gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer="tbb")
+out["warned"] = [str(x.message) for x in w]
+print(json.dumps(out))
+"""
+
+
+def test_threading_layer_is_chosen_by_the_constructor_not_the_import(layer=None, env_layer=None, expected="workqueue"):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_THREADING_LAYER")}
+    if env_layer:
+        env["NUMBA_THREADING_LAYER"] = env_layer
+    code = THREADING_PROBE.replace("LAYER)", f"{layer!r})")
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["after_import"] == (env_layer or "default")  # importing changes nothing
+    assert "threading_layer (current value: 'openmp') must be one of" in out["bad"]
+    assert out["running"] == expected
+    assert len(out["warned"]) == 1 and "threading_layer='tbb' ignored" in out["warned"][0]

@@ -334,6 +334,9 @@ def test_bad_files(tmp_path):
     (tmp_path / "bad.toml").write_text("bounds = [0, 0,")
     with pytest.raises(ValueError, match="not valid TOML"):
         World.load(tmp_path / "bad.toml")
+    (tmp_path / "binary.json").write_bytes(b'{"bounds": [0, 0, 10, 10]}\xff\xfe')
+    with pytest.raises(ValueError, match=r"binary\.json' is not a UTF-8 text file \(byte 26: b'\\xff'\)"):
+        World.load(tmp_path / "binary.json")
     (tmp_path / "k.json").write_text(json.dumps({"bounds": [0, 0, 10, 10], "colour": "red"}))
     with pytest.raises(ValueError, match=r"k\.json.*'colour'"):
         World.load(tmp_path / "k.json")

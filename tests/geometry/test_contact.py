@@ -302,7 +302,7 @@ def test_bad_pose(pose):
 
 
 def test_bad_theta_and_nonconvex_contacts():
-    with pytest.raises(GeometryError, match=r"theta \(current value: nan\) must be finite"):
+    with pytest.raises(GeometryError, match=r"theta \(current value: nan\) must be a finite number"):
         contacts(ROBOT, OBSTACLE, math.nan)
     with pytest.raises(GeometryError, match="must be a finite number"):
         contacts(ROBOT, OBSTACLE, "x")

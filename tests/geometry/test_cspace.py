@@ -319,9 +319,9 @@ def test_bad_input():
         cobstacle(tri, L)
     with pytest.raises(GeometryError, match="robot is not convex.*cobstacle_parts"):
         cobstacle(L, tri)
-    with pytest.raises(GeometryError, match=r"theta \(current value: nan\) must be finite"):
+    with pytest.raises(GeometryError, match=r"theta \(current value: nan\) must be a finite number"):
         cobstacle(tri, tri, math.nan)
-    with pytest.raises(GeometryError, match=r"theta \(current value: inf\) must be finite"):
+    with pytest.raises(GeometryError, match=r"theta \(current value: inf\) must be a finite number"):
         cobstacle_parts(tri, tri, math.inf)
     with pytest.raises(GeometryError, match=r"thetas \[1\] \(values \[nan\]\) must be finite"):
         cobstacle_slices(tri, tri, [0.0, math.nan])

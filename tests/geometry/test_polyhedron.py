@@ -97,7 +97,7 @@ def test_cube_faces_with_grids_of_coplanar_points():
     P = Polyhedron(pts)
     assert len(P.vertices) == 8 and len(P.halfspaces) == 6
     assert P.volume == pytest.approx(1.0, abs=1e-14)
-    check_hull(P, np.unique(pts, axis=0)[:40] if False else pts)
+    check_hull(P, pts)
 
 
 @pytest.mark.parametrize("seed,n", [(0, 4), (1, 5), (2, 8), (3, 12), (4, 20), (5, 35)])
@@ -220,7 +220,7 @@ def test_public_namespace():
 @pytest.mark.parametrize(
     "points,match",
     [
-        ([(0, 0), (1, 0), (0, 1), (1, 1)], r"shape \(k, 3\)"),
+        ([(0, 0), (1, 0), (0, 1), (1, 1)], r"shape \(n, 3\)"),
         ([(0, 0, 0), (1, 0, 0), (0, 1, 0)], "at least 4 points"),
         ([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, np.nan), (np.inf, 0, 0)], r"rows \[3, 4\] are not finite"),
         ([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0.3, 0.3, 0)], "coplanar.*zero volume"),
