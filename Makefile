@@ -31,6 +31,7 @@ test-nojit: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/geometry.py
+	$(BIN)/python bench/contact.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 

@@ -16,12 +16,19 @@ per second and the ratios (and the time per env-step and thread, with the load
 average: another process on the machine shows there first); the run takes about a minute.  Numba uses
 ``numba.get_num_threads()`` threads (set ``NUMBA_NUM_THREADS`` to change it).
 
-Run: ``.venv/bin/python bench/vector.py``.
+Run: ``.venv/bin/python bench/vector.py``.  ``--threading-layers workqueue omp`` instead
+measures N = 64 and 4096 under each numba threading layer, one fresh process per layer
+(the layer is process-wide and fixed at the first parallel launch): the figure behind
+the vector environment's default layer, ``workqueue`` (polyworld.envs.vector.THREADING_LAYER).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import subprocess
+import sys
 import time
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -101,5 +108,37 @@ def main():
     print(f"\nbest polyworld rate: {best:,.0f} env-steps/s (goal: 1,000,000 at N = 4096 on 2 cores)")
 
 
+def _layer_rates(layer: str) -> dict:
+    """Env-steps/s at N = 64 and 4096 with numba's threads on ``layer`` (this process)."""
+    out = {}
+    for n in (64, 4096):
+        envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", threading_layer=layer)
+        out[n] = _rate(envs, n)
+    out["running"] = numba.threading_layer()
+    return out
+
+
+def compare_layers(layers):
+    print(f"threading layers, one process each (cpu count {os.cpu_count()}):")
+    print("| layer | N = 64 (env-steps/s) | N = 4096 | load average |")
+    print("|---|---:|---:|---:|")
+    for layer in layers:
+        res = subprocess.run([sys.executable, __file__, "--one-layer", layer], capture_output=True, text=True)
+        if res.returncode != 0:
+            print(f"| {layer} | unavailable: {res.stderr.strip().splitlines()[-1] if res.stderr.strip() else res.returncode} | | |")
+            continue
+        r = json.loads(res.stdout.strip().splitlines()[-1])
+        print(f"| {r['running']} | {r['64']:,.0f} | {r['4096']:,.0f} | {os.getloadavg()[0]:.1f} |", flush=True)
+
+
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--threading-layers", nargs="+", help="compare numba threading layers instead")
+    ap.add_argument("--one-layer", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.one_layer:
+        print(json.dumps({str(k): v for k, v in _layer_rates(a.one_layer).items()}))
+    elif a.threading_layers:
+        compare_layers(a.threading_layers)
+    else:
+        main()

@@ -27,7 +27,7 @@ from ._numba import kernel, twins
 from .contact import _intersects_convex
 from .errors import GeometryError
 from .gjk import _gjk2d_range
-from .polygon import Polygon, as_polygon
+from .polygon import Polygon, as_polygon, pack_parts
 from .se2 import _transform, as_pose
 
 __all__ = ["PolygonSet", "batch_distance", "batch_intersects", "distances_to_set"]
@@ -109,25 +109,12 @@ class PolygonSet:
                     "items must be Polygons or (n, 2) vertex arrays"
                 )
             polys.append(as_polygon(p, f"polygons[{i}]"))
-        parts = []
-        owner = []
-        part_offsets = [0]
-        for i, p in enumerate(polys):
-            ps = p.convex_parts()
-            parts.extend(q.vertices for q in ps)
-            owner.extend([i] * len(ps))
-            part_offsets.append(len(parts))
-        sizes = np.array([V.shape[0] for V in parts], dtype=np.int64)
-        offsets = np.zeros(len(parts) + 1, dtype=np.int64)
-        np.cumsum(sizes, out=offsets[1:])
-        V = np.ascontiguousarray(np.concatenate(parts, axis=0), dtype=np.float64)
         self._polygons = tuple(polys)
-        self._vertices = V
-        self._offsets = offsets
-        self._owner = np.array(owner, dtype=np.int64)
-        self._part_offsets = np.array(part_offsets, dtype=np.int64)
-        for a in (self._vertices, self._offsets, self._owner, self._part_offsets):
-            a.setflags(write=False)
+        self._vertices, self._offsets, self._owner = pack_parts(polys)
+        part_offsets = np.zeros(len(polys) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(self._owner, minlength=len(polys)), out=part_offsets[1:])
+        part_offsets.setflags(write=False)
+        self._part_offsets = part_offsets
 
     @property
     def polygons(self) -> tuple:

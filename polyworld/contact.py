@@ -274,18 +274,15 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
 # Round-off: every dot product is taken with coordinate *differences* (o_j - r_i,
 # edge vectors), which are small even when the shapes sit at 1e6: that is the shift to
 # a local origin.  Cost: a scan of all vertex pairs is n * m + m * n multiply-adds
-# with early exit, and beats the O(n + m) walk of the supports for the few-sided
-# polygons of the environments; the walk wins from about 10-gons on
-# (_SCAN_MAX_PAIRS below).
+# with early exit, about as fast as the O(n + m) walk of the supports for the
+# few-sided polygons of the environments; the walk wins clearly from about 10-gons
+# on (_SCAN_MAX_PAIRS below, bench/contact.py).
 
 
 #: Largest ``n * m`` for which :func:`_intersects_convex` scans all vertex pairs;
-#: above it, the supports are found by the O(n + m) walk.  Measured with numba on
-#: this project's machine, a shared 2-core machine under load (figures noisy by
-#: +-30 %; pairs of randomly turned regular n-gons, 30-40 % overlapping): 4-gons
-#: 47-60 ns (scan) vs 61-103 ns (walk); 8-gons 117-145 vs 92-138 ns (a tie);
-#: 16-gons 370-1100 vs 155-430 ns; 32-gons 1240-3900 vs 420-690 ns.  A performance
-#: switch, not a tolerance: both give the same answer (tests/geometry/test_contact.py).
+#: above it, the supports are found by the O(n + m) walk.  A performance switch, not
+#: a tolerance: both give the same answer (tests/geometry/test_contact.py);
+#: ``bench/contact.py`` times the two searches for n-gons of 4 to 32 vertices.
 _SCAN_MAX_PAIRS = 64
 
 

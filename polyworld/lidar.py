@@ -22,6 +22,7 @@ import numpy as np
 from ._numba import kernel
 
 from .errors import GeometryError
+from .polygon import pack_parts
 
 __all__ = ["cast_rays", "ray_angles"]
 
@@ -104,8 +105,6 @@ def cast_rays(obstacles, origin, angles, max_range: float) -> np.ndarray:
     >>> cast_rays([sq], (0.0, 0.0), [0.0, np.pi / 2, np.pi], 5.0).round(12).tolist()
     [1.5, 5.0, 5.0]
     """
-    from .motion import pack_parts
-
     o = np.asarray(origin, dtype=np.float64)
     if o.shape not in ((2,), (3,)) or not np.all(np.isfinite(o)):
         raise GeometryError(f"origin (current value: {origin!r}) must be a finite point (x, y) or pose (x, y, theta)")

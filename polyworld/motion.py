@@ -62,9 +62,10 @@ from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
 from .gjk import _gjk2d_range  # GJK distance of seed F.5
-from .se2 import _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
+from .polygon import as_polygon, pack_parts
+from .se2 import _transform, _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
-__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "pack_parts", "part_bounds"]
+__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "part_bounds"]
 
 #: Dynamics model name -> kernel code.
 DYNAMICS = {"holonomic": 0, "unicycle": 1}
@@ -91,11 +92,7 @@ def _displacement(theta, vx, vy, w, dt):
 @kernel(numpy_errors=True, allocates=False)
 def _place(R, x, y, th, out):
     """``out = Rot(th) R + (x, y)`` (the robot's local vertices placed at a pose)."""
-    c = math.cos(th)
-    s = math.sin(th)
-    for i in range(R.shape[0]):
-        out[i, 0] = c * R[i, 0] - s * R[i, 1] + x
-        out[i, 1] = s * R[i, 0] + c * R[i, 1] + y
+    _transform(R, x, y, math.cos(th), math.sin(th), out)
 
 
 #: Entries per world part in a broad-phase bounds array (:func:`part_bounds`):
@@ -366,32 +363,6 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
 # ---------------------------------------------------------------------------------
 # public wrappers
 # ---------------------------------------------------------------------------------
-def pack_parts(polygons) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pack the convex parts of ``polygons`` into ``(vertices (M, 2), offsets (K+1,), owner (K,))``.
-
-    Part ``j`` has vertices ``vertices[offsets[j]:offsets[j+1]]`` (CCW) and belongs
-    to ``polygons[owner[j]]``.
-
-    Examples
-    --------
-    >>> from polyworld.polygon import Polygon
-    >>> V, off, own = pack_parts([Polygon.box(1, 1), Polygon.regular(3)])
-    >>> V.shape, off.tolist(), own.tolist()
-    ((7, 2), [0, 4, 7], [0, 1])
-    """
-    from .polygon import as_polygon
-
-    verts, offsets, owner = [], [0], []
-    for k, P in enumerate(polygons):
-        P = as_polygon(P, name=f"polygon {k}")
-        for part in P.convex_parts():
-            verts.append(part.vertices)
-            offsets.append(offsets[-1] + part.vertices.shape[0])
-            owner.append(k)
-    V = np.ascontiguousarray(np.concatenate(verts, axis=0) if verts else np.zeros((0, 2)), dtype=np.float64)
-    return V, np.asarray(offsets, dtype=np.int64), np.asarray(owner, dtype=np.int64)
-
-
 def part_bounds(W, woff) -> np.ndarray:
     """Broad-phase bounds of packed convex parts: ``BOUND_STRIDE`` floats per part, flat.
 
@@ -491,7 +462,6 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     >>> r.collided, round(float(r.pose[0]), 5), r.clearance < 1e-5
     (True, 1.4975, True)
     """
-    from .polygon import as_polygon
 
     R = as_polygon(robot, name="robot")
     q = as_pose(pose)

@@ -52,7 +52,7 @@ from .contact import _intersects_convex_pose
 from .cspace import _star
 from .gjk import _gjk2d
 from .polygon import Polygon
-from .se2 import as_pose, wrap_angle
+from .se2 import _transform, _wrap_angle, as_pose, wrap_angle
 from .world import InfeasibleError, World, resolve_world
 
 __all__ = ["Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify"]
@@ -80,13 +80,6 @@ _ROTATION_WEIGHT = 0.05
 
 
 # ============================================================================ kernels
-@kernel
-def _wrap(t):
-    """Wrap an angle to ``(-pi, pi]``."""
-    u = t - 2.0 * math.pi * math.floor((t + math.pi) / (2.0 * math.pi))  # in [-pi, pi)
-    return math.pi if u <= -math.pi else u
-
-
 @kernel
 def _point_convex_distance(V, s, e, px, py):
     """Distance from ``(px, py)`` to the closed convex CCW polygon ``V[s:e]``; 0 inside.
@@ -190,13 +183,6 @@ def _rasterize_clearance(CV, coff, cbox, per_slice, x0, y0, h, cap, clear):
 
 
 @kernel
-def _place_robot(Rloc, x, y, c, s, buf):
-    for i in range(Rloc.shape[0]):
-        buf[i, 0] = c * Rloc[i, 0] - s * Rloc[i, 1] + x
-        buf[i, 1] = s * Rloc[i, 0] + c * Rloc[i, 1] + y
-
-
-@kernel
 def _bbox_gap(box, x, y):
     """Distance from ``(x, y)`` to the box ``(x0, y0, x1, y1)`` (0 inside)."""
     dx = max(box[0] - x, 0.0, x - box[2])
@@ -213,7 +199,7 @@ def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, x, y, th, cap, buf):
     """
     c = math.cos(th)
     s = math.sin(th)
-    _place_robot(Rloc, x, y, c, s, buf)
+    _transform(Rloc, x, y, c, s, buf)
     best = cap
     K = woff.shape[0] - 1
     P = roff.shape[0] - 1
@@ -235,7 +221,7 @@ def _pose_free(Rloc, roff, rrad, W, woff, wbox, bounds, x, y, th, buf):
     the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part."""
     c = math.cos(th)
     s = math.sin(th)
-    _place_robot(Rloc, x, y, c, s, buf)
+    _transform(Rloc, x, y, c, s, buf)
     for i in range(buf.shape[0]):
         if buf[i, 0] < bounds[0] or buf[i, 0] > bounds[2] or buf[i, 1] < bounds[1] or buf[i, 1] > bounds[3]:
             return False
@@ -507,7 +493,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
     """
     nx, ny, T = clear.shape
     buf = np.empty((Rloc.shape[0], 2))
-    u = _wrap(pth) / dth
+    u = _wrap_angle(pth) / dth
     if u < 0.0:
         u += T
     k0 = int(math.floor(u)) % T
@@ -516,7 +502,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
     cnt = 0
     for kk in range(2):
         k = (k0 + kk) % T
-        dt = _wrap(k * dth - pth)
+        dt = _wrap_angle(k * dth - pth)
         for i in range(max(0, ic - steps), min(nx, ic + steps + 1)):
             for j in range(max(0, jc - steps), min(ny, jc + steps + 1)):
                 cb = clear[i, j, k]
@@ -575,7 +561,7 @@ def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
     dth = 2.0 * math.pi / ntheta
     u = (x - x0) / h
     v = (y - y0) / h
-    w = _wrap(theta) / dth
+    w = _wrap_angle(theta) / dth
     if w < 0.0:
         w += ntheta
     i0 = int(math.floor(u))

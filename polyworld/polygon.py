@@ -22,7 +22,7 @@ from .constants import ANGLE_EPS, REL_EPS, length_scale
 from .errors import GeometryError
 from .se2 import as_pose, rotation
 
-__all__ = ["Polygon", "as_polygon"]
+__all__ = ["Polygon", "as_polygon", "pack_parts"]
 
 
 def _fmt(p) -> str:
@@ -522,6 +522,36 @@ def as_polygon(shape, name: str = "shape") -> Polygon:
         return Polygon(shape)
     except GeometryError as exc:
         raise GeometryError(f"{name}: {exc}") from None
+
+
+def pack_parts(polygons, name: str = "polygons") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pack the convex parts of ``polygons`` into the flat arrays the kernels read.
+
+    Returns ``(vertices (M, 2) float64, offsets (K + 1,) int64, owner (K,) int64)``,
+    all read-only: part ``j`` has the CCW vertices ``vertices[offsets[j]:offsets[j + 1]]``
+    and belongs to ``polygons[owner[j]]``; parts follow the polygons' order and each
+    polygon's :meth:`Polygon.convex_parts` order.  Items that are not Polygons are
+    wrapped (errors name them ``name[i]``).  The one packer of the package: worlds,
+    motion, lidar and :class:`polyworld.batch.PolygonSet` all use it.
+
+    Examples
+    --------
+    >>> V, off, own = pack_parts([Polygon.box(1, 1), Polygon.regular(3)])
+    >>> V.shape, off.tolist(), own.tolist()
+    ((7, 2), [0, 4, 7], [0, 1])
+    """
+    verts, offsets, owner = [], [0], []
+    for k, P in enumerate(polygons):
+        for part in as_polygon(P, f"{name}[{k}]").convex_parts():
+            verts.append(part.vertices)
+            offsets.append(offsets[-1] + part.n)
+            owner.append(k)
+    V = np.ascontiguousarray(np.concatenate(verts, axis=0) if verts else np.zeros((0, 2)), dtype=np.float64)
+    off = np.asarray(offsets, dtype=np.int64)
+    own = np.asarray(owner, dtype=np.int64)
+    for a in (V, off, own):
+        a.setflags(write=False)
+    return V, off, own
 
 
 # ---------------------------------------------------------------------- helpers

@@ -31,6 +31,7 @@ called), so ``import polyworld.render`` is cheap and works without it.
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 from collections.abc import Mapping
@@ -48,6 +49,8 @@ RENDER_MODES = ("human", "rgb_array")
 
 #: Default frames per second (Gymnasium's ``metadata["render_fps"]``).
 RENDER_FPS = 30
+#: Window events (keys) kept for :meth:`Renderer.take_events` between two calls.
+EVENT_QUEUE = 256
 
 #: Colours (R, G, B) of everything drawn.  Tests look pixels up by these.
 COLORS = {
@@ -278,6 +281,8 @@ class Renderer:
         self._font = None
         self._font_tried = False
         self.window_closed = False  # set when the user closes the human-mode window
+        # other window events (keys, ...) since the last take_events(), oldest first
+        self._events = collections.deque(maxlen=EVENT_QUEUE)
 
     # ------------------------------------------------------------------ world
     def _read_world(self, world) -> None:
@@ -614,7 +619,8 @@ class Renderer:
             y += im.get_height()
 
     def _pump_events(self) -> None:
-        """Handle window events in human mode: closing the window stops drawing."""
+        """Handle window events in human mode: closing the window stops drawing; other
+        events (keys) wait in a queue for :meth:`take_events`."""
         if self._window is None:
             return
         pg = self._pygame
@@ -623,6 +629,15 @@ class Renderer:
                 self._close_window()
                 self.window_closed = True
                 return
+            self._events.append(event)
+
+    def take_events(self) -> list:
+        """The window's events other than closing it (key presses, ...) since the last
+        call, oldest first (human mode; at most ``EVENT_QUEUE`` are kept)."""
+        self._pump_events()
+        out = list(self._events)
+        self._events.clear()
+        return out
 
     def _close_window(self) -> None:
         if self._window is not None:

@@ -53,9 +53,13 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-@kernel
+@kernel(inline=True, allocates=False)
 def _transform(V, x, y, c, s, out):
-    """``out[i] = Rot V[i] + (x, y)`` with ``Rot = [[c, -s], [s, c]]``."""
+    """``out[i] = Rot V[i] + (x, y)`` with ``Rot = [[c, -s], [s, c]]``.
+
+    The one placement of the package (motion, planning, GJK and batches all call it),
+    so that every caller rounds a placed vertex the same way.
+    """
     for i in range(V.shape[0]):
         vx = V[i, 0]
         vy = V[i, 1]

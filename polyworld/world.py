@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GeometryError, InfeasibleError
-from .polygon import Polygon
+from .polygon import Polygon, pack_parts
 
 __all__ = [
     "World",
@@ -639,18 +639,7 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
 
 # ============================================================================ packing
 def _pack(polygons) -> PackedWorld:
-    verts, offsets, owner = [], [0], []
-    for i, P in enumerate(polygons):
-        for part in P.convex_parts():
-            verts.append(part.vertices)
-            offsets.append(offsets[-1] + part.n)
-            owner.append(i)
-    V = np.ascontiguousarray(np.concatenate(verts) if verts else np.zeros((0, 2)), dtype=np.float64)
-    off = np.asarray(offsets, dtype=np.int64)
-    own = np.asarray(owner, dtype=np.int64)
-    for a in (V, off, own):
-        a.setflags(write=False)
-    return PackedWorld(V, off, own)
+    return PackedWorld(*pack_parts(polygons))
 
 
 # ============================================================================ layouts

@@ -15,7 +15,8 @@ import pytest
 from polyworld.constants import CONTACT_SKIN
 from polyworld.errors import GeometryError
 from polyworld.lidar import cast_rays, ray_angles
-from polyworld.motion import _wrap_angle, advance, integrate, pack_parts
+from polyworld.motion import _wrap_angle, advance, integrate
+from polyworld.polygon import pack_parts
 from polyworld.polygon import Polygon
 
 BOX = Polygon.box(0.5, 0.3)
