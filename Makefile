@@ -32,6 +32,7 @@ test-nojit: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -c constraints.txt -e ".[bench]" || echo "coal (the 3D peer) could not be installed: bench/geometry.py runs without it"
 	$(BIN)/python bench/geometry.py
+	$(BIN)/python bench/contact.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 

@@ -31,6 +31,7 @@ called), so ``import polyworld.render`` is cheap and works without it.
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 from collections.abc import Mapping
@@ -38,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import as_points as _as_points
 from .se2 import as_pose
 
 __all__ = ["Renderer", "save_png", "RENDER_MODES", "RENDER_FPS", "COLORS", "COBSTACLE_ALPHA"]
@@ -47,6 +49,8 @@ RENDER_MODES = ("human", "rgb_array")
 
 #: Default frames per second (Gymnasium's ``metadata["render_fps"]``).
 RENDER_FPS = 30
+#: Window events (keys) kept for :meth:`Renderer.take_events` between two calls.
+EVENT_QUEUE = 256
 
 #: Colours (R, G, B) of everything drawn.  Tests look pixels up by these.
 COLORS = {
@@ -101,25 +105,6 @@ def _import_pygame():
 
 
 # ---------------------------------------------------------------------- validation
-def _as_points(value, name: str, ncols=(2,), min_rows: int = 0) -> np.ndarray:
-    """``value`` as a finite float64 (n, k) array with k in ``ncols``; names it on error."""
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} (current value: {value!r}) must be an array of numbers") from exc
-    if a.size == 0:
-        return np.zeros((0, ncols[0]))
-    if a.ndim != 2 or a.shape[1] not in ncols:
-        shapes = " or ".join(f"(n, {k})" for k in ncols)
-        raise ValueError(f"{name} must have shape {shapes}, got shape {a.shape}")
-    if a.shape[0] < min_rows:
-        raise ValueError(f"{name} must have at least {min_rows} rows, got {a.shape[0]}")
-    if not np.all(np.isfinite(a)):
-        bad = int(np.argwhere(~np.isfinite(a))[0, 0])
-        raise ValueError(f"{name} row {bad} (current value: {a[bad].tolist()}) must be finite")
-    return a
-
-
 def _as_witnesses(witnesses) -> np.ndarray:
     """Witness pairs as a (k, 2, 2) array: [i, 0] on the robot, [i, 1] on the obstacle."""
     if witnesses is None:
@@ -296,6 +281,8 @@ class Renderer:
         self._font = None
         self._font_tried = False
         self.window_closed = False  # set when the user closes the human-mode window
+        # other window events (keys, ...) since the last take_events(), oldest first
+        self._events = collections.deque(maxlen=EVENT_QUEUE)
 
     # ------------------------------------------------------------------ world
     def _read_world(self, world) -> None:
@@ -632,7 +619,8 @@ class Renderer:
             y += im.get_height()
 
     def _pump_events(self) -> None:
-        """Handle window events in human mode: closing the window stops drawing."""
+        """Handle window events in human mode: closing the window stops drawing; other
+        events (keys) wait in a queue for :meth:`take_events`."""
         if self._window is None:
             return
         pg = self._pygame
@@ -641,6 +629,15 @@ class Renderer:
                 self._close_window()
                 self.window_closed = True
                 return
+            self._events.append(event)
+
+    def take_events(self) -> list:
+        """The window's events other than closing it (key presses, ...) since the last
+        call, oldest first (human mode; at most ``EVENT_QUEUE`` are kept)."""
+        self._pump_events()
+        out = list(self._events)
+        self._events.clear()
+        return out
 
     def _close_window(self) -> None:
         if self._window is not None:

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GeometryError, InfeasibleError
-from .polygon import Polygon
+from .polygon import Polygon, pack_parts
 
 __all__ = [
     "World",
@@ -435,13 +435,20 @@ class World:
         FileNotFoundError
             When the file does not exist.
         ValueError
-            For a bad suffix, unparsable content, or a wrong key (named in the message).
+            For a bad suffix, a file that is not UTF-8 text, unparsable content, or a
+            wrong key (named in the message).
         """
         p = Path(path)
         suffix = p.suffix.lower()
         if suffix not in (".json", ".toml"):
             raise ValueError(f"path (current value: {str(path)!r}) must end in '.json' or '.toml'")
-        text = p.read_text()
+        try:
+            text = p.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(
+                f"{str(path)!r} is not a UTF-8 text file (byte {exc.start}: {exc.object[exc.start:exc.start + 1]!r}): "
+                f"a world file is JSON or TOML text, as World.save writes"
+            ) from None
         try:
             if suffix == ".json":
                 data = json.loads(text)
@@ -632,18 +639,7 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
 
 # ============================================================================ packing
 def _pack(polygons) -> PackedWorld:
-    verts, offsets, owner = [], [0], []
-    for i, P in enumerate(polygons):
-        for part in P.convex_parts():
-            verts.append(part.vertices)
-            offsets.append(offsets[-1] + part.n)
-            owner.append(i)
-    V = np.ascontiguousarray(np.concatenate(verts) if verts else np.zeros((0, 2)), dtype=np.float64)
-    off = np.asarray(offsets, dtype=np.int64)
-    own = np.asarray(owner, dtype=np.int64)
-    for a in (V, off, own):
-        a.setflags(write=False)
-    return PackedWorld(V, off, own)
+    return PackedWorld(*pack_parts(polygons))
 
 
 # ============================================================================ layouts
