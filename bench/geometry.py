@@ -12,9 +12,9 @@ this process: the same GJK ported line by line to C and compiled with ``cc -O2``
 Python, one pair per call, as a user would).  Contenders are timed round-robin, so
 the load of a shared machine hits them alike and the ratios stay meaningful.
 
-3D: ``--pairs3d`` pairs of random convex polyhedra, each the hull of 8 points on a
-random ellipsoid (semi-axes 0.5-1.5, randomly rotated; all 8 points are hull
-vertices), centres uniform in a 4 x 4 x 4 cube.  The batched 3D kernels are timed
+3D: ``--pairs3d`` random pairs drawn from ``--pool3d`` random convex polyhedra, each
+the hull of 8 points on a random ellipsoid (semi-axes 0.5-1.5, randomly rotated; all
+8 points are hull vertices), centres uniform in a 4 x 4 x 4 cube.  The batched 3D kernels are timed
 beside coal's ``coal.distance`` (called from Python, one pair per call, default
 request), the peer of polyworld's 3D GJK, on the same pairs.  coal is an optional
 benchmark dependency (``pip install -e ".[bench]"``); without it the 3D rows are
@@ -99,10 +99,15 @@ def bench3d(args):
     """The 3D rows: batched kernels and one-call distances beside coal, same pairs."""
     rng = np.random.default_rng(args.seed + 1)
     N = args.pairs3d
-    A = random_hulls8(rng, N)
-    B = random_hulls8(rng, N)
-    SA = PolyhedronSet([Polyhedron(V) for V in A])
-    SB = PolyhedronSet([Polyhedron(V) for V in B])
+    # A pool of placed hulls (the hull construction is Python-heavy), paired at random.
+    pool = random_hulls8(rng, args.pool3d)
+    shapes = [Polyhedron(V) for V in pool]
+    ia = rng.integers(0, len(shapes), N)
+    ib = (ia + rng.integers(1, len(shapes), N)) % len(shapes)  # never a shape with itself
+    A = np.array([shapes[i].vertices for i in ia[: args.calls]])
+    B = np.array([shapes[i].vertices for i in ib[: args.calls]])
+    SA = PolyhedronSet([shapes[i] for i in ia])
+    SB = PolyhedronSet([shapes[i] for i in ib])
     nverts = (np.diff(SA.offsets).mean() + np.diff(SB.offsets).mean()) / 2
     dist = np.empty(N)
     hit = np.empty(N, dtype=np.bool_)
@@ -141,8 +146,8 @@ def bench3d(args):
     t_coal = t_calls.get("coal.distance (default request), one call")
 
     print()
-    print(f"3D: {N:,} pairs of random convex polyhedra, {nverts:.2f} hull vertices on average "
-          f"({np.mean(dist == 0):.0%} overlap)")
+    print(f"3D: {N:,} random pairs of {len(shapes):,} random convex polyhedra, {nverts:.2f} hull vertices on "
+          f"average ({np.mean(dist == 0):.0%} overlap)")
     print()
     rows = list(t_batched.items()) + list(t_calls.items())
     w = max(len(r[0]) for r in rows) + 2
@@ -173,7 +178,7 @@ def bench3d(args):
         import naive
     except ImportError:  # pragma: no cover - bench run outside a checkout
         return
-    m = min(N, args.naive_pairs)
+    m = min(N, args.naive_pairs, len(A))
     sep_idx = np.nonzero(dist[:m] > 0)[0]
     ref = np.array([naive.hull_distance_3d(A[i], B[i]) for i in sep_idx])
     print(f"|polyworld - brute force (tests/naive.py)| on the {len(sep_idx):,} separated pairs of the first "
@@ -341,6 +346,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--pairs3d", type=int, default=100_000, help="pairs of 8-vertex polyhedra (0: skip 3D)")
+    ap.add_argument("--pool3d", type=int, default=2_000, help="distinct polyhedra the 3D pairs are drawn from")
     ap.add_argument("--naive-pairs", type=int, default=1_000, help="3D pairs checked against brute force")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)

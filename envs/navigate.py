@@ -20,7 +20,7 @@ from gymnasium.utils import EzPickle
 from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
-from polyworld.lidar import _cast_rays, ray_angles
+from polyworld.lidar import _cast_ray_grid, lidar_arrays
 from polyworld.planning import _field_lookup
 from polyworld.motion import (
     ACTION_DIM,
@@ -147,7 +147,7 @@ def _sense_cutoff(params):
 
 
 @kernel(numpy_errors=True)
-def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
+def _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out):
     """Write the observation of ``state`` (tables of :class:`NavigateEnv`) into ``obs``.
 
     ``cache`` holds the pair distances at the current pose, exact up to
@@ -251,12 +251,11 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
         i += 3
     # clearance: exact below max(sensor_range, clearance_margin), capped there
     clear = min(clear, _clearance_cap(params))
-    nr = angles.shape[0]
-    if nr > 0:
-        ranges = np.empty(nr)
-        _cast_rays(W, woff, x, y, th, angles, params[P_LIDAR_R], ranges)
-        for r in range(nr):
-            obs[i + r] = ranges[r] / params[P_LIDAR_R]
+    angles, lidar_grid, lidar_cells = lidar
+    for r in range(angles.shape[0]):
+        a = th + angles[r]
+        reach = _cast_ray_grid(lidar_grid, lidar_cells, x, y, math.cos(a), math.sin(a), params[P_LIDAR_R])
+        obs[i + r] = reach / params[P_LIDAR_R]
     out[O_CLEARANCE] = clear
     out[O_COST] = max(0.0, params[P_MARGIN] - clear)
     goal_out[0] = x
@@ -266,7 +265,7 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
 
 
 @kernel(numpy_errors=True)
-def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, lidar, obs, goal_out, out):
     """Initialize an episode whose pose and goal are already in ``state``: distances, potential, observation."""
     state[S_VX] = 0.0
     state[S_VY] = 0.0
@@ -280,14 +279,14 @@ def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, ang
     state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
     for q in range(out.shape[0]):
         out[q] = 0.0
-    _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
+    _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out)
     ex = state[S_GX] - state[S_X]
     ey = state[S_GY] - state[S_Y]
     out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
 
 
 @kernel(numpy_errors=True)
-def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, lidar, obs, goal_out, out):
     """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
 
     Parameters are plain arrays (see the ``S_*``, ``P_*``, ``O_*`` layouts above):
@@ -297,8 +296,9 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     (parts pairs, 7) the pair distances at the current pose, kept up to date (exact
     within :func:`_sense_cutoff`, ``inf`` for pairs beyond it); ``RW``
     scratch of R's shape; ``grid`` the geodesic distance field (unused for Euclidean
-    shaping); ``angles`` the lidar's ray angles; outputs ``obs`` (float32),
-    ``goal_out`` (4,) and ``out`` (N_OUT,).
+    shaping); ``lidar`` the lidar's ray angles and culling grid
+    (:func:`polyworld.lidar.lidar_arrays`); outputs ``obs`` (float32), ``goal_out``
+    (4,) and ``out`` (N_OUT,).
 
     Reward (weights in ``params``): potential-based shaping ``gamma Phi(s') - Phi(s)``
     with ``Phi = -w_progress d_goal`` (Ng, Harada & Russell 1999; ``Phi = 0`` at a
@@ -323,7 +323,7 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
         state[S_VY] = vy
         state[S_W] = w
     state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
-    _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
+    _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out)
     ex = state[S_GX] - state[S_X]
     ey = state[S_GY] - state[S_Y]
     de = math.sqrt(ex * ex + ey * ey)
@@ -351,7 +351,7 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
 
 
 @kernel(numpy_errors=True)
-def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, grid, lidar, obs, goal_out, out):
     """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
 
     ``raw`` (any float dtype) is clipped to ``[-1, 1]`` into ``action`` first.
@@ -361,7 +361,7 @@ def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, 
             return False
     for i in range(raw.shape[0]):
         action[i] = min(1.0, max(-1.0, float(raw[i])))
-    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out)
+    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, lidar, obs, goal_out, out)
     return True
 
 
@@ -739,7 +739,8 @@ class NavigateEnv(gym.Env, EzPickle):
         npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
         self._cache = np.zeros((npairs, 7))
         self._RW = np.empty_like(self._R)
-        self._angles = ray_angles(self.lidar_rays) if self.lidar_rays else np.zeros(0)
+        self._lidar = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
+        self._angles = self._lidar[0]
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
 
@@ -894,7 +895,7 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_GX], st[S_GY] = goal[0], goal[1]
         _navigate_reset(
             st, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache, self._RW,
-            self._grid, self._angles, self._obs, self._goal_out, self._out,
+            self._grid, self._lidar, self._obs, self._goal_out, self._out,
         )  # fmt: skip
         self._shortest = float(length)
         self._needs_reset = False
@@ -950,7 +951,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
         ok = _navigate_step_checked(
             v, self._action, self._state, self._params, self._R, self._roff, self._W, self._woff, self._owner,
-            self._cache, self._RW, self._grid, self._angles, self._obs, self._goal_out, self._out,
+            self._cache, self._RW, self._grid, self._lidar, self._obs, self._goal_out, self._out,
         )  # fmt: skip
         if not ok:
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")

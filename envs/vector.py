@@ -103,7 +103,7 @@ _LAYERS = ("workqueue", "omp", "tbb", "default", "safe", "threadsafe", "forksafe
 
 # ------------------------------------------------------------------------------ kernels
 @kernel(numpy_errors=True)
-def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Start a new episode of environment ``i`` on the task its stream draws from the pool.
 
@@ -120,22 +120,22 @@ def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, 
     st[S_GX] = pool_goals[k, 0]
     st[S_GY] = pool_goals[k, 1]
     _navigate_reset(
-        st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[k]], angles, obs[i], goal_out[i], outs[i]
+        st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[k]], lidar, obs[i], goal_out[i], outs[i]
     )
     steps[i] = 0
     pending[i] = False
 
 
-def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                   steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
     for i in prange(states.shape[0]):
         if mask[i]:
-            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                        steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
 
 
-def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                  steps, pending, rng, task, pool_starts, pool_goals, pool_field,
                  max_steps, term_on_collision, goal_cond, same_step,
                  rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
@@ -158,7 +158,7 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
     for i in prange(states.shape[0]):
         ended[i] = False
         if pending[i]:
-            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                        steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
             rewards[i] = 0.0
             terminated[i] = False
@@ -166,7 +166,7 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
             continue
         out = outs[i]
         _navigate_step(
-            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[task[i]]], angles,
+            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[task[i]]], lidar,
             obs[i], goal_out[i], out,
         )  # fmt: skip
         success = out[O_SUCCESS] != 0.0
@@ -190,7 +190,7 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
                 final_out[i, :] = out[:]
                 final_path[i] = states[i, S_PATH]
                 final_task[i] = task[i]
-                _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+                _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
                            steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
             else:
                 pending[i] = True
@@ -376,6 +376,7 @@ class NavigateVectorEnv(VectorEnv):
         N = self.num_envs
         self._R, self._roff, self._W, self._woff, self._owner = tpl._R, tpl._roff, tpl._W, tpl._woff, tpl._owner
         self._angles = tpl._angles
+        self._lidar = tpl._lidar
         self._table = tpl._table
         self._adim = tpl._action.shape[0]
         self._states = np.zeros((N, N_STATE))
@@ -432,7 +433,7 @@ class NavigateVectorEnv(VectorEnv):
         pool = self._pool
         return (
             self._states, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._caches, self._RWs,
-            pool.fields, self._angles, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
+            pool.fields, self._lidar, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
             self._task, pool.starts, pool.goals, pool.field_index,
         )  # fmt: skip
 

@@ -24,6 +24,7 @@ __all__ = [
     "EPA_MAX_ITERS",
     "EPA_REL_TOL",
     "HULL_REL_EPS",
+    "LIDAR_GRID_PAD",
     "ROTATION_TOL",
     "TOUCH_BAND",
     "ADVANCE_MIN_STEP",
@@ -69,6 +70,15 @@ EPA_REL_TOL = 1e-10
 #: Relative tolerance for 3D convex hulls: a point within ``HULL_REL_EPS * s`` of a
 #: face plane lies on it (coplanar points do not create sliver faces).
 HULL_REL_EPS = 1e-10
+
+#: Padding of the lidar's culling grid (relative; polyworld.lidar.lidar_grid): each
+#: edge is listed in every cell that its bounding box, grown by ``LIDAR_GRID_PAD * s``
+#: world units, meets, and a ray stops walking cells once the next one starts that far
+#: beyond its nearest hit.  It must exceed the round-off of a computed hit point and of
+#: the cell traversal (a few ulps of the coordinates, ~1e-15 relative), so that culling
+#: never drops an edge the brute force would hit; 1e-9 is a million times that, and
+#: so small that it adds no measurable work.  Loosening it costs only speed.
+LIDAR_GRID_PAD = 1e-9
 
 #: Tolerance (dimensionless) for accepting a 3 x 3 matrix as a rotation: every entry
 #: of ``R^T R - I`` must be within it (and ``det R > 0``).  A rotation built from

@@ -14,7 +14,7 @@ import pytest
 
 from polyworld.constants import CONTACT_SKIN
 from polyworld.errors import GeometryError
-from polyworld.lidar import cast_rays, ray_angles
+from polyworld.lidar import G_NE, G_NX, G_NY, _cast_rays, _cast_rays_grid, cast_rays, lidar_grid, ray_angles
 from polyworld.motion import _wrap_angle, advance, integrate
 from polyworld.polygon import pack_parts
 from polyworld.polygon import Polygon
@@ -252,6 +252,70 @@ def test_lidar_against_naive(seed):
         for a, ri in zip(angles, r):
             u = np.array([math.cos(theta + a), math.sin(theta + a)])
             assert math.isclose(ri, naive_ray(p, u, obstacles, 6.0), abs_tol=1e-9)
+
+
+def brute_and_culled(W, woff, ox, oy, theta, angles, max_range):
+    """The brute force (every ray against every edge) and the grid-culled ranges."""
+    brute = np.empty(len(angles))
+    culled = np.empty(len(angles))
+    _cast_rays(W, woff, ox, oy, theta, angles, max_range, brute)
+    G, C = lidar_grid(W, woff)
+    _cast_rays_grid(G, C, ox, oy, theta, angles, max_range, culled)
+    return brute, culled
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_culled_lidar_equals_brute_force_on_random_worlds(seed):
+    """Bit for bit, from random origins (inside obstacles too), ranges and headings."""
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(1, 40))
+    obstacles = [
+        random_polygon(rng, bool(rng.uniform() < 0.5), rng.uniform(0.1, 1.5), rng.uniform(-6, 6, 2)) for _ in range(n)
+    ]
+    W, woff, _ = pack_parts(obstacles)
+    angles = np.concatenate([ray_angles(int(rng.integers(1, 64))), rng.uniform(-7, 7, 8)])
+    hits = 0
+    for _ in range(60):
+        ox, oy = rng.uniform(-9, 9, 2)
+        theta = rng.uniform(-math.pi, math.pi)
+        max_range = float(rng.choice([0.05, 1.0, 4.0, 30.0]))
+        brute, culled = brute_and_culled(W, woff, ox, oy, theta, angles, max_range)
+        np.testing.assert_array_equal(culled, brute)
+        hits += int(np.sum(brute < max_range))
+    assert hits > 100
+
+
+def test_culled_lidar_equals_brute_force_on_degenerate_rays():
+    """Rays from vertices, along edges, through the grid's cell corners, from outside the
+    grid, grazing vertices; far from the origin; and a world with one edge."""
+    walls = [Polygon.box(10, 0.2, center=(0, 5)), Polygon.box(10, 0.2, center=(0, -5)),
+             Polygon.box(0.2, 10, center=(5, 0)), Polygon.box(0.2, 10, center=(-5, 0))]
+    boxes = [Polygon.box(1, 1, center=(x, y)) for x in (-3, -1, 1, 3) for y in (-2, 0, 2)]
+    tri = [Polygon([(0, 0), (1e-6, 0), (0, 1e-6)])]  # a tiny obstacle
+    for shift in ((0.0, 0.0), (1e5, -1e5)):
+        obstacles = [O.translated(shift) for O in walls + boxes + tri]
+        W, woff, _ = pack_parts(obstacles)
+        G, C = lidar_grid(W, woff)
+        nx, ny = int(G[G_NX]), int(G[G_NY])
+        h = G[2]
+        corners = [(G[0] + i * h, G[1] + j * h) for i in range(0, nx + 1, 3) for j in range(0, ny + 1, 3)]
+        origins = [tuple(v) for v in W[::3]] + corners + [(0.5 + shift[0], 0.5 + shift[1]), (20 + shift[0], 20 + shift[1])]
+        angles = np.concatenate([ray_angles(16), [math.pi / 4, -3 * math.pi / 4, math.atan2(1, 2), 1e-17]])
+        for ox, oy in origins:
+            for max_range in (2.0, 40.0):
+                brute, culled = brute_and_culled(W, woff, ox, oy, 0.0, angles, max_range)
+                np.testing.assert_array_equal(culled, brute)
+    one = Polygon([(0, 0), (1, 0), (0.5, 1e-9)])
+    W, woff, _ = pack_parts([one])
+    brute, culled = brute_and_culled(W, woff, 0.5, -1.0, 0.0, ray_angles(360), 5.0)
+    np.testing.assert_array_equal(culled, brute)
+    assert np.sum(brute < 5.0) > 0
+    empty, eoff = np.zeros((0, 2)), np.zeros(1, dtype=np.int64)
+    G, C = lidar_grid(empty, eoff)
+    assert G[G_NE] == 0.0
+    out = np.empty(3)
+    _cast_rays_grid(G, C, 0.0, 0.0, 0.0, ray_angles(3), 2.5, out)
+    assert out.tolist() == [2.5, 2.5, 2.5]
 
 
 def test_lidar_bad_input():

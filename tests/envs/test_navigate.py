@@ -18,7 +18,7 @@ import pytest
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
 from polyworld.envs.navigate import DISCRETE_ACTIONS, ArgumentError, NavigateEnv
-from polyworld.lidar import cast_rays, ray_angles
+from polyworld.lidar import _cast_rays, cast_rays, ray_angles
 from polyworld.polygon import Polygon
 from polyworld.world import World
 
@@ -269,6 +269,10 @@ def test_observation_content_against_naive():
         assert np.all(k[far] == [1.0, 0.0, 0.0])
         ranges = cast_rays(world.all_obstacles, env.pose, ray_angles(12), env.lidar_range)
         assert np.allclose(obs[23:], ranges / env.lidar_range, atol=1e-6)
+        # the env's culled lidar equals the brute force over every edge, bit for bit
+        brute = np.empty(12)
+        _cast_rays(env._W, env._woff, x, y, th, ray_angles(12), env.lidar_range, brute)
+        np.testing.assert_array_equal(obs[23:], (brute / env.lidar_range).astype(np.float32))
         if te or tr:
             break
 
