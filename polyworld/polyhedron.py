@@ -277,16 +277,16 @@ def _hull3d(P, tol):
 # ============================================================ signed-volume sub-algorithm
 # Points of Z travel as 3-tuples ``(x, y, z)``: numba keeps them in registers, so the
 # GJK kernel below allocates nothing (no simplex arrays, no shifted copies).  The
-# sub-algorithm is left to LLVM to inline: numba's own IR inlining of its nested
-# calls (S3D -> 4 x S2D -> 3 x S1D) made a cold compile of the batched kernels take
-# minutes, for no measured speed.
-@kernel(numpy_errors=True, allocates=False)
+# sub-algorithm is inlined at numba's IR level (S3D -> 4 x S2D -> 3 x S1D): about 3x
+# faster per pair than numba's calls between kernels (bench/geometry.py), at the price
+# of a slow first compile of the 3D kernels on a cold cache.
+@kernel(inline=True)
 def _same_sign(a, b):
     """Montanari et al. 2017, ``compareSigns``: both strictly positive or both strictly negative."""
     return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0)
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True)
 def _s1d(a, b):
     """Nearest point to the origin on segment ``a b`` (3-tuples): ``(lambda_a, lambda_b, x, y, z)``.
 
@@ -309,13 +309,13 @@ def _s1d(a, b):
     return la, mu, la * ax + mu * b[0], la * ay + mu * b[1], la * az + mu * b[2]
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True)
 def _pick(t, U):
     """``t[U]`` of a 3-tuple for a run-time axis ``U`` in 0, 1, 2."""
     return t[0] if U == 0 else (t[1] if U == 1 else t[2])
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True)
 def _s2d(a, b, c):
     """Nearest point to the origin on triangle ``a b c`` (3-tuples): ``(l_a, l_b, l_c, x, y, z)``.
 
@@ -396,13 +396,13 @@ def _s2d(a, b, c):
     return r1, r2, r3, x, y, z
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True)
 def _det3(ax, ay, az, bx, by, bz, cx, cy, cz):
     """``a . (b x c)``."""
     return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True)
 def _s3d(w0, w1, w2, w3):
     """Nearest point to the origin in tetrahedron ``w0 w1 w2 w3`` (3-tuples): ``(l0, l1, l2, l3, x, y, z)``.
 
