@@ -123,3 +123,28 @@ her:
     tau: 0.05
     replay_buffer_kwargs: {n_sampled_goal: 4, goal_selection_strategy: future}
     policy_kwargs: {net_arch: [256, 256]}
+
+rllib_ppo:
+  # agents/rllib_train.py (Ray RLlib's PPO, new API stack). Keys read by the script:
+  #   iterations  training iterations          num_envs_per_env_runner  envs of each runner's vector env
+  #   env_kwargs / train_env_kwargs  as above   model  DefaultModelConfig fields
+  #   lr_end      lr falls linearly from lr to lr_end over the run
+  # Every other key goes to PPOConfig.training (RLlib's names: lambda_, num_epochs, ...).
+  default:
+    iterations: 20
+    num_envs_per_env_runner: 64
+    train_batch_size_per_learner: 8192
+    minibatch_size: 512
+    num_epochs: 10
+    lr: 3.0e-4
+    gamma: 0.99
+    lambda_: 0.95
+    clip_param: 0.2
+    vf_clip_param: 100.0
+    entropy_coeff: 0.0
+    model: {fcnet_hiddens: [64, 64], fcnet_activation: tanh, vf_share_layers: false}
+  polyworld/Navigate-v0:
+    iterations: 40
+    train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
+    lr: 6.0e-4
+    lr_end: 0.0

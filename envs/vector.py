@@ -299,6 +299,7 @@ class NavigateVectorEnv(VectorEnv):
     | `full_info` | `True` | infos as arrays of every key (else `{}`) |
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
+    | `seed_stride` | `None` | `reset(seed=s)` seeds environment `i` with `s * seed_stride + i` instead of `s + i` (an integer >= `num_envs`): vector environments reset with seeds `s`, `s + 1`, ... (RLlib's env runners) then share no seed |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
@@ -311,13 +312,20 @@ class NavigateVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, **kwargs):  # fmt: skip
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
+                 **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
             isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
         ):
             raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
+        if seed_stride is not None and (
+            isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
+        ):
+            raise ValueError(
+                f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
+            )
         mode = _as_mode(autoreset_mode)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
@@ -334,6 +342,7 @@ class NavigateVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.render_envs = int(render_envs)
         self.full_info = bool(full_info)
+        self.seed_stride = None if seed_stride is None else int(seed_stride)
         self.metadata = dict(self.metadata, autoreset_mode=mode)
         self.world = tpl.world
         self.goal_conditioned = tpl.goal_conditioned
@@ -457,7 +466,8 @@ class NavigateVectorEnv(VectorEnv):
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             if seed < 0:
                 raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
-            return [int(seed) + i for i in range(N)]
+            base = int(seed) if self.seed_stride is None else int(seed) * self.seed_stride
+            return [base + i for i in range(N)]
         try:
             seeds = list(seed)
         except TypeError:
@@ -472,7 +482,8 @@ class NavigateVectorEnv(VectorEnv):
     def reset(self, *, seed=None, options=None):
         """Reset the environments: new tasks from the pool, first observations.
 
-        ``seed``: an int ``s`` (environment ``i`` gets ``s + i``), a list of
+        ``seed``: an int ``s`` (environment ``i`` gets ``s + i``, or ``s * seed_stride + i``
+        with a ``seed_stride``), a list of
         ``num_envs`` ints, or None (streams continue; on the first reset they are
         seeded from fresh entropy).  ``options``: None or ``{"reset_mask": bool array
         (num_envs,)}`` to reset only some environments.
