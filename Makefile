@@ -1,22 +1,35 @@
 # make demo   - the main job: train PPO on polyworld/Navigate-v0, evaluate, record (agents/demo.py)
 # make test   - the test suite (with numba, then the geometry kernels once more as plain Python)
 # make bench  - benchmarks in bench/, figures as ratios to peers measured in the same run
-# Each target makes .venv on first use and installs the package with the tested versions.
+# make test-rllib  - Ray RLlib: its own .venv-rllib (constraints-rllib.txt), the env tests on its
+#                    gymnasium, a two-node cluster on 127.0.0.1 and the learning test (agents/rllib_train.py)
+# make bench-rllib - bench/rllib.py: RLlib's sampled env-steps/s beside SB3 PPO on the native vector env
+# Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions.
 
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
+# Ray RLlib lives in a venv of its own: ray[rllib] pins gymnasium (1.2.2), constraints.txt has 1.4.0.
+RVENV  := .venv-rllib
+RBIN   := $(RVENV)/bin
+RSTAMP := $(RVENV)/.installed-stamp
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: demo test test-nojit bench clean clean-numba
+.PHONY: demo test test-nojit test-rllib bench bench-rllib clean clean-numba
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -c constraints.txt -e ".[all]"
 	touch $(STAMP)
+
+$(RSTAMP): pyproject.toml constraints-rllib.txt
+	test -x $(RBIN)/python || $(PYTHON) -m venv $(RVENV)
+	$(RBIN)/python -m pip install -q --upgrade pip
+	$(RBIN)/python -m pip install -q -c constraints-rllib.txt -e ".[rllib,train,test]"
+	touch $(RSTAMP)
 
 demo: $(STAMP)
 	$(BIN)/python agents/demo.py
@@ -29,6 +42,15 @@ test: $(STAMP)
 test-nojit: $(STAMP)
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -n 2 -m "not slow" tests/geometry
 
+# The environment and vector tests on RLlib's gymnasium, then tests/rllib (cluster, learning, bad input)
+# one at a time: each starts Ray processes of its own.
+test-rllib: $(RSTAMP)
+	$(RBIN)/python -m pytest -q -n 2 tests/envs
+	$(RBIN)/python -m pytest -q -p no:xdist tests/rllib
+
+bench-rllib: $(RSTAMP)
+	$(RBIN)/python bench/rllib.py
+
 bench: $(STAMP)
 	$(BIN)/python bench/geometry.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
@@ -40,4 +62,4 @@ clean-numba:
 	find polyworld envs -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-numba
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) $(RVENV) build *.egg-info .pytest_cache

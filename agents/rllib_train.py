@@ -232,7 +232,9 @@ def connect(address: str | None, env_vars: dict[str, str], num_cpus: int | None)
     runtime_env = {"env_vars": env_vars}
     try:
         if address is None:
-            return ray.init(num_cpus=num_cpus, include_dashboard=False, runtime_env=runtime_env, log_to_driver=True)
+            # a single-machine instance listens on the loopback interface only
+            return ray.init(num_cpus=num_cpus, include_dashboard=False, runtime_env=runtime_env,
+                            _node_ip_address="127.0.0.1")
         return ray.init(address=address, runtime_env=runtime_env)
     except ConnectionError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -287,6 +289,12 @@ def build_config(args: Args, prefixed: str, plain: str, hp: dict):
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
+    if __name__ != "__main__":
+        # imported (tests, bench/rllib.py): ship this module's functions to the workers by
+        # value, since agents/ is no package that a worker could import
+        import ray.cloudpickle
+
+        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     n = int(args.num_envs_per_env_runner or hp.get("num_envs_per_env_runner", 64))
     env_kwargs = {**(hp.get("env_kwargs") or {}), **common.parse_kv(args.env_kwargs, "--env-kwargs")}
     train_kwargs = {**(hp.get("train_env_kwargs") or {}), **common.parse_kv(args.train_env_kwargs, "--train-env-kwargs")}
@@ -433,9 +441,9 @@ def format_progress(row: dict, iterations: int) -> str:
 def train(args: Args, command: str | None = None) -> dict:
     """Train (and evaluate) as the command line asks; returns the run's summary (also ``summary.json``)."""
     check_args(args)
-    require_ray()
     prefixed, plain = resolve_env_id(args.env_id)
     address = check_address(args.address)
+    require_ray()
     import ray
     import torch
 
@@ -458,7 +466,7 @@ def train(args: Args, command: str | None = None) -> dict:
 
     t0 = time.perf_counter()
     ctx = connect(address, env_vars, args.num_cpus)
-    summary: dict = {"env_id": prefixed, "address": address, "ray_version": ray.__version__,
+    summary: dict = {"env_id": prefixed, "address": address, "ray_version": ray.__version__, "numba_cache_dir": cache_dir,
                      "nodes": len([n for n in ray.nodes() if n.get("Alive")]), **resolved}
     algo = None
     try:
