@@ -287,6 +287,8 @@ def build_config(args: Args, prefixed: str, plain: str, hp: dict):
     """The PPOConfig of the run."""
     import gymnasium as gym
     from ray.rllib.algorithms.ppo import PPOConfig
+
+    from polyworld._registration import VECTOR_ENTRY_POINT
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
     if __name__ != "__main__":
@@ -298,7 +300,9 @@ def build_config(args: Args, prefixed: str, plain: str, hp: dict):
     n = int(args.num_envs_per_env_runner or hp.get("num_envs_per_env_runner", 64))
     env_kwargs = {**(hp.get("env_kwargs") or {}), **common.parse_kv(args.env_kwargs, "--env-kwargs")}
     train_kwargs = {**(hp.get("train_env_kwargs") or {}), **common.parse_kv(args.train_env_kwargs, "--train-env-kwargs")}
-    env_config = {**env_kwargs, **train_kwargs, "seed_stride": n}
+    env_config = {**env_kwargs, **train_kwargs}
+    if gym.spec(plain).vector_entry_point == VECTOR_ENTRY_POINT:
+        env_config["seed_stride"] = n  # polyworld's vector env (other IDs' vector envs take no such argument)
     training = {k: v for k, v in hp.items() if k not in SCRIPT_KEYS}
     training.update(common.parse_kv(args.hyperparams, "--hyperparams"))
     iterations = int(args.iterations if args.iterations is not None else hp.get("iterations", 20))

@@ -622,10 +622,12 @@ class NavigateVectorEnv(VectorEnv):
         return tile
 
     def close_extras(self, **kwargs):
-        if self._renderer is not None:
+        # getattr: gymnasium's __del__ closes an instance whose __init__ raised (bad arguments)
+        if getattr(self, "_renderer", None) is not None:
             self._renderer.close()
             self._renderer = None
-        self._template.close()
+        if getattr(self, "_template", None) is not None:
+            self._template.close()
 
 
 # ------------------------------------------------------------------------------ SB3 adapter

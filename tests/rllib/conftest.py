@@ -87,11 +87,22 @@ def _node_args(temp_dir: str) -> list[str]:
     ]  # fmt: skip
 
 
-def _wait_port(port: int, procs, deadline: float) -> None:
+def _log_tail(path: str, n: int = 15) -> str:
+    try:
+        return "\n".join(Path(path).read_text(errors="replace").splitlines()[-n:])
+    except OSError:
+        return ""
+
+
+def _check_alive(procs, logs) -> None:
+    for p, log in zip(procs, logs):
+        if p.poll() is not None:
+            raise RuntimeError(f"a ray node exited while starting (status {p.returncode}); its log ends:\n{_log_tail(log)}")
+
+
+def _wait_port(port: int, procs, logs, deadline: float) -> None:
     while time.monotonic() < deadline:
-        for p in procs:
-            if p.poll() is not None:
-                raise RuntimeError(f"a ray node exited while starting (status {p.returncode}); see its log")
+        _check_alive(procs, logs)
         try:
             socket.create_connection(("127.0.0.1", port), timeout=1).close()
             return
@@ -127,12 +138,12 @@ def ray_cluster():
     try:
         with open(logs["head"], "w") as log:
             procs.append(subprocess.Popen(
-                [str(ray_bin), "start", "--head", f"--port={port}", f"--ray-client-server-port={free_port()}",
+                [str(ray_bin), "start", "--head", f"--port={port}",
                  "--include-dashboard=false", *_node_args(head_dir)],
                 stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True, cwd=base,
             ))  # fmt: skip
         deadline = time.monotonic() + START_TIMEOUT_S
-        _wait_port(port, procs, deadline)
+        _wait_port(port, procs, [logs["head"]], deadline)
         with open(logs["worker"], "w") as log:
             procs.append(subprocess.Popen(
                 [str(ray_bin), "start", f"--address={address}", *_node_args(worker_dir)],
@@ -141,9 +152,7 @@ def ray_cluster():
         while _alive_nodes(address, env) < 2:
             if time.monotonic() > deadline:
                 raise RuntimeError(f"the worker node did not join {address} within {START_TIMEOUT_S} s")
-            for p in procs:
-                if p.poll() is not None:
-                    raise RuntimeError(f"a ray node exited while starting (status {p.returncode})")
+            _check_alive(procs, [logs["head"], logs["worker"]])
             time.sleep(1.0)
         yield {"address": address, "env": env, "logs": logs, "temp_dirs": [head_dir, worker_dir]}
     finally:

@@ -1,0 +1,49 @@
+"""agents/rllib_train.py on one machine: the Dict-observation ID through FlattenObservations, and a restore.
+
+Ray starts for the run (on 127.0.0.1); with ``--num-env-runners 0`` the driver's own
+EnvRunner samples, so its vector env is the one reported in ``runners.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ray")
+
+REPO = Path(__file__).resolve().parents[2]
+SCRIPT = REPO / "agents" / "rllib_train.py"
+SMALL = ["--hyperparams", "train_batch_size_per_learner=256", "minibatch_size=128", "num_epochs=1"]
+
+
+def run(*args, timeout=300):
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    r = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, env=env, timeout=timeout,
+                       cwd=REPO)  # fmt: skip
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return r
+
+
+def test_goal_conditioned_dict_observations_are_flattened_then_restored(tmp_path):
+    run_dir = tmp_path / "goal"
+    r = run("--env-id", "polyworld/NavigateGoal-v0", "--num-env-runners", "0", "--num-envs-per-env-runner", "4",
+            "--iterations", "1", "--eval-episodes", "2", "--run-dir", str(run_dir), "--num-cpus", "1", *SMALL)  # fmt: skip
+    assert "iter   1/1" in r.stdout
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["env_id"] == "polyworld:polyworld/NavigateGoal-v0"  # the bare ID got its module prefix
+    assert summary["dict_obs"] is True
+    (runner,) = summary["runners"]
+    assert runner["env_class"] == "polyworld.envs.vector.NavigateVectorEnv" and runner["num_envs"] == 4
+    assert summary["eval"]["n_episodes"] == 2 and summary["eval"]["success_rate"] is not None
+    # continue from the checkpoint for one more iteration
+    run2 = tmp_path / "goal2"
+    run("--env-id", "polyworld:polyworld/NavigateGoal-v0", "--num-env-runners", "0", "--num-envs-per-env-runner", "4",
+        "--iterations", "1", "--eval-episodes", "0", "--run-dir", str(run2), "--num-cpus", "1",
+        "--restore", str(run_dir / "checkpoint"), *SMALL)  # fmt: skip
+    s2 = json.loads((run2 / "summary.json").read_text())
+    assert s2["env_steps"] > summary["env_steps"]  # the restored counters go on
