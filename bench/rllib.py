@@ -9,7 +9,7 @@ forward pass, RLlib's episode bookkeeping and connectors included), after a warm
 sample (compilation, the task pool, the first reset).
 
 stable-baselines3: PPO's ``collect_rollouts`` (the same MLP policy size, forward pass
-included) on ``SB3VecEnv(gym.make_vec(..., num_envs=N))`` for N = 1, 64 and 128, in this
+included) on ``SB3VecEnv(gym.make_vec(..., num_envs=N))`` for N = 1, 2, 64 and 128, in this
 process. One PPO iteration (sampling and update, 8,192 steps of 64 environments) is timed
 for both as well.
 
@@ -36,9 +36,9 @@ import polyworld  # noqa: E402,F401  (registers the IDs)
 ENV_ID = "polyworld:polyworld/Navigate-v0"
 RUNNERS = (1, 2)
 ENVS = (1, 64)
-SB3_ENVS = (1, 64, 128)
+SB3_ENVS = (1, 2, 64, 128)
 #: env-steps each runner samples per timed call, by its number of environments
-STEPS = {1: 2_000, 64: 32_768}
+STEPS = {1: 2_048, 64: 32_768}
 REPEATS = 2
 BATCH = 8192
 
