@@ -15,11 +15,12 @@ environments in one numba kernel call.
   ``(seed + k) * num_envs_per_env_runner + i``, distinct over all runners.
 - Dict observations (``NavigateGoal-v0``) go through RLlib's ``FlattenObservations``
   env-to-module connector (the same flattening is applied in the evaluation here).
-- numba cache: every worker gets ``NUMBA_CACHE_DIR`` (and ``POLYWORLD_CACHE_DIR``) set
+- numba cache: every worker gets ``POLYWORLD_CACHE_DIR`` (and ``NUMBA_CACHE_DIR``) set
   to ``--numba-cache-dir``, a writable directory that the workers of one machine share
-  (default: under the system's temporary directory, named after a hash of polyworld's
-  source files so that an edited kernel never loads stale machine code), so a worker
-  loads the kernels that the first one compiled instead of compiling them again.
+  (default: ``polyworld-numba`` under the system's temporary directory; polyworld
+  stamps cached kernels with a hash of its sources, so an edit never loads stale
+  machine code), so a worker loads the kernels that the first one compiled instead
+  of compiling them again.
 - Output in ``--run-dir``: a checkpoint (``checkpoint/``, every ``--checkpoint-freq``
   iterations and at the end; ``--restore`` continues from one), ``progress.csv`` (one
   row per iteration, also printed as one line), ``runners.json`` (where each EnvRunner
@@ -47,7 +48,6 @@ Examples
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import os
 import shlex
@@ -114,7 +114,7 @@ class Args:
     eval_tasks: str = "fresh"
     """fresh: held-out tasks drawn by the planner; env: the ID's own reset(seed) tasks (its task pool)"""
     numba_cache_dir: str | None = None
-    """numba cache directory of the workers, shared by those of one machine (default: <tmp>/polyworld-numba/<hash of the sources>)"""
+    """numba cache directory of the workers, shared by those of one machine (default: <tmp>/polyworld-numba)"""
     num_cpus: int | None = None
     """CPUs of the Ray instance started for the run (no --address; default: all)"""
     torch_threads: int = 1
@@ -200,24 +200,15 @@ def check_args(args: Args) -> None:
 
 
 # --------------------------------------------------------------------------- numba cache
-def source_stamp() -> str:
-    """A short hash of polyworld's source files (``polyworld`` and ``polyworld.envs``)."""
-    import polyworld
-    import polyworld.envs
-
-    h = hashlib.sha256()
-    for pkg in (polyworld, polyworld.envs):
-        root = Path(pkg.__file__).parent
-        for f in sorted(root.glob("*.py")):
-            h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()[:12]
-
-
 def numba_cache_dir(arg: str | None) -> str:
-    """The workers' numba cache directory: ``arg``, else one per version of the sources under the temp dir."""
+    """The workers' numba cache directory: ``arg``, else ``<tmp>/polyworld-numba``.
+
+    polyworld stamps its cached kernels with a hash of all its sources
+    (:mod:`polyworld._numba`), so one directory serves every version of the code.
+    """
     if arg:
         return str(Path(arg).expanduser().resolve())
-    return str(Path(tempfile.gettempdir()) / "polyworld-numba" / source_stamp())
+    return str(Path(tempfile.gettempdir()) / "polyworld-numba")
 
 
 def worker_env_vars(cache_dir: str, threads: int) -> dict[str, str]:

@@ -8,14 +8,16 @@ from __future__ import annotations
 
 import math
 import os
-import types
+import warnings
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 import numba
-from numba import njit, prange
+from numba import prange
+
+from polyworld._numba import kernel, twins
 
 from polyworld.motion import _wrap_angle
 from polyworld.tasks import STREAM_WORDS, _draw_index, get_task_pool, stream_state
@@ -46,7 +48,7 @@ from .navigate import (
     _navigate_step,
 )
 
-__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES"]
+__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES", "select_threading_layer"]
 
 #: Autoreset modes served (Gymnasium's names): NEXT_STEP is the default.
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
@@ -54,31 +56,53 @@ AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 RENDER_ENVS = 4
 #: Pixel size of one environment's tile in :meth:`NavigateVectorEnv.render`.
 RENDER_TILE = 300
-#: numba threading layer used unless the user picks one (``NUMBA_THREADING_LAYER``):
-#: numba's own pool.  On this project's shared 2-core machines the GNU OpenMP layer
-#: (numba's default choice when libgomp is present) stalled the batch at every
-#: launch while another process held a core (8,000 env-steps/s at N = 64 against
-#: 280,000 with ``workqueue``, bench/vector.py); ``workqueue`` does not allow
-#: parallel kernels launched from several Python threads at once.
+#: numba threading layer :class:`NavigateVectorEnv` selects when its
+#: ``threading_layer`` argument is None and ``NUMBA_THREADING_LAYER`` is not set:
+#: numba's own pool.  numba's default choice, OpenMP when libgomp is present, can
+#: stall the batch at every launch while another process holds a core
+#: (``bench/vector.py --threading-layers workqueue omp`` compares them);
+#: ``workqueue`` does not allow parallel kernels launched from several Python threads
+#: at once (choose ``"tbb"`` or ``"omp"`` for that).
 THREADING_LAYER = "workqueue"
 #: Keys of the info dict (same as the single environment's, witnesses excepted).
 INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
 
 
-def _prefer_threading_layer():
-    """Select :data:`THREADING_LAYER` unless the user chose one or numba's threads already run."""
-    from numba.np.ufunc import parallel
+def select_threading_layer(layer=None) -> str:
+    """Choose numba's (process-wide) threading layer for the parallel kernels.
 
-    if parallel._is_initialized or "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
-        return
-    numba.config.THREADING_LAYER = THREADING_LAYER
+    ``layer`` is a numba layer name (``"workqueue"``, ``"omp"``, ``"tbb"``, or one of
+    numba's selectors ``"default"``, ``"safe"``, ``"threadsafe"``, ``"forksafe"``);
+    None means ``$NUMBA_THREADING_LAYER`` if set, else :data:`THREADING_LAYER`.  The
+    choice takes effect only before numba starts its threads (the first parallel
+    kernel launch of the process); afterwards a different request warns and the
+    running layer stays.  Returns the layer requested (or running, once started).
+    """
+    if layer is None:
+        if "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
+            return str(numba.config.THREADING_LAYER)
+        layer = THREADING_LAYER
+    if layer not in _LAYERS:
+        raise ValueError(f"threading_layer (current value: {layer!r}) must be one of {list(_LAYERS)} or None")
+    try:
+        running = numba.threading_layer()  # raises ValueError until numba's threads start
+    except ValueError:
+        numba.config.THREADING_LAYER = layer
+        return layer
+    if layer != running and layer not in ("default", "safe", "threadsafe", "forksafe"):
+        warnings.warn(
+            f"threading_layer={layer!r} ignored: numba's threads already run on {running!r} in this process "
+            "(choose the layer before the first parallel kernel runs)",
+            stacklevel=3,
+        )
+    return running
 
 
-_prefer_threading_layer()
+_LAYERS = ("workqueue", "omp", "tbb", "default", "safe", "threadsafe", "forksafe")
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True, error_model="numpy")
+@kernel(numpy_errors=True)
 def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Start a new episode of environment ``i`` on the task its stream draws from the pool.
@@ -102,7 +126,7 @@ def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, 
     pending[i] = False
 
 
-def _vector_reset_impl(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                   steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
     for i in prange(states.shape[0]):
@@ -111,7 +135,7 @@ def _vector_reset_impl(mask, states, params, R, roff, W, woff, owner, caches, RW
                        steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
 
 
-def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
+def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
                  steps, pending, rng, task, pool_starts, pool_goals, pool_field,
                  max_steps, term_on_collision, goal_cond, same_step,
                  rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
@@ -148,7 +172,7 @@ def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, f
         success = out[O_SUCCESS] != 0.0
         collided = out[O_COLLIDED] != 0.0
         if goal_cond:
-            r = -0.0 if success else -1.0
+            r = 0.0 if success else -1.0
             r = r - params[P_W_COLLIDE] * out[O_COLLIDED]
         else:
             r = out[O_REWARD]
@@ -175,18 +199,8 @@ def _vector_step_impl(A, states, params, R, roff, W, woff, owner, caches, RWs, f
 #: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
 #: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
 #: Environments are independent, so both give the same results.
-def _renamed(f, name):
-    """A copy of function ``f`` named ``name`` (numba's on-disk cache is keyed by name)."""
-    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
-    g.__qualname__ = name
-    g.__doc__ = f.__doc__
-    return g
-
-
-_vector_reset = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset"))
-_vector_step = njit(cache=True, parallel=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step"))
-_vector_reset_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_reset_impl, "_vector_reset_serial"))
-_vector_step_serial = njit(cache=True, error_model="numpy")(_renamed(_vector_step_impl, "_vector_step_serial"))
+_vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True)
+_vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True)
 #: Batches smaller than this run the serial kernels (a parallel launch costs tens of us).
 PARALLEL_MIN_ENVS = 32
 
@@ -225,9 +239,9 @@ class NavigateVectorEnv(VectorEnv):
     ``_navigate_step`` — dynamics, continuous collision by conservative advancement,
     GJK observations and rewards — so no Python loop runs over environments or
     obstacles.  Buffers are allocated once; ``step`` returns copies.  The kernel runs
-    on numba's threads (``numba.set_num_threads``; this module selects numba's own
-    ``workqueue`` layer unless ``NUMBA_THREADING_LAYER`` is set, see
-    :data:`THREADING_LAYER`); batches under :data:`PARALLEL_MIN_ENVS` environments
+    on numba's threads (``numba.set_num_threads``; the layer is the
+    ``threading_layer`` argument, see :func:`select_threading_layer`: numba's own
+    ``workqueue`` unless told otherwise); batches under :data:`PARALLEL_MIN_ENVS` environments
     run a serial build of the same kernel.
 
     ## Equivalence with single environments
@@ -300,6 +314,7 @@ class NavigateVectorEnv(VectorEnv):
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
     | `seed_stride` | `None` | `reset(seed=s)` seeds environment `i` with `s * seed_stride + i` instead of `s + i` (an integer >= `num_envs`): vector environments reset with seeds `s`, `s + 1`, ... (RLlib's env runners) then share no seed |
+    | `threading_layer` | `None` | numba's threading layer, chosen when the environment is made (:func:`select_threading_layer`; `None`: `$NUMBA_THREADING_LAYER`, else `"workqueue"`) |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
@@ -313,7 +328,7 @@ class NavigateVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
                  full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
-                 **kwargs):  # fmt: skip
+                 threading_layer=None, **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -327,6 +342,8 @@ class NavigateVectorEnv(VectorEnv):
                 f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
             )
         mode = _as_mode(autoreset_mode)
+        if threading_layer is not None and threading_layer not in _LAYERS:
+            raise ValueError(f"threading_layer (current value: {threading_layer!r}) must be one of {list(_LAYERS)} or None")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
         if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
@@ -392,6 +409,8 @@ class NavigateVectorEnv(VectorEnv):
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS
+        if self._parallel:
+            self.threading_layer = select_threading_layer(threading_layer)
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -513,7 +532,7 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        (_vector_reset if self._parallel else _vector_reset_serial)(mask, *self._kernel_args())
+        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args())
         self._needs_reset = False
         self._ended[:] = False
         return self._observations(self._obs, self._goal_out), self._infos()
@@ -565,7 +584,7 @@ class NavigateVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
         mode = self.autoreset_mode
-        (_vector_step if self._parallel else _vector_step_serial)(
+        (_vector_step_par if self._parallel else _vector_step)(
             self._A, *self._kernel_args(),
             -1 if self.max_episode_steps is None else self.max_episode_steps,
             self._template.terminate_on_collision, self.goal_conditioned, mode is AutoresetMode.SAME_STEP,
@@ -718,15 +737,25 @@ def _sb3_class():
         def _indices(self, indices):
             return list(self._get_indices(indices))
 
+        # The batched environment holds one copy of each attribute and method for all
+        # its environments: reads give that value for every index, a write must cover
+        # every environment, and a method runs once (its result given for each index).
         def get_attr(self, attr_name, indices=None):
             return [getattr(self.venv, attr_name)] * len(self._indices(indices))
 
         def set_attr(self, attr_name, value, indices=None):
+            chosen = sorted(set(self._indices(indices)))
+            if chosen != list(range(self.num_envs)):
+                raise ValueError(
+                    f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} environments: "
+                    f"the batched environment has one {attr_name!r} for all of them"
+                )
             setattr(self.venv, attr_name, value)
 
         def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            f = getattr(self.venv, method_name)
-            return [f(*method_args, **method_kwargs) for _ in self._indices(indices)]
+            chosen = self._indices(indices)
+            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+            return [result] * len(chosen)
 
         def env_is_wrapped(self, wrapper_class, indices=None):
             return [False] * len(self._indices(indices))

@@ -42,11 +42,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from ._numba import kernel
 
+from ._checks import convex, finite
 from .constants import REL_EPS, length_scale
 from .errors import GeometryError
-from .polygon import Polygon, as_polygon
+from .polygon import Polygon, as_polygon  # noqa: F401  (Polygon: used by the doctests)
 from .se2 import as_pose, rotation
 
 __all__ = ["Contact", "contacts", "intersects"]
@@ -144,25 +145,6 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
-def _convex(shape, name: str, hint: str) -> Polygon:
-    P = as_polygon(shape, name)
-    if not P.is_convex:
-        raise GeometryError(
-            f"{name} is not convex (reflex vertices {P.reflex_vertices().tolist()}): {hint}"
-        )
-    return P
-
-
-def _theta(theta, name: str = "theta") -> float:
-    try:
-        t = float(theta)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {theta!r}) must be a finite number") from exc
-    if not math.isfinite(t):
-        raise GeometryError(f"{name} (current value: {theta!r}) must be finite")
-    return t
-
-
 def contacts(robot, obstacle, theta) -> list[Contact]:
     """List every applicable type A and type B contact at heading ``theta`` (seed F.2).
 
@@ -228,9 +210,9 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
     >>> intersects(robot, obstacle, (0.0, 2.8, 0.0))
     False
     """
-    R = _convex(robot, "robot", "use robot.convex_parts() and test each convex part")
-    O = _convex(obstacle, "obstacle", "use obstacle.convex_parts() and test each convex part")
-    t = _theta(theta)
+    R = convex(as_polygon(robot, "robot"), "robot", "use robot.convex_parts() and test each convex part")
+    O = convex(as_polygon(obstacle, "obstacle"), "obstacle", "use obstacle.convex_parts() and test each convex part")
+    t = finite(theta, "theta")
     Rot = rotation(t)
     Rw = R.vertices @ Rot.T  # r_i(0, 0, theta)
     NR = R.normals @ Rot.T  # n_i^R(theta)
@@ -307,7 +289,7 @@ def contacts(robot, obstacle, theta) -> list[Contact]:
 _SCAN_MAX_PAIRS = 64
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _beyond(f, ex, ey, a, b):
     """Whether ``f = n . (q - p) > 0`` (``n`` of length ``|e|``) exceeds ``REL_EPS * s * |e|``.
 
@@ -320,7 +302,7 @@ def _beyond(f, ex, ey, a, b):
     return f * f > tol * tol * (ex * ex + ey * ey)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _separated_scan(P, Q, pm):
     """Whether an edge normal of ``P`` separates ``Q``: ``min_j n_i . (q_j - p_i) > tol``.
 
@@ -354,7 +336,7 @@ def _separated_scan(P, Q, pm):
     return False
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _separated_walk(P, Q, pm):
     """:func:`_separated_scan` with the applicable vertices found by a monotone walk.
 
@@ -401,7 +383,7 @@ def _separated_walk(P, Q, pm):
     return False
 
 
-@njit(cache=True)
+@kernel
 def _intersects_convex(R, O):
     """Whether convex CCW polygons ``R`` (n, 2) and ``O`` (m, 2), world frame, meet.
 
@@ -419,7 +401,7 @@ def _intersects_convex(R, O):
     return not (_separated_walk(R, O, 0.0) or _separated_walk(O, R, 0.0))
 
 
-@njit(cache=True)
+@kernel
 def _intersects_convex_pose(Rlocal, O, x, y, c, s):
     """:func:`_intersects_convex` for the robot ``Rlocal`` (local frame) placed at a pose.
 
