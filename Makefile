@@ -46,7 +46,7 @@ test-nojit: $(STAMP)
 # one at a time: each starts Ray processes of its own.
 test-rllib: $(RSTAMP)
 	$(RBIN)/python -m pytest -q -n 2 tests/envs
-	$(RBIN)/python -m pytest -q -p no:xdist tests/rllib
+	$(RBIN)/python -m pytest -q -p no:xdist --durations=5 tests/rllib
 
 bench-rllib: $(RSTAMP)
 	$(RBIN)/python bench/rllib.py
