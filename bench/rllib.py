@@ -87,7 +87,7 @@ def sb3_sampling(n: int) -> tuple[float, float | None]:
     from polyworld.envs.vector import SB3VecEnv
 
     venv = SB3VecEnv(gym.make_vec("polyworld/Navigate-v0", num_envs=n, vectorization_mode="vector_entry_point"))
-    n_steps = max(8, STEPS[min(n, 64)] // n)
+    n_steps = max(8, STEPS[1 if n < 64 else 64] // n)
     model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=512 if n * n_steps >= 512 else n * n_steps, n_epochs=10,
                 policy_kwargs={"net_arch": [64, 64], "activation_fn": torch.nn.Tanh}, device="cpu", seed=0, verbose=0)  # fmt: skip
 
