@@ -1,0 +1,323 @@
+"""Baselines for every polyworld ID: train, evaluate on held-out tasks, and tabulate.
+
+For each environment ID, algorithm and seed this trains ``agents/train.py`` with the
+entry of ``agents/hyperparams.yml`` and evaluates the deterministic policy with
+``agents/evaluate.py`` on ``--n-episodes`` held-out planner tasks (``--tasks fresh``,
+seeds ``--eval-seed`` on, the same tasks for every algorithm and seed); once per ID it
+evaluates the planner (scripted expert) and a random policy on the same tasks.  Each
+finished run leaves a folder ``<out>/runs/<ID>/<algo>_s<seed>/`` with the model
+(``model.zip``, ``vecnormalize.pkl``: ``agents/evaluate.py --model FOLDER`` re-scores
+it), its configuration, learning curve data and ``result.json``.  A run whose
+``result.json`` exists is not trained again, so the script resumes where it stopped;
+every invocation rewrites the table from all result files present:
+
+* ``docs/benchmark.md``: success rate (mean ± std over seeds), SPL, collision rate, mean
+  return, training steps and wall time per (ID, algorithm), a planner and a random row
+  per ID, the command and the commit in the header;
+* ``docs/benchmark.json``: the same rows and every run's figures;
+* ``docs/img/benchmark_curves.png``: success rate of the training episodes against
+  environment steps, mean and min-max band over seeds, one panel per ID.
+
+Examples
+--------
+::
+
+    python agents/benchmark.py                                   # everything (many hours)
+    python agents/benchmark.py --env-ids polyworld/Navigate-v0 --algos ppo --seeds 0 1 2
+    python agents/benchmark.py --table-only                      # rebuild the table
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import common
+
+AGENTS = Path(__file__).resolve().parent
+ROOT = AGENTS.parent
+
+#: The algorithms benchmarked on each ID by default: PPO and the fitting off-policy one.
+DEFAULT_ALGOS = {
+    "polyworld/Navigate-v0": ("ppo", "sac"),
+    "polyworld/NavigateUnicycle-v0": ("ppo", "sac"),
+    "polyworld/NavigateDiscrete-v0": ("ppo", "dqn"),
+    "polyworld/NavigateLidar-v0": ("ppo", "sac"),
+    "polyworld/NavigateGoal-v0": ("ppo", "her"),
+    "polyworld/NavigateCorridor-v0": ("ppo", "sac"),
+    "polyworld/NavigateMaze-v0": ("ppo", "sac"),
+    "polyworld/NavigatePiano-v0": ("ppo", "sac"),
+}
+#: First seed of the held-out evaluation tasks (far from every training seed).
+EVAL_SEED = 100_000
+#: Files of a run folder kept in the repository (the rest is removed when it finishes).
+KEEP = ("model.zip", "vecnormalize.pkl", "config.yml", "args.json", "command.txt", "progress.csv", "train.json",
+        "eval.json", "result.json")
+
+
+@dataclass
+class Args:
+    """Train, evaluate and tabulate baselines on polyworld IDs (resumable: finished runs are kept)."""
+
+    env_ids: list[str] = field(default_factory=list)
+    """environment IDs (default: every polyworld/ ID of DEFAULT_ALGOS)"""
+    algos: list[str] = field(default_factory=list)
+    """algorithms (default: each ID's DEFAULT_ALGOS)"""
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    """training seeds"""
+    n_episodes: int = 100
+    """held-out evaluation episodes per run (and for the planner and random rows)"""
+    eval_seed: int = EVAL_SEED
+    """first seed of the held-out tasks"""
+    total_timesteps: int | None = None
+    """override every entry's n_timesteps (smoke tests); the table then says so"""
+    out: str = str(ROOT / "docs" / "benchmark")
+    """folder of the run folders"""
+    table: str = str(ROOT / "docs" / "benchmark.md")
+    """Markdown table to write (the JSON goes beside it, with .json)"""
+    curves: str = str(ROOT / "docs" / "img" / "benchmark_curves.png")
+    """learning-curve grid to write"""
+    table_only: bool = False
+    """only rebuild the table and the picture from the result files present"""
+
+
+# ----------------------------------------------------------------------------- running
+def _slug(env_id: str) -> str:
+    return env_id.replace("/", "_")
+
+
+def _run(cmd: list[str], log: Path) -> None:
+    """Run ``cmd`` with its output appended to ``log``; raise naming the log on failure."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "a") as fh:
+        fh.write(f"$ {shlex.join(cmd)}\n")
+        fh.flush()
+        res = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT, cwd=ROOT)
+    if res.returncode != 0:
+        tail = log.read_text().strip().splitlines()[-5:]
+        raise RuntimeError(f"{shlex.join(cmd[:4])} ... failed (exit {res.returncode}); see {log}:\n" + "\n".join(tail))
+
+
+def _git_commit() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True,
+                               text=True).stdout.strip()
+        return head + ("+changes" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
+    """One run: train, evaluate on the held-out tasks, write ``result.json``; skip a finished one."""
+    run = Path(a.out) / "runs" / _slug(env_id) / f"{algo}_s{seed}"
+    done = run / "result.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    log = run.parent / f"{algo}_s{seed}.log"
+    py = sys.executable
+    cmd = [py, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", algo, "--seed", str(seed),
+           "--run-dir", str(run), "--no-progress-bar"]
+    if a.total_timesteps is not None:
+        cmd += ["--total-timesteps", str(a.total_timesteps)]
+    _run(cmd, log)
+    _run([py, str(AGENTS / "evaluate.py"), "--model", str(run), "--policies", "model", "--tasks", "fresh",
+          "--n-episodes", str(a.n_episodes), "--seed", str(a.eval_seed), "--output", str(run / "eval.json")], log)
+    ev = json.loads((run / "eval.json").read_text())["policies"]["model"]
+    tr = json.loads((run / "train.json").read_text())
+    result = {
+        "env_id": env_id, "algo": algo, "seed": seed,
+        "success_rate": ev["success_rate"], "spl": ev["spl"], "collision_rate": ev["collision_rate"],
+        "mean_return": ev["mean_return"], "timesteps": tr["timesteps"], "train_wall_time_s": tr["wall_time_s"],
+        "n_episodes": a.n_episodes, "eval_seed": a.eval_seed, "total_timesteps_override": a.total_timesteps,
+        "commit": _git_commit(), "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    for f in run.iterdir():
+        if f.name not in KEEP:
+            f.unlink() if f.is_file() else None
+    done.write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def reference_policies(env_id: str, a: Args) -> dict:
+    """The planner's and the random policy's figures on the held-out tasks (once per ID)."""
+    path = Path(a.out) / "runs" / _slug(env_id) / f"reference_e{a.n_episodes}_s{a.eval_seed}.json"
+    if not path.exists():
+        _run([sys.executable, str(AGENTS / "evaluate.py"), "--env-id", env_id, "--policies", "planner", "random",
+              "--tasks", "fresh", "--n-episodes", str(a.n_episodes), "--seed", str(a.eval_seed), "--output", str(path)],
+             path.with_suffix(".log"))
+    return json.loads(path.read_text())["policies"]
+
+
+# ----------------------------------------------------------------------------- the table
+def _mean_std(xs) -> tuple[float, float]:
+    x = np.asarray(xs, dtype=float)
+    return float(x.mean()), float(x.std(ddof=0))
+
+
+def collect(out: Path) -> tuple[list[dict], dict]:
+    """Every run's result and every ID's reference policies found under ``out``."""
+    runs, refs = [], {}
+    for f in sorted((out / "runs").glob("*/*/result.json")):
+        runs.append(json.loads(f.read_text()))
+    for f in sorted((out / "runs").glob("*/reference_*.json")):
+        data = json.loads(f.read_text())
+        refs[data["env_id"]] = {"policies": data["policies"], "n_episodes": data["n_episodes"], "seed": data["seed"]}
+    return runs, refs
+
+
+def rows(runs: list[dict], refs: dict) -> list[dict]:
+    """Table rows: one per (ID, algorithm) over its seeds, then the planner and random rows."""
+    out = []
+    ids = sorted({r["env_id"] for r in runs} | set(refs), key=lambda i: (list(DEFAULT_ALGOS).index(i)
+                                                                        if i in DEFAULT_ALGOS else 99, i))
+    for env_id in ids:
+        group = {}
+        for r in runs:
+            if r["env_id"] == env_id:
+                group.setdefault(r["algo"], []).append(r)
+        for algo, rs in sorted(group.items()):
+            rs = sorted(rs, key=lambda r: r["seed"])
+            sm, ss = _mean_std([r["success_rate"] for r in rs])
+            out.append({
+                "env_id": env_id, "algo": algo, "success_mean": sm, "success_std": ss,
+                "spl": _mean_std([r["spl"] for r in rs])[0],
+                "collision_rate": _mean_std([r["collision_rate"] for r in rs])[0],
+                "mean_return": _mean_std([r["mean_return"] for r in rs])[0],
+                "timesteps": int(round(_mean_std([r["timesteps"] for r in rs])[0])),
+                "train_wall_time_s": _mean_std([r["train_wall_time_s"] for r in rs])[0],
+                "seeds": [r["seed"] for r in rs], "n_episodes": rs[0]["n_episodes"],
+                "override": any(r["total_timesteps_override"] is not None for r in rs),
+                "commits": sorted({r["commit"] for r in rs}),
+            })
+        for name in ("planner", "random"):
+            if env_id in refs and name in refs[env_id]["policies"]:
+                p = refs[env_id]["policies"][name]
+                out.append({"env_id": env_id, "algo": name, "success_mean": p["success_rate"], "success_std": 0.0,
+                            "spl": p["spl"], "collision_rate": p["collision_rate"], "mean_return": p["mean_return"],
+                            "timesteps": 0, "train_wall_time_s": 0.0, "seeds": [], "n_episodes": refs[env_id]["n_episodes"],
+                            "override": False, "commits": []})
+    return out
+
+
+def markdown(table: list[dict], command: str, commit: str) -> str:
+    lines = [
+        "# Baselines",
+        "",
+        f"Made by `{command}` at commit `{commit}` (a run keeps the commit it was trained at: column *commit*).",
+        "Success, SPL, collisions and return over held-out planner tasks (`agents/evaluate.py --tasks fresh`, deterministic",
+        "policy), mean ± std over the seeds; training steps and wall time per seed. Models: "
+        "`docs/benchmark/runs/<ID>/<algo>_s<seed>/` (`agents/evaluate.py --model FOLDER` re-scores one).",
+        "",
+        "| env_id | algo | success | SPL | collisions | mean return | training steps | training time (s) | seeds | episodes | commit |",
+        "|---|---|---|---:|---:|---:|---:|---:|---|---:|---|",
+    ]
+    for r in table:
+        ref = r["algo"] in ("planner", "random")
+        success = f"{r['success_mean']:.2f}" if ref else f"{r['success_mean']:.2f} ± {r['success_std']:.2f}"
+        steps = "-" if ref else f"{r['timesteps']:,}" + (" (smoke budget)" if r["override"] else "")
+        wall = "-" if ref else f"{r['train_wall_time_s']:.0f}"
+        seeds = "-" if ref else " ".join(map(str, r["seeds"]))
+        lines.append(f"| `{r['env_id']}` | {r['algo']} | {success} | {r['spl']:.2f} | {r['collision_rate']:.2f} | "
+                     f"{r['mean_return']:.1f} | {steps} | {wall} | {seeds} | {r['n_episodes']} | {' '.join(r['commits']) or '-'} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
+    """Success rate of training episodes against env steps: mean and min-max band over seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ids = [i for i in DEFAULT_ALGOS if any(r["env_id"] == i for r in runs)]
+    ids += sorted({r["env_id"] for r in runs} - set(ids))
+    if not ids:
+        return
+    ncol = min(4, len(ids))
+    nrow = math.ceil(len(ids) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), squeeze=False)
+    for ax, env_id in zip(axes.flat, ids):
+        for algo in sorted({r["algo"] for r in runs if r["env_id"] == env_id}):
+            curves = []
+            rs = [r for r in runs if r["env_id"] == env_id and r["algo"] == algo]
+            top = max(r["timesteps"] for r in rs)
+            edges = np.linspace(0, top, bins + 1)
+            for r in rs:
+                c = common.read_curve(out / "runs" / _slug(env_id) / f"{algo}_s{r['seed']}" / common.CURVE_CSV)
+                y = np.full(bins, np.nan)
+                for b in range(bins):
+                    m = (c["timesteps"] > edges[b]) & (c["timesteps"] <= edges[b + 1]) & ~np.isnan(c["success"])
+                    if m.any():
+                        y[b] = c["success"][m].mean()
+                curves.append(y)
+            Y = np.array(curves)
+            x = 0.5 * (edges[1:] + edges[:-1])
+            with np.errstate(all="ignore"):
+                mean = np.nanmean(Y, axis=0)
+                lo, hi = np.nanmin(Y, axis=0), np.nanmax(Y, axis=0)
+            line, = ax.plot(x, mean, label=f"{algo} ({len(rs)} seeds)")
+            ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
+        ax.set_title(env_id.split("/")[-1], fontsize=10)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("training success rate")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    for ax in list(axes.flat)[len(ids):]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def write_table(a: Args, command: str) -> list[dict]:
+    out = Path(a.out)
+    runs, refs = collect(out)
+    table = rows(runs, refs)
+    commit = _git_commit()
+    md = Path(a.table)
+    md.parent.mkdir(parents=True, exist_ok=True)
+    md.write_text(markdown(table, command, commit))
+    md.with_suffix(".json").write_text(json.dumps({"command": command, "commit": commit, "rows": table, "runs": runs},
+                                                  indent=2) + "\n")
+    plot_curves(out, runs, Path(a.curves))
+    return table
+
+
+def main(argv=None) -> list[dict]:
+    a = common.parse_args(Args, argv)
+    ids = a.env_ids or list(DEFAULT_ALGOS)
+    for env_id in ids:
+        if not env_id.startswith("polyworld/"):
+            raise SystemExit(f"env_ids (current value: {env_id!r}) must be polyworld IDs, e.g. {list(DEFAULT_ALGOS)[:2]}")
+    command = shlex.join(["python", "agents/benchmark.py", *(sys.argv[1:] if argv is None else argv)])
+    if not a.table_only:
+        for env_id in ids:
+            reference_policies(env_id, a)
+            for algo in a.algos or DEFAULT_ALGOS.get(env_id, ("ppo",)):
+                for seed in a.seeds:
+                    t0 = time.perf_counter()
+                    r = train_and_evaluate(env_id, algo, seed, a)
+                    print(f"{env_id} {algo} seed {seed}: success {r['success_rate']:.2f}, SPL {r['spl']:.2f} "
+                          f"({time.perf_counter() - t0:.0f} s)", flush=True)
+                    write_table(a, command)
+    table = write_table(a, command)
+    print(Path(a.table).read_text())
+    return table
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    main()

@@ -1,0 +1,71 @@
+"""agents/benchmark.py end to end with a tiny budget, and a committed model re-scored."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parents[1]
+sys.path.insert(0, str(ROOT / "agents"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import benchmark  # noqa: E402
+import evaluate  # noqa: E402
+from test_agents import run_script  # noqa: E402
+
+NAV = "polyworld/Navigate-v0"
+
+
+@pytest.mark.slow
+def test_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path):
+    out, md, png = tmp_path / "bench", tmp_path / "benchmark.md", tmp_path / "curves.png"
+    argv = ["--env-ids", NAV, "--algos", "ppo", "--seeds", "0", "1", "--total-timesteps", "1024", "--n-episodes", "3",
+            "--out", str(out), "--table", str(md), "--curves", str(png)]
+    run_script("benchmark.py", *argv, timeout=1200)
+    runs = out / "runs" / "polyworld_Navigate-v0"
+    for seed in (0, 1):
+        files = {p.name for p in (runs / f"ppo_s{seed}").iterdir()}
+        assert {"model.zip", "vecnormalize.pkl", "result.json", "eval.json", "progress.csv"} <= files
+        assert files <= set(benchmark.KEEP)
+    data = json.loads(md.with_suffix(".json").read_text())
+    algos = [r["algo"] for r in data["rows"]]
+    assert algos == ["ppo", "planner", "random"]
+    ppo = data["rows"][0]
+    assert ppo["seeds"] == [0, 1] and ppo["override"] and ppo["n_episodes"] == 3
+    succ = [r["success_rate"] for r in data["runs"]]
+    assert ppo["success_mean"] == pytest.approx(sum(succ) / 2)
+    assert data["rows"][1]["success_mean"] == 1.0  # the planner solves its own held-out tasks
+    text = md.read_text()
+    assert "| `polyworld/Navigate-v0` | ppo |" in text and "(smoke budget)" in text and "benchmark.py" in text
+    assert png.stat().st_size > 10_000
+    # resuming trains nothing: the result files stay as they are
+    stamp = (runs / "ppo_s0" / "result.json").stat().st_mtime_ns
+    run_script("benchmark.py", *argv, timeout=1200)
+    assert (runs / "ppo_s0" / "result.json").stat().st_mtime_ns == stamp
+
+
+def _committed_runs():
+    path = ROOT / "docs" / "benchmark.json"
+    if not path.exists():
+        return []
+    return [r for r in json.loads(path.read_text())["runs"] if r["total_timesteps_override"] is None]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _committed_runs(), reason="no benchmark run committed in docs/benchmark.json yet")
+def test_a_committed_model_rescores_as_the_table_says():
+    """Re-evaluating a committed model on the first held-out tasks of its row repeats
+    the episodes recorded when the table was made (deterministic policy, same tasks)."""
+    r = _committed_runs()[0]
+    run = ROOT / "docs" / "benchmark" / "runs" / benchmark._slug(r["env_id"]) / f"{r['algo']}_s{r['seed']}"
+    k = 5
+    res = evaluate.evaluate(r["env_id"], ["model"], n_episodes=k, seed=r["eval_seed"], model_path=run, tasks="fresh")
+    again = [e["success"] for e in res["episodes"]["model"]]
+    recorded = [e["success"] for e in json.loads((run / "eval.json").read_text())["episodes"]["model"][:k]]
+    assert again == recorded
+    rows = json.loads((ROOT / "docs" / "benchmark.json").read_text())["rows"]
+    row = next(x for x in rows if x["env_id"] == r["env_id"] and x["algo"] == r["algo"])
+    assert abs(sum(again) / k - row["success_mean"]) <= max(3 * row["success_std"], 0.4)
