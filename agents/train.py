@@ -76,6 +76,8 @@ class Args:
     """torch device"""
     verbose: int = 0
     """SB3 verbosity (0 silent, 1 training logs)"""
+    tensorboard_log: str | None = None
+    """folder for TensorBoard logs (SB3's logger: losses, episode return, length and rollout/success_rate); view with tensorboard --logdir DIR"""
 
 
 def train(args: Args, command: str | None = None) -> Path:
@@ -131,7 +133,8 @@ def train(args: Args, command: str | None = None) -> Path:
     cls = common.algo_class(args.algo)
     kwargs = common.algo_kwargs(hp, args.algo, env)
     policy = hp.get("policy") or ("MultiInputPolicy" if _is_dict_space(env.observation_space) else "MlpPolicy")
-    model = cls(policy, env, seed=args.seed, device=args.device, verbose=args.verbose, **kwargs)
+    model = cls(policy, env, seed=args.seed, device=args.device, verbose=args.verbose,
+                tensorboard_log=args.tensorboard_log, **kwargs)
 
     curve = common.make_curve_callback(run_dir / common.CURVE_CSV)
     callbacks = [curve]
@@ -145,7 +148,8 @@ def train(args: Args, command: str | None = None) -> Path:
                                       log_path=str(run_dir), deterministic=True, verbose=0))
     t_learn = time.perf_counter()
     try:
-        model.learn(total_timesteps=total, callback=callbacks, progress_bar=args.progress_bar)
+        model.learn(total_timesteps=total, callback=callbacks, progress_bar=args.progress_bar,
+                    tb_log_name=f"{args.algo}_{common.slug(args.env_id)}_s{args.seed}")
     finally:
         curve.flush()
     learn_s = time.perf_counter() - t_learn

@@ -177,3 +177,18 @@ def test_demo_smoke(tmp_path):
     assert summary["n_episodes"] == 2
     for path in summary["files"].values():
         assert Path(path).exists(), path
+
+
+def test_tensorboard_log_has_the_success_rate(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run_script("train.py", "--env-id", NAV, "--algo", "ppo", "--total-timesteps", "2048", "--n-envs", "4",
+               "--hp", "n_steps=256", "batch_size=256", "--train-env-kwargs", "max_episode_steps=16",
+               "--run-dir", tmp_path / "run", "--tensorboard-log", tmp_path / "tb", "--no-progress-bar", timeout=600)
+    (logdir,) = (tmp_path / "tb").iterdir()
+    assert logdir.name.startswith("ppo_polyworld-Navigate-v0_s0")
+    acc = EventAccumulator(str(logdir))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"rollout/success_rate", "rollout/ep_rew_mean", "train/loss"} <= tags
+    assert all(0.0 <= e.value <= 1.0 for e in acc.Scalars("rollout/success_rate"))
