@@ -13,16 +13,11 @@ Run the scripts from a checkout: ``python agents/train.py --help``. Importing
 
 from __future__ import annotations
 
-import argparse
-import ast
-import dataclasses
 import inspect
 import json
 import os
 import re
 import sys
-import textwrap
-import typing
 from pathlib import Path
 from typing import Any
 
@@ -58,60 +53,16 @@ def ensure_repo_on_path() -> None:
 
 
 # --------------------------------------------------------------------------- arguments
-def _field_docs(cls) -> dict[str, str]:
-    """Return ``{field: docstring}`` for a dataclass whose fields carry CleanRL-style docstrings.
-
-    A field's docstring is the string literal right after its annotated assignment, as
-    in CleanRL's ``ppo.py`` (which tyro reads; tyro is not a dependency here).
-    """
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    except (OSError, TypeError):  # no source (frozen app): no help texts
-        return {}
-    body = tree.body[0].body
-    docs = {}
-    for node, nxt in zip(body, body[1:]):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(nxt, ast.Expr)
-            and isinstance(nxt.value, ast.Constant)
-            and isinstance(nxt.value.value, str)
-        ):
-            docs[node.target.id] = " ".join(nxt.value.value.split())
-    return docs
-
-
 def parse_args(cls, argv=None, description: str | None = None):
-    """Parse command-line arguments into the dataclass ``cls`` (field names as ``--kebab-case``).
+    """Parse command-line arguments into the dataclass ``cls`` with tyro (as CleanRL does).
 
-    Supported field types: ``str``, ``int``, ``float``, ``bool`` (``--flag/--no-flag``),
-    ``X | None`` (absent -> ``None``) and ``list[str]`` (zero or more values).
+    Fields become ``--kebab-case`` flags, their docstrings the help texts; ``bool``
+    fields are ``--flag/--no-flag``, ``X | None`` fields default to None and
+    ``list[str]`` fields take zero or more values (``--hp a=1 b=2``).
     """
-    hints = typing.get_type_hints(cls)
-    docs = _field_docs(cls)
-    parser = argparse.ArgumentParser(
-        description=description or (inspect.getdoc(cls) or "").split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    for f in dataclasses.fields(cls):
-        tp = hints[f.name]
-        args = typing.get_args(tp)
-        if type(None) in args:  # Optional[X]
-            tp = next(a for a in args if a is not type(None))
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
-        flag = "--" + f.name.replace("_", "-")
-        kw: dict[str, Any] = {"default": default, "help": docs.get(f.name, " ")}
-        if tp is bool:
-            kw["action"] = argparse.BooleanOptionalAction
-        elif typing.get_origin(tp) is list:
-            kw["nargs"] = "*"
-            kw["type"] = typing.get_args(tp)[0]
-        else:
-            kw["type"] = tp
-        parser.add_argument(flag, **kw)
-    ns = parser.parse_args(argv)
-    return cls(**vars(ns))
+    import tyro
+
+    return tyro.cli(cls, args=argv, description=description or (inspect.getdoc(cls) or "").split("\n\n")[0])
 
 
 def parse_kv(pairs: list[str] | None, what: str) -> dict[str, Any]:

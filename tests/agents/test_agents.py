@@ -146,14 +146,20 @@ def test_schedules_and_activation():
         common.algo_kwargs({"policy_kwargs": {"activation_fn": "swish"}}, "ppo", None)
 
 
-def test_args_parse_with_field_docstrings():
+def test_args_parse_with_field_docstrings(capsys):
     import train
 
     a = common.parse_args(train.Args, ["--algo", "sac", "--hp", "a=1", "b=2", "--no-progress-bar", "--n-envs", "3"])
     assert a.algo == "sac" and a.hp == ["a=1", "b=2"] and a.progress_bar is False and a.n_envs == 3
-    assert a.total_timesteps is None
-    docs = common._field_docs(train.Args)
-    assert docs["seed"].startswith("seed of the algorithm")
+    assert a.total_timesteps is None and a.env_kwargs == []
+    with pytest.raises(SystemExit) as exc:
+        common.parse_args(train.Args, ["--help"])
+    assert exc.value.code == 0
+    help_text = " ".join(capsys.readouterr().out.replace("│", " ").split())
+    assert "--seed INT seed of the algorithm" in help_text and "--no-progress-bar" in help_text
+    with pytest.raises(SystemExit) as exc:
+        common.parse_args(train.Args, ["--n-envs", "three"])
+    assert exc.value.code == 2
 
 
 def test_rolling_mean_skips_nan():
