@@ -53,6 +53,7 @@ bench-rllib: $(RSTAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/geometry.py
+	$(BIN)/python bench/contact.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 
