@@ -42,10 +42,13 @@ test: $(STAMP)
 test-nojit: $(STAMP)
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -n 2 -m "not slow" tests/geometry
 
-# The environment and vector tests on RLlib's gymnasium, then tests/rllib (cluster, learning, bad input)
-# one at a time: each starts Ray processes of its own.
+# The environment and vector tests on RLlib's gymnasium (gymnasium-facing files of tests/envs; the
+# geometry, world, planner and renderer tests do not depend on gymnasium's version), then
+# tests/rllib (cluster, learning, bad input) one at a time: each starts Ray processes of its own.
+RLLIB_ENV_TESTS := tests/envs/test_navigate.py tests/envs/test_vector.py tests/envs/test_vector_seed_stride.py \
+                   tests/envs/test_registry.py tests/envs/test_motion.py
 test-rllib: $(RSTAMP)
-	$(RBIN)/python -m pytest -q -n 2 tests/envs
+	$(RBIN)/python -m pytest -q -n 2 $(RLLIB_ENV_TESTS)
 	$(RBIN)/python -m pytest -q -p no:xdist --durations=5 tests/rllib
 
 bench-rllib: $(RSTAMP)
