@@ -313,6 +313,7 @@ class NavigateVectorEnv(VectorEnv):
     | `full_info` | `True` | infos as arrays of every key (else `{}`) |
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
+    | `seed_stride` | `None` | `reset(seed=s)` seeds environment `i` with `s * seed_stride + i` instead of `s + i` (an integer >= `num_envs`): vector environments reset with seeds `s`, `s + 1`, ... (RLlib's env runners) then share no seed |
     | `threading_layer` | `None` | numba's threading layer, chosen when the environment is made (:func:`select_threading_layer`; `None`: `$NUMBA_THREADING_LAYER`, else `"workqueue"`) |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
@@ -326,14 +327,20 @@ class NavigateVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, threading_layer=None,
-                 **kwargs):  # fmt: skip
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
+                 threading_layer=None, **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
             isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
         ):
             raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
+        if seed_stride is not None and (
+            isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
+        ):
+            raise ValueError(
+                f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
+            )
         mode = _as_mode(autoreset_mode)
         if threading_layer is not None and threading_layer not in _LAYERS:
             raise ValueError(f"threading_layer (current value: {threading_layer!r}) must be one of {list(_LAYERS)} or None")
@@ -352,6 +359,7 @@ class NavigateVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.render_envs = int(render_envs)
         self.full_info = bool(full_info)
+        self.seed_stride = None if seed_stride is None else int(seed_stride)
         self.metadata = dict(self.metadata, autoreset_mode=mode)
         self.world = tpl.world
         self.goal_conditioned = tpl.goal_conditioned
@@ -478,7 +486,8 @@ class NavigateVectorEnv(VectorEnv):
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             if seed < 0:
                 raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
-            return [int(seed) + i for i in range(N)]
+            base = int(seed) if self.seed_stride is None else int(seed) * self.seed_stride
+            return [base + i for i in range(N)]
         try:
             seeds = list(seed)
         except TypeError:
@@ -493,7 +502,8 @@ class NavigateVectorEnv(VectorEnv):
     def reset(self, *, seed=None, options=None):
         """Reset the environments: new tasks from the pool, first observations.
 
-        ``seed``: an int ``s`` (environment ``i`` gets ``s + i``), a list of
+        ``seed``: an int ``s`` (environment ``i`` gets ``s + i``, or ``s * seed_stride + i``
+        with a ``seed_stride``), a list of
         ``num_envs`` ints, or None (streams continue; on the first reset they are
         seeded from fresh entropy).  ``options``: None or ``{"reset_mask": bool array
         (num_envs,)}`` to reset only some environments.
@@ -632,10 +642,12 @@ class NavigateVectorEnv(VectorEnv):
         return tile
 
     def close_extras(self, **kwargs):
-        if self._renderer is not None:
+        # getattr: gymnasium's __del__ closes an instance whose __init__ raised (bad arguments)
+        if getattr(self, "_renderer", None) is not None:
             self._renderer.close()
             self._renderer = None
-        self._template.close()
+        if getattr(self, "_template", None) is not None:
+            self._template.close()
 
 
 # ------------------------------------------------------------------------------ SB3 adapter
