@@ -16,7 +16,8 @@ the load of a shared machine hits them alike and the ratios stay meaningful.
 the hull of 8 points on a random ellipsoid (semi-axes 0.5-1.5, randomly rotated; all
 8 points are hull vertices), centres uniform in a 4 x 4 x 4 cube.  The batched 3D kernels are timed
 beside coal's ``coal.distance`` (called from Python, one pair per call, default
-request), the peer of polyworld's 3D GJK, on the same pairs.  coal is an optional
+request, its DistanceResult cleared per query), the peer of polyworld's 3D GJK, on
+the same pairs.  coal is an optional
 benchmark dependency (``pip install -e ".[bench]"``); without it the 3D rows are
 printed without their peer.  Accuracy lines compare the distances with coal's (run
 with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
@@ -139,6 +140,7 @@ def bench3d(args):
 
         def coal_run():
             for a, b in zip(CA, CB):
+                res.clear()  # a DistanceResult keeps the least distance seen: clear it per query
                 coal.distance(a, T, b, T, req, res)
 
         calls["coal.distance (default request), one call"] = coal_run
@@ -163,8 +165,8 @@ def bench3d(args):
         # Accuracy against coal, with a GJK tolerance tight enough to compare at 1e-9.
         tight = coal.DistanceRequest()
         tight.gjk_tolerance = 1e-12
-        dc = np.array([max(0.0, coal.distance(a, T, b, T, tight, res)) for a, b in zip(CA, CB)])
-        dd = np.array([max(0.0, coal.distance(a, T, b, T, req, res)) for a, b in zip(CA, CB)])
+        dc = np.array([max(0.0, coal.distance(a, T, b, T, tight, coal.DistanceResult())) for a, b in zip(CA, CB)])
+        dd = np.array([max(0.0, coal.distance(a, T, b, T, req, coal.DistanceResult())) for a, b in zip(CA, CB)])
         sep = dist[:k] > 0
         print(f"|polyworld - coal| on {k:,} pairs: max {np.max(np.abs(dist[:k] - dc)):.1e} with coal's "
               f"gjk_tolerance 1e-12, max {np.max(np.abs(dist[:k] - dd)):.1e} with its default "
