@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 
 import numpy as np
@@ -374,6 +375,7 @@ def test_batch_3d_degenerate_pairs():
     np.testing.assert_array_equal(far, [pw.distance(C.transformed(translation=t), b.transformed(translation=t)) for b in Bs])
 
 
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="the flags belong to compiled kernels")
 def test_batch_3d_kernels_allocate_nothing():
     """Compiled without numba's reference counting: such a kernel cannot allocate (numba
     refuses to compile an allocation without NRT), so no pair allocates."""
