@@ -10,8 +10,6 @@ function for each of its environments.
 from __future__ import annotations
 
 import math
-import weakref
-from collections import OrderedDict
 
 import gymnasium as gym
 import numpy as np
@@ -21,7 +19,6 @@ from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
 from polyworld.lidar import _cast_rays, ray_angles
-from polyworld.planning import _field_lookup
 from polyworld.motion import (
     ACTION_DIM,
     DYNAMICS,
@@ -35,7 +32,7 @@ from polyworld.motion import (
     part_bounds,
 )
 from polyworld.se2 import wrap_angle
-from polyworld.tasks import _draw_index, stream_state
+from polyworld.tasks import TASK_SETS, _draw_index, _field_lookup_q, stream_state
 
 __all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
 
@@ -77,7 +74,8 @@ S_PATH = 6  # xy length driven this episode
 S_PHI = 7  # shaping potential Phi(s) of the current state
 S_GX, S_GY = 8, 9  # goal position
 S_FIELD_LAST = 10  # last finite geodesic distance (fallback inside blocked lattice cells)
-N_STATE = 11
+S_FROW = 11  # row of the goal-cell field table shaping this episode (-1: Euclidean shaping)
+N_STATE = 12
 
 # params[] shared by the environments of one configuration (float64)
 P_DT, P_VMAX, P_WMAX, P_DYN = 0, 1, 2, 3
@@ -86,8 +84,8 @@ P_SUCCESS_R = 5
 P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 6, 7, 8, 9, 10, 11, 12
 P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 13, 14, 15
 P_K, P_N_OBST, P_GOAL_COND = 16, 17, 18
-P_GEODESIC, P_FX0, P_FY0, P_FH, P_FNT = 19, 20, 21, 22, 23
-N_PARAMS = 24
+P_GEODESIC, P_FX0, P_FY0, P_FH, P_FNT, P_FQ = 19, 20, 21, 22, 23, 24  # the task lattice of the fields
+N_PARAMS = 25
 # params[N_PARAMS:] holds the world parts' broad-phase bounds (polyworld.motion.part_bounds)
 
 # out[] of a step (float64)
@@ -97,27 +95,24 @@ N_OUT = 7
 
 # ------------------------------------------------------------------------------ kernels
 @kernel(numpy_errors=True)
-def _field_value(grid, x0, y0, h, nt, x, y, th):
-    """Geodesic distance from a :class:`polyworld.planning.DistanceField` grid."""
-    return _field_lookup(grid, x0, y0, h, nt, x, y, th)
-
-
-@kernel(numpy_errors=True)
-def _goal_distance(state, params, grid):
+def _goal_distance(state, params, fields):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
-    Geodesic values come from the planner's lattice; where the lattice has no finite
-    value at the robot's cell (a cell the lattice counts blocked although the exact
-    robot is free), the last finite value plus the Euclidean offset since stands in.
+    With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
+    ``S_FROW`` of the goal-cell field table ``fields`` of :class:`polyworld.tasks.TaskTables`
+    (:func:`polyworld.tasks._field_lookup_q`); where the lattice has no finite value
+    about the robot (cells it counts blocked although the exact robot is free), the
+    last finite value stands in.  Otherwise the Euclidean distance to the goal.
     """
     ex = state[S_GX] - state[S_X]
     ey = state[S_GY] - state[S_Y]
     de = math.sqrt(ex * ex + ey * ey)
-    if params[P_GEODESIC] == 0.0:
+    if state[S_FROW] < 0.0:
         return de
-    g = _field_value(
-        grid, params[P_FX0], params[P_FY0], params[P_FH], int(params[P_FNT]), state[S_X], state[S_Y], state[S_TH]
-    )
+    g = _field_lookup_q(
+        fields, int(state[S_FROW]), params[P_FX0], params[P_FY0], params[P_FH], int(params[P_FNT]), params[P_FQ],
+        state[S_X], state[S_Y], state[S_TH],
+    )  # fmt: skip
     if math.isfinite(g):
         state[S_FIELD_LAST] = g
         return g
@@ -266,7 +261,7 @@ def _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out):
 
 
 @kernel(numpy_errors=True)
-def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, fields, angles, obs, goal_out, out):
     """Initialize an episode whose pose and goal are already in ``state``: distances, potential, observation."""
     state[S_VX] = 0.0
     state[S_VY] = 0.0
@@ -277,7 +272,7 @@ def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, ang
     _pair_distances_near(
         RW, roff, W, woff, params, N_PARAMS, state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), cache
     )
-    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
+    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, fields)
     for q in range(out.shape[0]):
         out[q] = 0.0
     _observe(state, params, cache, owner, angles, W, woff, obs, goal_out, out)
@@ -287,7 +282,7 @@ def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, grid, ang
 
 
 @kernel(numpy_errors=True)
-def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, fields, angles, obs, goal_out, out):
     """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
 
     Parameters are plain arrays (see the ``S_*``, ``P_*``, ``O_*`` layouts above):
@@ -296,8 +291,8 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     owner`` the world's (:attr:`polyworld.world.World.packed`); ``cache``
     (parts pairs, 7) the pair distances at the current pose, kept up to date (exact
     within :func:`_sense_cutoff`, ``inf`` for pairs beyond it); ``RW``
-    scratch of R's shape; ``grid`` the geodesic distance field (unused for Euclidean
-    shaping); ``angles`` the lidar's ray angles; outputs ``obs`` (float32),
+    scratch of R's shape; ``fields`` the goal-cell field table (row ``state[S_FROW]``;
+    unused for Euclidean shaping); ``angles`` the lidar's ray angles; outputs ``obs`` (float32),
     ``goal_out`` (4,) and ``out`` (N_OUT,).
 
     Reward (weights in ``params``): potential-based shaping ``gamma Phi(s') - Phi(s)``
@@ -331,7 +326,7 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
     if success:
         phi = 0.0
     else:
-        phi = -params[P_W_PROGRESS] * _goal_distance(state, params, grid)
+        phi = -params[P_W_PROGRESS] * _goal_distance(state, params, fields)
     r = params[P_GAMMA] * phi - state[S_PHI]
     clear = out[O_CLEARANCE]
     margin = params[P_MARGIN]
@@ -351,7 +346,7 @@ def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, gr
 
 
 @kernel(numpy_errors=True)
-def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out):
+def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, fields, angles, obs, goal_out, out):
     """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
 
     ``raw`` (any float dtype) is clipped to ``[-1, 1]`` into ``action`` first.
@@ -361,17 +356,10 @@ def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, 
             return False
     for i in range(raw.shape[0]):
         action[i] = min(1.0, max(-1.0, float(raw[i])))
-    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, grid, angles, obs, goal_out, out)
+    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, fields, angles, obs, goal_out, out)
     return True
 
 
-# ------------------------------------------------------------------------------ caches
-#: Geodesic distance fields kept per planner (goal -> field), least recently used out.
-#: Planners themselves are built once per (world, lattice) and cached by
-#: :func:`polyworld.planning.get_planner`, so a vector of environments on one world
-#: shares one planner and one set of fields.
-_FIELDS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-_FIELD_CACHE_SIZE = 64
 
 
 def _planner_for(world, resolution, n_theta):
@@ -477,16 +465,28 @@ class NavigateEnv(gym.Env, EzPickle):
 
     ## Rewards
 
-    With ``d`` the distance to the goal (geodesic through the planner's lattice of free
-    space for ``shaping="geodesic"``, the default of the corridor, maze and piano
-    layouts; Euclidean otherwise) and ``c`` the GJK clearance to the nearest obstacle,
-    each step earns
+    With ``d`` the distance to the goal and ``c`` the GJK clearance to the nearest
+    obstacle, each step earns
 
     ``gamma * Phi(s') - Phi(s)`` with ``Phi = -progress_weight * d`` (potential-based
     shaping, Ng, Harada & Russell 1999; ``Phi = 0`` on success),
     ``- clearance_weight * max(0, clearance_margin - c) / clearance_margin``,
     ``- collision_penalty`` when the robot hit something this step,
     ``+ success_bonus`` on success and ``- time_penalty``.
+
+    ``d`` is the Euclidean distance to the goal, except with ``shaping="geodesic"``
+    (the default of the corridor, maze and piano layouts): then ``d`` is the geodesic
+    cost from the robot's pose to the goal's *cell* on the task lattice
+    (:data:`polyworld.tasks.TASK_RESOLUTION` = 0.25 units, 8 headings): the least
+    ``(x, y)`` length plus 0.05 per radian turned of certified lattice motions to any
+    free node of the ``0.25 x 0.25`` cell holding the goal, interpolated trilinearly
+    between lattice nodes (:func:`polyworld.tasks._field_lookup_q`) and stored to
+    within 0.001 units.  The fields of every cell are computed once per world (about a
+    second, 30-40 MB of uint16; :class:`polyworld.tasks.TaskTables`), so any goal has
+    one and none is capped.  It differs from the geodesic to the goal point by at most
+    about the cell's size (0.25 units); inside cells the lattice counts blocked the
+    last finite value stands in.  A goal in a cell with no free node (possible only
+    for ``reset`` options or the task set) gets Euclidean shaping for that episode.
 
     Goal-conditioned variants use the sparse reward of hindsight experience replay
     (Andrychowicz et al. 2017), computed by the vectorized :meth:`compute_reward`:
@@ -495,21 +495,29 @@ class NavigateEnv(gym.Env, EzPickle):
 
     ## Starting State
 
-    Tasks (start pose, goal pose, shortest path length) come from the planner,
-    :meth:`polyworld.planning.Planner.sample_task`: collision-free, connected through
-    certified free space, at least ``min_goal_distance`` (and at most
-    ``max_goal_distance``) apart in a straight line.  Drawing one takes milliseconds, so
-    each configuration draws from a :class:`polyworld.tasks.TaskPool` of
-    :data:`polyworld.tasks.TASK_POOL_SIZE` certified tasks (64 with geodesic shaping),
-    each built on first use from a fixed seed (with each goal's geodesic distance field when the shaping is
-    geodesic); an episode's task is the pool index drawn by the environment's MRG32k3a
-    task stream, seeded by ``reset(seed=s)`` (``seed=None`` first time: from
+    Every reset draws a fresh task (:mod:`polyworld.tasks`, in microseconds): the start
+    pose is uniform over the free nodes of a coarse lattice of the configuration space
+    (0.25 units, 8 headings; free: clearance above the planner's margin) plus a
+    continuous offset within the node's cell, and the goal pose is drawn the same way
+    among the nodes of the start's connected component, at a straight-line distance in
+    ``[min_goal_distance, max_goal_distance]`` (rejection sampling).  Both poses pass
+    the exact contact test (seed F.2) and are joined to their nodes by certified
+    motions, so every task is collision-free and feasible; the distribution is
+    continuous over the free space, never a pool.  The draw uses the environment's
+    MRG32k3a task stream, seeded by ``reset(seed=s)`` (``seed=None`` first time: from
     ``self.np_random``'s entropy).  The same seed gives the same tasks, here and in
     environment ``i`` of the vector environment reset with ``seed=s - i``.  The world
-    itself is fixed per environment (``world_seed``).  ``reset(options={"start": (x,
-    y, theta), "goal": (x, y) or (x, y, theta)})`` sets either or both (the other comes
-    from the pool; the shortest path length is planned); a start pose touching an
-    obstacle, or a goal outside the bounds, raises ``ValueError``.
+    itself is fixed per environment (``world_seed``).
+
+    ``task_set="benchmark"`` draws instead from a fixed, named set for exact benchmark
+    evaluation (:class:`polyworld.tasks.TaskPool`: 1,024 tasks of
+    :meth:`polyworld.planning.Planner.sample_task` from a fixed seed, each with its
+    planned shortest path length); the stream picks the index.
+
+    ``reset(options={"start": (x, y, theta), "goal": (x, y) or (x, y, theta)})`` sets
+    either or both (the other comes from a draw; the shortest path length is
+    planned); a start pose touching an obstacle, or a goal outside the bounds, raises
+    ``ValueError``.
 
     ## Episode End
 
@@ -524,8 +532,11 @@ class NavigateEnv(gym.Env, EzPickle):
     distance to the nearest obstacle now, capped at ``max(sensor_range,
     clearance_margin)``: exact wherever the clearance penalty and the cost depend on
     it), ``cost`` (the safety cost
-    ``max(0, clearance_margin - min_clearance)``), ``shortest_path_length`` (the
-    planner's, from the start) and ``path_length`` (xy length driven so far), and with
+    ``max(0, clearance_margin - min_clearance)``), ``path_length`` (xy length driven
+    so far), ``shortest_path_length`` (the planner's, from the start; only for tasks
+    of ``reset`` options and of the task set: a drawn task gets it when
+    :meth:`shortest_path_length` is called, which plans it, so that training never
+    pays for it), and with
     ``info_witnesses=True`` also ``witnesses``, the GJK closest-point pairs to the k
     nearest obstacles.
 
@@ -539,7 +550,9 @@ class NavigateEnv(gym.Env, EzPickle):
     <TimeLimit<OrderEnforcing<PassiveEnvChecker<NavigateEnv<polyworld/Navigate-v0>>>>>
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape, obs.dtype, sorted(info)
-    ((32,), dtype('float32'), ['collided', 'cost', 'is_success', 'min_clearance', 'path_length', 'shortest_path_length'])
+    ((32,), dtype('float32'), ['collided', 'cost', 'is_success', 'min_clearance', 'path_length'])
+    >>> round(env.unwrapped.shortest_path_length(), 3) >= round(float(np.hypot(*(env.unwrapped.goal - env.unwrapped.pose[:2]))), 3)
+    True
 
     ```
 
@@ -557,7 +570,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `max_speed` | float | `1.0` | speed at action 1 (units/s) |
     | `max_turn_rate` | float | `2.0` | turn rate at action 1 (rad/s) |
     | `success_radius` | float | `0.3` | goal tolerance (units) |
-    | `min_goal_distance` | float | `2.0` | least straight-line start-goal distance of sampled tasks |
+    | `min_goal_distance` | float | `2.0` | least straight-line start-goal distance of drawn tasks |
     | `max_goal_distance` | float | `None` | largest one (`None`: no cap) |
     | `sensor_range` | float | `2.0` | distance at which obstacle distances saturate |
     | `lidar_range` | float | `4.0` | lidar range |
@@ -575,6 +588,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
     | `info_witnesses` | bool | `False` | put the GJK witness pairs in `info` |
     | `check_pymunk` | bool | `False` | mirror every step in pymunk and raise on any disagreement about collision outside `TOUCH_BAND` |
+    | `task_set` | str | `None` | `None`: fresh tasks every reset; `"benchmark"`: the fixed set of 1,024 planned tasks |
 
     Unknown arguments, layouts, robots or choices raise an error naming the value and
     the choices.
@@ -607,7 +621,7 @@ class NavigateEnv(gym.Env, EzPickle):
         "sensor_range", "lidar_range", "shaping", "gamma", "progress_weight", "clearance_weight",
         "clearance_margin", "collision_penalty", "success_bonus", "time_penalty", "terminate_on_collision",
         "planner_resolution", "planner_n_theta", "render_mode", "render_cobstacles", "info_witnesses",
-        "check_pymunk",
+        "check_pymunk", "task_set",
     )  # fmt: skip
 
     def __new__(cls, *args, **kwargs):
@@ -652,6 +666,7 @@ class NavigateEnv(gym.Env, EzPickle):
         render_cobstacles: bool = False,
         info_witnesses: bool = False,
         check_pymunk: bool = False,
+        task_set: str | None = None,
         **unknown,
     ):
         if unknown:
@@ -666,7 +681,7 @@ class NavigateEnv(gym.Env, EzPickle):
             max_speed, max_turn_rate, success_radius, min_goal_distance, max_goal_distance, sensor_range, lidar_range, shaping,
             gamma, progress_weight, clearance_weight, clearance_margin, collision_penalty, success_bonus,
             time_penalty, terminate_on_collision, planner_resolution, planner_n_theta, render_mode,
-            render_cobstacles, info_witnesses, check_pymunk,
+            render_cobstacles, info_witnesses, check_pymunk, task_set,
         )  # fmt: skip
         from polyworld.world import resolve_world
 
@@ -674,6 +689,9 @@ class NavigateEnv(gym.Env, EzPickle):
         self.dynamics = _choice("dynamics", dynamics, tuple(DYNAMICS))
         self.action_type = _choice("action_type", action_type, ACTION_TYPES)
         self.shaping = _choice("shaping", shaping, SHAPING)
+        if task_set is not None:
+            _choice("task_set", task_set, TASK_SETS + (None,))
+        self.task_set = task_set
         if render_mode is not None:
             _choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
@@ -766,7 +784,9 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_GOAL_COND] = 1.0 if self.goal_conditioned else 0.0
         P[P_GEODESIC] = 1.0 if self._geodesic else 0.0
         self._params = P
-        self._grid = np.full((1, 1, 1), np.inf, dtype=np.float32)
+        # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping,
+        # read on first reset; a placeholder of the same dtype and rank otherwise
+        self._fields = np.full((1, 1, 1, 1), 65535, dtype=np.uint16)
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -816,8 +836,10 @@ class NavigateEnv(gym.Env, EzPickle):
         self._renderer = None
         self._pymunk = None
         self._planner = None
+        self._tables = None
         self._pool = None
         self._stream = None  # MRG32k3a state of the task stream (polyworld.tasks)
+        self._start_pose = np.zeros(3)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -839,7 +861,7 @@ class NavigateEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed=None, options=None):
-        """Start an episode: a task from the pool, or the start / goal of ``options``.
+        """Start an episode: a freshly drawn task, one of the ``task_set``, or the start / goal of ``options``.
 
         ``seed`` (an int >= 0) seeds ``self.np_random`` and the episode's task stream
         (see Starting State); ``options`` is None or a dict with ``"start"`` (a pose)
@@ -863,7 +885,7 @@ class NavigateEnv(gym.Env, EzPickle):
             raise ValueError(
                 f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
             )
-        pool = self.task_pool
+        tables = self.task_tables
         if goal is not None and start is not None:
             goal = self._goal_heading(goal, start)
         super().reset(seed=seed)
@@ -871,10 +893,15 @@ class NavigateEnv(gym.Env, EzPickle):
             self._stream = stream_state(int(seed))
         elif self._stream is None:
             self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
-        k = -1
+        length = math.nan
+        row = -1
         if start is None or goal is None:
-            k = int(_draw_index(self._stream, pool.size))
-            task_start, task_goal, task_length = pool.task(k)
+            if self.task_set is not None:
+                pool = self.task_pool
+                task_start, task_goal, length = pool.task(int(_draw_index(self._stream, pool.size)))
+                row = tables.row_of(task_goal[0], task_goal[1])
+            else:
+                task_start, task_goal, row = tables.draw(self._stream, self.min_goal_distance, self.max_goal_distance)
             if start is None:
                 start = task_start
             if goal is None:
@@ -882,19 +909,21 @@ class NavigateEnv(gym.Env, EzPickle):
         if options:  # a task of the caller's (or half of one): plan it
             goal = self._goal_heading(goal, start)
             length = self._plan_length(start, goal)
-            if self._geodesic:
-                self._set_field(goal)
-        else:
-            length = task_length
-            self._grid = pool.field(k)
-            self._params[P_GEODESIC] = 1.0 if self._geodesic else 0.0
+            row = tables.row_of(goal[0], goal[1])
+            if self._geodesic and row < 0:
+                gym.logger.warn(
+                    f"goal {tuple(float(v) for v in goal[:2])} lies in a cell of the task lattice with no free node: "
+                    f"Euclidean shaping this episode"
+                )
         self._goal_pose = np.array(goal, dtype=np.float64)
+        self._start_pose = np.array(start, dtype=np.float64)
         st = self._state
         st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
         st[S_GX], st[S_GY] = goal[0], goal[1]
+        st[S_FROW] = float(row) if self._geodesic else -1.0
         _navigate_reset(
             st, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache, self._RW,
-            self._grid, self._angles, self._obs, self._goal_out, self._out,
+            self._fields, self._angles, self._obs, self._goal_out, self._out,
         )  # fmt: skip
         self._shortest = float(length)
         self._needs_reset = False
@@ -908,20 +937,46 @@ class NavigateEnv(gym.Env, EzPickle):
         return self._observation(), info
 
     @property
+    def task_tables(self):
+        """The :class:`polyworld.tasks.TaskTables` of this world (tasks and goal-cell fields; built on first use)."""
+        if self._tables is None:
+            from polyworld.tasks import get_task_tables
+
+            self._tables = get_task_tables(self.world)
+            L = self._tables.lattice
+            P = self._params
+            P[P_FX0], P[P_FY0] = L.origin
+            P[P_FH] = L.resolution
+            P[P_FNT] = float(L.n_theta)
+            if self._geodesic:
+                self._fields = self._tables.fields
+                P[P_FQ] = self._tables.quantum
+        return self._tables
+
+    @property
     def task_pool(self):
-        """The :class:`polyworld.tasks.TaskPool` episodes draw their tasks from (built on first use)."""
+        """The fixed :class:`polyworld.tasks.TaskPool` of ``task_set`` (None without one; built on first use)."""
+        if self.task_set is None:
+            return None
         if self._pool is None:
             from polyworld.tasks import get_task_pool
 
-            self._pool = get_task_pool(
-                self.planner, self.min_goal_distance, self.max_goal_distance, geodesic=self._geodesic
-            )
-            if self._pool.geodesic:
-                P = self._params
-                P[P_FX0], P[P_FY0] = self._pool.origin
-                P[P_FH] = self._pool.resolution
-                P[P_FNT] = float(self._pool.n_theta)
+            self._pool = get_task_pool(self.planner, self.min_goal_distance, self.max_goal_distance)
         return self._pool
+
+    def shortest_path_length(self) -> float:
+        """The planner's shortest ``(x, y)`` path length of this episode's task, planned on first call.
+
+        Drawn tasks carry none (planning one takes milliseconds: not on the training
+        path), so ``info`` has no ``"shortest_path_length"`` key for them until this is
+        called; then it holds the value for the rest of the episode.  ``inf`` when the
+        planner finds no path.
+        """
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("shortest_path_length() called before reset(): call env.reset() first")
+        if math.isnan(self._shortest):
+            self._shortest = self._plan_length(self._start_pose, self._goal_pose)
+        return self._shortest
 
     def _touches(self, pose) -> bool:
         """The robot at ``pose`` meets an obstacle (GJK distance 0; nothing of the episode changes)."""
@@ -950,7 +1005,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
         ok = _navigate_step_checked(
             v, self._action, self._state, self._params, self._R, self._roff, self._W, self._woff, self._owner,
-            self._cache, self._RW, self._grid, self._angles, self._obs, self._goal_out, self._out,
+            self._cache, self._RW, self._fields, self._angles, self._obs, self._goal_out, self._out,
         )  # fmt: skip
         if not ok:
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
@@ -965,9 +1020,10 @@ class NavigateEnv(gym.Env, EzPickle):
             "collided": collided,
             "min_clearance": out[O_CLEARANCE],
             "cost": out[O_COST],
-            "shortest_path_length": self._shortest,
             "path_length": float(self._state[S_PATH]),
         }
+        if self._shortest == self._shortest:  # known (not NaN): see shortest_path_length()
+            info["shortest_path_length"] = self._shortest
         if self.info_witnesses:
             info["witnesses"] = self.witnesses()
         if self.goal_conditioned:
@@ -995,9 +1051,10 @@ class NavigateEnv(gym.Env, EzPickle):
             "collided": bool(collided),
             "min_clearance": float(out[O_CLEARANCE]),
             "cost": float(out[O_COST]),
-            "shortest_path_length": self._shortest,
             "path_length": float(self._state[S_PATH]),
         }
+        if self._shortest == self._shortest:  # known (not NaN): see shortest_path_length()
+            info["shortest_path_length"] = self._shortest
         if self.info_witnesses:
             info["witnesses"] = self.witnesses()
         return info
@@ -1061,31 +1118,6 @@ class NavigateEnv(gym.Env, EzPickle):
     def _plan_length(self, start, goal):
         res = self.planner.plan(start, goal)
         return float(res.length) if res.success else math.inf
-
-    def _set_field(self, goal):
-        fields = _FIELDS.get(self.planner)
-        if fields is None:
-            fields = _FIELDS[self.planner] = OrderedDict()
-        key = tuple(float(v) for v in goal)
-        f = fields.get(key)
-        if f is None:
-            try:
-                f = self.planner.distance_field(goal)
-            except Exception as exc:  # InfeasibleError: fall back to Euclidean shaping this episode
-                gym.logger.warn(f"no geodesic distance field for goal {key}: {exc}; Euclidean shaping this episode")
-                self._params[P_GEODESIC] = 0.0
-                return
-            fields[key] = f
-            while len(fields) > _FIELD_CACHE_SIZE:
-                fields.popitem(last=False)
-        else:
-            fields.move_to_end(key)
-        self._grid = np.ascontiguousarray(f.grid, dtype=np.float32)  # as the task pool stores them
-        P = self._params
-        P[P_GEODESIC] = 1.0
-        P[P_FX0], P[P_FY0] = float(f.origin[0]), float(f.origin[1])
-        P[P_FH] = float(f.resolution)
-        P[P_FNT] = float(f.n_theta)
 
     # ------------------------------------------------------------------ expert
     def expert_action(self):

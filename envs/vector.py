@@ -19,7 +19,7 @@ from numba import prange
 from polyworld._numba import kernel, twins
 
 from polyworld.motion import _wrap_angle
-from polyworld.tasks import STREAM_WORDS, _draw_index, get_task_pool, stream_state
+from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from .navigate import (
     N_OUT,
@@ -30,12 +30,9 @@ from .navigate import (
     O_GOAL_DIST,
     O_REWARD,
     O_SUCCESS,
-    P_FH,
-    P_FNT,
-    P_FX0,
-    P_FY0,
     P_GEODESIC,
     P_W_COLLIDE,
+    S_FROW,
     S_GX,
     S_GY,
     S_PATH,
@@ -79,41 +76,63 @@ _prefer_threading_layer()
 
 
 # ------------------------------------------------------------------------------ kernels
+#: Arguments of the kernels that describe where tasks come from (after ``task``):
+#: the fixed task set (``pool_*``, empty without one), the task tables
+#: (:class:`polyworld.tasks.TaskTables`), the fallback task and each environment's drawn task.
 @kernel(numpy_errors=True)
 def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-               steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
-    """Start a new episode of environment ``i`` on the task its stream draws from the pool.
+               steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+               lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn):  # fmt: skip
+    """Start a new episode of environment ``i`` on a task its stream draws.
 
-    Mirrors :meth:`NavigateEnv.reset` without options: the task index is
-    ``_draw_index(rng[i], pool size)``, the pose and goal are the pool's, and
-    :func:`_navigate_reset` computes distances, potential and observation.
+    Mirrors :meth:`NavigateEnv.reset` without options: with a task set
+    (``pool_starts`` not empty) the pool index is ``_draw_index(rng[i], pool size)``;
+    otherwise :func:`polyworld.tasks._draw_task` draws a fresh task into ``drawn[i]``
+    (the fallback task if it gives up).  :func:`_navigate_reset` then computes
+    distances, potential and observation.
     """
-    k = _draw_index(rng[i], pool_starts.shape[0])
-    task[i] = k
     st = states[i]
-    st[S_X] = pool_starts[k, 0]
-    st[S_Y] = pool_starts[k, 1]
-    st[S_TH] = _wrap_angle(pool_starts[k, 2])
-    st[S_GX] = pool_goals[k, 0]
-    st[S_GY] = pool_goals[k, 1]
-    _navigate_reset(
-        st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[k]], angles, obs[i], goal_out[i], outs[i]
-    )
+    d = drawn[i]
+    if pool_starts.shape[0] > 0:
+        k = _draw_index(rng[i], pool_starts.shape[0])
+        task[i] = k
+        for q in range(3):
+            d[q] = pool_starts[k, q]
+            d[3 + q] = pool_goals[k, q]
+        row = pool_rows[k]
+    else:
+        task[i] = -1
+        row = _draw_task(rng[i], lo, hi, tp, nodes, labels, comp_off, clear, cell_row, R, roff, W, woff, wbox, bounds,
+                         d, RWs[i])  # fmt: skip
+        if row == -2:
+            for q in range(6):
+                d[q] = fallback[q]
+            row = int(fallback[6])
+    st[S_X] = d[0]
+    st[S_Y] = d[1]
+    st[S_TH] = _wrap_angle(d[2])
+    st[S_GX] = d[3]
+    st[S_GY] = d[4]
+    st[S_FROW] = float(row) if params[P_GEODESIC] != 0.0 else -1.0
+    _navigate_reset(st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields, angles, obs[i], goal_out[i], outs[i])
     steps[i] = 0
     pending[i] = False
 
 
 def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-                  steps, pending, rng, task, pool_starts, pool_goals, pool_field):  # fmt: skip
+                  steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+                  lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn):  # fmt: skip
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
     for i in prange(states.shape[0]):
         if mask[i]:
             _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-                       steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+                       steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+                       lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
 
 
 def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-                 steps, pending, rng, task, pool_starts, pool_goals, pool_field,
+                 steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+                 lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn,
                  max_steps, term_on_collision, goal_cond, same_step,
                  rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
     """Step (or autoreset) all environments: one parallel loop over them.
@@ -136,14 +155,15 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
         ended[i] = False
         if pending[i]:
             _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-                       steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+                       steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+                       lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
             rewards[i] = 0.0
             terminated[i] = False
             truncated[i] = False
             continue
         out = outs[i]
         _navigate_step(
-            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields[pool_field[task[i]]], angles,
+            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields, angles,
             obs[i], goal_out[i], out,
         )  # fmt: skip
         success = out[O_SUCCESS] != 0.0
@@ -168,7 +188,8 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
                 final_path[i] = states[i, S_PATH]
                 final_task[i] = task[i]
                 _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, angles, obs, goal_out, outs,
-                           steps, pending, rng, task, pool_starts, pool_goals, pool_field)  # fmt: skip
+                           steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
+                           lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
             else:
                 pending[i] = True
 
@@ -231,19 +252,18 @@ class NavigateVectorEnv(VectorEnv):
     per-environment sums are evaluated in the same order, and both draw their tasks
     the same way (below).  ``reset(seed=[s_0, ..., s_{N-1}])`` seeds each one.
 
-    ## Starting State: certified tasks without stalling the batch
+    ## Starting State: fresh certified tasks inside the kernel
 
-    Drawing a task with the planner (and, for geodesic shaping, the goal's distance
-    field) takes milliseconds, so every configuration draws its tasks from a
-    :class:`polyworld.tasks.TaskPool`: :data:`polyworld.tasks.TASK_POOL_SIZE` tasks
-    (64 with geodesic shaping) certified by
-    :meth:`polyworld.planning.Planner.sample_task` (fields stored as float32), each a
-    function of a fixed seed and its index, shared by all environments and by the
-    single environment; the vector environment builds them all when it is made (about
-    4 s for 1,024 tasks), the single environment each on first use.  Each environment keeps an MRG32k3a stream (seeded
-    from its integer seed through ``numpy.random.SeedSequence``) that picks the pool
-    index of each new episode inside the kernel, exactly as the single environment
-    picks it on ``reset``.
+    Every reset, autoresets included, draws a fresh task inside the kernel, exactly as
+    the single environment does (:func:`polyworld.tasks._draw_task` on the world's
+    :class:`polyworld.tasks.TaskTables`, built once per process and shared with the
+    single environment; see NavigateEnv's Starting State): microseconds, no planner
+    call, no pool.  Each environment keeps an MRG32k3a stream (seeded from its integer
+    seed through ``numpy.random.SeedSequence``) that the draw consumes.  With
+    ``task_set="benchmark"`` the stream picks an index of that fixed set instead (the
+    set is built when the vector environment is made, about 4 s).  Infos report
+    ``shortest_path_length`` only for tasks of the task set (``_shortest_path_length``
+    masks the others out).
 
     ## Autoreset
 
@@ -262,8 +282,9 @@ class NavigateVectorEnv(VectorEnv):
     environment's; the batched spaces have ``num_envs`` rows (a Dict of batched Boxes
     for goal-conditioned IDs).  Rewards are float64, flags bool.  With
     ``full_info=True`` (default) ``infos`` is a dict of arrays of :data:`INFO_KEYS`
-    (Gymnasium's vector convention; the ``_key`` masks are all True: every environment
-    reports every key every step); ``full_info=False`` returns ``{}`` for speed.
+    (Gymnasium's vector convention; the ``_key`` masks are True where an environment
+    reports the key: all of them every step, except ``shortest_path_length``, reported
+    only for tasks of the task set); ``full_info=False`` returns ``{}`` for speed.
     ``render()`` (``render_mode="rgb_array"``) draws the first ``render_envs``
     environments with :class:`polyworld.render.Renderer` and tiles them into one
     ``(H, W, 3)`` uint8 frame.
@@ -333,17 +354,29 @@ class NavigateVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
-        # ---- the task pool (built once per process, shared with NavigateEnv)
-        pool = get_task_pool(tpl.planner, tpl.min_goal_distance, tpl.max_goal_distance, geodesic=tpl._geodesic)
-        pool.build_all()  # the kernel reads every task: build them before it runs
-        self._pool = pool
-        P = tpl._params.copy()
-        if pool.geodesic:
-            P[P_GEODESIC] = 1.0
-            P[P_FX0], P[P_FY0] = pool.origin
-            P[P_FH] = pool.resolution
-            P[P_FNT] = float(pool.n_theta)
-        self._params = P
+        # ---- where tasks come from (tables built once per process, shared with NavigateEnv)
+        tables = tpl.task_tables  # also sets the field lattice in tpl._params
+        self._tables = tables
+        lo = float(tpl.min_goal_distance)
+        hi = math.inf if tpl.max_goal_distance is None else float(tpl.max_goal_distance)
+        self._fallback = tables.fallback(lo, hi)  # raises InfeasibleError now if no task exists
+        if tpl.task_set is not None:
+            pool = tpl.task_pool.build_all()  # the kernel reads every task: build them before it runs
+            self._pool = pool
+            pool_starts, pool_goals = pool.starts, pool.goals
+            pool_rows = np.array([tables.row_of(g[0], g[1]) for g in pool_goals], dtype=np.int64)
+            self._lengths = pool.lengths
+        else:
+            self._pool = None
+            pool_starts = pool_goals = np.zeros((0, 3))
+            pool_rows = np.zeros(0, dtype=np.int64)
+            self._lengths = np.zeros(0)
+        self._task_args = (
+            pool_starts, pool_goals, pool_rows, lo, hi, tables.tparams, tables.nodes, tables.labels, tables.comp_off,
+            tables.clear, tables.cell_row, tables.wbox, tables.bounds, self._fallback,
+        )  # fmt: skip
+        self._fields = tpl._fields
+        self._params = tpl._params.copy()
 
         # ---- buffers
         N = self.num_envs
@@ -362,6 +395,7 @@ class NavigateVectorEnv(VectorEnv):
         self._pending = np.zeros(N, dtype=np.bool_)
         self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
         self._task = np.zeros(N, dtype=np.int64)
+        self._drawn = np.zeros((N, 6))
         self._rewards = np.zeros(N)
         self._terminated = np.zeros(N, dtype=np.bool_)
         self._truncated = np.zeros(N, dtype=np.bool_)
@@ -386,8 +420,18 @@ class NavigateVectorEnv(VectorEnv):
 
     @property
     def task_pool(self):
-        """The :class:`polyworld.tasks.TaskPool` the environments draw their tasks from."""
+        """The fixed :class:`polyworld.tasks.TaskPool` of ``task_set`` (None without one)."""
         return self._pool
+
+    @property
+    def task_tables(self):
+        """The :class:`polyworld.tasks.TaskTables` fresh tasks are drawn from."""
+        return self._tables
+
+    @property
+    def goal_poses(self) -> np.ndarray:
+        """Goal poses ``(N, 3)`` of the current episodes (world frame; the heading is the drawn one), a copy."""
+        return self._drawn[:, 3:].copy()
 
     @property
     def poses(self) -> np.ndarray:
@@ -400,11 +444,10 @@ class NavigateVectorEnv(VectorEnv):
         return self._states[:, S_GX : S_GY + 1].copy()
 
     def _kernel_args(self):
-        pool = self._pool
         return (
             self._states, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._caches, self._RWs,
-            pool.fields, self._angles, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
-            self._task, pool.starts, pool.goals, pool.field_index,
+            self._fields, self._angles, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
+            self._task, *self._task_args, self._drawn,
         )  # fmt: skip
 
     def _observations(self, obs, goal):
@@ -414,28 +457,31 @@ class NavigateVectorEnv(VectorEnv):
         return obs.copy()
 
     def _info_arrays(self, out, path, task) -> dict:
+        """Info arrays, and ``_key`` masks where an environment may lack the key (else None)."""
+        known = task >= 0  # shortest_path_length: only tasks of the task set carry one
         return {
-            "is_success": out[:, O_SUCCESS] != 0.0,
-            "collided": out[:, O_COLLIDED] != 0.0,
-            "min_clearance": out[:, O_CLEARANCE].copy(),
-            "cost": out[:, O_COST].copy(),
-            "shortest_path_length": self._pool.lengths[task],
-            "path_length": path.copy(),
+            "is_success": (out[:, O_SUCCESS] != 0.0, None),
+            "collided": (out[:, O_COLLIDED] != 0.0, None),
+            "min_clearance": (out[:, O_CLEARANCE].copy(), None),
+            "cost": (out[:, O_COST].copy(), None),
+            "shortest_path_length": (np.where(known, self._lengths[np.maximum(task, 0)] if self._lengths.size else np.nan, np.nan), known),
+            "path_length": (path.copy(), None),
         }
 
     def _infos(self) -> dict:
         infos = {}
         if self.full_info:
-            for k, v in self._info_arrays(self._outs, self._states[:, S_PATH], self._task).items():
+            for k, (v, m) in self._info_arrays(self._outs, self._states[:, S_PATH], self._task).items():
                 infos[k] = v
-                infos["_" + k] = self._all
+                infos["_" + k] = self._all if m is None else m
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             ended = self._ended.copy()
             infos["final_obs"] = self._observations(self._final_obs, self._final_goal)
             infos["_final_obs"] = ended
-            fi = self._info_arrays(self._final_out, self._final_path, self._final_task)
-            for k in list(fi):
-                fi["_" + k] = ended
+            fi = {}
+            for k, (v, m) in self._info_arrays(self._final_out, self._final_path, self._final_task).items():
+                fi[k] = v
+                fi["_" + k] = ended if m is None else ended & m
             infos["final_info"] = fi
             infos["_final_info"] = ended
         return infos
@@ -686,8 +732,9 @@ def _sb3_class():
                     d = out[i]
                     d["terminal_observation"] = {k: a[i] for k, a in fo.items()} if isinstance(fo, dict) else fo[i]
                     d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-                    for k, a in fi.items():
-                        d[k] = a[i].item()
+                    for k, (a, m) in fi.items():
+                        if m is None or m[i]:
+                            d[k] = a[i].item()
             return obs, rew.astype(np.float32), dones, out
 
         def close(self):

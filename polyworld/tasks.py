@@ -1,22 +1,61 @@
-"""Pools of certified navigation tasks, and the per-environment task streams that draw from them.
+"""Certified navigation tasks drawn inside kernels, goal-cell distance fields, and the fixed task set.
 
-A *task* is a start pose, a goal pose and the planner's shortest path length between
-them, certified feasible by :meth:`polyworld.planning.Planner.sample_task` (both poses
-collision-free, linked to the lattice, and a certified plan between them).  Drawing
-one takes milliseconds (a geodesic distance field for the goal as many again), far too
-slow for the ~16 autoresets per step of 4,096 batched environments.  So each
-configuration draws its tasks from a :class:`TaskPool`: ``size`` tasks built once per
-process from a fixed seed (with the goal's distance field, stored as float32, when the
-shaping is geodesic) and cached.
+A *task* is a start pose and a goal pose of the robot, both collision-free and
+connected through certified free space.  Every ``reset`` of the environments draws a
+new one, in microseconds, from tables built once per world (:class:`TaskTables`):
 
-Which task an episode gets is decided by a small generator kept per environment,
-MRG32k3a (L'Ecuyer, "Good parameters and implementations for combined multiple
-recursive random number generators", Operations Research 47(1), 1999), written in numba so that a batched kernel draws inside its parallel loop.  Its
-arithmetic is exact in int64 (every product is below ``2**53``), so it gives the same
-numbers compiled and as plain Python.  A stream is seeded from an integer through
-:class:`numpy.random.SeedSequence`; the single environment seeded ``s + i`` and
-the ``i``-th environment of a vector seeded ``s`` hold the same stream, and so draw the
-same tasks.
+**The task lattice.**  :func:`polyworld.planning.get_planner` at
+:data:`TASK_RESOLUTION` and :data:`TASK_N_THETA` (a coarse lattice, built in
+milliseconds): its free nodes (clearance above the planner's margin), grouped by the
+connected component of the certified lattice graph (:attr:`Planner.labels`).
+
+**The draw** (:func:`_draw_task`, a numba kernel, so that the batched environment draws
+inside its parallel loop exactly as the single one does):
+
+1. the start node is uniform over all free nodes; the start pose is that node's pose
+   plus a uniform offset within its cell, ``|dx|, |dy| <= h / 2``, ``|dtheta| <=
+   pi / n_theta``, shrunk (all three by one factor) until the straight motion from the
+   node is certified, ``D = |(dx, dy)| + r |dtheta| < c - margin`` with ``c`` the
+   node's clearance and ``r`` the robot's radius (the conservative bound of
+   :mod:`polyworld.planning`; an offset that breaks it is scaled to ``D = (c -
+   margin) / 2``), and kept when the exact contact test (seed F.2,
+   :func:`polyworld.planning._pose_free`) finds the pose free; after
+   :data:`JITTER_TRIES` offsets the node's own pose is used;
+2. the goal node is uniform over the free nodes *of the start node's component*, its
+   pose jittered the same way, kept when the straight-line ``(x, y)`` distance to the
+   start lies in ``[min_distance, max_distance]``; after :data:`GOAL_TRIES` goal
+   draws a new start is drawn (rejection sampling).
+
+So the start and the goal are linked by certified motions to two nodes of one
+component, and the lattice path between them is certified too: every task is
+feasible.  The distribution is continuous (the offsets) over the whole free space:
+effectively unbounded, never a pool.  If :data:`START_TRIES` starts find no goal (a
+world whose free space is nearly empty) the draw returns the table's fallback task,
+which :class:`TaskTables` draws when it is built and raises
+:class:`~polyworld.errors.InfeasibleError` for when there is none.
+
+**Goal-cell distance fields** (:attr:`TaskTables.fields`, for geodesic shaping).  For
+every ``(x, y)`` cell of the task lattice that holds a free node, Dijkstra over the
+certified lattice from all the cell's free nodes (every heading, cost 0) gives the
+geodesic cost-to-cell of every node: ``(x, y)`` path length plus
+``rotation_weight`` per radian turned, world units.  Stored as uint16 multiples of
+:attr:`TaskTables.quantum` (65535: unreachable), all cells at once, built in about a
+second per world.  A goal's field is its cell's (:attr:`TaskTables.cell_row`), so
+there are as many distinct fields as cells, and goals are not capped at all.
+
+**Streams.**  Which task an episode gets is decided by a small generator kept per
+environment, MRG32k3a (L'Ecuyer, "Good parameters and implementations for combined
+multiple recursive random number generators", Operations Research 47(1), 1999),
+written in numba.  Its arithmetic is exact in int64 (every product is below
+``2**53``), so it gives the same numbers compiled and as plain Python.  A stream is
+seeded from an integer through :class:`numpy.random.SeedSequence`; the single
+environment seeded ``s + i`` and the ``i``-th environment of a vector seeded ``s``
+hold the same stream, and so draw the same tasks.
+
+**The fixed task set** (:class:`TaskPool`, ``task_set="benchmark"`` of the
+environments): 1,024 tasks of :meth:`polyworld.planning.Planner.sample_task` from a
+fixed seed, each with the planner's shortest path length, for exact benchmark
+evaluation.  It is an option, not the training distribution.
 
 Examples
 --------
@@ -25,26 +64,47 @@ Examples
 >>> b = [int(_draw_index(stream_state(7), 10))]
 >>> a[0] == b[0], all(0 <= k < 10 for k in a)
 (True, True)
+>>> T = get_task_tables("empty")
+>>> start, goal, row = T.draw(stream_state(0), 2.0)
+>>> bool(np.hypot(*(goal[:2] - start[:2])) >= 2.0), row >= 0
+(True, True)
 """
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 
 import numpy as np
+
 from ._numba import kernel
+from .planning import _pose_free, _search, _wrap
 
-__all__ = ["TaskPool", "get_task_pool", "stream_state", "stream_states", "TASK_POOL_SIZE", "GEODESIC_TASK_POOL_SIZE", "TASK_POOL_SEED"]
+__all__ = [
+    "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
+    "TASK_SETS", "TASK_POOL_SIZE", "TASK_POOL_SEED", "TASK_RESOLUTION", "TASK_N_THETA",
+]  # fmt: skip
 
-#: Tasks per pool with Euclidean shaping: enough that a policy cannot fit the pool
-#: itself (PPO trained on a pool of 64 reached 0.97 on it and 0.85 on fresh tasks).
-#: Building one takes about 4 ms (a certified plan), so a pool costs ~4 s per process.
+#: Lattice step (world units) of the task lattice: starts, goals and goal-cell fields.
+#: Coarse enough that the fields of all cells fit in tens of MB and build in about a
+#: second; fine enough that narrow passages of the layouts (the piano's gap) stay open.
+TASK_RESOLUTION = 0.25
+#: Headings of the task lattice.
+TASK_N_THETA = 8
+#: Offsets tried per drawn node before the node's own pose is used.
+JITTER_TRIES = 4
+#: Goal draws per start before a new start is drawn.
+GOAL_TRIES = 64
+#: Starts drawn before the draw gives up and returns the fallback task.
+START_TRIES = 256
+#: Field value meaning "unreachable from this node".
+FIELD_UNREACHABLE = 65535
+
+#: Named fixed task sets (``task_set=`` of the environments).
+TASK_SETS = ("benchmark",)
+#: Tasks of the "benchmark" set.
 TASK_POOL_SIZE = 1024
-#: Tasks per pool with geodesic shaping.  Each holds a float32 distance field
-#: (nx * ny * n_theta * 4 bytes: 640 kB on the default 100 x 100 x 16 lattice) that
-#: takes ~70 ms to compute, so these pools are smaller.
-GEODESIC_TASK_POOL_SIZE = 64
-#: Seed of the generator that draws a pool's tasks (the pool is the same in every process).
+#: Seed of the generator that draws the benchmark set (the same in every process).
 TASK_POOL_SEED = 20_261_213
 #: Pools kept per process (least recently used out).
 _POOL_CACHE_SIZE = 8
@@ -58,6 +118,10 @@ _A21 = 527612
 _A23N = 1370589
 #: Words of one stream's state: (x_{n-3}, x_{n-2}, x_{n-1}, y_{n-3}, y_{n-2}, y_{n-1}).
 STREAM_WORDS = 6
+
+# Task-lattice numbers passed to the kernels (a float64 array).
+T_X0, T_Y0, T_H, T_NT, T_MARGIN, T_RRAD, T_NX, T_NY = 0, 1, 2, 3, 4, 5, 6, 7
+N_TPARAMS = 8
 
 
 # ------------------------------------------------------------------------------ streams
@@ -84,8 +148,14 @@ def _mrg_next(S):
 
 @kernel
 def _draw_index(S, n):
-    """Draw a task index in ``[0, n)`` from stream ``S`` (advances it; bias below ``n / 2**32``)."""
+    """Draw an index in ``[0, n)`` from stream ``S`` (advances it; bias below ``n / 2**32``)."""
     return (_mrg_next(S) - 1) % n
+
+
+@kernel
+def _draw_uniform(S):
+    """Draw a float in ``(0, 1)`` from stream ``S``: ``(z - 1/2) / m1`` (L'Ecuyer 1999, eq. 5)."""
+    return (_mrg_next(S) - 0.5) / _M1
 
 
 def stream_state(seed) -> np.ndarray:
@@ -117,18 +187,398 @@ def stream_states(seeds) -> np.ndarray:
     return out
 
 
-# ------------------------------------------------------------------------------ pools
+# ------------------------------------------------------------------------------ drawing kernels
+@kernel(numpy_errors=True)
+def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, o, buf):
+    """Write a pose near free lattice node ``u`` into ``out[o:o + 3]`` (step 1 of the module docstring).
+
+    Returns False when not even the node's own pose passes the exact contact test (the
+    node's rasterized clearance and the contact test disagree: a draw of another node follows).
+    """
+    T = int(tp[T_NT])
+    ny = int(tp[T_NY])
+    h = tp[T_H]
+    dth = 2.0 * math.pi / T
+    i = u // (ny * T)
+    j = (u // T) % ny
+    k = u % T
+    c = clear[i, j, k] - tp[T_MARGIN]
+    xn = tp[T_X0] + i * h
+    yn = tp[T_Y0] + j * h
+    tn = k * dth
+    for _ in range(JITTER_TRIES):
+        dx = (_draw_uniform(S) - 0.5) * h
+        dy = (_draw_uniform(S) - 0.5) * h
+        dt = (_draw_uniform(S) - 0.5) * dth
+        D = math.sqrt(dx * dx + dy * dy) + tp[T_RRAD] * abs(dt)
+        if D >= c:  # shrink the offset into the certified ball: D becomes c / 2
+            f = 0.5 * c / D
+            dx *= f
+            dy *= f
+            dt *= f
+        th = _wrap(tn + dt)
+        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn + dx, yn + dy, th, buf):
+            out[o] = xn + dx
+            out[o + 1] = yn + dy
+            out[o + 2] = th
+            return True
+    th = _wrap(tn)
+    out[o] = xn
+    out[o + 1] = yn
+    out[o + 2] = th
+    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn, yn, th, buf)
+
+
+@kernel(numpy_errors=True)
+def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, bounds, out, buf):
+    """Draw a certified task from stream ``S`` (the module docstring): start ``out[0:3]``, goal ``out[3:6]``.
+
+    ``lo <= |goal - start| <= hi`` in ``(x, y)``.  Returns the goal cell's field row
+    (``cell_row``; ``>= 0``), or -2 when :data:`START_TRIES` starts found no goal (``out``
+    then holds nothing of use: the caller takes the fallback task).
+    """
+    n = nodes.shape[0]
+    T = int(tp[T_NT])
+    ny = int(tp[T_NY])
+    h = tp[T_H]
+    slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
+    for _ in range(START_TRIES):
+        u = nodes[_draw_index(S, n)]
+        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, 0, buf):
+            continue
+        lab = labels[u]
+        a = comp_off[lab]
+        m = comp_off[lab + 1] - a
+        su = u // (ny * T)
+        sv = (u // T) % ny
+        for _g in range(GOAL_TRIES):
+            v = nodes[a + _draw_index(S, m)]
+            gi = v // (ny * T)
+            gj = (v // T) % ny
+            dn = h * math.sqrt(float((gi - su) ** 2 + (gj - sv) ** 2))
+            if dn < lo - slack or dn > hi + slack:
+                continue
+            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, 3, buf):
+                continue
+            d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
+            if d < lo or d > hi:
+                continue
+            return cell_row[gi * ny + gj]
+    return -2
+
+
+@kernel(numpy_errors=True)
+def _cell_of(tp, x, y):
+    """Flat ``(x, y)`` cell index ``i * ny + j`` of the task-lattice node nearest ``(x, y)`` (clamped)."""
+    nx = int(tp[T_NX])
+    ny = int(tp[T_NY])
+    i = int(math.floor((x - tp[T_X0]) / tp[T_H] + 0.5))
+    j = int(math.floor((y - tp[T_Y0]) / tp[T_H] + 0.5))
+    i = min(nx - 1, max(0, i))
+    j = min(ny - 1, max(0, j))
+    return i * ny + j
+
+
+@kernel(numpy_errors=True)
+def _field_lookup_q(fields, row, x0, y0, h, ntheta, q, x, y, theta):
+    """Geodesic cost-to-cell at a continuous pose from row ``row`` of a uint16 field table.
+
+    The interpolation of :func:`polyworld.planning._field_lookup` on the values
+    ``q * fields[row, i, j, k]`` (65535: unreachable): trilinear over the 8 surrounding
+    nodes when all are reachable; otherwise ``min(value + |(x, y) - node|)`` over the
+    reachable ones; ``inf`` when none is.  Poses off the lattice are clamped to it.
+    """
+    nx = fields.shape[1]
+    ny = fields.shape[2]
+    dth = 2.0 * math.pi / ntheta
+    u = (x - x0) / h
+    v = (y - y0) / h
+    w = _wrap(theta) / dth
+    if w < 0.0:
+        w += ntheta
+    i0 = int(math.floor(u))
+    j0 = int(math.floor(v))
+    k0 = int(math.floor(w)) % ntheta
+    fu = u - i0
+    fv = v - j0
+    fw = w - math.floor(w)
+    if i0 < 0:
+        i0 = 0
+        fu = 0.0
+    if i0 > nx - 2:
+        i0 = max(0, nx - 2)
+        fu = 1.0 if nx > 1 else 0.0
+    if j0 < 0:
+        j0 = 0
+        fv = 0.0
+    if j0 > ny - 2:
+        j0 = max(0, ny - 2)
+        fv = 1.0 if ny > 1 else 0.0
+    fu = min(1.0, max(0.0, fu))
+    fv = min(1.0, max(0.0, fv))
+    acc = 0.0
+    allfin = True
+    best = np.inf
+    for a in range(2):
+        ii = min(i0 + a, nx - 1)
+        wa = fu if a == 1 else 1.0 - fu
+        for b in range(2):
+            jj = min(j0 + b, ny - 1)
+            wb = fv if b == 1 else 1.0 - fv
+            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
+            for c in range(2):
+                kk = (k0 + c) % ntheta
+                wc = fw if c == 1 else 1.0 - fw
+                raw = fields[row, ii, jj, kk]
+                if raw != FIELD_UNREACHABLE:
+                    g = q * raw
+                    acc += wa * wb * wc * g
+                    if g + dxy < best:
+                        best = g + dxy
+                else:
+                    allfin = False
+    return acc if allfin else best
+
+
+@kernel
+def _build_cell_fields(edges, free, step_cost, DI, DJ, DK, x0, y0, h, cells, quantum, out):
+    """Dijkstra from every cell of ``cells`` (flat ``i * ny + j``): ``out[r, node]`` = cost / quantum.
+
+    Sources: the cell's free nodes, every heading, cost 0.  Values are rounded to the
+    nearest multiple of ``quantum``, capped at 65534; 65535 where unreachable.
+    Returns the largest finite cost seen (before rounding).
+    """
+    nx, ny, T = edges.shape
+    N = nx * ny * T
+    dist = np.empty(N)
+    parent = np.empty(N, dtype=np.int64)
+    cap = 11 * N + T + 16  # one heap entry per relaxation (10 per node) plus the sources
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    src = np.empty(T, dtype=np.int64)
+    src_cost = np.zeros(T)
+    tgt = np.full(N, np.inf)
+    fr = free.reshape(N)
+    top = 0.0
+    for r in range(cells.shape[0]):
+        cell = cells[r]
+        ns = 0
+        for k in range(T):
+            q = cell * T + k
+            if fr[q]:
+                src[ns] = q
+                ns += 1
+        _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src[:ns], src_cost[:ns], tgt, 0.0, 0.0, False, dist, parent, hk, hv)
+        for q in range(N):
+            d = dist[q]
+            if d < np.inf:
+                if d > top:
+                    top = d
+                out[r, q] = min(65534, int(d / quantum + 0.5))
+            else:
+                out[r, q] = FIELD_UNREACHABLE
+    return top
+
+
+# ------------------------------------------------------------------------------ tables
+class TaskTables:
+    """Per-world tables from which kernels draw certified tasks (module docstring).
+
+    Parameters
+    ----------
+    world : World or anything :func:`polyworld.world.resolve_world` accepts
+
+    Attributes
+    ----------
+    lattice : polyworld.planning.Planner
+        The task lattice (:data:`TASK_RESOLUTION`, :data:`TASK_N_THETA`).
+    nodes : ndarray of int64
+        Flat ids of the free lattice nodes, grouped by component.
+    labels : ndarray of int64
+        Component label of every node (-1 where blocked).
+    comp_off : ndarray of int64
+        ``nodes[comp_off[l]:comp_off[l + 1]]`` are the nodes of component ``l``.
+    clear : ndarray (nx, ny, n_theta)
+        Node clearances (the lattice's :attr:`Planner.clearance_grid`).
+    cell_row : ndarray of int64, shape (nx * ny,)
+        Row of :attr:`fields` of each ``(x, y)`` cell (-1: the cell has no free node).
+    tparams : ndarray of float64
+        Lattice numbers of the kernels (``T_*`` indices).
+    wbox, bounds
+        Obstacle-part bounding boxes and the world's bounds, for the exact contact test.
+    fallback : ndarray, shape (7,)
+        A task drawn when the tables are built (start, goal, field row), returned by
+        the kernels in the rare case a draw gives up.
+    """
+
+    def __init__(self, world):
+        from .errors import InfeasibleError
+        from .planning import get_planner
+
+        L = get_planner(world, resolution=TASK_RESOLUTION, n_theta=TASK_N_THETA)
+        self.lattice = L
+        self.world = L.world
+        labels = np.ascontiguousarray(L.labels, dtype=np.int64)
+        free = np.flatnonzero(labels >= 0)
+        if free.size == 0:
+            raise InfeasibleError(
+                f"world {self.world.name!r} leaves the robot no free lattice node (robot radius {L._rrad:.3g}): no task can be drawn"
+            )
+        order = np.argsort(labels[free], kind="stable")
+        self.nodes = np.ascontiguousarray(free[order], dtype=np.int64)
+        self.labels = labels
+        counts = np.bincount(labels[free], minlength=int(labels.max()) + 1)
+        self.comp_off = np.zeros(counts.size + 1, dtype=np.int64)
+        self.comp_off[1:] = np.cumsum(counts)
+        self.clear = np.ascontiguousarray(L.clearance_grid, dtype=np.float64)
+        nx, ny, T = L.shape
+        has = L.free.any(axis=2).reshape(nx * ny)
+        self.cells = np.ascontiguousarray(np.flatnonzero(has), dtype=np.int64)
+        self.cell_row = np.full(nx * ny, -1, dtype=np.int64)
+        self.cell_row[self.cells] = np.arange(self.cells.size)
+        tp = np.zeros(N_TPARAMS)
+        tp[T_X0], tp[T_Y0] = L.origin
+        tp[T_H] = L.resolution
+        tp[T_NT] = T
+        tp[T_MARGIN] = L.margin
+        tp[T_RRAD] = L._rrad
+        tp[T_NX], tp[T_NY] = nx, ny
+        self.tparams = tp
+        self.Rloc, self.roff = L._Rloc, L._roff
+        self.W, self.woff = L._W, L._woff
+        self.wbox = np.ascontiguousarray(L._wbox)
+        self.bounds = np.ascontiguousarray(L._bounds)
+        self._fields = None
+        self.quantum = 1.0
+        self._fallbacks = {}
+
+    # ------------------------------------------------------------------ drawing
+    def fallback(self, min_distance: float, max_distance=None) -> np.ndarray:
+        """The fallback task for these bounds: ``(start (3), goal (3), row)``, drawn once from a fixed stream.
+
+        Raises
+        ------
+        InfeasibleError
+            When not even that draw finds a task (no two connected free poses that far apart).
+        """
+        from .errors import InfeasibleError
+
+        lo = float(min_distance)
+        hi = math.inf if max_distance is None else float(max_distance)
+        key = (lo, hi)
+        fb = self._fallbacks.get(key)
+        if fb is None:
+            out = np.zeros(6)
+            row = self._draw(stream_state(TASK_POOL_SEED), lo, hi, out)
+            if row == -2:
+                raise InfeasibleError(
+                    f"no task in world {self.world.name!r} with min_distance={min_distance!r}, max_distance={max_distance!r} "
+                    f"after {START_TRIES} starts of {GOAL_TRIES} goals each: the free space has no two connected poses that far apart"
+                )
+            fb = np.concatenate([out, [float(row)]])
+            self._fallbacks[key] = fb
+        return fb
+
+    def _draw(self, S, lo, hi, out):
+        buf = np.empty_like(self.Rloc)
+        return int(
+            _draw_task(S, lo, hi, self.tparams, self.nodes, self.labels, self.comp_off, self.clear, self.cell_row,
+                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.bounds, out, buf)
+        )  # fmt: skip
+
+    def draw(self, S, min_distance: float, max_distance=None):
+        """Draw one task from stream ``S`` (advanced): ``(start, goal, field row)``.
+
+        The kernels' draw (:func:`_draw_task`), falling back to :meth:`fallback`.
+        """
+        lo = float(min_distance)
+        hi = math.inf if max_distance is None else float(max_distance)
+        out = np.zeros(6)
+        row = self._draw(S, lo, hi, out)
+        if row == -2:
+            fb = self.fallback(lo, hi)
+            out[:] = fb[:6]
+            row = int(fb[6])
+        return out[:3].copy(), out[3:].copy(), row
+
+    def row_of(self, x: float, y: float) -> int:
+        """The field row of the cell nearest ``(x, y)`` (-1 when that cell has no free node)."""
+        return int(self.cell_row[int(_cell_of(self.tparams, float(x), float(y)))])
+
+    # ------------------------------------------------------------------ fields
+    @property
+    def fields(self) -> np.ndarray:
+        """Goal-cell distance fields, uint16, shape ``(cells, nx, ny, n_theta)`` (built on first use).
+
+        ``quantum * fields[r, i, j, k]``: the geodesic cost from node ``(i, j, k)`` to
+        cell ``cells[r]`` (module docstring); 65535 where unreachable.
+        """
+        if self._fields is None:
+            self._build_fields()
+        return self._fields
+
+    def _build_fields(self):
+        from .planning import _DI, _DJ, _DK
+
+        L = self.lattice
+        nx, ny, T = L.shape
+        N = nx * ny * T
+        # The graph is symmetric, so within a component every cost is at most twice the
+        # eccentricity of any one node: one Dijkstra per component bounds them all.
+        ecc = 0.0
+        for u in self.nodes[self.comp_off[:-1]]:
+            _, _, dist, _ = L._run_search(np.array([u], dtype=np.int64), np.zeros(1), np.full(N, np.inf), 0.0, 0.0, False)
+            fin = dist[np.isfinite(dist)]
+            ecc = max(ecc, float(fin.max()) if fin.size else 0.0)
+        self.quantum = max(2.0 * ecc / 65000.0, 1e-6)
+        out = np.empty((self.cells.size, N), dtype=np.uint16)
+        _build_cell_fields(L.edges, L.free, L._step_cost, _DI, _DJ, _DK, L.origin[0], L.origin[1], L.resolution,
+                           self.cells, self.quantum, out)  # fmt: skip
+        self._fields = out.reshape(self.cells.size, nx, ny, T)
+
+    def field_value(self, row: int, pose) -> float:
+        """The shaping distance of field ``row`` at ``pose``: :func:`_field_lookup_q` (world units)."""
+        L = self.lattice
+        q = np.asarray(pose, dtype=np.float64)
+        return float(_field_lookup_q(self.fields, int(row), L.origin[0], L.origin[1], L.resolution, L.n_theta,
+                                     self.quantum, q[0], q[1], q[2]))  # fmt: skip
+
+    def __repr__(self) -> str:
+        return (f"TaskTables(world={self.world.name!r}, nodes={self.nodes.size}, components={self.comp_off.size - 1}, "
+                f"cells={self.cells.size}, fields={'built' if self._fields is not None else 'not built'})")
+
+
+_TABLES: "OrderedDict[object, TaskTables]" = OrderedDict()
+_TABLES_CACHE_SIZE = 8
+
+
+def get_task_tables(world) -> TaskTables:
+    """The :class:`TaskTables` of ``world``, built on first use and cached per world content."""
+    from .world import World, resolve_world
+
+    if not isinstance(world, World):
+        world = resolve_world(world)
+    t = _TABLES.get(world)
+    if t is None:
+        t = TaskTables(world)
+        _TABLES[world] = t
+        while len(_TABLES) > _TABLES_CACHE_SIZE:
+            _TABLES.popitem(last=False)
+    else:
+        _TABLES.move_to_end(world)
+    return t
+
+
+# ------------------------------------------------------------------------------ the fixed task set
 class TaskPool:
     """A fixed set of certified tasks of one world and planner configuration, built lazily.
 
     Task ``k`` is a pure function of the pool's configuration, its ``seed`` and ``k``:
-    it is drawn by ``planner.sample_task(numpy.random.default_rng([seed, k]), ...)``
-    (with the goal's distance field when the pool is geodesic; a task whose goal has
-    none is redrawn from the same generator).  So a task is built the first time it is
-    needed (:meth:`task`), in any order, and every process builds the same pool.
-    Reading :attr:`starts`, :attr:`goals`, :attr:`lengths`, :attr:`field_index` or
-    :attr:`fields` builds all the tasks first (:meth:`build_all`): the vector
-    environment does that once, before its kernel reads them.
+    ``planner.sample_task(numpy.random.default_rng([seed, k]), ...)``, a certified plan
+    whose length it keeps.  So a task is built the first time it is needed
+    (:meth:`task`), in any order, and every process builds the same pool.  Reading
+    :attr:`starts`, :attr:`goals` or :attr:`lengths` builds all the tasks first
+    (:meth:`build_all`; about 4 ms each).
 
     Attributes
     ----------
@@ -136,39 +586,18 @@ class TaskPool:
         Start and goal poses ``(x, y, theta)``, world frame, float64 (read-only).
     lengths : ndarray, shape (size,)
         The planner's ``(x, y)`` path length of each task (world units).
-    field_index : ndarray of int64, shape (size,)
-        Row of :attr:`fields` holding the task's goal distance field (0 for all when
-        the pool has no fields).
-    fields : ndarray of float32, shape (n_fields, nx, ny, n_theta)
-        Geodesic cost-to-goal grids (:class:`polyworld.planning.DistanceField`) of the
-        goals, float32 (the lattice costs are sums of steps of at least 0.005 units;
-        float32 keeps them to about 1e-6 relative).  Without geodesic shaping, one
-        ``(1, 1, 1, 1)`` grid of ``inf``.
-    origin, resolution, n_theta
-        The lattice of the fields (``_field_lookup`` arguments).
-    geodesic : bool
-    size : int
+    size, seed : int
     """
 
-    def __init__(self, planner, min_distance, max_distance, geodesic, size, seed):
+    def __init__(self, planner, min_distance, max_distance, size, seed):
         self._planner = planner
         self._bounds = (min_distance, max_distance)
         self.seed = int(seed)
-        self.geodesic = bool(geodesic)
         self.size = int(size)
-        self.origin = (float(planner.origin[0]), float(planner.origin[1]))
-        self.resolution = float(planner.resolution)
-        self.n_theta = int(planner.n_theta)
         self._starts = np.zeros((size, 3))
         self._goals = np.zeros((size, 3))
         self._lengths = np.zeros(size)
         self._ready = np.zeros(size, dtype=bool)
-        if self.geodesic:
-            self._fields = None  # allocated at the first field (its lattice shape)
-            self._field_index = np.arange(size, dtype=np.int64)
-        else:
-            self._fields = np.full((1, 1, 1, 1), np.inf, dtype=np.float32)
-            self._field_index = np.zeros(size, dtype=np.int64)
 
     def task(self, k: int) -> tuple[np.ndarray, np.ndarray, float]:
         """Task ``k``: ``(start, goal, shortest path length)``, built on first use."""
@@ -176,37 +605,19 @@ class TaskPool:
         if not 0 <= k < self.size:
             raise IndexError(f"task index (current value: {k}) must be in [0, {self.size - 1}]")
         if not self._ready[k]:
-            self._build(k)
+            rng = np.random.default_rng([self.seed, k])
+            lo, hi = self._bounds
+            s, g, length = self._planner.sample_task(rng, min_distance=lo, max_distance=hi)
+            self._starts[k] = s
+            self._goals[k] = g
+            self._lengths[k] = length
+            self._ready[k] = True
         return self._starts[k].copy(), self._goals[k].copy(), float(self._lengths[k])
 
-    def _build(self, k: int) -> None:
-        from polyworld.errors import InfeasibleError
-
-        rng = np.random.default_rng([self.seed, k])
-        lo, hi = self._bounds
-        for _ in range(100):
-            s, g, length = self._planner.sample_task(rng, min_distance=lo, max_distance=hi)
-            if self.geodesic:
-                try:
-                    f = self._planner.distance_field(g)
-                except InfeasibleError:  # goal not linkable to the lattice: draw another task
-                    continue
-                grid = np.asarray(f.grid, dtype=np.float32)
-                if self._fields is None:
-                    self._fields = np.empty((self.size,) + grid.shape, dtype=np.float32)
-                self._fields[k] = grid
-            break
-        else:
-            raise InfeasibleError(f"task {k} of the pool: no goal with a distance field in 100 draws")
-        self._starts[k] = s
-        self._goals[k] = g
-        self._lengths[k] = length
-        self._ready[k] = True
-
     def build_all(self) -> "TaskPool":
-        """Build every task not built yet (about 4 ms each; 70 ms more with a field)."""
+        """Build every task not built yet (about 4 ms each)."""
         for k in np.flatnonzero(~self._ready):
-            self._build(int(k))
+            self.task(int(k))
         return self
 
     @property
@@ -223,46 +634,27 @@ class TaskPool:
     starts = property(lambda self: self._ro(self._starts), doc="Start poses, shape (size, 3).")
     goals = property(lambda self: self._ro(self._goals), doc="Goal poses, shape (size, 3).")
     lengths = property(lambda self: self._ro(self._lengths), doc="Shortest path lengths, shape (size,).")
-    field_index = property(lambda self: self._ro(self._field_index), doc="Field row of each task.")
-    fields = property(lambda self: self._ro(self._fields), doc="Distance field grids (float32).")
-
-    def field(self, k: int) -> np.ndarray:
-        """The distance field grid of task ``k`` (a read-only float32 view; built on first use)."""
-        self.task(k)
-        v = self._fields[self._field_index[int(k)]].view()
-        v.setflags(write=False)
-        return v
 
     def __repr__(self) -> str:
-        return f"TaskPool(size={self.size}, geodesic={self.geodesic}, built={self.n_built})"
-
-
-def _build_pool(planner, min_distance, max_distance, geodesic, size, seed) -> TaskPool:
-    return TaskPool(planner, min_distance, max_distance, geodesic, size, seed)
+        return f"TaskPool(size={self.size}, built={self.n_built})"
 
 
 _POOLS: "OrderedDict[tuple, TaskPool]" = OrderedDict()
 
 
-def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: bool = False,
-                  size: int | None = None, seed: int = TASK_POOL_SEED) -> TaskPool:  # fmt: skip
+def get_task_pool(planner, min_distance: float, max_distance=None, size: int = TASK_POOL_SIZE,
+                  seed: int = TASK_POOL_SEED) -> TaskPool:  # fmt: skip
     """The :class:`TaskPool` of ``planner``'s world for these task bounds, built once per process.
 
-    Tasks are drawn by ``planner.sample_task(rng, min_distance, max_distance)`` with
-    ``rng = numpy.random.default_rng(seed)``, so every process builds the same pool;
-    with ``geodesic`` each goal also gets its distance field (tasks whose goal has
-    none are redrawn).  Pools are cached per (world, lattice, bounds, geodesic, size,
-    seed).
+    Pools are cached per (world, lattice, bounds, size, seed).
 
     Parameters
     ----------
     planner : polyworld.planning.Planner
     min_distance : float
     max_distance : float or None
-    geodesic : bool
-    size : int or None
-        Number of tasks (``>= 1``); None: :data:`TASK_POOL_SIZE`, or
-        :data:`GEODESIC_TASK_POOL_SIZE` with ``geodesic``.
+    size : int
+        Number of tasks (``>= 1``).
     seed : int
 
     Examples
@@ -275,16 +667,14 @@ def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: boo
     >>> get_task_pool(P, 2.0, size=4, seed=1) is pool
     True
     """
-    if size is None:
-        size = GEODESIC_TASK_POOL_SIZE if geodesic else TASK_POOL_SIZE
     if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
         raise ValueError(f"size (current value: {size!r}) must be an integer >= 1")
     lo = float(min_distance)
     hi = None if max_distance is None else float(max_distance)
-    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, lo, hi, bool(geodesic), int(size), int(seed))
+    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, lo, hi, int(size), int(seed))
     pool = _POOLS.get(key)
     if pool is None:
-        pool = _build_pool(planner, lo, hi, bool(geodesic), int(size), int(seed))
+        pool = TaskPool(planner, lo, hi, int(size), int(seed))
         _POOLS[key] = pool
         while len(_POOLS) > _POOL_CACHE_SIZE:
             _POOLS.popitem(last=False)

@@ -142,11 +142,12 @@ def test_expert_reaches_the_goal(env_id):
             if te or tr:
                 break
         wins += info["is_success"]
-        # No path is shorter than the straight line to the goal's disc.  (The planner's
-        # shortest_path_length is an upper estimate (lattice A* plus shortcuts): a
-        # driven path may beat it.)
+        # No path to the goal's disc is shorter than the straight line to it.  (The
+        # planner's shortest_path_length is an upper estimate (lattice A* plus
+        # shortcuts): a driven path may beat it.)
         line = float(np.hypot(*(env.unwrapped.goal - start)))
-        assert info["path_length"] >= line - env.unwrapped.success_radius - 1e-9
+        if info["is_success"]:
+            assert info["path_length"] >= line - env.unwrapped.success_radius - 1e-9
     assert wins >= 3
 
 
@@ -301,19 +302,23 @@ def test_shaping_telescopes():
         assert math.isclose(total, phiT - phi0, abs_tol=1e-9)
 
 
-def test_geodesic_potential_is_the_planner_field():
-    env = NavigateEnv(world="maze")
-    env.reset(seed=2)
-    f = env.planner.distance_field(env._goal_pose)
-    from polyworld.planning import _field_lookup
-
-    x0, y0 = f.origin
-    v = _field_lookup(f.grid, x0, y0, f.resolution, f.n_theta, *env.pose)
-    assert math.isclose(env._state[7], -v, rel_tol=1e-6)  # the pool stores fields as float32
-    v32 = _field_lookup(f.grid.astype(np.float32), x0, y0, f.resolution, f.n_theta, *env.pose)
-    assert env._state[7] == -v32
-    euclid = float(np.hypot(*(env.goal - env.pose[:2])))
-    assert v >= euclid - 2 * f.resolution  # a geodesic is never (much) shorter than the straight line
+@pytest.mark.parametrize("world, robot", [("maze", None), ("corridor", None), ("piano", "rod")])
+def test_geodesic_potential_is_the_goal_cell_field(world, robot):
+    """Phi is minus the goal cell's table field, which agrees with the fine planner's geodesic."""
+    env = NavigateEnv(world=world, robot=robot)
+    T = env.task_tables
+    for seed in range(4):
+        env.reset(seed=seed)
+        row = int(env._state[11])
+        assert row == T.row_of(*env.goal) and row >= 0
+        v = T.field_value(row, env.pose)
+        assert env._state[7] == -v
+        f = env.planner.distance_field(env._goal_pose)
+        fine = f.value(env.pose)
+        # the goal cell is h = 0.25 across and the coarse lattice has 8 headings
+        assert abs(v - fine) <= 0.05 * fine + 0.3, (seed, v, fine)
+        euclid = float(np.hypot(*(env.goal - env.pose[:2])))
+        assert v >= euclid - 2 * T.lattice.resolution  # a geodesic is never (much) shorter than the straight line
 
 
 def test_success_and_bonus():
@@ -327,9 +332,13 @@ def test_success_and_bonus():
 def test_reset_options():
     env = NavigateEnv(world="cluttered")
     obs, info = env.reset(seed=0)
-    start = env.pose
-    obs2, info2 = env.reset(seed=0, options={"start": start, "goal": env._goal_pose})
-    assert np.allclose(obs, obs2) and math.isclose(info["shortest_path_length"], info2["shortest_path_length"], rel_tol=1e-9)
+    assert "shortest_path_length" not in info  # a drawn task: planned only when asked for
+    length = env.shortest_path_length()
+    assert length >= float(np.hypot(*(env.goal - env.pose[:2]))) - 1e-9
+    start, goal = env.pose, env._goal_pose
+    assert env.step(np.zeros(3))[4]["shortest_path_length"] == length  # known for the rest of the episode
+    obs2, info2 = env.reset(seed=0, options={"start": start, "goal": goal})  # the same task, planned at reset
+    assert np.allclose(obs, obs2) and math.isclose(length, info2["shortest_path_length"], rel_tol=1e-9)
     with pytest.raises(ValueError, match="contact"):
         env.reset(options={"start": (0.0, 0.0, 0.0)})  # against the wall corner
     with pytest.raises(ValueError, match="bounds"):

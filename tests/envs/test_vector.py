@@ -51,6 +51,9 @@ def _check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info):
     assert vr[i] == r, (where, vr[i], r)
     assert bool(vte[i]) == te and bool(vtr[i]) == tr, where
     for k in INFO_KEYS:
+        if k not in info:  # shortest_path_length of a drawn task: not computed, masked out
+            assert k == "shortest_path_length" and not vinfo["_" + k][i], (where, k)
+            continue
         assert vinfo[k][i] == info[k], (where, k, vinfo[k][i], info[k])
         assert vinfo["_" + k][i]
 
@@ -81,7 +84,9 @@ def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STE
                     assert vinfo["_final_obs"][i] and vinfo["_final_info"][i]
                     assert _same_obs(_row(vinfo["final_obs"], i), o), (t, i)
                     for k in INFO_KEYS:
-                        assert vinfo["final_info"][k][i] == info[k], (t, i, k)
+                        fi = vinfo["final_info"]
+                        assert fi["_" + k][i] == (k in info), (t, i, k)
+                        assert k not in info or fi[k][i] == info[k], (t, i, k)
                     o, info = e.reset()
                 elif mode is AutoresetMode.SAME_STEP:
                     assert not vinfo["_final_obs"][i]
@@ -171,8 +176,8 @@ def test_shapes_spaces_and_infos(env_id):
     assert rew.shape == (n,) and rew.dtype == np.float64
     assert term.shape == trunc.shape == (n,) and term.dtype == trunc.dtype == np.bool_
     assert sorted(k for k in infos if not k.startswith("_")) == sorted(INFO_KEYS)
-    for k in INFO_KEYS:
-        assert infos[k].shape == (n,) and infos["_" + k].all()
+    for k in INFO_KEYS:  # drawn tasks carry no shortest path length (masked out)
+        assert infos[k].shape == (n,) and (infos["_" + k].all() if k != "shortest_path_length" else not infos["_" + k].any())
     assert infos["is_success"].dtype == np.bool_ and infos["min_clearance"].dtype == np.float64
     assert (infos["min_clearance"] > 0).all()
     # returned arrays are copies: stepping again does not change them
@@ -381,15 +386,24 @@ def test_streams_are_reproducible_and_distinct():
         stream_state(-1)
 
 
-def test_task_pool_is_certified():
-    env = gym.make("polyworld/Navigate-v0").unwrapped
-    pool = get_task_pool(env.planner, env.min_goal_distance, env.max_goal_distance, geodesic=False)
-    assert pool.size >= 16 and not pool.geodesic
-    for k in range(pool.size):
-        s, g = pool.starts[k], pool.goals[k]
+def test_task_set_is_certified_and_the_same_in_vector_and_single():
+    env = gym.make("polyworld/Navigate-v0", task_set="benchmark").unwrapped
+    pool = env.task_pool
+    assert pool is not None and pool.size == 1024
+    for k in range(16):
+        s, g, length = pool.task(k)
         assert env.planner.is_free(s) and env.planner.is_free(g)
         assert math.hypot(*(g[:2] - s[:2])) >= env.min_goal_distance
-        assert pool.lengths[k] >= math.hypot(*(g[:2] - s[:2])) - 1e-9
-    assert not pool.starts.flags.writeable
+        assert length >= math.hypot(*(g[:2] - s[:2])) - 1e-9
+    _, info = env.reset(seed=4)
+    assert info["shortest_path_length"] in {pool.task(k)[2] for k in range(pool.size)}
     with pytest.raises(ValueError, match="size"):
         get_task_pool(env.planner, 2.0, size=0)
+    with pytest.raises(ValueError, match=r"task_set \(current value: 'fixed'\)"):
+        gym.make("polyworld/Navigate-v0", task_set="fixed")
+
+
+@pytest.mark.slow
+def test_equivalence_with_the_task_set():
+    term, trunc = run_equivalence("polyworld/Navigate-v0", n=3, steps=600, task_set="benchmark", success_radius=2.2)
+    assert term >= 5
