@@ -47,7 +47,7 @@ CURVE_PNG = "learning_curve.png"
 
 #: Keys of a hyperparameter entry that configure the script, not the algorithm.
 SCRIPT_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "vec_env", "noise_type", "noise_std", "policy",
-               "fresh_tasks", "train_env_kwargs")
+               "train_env_kwargs")
 
 
 def ensure_repo_on_path() -> None:
@@ -257,60 +257,52 @@ def make_env(env_id: str, seed: int | None = None, env_kwargs: dict | None = Non
     return env
 
 
-def _fresh_tasks_wrapper():
-    import gymnasium as gym
-
-    class FreshTasks(gym.Wrapper):
-        """Start every episode on a new task drawn by the environment's planner.
-
-        polyworld's environments draw ``reset`` tasks from a fixed pool of
-        :data:`polyworld.tasks.TASK_POOL_SIZE` tasks (fast resets); training on that pool
-        alone fits those tasks. This wrapper passes a task of
-        ``planner.sample_task`` (collision-free, connected, ``min_goal_distance`` apart)
-        as ``reset`` options instead, drawn from ``default_rng(seed)`` of the first
-        seeded reset (about 8 ms per reset here: planning the task and its length).
-        """
-
-        def __init__(self, env):
-            super().__init__(env)
-            if not hasattr(env.unwrapped, "planner"):
-                raise ValueError(f"fresh_tasks needs an environment with a planner; {env.unwrapped!r} has none")
-            self._rng = None
-
-        def reset(self, *, seed=None, options=None):
-            if seed is not None or self._rng is None:
-                self._rng = np.random.default_rng(seed)
-            if not options or not ({"start", "goal"} & set(options)):
-                base = self.env.unwrapped
-                kw = {"min_distance": base.min_goal_distance}
-                if getattr(base, "max_goal_distance", None) is not None:
-                    kw["max_distance"] = base.max_goal_distance
-                start, goal, _ = base.planner.sample_task(self._rng, **kw)
-                options = {**(options or {}), "start": np.asarray(start, float), "goal": np.asarray(goal, float)}
-            return self.env.reset(seed=seed, options=options)
-
-    return FreshTasks
+#: Vector environment classes of make_vec: "native" is polyworld's batched
+#: NavigateVectorEnv (one numba kernel steps them all) behind SB3VecEnv; "dummy" and
+#: "subproc" are SB3's DummyVecEnv and SubprocVecEnv of single environments.
+VEC_ENVS = ("native", "dummy", "subproc")
 
 
-def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None, vec_env: str = "dummy",
-             fresh_tasks: bool = False):
-    """Make a monitored SB3 vector environment of ``n_envs`` copies, seeded ``seed, seed+1, ...``.
+def default_vec_env(env_id: str) -> str:
+    """The vector environment class used unless told otherwise: native for polyworld IDs, else dummy."""
+    return "native" if env_id.startswith("polyworld/") else "dummy"
 
-    ``fresh_tasks`` wraps each copy so that every episode starts on a new planner task
-    (see ``FreshTasks`` in :func:`_fresh_tasks_wrapper`) instead of the env's task pool.
+
+def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None, vec_env: str | None = None):
+    """Make a monitored SB3 vector environment of ``n_envs`` environments, seeded ``seed, seed+1, ...``.
+
+    ``vec_env`` (default :func:`default_vec_env`): ``native`` wraps
+    ``gym.make_vec(env_id, num_envs=n_envs)`` (polyworld's NavigateVectorEnv, its
+    registered ``max_episode_steps`` inside the kernel) in
+    :class:`polyworld.envs.vector.SB3VecEnv` and SB3's ``VecMonitor``; ``dummy`` and
+    ``subproc`` build SB3's DummyVecEnv or SubprocVecEnv of ``gym.make`` copies, each
+    with a Monitor (any Gymnasium ID).
     """
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     import_env_module(env_id)
+    vec_env = vec_env or default_vec_env(env_id)
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env (current value: {vec_env!r}) must be one of {list(VEC_ENVS)}")
+    if vec_env == "native":
+        import gymnasium as gym
+
+        spec = gym.spec(env_id)
+        if spec.vector_entry_point is None:
+            raise ValueError(
+                f"vec_env (current value: 'native') needs an ID with a vector entry point; {env_id!r} has none: "
+                f"use 'dummy' or 'subproc'"
+            )
+        from polyworld.envs.vector import SB3VecEnv
+
+        venv = SB3VecEnv(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **dict(env_kwargs or {})))
+        venv.seed(seed)  # the first reset seeds environment i with seed + i
+        return VecMonitor(venv)
     classes = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
-    if vec_env not in classes:
-        raise ValueError(f"vec_env (current value: {vec_env!r}) must be one of {sorted(classes)}")
     kwargs = {}
     if vec_env == "subproc":
         kwargs["vec_env_kwargs"] = {"start_method": "fork" if sys.platform.startswith("linux") else "spawn"}
-    if fresh_tasks:
-        kwargs["wrapper_class"] = _fresh_tasks_wrapper()
     return make_vec_env(
         env_id, n_envs=n_envs, seed=seed, env_kwargs=dict(env_kwargs or {}), vec_env_cls=classes[vec_env], **kwargs
     )

@@ -8,14 +8,18 @@ Steps, all into ``runs/demo/`` (``--out``):
 2. evaluate the model (deterministic actions) beside the planner (scripted expert) and a
    random policy on the ID as registered, over the same 100 held-out tasks (drawn by the
    planner, ``evaluate.fresh_task``; ``eval.json``) and over the ID's own 100 seeded
-   episodes (whose tasks come from the env's fixed pool; ``eval_env_tasks.json``);
+   episodes (fresh tasks of the env's own distribution, the one training draws from;
+   ``eval_env_tasks.json``): the two success rates agree when the policy learned the
+   distribution rather than a set of tasks;
 3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``);
 4. write ``summary.json``: the model's ``success_rate`` over the held-out episodes, its
    other metrics, the planner's and the random policy's, the time of each step and the
    demo's wall time, and print where everything is.
 
-The target (issue 5): success rate at least 0.9, within 10 minutes on 2 cores including
-the install. ``--total-timesteps`` and ``--n-episodes`` shrink it for smoke tests.
+The targets: success rate at least 0.95 on the held-out tasks, within 0.03 of the
+success on the env's own episodes; training within a minute on 2 cores (polyworld's native
+vector env, ``vec_env: native``), the whole demo within 3 minutes including the install.
+``--total-timesteps`` and ``--n-episodes`` shrink it for smoke tests.
 """
 
 from __future__ import annotations
@@ -32,8 +36,10 @@ import evaluate
 import record
 import train
 
-#: The success rate the demo must reach (issue 5).
-TARGET_SUCCESS = 0.9
+#: The held-out success rate the demo must reach.
+TARGET_SUCCESS = 0.95
+#: Largest gap between the held-out success rate and the success on the env's own episodes.
+TARGET_GAP = 0.03
 
 
 @dataclass
@@ -93,12 +99,12 @@ def main(argv=None) -> dict:
                                env_kwargs=env_kwargs, tasks="fresh")
     (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
     print(evaluate.format_table(result), flush=True)
-    # 2. the ID's own episodes: reset(seed) draws from the env's fixed task pool (repeats)
+    # 2. the ID's own episodes: reset(seed) draws a fresh task of the env's own distribution
     env_tasks = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,
                                   env_kwargs=env_kwargs, tasks="env")
     (out / "eval_env_tasks.json").write_text(json.dumps(env_tasks, indent=2) + "\n")
     n_distinct = len({round(e["shortest_path_length"], 9) for e in env_tasks["episodes"]["planner"]})
-    print(f"the ID's own reset(seed) episodes ({n_distinct} distinct tasks of its pool):", flush=True)
+    print(f"the ID's own reset(seed) episodes ({n_distinct} distinct tasks drawn by the env):", flush=True)
     print(evaluate.format_table(env_tasks), flush=True)
     times["evaluate_s"] = round(time.perf_counter() - t, 2)
 
@@ -127,10 +133,13 @@ def main(argv=None) -> dict:
         "collision_rate": m["collision_rate"],
         "mean_collisions": m["mean_collisions"],
         "target_success_rate": TARGET_SUCCESS,
-        "meets_target": m["success_rate"] is not None and m["success_rate"] >= TARGET_SUCCESS,
+        "env_tasks_success_rate": env_tasks["policies"]["model"]["success_rate"],
+        "target_gap": TARGET_GAP,
+        "meets_target": m["success_rate"] is not None and m["success_rate"] >= TARGET_SUCCESS
+        and abs(m["success_rate"] - env_tasks["policies"]["model"]["success_rate"]) <= TARGET_GAP,
         "planner": result["policies"]["planner"],
         "random": result["policies"]["random"],
-        "env_tasks": {"note": f"reset(seed) episodes of the ID: its fixed task pool, {n_distinct} distinct tasks",
+        "env_tasks": {"note": f"reset(seed) episodes of the ID: fresh tasks of its own distribution, {n_distinct} distinct",
                       **{k: v for k, v in env_tasks["policies"].items()}},
         "timesteps": tstats["timesteps"],
         "train_steps_per_s": tstats["steps_per_s"],
@@ -149,8 +158,9 @@ def main(argv=None) -> dict:
     (out / "summary.json").write_text(json.dumps(common.to_jsonable(summary), indent=2) + "\n")
 
     verdict = "meets" if summary["meets_target"] else "MISSES"
-    print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} held-out episodes ({verdict} the target "
-          f"{TARGET_SUCCESS}); demo wall time {summary['wall_time_s']:.0f} s")
+    print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} held-out episodes, "
+          f"{summary['env_tasks_success_rate']:.2f} over the env's own ({verdict} the target >= {TARGET_SUCCESS}, gap <= "
+          f"{TARGET_GAP}); training {times['train_s']:.0f} s, demo wall time {summary['wall_time_s']:.0f} s")
     print(f"summary:        {out / 'summary.json'}")
     for k, v in summary["files"].items():
         print(f"{k + ':':<15} {v}")

@@ -10,18 +10,21 @@ tasks for every policy) it measures:
 - ``spl``: success weighted by path length (Anderson et al., "On Evaluation of Embodied
   Navigation Agents", 2018, arXiv:1807.06757),
   ``SPL = (1/N) sum_i S_i * l_i / max(p_i, l_i)``, with ``S_i`` the success, ``l_i`` the
-  planner's shortest path length (``info["shortest_path_length"]`` at reset) and ``p_i``
-  the xy path length the agent drove (``info["path_length"]`` at the episode's end, or
-  summed from ``env.unwrapped.pose`` if the env gives none).
+  planner's shortest path length (``info["shortest_path_length"]`` at reset, or, for
+  polyworld's drawn tasks, which carry none, ``env.unwrapped.shortest_path_length()``,
+  which plans it) and ``p_i`` the xy path length the agent drove (``info["path_length"]``
+  at the episode's end, or summed from ``env.unwrapped.pose`` if the env gives none).
 
 The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize statistics;
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
 followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
 Tasks: ``--tasks env`` (default) resets episode ``i`` with ``seed + i``; polyworld's
-environments then draw from their fixed pool of tasks (:mod:`polyworld.tasks`: 1,024
-tasks, 64 with geodesic shaping, which training sees too). ``--tasks fresh`` passes a held-out task drawn by
-the planner from ``default_rng(seed + i)`` as the reset options (:func:`fresh_task`):
-100 distinct tasks. A model is evaluated with its run's task ``env_kwargs`` (not its
+environments then draw a fresh task from their own distribution (:mod:`polyworld.tasks`;
+``--env-kwargs task_set=benchmark`` gives the fixed benchmark set instead). ``--tasks
+fresh`` passes a held-out task drawn by the planner from ``default_rng(seed + i)`` as the
+reset options (:func:`fresh_task`): another generator than the env's (uniform continuous
+poses, :meth:`polyworld.planning.Planner.sample_task`), so a model that fitted the env's
+draws would show it. A model is evaluated with its run's task ``env_kwargs`` (not its
 ``train_env_kwargs``). It prints a table and writes JSON (default: ``<run>/eval.json``).
 
 Examples
@@ -70,7 +73,7 @@ class Args:
     reset_options: list[str] = field(default_factory=list)
     """options of env.reset as key=value, e.g. 'start=[1, 5, 0]' 'goal=[9, 5, 0]'"""
     tasks: str = "env"
-    """env: the tasks reset(seed) draws (polyworld: its fixed pool of tasks, which training sees too); fresh: held-out tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
+    """env: the tasks reset(seed) draws (polyworld: a fresh task from the env's own distribution); fresh: held-out tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
     output: str | None = None
     """JSON file to write (default: <run>/eval.json, else runs/eval_<env>.json)"""
 
@@ -118,10 +121,11 @@ TASKS = ("env", "fresh")
 def fresh_task(env, seed: int) -> dict:
     """A held-out task for episode ``seed``: ``{"start", "goal"}`` drawn by the environment's planner.
 
-    polyworld's environments draw ``reset(seed)`` tasks from a fixed pool built once per
-    process (:mod:`polyworld.tasks`), so training and evaluation share those tasks. This
-    draws new ones with :meth:`polyworld.planning.Planner.sample_task` (collision-free,
-    connected, as far apart as the environment asks) from ``default_rng(seed)``.
+    polyworld's environments draw ``reset(seed)`` tasks with their own in-kernel
+    sampler (:mod:`polyworld.tasks`), the distribution training sees. This draws tasks
+    with another generator, :meth:`polyworld.planning.Planner.sample_task`
+    (collision-free, connected, as far apart as the environment asks), from
+    ``default_rng(seed)``.
     """
     base = env.unwrapped
     if not hasattr(base, "planner"):
@@ -138,6 +142,8 @@ def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
     """Run one episode and return its record (return, length, success, collisions, SPL terms)."""
     obs, info = env.reset(seed=seed, options=options or None)
     ell = info.get("shortest_path_length")
+    if ell is None and hasattr(env.unwrapped, "shortest_path_length"):
+        ell = env.unwrapped.shortest_path_length()  # polyworld's drawn tasks: planned on demand
     xy = _xy(env)
     driven = 0.0
     ret, steps, collisions = 0.0, 0, 0

@@ -4,13 +4,12 @@
 #
 # Keys read by the script, not the algorithm:
 #   n_timesteps  environment steps to train for        n_envs   parallel environments
-#   vec_env      dummy | subproc                         policy   SB3 policy (default: Mlp/MultiInput)
+#   vec_env      native | dummy | subproc (default: native for polyworld IDs, else dummy)
+#   policy       SB3 policy (default: Mlp/MultiInput)
 #   normalize    false | true | {VecNormalize kwargs}    env_kwargs  keyword arguments of gym.make (the task)
 #   train_env_kwargs  keyword arguments of gym.make for training only (evaluate.py and record.py
 #                leave them out: reward shaping, termination at a collision)
 #   noise_type   normal | ornstein-uhlenbeck (TD3/SAC)   noise_std   its standard deviation
-#   fresh_tasks  true: every training episode starts on a new planner task (polyworld; else the
-#                env's fixed task pool, polyworld.tasks, which a policy can learn to fit)
 # Every other key goes to the algorithm's constructor. `lin_<x>` is a linear schedule from x to 0;
 # policy_kwargs.activation_fn is a name (tanh, relu, elu, leaky_relu).
 
@@ -39,20 +38,19 @@ ppo:
     learning_rate: lin_1e-3
     clip_range: lin_0.2
   polyworld/Navigate-v0:
-    # Tuned for `make demo`: about 5 minutes of training on 2 cores (agents/demo.py).
-    # Training ends an episode at a collision and charges a little time, so the policy learns
-    # to keep clear and not dawdle; evaluation runs the ID as registered (same task). Fresh
-    # tasks: 0.95 on held-out tasks, against 0.84 when trained on the env's former pool of 64.
-    n_timesteps: 500000
-    n_envs: 8
-    vec_env: subproc
-    fresh_tasks: true
+    # Tuned for `make demo` (agents/demo.py): about a minute of training on 2 cores, on
+    # polyworld's native vector env (vec_env: native, the default for polyworld IDs).
+    # Every reset draws a fresh task, so the policy learns the task distribution, not a
+    # set of tasks. Training ends an episode at a collision and charges a little time, so
+    # the policy learns to keep clear and not dawdle; evaluation runs the ID as registered.
+    n_timesteps: 600000
+    n_envs: 64
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
-    n_steps: 512
-    batch_size: 512
-    n_epochs: 10
-    learning_rate: lin_6e-4
+    n_steps: 128
+    batch_size: 2048
+    n_epochs: 4
+    learning_rate: lin_1.0e-3
     gamma: 0.99
     gae_lambda: 0.95
     ent_coef: 0.0

@@ -53,7 +53,7 @@ class Args:
     n_envs: int | None = None
     """number of parallel environments (default: n_envs of the hyperparameter entry)"""
     vec_env: str | None = None
-    """vector environment class: dummy (one process) or subproc (default: the entry's, else dummy)"""
+    """vector environment: native (polyworld's batched env, one numba kernel), dummy (one process) or subproc (default: the entry's, else native for polyworld IDs, dummy for others)"""
     hyperparams: str = str(common.HYPERPARAMS)
     """the YAML file of hyperparameters keyed by algorithm, then environment ID (with a default)"""
     hp: list[str] = field(default_factory=list)
@@ -96,7 +96,7 @@ def train(args: Args, command: str | None = None) -> Path:
     train_only.update(common.parse_kv(args.train_env_kwargs, "--train-env-kwargs"))
     n_envs = int(args.n_envs or hp.get("n_envs", 1))
     total = int(args.total_timesteps or hp.get("n_timesteps", 100_000))
-    vec_env = args.vec_env or hp.get("vec_env", "dummy")
+    vec_env = args.vec_env or hp.get("vec_env") or common.default_vec_env(args.env_id)
     if n_envs < 1:
         raise ValueError(f"n_envs (current value: {n_envs!r}) must be at least 1")
     if total < 1:
@@ -122,8 +122,7 @@ def train(args: Args, command: str | None = None) -> Path:
     (run_dir / common.CONFIG_FILE).write_text(yaml.safe_dump(common.to_jsonable(config), sort_keys=False))
 
     set_random_seed(args.seed)
-    fresh = bool(hp.get("fresh_tasks", False))
-    env = common.make_vec(args.env_id, n_envs, args.seed, {**env_kwargs, **train_only}, vec_env, fresh_tasks=fresh)
+    env = common.make_vec(args.env_id, n_envs, args.seed, {**env_kwargs, **train_only}, vec_env)
     normalize = hp.get("normalize", False)
     if normalize:
         nkw = dict(normalize) if isinstance(normalize, dict) else {}
@@ -138,7 +137,7 @@ def train(args: Args, command: str | None = None) -> Path:
     if args.eval_freq > 0:
         from stable_baselines3.common.callbacks import EvalCallback
 
-        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy", fresh_tasks=fresh)
+        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy")
         if isinstance(env, VecNormalize):  # EvalCallback copies the training statistics into it
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),

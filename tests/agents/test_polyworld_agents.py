@@ -78,7 +78,7 @@ def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
 
 
 def test_fresh_tasks_are_distinct_and_seeded():
-    """Held-out tasks: one per seed, reproducible, all different (the env's own pool repeats)."""
+    """Held-out tasks: one per seed, reproducible, all different."""
     import common
 
     env = common.make_env(NAV)
@@ -95,19 +95,37 @@ def test_fresh_tasks_are_distinct_and_seeded():
         evaluate.evaluate(NAV, ["random"], 1, tasks="pool")
 
 
-def test_fresh_tasks_wrapper_in_training_envs():
+def test_training_envs_are_the_native_vector_env():
+    """polyworld IDs train on NavigateVectorEnv (SB3VecEnv + VecMonitor), env i seeded seed + i."""
     import common
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecMonitor
 
-    venv = common.make_vec(NAV, 2, seed=5, vec_env="dummy", fresh_tasks=True)
-    venv.reset()
-    starts = [e.unwrapped.pose.copy() for e in venv.envs]
-    venv2 = common.make_vec(NAV, 2, seed=5, vec_env="dummy", fresh_tasks=True)
-    venv2.reset()
-    for e, q in zip(venv2.envs, starts):
-        assert (e.unwrapped.pose == q).all()  # seeded
-    assert not (starts[0] == starts[1]).all()
-    with pytest.raises(ValueError, match="fresh_tasks needs an environment with a planner"):
-        common.make_vec("CartPole-v1", 1, seed=0, fresh_tasks=True)
+    from polyworld.envs.vector import NavigateVectorEnv, SB3VecEnv
+
+    assert common.default_vec_env(NAV) == "native" and common.default_vec_env("CartPole-v1") == "dummy"
+    venv = common.make_vec(NAV, 2, seed=5)
+    assert isinstance(venv, VecMonitor) and isinstance(venv.venv, SB3VecEnv)
+    assert isinstance(venv.venv.venv, NavigateVectorEnv) and venv.venv.venv.max_episode_steps == 250
+    obs = venv.reset()
+    for i in range(2):
+        single = common.make_env(NAV)
+        o, _ = single.reset(seed=5 + i)
+        assert np.array_equal(obs[i], o)
+    assert not np.array_equal(obs[0], obs[1])
+    dummy = common.make_vec(NAV, 2, seed=5, vec_env="dummy")  # single environments still work
+    assert np.array_equal(dummy.reset(), obs)
+    with pytest.raises(ValueError, match="vector entry point"):
+        common.make_vec("CartPole-v1", 1, seed=0, vec_env="native")
+    with pytest.raises(ValueError, match=r"vec_env \(current value: 'threads'\)"):
+        common.make_vec(NAV, 1, seed=0, vec_env="threads")
+
+
+def test_spl_of_drawn_tasks_is_planned_on_demand():
+    result = evaluate.evaluate(NAV, ["random"], n_episodes=2, seed=0)
+    for e in result["episodes"]["random"]:
+        assert e["shortest_path_length"] is not None and e["shortest_path_length"] >= 2.0 - 1e-9
+        assert e["spl"] is not None
 
 
 def test_record_draws_witnesses_and_hud(tmp_path):
