@@ -272,8 +272,9 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None
     """Make a monitored SB3 vector environment of ``n_envs`` environments, seeded ``seed, seed+1, ...``.
 
     ``vec_env`` (default :func:`default_vec_env`): ``native`` wraps
-    ``gym.make_vec(env_id, num_envs=n_envs)`` (polyworld's NavigateVectorEnv, its
-    registered ``max_episode_steps`` inside the kernel) in
+    ``gym.make_vec(env_id, num_envs=n_envs, parallel=False)`` (polyworld's
+    NavigateVectorEnv, its registered ``max_episode_steps`` inside the kernel, serial
+    kernels unless ``env_kwargs`` says otherwise) in
     :class:`polyworld.envs.vector.SB3VecEnv` and SB3's ``VecMonitor``; ``dummy`` and
     ``subproc`` build SB3's DummyVecEnv or SubprocVecEnv of ``gym.make`` copies, each
     with a Monitor (any Gymnasium ID).
@@ -296,7 +297,10 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None
             )
         from polyworld.envs.vector import SB3VecEnv
 
-        venv = SB3VecEnv(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **dict(env_kwargs or {})))
+        # Serial kernels: the learner waits for every step anyway, and on a busy 2-core machine
+        # waking numba's threads between torch updates costs more than it saves (bench/train.py).
+        kw = {"parallel": False, **dict(env_kwargs or {})}
+        venv = SB3VecEnv(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kw))
         venv.seed(seed)  # the first reset seeds environment i with seed + i
         return VecMonitor(venv)
     classes = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}

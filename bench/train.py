@@ -4,8 +4,9 @@ Part 1, PPO steps per second.  stable-baselines3 PPO with the demo's network and
 update (``agents/hyperparams.yml``, entry ``polyworld/Navigate-v0``: net, epochs,
 batch size, VecNormalize, the training env kwargs) on
 
-* ``native``: ``gym.make_vec(..., vectorization_mode="vector_entry_point")`` behind
-  ``SB3VecEnv`` (what ``agents/train.py`` uses), N = 8, 16 and 64;
+* ``native``: ``gym.make_vec(..., vectorization_mode="vector_entry_point",
+  parallel=False)`` behind ``SB3VecEnv`` (what ``agents/train.py`` uses), N = 8, 16
+  and 64; ``native-parallel``: the same at N = 64 with the kernels on numba's threads;
 * ``subproc``: SB3's ``SubprocVecEnv`` of N = 8 single environments (fork);
 * ``dummy``: SB3's ``DummyVecEnv`` of N = 8 single environments.
 
@@ -51,7 +52,7 @@ ENV_ID = "polyworld/Navigate-v0"
 ROLLOUT = 4096
 #: Rollouts timed per configuration (after one warm-up rollout).
 ROLLOUTS = 4
-CONFIGS = (("native", 8), ("native", 16), ("native", 64), ("subproc", 8), ("dummy", 8))
+CONFIGS = (("native", 8), ("native", 16), ("native", 64), ("native-parallel", 64), ("subproc", 8), ("dummy", 8))
 RESET_ENVS = 256
 RESET_REPEATS = 20
 
@@ -85,19 +86,19 @@ def _timer_class():
 
 def _make(kind, n, env_kwargs, seed=0):
     """The bottom vector env of ``kind`` with the timer above it, VecMonitor, and the timer itself."""
-    from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     from polyworld.envs.vector import SB3VecEnv
 
-    if kind == "native":
-        base = SB3VecEnv(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs))
+    if kind.startswith("native"):
+        par = kind == "native-parallel"
+        base = SB3VecEnv(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=par, **env_kwargs))
         base.seed(seed)
     else:
-        cls = SubprocVecEnv if kind == "subproc" else DummyVecEnv
-        kw = {"vec_env_kwargs": {"start_method": "fork"}} if kind == "subproc" else {}
         # no Monitor per env: the VecMonitor above the timer logs episodes for every kind alike
-        base = make_vec_env(ENV_ID, n_envs=n, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls, monitor_dir=None, **kw)
+        fns = [lambda: gym.make(ENV_ID, **env_kwargs) for _ in range(n)]
+        base = SubprocVecEnv(fns, start_method="fork") if kind == "subproc" else DummyVecEnv(fns)
+        base.seed(seed)
     timer = _timer_class()(base)
     return VecMonitor(timer), timer
 

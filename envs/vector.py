@@ -311,6 +311,7 @@ class NavigateVectorEnv(VectorEnv):
     | `full_info` | `True` | infos as arrays of every key (else `{}`) |
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
+    | `parallel` | `None` | run the kernels on numba's threads (`None`: when `num_envs >= PARALLEL_MIN_ENVS`) |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
@@ -323,7 +324,7 @@ class NavigateVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, **kwargs):  # fmt: skip
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, parallel=None, **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -333,6 +334,8 @@ class NavigateVectorEnv(VectorEnv):
         mode = _as_mode(autoreset_mode)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
+        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+            raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
         if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
             raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
         for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
@@ -407,7 +410,7 @@ class NavigateVectorEnv(VectorEnv):
         self._final_task = np.zeros(N, dtype=np.int64)
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
-        self._parallel = self.num_envs >= PARALLEL_MIN_ENVS
+        self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -585,19 +588,22 @@ class NavigateVectorEnv(VectorEnv):
                 )
             np.clip(a, -1.0, 1.0, out=self._A)
 
-    def step(self, actions):
-        """Step every environment (autoresetting those that ended: see the class docstring)."""
+    def _step_buffers(self, actions):
+        """Validate ``actions`` and run the step kernel: results stay in the buffers (no copies, no infos)."""
         if self._needs_reset:
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
-        mode = self.autoreset_mode
         (_vector_step_par if self._parallel else _vector_step)(
             self._A, *self._kernel_args(),
             -1 if self.max_episode_steps is None else self.max_episode_steps,
-            self._template.terminate_on_collision, self.goal_conditioned, mode is AutoresetMode.SAME_STEP,
+            self._template.terminate_on_collision, self.goal_conditioned, self.autoreset_mode is AutoresetMode.SAME_STEP,
             self._rewards, self._terminated, self._truncated, self._ended,
             self._final_obs, self._final_goal, self._final_out, self._final_path, self._final_task,
         )  # fmt: skip
+
+    def step(self, actions):
+        """Step every environment (autoresetting those that ended: see the class docstring)."""
+        self._step_buffers(actions)
         return (
             self._observations(self._obs, self._goal_out),
             self._rewards.copy(),
@@ -721,12 +727,15 @@ def _sb3_class():
 
         def step_wait(self):
             v = self.venv
-            obs, rew, term, trunc, infos = v.step(self._actions)
+            v._step_buffers(self._actions)  # the kernel only: the outputs below are built from its buffers
+            obs = v._observations(v._obs, v._goal_out)
+            term, trunc = v._terminated, v._truncated
+            rew = v._rewards.astype(np.float32)
             dones = term | trunc
             out = [{} for _ in range(self.num_envs)]
             idx = np.flatnonzero(dones)
             if idx.size:
-                fo = infos["final_obs"]
+                fo = v._observations(v._final_obs, v._final_goal)
                 fi = v._info_arrays(v._final_out, v._final_path, v._final_task)
                 for i in idx:  # only the environments that ended (about num_envs / episode length)
                     d = out[i]
@@ -735,7 +744,7 @@ def _sb3_class():
                     for k, (a, m) in fi.items():
                         if m is None or m[i]:
                             d[k] = a[i].item()
-            return obs, rew.astype(np.float32), dones, out
+            return obs, rew, dones, out
 
         def close(self):
             self.venv.close()

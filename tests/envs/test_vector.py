@@ -254,6 +254,23 @@ def test_bad_arguments():
         NavigateVectorEnv(num_envs=2, wobble=3)
     with pytest.raises(ValueError, match="dynamics"):
         NavigateVectorEnv(num_envs=2, dynamics="hover")
+    with pytest.raises(ValueError, match=r"parallel \(current value: 'yes'\)"):
+        NavigateVectorEnv(num_envs=2, parallel="yes")
+
+
+def test_serial_and_parallel_kernels_agree_bit_for_bit():
+    """The kernels' parallel and serial builds step the same environments to the same results."""
+    a = make_vec("polyworld/Navigate-v0", 6, parallel=True, max_episode_steps=40)
+    b = make_vec("polyworld/Navigate-v0", 6, parallel=False, max_episode_steps=40)
+    assert a.unwrapped._parallel and not b.unwrapped._parallel
+    oa, _ = a.reset(seed=9)
+    ob, _ = b.reset(seed=9)
+    assert np.array_equal(oa, ob)
+    a.action_space.seed(0)
+    for _ in range(100):  # two autoresets each
+        act = a.action_space.sample()
+        ra, rb = a.step(act), b.step(act)
+        assert all(np.array_equal(x, y) for x, y in zip(ra[:4], rb[:4]))
 
 
 def test_bad_actions_name_the_value_and_change_nothing():
