@@ -58,7 +58,7 @@ class Args:
     """evaluation episodes per policy"""
     eval_seed: int = 10_000
     """evaluation episode i is reset with eval_seed + i"""
-    eval_freq: int = 50_000
+    eval_freq: int = 150_000
     """during training, evaluate the deterministic policy every this many steps (drawn on the learning curve; 0: never)"""
     record_episodes: int = 2
     """episodes in the rollout GIF"""

@@ -137,7 +137,8 @@ def train(args: Args, command: str | None = None) -> Path:
     if args.eval_freq > 0:
         from stable_baselines3.common.callbacks import EvalCallback
 
-        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, "dummy")
+        # the training env's structure (EvalCallback copies VecNormalize statistics layer by layer)
+        eval_env = common.make_vec(args.env_id, 1, args.seed + 10_000, env_kwargs, vec_env)
         if isinstance(env, VecNormalize):  # EvalCallback copies the training statistics into it
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),

@@ -19,8 +19,8 @@ included) and the share of the wall time spent inside the bottom vector env's
 and VecNormalize count as learner time).
 
 Part 2, reset cost per ID.  For every registered ID: the mean cost of one reset inside the
-vector env's kernel (``reset(options={"reset_mask": all})`` of N = 256 environments,
-divided by N: fresh certified task, distances, potential, observation) and of the single
+vector env's kernel (serial build; ``reset(options={"reset_mask": all})`` of N = 256
+environments, divided by N: fresh certified task, distances, potential, observation) and of the single
 environment's ``reset()`` from Python (wrappers and all).
 
 Absolute figures depend on the machine's load (printed): the ratios within one run are
@@ -129,7 +129,7 @@ def ppo_rate(kind, n, hp):
 
 
 def reset_costs(env_id):
-    venv = gym.make_vec(env_id, num_envs=RESET_ENVS, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec(env_id, num_envs=RESET_ENVS, vectorization_mode="vector_entry_point", parallel=False)
     venv.reset(seed=0)
     mask = np.ones(RESET_ENVS, dtype=bool)
     opts = {"reset_mask": mask}
