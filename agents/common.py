@@ -289,11 +289,11 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None
     if vec_env == "native":
         import gymnasium as gym
 
-        spec = gym.spec(env_id)
-        if spec.vector_entry_point is None:
+        vep = gym.spec(env_id).vector_entry_point
+        if not (isinstance(vep, str) and vep.startswith("polyworld.")):
             raise ValueError(
-                f"vec_env (current value: 'native') needs an ID with a vector entry point; {env_id!r} has none: "
-                f"use 'dummy' or 'subproc'"
+                f"vec_env (current value: 'native') needs a polyworld ID (its vector entry point is NavigateVectorEnv); "
+                f"{env_id!r} has vector entry point {vep!r}: use 'dummy' or 'subproc'"
             )
         from polyworld.envs.vector import SB3VecEnv
 

@@ -115,7 +115,7 @@ def test_training_envs_are_the_native_vector_env():
     assert not np.array_equal(obs[0], obs[1])
     dummy = common.make_vec(NAV, 2, seed=5, vec_env="dummy")  # single environments still work
     assert np.array_equal(dummy.reset(), obs)
-    with pytest.raises(ValueError, match="vector entry point"):
+    with pytest.raises(ValueError, match="needs a polyworld ID"):
         common.make_vec("CartPole-v1", 1, seed=0, vec_env="native")
     with pytest.raises(ValueError, match=r"vec_env \(current value: 'threads'\)"):
         common.make_vec(NAV, 1, seed=0, vec_env="threads")
