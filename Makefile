@@ -1,7 +1,8 @@
 # make demo   - the main job: train PPO on polyworld/Navigate-v0, evaluate, record (agents/demo.py)
 # make test   - the test suite (with numba, then the geometry kernels once more as plain Python)
 # make bench  - benchmarks in bench/, figures as ratios to peers measured in the same run
-# Each target makes .venv on first use and installs the package with the tested versions.
+# Each target makes .venv on first use, installs the package with the tested versions and
+# compiles the everyday numba kernels into the cache once (polyworld/_warmup.py).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -16,6 +17,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -c constraints.txt -e ".[all]"
+	$(BIN)/python -m polyworld._warmup
 	touch $(STAMP)
 
 demo: $(STAMP)

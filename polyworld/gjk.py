@@ -123,14 +123,18 @@ def _gjk2d(A, B):
         evaluations; ``status`` 0 converged, 1 repeated support, 2 overlap, 3 cap.
         :func:`_gjk2d_normal` also returns the unit normal.
     """
-    r = _gjk2d_range(A, 0, A.shape[0], B, 0, B.shape[0])
+    # np.int64(0), not the literal 0: numba would compile _gjk2d_range once more for a
+    # Literal[int] argument besides the int64 offsets of its other callers
+    z = np.int64(0)
+    r = _gjk2d_range(A, z, A.shape[0], B, z, B.shape[0])
     return r[0], r[1], r[2], r[3], r[4], r[7], r[8]
 
 
 @kernel(numpy_errors=True, allocates=False)
 def _gjk2d_normal(A, B):
     """:func:`_gjk2d` that also returns the unit normal: see :func:`_gjk2d_range`."""
-    return _gjk2d_range(A, 0, A.shape[0], B, 0, B.shape[0])
+    z = np.int64(0)
+    return _gjk2d_range(A, z, A.shape[0], B, z, B.shape[0])
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -189,8 +189,8 @@ def stream_states(seeds) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ drawing kernels
 @kernel(numpy_errors=True)
-def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, o, buf):
-    """Write a pose near free lattice node ``u`` into ``out[o:o + 3]`` (step 1 of the module docstring).
+def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
+    """Write a pose near free lattice node ``u`` into ``out[0:3]`` (step 1 of the module docstring).
 
     Returns False when not even the node's own pose passes the exact contact test (the
     node's rasterized clearance and the contact test disagree: a draw of another node follows).
@@ -218,14 +218,14 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, o, buf):
             dt *= f
         th = _wrap(tn + dt)
         if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn + dx, yn + dy, th, buf):
-            out[o] = xn + dx
-            out[o + 1] = yn + dy
-            out[o + 2] = th
+            out[0] = xn + dx
+            out[1] = yn + dy
+            out[2] = th
             return True
     th = _wrap(tn)
-    out[o] = xn
-    out[o + 1] = yn
-    out[o + 2] = th
+    out[0] = xn
+    out[1] = yn
+    out[2] = th
     return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn, yn, th, buf)
 
 
@@ -244,7 +244,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
     slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
     for _ in range(START_TRIES):
         u = nodes[_draw_index(S, n)]
-        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, 0, buf):
+        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[0:3], buf):
             continue
         lab = labels[u]
         a = comp_off[lab]
@@ -258,7 +258,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
             dn = h * math.sqrt(float((gi - su) ** 2 + (gj - sv) ** 2))
             if dn < lo - slack or dn > hi + slack:
                 continue
-            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, 3, buf):
+            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[3:6], buf):
                 continue
             d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
             if d < lo or d > hi:
