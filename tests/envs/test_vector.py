@@ -438,8 +438,10 @@ def test_task_set_is_certified_and_the_same_in_vector_and_single():
 
 @pytest.mark.slow
 def test_equivalence_with_the_task_set():
-    term, trunc = run_equivalence("polyworld/Navigate-v0", n=3, steps=600, task_set="benchmark", success_radius=2.2)
-    assert term >= 5
+    term, trunc = run_equivalence(
+        "polyworld/Navigate-v0", n=4, steps=1000, task_set="benchmark", success_radius=2.2, terminate_on_collision=True
+    )
+    assert term >= 10
 
 
 THREADING_PROBE = r"""
