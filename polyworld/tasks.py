@@ -78,7 +78,8 @@ from collections import OrderedDict
 import numpy as np
 
 from ._numba import kernel
-from .planning import _pose_free, _search, _wrap
+from .planning import _pose_free, _search
+from .se2 import _wrap_angle as _wrap
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
