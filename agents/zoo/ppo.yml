@@ -29,13 +29,13 @@ CartPole-v1:
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh)
   policy: MlpPolicy
 polyworld/Navigate-v0:
-  n_timesteps: 500000
-  n_envs: 8
+  n_timesteps: 600000
+  n_envs: 64
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
-  n_steps: 512
-  batch_size: 512
-  n_epochs: 10
-  learning_rate: lin_6e-4
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
   gamma: 0.99
   gae_lambda: 0.95
   ent_coef: 0.0
