@@ -24,7 +24,7 @@ environments, divided by N: fresh certified task, distances, potential, observat
 environment's ``reset()`` from Python (wrappers and all).
 
 Absolute figures depend on the machine's load (printed): the ratios within one run are
-what to compare.  Takes about two minutes.  Run: ``.venv/bin/python bench/train.py``.
+what to compare.  Takes two to four minutes.  Run: ``.venv/bin/python bench/train.py``.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ ENV_ID = "polyworld/Navigate-v0"
 #: Samples per PPO rollout in every configuration.
 ROLLOUT = 4096
 #: Rollouts timed per configuration (after one warm-up rollout).
-ROLLOUTS = 4
+ROLLOUTS = 10
 CONFIGS = (("native", 8), ("native", 16), ("native", 64), ("native-parallel", 64), ("subproc", 8), ("dummy", 8))
 RESET_ENVS = 256
 RESET_REPEATS = 20
