@@ -32,6 +32,26 @@ this way, including the links from the continuous start and goal poses to the
 lattice and the shortcuts that smooth the path, so a plan is collision-free for the
 continuous robot, not just at its waypoints.
 
+Dynamics.  A holonomic robot may take every certified motion above.  A unicycle
+(``dynamics="unicycle"``) moves only along its heading (forward or back) or turns in
+place, so its planner keeps the same certified lattice and masks its edges: at a
+heading ``theta_k`` that is a multiple of 45 degrees it may translate to the
+8-neighbour along ``(cos theta_k, sin theta_k)`` or the opposite one; at every heading
+it may rotate to ``theta_k ± 1``.  ``n_theta`` must be a multiple of 8 so that all eight
+neighbour directions have a heading; headings in between are passed only while
+turning.  (A translation along a heading such as 22.5 degrees never ends on a lattice
+node, as ``tan(pi / 8)`` is irrational; moves like ``(2, 1)`` would need their own
+off-lattice headings and a second certification of every edge, while the masked
+lattice reuses the holonomic edges as they are, and the shortcuts below recover
+any-angle segments.)  A continuous pose is linked to a lattice node by
+rotate-drive-rotate: turn in place (by at most pi / 2, driving backwards when that
+turns less) to face the node's cell, drive straight to it, turn to the node's heading;
+each of the three motions is certified.  Shortcuts are rotate-drive-rotate motions
+between waypoints of the path, certified the same way; consecutive rotations in place
+merge when the merged rotation is certified, and collinear translations merge.  Every
+step of a unicycle plan is therefore a pure rotation in place or a pure translation
+along the heading.
+
 Search.  Edge cost ``|Δp| + rotation_weight |Δθ|``: A* (heuristic: the straight-line
 distance to the goal, admissible and consistent) for :meth:`Planner.plan`, Dijkstra
 from the goal for :meth:`Planner.distance_field`.  Kernels are numba, built once per
@@ -55,7 +75,7 @@ from .polygon import Polygon
 from .se2 import _transform, _wrap_angle, as_pose, wrap_angle
 from .world import InfeasibleError, World, resolve_world
 
-__all__ = ["Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify"]
+__all__ = ["Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify", "DYNAMICS"]
 
 # Lattice directions (di, dj, dk); bit b of a node's edge mask means "edge along
 # direction b"; the opposite direction of b is b ^ 1.
@@ -63,6 +83,8 @@ _DI = np.array([1, -1, 0, 0, 1, -1, 1, -1, 0, 0], dtype=np.int64)
 _DJ = np.array([0, 0, 1, -1, 1, -1, -1, 1, 0, 0], dtype=np.int64)
 _DK = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, -1], dtype=np.int64)
 _NDIR = 10
+#: Lattice direction along heading ``m * 45`` degrees, m = 0..7: (1, 0), (1, 1), (0, 1), (-1, 1), ...
+_HEADING_DIRECTION = (0, 4, 2, 7, 1, 5, 3, 6)
 
 #: Radius, in lattice steps, of the neighbourhood searched when a continuous pose is
 #: linked to lattice nodes (two nearest headings).
@@ -71,6 +93,9 @@ _ATTACH_STEPS = 2
 #: Largest heading change of one shortcut motion (radians): keeps "the shorter arc"
 #: unambiguous for followers that interpolate between waypoints.
 _SHORTCUT_MAX_DTHETA = 0.5 * math.pi
+
+#: Motion models a planner plans for (see the module docstring, Dynamics).
+DYNAMICS = ("holonomic", "unicycle")
 
 #: Largest lattice the planner builds (nodes); about 40 MB of grids.
 _MAX_NODES = 4_000_000
@@ -547,6 +572,134 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, ke
 
 
 @kernel
+def _rdr_link(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, ca, bx, by, bth, cb, margin, budget, buf):
+    """Certify the unicycle motion rotate-drive-rotate from pose ``a`` to pose ``b``.
+
+    Turn in place at ``(ax, ay)`` from ``ath`` to the heading ``phi`` of the segment
+    ``a -> b`` (or its opposite, driving backwards, whichever turn is shorter: at most
+    pi / 2), drive straight to ``(bx, by)`` at heading ``phi``, turn in place from
+    ``phi`` to ``bth`` along the shorter arc.  Each motion is certified by
+    :func:`_certify` to keep clearance above ``margin`` (``ca``, ``cb``: clearances or
+    lower bounds at ``a`` and ``b``; the two intermediate poses get theirs by GJK).
+    When ``a`` and ``b`` share their position, only the turn ``ath -> bth``.
+
+    Returns ``(ok, phi, cost_turn)``: ``phi`` unwrapped near ``ath`` and the total
+    turning in radians (``|phi - ath| + |bth - phi|``).
+    """
+    dx = bx - ax
+    dy = by - ay
+    d = math.sqrt(dx * dx + dy * dy)
+    if d == 0.0:
+        r = _wrap_angle(bth - ath)
+        ok = _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, 0.0, 0.0, r, ca, cb, margin, budget, buf)
+        return ok, ath, abs(r)
+    r1 = _wrap_angle(math.atan2(dy, dx) - ath)
+    if r1 > 0.5 * math.pi:
+        r1 -= math.pi  # drive backwards
+    elif r1 < -0.5 * math.pi:
+        r1 += math.pi
+    phi = ath + r1
+    r2 = _wrap_angle(bth - phi)
+    cap = margin + d + rrad * (abs(r1) + abs(r2))
+    c1 = ca
+    if r1 != 0.0:
+        c1 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, ax, ay, phi, cap, buf)
+        if not _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, 0.0, 0.0, r1, ca, c1, margin, budget, buf):
+            return False, phi, 0.0
+    c2 = cb
+    if r2 != 0.0:
+        c2 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, bx, by, phi, cap, buf)
+    if not _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, phi, dx, dy, 0.0, c1, c2, margin, budget, buf):
+        return False, phi, 0.0
+    if r2 != 0.0 and not _certify(Rloc, roff, rrad, W, woff, wbox, bx, by, phi, 0.0, 0.0, r2, c2, cb, margin, budget, buf):
+        return False, phi, 0.0
+    return True, phi, abs(r1) + abs(r2)
+
+
+@kernel
+def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost, out_phi):
+    """:func:`_attach` for a unicycle: link ``(px, py, pth)`` to nearby free nodes by
+    rotate-drive-rotate motions (:func:`_rdr_link`).
+
+    Candidates: the cells within ``steps`` lattice steps, each at the two lattice
+    headings around the heading ``phi`` the robot drives there with (around ``pth``
+    for the cell the pose sits on exactly).  Writes node ids, motion costs (distance
+    plus ``wrot`` times the turning) and ``phi``; returns their number.
+    """
+    nx, ny, T = clear.shape
+    buf = np.empty((Rloc.shape[0], 2))
+    ic = int(round((px - x0) / h))
+    jc = int(round((py - y0) / h))
+    cnt = 0
+    for i in range(max(0, ic - steps), min(nx, ic + steps + 1)):
+        for j in range(max(0, jc - steps), min(ny, jc + steps + 1)):
+            dx = x0 + i * h - px
+            dy = y0 + j * h - py
+            d = math.sqrt(dx * dx + dy * dy)
+            face = pth
+            if d > 0.0:
+                r1 = _wrap_angle(math.atan2(dy, dx) - pth)
+                if r1 > 0.5 * math.pi:
+                    r1 -= math.pi
+                elif r1 < -0.5 * math.pi:
+                    r1 += math.pi
+                face = pth + r1
+            u = _wrap_angle(face) / dth
+            if u < 0.0:
+                u += T
+            k0 = int(math.floor(u)) % T
+            for kk in range(2):
+                k = (k0 + kk) % T
+                cb = clear[i, j, k]
+                if cb <= margin:
+                    continue
+                ok, phi, turn = _rdr_link(
+                    Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, x0 + i * h, y0 + j * h, k * dth, cb, link_margin,
+                    budget, buf,
+                )
+                if ok:
+                    out_ids[cnt] = (i * ny + j) * T + k
+                    out_cost[cnt] = d + wrot * turn
+                    out_phi[cnt] = phi
+                    cnt += 1
+    return cnt
+
+
+@kernel
+def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, keep, phis):
+    """:func:`_shortcut` for a unicycle: from waypoint ``a``, jump to the farthest ``b``
+    whose rotate-drive-rotate motion (:func:`_rdr_link`) is certified, scanning forward
+    until the first failure; a jump to ``a + 1`` keeps the path's own move.  Writes the
+    kept indices into ``keep`` and each jump's drive heading into ``phis`` (NaN for
+    the path's own moves); returns the number of kept indices.
+    """
+    K = Q.shape[0]
+    buf = np.empty((Rloc.shape[0], 2))
+    n = 0
+    keep[n] = 0
+    n += 1
+    a = 0
+    while a < K - 1:
+        best = a + 1
+        best_phi = np.nan
+        for b in range(a + 2, K):
+            ok, phi, _turn = _rdr_link(
+                Rloc, roff, rrad, W, woff, wbox, Q[a, 0], Q[a, 1], Q[a, 2], C[a], Q[b, 0], Q[b, 1], Q[b, 2], C[b], margin,
+                budget, buf,
+            )
+            if ok:
+                best = b
+                best_phi = phi
+            else:
+                break
+        phis[n - 1] = best_phi
+        keep[n] = best
+        n += 1
+        a = best
+    return n
+
+
+@kernel
 def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
     """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
 
@@ -607,6 +760,35 @@ def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
     return acc if allfin else best
 
 
+def _unicycle_edge_mask(T: int) -> np.ndarray:
+    """Admissible lattice directions of a unicycle at each of ``T`` headings (bit masks, uint16).
+
+    Rotations (directions 8, 9) everywhere; at heading ``k`` a multiple of 45 degrees
+    (``8 k / T`` an integer) also the planar direction along it and its opposite.
+    """
+    mask = np.full(T, (1 << 8) | (1 << 9), dtype=np.uint16)
+    for k in range(T):
+        if (8 * k) % T == 0:
+            b = _HEADING_DIRECTION[8 * k // T]
+            mask[k] |= np.uint16((1 << b) | (1 << (b ^ 1)))
+    return mask
+
+
+def _unwrap_moves(Q) -> np.ndarray:
+    """Waypoints without null moves, headings unwrapped so that each step turns along the shorter arc."""
+    Q = np.array(Q, dtype=np.float64).reshape(-1, 3)
+    steps = wrap_angle(np.diff(Q[:, 2]))
+    Q[1:, 2] = Q[0, 2] + np.cumsum(steps)
+    keep = np.ones(Q.shape[0], dtype=bool)
+    keep[1:] = (np.diff(Q[:, 0]) != 0.0) | (np.diff(Q[:, 1]) != 0.0) | (steps != 0.0)
+    return Q[keep]
+
+
+def _is_turn(a, b) -> bool:
+    """Consecutive waypoints ``a -> b`` are a rotation in place."""
+    return a[0] == b[0] and a[1] == b[1]
+
+
 # ============================================================================ results
 @dataclass(frozen=True)
 class PlanResult:
@@ -629,6 +811,12 @@ class PlanResult:
         Length plus ``rotation_weight`` times the total turning (``inf`` on failure).
     status : str
         ``"ok"``, or why there is no plan.
+    dynamics : str
+        ``"holonomic"``, or ``"unicycle"`` for a unicycle planner's plan: then every
+        step between consecutive waypoints is either a rotation in place (equal
+        ``(x, y)``, at most pi / 2 along the shorter arc) or a translation along the
+        heading, forward or back (equal headings, displacement parallel to
+        ``(cos theta, sin theta)``), and ``length`` is the length of the translations.
     """
 
     success: bool
@@ -636,6 +824,7 @@ class PlanResult:
     length: float
     cost: float
     status: str
+    dynamics: str = "holonomic"
 
     def densify(self, max_step: float, radius: float = 1.0) -> np.ndarray:
         """The path resampled by :func:`densify` (poses ``|Δp| + radius |Δθ| <= max_step`` apart)."""
@@ -703,8 +892,8 @@ class DistanceField:
         """Cost-to-goal at a continuous pose (world units; 0 at the goal, ``inf`` if unreachable).
 
         The interpolated lattice value of :func:`_field_lookup`, or, when the pose lies
-        within two lattice steps of the goal and the straight motion to it is
-        certified, that motion's cost if smaller.
+        within two lattice steps of the goal and the direct motion to it is certified
+        (straight, or rotate-drive-rotate for a unicycle), that motion's cost if smaller.
         """
         q = as_pose(pose)
         x0, y0 = self.origin
@@ -713,9 +902,8 @@ class DistanceField:
         d = math.hypot(q[0] - g[0], q[1] - g[1])
         if d <= _ATTACH_STEPS * self.resolution:
             dt = float(wrap_angle(g[2] - q[2]))
-            direct = d + self._planner.rotation_weight * abs(dt)
-            if direct < v and self._planner._motion_free(q, g):
-                v = direct
+            if d + self._planner.rotation_weight * abs(dt) < v:  # a lower bound of any direct motion's cost
+                v = min(v, self._planner._direct_cost(q, g))
         return v
 
 
@@ -735,6 +923,10 @@ class Planner:
     rotation_weight : float, optional
         Cost of turning in world units per radian (default 0.05): makes plans prefer
         not to turn without need.
+    dynamics : str, optional
+        ``"holonomic"`` (default: every certified motion) or ``"unicycle"`` (only
+        translations along the heading and rotations in place; ``n_theta`` a multiple
+        of 8; module docstring, Dynamics).
 
     Attributes
     ----------
@@ -744,7 +936,9 @@ class Planner:
         Clearance of each node (capped just above the longest lattice motion).
     free : ndarray of bool (nx, ny, n_theta)
     edges : ndarray of uint16 (nx, ny, n_theta)
-        Bit ``b`` set when the motion along lattice direction ``b`` is certified.
+        Bit ``b`` set when the motion along lattice direction ``b`` is certified (and,
+        for a unicycle, admissible at the node's heading).
+    dynamics : str
     build_seconds : float
 
     Examples
@@ -756,7 +950,8 @@ class Planner:
     (True, True)
     """
 
-    def __init__(self, world, resolution: float = 0.1, n_theta: int = 16, margin=None, rotation_weight=None):
+    def __init__(self, world, resolution: float = 0.1, n_theta: int = 16, margin=None, rotation_weight=None,
+                 dynamics: str = "holonomic"):
         import time
 
         t_start = time.perf_counter()
@@ -768,6 +963,13 @@ class Planner:
             raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number")
         if isinstance(n_theta, bool) or not isinstance(n_theta, (int, np.integer)) or n_theta < 4:
             raise ValueError(f"n_theta (current value: {n_theta!r}) must be an integer >= 4")
+        if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics (current value: {dynamics!r}) must be one of {list(DYNAMICS)}")
+        if dynamics == "unicycle" and n_theta % 8:
+            raise ValueError(
+                f"n_theta (current value: {n_theta!r}) must be a multiple of 8 for a unicycle, so that each of the 8 "
+                f"lattice directions is a heading it can drive along"
+            )
         m = PLAN_MARGIN if margin is None else margin
         if not (isinstance(m, (int, float, np.floating)) and math.isfinite(m) and m >= 0):
             raise ValueError(f"margin (current value: {margin!r}) must be a finite number >= 0")
@@ -791,6 +993,7 @@ class Planner:
         self.n_theta = T
         self.margin = float(m)
         self.rotation_weight = float(wr)
+        self.dynamics = dynamics
         self.shape = (nx, ny, T)
         x0 = xmin + 0.5 * ((xmax - xmin) - (nx - 1) * h)
         y0 = ymin + 0.5 * ((ymax - ymin) - (ny - 1) * h)
@@ -831,6 +1034,8 @@ class Planner:
                 x0, y0, PLAN_MAX_EVALS, _DI, _DJ, _DK, edges,
             )
         )
+        if dynamics == "unicycle":
+            edges &= _unicycle_edge_mask(T)[None, None, :]
         self.edges = edges
         self._step_cost = np.hypot(_DI, _DJ) * h + self.rotation_weight * self.dtheta * np.abs(_DK)
         self._labels = None
@@ -912,6 +1117,10 @@ class Planner:
         return min(self.margin, 0.5 * c)
 
     def _attach(self, q, cq):
+        """Lattice nodes linked to pose ``q`` (clearance ``cq``) and the links' costs."""
+        if self.dynamics == "unicycle":
+            ids, cost, _ = self._attach_unicycle(q, cq)
+            return ids, cost
         n = 2 * (2 * _ATTACH_STEPS + 1) ** 2
         ids = np.empty(n, dtype=np.int64)
         cost = np.empty(n)
@@ -921,6 +1130,59 @@ class Planner:
             self.rotation_weight, *self._args(), q[0], q[1], q[2], cq, PLAN_MAX_EVALS, ids, cost,
         )
         return ids[:cnt], cost[:cnt]
+
+    def _attach_unicycle(self, q, cq, pre: bool = False):
+        """:func:`_attach_unicycle`: node ids, link costs and the links' drive headings.
+
+        When no node can be linked from ``q`` itself (a robot against a wall may have
+        no room to turn), the links start after a straight drive along the heading,
+        forward or back, by up to ``_ATTACH_STEPS`` lattice steps (certified too).
+        With ``pre`` also returns the pose that drive ends at (``q`` when none).
+        """
+        n = 2 * (2 * _ATTACH_STEPS + 1) ** 2
+        ids = np.empty(n, dtype=np.int64)
+        cost = np.empty(n)
+        phi = np.empty(n)
+        x0, y0 = self.origin
+        lm = self._link_margin(cq)
+        h = self.resolution
+        c, s_ = math.cos(q[2]), math.sin(q[2])
+        start, extra = q, 0.0
+        for drive in (0.0, 0.5 * h, -0.5 * h, h, -h, 1.5 * h, -1.5 * h, 2.0 * h, -2.0 * h):
+            start = q if drive == 0.0 else np.array([q[0] + drive * c, q[1] + drive * s_, q[2]])
+            cs = cq
+            if drive != 0.0:
+                if not self.is_free(start):
+                    continue
+                cs = self.clearance(start)
+                if not _certify(*self._args(), q[0], q[1], q[2], start[0] - q[0], start[1] - q[1], 0.0, cq, cs, lm,
+                                PLAN_MAX_EVALS, self._buf):  # fmt: skip
+                    continue
+            cnt = _attach_unicycle(
+                self.clearance_grid, x0, y0, h, self.dtheta, _ATTACH_STEPS, self.margin, min(lm, self._link_margin(cs)),
+                self.rotation_weight, *self._args(), start[0], start[1], start[2], cs, PLAN_MAX_EVALS, ids, cost, phi,
+            )
+            if cnt:
+                extra = abs(drive)
+                break
+        out = (ids[:cnt], cost[:cnt] + extra, phi[:cnt])
+        return out + (start,) if pre else out
+
+    def _direct_cost(self, qa, qb) -> float:
+        """Cost of the certified direct motion ``qa -> qb`` of this planner's dynamics (``inf`` if none).
+
+        Holonomic: the straight motion (:meth:`motion_free`); unicycle: rotate-drive-rotate
+        (:func:`_rdr_link`).
+        """
+        if self.dynamics == "unicycle":
+            ok, _phi, turn = _rdr_link(
+                *self._args(), qa[0], qa[1], qa[2], self.clearance(qa), qb[0], qb[1], qb[2], self.clearance(qb),
+                self.margin, PLAN_MAX_EVALS, self._buf,
+            )
+            return math.hypot(qb[0] - qa[0], qb[1] - qa[1]) + self.rotation_weight * turn if ok else math.inf
+        if not self._motion_free(qa, qb):
+            return math.inf
+        return math.hypot(qb[0] - qa[0], qb[1] - qa[1]) + self.rotation_weight * abs(float(wrap_angle(qb[2] - qa[2])))
 
     def _check_endpoint(self, q, name):
         """(clearance, status or None) for a start or goal pose: it must be collision-free."""
@@ -958,7 +1220,9 @@ class Planner:
         """A certified path from ``start`` to ``goal`` (poses ``(x, y, theta)``, world frame).
 
         A* over the lattice between the nodes linked to the start and to the goal,
-        then greedy shortcutting of the waypoints (each shortcut certified).  Never
+        then greedy shortcutting of the waypoints (each shortcut certified); for a
+        unicycle planner, with its admissible moves only (module docstring, Dynamics;
+        :class:`PlanResult`).  Never
         raises for unreachable goals: ``success`` is False and ``status`` says why.
         Endpoints must be collision-free; one closer to an obstacle than the margin
         is linked by motions that keep half its clearance (:meth:`_link_margin`).
@@ -972,13 +1236,15 @@ class Planner:
         qg = as_pose(goal, "goal")
         qs[2] = wrap_angle(qs[2])
         qg[2] = wrap_angle(qg[2])
-        fail = lambda status: PlanResult(False, np.zeros((0, 3)), math.inf, math.inf, status)  # noqa: E731
+        fail = lambda status: PlanResult(False, np.zeros((0, 3)), math.inf, math.inf, status, self.dynamics)  # noqa: E731
         cs, st = self._check_endpoint(qs, "start")
         if st:
             return fail(st)
         cg, st = self._check_endpoint(qg, "goal")
         if st:
             return fail(st)
+        if self.dynamics == "unicycle":
+            return self._plan_unicycle(qs, qg, cs, cg, shortcut, fail)
         dt = float(wrap_angle(qg[2] - qs[2]))
         d = math.hypot(qg[0] - qs[0], qg[1] - qs[1])
         if abs(dt) <= _SHORTCUT_MAX_DTHETA and _certify(
@@ -1018,6 +1284,93 @@ class Planner:
         cost = length + self.rotation_weight * float(np.sum(np.abs(np.diff(Q[:, 2]))))
         Q[:, 2] = wrap_angle(Q[:, 2])
         return PlanResult(True, Q, length, cost, "ok")
+
+    def _plan_unicycle(self, qs, qg, cs, cg, shortcut, fail) -> PlanResult:
+        """:meth:`plan` for a unicycle: admissible moves only (module docstring, Dynamics)."""
+        lm = min(self._link_margin(cs), self._link_margin(cg))
+        ok, phi, _turn = _rdr_link(*self._args(), qs[0], qs[1], qs[2], cs, qg[0], qg[1], qg[2], cg, lm, PLAN_MAX_EVALS, self._buf)
+        if ok:
+            return self._unicycle_result(np.array([qs, [qs[0], qs[1], phi], [qg[0], qg[1], phi], qg]))
+        s_ids, s_cost, s_phi, s_pre = self._attach_unicycle(qs, cs, pre=True)
+        if s_ids.size == 0:
+            return fail(f"start {tuple(np.round(qs, 6).tolist())} cannot be linked to the lattice by a certified motion")
+        g_ids, g_cost, g_phi, g_pre = self._attach_unicycle(qg, cg, pre=True)
+        if g_ids.size == 0:
+            return fail(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
+        N = int(np.prod(self.shape))
+        tgt = np.full(N, np.inf)
+        np.minimum.at(tgt, g_ids, g_cost)
+        best, node, dist, parent = self._run_search(s_ids, s_cost, tgt, qg[0], qg[1], True)
+        if node < 0:
+            return fail("no certified path: the goal is not connected to the start by the unicycle's moves")
+        chain = [int(node)]
+        while parent[chain[-1]] >= 0:
+            chain.append(int(parent[chain[-1]]))
+        chain.reverse()
+        a = np.flatnonzero(s_ids == chain[0])
+        a = a[np.argmin(s_cost[a])]
+        b = np.flatnonzero(g_ids == chain[-1])
+        b = b[np.argmin(g_cost[b])]
+        nodes = self._node_poses(chain)
+        n0, n1 = nodes[0], nodes[-1]
+        Q = np.vstack([
+            qs, s_pre, [s_pre[0], s_pre[1], s_phi[a]], [n0[0], n0[1], s_phi[a]], nodes,
+            [n1[0], n1[1], g_phi[b]], [g_pre[0], g_pre[1], g_phi[b]], g_pre, qg,
+        ])  # fmt: skip
+        Q = _unwrap_moves(Q)
+        if shortcut and Q.shape[0] > 2:
+            C = np.empty(Q.shape[0])
+            for t in range(Q.shape[0]):
+                C[t] = _pose_clearance(*self._args(), Q[t, 0], Q[t, 1], Q[t, 2], np.inf, self._buf)
+            keep = np.empty(Q.shape[0], dtype=np.int64)
+            phis = np.empty(Q.shape[0])
+            n = _shortcut_unicycle(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, keep, phis)
+            rows = [Q[0]]
+            for t in range(n - 1):
+                i, j = keep[t], keep[t + 1]
+                if j > i + 1:  # rotate-drive-rotate
+                    rows.append([Q[i, 0], Q[i, 1], phis[t]])
+                    rows.append([Q[j, 0], Q[j, 1], phis[t]])
+                rows.append(Q[j])
+            Q = _unwrap_moves(np.array(rows))
+        return self._unicycle_result(Q)
+
+    def _unicycle_result(self, Q) -> PlanResult:
+        """The :class:`PlanResult` of a path of certified unicycle moves ``Q`` (any heading unwrapping).
+
+        Drops null moves, merges consecutive rotations in place (the merged turn sweeps
+        only headings the two turns swept, so it stays certified; the shorter arc
+        instead when that is certified too) and splits turns of more than pi / 2.
+        """
+        Q = _unwrap_moves(Q)
+        rows = [Q[0].copy()]
+        shift = 0.0  # 2 pi k: the headings after a turn merged along its shorter arc move with it
+        for p in Q[1:]:
+            p = p + (0.0, 0.0, shift)
+            if len(rows) >= 2 and _is_turn(rows[-2], rows[-1]) and _is_turn(rows[-1], p):
+                rows[-1] = p.copy()
+                h0 = rows[-2][2]
+                short = float(wrap_angle(p[2] - h0))
+                if abs(short) < abs(p[2] - h0) and self._motion_free(rows[-2], np.array([p[0], p[1], h0 + short])):
+                    rows[-1][2] = h0 + short
+                    shift += h0 + short - p[2]
+                if rows[-1][2] == h0:  # the turns cancel
+                    rows.pop()
+            else:
+                rows.append(p.copy())
+        Q = np.array(rows)  # headings stay as unwrapped here: a merged turn may exceed pi
+        out = [Q[0]]
+        for a, b in zip(Q[:-1], Q[1:]):
+            dt = b[2] - a[2]
+            m = max(1, int(math.ceil(abs(dt) / _SHORTCUT_MAX_DTHETA)))
+            for t in range(1, m):
+                out.append(np.array([a[0], a[1], a[2] + dt * t / m]))
+            out.append(b)
+        Q = np.array(out)
+        length = float(np.sum(np.hypot(np.diff(Q[:, 0]), np.diff(Q[:, 1]))))
+        cost = length + self.rotation_weight * float(np.sum(np.abs(np.diff(Q[:, 2]))))
+        Q[:, 2] = wrap_angle(Q[:, 2])
+        return PlanResult(True, Q, length, cost, "ok", "unicycle")
 
     def distance_field(self, goal) -> DistanceField:
         """Dijkstra from ``goal`` over the certified lattice: a :class:`DistanceField`.
@@ -1132,18 +1485,18 @@ _CACHE: "OrderedDict[tuple, Planner]" = OrderedDict()
 _CACHE_SIZE = 8
 
 
-def get_planner(world, resolution: float = 0.1, n_theta: int = 16, margin=None) -> Planner:
-    """The :class:`Planner` of ``world``, built on first use and cached (per world content, lattice).
+def get_planner(world, resolution: float = 0.1, n_theta: int = 16, margin=None, dynamics: str = "holonomic") -> Planner:
+    """The :class:`Planner` of ``world``, built on first use and cached (per world content, lattice, dynamics).
 
     Worlds are immutable and hashable, so two equal worlds share a planner.  Keeps
     the 8 most recently used planners.
     """
     if not isinstance(world, World):
         world = resolve_world(world)
-    key = (world, float(resolution), int(n_theta), margin)
+    key = (world, float(resolution), int(n_theta), margin, dynamics)
     p = _CACHE.get(key)
     if p is None:
-        p = Planner(world, resolution=resolution, n_theta=n_theta, margin=margin)
+        p = Planner(world, resolution=resolution, n_theta=n_theta, margin=margin, dynamics=dynamics)
         _CACHE[key] = p
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
