@@ -366,6 +366,14 @@ def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, 
 
 
 # ------------------------------------------------------------------------------ caches
+#: Heading error (radians) under which the unicycle expert drives instead of turning in
+#: place: float32 actions reach a heading to ~1e-8 rad; 1e-6 rad over a 10-unit drive
+#: is 1e-5 units of drift, a thousandth of the planner's margin.
+_EXPERT_HEADING_TOL = 1e-6
+#: Distance (world units) to a drive's end under which the unicycle expert takes the
+#: move as done (float32 speeds stop to ~1e-8 units).
+_EXPERT_POSITION_TOL = 1e-6
+
 #: Geodesic distance fields kept per planner (goal -> field), least recently used out.
 #: Planners themselves are built once per (world, lattice) and cached by
 #: :func:`polyworld.planning.get_planner`, so a vector of environments on one world
@@ -374,10 +382,10 @@ _FIELDS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 _FIELD_CACHE_SIZE = 64
 
 
-def _planner_for(world, resolution, n_theta):
+def _planner_for(world, resolution, n_theta, dynamics="holonomic"):
     from polyworld.planning import get_planner
 
-    return get_planner(world, resolution=resolution, n_theta=n_theta)
+    return get_planner(world, resolution=resolution, n_theta=n_theta, dynamics=dynamics)
 
 
 class ArgumentError(TypeError, ValueError):
@@ -525,7 +533,10 @@ class NavigateEnv(gym.Env, EzPickle):
     clearance_margin)``: exact wherever the clearance penalty and the cost depend on
     it), ``cost`` (the safety cost
     ``max(0, clearance_margin - min_clearance)``), ``shortest_path_length`` (the
-    planner's, from the start) and ``path_length`` (xy length driven so far), and with
+    ``(x, y)`` length of the planner's path from the start, planned for the
+    dynamics: for the unicycle, a path of rotations in place and drives along the
+    heading, whose length is that of the drives; this is the shortest path length
+    of SPL in ``agents/evaluate.py``) and ``path_length`` (xy length driven so far), and with
     ``info_witnesses=True`` also ``witnesses``, the GJK closest-point pairs to the k
     nearest obstacles.
 
@@ -822,9 +833,13 @@ class NavigateEnv(gym.Env, EzPickle):
     # ------------------------------------------------------------------ properties
     @property
     def planner(self):
-        """The planner of this world (built on first use, shared per process)."""
+        """The planner of this world and dynamics (built on first use, shared per process).
+
+        A unicycle's plans hold only its moves (rotations in place, drives along the
+        heading): :class:`polyworld.planning.Planner` with ``dynamics="unicycle"``.
+        """
         if self._planner is None:
-            self._planner = _planner_for(self.world, self.planner_resolution, self.planner_n_theta)
+            self._planner = _planner_for(self.world, self.planner_resolution, self.planner_n_theta, self.dynamics)
         return self._planner
 
     @property
@@ -1096,13 +1111,16 @@ class NavigateEnv(gym.Env, EzPickle):
         robot strays from it, then resampled (:func:`polyworld.planning.densify`) so
         that consecutive poses are one step of full speed or full turn apart.
         Holonomic robots move exactly onto the next pose, so they stay on the certified
-        path; unicycles turn towards a point ahead and drive when facing it; discrete
+        path; unicycles (continuous actions) track their plan of rotations in place and
+        drives along the heading move by move (:meth:`_unicycle_expert`); discrete
         actions are the one whose free-space motion ends closest to a point ahead.
         Returns an action of :attr:`action_space`.
         """
         if self._needs_reset:
             raise gym.error.ResetNeeded("expert_action() called before reset(): call env.reset() first")
         q = self.pose
+        if self.dynamics == "unicycle" and self._table is None:
+            return self._unicycle_expert(q)
         vstep = self.max_speed * self.dt
         wstep = self.max_turn_rate * self.dt
         rho = self.max_speed / self.max_turn_rate  # length per radian: |dp| + rho |dth| <= vstep is one step
@@ -1159,6 +1177,78 @@ class NavigateEnv(gym.Env, EzPickle):
         dist = math.hypot(ex, ey)
         w = max(-1.0, min(1.0, bearing / wstep))
         v = max(0.0, math.cos(bearing)) ** 2 * min(1.0, dist / vstep)
+        return np.array([v, w], dtype=np.float32)
+
+    def _unicycle_expert(self, q):
+        """The unicycle expert's action at pose ``q``: track the plan's moves one by one.
+
+        The plan (:meth:`polyworld.planning.Planner.plan` of the unicycle planner) is a
+        chain of rotations in place and drives along the heading, each certified to keep
+        clearance above the planner's margin.  On a rotation the expert turns in place
+        (``v = 0``) towards the move's end heading; on a drive it first turns in place
+        to the move's heading if it is more than :data:`_EXPERT_HEADING_TOL` off, then
+        drives along it, steering by the tiny angle that brings it back onto the
+        segment's line one step ahead (float32 actions leave ~1e-8 of error per step).
+        Speeds stop exactly at each move's end: ``|v| <= max_speed``, ``|w| <=
+        max_turn_rate``.  The robot stays within ``margin / 2`` of the certified path;
+        when it does not (a collision stopped it, or the caller moved it) or the plan
+        is used up, it plans again from where it is; with no plan, it turns to the goal
+        and drives.
+        """
+        vstep = self.max_speed * self.dt
+        wstep = self.max_turn_rate * self.dt
+        tol = 0.5 * self.planner.margin
+        for attempt in range(2):
+            if self._path is None or attempt:
+                res = self.planner.plan(q, self._goal_pose)
+                self._path = res.poses if res.success else None
+                self._path_i = 0
+                if self._path is None:
+                    break
+            P = self._path
+            s = self._path_i
+            while s < len(P) - 1:
+                a, b = P[s], P[s + 1]
+                if a[0] == b[0] and a[1] == b[1]:  # rotation in place
+                    if math.hypot(q[0] - a[0], q[1] - a[1]) > tol:
+                        break  # off the path
+                    e = float(wrap_angle(b[2] - q[2]))
+                    if abs(e) <= _EXPERT_HEADING_TOL:
+                        s += 1
+                        continue
+                    self._path_i = s
+                    return np.array([0.0, max(-1.0, min(1.0, e / wstep))], dtype=np.float32)
+                ux, uy = b[0] - a[0], b[1] - a[1]
+                L = math.hypot(ux, uy)
+                ux, uy = ux / L, uy / L
+                rx, ry = q[0] - a[0], q[1] - a[1]
+                along = rx * ux + ry * uy
+                lateral = rx * uy - ry * ux  # > 0: right of the segment (seen along a -> b)
+                if abs(lateral) > tol or along < -tol or along > L + tol:
+                    break  # off the path
+                e = float(wrap_angle(a[2] - q[2]))
+                rem = L - along
+                if rem <= _EXPERT_POSITION_TOL:
+                    s += 1
+                    continue
+                if abs(e) > _EXPERT_HEADING_TOL:
+                    self._path_i = s
+                    return np.array([0.0, max(-1.0, min(1.0, e / wstep))], dtype=np.float32)
+                sign = 1.0 if ux * math.cos(a[2]) + uy * math.sin(a[2]) > 0.0 else -1.0
+                d = min(vstep, rem)
+                # the turn that reaches the line after driving d (forward or back alike: turning
+                # the heading by delta turns the motion by delta)
+                e += math.atan2(lateral, d)
+                w = max(-1.0, min(1.0, e / wstep))
+                self._path_i = s
+                return np.array([sign * d / vstep, w], dtype=np.float32)
+            if s >= len(P) - 1:
+                self._path_i = s
+        # no plan from here: turn towards the goal and drive when facing it
+        ex, ey = self._state[S_GX] - q[0], self._state[S_GY] - q[1]
+        bearing = float(wrap_angle(math.atan2(ey, ex) - q[2]))
+        w = max(-1.0, min(1.0, bearing / wstep))
+        v = max(0.0, math.cos(bearing)) ** 2 * min(1.0, math.hypot(ex, ey) / vstep)
         return np.array([v, w], dtype=np.float32)
 
     def _off_path(self, q) -> bool:

@@ -251,7 +251,7 @@ def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: boo
     Tasks are drawn by ``planner.sample_task(rng, min_distance, max_distance)`` with
     ``rng = numpy.random.default_rng(seed)``, so every process builds the same pool;
     with ``geodesic`` each goal also gets its distance field (tasks whose goal has
-    none are redrawn).  Pools are cached per (world, lattice, bounds, geodesic, size,
+    none are redrawn).  Pools are cached per (world, lattice, dynamics, bounds, geodesic, size,
     seed).
 
     Parameters
@@ -281,7 +281,7 @@ def get_task_pool(planner, min_distance: float, max_distance=None, geodesic: boo
         raise ValueError(f"size (current value: {size!r}) must be an integer >= 1")
     lo = float(min_distance)
     hi = None if max_distance is None else float(max_distance)
-    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, lo, hi, bool(geodesic), int(size), int(seed))
+    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, planner.dynamics, lo, hi, bool(geodesic), int(size), int(seed))
     pool = _POOLS.get(key)
     if pool is None:
         pool = _build_pool(planner, lo, hi, bool(geodesic), int(size), int(seed))
