@@ -242,16 +242,16 @@ def test_unicycle_expert_turns_in_place_instead_of_strafing():
 
 
 def test_unicycle_expert_replans_after_being_moved():
-    env = gym.make("polyworld/NavigateUnicycle-v0")
+    env = gym.make("polyworld/NavigateUnicycle-v0", world="empty")
     u = env.unwrapped
-    rng = np.random.default_rng(2)
-    s, g, _ = u.planner.sample_task(rng, min_distance=3.0)
-    env.reset(seed=0, options={"start": s, "goal": g})
-    for _ in range(5):
+    env.reset(seed=0, options={"start": (2.0, 2.0, 0.0), "goal": (8.0, 8.0, 0.0)})
+    for _ in range(8):  # turn by 45 degrees (4 steps), then drive
         env.step(u.expert_action())
     old = u._path
+    assert u.pose[0] > 2.1 and u.pose[2] == pytest.approx(math.pi / 4)
     env.step(np.array([0.0, 1.0], dtype=np.float32))  # a turn the plan did not ask for
-    env.step(np.array([1.0, 0.0], dtype=np.float32))  # and a drive off the path
+    _, _, _, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))  # and a drive off the path
+    assert not info["collided"]
     u.expert_action()
     assert u._path is not old
     info = {}
