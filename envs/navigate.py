@@ -19,7 +19,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from polyworld._numba import kernel
 
-from polyworld.constants import CONTACT_SKIN, TOUCH_BAND
+from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
 from polyworld.lidar import _cast_rays, ray_angles
 from polyworld.planning import _field_lookup
 from polyworld.motion import (
@@ -366,14 +366,6 @@ def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, 
 
 
 # ------------------------------------------------------------------------------ caches
-#: Heading error (radians) under which the unicycle expert drives instead of turning in
-#: place: float32 actions reach a heading to ~1e-8 rad; 1e-6 rad over a 10-unit drive
-#: is 1e-5 units of drift, a thousandth of the planner's margin.
-_EXPERT_HEADING_TOL = 1e-6
-#: Distance (world units) to a drive's end under which the unicycle expert takes the
-#: move as done (float32 speeds stop to ~1e-8 units).
-_EXPERT_POSITION_TOL = 1e-6
-
 #: Geodesic distance fields kept per planner (goal -> field), least recently used out.
 #: Planners themselves are built once per (world, lattice) and cached by
 #: :func:`polyworld.planning.get_planner`, so a vector of environments on one world
@@ -1186,7 +1178,7 @@ class NavigateEnv(gym.Env, EzPickle):
         chain of rotations in place and drives along the heading, each certified to keep
         clearance above the planner's margin.  On a rotation the expert turns in place
         (``v = 0``) towards the move's end heading; on a drive it first turns in place
-        to the move's heading if it is more than :data:`_EXPERT_HEADING_TOL` off, then
+        to the move's heading if it is more than :data:`polyworld.constants.EXPERT_HEADING_TOL` off, then
         drives along it, steering by the tiny angle that brings it back onto the
         segment's line one step ahead (float32 actions leave ~1e-8 of error per step).
         Speeds stop exactly at each move's end: ``|v| <= max_speed``, ``|w| <=
@@ -1213,7 +1205,7 @@ class NavigateEnv(gym.Env, EzPickle):
                     if math.hypot(q[0] - a[0], q[1] - a[1]) > tol:
                         break  # off the path
                     e = float(wrap_angle(b[2] - q[2]))
-                    if abs(e) <= _EXPERT_HEADING_TOL:
+                    if abs(e) <= EXPERT_HEADING_TOL:
                         s += 1
                         continue
                     self._path_i = s
@@ -1228,10 +1220,10 @@ class NavigateEnv(gym.Env, EzPickle):
                     break  # off the path
                 e = float(wrap_angle(a[2] - q[2]))
                 rem = L - along
-                if rem <= _EXPERT_POSITION_TOL:
+                if rem <= EXPERT_POSITION_TOL:
                     s += 1
                     continue
-                if abs(e) > _EXPERT_HEADING_TOL:
+                if abs(e) > EXPERT_HEADING_TOL:
                     self._path_i = s
                     return np.array([0.0, max(-1.0, min(1.0, e / wstep))], dtype=np.float32)
                 sign = 1.0 if ux * math.cos(a[2]) + uy * math.sin(a[2]) > 0.0 else -1.0

@@ -31,6 +31,8 @@ __all__ = [
     "CONTACT_SKIN",
     "PLAN_MARGIN",
     "PLAN_MAX_EVALS",
+    "EXPERT_HEADING_TOL",
+    "EXPERT_POSITION_TOL",
     "length_scale",
 ]
 
@@ -115,6 +117,17 @@ PLAN_MARGIN = 0.01
 #: of the planner by bisection (conservative advancement).  A motion still uncertified
 #: when the budget runs out is rejected: conservative, never unsafe.
 PLAN_MAX_EVALS = 256
+
+#: Heading error (radians) under which the unicycle expert of the Navigate
+#: environments drives along a planned segment instead of turning in place first.
+#: float32 actions reach a heading to ~1e-8 rad; 1e-6 rad over a 10-unit drive drifts
+#: 1e-5 units, a thousandth of PLAN_MARGIN, and the expert steers that back anyway.
+EXPERT_HEADING_TOL = 1e-6
+
+#: Distance (world units) to the end of a planned drive under which the unicycle
+#: expert takes the drive as done: float32 speeds stop a drive ~1e-8 units short or
+#: long, far below PLAN_MARGIN.
+EXPERT_POSITION_TOL = 1e-6
 
 
 def length_scale(*arrays) -> float:
