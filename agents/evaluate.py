@@ -10,7 +10,9 @@ tasks for every policy) it measures:
 - ``spl``: success weighted by path length (Anderson et al., "On Evaluation of Embodied
   Navigation Agents", 2018, arXiv:1807.06757),
   ``SPL = (1/N) sum_i S_i * l_i / max(p_i, l_i)``, with ``S_i`` the success, ``l_i`` the
-  planner's shortest path length (``info["shortest_path_length"]`` at reset) and ``p_i``
+  planner's shortest path length (``info["shortest_path_length"]`` at reset: planned for
+  the ID's dynamics, so on the unicycle IDs the length of a plan of rotations in place
+  and drives along the heading) and ``p_i``
   the xy path length the agent drove (``info["path_length"]`` at the episode's end, or
   summed from ``env.unwrapped.pose`` if the env gives none).
 

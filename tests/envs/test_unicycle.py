@@ -261,3 +261,25 @@ def test_unicycle_expert_replans_after_being_moved():
         if te or tr:
             break
     assert info["is_success"]
+
+
+@pytest.mark.slow
+def test_unicycle_expert_on_100_held_out_tasks():
+    """The scripted expert of NavigateUnicycle-v0 on 100 held-out tasks (as
+    ``agents/evaluate.py --tasks fresh`` draws them): it succeeds in at least 98, with no
+    collision, and drives no longer than the plan SPL measures it by."""
+    env = gym.make("polyworld/NavigateUnicycle-v0")
+    u = env.unwrapped
+    wins = 0
+    for i in range(100):
+        s, g, L = u.planner.sample_task(np.random.default_rng(10_000 + i), min_distance=u.min_goal_distance)
+        env.reset(seed=10_000 + i, options={"start": s, "goal": g})
+        for _ in range(env.spec.max_episode_steps):
+            _, _, te, tr, info = env.step(u.expert_action())
+            assert not info["collided"], f"task {i}: collision at {u.pose.tolist()}"
+            if te or tr:
+                break
+        wins += info["is_success"]
+        if info["is_success"]:
+            assert info["path_length"] <= info["shortest_path_length"] + 1e-6
+    assert wins >= 98
