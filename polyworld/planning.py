@@ -948,6 +948,15 @@ class Planner:
     >>> r = P.plan((1, 1, 0), (9, 9, 1.0))
     >>> r.success, round(r.length, 6) == round(math.hypot(8, 8), 6)
     (True, True)
+
+    A unicycle reaches a goal beside it by turning, driving and turning back:
+
+    >>> U = Planner(World(robot="box"), resolution=0.25, n_theta=8, dynamics="unicycle")
+    >>> r = U.plan((5, 5, 0), (5, 6, 0))
+    >>> ["turn" if (a[:2] == b[:2]).all() else "drive" for a, b in zip(r.poses[:-1], r.poses[1:])]
+    ['turn', 'drive', 'turn']
+    >>> round(r.length, 6)
+    1.0
     """
 
     def __init__(self, world, resolution: float = 0.1, n_theta: int = 16, margin=None, rotation_weight=None,
