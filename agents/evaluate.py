@@ -12,8 +12,10 @@ tasks for every policy) it measures:
   ``SPL = (1/N) sum_i S_i * l_i / max(p_i, l_i)``, with ``S_i`` the success, ``l_i`` the
   planner's shortest path length (``info["shortest_path_length"]`` at reset, or, for
   polyworld's drawn tasks, which carry none, ``env.unwrapped.shortest_path_length()``,
-  which plans it) and ``p_i`` the xy path length the agent drove (``info["path_length"]``
-  at the episode's end, or summed from ``env.unwrapped.pose`` if the env gives none).
+  which plans it; planned for the ID's dynamics, so on the unicycle IDs the length of a
+  plan of rotations in place and drives along the heading) and ``p_i`` the xy path length
+  the agent drove (``info["path_length"]`` at the episode's end, or summed from
+  ``env.unwrapped.pose`` if the env gives none).
 
 The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize statistics;
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner

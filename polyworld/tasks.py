@@ -647,7 +647,7 @@ def get_task_pool(planner, min_distance: float, max_distance=None, size: int = T
                   seed: int = TASK_POOL_SEED) -> TaskPool:  # fmt: skip
     """The :class:`TaskPool` of ``planner``'s world for these task bounds, built once per process.
 
-    Pools are cached per (world, lattice, bounds, size, seed).
+    Pools are cached per (world, lattice, dynamics, bounds, size, seed).
 
     Parameters
     ----------
@@ -672,7 +672,7 @@ def get_task_pool(planner, min_distance: float, max_distance=None, size: int = T
         raise ValueError(f"size (current value: {size!r}) must be an integer >= 1")
     lo = float(min_distance)
     hi = None if max_distance is None else float(max_distance)
-    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, lo, hi, int(size), int(seed))
+    key = (planner.world, planner.resolution, planner.n_theta, planner.margin, planner.dynamics, lo, hi, int(size), int(seed))
     pool = _POOLS.get(key)
     if pool is None:
         pool = TaskPool(planner, lo, hi, int(size), int(seed))
