@@ -112,7 +112,7 @@ class Args:
     eval_seed: int = 10_000
     """evaluation episode i runs held-out task fresh_task(seed = eval_seed + i), as agents/evaluate.py --tasks fresh"""
     eval_tasks: str = "fresh"
-    """fresh: held-out tasks drawn by the planner; env: the ID's own reset(seed) tasks (its task pool)"""
+    """fresh: held-out tasks drawn by the planner; env: the ID's own reset(seed) tasks (fresh tasks from its own distribution)"""
     numba_cache_dir: str | None = None
     """numba cache directory of the workers, shared by those of one machine (default: <tmp>/polyworld-numba)"""
     num_cpus: int | None = None

@@ -6,7 +6,7 @@ RLlib (new API stack, ``agents/rllib_train.py``'s configuration of
 VECTOR_ENTRY_POINT``), one CPU and one numba thread per runner. Sampling is timed as
 ``EnvRunner.sample(num_timesteps=...)`` called on every runner at once (the policy's
 forward pass, RLlib's episode bookkeeping and connectors included), after a warm-up
-sample (compilation, the task pool, the first reset).
+sample (compilation, the task tables, the first reset).
 
 stable-baselines3: PPO's ``collect_rollouts`` (the same MLP policy size, forward pass
 included) on ``SB3VecEnv(gym.make_vec(..., num_envs=N))`` for N = 1, 2, 64 and 128, in this
