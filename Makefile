@@ -4,7 +4,8 @@
 # make test-rllib  - Ray RLlib: its own .venv-rllib (constraints-rllib.txt), the env tests on its
 #                    gymnasium, a two-node cluster on 127.0.0.1 and the learning test (agents/rllib_train.py)
 # make bench-rllib - bench/rllib.py: RLlib's sampled env-steps/s beside SB3 PPO on the native vector env
-# Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions.
+# Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions;
+# .venv's install also compiles the everyday numba kernels into the cache once (polyworld/_warmup.py).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -23,6 +24,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -c constraints.txt -e ".[all]"
+	$(BIN)/python -m polyworld._warmup
 	touch $(STAMP)
 
 $(RSTAMP): pyproject.toml constraints-rllib.txt
@@ -60,6 +62,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/contact.py
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
+	test ! -f bench/train.py || $(BIN)/python bench/train.py
 
 # Drop every compiled kernel (never needed for correctness: the cache is stamped with a
 # hash of all sources, so an edit anywhere recompiles; this frees disk or forces a cold start).
