@@ -9,12 +9,14 @@ function for each of its environments.
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
+from polyworld._checks import count, nonneg, positive
 from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
@@ -34,7 +36,7 @@ from polyworld.motion import (
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, _field_lookup_q, stream_state
 
-__all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
+__all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
 
 #: Reward-shaping potentials: "auto" picks "geodesic" for layouts with walls in the way.
 SHAPING = ("auto", "euclidean", "geodesic")
@@ -378,32 +380,6 @@ def _choice(name, value, choices):
     return value
 
 
-def _positive(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if isinstance(value, bool) or not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} (current value: {value!r}) must be a positive finite number")
-    return v
-
-
-def _nonneg(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if isinstance(value, bool) or not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name} (current value: {value!r}) must be a finite number >= 0")
-    return v
-
-
-def _count(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ValueError(f"{name} (current value: {value!r}) must be an integer >= 0")
-    return int(value)
-
-
 class NavigateEnv(gym.Env, EzPickle):
     r"""A polygon robot drives to a goal among polygon obstacles.
 
@@ -585,7 +561,8 @@ class NavigateEnv(gym.Env, EzPickle):
     | `success_bonus` | float | `10.0` | bonus on success |
     | `time_penalty` | float | `0.0` | penalty per step |
     | `terminate_on_collision` | bool | `False` | end the episode at a collision |
-    | `planner_resolution`, `planner_n_theta` | float, int | `0.1`, `16` | lattice of the planner |
+    | `planner_resolution` | float | `0.1` | lattice step of the planner (world units) |
+    | `planner_n_theta` | int | `16` | headings of the planner's lattice (a multiple of 8 for the unicycle) |
     | `render_mode` | str | `None` | `human` or `rgb_array` |
     | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
     | `info_witnesses` | bool | `False` | put the GJK witness pairs in `info` |
@@ -617,20 +594,12 @@ class NavigateEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
-    _ARGUMENTS = (
-        "world", "robot", "world_seed", "dynamics", "action_type", "k_nearest", "lidar_rays",
-        "goal_conditioned", "dt", "max_speed", "max_turn_rate", "success_radius", "min_goal_distance", "max_goal_distance",
-        "sensor_range", "lidar_range", "shaping", "gamma", "progress_weight", "clearance_weight",
-        "clearance_margin", "collision_penalty", "success_bonus", "time_penalty", "terminate_on_collision",
-        "planner_resolution", "planner_n_theta", "render_mode", "render_cobstacles", "info_witnesses",
-        "check_pymunk", "task_set",
-    )  # fmt: skip
 
     def __new__(cls, *args, **kwargs):
         # goal_conditioned=True gives the subclass that has compute_reward: tools
         # (stable-baselines3's checker, HER) take any env with compute_reward for a
         # goal-conditioned one.
-        gc = kwargs.get("goal_conditioned", args[7] if len(args) > 7 else False)
+        gc = _SIGNATURE.bind(None, *args, **kwargs).arguments.get("goal_conditioned", False)
         if cls is NavigateEnv and gc:
             cls = NavigateGoalEnv
         return super().__new__(cls)
@@ -676,15 +645,10 @@ class NavigateEnv(gym.Env, EzPickle):
             raise ArgumentError(
                 f"unknown argument{'s' if len(names) > 1 else ''} {', '.join(map(repr, names))} "
                 f"(current value{'s' if len(names) > 1 else ''}: {', '.join(repr(unknown[n]) for n in names)}): "
-                f"NavigateEnv accepts {list(self._ARGUMENTS)}"
+                f"NavigateEnv accepts {list(ARGUMENTS)}"
             )
-        EzPickle.__init__(
-            self, world, robot, world_seed, dynamics, action_type, k_nearest, lidar_rays, goal_conditioned, dt,
-            max_speed, max_turn_rate, success_radius, min_goal_distance, max_goal_distance, sensor_range, lidar_range, shaping,
-            gamma, progress_weight, clearance_weight, clearance_margin, collision_penalty, success_bonus,
-            time_penalty, terminate_on_collision, planner_resolution, planner_n_theta, render_mode,
-            render_cobstacles, info_witnesses, check_pymunk, task_set,
-        )  # fmt: skip
+        given = locals()
+        EzPickle.__init__(self, **{name: given[name] for name in ARGUMENTS})
         from polyworld.world import resolve_world
 
         # ---- validate every argument before changing anything
@@ -697,27 +661,27 @@ class NavigateEnv(gym.Env, EzPickle):
         if render_mode is not None:
             _choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
-        self.k_nearest = _count("k_nearest", k_nearest)
-        self.lidar_rays = _count("lidar_rays", lidar_rays)
+        self.k_nearest = count(k_nearest, "k_nearest")
+        self.lidar_rays = count(lidar_rays, "lidar_rays")
         if isinstance(world_seed, bool) or not isinstance(world_seed, (int, np.integer)):
             raise ValueError(f"world_seed (current value: {world_seed!r}) must be an integer")
-        self.dt = _positive("dt", dt)
-        self.max_speed = _positive("max_speed", max_speed)
-        self.max_turn_rate = _positive("max_turn_rate", max_turn_rate)
-        self.success_radius = _positive("success_radius", success_radius)
-        self.min_goal_distance = _nonneg("min_goal_distance", min_goal_distance)
+        self.dt = positive(dt, "dt")
+        self.max_speed = positive(max_speed, "max_speed")
+        self.max_turn_rate = positive(max_turn_rate, "max_turn_rate")
+        self.success_radius = positive(success_radius, "success_radius")
+        self.min_goal_distance = nonneg(min_goal_distance, "min_goal_distance")
         if max_goal_distance is None:
             self.max_goal_distance = None
         else:
-            self.max_goal_distance = _positive("max_goal_distance", max_goal_distance)
+            self.max_goal_distance = positive(max_goal_distance, "max_goal_distance")
             if self.max_goal_distance < self.min_goal_distance:
                 raise ValueError(
                     f"max_goal_distance (current value: {max_goal_distance!r}) must be at least "
                     f"min_goal_distance ({min_goal_distance!r})"
                 )
-        self.sensor_range = _positive("sensor_range", sensor_range)
-        self.lidar_range = _positive("lidar_range", lidar_range)
-        self.gamma = _positive("gamma", gamma)
+        self.sensor_range = positive(sensor_range, "sensor_range")
+        self.lidar_range = positive(lidar_range, "lidar_range")
+        self.gamma = positive(gamma, "gamma")
         if self.gamma > 1.0:
             raise ValueError(f"gamma (current value: {gamma!r}) must be in (0, 1]")
         weights = {}
@@ -726,8 +690,8 @@ class NavigateEnv(gym.Env, EzPickle):
             ("clearance_margin", clearance_margin), ("collision_penalty", collision_penalty),
             ("success_bonus", success_bonus), ("time_penalty", time_penalty),
         ):  # fmt: skip
-            weights[name] = _nonneg(name, v)
-        self.planner_resolution = _positive("planner_resolution", planner_resolution)
+            weights[name] = nonneg(v, name)
+        self.planner_resolution = positive(planner_resolution, "planner_resolution")
         if isinstance(planner_n_theta, bool) or not isinstance(planner_n_theta, (int, np.integer)) or planner_n_theta < 1:
             raise ValueError(f"planner_n_theta (current value: {planner_n_theta!r}) must be an integer >= 1")
         self.planner_n_theta = int(planner_n_theta)
@@ -1363,6 +1327,13 @@ class NavigateEnv(gym.Env, EzPickle):
                     f"pymunk finds robot part {i} at pose {tuple(self.pose.tolist())} colliding with part {j} of "
                     f"obstacle {int(self._owner[j])}, polyworld's GJK distance is {d!r} (> TOUCH_BAND = {TOUCH_BAND})"
                 )
+
+
+#: NavigateEnv's signature: the one list of its arguments (the docstring's Arguments
+#: table follows it, tests/envs/test_navigate.py checks).
+_SIGNATURE = inspect.signature(NavigateEnv.__init__)
+#: The argument names, in order.
+ARGUMENTS = tuple(n for n in _SIGNATURE.parameters if n not in ("self", "unknown"))
 
 
 class NavigateGoalEnv(NavigateEnv):

@@ -526,3 +526,25 @@ def test_discrete_action_accepts_zero_d_array():
         assert np.array_equal(oa, ob)
     with pytest.raises(ValueError, match="must be an integer in"):
         a.step(np.array(9))
+
+
+def test_the_signature_is_the_one_list_of_arguments():
+    """ARGUMENTS comes from the signature; the docstring's table, pickling and the
+    goal-conditioned subclass all follow it."""
+    import pickle
+    import re
+
+    from polyworld.envs.navigate import ARGUMENTS, NavigateEnv, NavigateGoalEnv
+
+    doc = NavigateEnv.__doc__
+    table = doc[doc.index("| Parameter |"):]
+    rows = re.findall(r"^\s*\| `(\w+)` \|", table, flags=re.M)
+    assert tuple(rows[: len(ARGUMENTS)]) == ARGUMENTS
+    pos = ["empty", None, 0, "holonomic", "continuous", 8, 0, True]  # goal_conditioned passed by position
+    assert list(ARGUMENTS[: len(pos)])[-1] == "goal_conditioned"
+    env = NavigateEnv(*pos)
+    assert type(env) is NavigateGoalEnv and env.goal_conditioned
+    back = pickle.loads(pickle.dumps(NavigateEnv(world="empty", max_speed=0.5, goal_conditioned=True)))
+    assert type(back) is NavigateGoalEnv and back.max_speed == 0.5
+    with pytest.raises(ValueError, match=r"max_speed \(current value: -1\) must be a positive finite number"):
+        NavigateEnv(world="empty", max_speed=-1)
