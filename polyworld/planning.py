@@ -699,8 +699,8 @@ def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, ke
     return n
 
 
-@kernel
-def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
+@kernel(inline=True)
+def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
 
     ``(x0, y0)`` is the centre of cell (0, 0), ``h`` the step, heading ``k`` is
@@ -708,6 +708,10 @@ def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
     are finite; otherwise ``min(grid[node] + |(x, y) - node|)`` over the finite ones (an
     upper estimate that never reads across a C-obstacle thicker than ``h``); ``inf``
     when none is finite.  Poses off the lattice are clamped to its border cells.
+    
+    The grid's values are ``scale * grid[node]``, ``unreachable`` marking nodes with no
+    finite value (``1.0, inf`` for a float grid; the uint16 goal-cell fields of
+    :mod:`polyworld.tasks` pass their quantum and 65535).
     """
     nx = grid.shape[0]
     ny = grid.shape[1]
@@ -750,14 +754,21 @@ def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
             for c in range(2):
                 kk = (k0 + c) % ntheta
                 wc = fw if c == 1 else 1.0 - fw
-                g = grid[ii, jj, kk]
-                if g < np.inf:
+                raw = grid[ii, jj, kk]
+                if raw != unreachable:
+                    g = scale * raw
                     acc += wa * wb * wc * g
                     if g + dxy < best:
                         best = g + dxy
                 else:
                     allfin = False
     return acc if allfin else best
+
+
+@kernel
+def _field_lookup(grid, x0, y0, h, ntheta, x, y, theta):
+    """:func:`_field_interp` of a float grid (``inf`` where unreachable)."""
+    return _field_interp(grid, x0, y0, h, ntheta, x, y, theta, 1.0, np.inf)
 
 
 def _unicycle_edge_mask(T: int) -> np.ndarray:

@@ -78,7 +78,7 @@ from collections import OrderedDict
 import numpy as np
 
 from ._numba import kernel
-from .planning import _pose_free, _search
+from .planning import _field_interp, _pose_free, _search
 from .se2 import _wrap_angle as _wrap
 
 __all__ = [
@@ -289,56 +289,7 @@ def _field_lookup_q(fields, row, x0, y0, h, ntheta, q, x, y, theta):
     nodes when all are reachable; otherwise ``min(value + |(x, y) - node|)`` over the
     reachable ones; ``inf`` when none is.  Poses off the lattice are clamped to it.
     """
-    nx = fields.shape[1]
-    ny = fields.shape[2]
-    dth = 2.0 * math.pi / ntheta
-    u = (x - x0) / h
-    v = (y - y0) / h
-    w = _wrap(theta) / dth
-    if w < 0.0:
-        w += ntheta
-    i0 = int(math.floor(u))
-    j0 = int(math.floor(v))
-    k0 = int(math.floor(w)) % ntheta
-    fu = u - i0
-    fv = v - j0
-    fw = w - math.floor(w)
-    if i0 < 0:
-        i0 = 0
-        fu = 0.0
-    if i0 > nx - 2:
-        i0 = max(0, nx - 2)
-        fu = 1.0 if nx > 1 else 0.0
-    if j0 < 0:
-        j0 = 0
-        fv = 0.0
-    if j0 > ny - 2:
-        j0 = max(0, ny - 2)
-        fv = 1.0 if ny > 1 else 0.0
-    fu = min(1.0, max(0.0, fu))
-    fv = min(1.0, max(0.0, fv))
-    acc = 0.0
-    allfin = True
-    best = np.inf
-    for a in range(2):
-        ii = min(i0 + a, nx - 1)
-        wa = fu if a == 1 else 1.0 - fu
-        for b in range(2):
-            jj = min(j0 + b, ny - 1)
-            wb = fv if b == 1 else 1.0 - fv
-            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
-            for c in range(2):
-                kk = (k0 + c) % ntheta
-                wc = fw if c == 1 else 1.0 - fw
-                raw = fields[row, ii, jj, kk]
-                if raw != FIELD_UNREACHABLE:
-                    g = q * raw
-                    acc += wa * wb * wc * g
-                    if g + dxy < best:
-                        best = g + dxy
-                else:
-                    allfin = False
-    return acc if allfin else best
+    return _field_interp(fields[row], x0, y0, h, ntheta, x, y, theta, q, FIELD_UNREACHABLE)
 
 
 @kernel

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -43,8 +44,10 @@ def test_zoo_entries_speak_the_zoos_language():
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("rl_zoo3") is None, reason="rl_zoo3 is not installed (the zoo extra)")
 def test_zoo_trains_a_polyworld_id(tmp_path):
-    pytest.importorskip("rl_zoo3")
+    # the zoo runs in a subprocess: importing rl_zoo3 here would patch gymnasium's TimeLimit
+    # for every later test of this process
     env = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "polyworld/Navigate-v0",
            "--gym-packages", "polyworld", "--conf-file", str(zoo.OUT / "ppo.yml"), "-n", "4096",
