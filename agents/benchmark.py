@@ -239,6 +239,7 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     ids = [i for i in DEFAULT_ALGOS if any(r["env_id"] == i for r in runs)]
     ids += sorted({r["env_id"] for r in runs} - set(ids))
@@ -270,6 +271,7 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
             ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
         ax.set_title(env_id.split("/")[-1], fontsize=10)
         ax.set_ylim(-0.02, 1.02)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1e3:.0f}k"))
         ax.set_xlabel("environment steps")
         ax.set_ylabel("training success rate")
         ax.grid(alpha=0.3)
@@ -303,6 +305,9 @@ def main(argv=None) -> list[dict]:
         if not env_id.startswith("polyworld/"):
             raise SystemExit(f"env_ids (current value: {env_id!r}) must be polyworld IDs, e.g. {list(DEFAULT_ALGOS)[:2]}")
     command = shlex.join(["python", "agents/benchmark.py", *(sys.argv[1:] if argv is None else argv)])
+    previous = Path(a.table).with_suffix(".json")
+    if a.table_only and previous.exists():  # the rows come from the last run that trained
+        command = json.loads(previous.read_text()).get("command", command)
     if not a.table_only:
         for env_id in ids:
             reference_policies(env_id, a)
