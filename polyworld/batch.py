@@ -53,6 +53,31 @@ __all__ = ["PolygonSet", "PolyhedronSet", "batch_distance", "batch_intersects", 
 # multi-core machine they pay from about 10,000 pairs on.
 
 
+def _shapes(items, name, set_cls, shape_cls, coerce, plural, one, arrays) -> list:
+    """The shapes of a set's constructor argument ``items`` (a set, one shape, or a
+    non-empty sequence of shapes or vertex arrays), each validated; errors name ``name[i]``."""
+    if isinstance(items, set_cls):
+        seq = getattr(items, name)  # PolygonSet.polygons, PolyhedronSet.polyhedra
+    elif isinstance(items, shape_cls):
+        seq = (items,)
+    else:
+        try:
+            seq = tuple(items)
+        except TypeError:
+            raise GeometryError(f"{name} (current value: {items!r}) must be a sequence of {plural}") from None
+    if len(seq) == 0:
+        raise GeometryError(f"{name} (current value: empty sequence) must hold at least one {one.split()[-1]}")
+    out = []
+    for i, p in enumerate(seq):
+        if isinstance(p, shape_cls):
+            out.append(p)
+            continue
+        if isinstance(p, (str, bytes)) or p is None or np.ndim(p) == 0:
+            raise GeometryError(f"{name}[{i}] (current value: {p!r}) is not {one}: items must be {plural} or {arrays}")
+        out.append(coerce(p, f"{name}[{i}]"))
+    return out
+
+
 class PolygonSet:
     """Polygons packed into flat arrays of convex parts for batched kernels.
 
@@ -99,30 +124,8 @@ class PolygonSet:
     __slots__ = ("_polygons", "_vertices", "_offsets", "_owner", "_part_offsets")
 
     def __init__(self, polygons):
-        if isinstance(polygons, PolygonSet):
-            items = polygons.polygons
-        elif isinstance(polygons, Polygon):
-            items = (polygons,)
-        else:
-            try:
-                items = tuple(polygons)
-            except TypeError:
-                raise GeometryError(
-                    f"polygons (current value: {polygons!r}) must be a sequence of Polygons"
-                ) from None
-        if len(items) == 0:
-            raise GeometryError("polygons (current value: empty sequence) must hold at least one polygon")
-        polys = []
-        for i, p in enumerate(items):
-            if isinstance(p, Polygon):
-                polys.append(p)
-                continue
-            if isinstance(p, (str, bytes)) or p is None or np.ndim(p) == 0:
-                raise GeometryError(
-                    f"polygons[{i}] (current value: {p!r}) is not a polygon: "
-                    "items must be Polygons or (n, 2) vertex arrays"
-                )
-            polys.append(as_polygon(p, f"polygons[{i}]"))
+        polys = _shapes(polygons, "polygons", PolygonSet, Polygon, as_polygon, "Polygons", "a polygon",
+                        "(n, 2) vertex arrays")
         self._polygons = tuple(polys)
         self._vertices, self._offsets, self._owner = pack_parts(polys)
         part_offsets = np.zeros(len(polys) + 1, dtype=np.int64)
@@ -232,30 +235,8 @@ class PolyhedronSet:
     __slots__ = ("_polyhedra", "_vertices", "_offsets", "_scales")
 
     def __init__(self, polyhedra):
-        if isinstance(polyhedra, PolyhedronSet):
-            items = polyhedra.polyhedra
-        elif isinstance(polyhedra, Polyhedron):
-            items = (polyhedra,)
-        else:
-            try:
-                items = tuple(polyhedra)
-            except TypeError:
-                raise GeometryError(
-                    f"polyhedra (current value: {polyhedra!r}) must be a sequence of Polyhedra"
-                ) from None
-        if len(items) == 0:
-            raise GeometryError("polyhedra (current value: empty sequence) must hold at least one polyhedron")
-        polys = []
-        for i, p in enumerate(items):
-            if isinstance(p, Polyhedron):
-                polys.append(p)
-                continue
-            if isinstance(p, (str, bytes)) or p is None or np.ndim(p) == 0:
-                raise GeometryError(
-                    f"polyhedra[{i}] (current value: {p!r}) is not a polyhedron: "
-                    "items must be Polyhedra or (k, 3) point arrays"
-                )
-            polys.append(as_polyhedron(p, f"polyhedra[{i}]"))
+        polys = _shapes(polyhedra, "polyhedra", PolyhedronSet, Polyhedron, as_polyhedron, "Polyhedra", "a polyhedron",
+                        "(k, 3) point arrays")
         sizes = np.array([len(p) for p in polys], dtype=np.int64)
         offsets = np.zeros(len(polys) + 1, dtype=np.int64)
         np.cumsum(sizes, out=offsets[1:])
