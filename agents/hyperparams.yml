@@ -37,7 +37,7 @@ ppo:
     gamma: 0.98
     learning_rate: lin_1e-3
     clip_range: lin_0.2
-  polyworld/Navigate-v0:
+  polyworld/Navigate-v0: &ppo_navigate
     # Tuned for `make demo` (agents/demo.py): about a minute of training on 2 cores, on
     # polyworld's native vector env (vec_env: native, the default for polyworld IDs).
     # Every reset draws a fresh task, so the policy learns the task distribution, not a
@@ -56,6 +56,19 @@ ppo:
     ent_coef: 0.0
     clip_range: 0.2
     policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -0.5}
+  polyworld/NavigateUnicycle-v0:
+    # Navigate-v0's entry, longer: turning before driving takes more samples to learn
+    # (0.92 held-out at 1.6M steps, 0.98-1.00 from 2M on; seed 0).
+    <<: *ppo_navigate
+    n_timesteps: 4000000
+  polyworld/NavigateDiscrete-v0:
+    # Navigate-v0's entry (0.98 held-out at 500k steps, 1.00 at 1M; seed 0)
+    <<: *ppo_navigate
+    n_timesteps: 1000000
+  polyworld/NavigateLidar-v0:
+    # Navigate-v0's entry (0.96 held-out at 500k steps, 1.00 from 1M on; seed 0)
+    <<: *ppo_navigate
+    n_timesteps: 1500000
 
 sac:
   default:
