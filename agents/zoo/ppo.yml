@@ -45,3 +45,54 @@ polyworld/Navigate-v0:
   env_kwargs:
     terminate_on_collision: true
     time_penalty: 0.01
+polyworld/NavigateUnicycle-v0:
+  n_timesteps: 4000000
+  n_envs: 64
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+polyworld/NavigateDiscrete-v0:
+  n_timesteps: 1000000
+  n_envs: 64
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+polyworld/NavigateLidar-v0:
+  n_timesteps: 1500000
+  n_envs: 64
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
