@@ -21,6 +21,14 @@ the same pairs.  coal is an optional
 benchmark dependency (``pip install -e ".[bench]"``); without it the 3D rows are
 printed without their peer.  Accuracy lines compare the distances with coal's (run
 with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
+
+Threads: the ``prange`` rows beside the ``1 thread`` rows are why ``parallel=True``
+is opt-in in polyworld.batch.  On this project's shared 2-core machine under load
+(random 8-gons) the prange kernels ran 1.2x faster than one thread at 100,000 pairs
+but 6-50x slower at 1,000-16,000 pairs, where the busy second core stalls the
+work-sharing barrier; on an idle multi-core machine they paid from about 10,000
+pairs on.  Per-pair costs of the kernel presets (polyworld.gjk's docstring): numba's
+reference counting cost about 15 ns of the ~160 ns of a 2D pair before ``_nrt=False``.
 """
 
 from __future__ import annotations

@@ -46,11 +46,9 @@ from .se2 import _transform, as_pose
 
 __all__ = ["PolygonSet", "PolyhedronSet", "batch_distance", "batch_intersects", "distances_to_set"]
 
-# Threads (``parallel=True``) are opt-in.  Measured on this project's shared 2-core
-# machine under load (bench/geometry.py, random 8-gons): the prange kernels ran
-# 1.2x faster than one thread at 100,000 pairs but 6-50x slower at 1,000-16,000
-# pairs, where the busy second core stalls the work-sharing barrier.  On an idle
-# multi-core machine they pay from about 10,000 pairs on.
+# Threads (``parallel=True``) are opt-in: a core busy with another process stalls the
+# work-sharing barrier at every launch, so the prange kernels pay only for large
+# batches, and most on otherwise idle cores (bench/geometry.py times both builds).
 
 
 def _shapes(items, name, set_cls, shape_cls, coerce, plural, one, arrays) -> list:

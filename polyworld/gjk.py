@@ -45,12 +45,10 @@ Speed (bench/geometry.py, random 8-gons): the GJK kernels are compiled with
 positive denominator, so numba's ZeroDivisionError checks (a branch per division
 and an exception exit) never fire; the kernels allocate nothing, so numba's reference
 counting (``_nrt``) only cost two atomic increments and decrements of the array
-arguments per call, which numba's pruning pass fails to remove here (about 15 ns of
-the ~160 ns per pair); the support loop indexes with unsigned integers, which skips
+arguments per call, which numba's pruning pass fails to remove here; the support loop indexes with unsigned integers, which skips
 numba's negative-index wraparound.  No fastmath: the floating-point operations are
-those written.  Numba's cache does not see edits of this file from the cached
-kernels that call these (batch, motion, planning embed a copy): clear their
-``__pycache__/*.nbi``/``*.nbc`` after editing it.
+those written.  The kernels that call these (batch, motion, planning) embed a copy;
+polyworld's cache (:mod:`polyworld._numba`) recompiles them after any edit of this file.
 """
 
 from __future__ import annotations

@@ -277,8 +277,8 @@ def _hull3d(P, tol):
 # ============================================================ signed-volume sub-algorithm
 # Points of Z travel as 3-tuples ``(x, y, z)``: numba keeps them in registers, so the
 # GJK kernel below allocates nothing (no simplex arrays, no shifted copies).  The
-# sub-algorithm is inlined at numba's IR level (S3D -> 4 x S2D -> 3 x S1D): about 3x
-# faster per pair than numba's calls between kernels (bench/geometry.py), at the price
+# sub-algorithm is inlined at numba's IR level (S3D -> 4 x S2D -> 3 x S1D): faster per
+# pair than numba's calls between kernels (bench/geometry.py), at the price
 # of a slow first compile of the 3D kernels on a cold cache.
 @kernel(inline=True)
 def _same_sign(a, b):
@@ -1053,7 +1053,7 @@ class Polyhedron:
         Ea.setflags(write=False)
         self._v, self._f, self._fn, self._fc, self._h, self._e = V, F, fn, fc, H, Ea
         # A private writable copy for the kernels: numba types a read-only array
-        # argument on a slow path (about 1 us per call); nothing ever writes to it.
+        # argument on a slow path, at every call; nothing ever writes to it.
         self._vk = np.array(V, dtype=np.float64, order="C")
         self._volume, self._centroid = volume, centroid
 
