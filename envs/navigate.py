@@ -2,9 +2,9 @@
 
 One environment class, :class:`NavigateEnv`, configured by its arguments; the
 registered IDs of :mod:`polyworld._registration` are presets of it.  A step is one
-numba kernel call, :func:`_navigate_step`, over plain arrays (state, packed world,
-parameters, scratch), so that a batched vector environment can call the very same
-function for each of its environments.
+numba kernel call (:mod:`polyworld.envs._kernels`) over the environment's arrays,
+so that the batched vector environment can call the very same kernel for each of
+its environments.
 """
 
 from __future__ import annotations
@@ -17,24 +17,19 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from polyworld._checks import count, nonneg, positive
-from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
-from polyworld.lidar import _cast_ray_grid, lidar_arrays
-from polyworld.motion import (
-    ACTION_DIM,
-    DYNAMICS,
-    _displacement,
-    _move,
-    _pair_distances,
-    _pair_distances_near,
-    _place,
-    _velocity3,
-    _wrap_angle,
-    part_bounds,
-)
+from polyworld.lidar import lidar_arrays
+from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds
 from polyworld.se2 import wrap_angle
-from polyworld.tasks import TASK_SETS, _draw_index, _field_lookup_q, stream_state
+from polyworld.tasks import TASK_SETS, _draw_index, stream_state
+
+from ._kernels import (  # fmt: skip
+    N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_BONUS, P_DT,
+    P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_LIDAR_R, P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX,
+    P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX, S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers,
+    Scene, _navigate_reset, _navigate_step_checked, _sense_cutoff,
+)
 
 __all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
 
@@ -67,301 +62,6 @@ DISCRETE_ACTIONS = {
         ("forward + rotate right", (1.0, -1.0)),
     ),
 }
-
-# ------------------------------------------------------------------------------ layout
-# state[] of one environment (float64)
-S_X, S_Y, S_TH = 0, 1, 2  # pose
-S_VX, S_VY, S_W = 3, 4, 5  # body-frame velocity achieved by the last step
-S_PATH = 6  # xy length driven this episode
-S_PHI = 7  # shaping potential Phi(s) of the current state
-S_GX, S_GY = 8, 9  # goal position
-S_FIELD_LAST = 10  # last finite geodesic distance (fallback inside blocked lattice cells)
-S_FROW = 11  # row of the goal-cell field table shaping this episode (-1: Euclidean shaping)
-N_STATE = 12
-
-# params[] shared by the environments of one configuration (float64)
-P_DT, P_VMAX, P_WMAX, P_DYN = 0, 1, 2, 3
-P_RADIUS = 4  # robot radius about its reference point
-P_SUCCESS_R = 5
-P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 6, 7, 8, 9, 10, 11, 12
-P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 13, 14, 15
-P_K, P_N_OBST, P_GOAL_COND = 16, 17, 18
-P_GEODESIC, P_FX0, P_FY0, P_FH, P_FNT, P_FQ = 19, 20, 21, 22, 23, 24  # the task lattice of the fields
-N_PARAMS = 25
-# params[N_PARAMS:] holds the world parts' broad-phase bounds (polyworld.motion.part_bounds)
-
-# out[] of a step (float64)
-O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
-N_OUT = 7
-
-
-# ------------------------------------------------------------------------------ kernels
-@kernel(numpy_errors=True)
-def _goal_distance(state, params, fields):
-    """Distance to the goal used by the shaping potential: geodesic or Euclidean.
-
-    With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
-    ``S_FROW`` of the goal-cell field table ``fields`` of :class:`polyworld.tasks.TaskTables`
-    (:func:`polyworld.tasks._field_lookup_q`); where the lattice has no finite value
-    about the robot (cells it counts blocked although the exact robot is free), the
-    last finite value stands in.  Otherwise the Euclidean distance to the goal.
-    """
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
-    if state[S_FROW] < 0.0:
-        return de
-    g = _field_lookup_q(
-        fields, int(state[S_FROW]), params[P_FX0], params[P_FY0], params[P_FH], int(params[P_FNT]), params[P_FQ],
-        state[S_X], state[S_Y], state[S_TH],
-    )  # fmt: skip
-    if math.isfinite(g):
-        state[S_FIELD_LAST] = g
-        return g
-    return state[S_FIELD_LAST]
-
-
-@kernel(numpy_errors=True)
-def _clearance_cap(params):
-    """``max(sensor_range, clearance_margin)``: the reported clearance is exact below it and capped at it."""
-    return max(params[P_SENSOR_R], params[P_MARGIN])
-
-
-@kernel(numpy_errors=True)
-def _sense_cutoff(params):
-    """Distance within which a step computes exact pair distances (the others are marked ``inf``).
-
-    At least :func:`_clearance_cap` (obstacles beyond ``sensor_range`` are "not
-    sensed"; the clearance penalty and the safety cost need the exact clearance
-    below ``clearance_margin``) and at least the reach of any one step,
-    ``dt (sqrt(2) max_speed + radius max_turn_rate)`` plus slack: then the next
-    step's conservative advancement finds every pair it can reach already computed
-    at the pose the previous step placed the robot at (computing one later, at the
-    wrapped heading, would change results in the last bits).
-    """
-    reach = params[P_DT] * (math.sqrt(2.0) * params[P_VMAX] + params[P_RADIUS] * params[P_WMAX])
-    return max(_clearance_cap(params), reach + 4.0 * CONTACT_SKIN)
-
-
-@kernel(numpy_errors=True)
-def _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out):
-    """Write the observation of ``state`` (tables of :class:`NavigateEnv`) into ``obs``.
-
-    ``cache`` holds the pair distances at the current pose, exact up to
-    :func:`_sense_cutoff` (``inf`` marks pairs not computed, farther than it); also
-    writes the minimum clearance (capped at :func:`_clearance_cap`) and the safety cost into
-    ``out`` and ``(x, y, g_x, g_y)`` into ``goal_out``.
-    """
-    x = state[S_X]
-    y = state[S_Y]
-    th = state[S_TH]
-    c = math.cos(th)
-    s = math.sin(th)
-    k = int(params[P_K])
-    K = owner.shape[0]
-    npairs = cache.shape[0]
-    i = 0
-    if params[P_GOAL_COND] == 0.0:
-        ex = state[S_GX] - x
-        ey = state[S_GY] - y
-        lx = c * ex + s * ey
-        ly = -s * ex + c * ey
-        obs[0] = lx / params[P_GOAL_SCALE]
-        obs[1] = ly / params[P_GOAL_SCALE]
-        dg = math.sqrt(lx * lx + ly * ly)
-        if dg > 0.0:
-            obs[2] = lx / dg
-            obs[3] = ly / dg
-        else:
-            obs[2] = 1.0
-            obs[3] = 0.0
-        # goal distance at sensor resolution: fine-grained where the goal is near
-        obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
-        i = 5
-    else:
-        obs[0] = c
-        obs[1] = s
-        i = 2
-    obs[i] = state[S_VX] / params[P_VMAX]
-    obs[i + 1] = state[S_VY] / params[P_VMAX]
-    obs[i + 2] = state[S_W] / params[P_WMAX]
-    i += 3
-    # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
-    # obstacle's parts and the robot's parts; the cache marks pairs beyond the sensing
-    # cutoff with inf), in one scan over the pairs.  The slots being filled hold,
-    # meanwhile, each sensed obstacle's nearest pair so far and its index (integers,
-    # exact in float32), kept sorted by (distance, obstacle index); the first pair of
-    # an obstacle to reach its minimum distance is the one reported.
-    sr = params[P_SENSOR_R]
-    clear = np.inf
-    cnt = 0
-    for p in range(npairs):
-        d = cache[p, 0]
-        if d < clear:
-            clear = d
-        if not d <= sr or k == 0:
-            continue
-        o = owner[p % K]
-        for m in range(cnt):  # already in a slot: keep the nearer pair
-            if int(obs[i + 3 * m + 1]) == o:
-                if not d < cache[int(obs[i + 3 * m]), 0]:
-                    o = -1
-                    break
-                for m2 in range(m, cnt - 1):
-                    obs[i + 3 * m2] = obs[i + 3 * m2 + 3]
-                    obs[i + 3 * m2 + 1] = obs[i + 3 * m2 + 4]
-                cnt -= 1
-                break
-        if o < 0:
-            continue
-        if cnt == k:
-            dl = cache[int(obs[i + 3 * (k - 1)]), 0]
-            if not (d < dl or (d == dl and o < int(obs[i + 3 * (k - 1) + 1]))):
-                continue  # not nearer than the k-th sensed so far
-            m = k - 1
-        else:
-            m = cnt
-            cnt += 1
-        while m > 0:
-            ds = cache[int(obs[i + 3 * (m - 1)]), 0]
-            if ds > d or (ds == d and int(obs[i + 3 * (m - 1) + 1]) > o):
-                obs[i + 3 * m] = obs[i + 3 * (m - 1)]
-                obs[i + 3 * m + 1] = obs[i + 3 * (m - 1) + 1]
-                m -= 1
-            else:
-                break
-        obs[i + 3 * m] = p
-        obs[i + 3 * m + 1] = o
-    for m in range(k):
-        if m < cnt:
-            q = int(obs[i])
-            obs[i] = cache[q, 0] / sr
-            # unit direction robot -> obstacle, rotated into the robot's frame
-            onx = cache[q, 1]
-            ony = cache[q, 2]
-            obs[i + 1] = c * onx + s * ony
-            obs[i + 2] = -s * onx + c * ony
-        else:  # fewer than k obstacles within sensor_range: "not sensed"
-            obs[i] = 1.0
-            obs[i + 1] = 0.0
-            obs[i + 2] = 0.0
-        i += 3
-    # clearance: exact below max(sensor_range, clearance_margin), capped there
-    clear = min(clear, _clearance_cap(params))
-    angles, lidar_grid, lidar_cells = lidar
-    for r in range(angles.shape[0]):
-        a = th + angles[r]
-        reach = _cast_ray_grid(lidar_grid, lidar_cells, x, y, math.cos(a), math.sin(a), params[P_LIDAR_R])
-        obs[i + r] = reach / params[P_LIDAR_R]
-    out[O_CLEARANCE] = clear
-    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
-    goal_out[0] = x
-    goal_out[1] = y
-    goal_out[2] = state[S_GX]
-    goal_out[3] = state[S_GY]
-
-
-@kernel(numpy_errors=True)
-def _navigate_reset(state, params, R, roff, W, woff, owner, cache, RW, fields, lidar, obs, goal_out, out):
-    """Initialize an episode whose pose and goal are already in ``state``: distances, potential, observation."""
-    state[S_VX] = 0.0
-    state[S_VY] = 0.0
-    state[S_W] = 0.0
-    state[S_PATH] = 0.0
-    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
-    _place(R, state[S_X], state[S_Y], state[S_TH], RW)
-    _pair_distances_near(
-        RW, roff, W, woff, params, N_PARAMS, state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), cache
-    )
-    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, params, fields)
-    for q in range(out.shape[0]):
-        out[q] = 0.0
-    _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
-
-
-@kernel(numpy_errors=True)
-def _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, fields, lidar, obs, goal_out, out):
-    """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
-
-    Parameters are plain arrays (see the ``S_*``, ``P_*``, ``O_*`` layouts above):
-    ``state`` (N_STATE,) is updated in place; ``action`` is already clipped to
-    ``[-1, 1]``; ``R, roff`` the robot's convex parts (local frame); ``W, woff,
-    owner`` the world's (:attr:`polyworld.world.World.packed`); ``cache``
-    (parts pairs, 7) the pair distances at the current pose, kept up to date (exact
-    within :func:`_sense_cutoff`, ``inf`` for pairs beyond it); ``RW``
-    scratch of R's shape; ``fields`` the goal-cell field table (row ``state[S_FROW]``;
-    unused for Euclidean shaping); ``lidar`` the lidar's ray angles and culling grid
-    (:func:`polyworld.lidar.lidar_arrays`); outputs ``obs`` (float32), ``goal_out``
-    (4,) and ``out`` (N_OUT,).
-
-    Reward (weights in ``params``): potential-based shaping ``gamma Phi(s') - Phi(s)``
-    with ``Phi = -w_progress d_goal`` (Ng, Harada & Russell 1999; ``Phi = 0`` at a
-    success, which ends the episode), minus ``w_clearance max(0, margin - d) / margin``
-    for the GJK clearance ``d``, minus ``w_collision`` at a collision, plus the success
-    bonus, minus ``w_time``.
-    """
-    vx, vy, w = _velocity3(action, int(params[P_DYN]), params[P_VMAX], params[P_WMAX])
-    dt = params[P_DT]
-    x0 = state[S_X]
-    y0 = state[S_Y]
-    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
-    t, collided = _move(
-        R, roff, params[P_RADIUS], W, woff, params, N_PARAMS, _sense_cutoff(params), state, dx, dy, dth, cache, RW
-    )
-    if collided:
-        state[S_VX] = 0.0
-        state[S_VY] = 0.0
-        state[S_W] = 0.0
-    else:
-        state[S_VX] = vx
-        state[S_VY] = vy
-        state[S_W] = w
-    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
-    _observe(state, params, cache, owner, lidar, W, woff, obs, goal_out, out)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
-    success = de <= params[P_SUCCESS_R]
-    if success:
-        phi = 0.0
-    else:
-        phi = -params[P_W_PROGRESS] * _goal_distance(state, params, fields)
-    r = params[P_GAMMA] * phi - state[S_PHI]
-    clear = out[O_CLEARANCE]
-    margin = params[P_MARGIN]
-    if margin > 0.0 and clear < margin:
-        r -= params[P_W_CLEAR] * (margin - clear) / margin
-    if collided:
-        r -= params[P_W_COLLIDE]
-    if success:
-        r += params[P_BONUS]
-    r -= params[P_W_TIME]
-    state[S_PHI] = phi
-    out[O_REWARD] = r
-    out[O_COLLIDED] = 1.0 if collided else 0.0
-    out[O_SUCCESS] = 1.0 if success else 0.0
-    out[O_GOAL_DIST] = de
-    out[O_T] = t
-
-
-@kernel(numpy_errors=True)
-def _navigate_step_checked(raw, action, state, params, R, roff, W, woff, owner, cache, RW, fields, lidar, obs, goal_out, out):
-    """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
-
-    ``raw`` (any float dtype) is clipped to ``[-1, 1]`` into ``action`` first.
-    """
-    for i in range(raw.shape[0]):
-        if not math.isfinite(raw[i]):
-            return False
-    for i in range(raw.shape[0]):
-        action[i] = min(1.0, max(-1.0, float(raw[i])))
-    _navigate_step(state, action, params, R, roff, W, woff, owner, cache, RW, fields, lidar, obs, goal_out, out)
-    return True
-
-
 
 
 def _planner_for(world, resolution, n_theta, dynamics="holonomic"):
@@ -718,22 +418,18 @@ class NavigateEnv(gym.Env, EzPickle):
         # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
         assert np.all(np.diff(self._owner) >= 0), "packed world parts must be grouped by obstacle"
         self._wb = part_bounds(self._W, self._woff)
-        self._n_obst = len(self.world.all_obstacles)
         self._radius = float(self.world.robot.radius)
         npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
         self._cache = np.zeros((npairs, 7))
         self._RW = np.empty_like(self._R)
-        self._lidar = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
-        self._angles = self._lidar[0]
+        angles, grid, cells = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
 
-        P = np.zeros(N_PARAMS + self._wb.shape[0])
-        P[N_PARAMS:] = self._wb
+        P = np.zeros(N_PARAMS)
         P[P_DT] = self.dt
         P[P_VMAX] = self.max_speed
         P[P_WMAX] = self.max_turn_rate
-        P[P_DYN] = DYNAMICS[self.dynamics]
         P[P_RADIUS] = self._radius
         P[P_SUCCESS_R] = self.success_radius
         P[P_W_PROGRESS] = weights["progress_weight"]
@@ -746,14 +442,17 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_SENSOR_R] = self.sensor_range
         P[P_LIDAR_R] = self.lidar_range
         P[P_GOAL_SCALE] = self._goal_scale
-        P[P_K] = self.k_nearest
-        P[P_N_OBST] = self._n_obst
-        P[P_GOAL_COND] = 1.0 if self.goal_conditioned else 0.0
-        P[P_GEODESIC] = 1.0 if self._geodesic else 0.0
         self._params = P
-        # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping,
-        # read on first reset; a placeholder of the same dtype and rank otherwise
-        self._fields = np.full((1, 1, 1, 1), 65535, dtype=np.uint16)
+        # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping
+        # and its lattice are set on first reset (task_tables); a placeholder of the same
+        # dtype and rank until then, and for Euclidean shaping
+        self._set_scene(Scene(
+            params=P, dynamics=int(DYNAMICS[self.dynamics]), k_nearest=int(self.k_nearest),
+            goal_conditioned=self.goal_conditioned, geodesic=bool(self._geodesic), field_n_theta=0,
+            R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
+            fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
+            lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
+        ))  # fmt: skip
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -793,6 +492,9 @@ class NavigateEnv(gym.Env, EzPickle):
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._goal_out = np.zeros(4)
         self._out = np.zeros(N_OUT)
+        self._buffers = tuple(Buffers(
+            state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
+        ))  # fmt: skip
         self._action = np.zeros(adim)
         self._needs_reset = True
         self._shortest = math.nan
@@ -892,15 +594,12 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
         st[S_GX], st[S_GY] = goal[0], goal[1]
         st[S_FROW] = float(row) if self._geodesic else -1.0
-        _navigate_reset(
-            st, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._cache, self._RW,
-            self._fields, self._lidar, self._obs, self._goal_out, self._out,
-        )  # fmt: skip
+        _navigate_reset(self._buffers, self._scene_args)
         self._shortest = float(length)
         self._needs_reset = False
         self._path = None
         self._trail = [st[S_X : S_Y + 1].copy()] if self.render_mode is not None else []
-        info = self._info(False)
+        info = self._info()
         if self.check_pymunk:
             self._check_pymunk()
         if self.render_mode == "human":
@@ -918,11 +617,17 @@ class NavigateEnv(gym.Env, EzPickle):
             P = self._params
             P[P_FX0], P[P_FY0] = L.origin
             P[P_FH] = L.resolution
-            P[P_FNT] = float(L.n_theta)
+            changes = {"field_n_theta": int(L.n_theta)}
             if self._geodesic:
-                self._fields = self._tables.fields
+                changes["fields"] = self._tables.fields
                 P[P_FQ] = self._tables.quantum
+            self._set_scene(self._scene._replace(**changes))
         return self._tables
+
+    def _set_scene(self, scene):
+        """Set the step's :class:`polyworld.envs._kernels.Scene`, and its plain tuple the kernels are called with."""
+        self._scene = scene
+        self._scene_args = tuple(scene)
 
     @property
     def task_pool(self):
@@ -974,33 +679,16 @@ class NavigateEnv(gym.Env, EzPickle):
             v = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
             if v.shape != self._action.shape:
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
-        ok = _navigate_step_checked(
-            v, self._action, self._state, self._params, self._R, self._roff, self._W, self._woff, self._owner,
-            self._cache, self._RW, self._fields, self._lidar, self._obs, self._goal_out, self._out,
-        )  # fmt: skip
-        if not ok:
+        if not _navigate_step_checked(v, self._action, self._buffers, self._scene_args):
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
-        out = self._out.tolist()
-        success = out[O_SUCCESS] != 0.0
-        collided = out[O_COLLIDED] != 0.0
-        terminated = success or (collided and self.terminate_on_collision)
+        info = self._info()
+        terminated = info["is_success"] or (info["collided"] and self.terminate_on_collision)
         if terminated:
             self._needs_reset = True
-        info = {
-            "is_success": success,
-            "collided": collided,
-            "min_clearance": out[O_CLEARANCE],
-            "cost": out[O_COST],
-            "path_length": float(self._state[S_PATH]),
-        }
-        if self._shortest == self._shortest:  # known (not NaN): see shortest_path_length()
-            info["shortest_path_length"] = self._shortest
-        if self.info_witnesses:
-            info["witnesses"] = self.witnesses()
         if self.goal_conditioned:
             reward = float(self._compute_reward(self._goal_out[:2], self._goal_out[2:], info))
         else:
-            reward = out[O_REWARD]
+            reward = float(self._out[O_REWARD])
         if self.render_mode is not None:
             self._trail.append(self._state[S_X : S_Y + 1].copy())
             if self.render_mode == "human":
@@ -1015,13 +703,14 @@ class NavigateEnv(gym.Env, EzPickle):
             return {"observation": self._obs.copy(), "achieved_goal": g[:2], "desired_goal": g[2:]}
         return self._obs.copy()
 
-    def _info(self, collided: bool) -> dict:
-        out = self._out
+    def _info(self) -> dict:
+        """The info dict of the last reset or step (see Episode End), from the kernel's outputs."""
+        out = self._out.tolist()
         info = {
-            "is_success": bool(out[O_SUCCESS] != 0.0),
-            "collided": bool(collided),
-            "min_clearance": float(out[O_CLEARANCE]),
-            "cost": float(out[O_COST]),
+            "is_success": out[O_SUCCESS] != 0.0,
+            "collided": out[O_COLLIDED] != 0.0,
+            "min_clearance": out[O_CLEARANCE],
+            "cost": out[O_COST],
             "path_length": float(self._state[S_PATH]),
         }
         if self._shortest == self._shortest:  # known (not NaN): see shortest_path_length()
@@ -1146,7 +835,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 st[:] = self._state
                 cache[:] = self._cache
                 _t, hit = _move(
-                    self._R, self._roff, self._radius, self._W, self._woff, self._params, N_PARAMS, _sense_cutoff(self._params),
+                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, _sense_cutoff(self._params),
                     st, dx, dy, dd, cache, RW,
                 )  # fmt: skip
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))

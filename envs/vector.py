@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -22,28 +23,11 @@ from polyworld._numba import kernel, twins
 from polyworld.motion import _wrap_angle
 from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
-from .navigate import (
-    N_OUT,
-    N_STATE,
-    O_CLEARANCE,
-    O_COLLIDED,
-    O_COST,
-    O_GOAL_DIST,
-    O_REWARD,
-    O_SUCCESS,
-    P_GEODESIC,
-    P_W_COLLIDE,
-    S_FROW,
-    S_GX,
-    S_GY,
-    S_PATH,
-    S_TH,
-    S_X,
-    S_Y,
-    NavigateEnv,
-    _navigate_reset,
-    _navigate_step,
+from ._kernels import (  # fmt: skip
+    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
+    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _row,
 )
+from .navigate import NavigateEnv
 
 __all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES", "select_threading_layer"]
 
@@ -98,66 +82,175 @@ def select_threading_layer(layer=None) -> str:
 _LAYERS = ("workqueue", "omp", "tbb", "default", "safe", "threadsafe", "forksafe")
 
 
+# ------------------------------------------------------------------------------ bundles
+# The batched kernels take the single environment's bundles (polyworld.envs._kernels:
+# Buffers with a leading axis of environments, and the Scene) and these, built by
+# keyword in Python and read by name in the kernels; Python passes them as plain
+# tuples (see polyworld.envs._kernels) and the per-environment kernels name them again.
+class Episodes(NamedTuple):
+    """Each environment's episode bookkeeping (a leading axis of environments)."""
+
+    #: int64: steps taken in the current episode
+    steps: np.ndarray
+    #: bool: ended at the last step, to be reset at the next (NEXT_STEP mode)
+    pending: np.ndarray
+    #: int64 (N, STREAM_WORDS): the MRG32k3a task streams (polyworld.tasks)
+    rng: np.ndarray
+    #: int64: index of the episode's task in the task set (-1: a drawn task)
+    task: np.ndarray
+    #: float64 (N, 6): the episode's start and goal poses
+    drawn: np.ndarray
+
+
+class TaskSource(NamedTuple):
+    """Where the tasks come from: the fixed task set (empty without one), else the task tables."""
+
+    #: the task set's start poses, goal poses and goal-cell field rows ((0, 3), (0, 3), (0,) without one)
+    pool_starts: np.ndarray
+    pool_goals: np.ndarray
+    pool_rows: np.ndarray
+    #: least and largest start-goal distance of drawn tasks
+    lo: float
+    hi: float
+    #: the arrays of polyworld.tasks.TaskTables that polyworld.tasks._draw_task reads
+    tparams: np.ndarray
+    nodes: np.ndarray
+    labels: np.ndarray
+    comp_off: np.ndarray
+    clear: np.ndarray
+    cell_row: np.ndarray
+    wbox: np.ndarray
+    bounds: np.ndarray
+    #: the task taken when a draw gives up (start, goal, field row: TaskTables.fallback)
+    fallback: np.ndarray
+
+
+class Rules(NamedTuple):
+    """How episodes end and restart."""
+
+    #: truncation length (<= 0: never)
+    max_steps: int
+    terminate_on_collision: bool
+    #: SAME_STEP autoreset (else NEXT_STEP)
+    same_step: bool
+
+
+class Results(NamedTuple):
+    """The step's outputs beyond the buffers: rewards, flags and the final rows of SAME_STEP mode."""
+
+    rewards: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    #: ended and reset in this step (SAME_STEP): the final_* rows are valid
+    ended: np.ndarray
+    final_obs: np.ndarray
+    final_goal: np.ndarray
+    final_out: np.ndarray
+    final_path: np.ndarray
+    final_task: np.ndarray
+
+
 # ------------------------------------------------------------------------------ kernels
-#: Arguments of the kernels that describe where tasks come from (after ``task``):
-#: the fixed task set (``pool_*``, empty without one), the task tables
-#: (:class:`polyworld.tasks.TaskTables`), the fallback task and each environment's drawn task.
-@kernel(numpy_errors=True)
-def _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-               steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-               lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn):  # fmt: skip
+@kernel(numpy_errors=True, allocates=False)
+def _reset_one(i, buffers, scene, episodes, tasks):
     """Start a new episode of environment ``i`` on a task its stream draws.
 
     Mirrors :meth:`NavigateEnv.reset` without options: with a task set
-    (``pool_starts`` not empty) the pool index is ``_draw_index(rng[i], pool size)``;
-    otherwise :func:`polyworld.tasks._draw_task` draws a fresh task into ``drawn[i]``
-    (the fallback task if it gives up).  :func:`_navigate_reset` then computes
-    distances, potential and observation.
+    (``tasks.pool_starts`` not empty) the pool index is ``_draw_index(rng[i], pool
+    size)``; otherwise :func:`polyworld.tasks._draw_task` draws a fresh task into
+    ``drawn[i]`` (the fallback task if it gives up).  :func:`_navigate_reset` then
+    computes distances, potential and observation.  The bundles are named or plain tuples.
     """
-    st = states[i]
-    d = drawn[i]
-    if pool_starts.shape[0] > 0:
-        k = _draw_index(rng[i], pool_starts.shape[0])
-        task[i] = k
+    buffers = Buffers(*buffers)
+    scene = Scene(*scene)
+    ep = Episodes(*episodes)
+    ts = TaskSource(*tasks)
+    env = _row(buffers, i)
+    st = env.state
+    d = ep.drawn[i]
+    if ts.pool_starts.shape[0] > 0:
+        k = _draw_index(ep.rng[i], ts.pool_starts.shape[0])
+        ep.task[i] = k
         for q in range(3):
-            d[q] = pool_starts[k, q]
-            d[3 + q] = pool_goals[k, q]
-        row = pool_rows[k]
+            d[q] = ts.pool_starts[k, q]
+            d[3 + q] = ts.pool_goals[k, q]
+        row = ts.pool_rows[k]
     else:
-        task[i] = -1
-        row = _draw_task(rng[i], lo, hi, tp, nodes, labels, comp_off, clear, cell_row, R, roff, W, woff, wbox, bounds,
-                         d, RWs[i])  # fmt: skip
+        ep.task[i] = -1
+        row = _draw_task(
+            ep.rng[i], ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row,
+            scene.R, scene.roff, scene.W, scene.woff, ts.wbox, ts.bounds, d, env.RW,
+        )  # fmt: skip
         if row == -2:
             for q in range(6):
-                d[q] = fallback[q]
-            row = int(fallback[6])
+                d[q] = ts.fallback[q]
+            row = int(ts.fallback[6])
     st[S_X] = d[0]
     st[S_Y] = d[1]
     st[S_TH] = _wrap_angle(d[2])
     st[S_GX] = d[3]
     st[S_GY] = d[4]
-    st[S_FROW] = float(row) if params[P_GEODESIC] != 0.0 else -1.0
-    _navigate_reset(st, params, R, roff, W, woff, owner, caches[i], RWs[i], fields, lidar, obs[i], goal_out[i], outs[i])
-    steps[i] = 0
-    pending[i] = False
+    st[S_FROW] = float(row) if scene.geodesic else -1.0
+    _navigate_reset(env, scene)
+    ep.steps[i] = 0
+    ep.pending[i] = False
 
 
-def _vector_reset(mask, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-                  steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-                  lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn):  # fmt: skip
+@kernel(numpy_errors=True, allocates=False)
+def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
+    """Step (or autoreset) environment ``i``: see :func:`_vector_step`."""
+    buffers = Buffers(*buffers)
+    scene = Scene(*scene)
+    ep = Episodes(*episodes)
+    rules = Rules(*rules)
+    res = Results(*results)
+    res.ended[i] = False
+    if ep.pending[i]:
+        _reset_one(i, buffers, scene, ep, tasks)
+        res.rewards[i] = 0.0
+        res.terminated[i] = False
+        res.truncated[i] = False
+        return
+    env = _row(buffers, i)
+    out = env.out
+    _navigate_step(A[i], env, scene)
+    success = out[O_SUCCESS] != 0.0
+    collided = out[O_COLLIDED] != 0.0
+    if scene.goal_conditioned:
+        r = 0.0 if success else -1.0
+        r = r - scene.params[P_W_COLLIDE] * out[O_COLLIDED]
+    else:
+        r = out[O_REWARD]
+    term = success or (collided and rules.terminate_on_collision)
+    ep.steps[i] += 1
+    trunc = rules.max_steps > 0 and ep.steps[i] >= rules.max_steps
+    res.rewards[i] = r
+    res.terminated[i] = term
+    res.truncated[i] = trunc
+    if term or trunc:
+        if rules.same_step:
+            res.ended[i] = True
+            for q in range(env.obs.shape[0]):
+                res.final_obs[i, q] = env.obs[q]
+            for q in range(4):
+                res.final_goal[i, q] = env.goal_out[q]
+            for q in range(out.shape[0]):
+                res.final_out[i, q] = out[q]
+            res.final_path[i] = env.state[S_PATH]
+            res.final_task[i] = ep.task[i]
+            _reset_one(i, buffers, scene, ep, tasks)
+        else:
+            ep.pending[i] = True
+
+
+def _vector_reset(mask, buffers, scene, episodes, tasks):
     """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
-    for i in prange(states.shape[0]):
+    for i in prange(mask.shape[0]):
         if mask[i]:
-            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-                       steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-                       lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
+            _reset_one(i, buffers, scene, episodes, tasks)
 
 
-def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-                 steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-                 lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn,
-                 max_steps, term_on_collision, goal_cond, same_step,
-                 rewards, terminated, truncated, ended, final_obs, final_goal, final_out, final_path, final_task):  # fmt: skip
+def _vector_step(A, buffers, scene, episodes, tasks, rules, results):
     """Step (or autoreset) all environments: one parallel loop over them.
 
     For each environment ``i`` (``A[i]`` its action, already clipped to ``[-1, 1]``
@@ -168,53 +261,18 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
     * otherwise :func:`_navigate_step`, the single environment's kernel; the reward is
       its shaped reward, or for goal-conditioned environments ``compute_reward``'s
       sparse one, ``(0 if success else -1) - collision_penalty * collided``;
-      terminated on success (or collision with ``term_on_collision``); truncated when
-      the episode reaches ``max_steps`` steps (``max_steps <= 0``: never), as
+      terminated on success (or collision with ``rules.terminate_on_collision``); truncated when
+      the episode reaches ``rules.max_steps`` steps (``<= 0``: never), as
       Gymnasium's TimeLimit does.  An environment that ended is marked ``pending``
       (NEXT_STEP) or, in SAME_STEP mode, has its final observation, goal, outputs, path
-      length and task copied to the ``final_*`` rows and is reset at once.
+      length and task copied to the ``final_*`` rows of ``results`` and is reset at once.
+
+    ``buffers``, ``scene``, ``episodes``, ``tasks``, ``rules``, ``results``:
+    :class:`Buffers` (batched), :class:`Scene`, :class:`Episodes`, :class:`TaskSource`,
+    :class:`Rules`, :class:`Results`, as plain tuples.
     """
-    for i in prange(states.shape[0]):
-        ended[i] = False
-        if pending[i]:
-            _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-                       steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-                       lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
-            rewards[i] = 0.0
-            terminated[i] = False
-            truncated[i] = False
-            continue
-        out = outs[i]
-        _navigate_step(
-            states[i], A[i], params, R, roff, W, woff, owner, caches[i], RWs[i], fields, lidar,
-            obs[i], goal_out[i], out,
-        )  # fmt: skip
-        success = out[O_SUCCESS] != 0.0
-        collided = out[O_COLLIDED] != 0.0
-        if goal_cond:
-            r = 0.0 if success else -1.0
-            r = r - params[P_W_COLLIDE] * out[O_COLLIDED]
-        else:
-            r = out[O_REWARD]
-        term = success or (collided and term_on_collision)
-        steps[i] += 1
-        trunc = max_steps > 0 and steps[i] >= max_steps
-        rewards[i] = r
-        terminated[i] = term
-        truncated[i] = trunc
-        if term or trunc:
-            if same_step:
-                ended[i] = True
-                final_obs[i, :] = obs[i, :]
-                final_goal[i, :] = goal_out[i, :]
-                final_out[i, :] = out[:]
-                final_path[i] = states[i, S_PATH]
-                final_task[i] = task[i]
-                _reset_one(i, states, params, R, roff, W, woff, owner, caches, RWs, fields, lidar, obs, goal_out, outs,
-                           steps, pending, rng, task, pool_starts, pool_goals, pool_rows,
-                           lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, drawn)  # fmt: skip
-            else:
-                pending[i] = True
+    for i in prange(A.shape[0]):
+        _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
 
 
 #: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
@@ -222,7 +280,7 @@ def _vector_step(A, states, params, R, roff, W, woff, owner, caches, RWs, fields
 #: Environments are independent, so both give the same results.
 _vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True)
 _vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True)
-#: Batches smaller than this run the serial kernels (a parallel launch costs tens of us).
+#: Batches smaller than this run the serial kernels (waking the threads costs more than such a batch's work).
 PARALLEL_MIN_ENVS = 32
 
 
@@ -257,7 +315,7 @@ class NavigateVectorEnv(VectorEnv):
     returns one (``vector_entry_point``).  A step is one numba kernel call
     (``parallel=True``, a ``prange`` loop over the environments) that for each
     environment either autoresets it or calls the single environment's own step kernel
-    ``_navigate_step`` — dynamics, continuous collision by conservative advancement,
+    (``_navigate_step`` of :mod:`polyworld.envs._kernels`) — dynamics, continuous collision by conservative advancement,
     GJK observations and rewards — so no Python loop runs over environments or
     obstacles.  Buffers are allocated once; ``step`` returns copies.  The kernel runs
     on numba's threads (``numba.set_num_threads``; the layer is the
@@ -409,32 +467,35 @@ class NavigateVectorEnv(VectorEnv):
             pool_starts = pool_goals = np.zeros((0, 3))
             pool_rows = np.zeros(0, dtype=np.int64)
             self._lengths = np.zeros(0)
-        self._task_args = (
-            pool_starts, pool_goals, pool_rows, lo, hi, tables.tparams, tables.nodes, tables.labels, tables.comp_off,
-            tables.clear, tables.cell_row, tables.wbox, tables.bounds, self._fallback,
+        tasks = TaskSource(
+            pool_starts=pool_starts, pool_goals=pool_goals, pool_rows=pool_rows, lo=lo, hi=hi,
+            tparams=tables.tparams, nodes=tables.nodes, labels=tables.labels, comp_off=tables.comp_off,
+            clear=tables.clear, cell_row=tables.cell_row, wbox=tables.wbox, bounds=tables.bounds,
+            fallback=self._fallback,
         )  # fmt: skip
-        self._fields = tpl._fields
         self._params = tpl._params.copy()
+        scene = tpl._scene._replace(params=self._params)  # tpl.task_tables set the field table and lattice
 
         # ---- buffers
         N = self.num_envs
-        self._R, self._roff, self._W, self._woff, self._owner = tpl._R, tpl._roff, tpl._W, tpl._woff, tpl._owner
-        self._angles = tpl._angles
-        self._lidar = tpl._lidar
         self._table = tpl._table
         self._adim = tpl._action.shape[0]
         self._states = np.zeros((N, N_STATE))
-        self._caches = np.zeros((N,) + tpl._cache.shape)
-        self._RWs = np.zeros((N,) + tpl._RW.shape)
         self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
         self._goal_out = np.zeros((N, 4))
         self._outs = np.zeros((N, N_OUT))
+        buffers = Buffers(
+            state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
+            obs=self._obs, goal_out=self._goal_out, out=self._outs,
+        )  # fmt: skip
         self._A = np.zeros((N, self._adim))
         self._steps = np.zeros(N, dtype=np.int64)
-        self._pending = np.zeros(N, dtype=np.bool_)
         self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
         self._task = np.zeros(N, dtype=np.int64)
         self._drawn = np.zeros((N, 6))
+        episodes = Episodes(
+            steps=self._steps, pending=np.zeros(N, dtype=np.bool_), rng=self._rng, task=self._task, drawn=self._drawn
+        )
         self._rewards = np.zeros(N)
         self._terminated = np.zeros(N, dtype=np.bool_)
         self._truncated = np.zeros(N, dtype=np.bool_)
@@ -444,6 +505,13 @@ class NavigateVectorEnv(VectorEnv):
         self._final_out = np.zeros_like(self._outs)
         self._final_path = np.zeros(N)
         self._final_task = np.zeros(N, dtype=np.int64)
+        self._results = tuple(Results(
+            rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
+            final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
+            final_path=self._final_path, final_task=self._final_task,
+        ))  # fmt: skip
+        # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
+        self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
@@ -483,13 +551,6 @@ class NavigateVectorEnv(VectorEnv):
     def goals(self) -> np.ndarray:
         """Goal positions ``(N, 2)`` (world frame), a copy."""
         return self._states[:, S_GX : S_GY + 1].copy()
-
-    def _kernel_args(self):
-        return (
-            self._states, self._params, self._R, self._roff, self._W, self._woff, self._owner, self._caches, self._RWs,
-            self._fields, self._lidar, self._obs, self._goal_out, self._outs, self._steps, self._pending, self._rng,
-            self._task, *self._task_args, self._drawn,
-        )  # fmt: skip
 
     def _observations(self, obs, goal):
         if self.goal_conditioned:
@@ -582,7 +643,7 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args())
+        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
         self._needs_reset = False
         self._ended[:] = False
         return self._observations(self._obs, self._goal_out), self._infos()
@@ -633,13 +694,12 @@ class NavigateVectorEnv(VectorEnv):
         if self._needs_reset:
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
-        (_vector_step_par if self._parallel else _vector_step)(
-            self._A, *self._kernel_args(),
-            -1 if self.max_episode_steps is None else self.max_episode_steps,
-            self._template.terminate_on_collision, self.goal_conditioned, self.autoreset_mode is AutoresetMode.SAME_STEP,
-            self._rewards, self._terminated, self._truncated, self._ended,
-            self._final_obs, self._final_goal, self._final_out, self._final_path, self._final_task,
-        )  # fmt: skip
+        rules = Rules(
+            max_steps=-1 if self.max_episode_steps is None else self.max_episode_steps,
+            terminate_on_collision=self._template.terminate_on_collision,
+            same_step=self.autoreset_mode is AutoresetMode.SAME_STEP,
+        )
+        (_vector_step_par if self._parallel else _vector_step)(self._A, *self._kernel_args, tuple(rules), self._results)
 
     def step(self, actions):
         """Step every environment (autoresetting those that ended: see the class docstring)."""

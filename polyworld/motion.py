@@ -142,17 +142,17 @@ def _part_bounds(W, woff, out):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _far(wb, b0, j, x, y, radius, lim):
+def _far(wb, j, x, y, radius, lim):
     """Whether the broad phase shows world part ``j`` farther than ``lim`` (``>= 0``) from the robot.
 
     The robot lies in the disc of ``radius`` about its reference point ``(x, y)``
     (:attr:`Polygon.radius`) and part ``j`` in its bounding box and circle
-    (``wb[b0 + BOUND_STRIDE j:]``, :func:`_part_bounds`), so their distance is at
+    (``wb[BOUND_STRIDE j:]``, :func:`_part_bounds`), so their distance is at
     least the larger of the disc-to-box and disc-to-circle distances: a lower
     bound.  Tests whether that bound exceeds ``lim``, on squared lengths (no square
     root); callers add ``CONTACT_SKIN`` of slack to ``lim``, far above the round-off.
     """
-    o = b0 + BOUND_STRIDE * j
+    o = BOUND_STRIDE * j
     bx = max(max(wb[o + 3] - x, x - wb[o + 5]), 0.0)
     by = max(max(wb[o + 4] - y, y - wb[o + 6]), 0.0)
     e = lim + radius
@@ -199,7 +199,7 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache):
+def _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cutoff, cache):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
 
     The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
@@ -212,7 +212,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
     K = woff.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
     for j in range(K):
-        if _far(wb, b0, j, x, y, radius, lim):
+        if _far(wb, j, x, y, radius, lim):
             for i in range(nr):
                 cache[i * K + j, 0] = np.inf
         else:
@@ -221,7 +221,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cutoff, cache)
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, cache, RW):
+def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
     ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances` or
@@ -256,7 +256,7 @@ def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, ca
             d = cache[i * K + j, 0]
             if wide and d == np.inf:
                 if not near:
-                    near = not _far(wb, b0, j, x, y, radius, reach + CONTACT_SKIN)
+                    near = not _far(wb, j, x, y, radius, reach + CONTACT_SKIN)
                 if near:
                     if not placed:
                         _place(R, x, y, th, RW)
@@ -310,7 +310,7 @@ def _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, ca
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, RW):
+def _move(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
     ``cache`` holds the pair distances at the start pose as
@@ -329,7 +329,7 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
     x = state[0]
     y = state[1]
     th = state[2]
-    t, collided, _it = _advance(R, roff, radius, W, woff, wb, b0, cutoff, x, y, th, dx, dy, dth, cache, RW)
+    t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW)
     L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
     reach = L + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
@@ -337,7 +337,7 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
     ny_ = y + t * dy
     nth = th + t * dth
     _place(R, nx_, ny_, nth, RW)
-    _pair_distances_near(RW, roff, W, woff, wb, b0, nx_, ny_, radius, cut, cache)
+    _pair_distances_near(RW, roff, W, woff, wb, nx_, ny_, radius, cut, cache)
     # verify with the contact test (seed F.2) every pair the motion could reach
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
@@ -353,7 +353,7 @@ def _move(R, roff, radius, W, woff, wb, b0, cutoff, state, dx, dy, dth, cache, R
         collided = True
         nx_, ny_, nth = x, y, th
         _place(R, x, y, th, RW)
-        _pair_distances_near(RW, roff, W, woff, wb, b0, x, y, radius, cut, cache)
+        _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cut, cache)
     state[0] = nx_
     state[1] = ny_
     state[2] = _wrap_angle(nth)
@@ -481,7 +481,7 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     if np.min(cache[:, 0]) <= 0.0:
         raise GeometryError(f"pose (current value: {tuple(q.tolist())}) puts the robot in contact with an obstacle")
     wb = part_bounds(W, woff)
-    t, collided = _move(Rv, roff, R.radius, W, woff, wb, 0, math.inf, state, dq[0], dq[1], dq[2], cache, RW)
+    t, collided = _move(Rv, roff, R.radius, W, woff, wb, math.inf, state, dq[0], dq[1], dq[2], cache, RW)
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 
 

@@ -1,0 +1,406 @@
+"""The step of one Navigate environment: numba kernels over plain arrays, and their layouts.
+
+:class:`polyworld.envs.navigate.NavigateEnv` and
+:class:`polyworld.envs.vector.NavigateVectorEnv` run these very kernels, one
+environment per call (the vector environment in a ``prange`` loop), so that both give
+the same results bit for bit.
+
+Arguments come in two named bundles (``typing.NamedTuple``; numba types them as
+named tuples and reads their fields by name, at no cost in compiled code):
+
+* :class:`Scene`: what every environment of one configuration shares and the
+  kernels only read: ``params`` (the float settings, ``P_*`` layout), the integer
+  and boolean settings as such, the robot's and the world's convex parts, the world
+  parts' broad-phase bounds, the goal-cell field table and the lidar's tables;
+* :class:`Buffers`: one environment's working arrays: ``state`` (``S_*`` layout),
+  the pair-distance cache, scratch, the observation, the goal pair and the step's
+  outputs (``O_*`` layout).  The vector environment holds the same bundle with a
+  leading axis of environments; :func:`_row` gives environment ``i``'s.
+
+Python builds the bundles by keyword and the kernels read them by name, so no two
+arrays can trade places unnoticed.  Python hands them to a kernel as plain tuples
+(``tuple(bundle)``, made once): numba's dispatcher types a plain tuple of arrays in
+its compiled fast path but a named tuple through a Python fallback on every call;
+the kernels called from Python rebuild the named bundle first (``Scene(*scene)``,
+free in compiled code; a bundle that is already named passes through unchanged).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from polyworld._numba import kernel
+
+from polyworld.constants import CONTACT_SKIN
+from polyworld.lidar import _cast_ray_grid
+from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
+from polyworld.tasks import _field_lookup_q
+
+# ------------------------------------------------------------------------------ layout
+# state[] of one environment (float64)
+S_X, S_Y, S_TH = 0, 1, 2  # pose
+S_VX, S_VY, S_W = 3, 4, 5  # body-frame velocity achieved by the last step
+S_PATH = 6  # xy length driven this episode
+S_PHI = 7  # shaping potential Phi(s) of the current state
+S_GX, S_GY = 8, 9  # goal position
+S_FIELD_LAST = 10  # last finite geodesic distance (fallback inside blocked lattice cells)
+S_FROW = 11  # row of the goal-cell field table shaping this episode (-1: Euclidean shaping)
+N_STATE = 12
+
+# params[] shared by the environments of one configuration (float64; the integer and
+# boolean settings are fields of Scene)
+P_DT, P_VMAX, P_WMAX = 0, 1, 2
+P_RADIUS = 3  # robot radius about its reference point
+P_SUCCESS_R = 4
+P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 5, 6, 7, 8, 9, 10, 11
+P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
+P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
+N_PARAMS = 19
+
+# out[] of a step (float64)
+O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
+N_OUT = 7
+
+
+# ------------------------------------------------------------------------------ bundles
+class Scene(NamedTuple):
+    """What the environments of one configuration share; the kernels only read it."""
+
+    #: float64 (N_PARAMS,): the ``P_*`` settings
+    params: np.ndarray
+    #: dynamics model (:data:`polyworld.motion.DYNAMICS` code)
+    dynamics: int
+    #: obstacles reported in the observation
+    k_nearest: int
+    #: Dict observation (no goal-dependent entries in the vector part)
+    goal_conditioned: bool
+    #: geodesic shaping (rows of ``fields``), else Euclidean
+    geodesic: bool
+    #: n_theta of the task lattice of ``fields``
+    field_n_theta: int
+    #: the robot's convex parts (local frame) and their offsets
+    R: np.ndarray
+    roff: np.ndarray
+    #: the world's convex parts (:attr:`polyworld.world.World.packed`), offsets, owning obstacle
+    W: np.ndarray
+    woff: np.ndarray
+    owner: np.ndarray
+    #: broad-phase bounds of the world's parts (:func:`polyworld.motion.part_bounds`)
+    part_bounds: np.ndarray
+    #: goal-cell field table (:attr:`polyworld.tasks.TaskTables.fields`; a placeholder for Euclidean shaping)
+    fields: np.ndarray
+    #: the lidar (:func:`polyworld.lidar.lidar_arrays`): ray angles, culling grid, cell lists
+    lidar_angles: np.ndarray
+    lidar_grid: np.ndarray
+    lidar_cells: np.ndarray
+
+
+class Buffers(NamedTuple):
+    """One environment's working arrays (the vector environment's: the same with a leading axis)."""
+
+    #: float64 (N_STATE,): the ``S_*`` state, updated in place
+    state: np.ndarray
+    #: float64 (robot parts x world parts, 7): pair distances at the current pose, kept up to date
+    #: (exact within :func:`_sense_cutoff`, ``inf`` for pairs beyond it; :func:`polyworld.motion._pair_distances`)
+    cache: np.ndarray
+    #: scratch of ``Scene.R``'s shape (the robot's placed vertices)
+    RW: np.ndarray
+    #: float32: the observation vector
+    obs: np.ndarray
+    #: float64 (4,): ``(x, y, g_x, g_y)``, the achieved and desired goals
+    goal_out: np.ndarray
+    #: float64 (N_OUT,): the ``O_*`` outputs of the last step or reset
+    out: np.ndarray
+
+
+# ------------------------------------------------------------------------------ kernels
+@kernel(numpy_errors=True, allocates=False)
+def _row(buffers, i):
+    """Environment ``i``'s :class:`Buffers` of the vector environment's batched ones."""
+    return Buffers(
+        state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], obs=buffers.obs[i],
+        goal_out=buffers.goal_out[i], out=buffers.out[i],
+    )  # fmt: skip
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _goal_distance(state, scene):
+    """Distance to the goal used by the shaping potential: geodesic or Euclidean.
+
+    With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
+    ``S_FROW`` of the goal-cell field table ``scene.fields`` of :class:`polyworld.tasks.TaskTables`
+    (:func:`polyworld.tasks._field_lookup_q`); where the lattice has no finite value
+    about the robot (cells it counts blocked although the exact robot is free), the
+    last finite value stands in.  Otherwise the Euclidean distance to the goal.
+    """
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    if state[S_FROW] < 0.0:
+        return de
+    p = scene.params
+    g = _field_lookup_q(
+        scene.fields, int(state[S_FROW]), p[P_FX0], p[P_FY0], p[P_FH], scene.field_n_theta, p[P_FQ],
+        state[S_X], state[S_Y], state[S_TH],
+    )  # fmt: skip
+    if math.isfinite(g):
+        state[S_FIELD_LAST] = g
+        return g
+    return state[S_FIELD_LAST]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _clearance_cap(params):
+    """``max(sensor_range, clearance_margin)``: the reported clearance is exact below it and capped at it."""
+    return max(params[P_SENSOR_R], params[P_MARGIN])
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _sense_cutoff(params):
+    """Distance within which a step computes exact pair distances (the others are marked ``inf``).
+
+    At least :func:`_clearance_cap` (obstacles beyond ``sensor_range`` are "not
+    sensed"; the clearance penalty and the safety cost need the exact clearance
+    below ``clearance_margin``) and at least the reach of any one step,
+    ``dt (sqrt(2) max_speed + radius max_turn_rate)`` plus slack: then the next
+    step's conservative advancement finds every pair it can reach already computed
+    at the pose the previous step placed the robot at (computing one later, at the
+    wrapped heading, would change results in the last bits).
+    """
+    reach = params[P_DT] * (math.sqrt(2.0) * params[P_VMAX] + params[P_RADIUS] * params[P_WMAX])
+    return max(_clearance_cap(params), reach + 4.0 * CONTACT_SKIN)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe(env, scene):
+    """Write the observation of ``env.state`` into ``env.obs``.
+
+    ``env.cache`` holds the pair distances at the current pose, exact up to
+    :func:`_sense_cutoff` (``inf`` marks pairs not computed, farther than it); also
+    writes the minimum clearance (capped at :func:`_clearance_cap`) and the safety cost into
+    ``env.out`` and ``(x, y, g_x, g_y)`` into ``env.goal_out``.
+    """
+    state = env.state
+    cache = env.cache
+    obs = env.obs
+    params = scene.params
+    owner = scene.owner
+    x = state[S_X]
+    y = state[S_Y]
+    th = state[S_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    k = scene.k_nearest
+    K = owner.shape[0]
+    npairs = cache.shape[0]
+    i = 0
+    if not scene.goal_conditioned:
+        ex = state[S_GX] - x
+        ey = state[S_GY] - y
+        lx = c * ex + s * ey
+        ly = -s * ex + c * ey
+        obs[0] = lx / params[P_GOAL_SCALE]
+        obs[1] = ly / params[P_GOAL_SCALE]
+        dg = math.sqrt(lx * lx + ly * ly)
+        if dg > 0.0:
+            obs[2] = lx / dg
+            obs[3] = ly / dg
+        else:
+            obs[2] = 1.0
+            obs[3] = 0.0
+        # goal distance at sensor resolution: fine-grained where the goal is near
+        obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+        i = 5
+    else:
+        obs[0] = c
+        obs[1] = s
+        i = 2
+    obs[i] = state[S_VX] / params[P_VMAX]
+    obs[i + 1] = state[S_VY] / params[P_VMAX]
+    obs[i + 2] = state[S_W] / params[P_WMAX]
+    i += 3
+    # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
+    # obstacle's parts and the robot's parts; the cache marks pairs beyond the sensing
+    # cutoff with inf), in one scan over the pairs.  The slots being filled hold,
+    # meanwhile, each sensed obstacle's nearest pair so far and its index (integers,
+    # exact in float32), kept sorted by (distance, obstacle index); the first pair of
+    # an obstacle to reach its minimum distance is the one reported.
+    sr = params[P_SENSOR_R]
+    clear = np.inf
+    cnt = 0
+    for p in range(npairs):
+        d = cache[p, 0]
+        if d < clear:
+            clear = d
+        if not d <= sr or k == 0:
+            continue
+        o = owner[p % K]
+        for m in range(cnt):  # already in a slot: keep the nearer pair
+            if int(obs[i + 3 * m + 1]) == o:
+                if not d < cache[int(obs[i + 3 * m]), 0]:
+                    o = -1
+                    break
+                for m2 in range(m, cnt - 1):
+                    obs[i + 3 * m2] = obs[i + 3 * m2 + 3]
+                    obs[i + 3 * m2 + 1] = obs[i + 3 * m2 + 4]
+                cnt -= 1
+                break
+        if o < 0:
+            continue
+        if cnt == k:
+            dl = cache[int(obs[i + 3 * (k - 1)]), 0]
+            if not (d < dl or (d == dl and o < int(obs[i + 3 * (k - 1) + 1]))):
+                continue  # not nearer than the k-th sensed so far
+            m = k - 1
+        else:
+            m = cnt
+            cnt += 1
+        while m > 0:
+            ds = cache[int(obs[i + 3 * (m - 1)]), 0]
+            if ds > d or (ds == d and int(obs[i + 3 * (m - 1) + 1]) > o):
+                obs[i + 3 * m] = obs[i + 3 * (m - 1)]
+                obs[i + 3 * m + 1] = obs[i + 3 * (m - 1) + 1]
+                m -= 1
+            else:
+                break
+        obs[i + 3 * m] = p
+        obs[i + 3 * m + 1] = o
+    for m in range(k):
+        if m < cnt:
+            q = int(obs[i])
+            obs[i] = cache[q, 0] / sr
+            # unit direction robot -> obstacle, rotated into the robot's frame
+            onx = cache[q, 1]
+            ony = cache[q, 2]
+            obs[i + 1] = c * onx + s * ony
+            obs[i + 2] = -s * onx + c * ony
+        else:  # fewer than k obstacles within sensor_range: "not sensed"
+            obs[i] = 1.0
+            obs[i + 1] = 0.0
+            obs[i + 2] = 0.0
+        i += 3
+    # clearance: exact below max(sensor_range, clearance_margin), capped there
+    clear = min(clear, _clearance_cap(params))
+    angles = scene.lidar_angles
+    for r in range(angles.shape[0]):
+        a = th + angles[r]
+        reach = _cast_ray_grid(scene.lidar_grid, scene.lidar_cells, x, y, math.cos(a), math.sin(a), params[P_LIDAR_R])
+        obs[i + r] = reach / params[P_LIDAR_R]
+    out = env.out
+    out[O_CLEARANCE] = clear
+    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
+    goal_out = env.goal_out
+    goal_out[0] = x
+    goal_out[1] = y
+    goal_out[2] = state[S_GX]
+    goal_out[3] = state[S_GY]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _navigate_reset(env, scene):
+    """Initialize an episode whose pose and goal are already in ``env.state``: distances, potential, observation.
+
+    ``env`` and ``scene`` are :class:`Buffers` and :class:`Scene`, named or plain tuples.
+    """
+    env = Buffers(*env)
+    scene = Scene(*scene)
+    state = env.state
+    params = scene.params
+    state[S_VX] = 0.0
+    state[S_VY] = 0.0
+    state[S_W] = 0.0
+    state[S_PATH] = 0.0
+    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
+    _pair_distances_near(
+        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds,
+        state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), env.cache,
+    )  # fmt: skip
+    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
+    out = env.out
+    for q in range(out.shape[0]):
+        out[q] = 0.0
+    _observe(env, scene)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _navigate_step(action, env, scene):
+    """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
+
+    ``action`` is already clipped to ``[-1, 1]``; ``env`` (:class:`Buffers`) is
+    updated in place: state, cache, observation, goal pair and outputs; ``scene`` is
+    the :class:`Scene` (named tuples, as the kernels pass them).
+
+    Reward (weights in ``params``): potential-based shaping ``gamma Phi(s') - Phi(s)``
+    with ``Phi = -w_progress d_goal`` (Ng, Harada & Russell 1999; ``Phi = 0`` at a
+    success, which ends the episode), minus ``w_clearance max(0, margin - d) / margin``
+    for the GJK clearance ``d``, minus ``w_collision`` at a collision, plus the success
+    bonus, minus ``w_time``.
+    """
+    state = env.state
+    params = scene.params
+    vx, vy, w = _velocity3(action, scene.dynamics, params[P_VMAX], params[P_WMAX])
+    dt = params[P_DT]
+    x0 = state[S_X]
+    y0 = state[S_Y]
+    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
+    t, collided = _move(
+        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, _sense_cutoff(params),
+        state, dx, dy, dth, env.cache, env.RW,
+    )  # fmt: skip
+    if collided:
+        state[S_VX] = 0.0
+        state[S_VY] = 0.0
+        state[S_W] = 0.0
+    else:
+        state[S_VX] = vx
+        state[S_VY] = vy
+        state[S_W] = w
+    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
+    _observe(env, scene)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    success = de <= params[P_SUCCESS_R]
+    if success:
+        phi = 0.0
+    else:
+        phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
+    r = params[P_GAMMA] * phi - state[S_PHI]
+    out = env.out
+    clear = out[O_CLEARANCE]
+    margin = params[P_MARGIN]
+    if margin > 0.0 and clear < margin:
+        r -= params[P_W_CLEAR] * (margin - clear) / margin
+    if collided:
+        r -= params[P_W_COLLIDE]
+    if success:
+        r += params[P_BONUS]
+    r -= params[P_W_TIME]
+    state[S_PHI] = phi
+    out[O_REWARD] = r
+    out[O_COLLIDED] = 1.0 if collided else 0.0
+    out[O_SUCCESS] = 1.0 if success else 0.0
+    out[O_GOAL_DIST] = de
+    out[O_T] = t
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _navigate_step_checked(raw, action, env, scene):
+    """:func:`_navigate_step` for a raw action: False (and nothing changed) if it is not finite.
+
+    ``raw`` (any float dtype) is clipped to ``[-1, 1]`` into ``action`` first; ``env``
+    and ``scene`` are :class:`Buffers` and :class:`Scene`, named or plain tuples.
+    """
+    for i in range(raw.shape[0]):
+        if not math.isfinite(raw[i]):
+            return False
+    for i in range(raw.shape[0]):
+        action[i] = min(1.0, max(-1.0, float(raw[i])))
+    _navigate_step(action, Buffers(*env), Scene(*scene))
+    return True
