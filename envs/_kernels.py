@@ -23,6 +23,9 @@ arrays can trade places unnoticed.  Python hands them to a kernel as plain tuple
 its compiled fast path but a named tuple through a Python fallback on every call;
 the kernels called from Python rebuild the named bundle first (``Scene(*scene)``,
 free in compiled code; a bundle that is already named passes through unchanged).
+The kernels allocate nothing and are compiled without reference counting
+(``allocates=False``, :mod:`polyworld._numba`): otherwise every call between them
+would count references to each array of the bundles it passes.
 """
 
 from __future__ import annotations

@@ -157,8 +157,8 @@ class NavigateEnv(gym.Env, EzPickle):
     ``(x, y)`` length plus 0.05 per radian turned of certified lattice motions to any
     free node of the ``0.25 x 0.25`` cell holding the goal, interpolated trilinearly
     between lattice nodes (:func:`polyworld.tasks._field_lookup_q`) and stored to
-    within 0.001 units.  The fields of every cell are computed once per world (about a
-    second, 30-40 MB of uint16; :class:`polyworld.tasks.TaskTables`), so any goal has
+    within 0.001 units.  The fields of every cell are computed once per world (30-40 MB
+    of uint16; :class:`polyworld.tasks.TaskTables`), so any goal has
     one and none is capped.  It differs from the geodesic to the goal point by at most
     about the cell's size (0.25 units); inside cells the lattice counts blocked the
     last finite value stands in.  A goal in a cell with no free node (possible only

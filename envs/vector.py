@@ -342,7 +342,7 @@ class NavigateVectorEnv(VectorEnv):
     call, no pool.  Each environment keeps an MRG32k3a stream (seeded from its integer
     seed through ``numpy.random.SeedSequence``) that the draw consumes.  With
     ``task_set="benchmark"`` the stream picks an index of that fixed set instead (the
-    set is built when the vector environment is made, about 4 s).  Infos report
+    set, a planner query per task, is built when the vector environment is made).  Infos report
     ``shortest_path_length`` only for tasks of the task set (``_shortest_path_length``
     masks the others out).
 

@@ -39,8 +39,8 @@ every ``(x, y)`` cell of the task lattice that holds a free node, Dijkstra over 
 certified lattice from all the cell's free nodes (every heading, cost 0) gives the
 geodesic cost-to-cell of every node: ``(x, y)`` path length plus
 ``rotation_weight`` per radian turned, world units.  Stored as uint16 multiples of
-:attr:`TaskTables.quantum` (65535: unreachable), all cells at once, built in about a
-second per world.  A goal's field is its cell's (:attr:`TaskTables.cell_row`), so
+:attr:`TaskTables.quantum` (65535: unreachable), all cells at once, built once per
+world.  A goal's field is its cell's (:attr:`TaskTables.cell_row`), so
 there are as many distinct fields as cells, and goals are not capped at all.
 
 **Streams.**  Which task an episode gets is decided by a small generator kept per
@@ -87,8 +87,8 @@ __all__ = [
 ]  # fmt: skip
 
 #: Lattice step (world units) of the task lattice: starts, goals and goal-cell fields.
-#: Coarse enough that the fields of all cells fit in tens of MB and build in about a
-#: second; fine enough that narrow passages of the layouts (the piano's gap) stay open.
+#: Coarse enough that the fields of all cells fit in tens of MB and build at a world's
+#: first reset without a long wait; fine enough that narrow passages of the layouts (the piano's gap) stay open.
 TASK_RESOLUTION = 0.25
 #: Headings of the task lattice.
 TASK_N_THETA = 8
@@ -530,7 +530,7 @@ class TaskPool:
     whose length it keeps.  So a task is built the first time it is needed
     (:meth:`task`), in any order, and every process builds the same pool.  Reading
     :attr:`starts`, :attr:`goals` or :attr:`lengths` builds all the tasks first
-    (:meth:`build_all`; about 4 ms each).
+    (:meth:`build_all`; a planner query each).
 
     Attributes
     ----------
@@ -567,7 +567,7 @@ class TaskPool:
         return self._starts[k].copy(), self._goals[k].copy(), float(self._lengths[k])
 
     def build_all(self) -> "TaskPool":
-        """Build every task not built yet (about 4 ms each)."""
+        """Build every task not built yet (a planner query each)."""
         for k in np.flatnonzero(~self._ready):
             self.task(int(k))
         return self
