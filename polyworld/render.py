@@ -453,8 +453,10 @@ class Renderer:
             C-obstacles at the robot's current heading, in world coordinates (the
             reference-point positions where the robot would collide), drawn translucent.
         hud : mapping, optional
-            ``label -> value`` pairs drawn as small text lines, top left.  Nothing is
-            drawn where pygame.font is unavailable.
+            ``label -> value`` pairs drawn as small text lines in a box in a corner of
+            the bounds: top left, or the first of top right, bottom left and bottom
+            right where the box hides neither the robot nor the goal (top left when
+            none is clear).  Nothing is drawn where pygame.font is unavailable.
 
         Returns
         -------
@@ -531,7 +533,8 @@ class Renderer:
         for a, o in Wt:
             self._segment(surf, a, o, COLORS["witness"], 1)
 
-        self._polygon(surf, self._place_robot(q), fill=COLORS["robot"], edge=COLORS["robot_edge"])
+        robot = self._place_robot(q)
+        self._polygon(surf, robot, fill=COLORS["robot"], edge=COLORS["robot_edge"])
         # A thin robot keeps its colour: its tick is then a 1-pixel antialiased line.
         thin = self._robot_width * self.scale < 6 * lw
         self._heading(surf, q, COLORS["heading"], 1 if thin else lw)
@@ -542,7 +545,11 @@ class Renderer:
             self._dot(surf, o, dot, COLORS["witness"])
 
         if hud:
-            self._draw_hud(surf, hud)
+            keep = [self._rect((*robot.min(axis=0), *robot.max(axis=0))).inflate(2 * dot, 2 * dot)]
+            if g is not None:
+                r = 0.12 + 2.0 / self.scale  # the goal disc and its edge, in world units
+                keep.append(self._rect((g[0] - r, g[1] - r, g[0] + r, g[1] + r)))
+            self._draw_hud(surf, hud, keep)
 
         if self.render_mode == "human":
             self._window.blit(surf, (0, 0))
@@ -598,7 +605,8 @@ class Renderer:
             out[cols, rows][edge] = COLORS["cobstacle_edge"]
             del out
 
-    def _draw_hud(self, surf, hud: Mapping) -> None:
+    def _draw_hud(self, surf, hud: Mapping, keep=()) -> None:
+        """Draw the HUD box in the first corner of the bounds where it covers no rect of ``keep``."""
         font = self._get_font()
         if font is None:
             return
@@ -607,9 +615,12 @@ class Renderer:
         pad = 4
         wmax = max(im.get_width() for im in images)
         htot = sum(im.get_height() for im in images)
-        x0 = int(round(self._ox)) + pad
-        y0 = int(round(self._oy - self.scale * (self._bounds[3] - self._lo[1]))) + pad
-        box = self._pygame.Surface((wmax + 2 * pad, htot + 2 * pad))
+        size = (wmax + 2 * pad, htot + 2 * pad)
+        B = self._bounds_rect()
+        corners = [(B.left + pad, B.top + pad), (B.right - pad - size[0], B.top + pad),
+                   (B.left + pad, B.bottom - pad - size[1]), (B.right - pad - size[0], B.bottom - pad - size[1])]
+        x0, y0 = next((c for c in corners if self._pygame.Rect(c, size).collidelist(keep) < 0), corners[0])
+        box = self._pygame.Surface(size)
         box.fill(COLORS["hud_box"])
         box.set_alpha(_HUD_ALPHA)
         surf.blit(box, (x0, y0))

@@ -580,3 +580,24 @@ def test_drawn_cobstacles_match_collisions_in_a_layout():
             n_hit += 1
     assert n_free > 30 and n_hit > 10
     r.close()
+
+
+def test_hud_moves_off_the_robot_and_the_goal(renderer):
+    """The HUD box takes the first corner (top left, top right, bottom left, bottom right)
+    that hides neither the robot nor the goal."""
+    def hud_corner(frame, base):
+        px = changed_pixels(frame, base)  # (column, row) pairs
+        return (px[:, 0].mean() > SIZE[0] / 2, px[:, 1].mean() > SIZE[1] / 2)  # (right?, bottom?)
+
+    hud = {"step": 12, "clearance": 0.5}
+    for pose, goal, corner in [
+        ((8.0, 2.0, 0.0), None, (False, False)),
+        ((0.8, 9.4, 0.0), None, (True, False)),
+        ((0.8, 9.4, 0.0), (9.4, 9.4), (False, True)),
+        ((0.8, 9.4, 0.0), (8.8, 1.0, 0.0), (True, False)),
+    ]:
+        base = renderer.draw(pose, goal=goal)
+        frame = renderer.draw(pose, goal=goal, hud=hud)
+        assert hud_corner(frame, base) == corner, (pose, goal)
+        robot = mask_of(base, COLORS["robot"])
+        assert np.array_equal(mask_of(frame, COLORS["robot"]), robot)  # nothing of the robot hidden
