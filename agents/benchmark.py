@@ -59,6 +59,8 @@ DEFAULT_ALGOS = {
 }
 #: First seed of the held-out evaluation tasks (far from every training seed).
 EVAL_SEED = 100_000
+#: Rows a kept learning curve is thinned to (means over runs of consecutive episodes).
+CURVE_ROWS = 500
 #: Files of a run folder kept in the repository (the rest is removed when it finishes).
 KEEP = ("model.zip", "vecnormalize.pkl", "config.yml", "args.json", "command.txt", "progress.csv", "train.json",
         "eval.json", "result.json")
@@ -146,8 +148,32 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
     for f in run.iterdir():
         if f.name not in KEEP:
             f.unlink() if f.is_file() else None
+    thin_curve(run / common.CURVE_CSV)
     done.write_text(json.dumps(result, indent=2) + "\n")
     return result
+
+
+def thin_curve(path: Path, rows: int = CURVE_ROWS) -> None:
+    """Thin a learning curve (one row per training episode) in place to at most ``rows`` rows.
+
+    Each kept row is the mean over a run of ``ceil(n / rows)`` consecutive episodes
+    (return, length, success; success over the episodes that report it), at the
+    timestep of its last episode: equal-weight rows, so a plot's bin means change little,
+    and a run's folder stays small in the repository.
+    """
+    c = common.read_curve(path)
+    n = len(c["timesteps"])
+    if n <= rows:
+        return
+    k = math.ceil(n / rows)
+    lines = ["timesteps,return,length,success"]
+    for i in range(0, n, k):
+        sl = slice(i, min(n, i + k))
+        s = c["success"][sl]
+        s = s[~np.isnan(s)]
+        lines.append(f"{int(c['timesteps'][sl][-1])},{c['return'][sl].mean():.6g},{c['length'][sl].mean():.6g},"
+                     + (f"{s.mean():.6g}" if len(s) else ""))
+    path.write_text("\n".join(lines) + "\n")
 
 
 def reference_policies(env_id: str, a: Args) -> dict:
@@ -272,7 +298,7 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
             ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
         ax.set_title(env_id.split("/")[-1], fontsize=10)
         ax.set_ylim(-0.02, 1.02)
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1e3:.0f}k"))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1e6:g}M" if v >= 1e6 else f"{v / 1e3:.0f}k"))
         ax.set_xlabel("environment steps")
         ax.set_ylabel("training success rate")
         ax.grid(alpha=0.3)

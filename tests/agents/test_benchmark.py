@@ -69,3 +69,29 @@ def test_a_committed_model_rescores_as_the_table_says():
     rows = json.loads((ROOT / "docs" / "benchmark.json").read_text())["rows"]
     row = next(x for x in rows if x["env_id"] == r["env_id"] and x["algo"] == r["algo"])
     assert abs(sum(again) / k - row["success_mean"]) <= max(3 * row["success_std"], 0.4)
+
+
+def test_thin_curve_keeps_equal_weight_means(tmp_path):
+    """A long curve becomes at most CURVE_ROWS rows of means over consecutive episodes; a short one is kept."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    n = 1234
+    t = np.cumsum(rng.integers(1, 300, n))
+    ret, length = rng.normal(size=n), rng.integers(1, 250, n).astype(float)
+    succ = (rng.random(n) < 0.3).astype(float)
+    succ[::7] = np.nan  # episodes that report no success
+    path = tmp_path / "progress.csv"
+    fmt = lambda v: "" if np.isnan(v) else repr(float(v))  # noqa: E731
+    path.write_text("timesteps,return,length,success\n"
+                    + "".join(f"{a},{float(b)!r},{float(c)!r},{fmt(d)}\n" for a, b, c, d in zip(t, ret, length, succ)))
+    benchmark.thin_curve(path, rows=100)
+    c = benchmark.common.read_curve(path)
+    k = 13  # ceil(1234 / 100)
+    assert len(c["timesteps"]) == 95 and c["timesteps"][-1] == t[-1] and c["timesteps"][0] == t[k - 1]
+    np.testing.assert_allclose(c["return"][1], ret[k:2 * k].mean(), rtol=1e-5)
+    np.testing.assert_allclose(c["success"][0], np.nanmean(succ[:k]), rtol=1e-5)
+    np.testing.assert_allclose(c["length"][-1], length[94 * k:].mean(), rtol=1e-5)
+    before = path.read_text()
+    benchmark.thin_curve(path, rows=100)  # already short: unchanged
+    assert path.read_text() == before
