@@ -69,6 +69,21 @@ ppo:
     # Navigate-v0's entry (0.96 held-out at 500k steps, 1.00 from 1M on; seed 0)
     <<: *ppo_navigate
     n_timesteps: 1500000
+  polyworld/NavigateCorridor-v0: &ppo_geodesic
+    # Walls between start and goal: paths of 10-30 units, episodes of up to 400 steps.
+    # A far-sighted discount (0.999, for the learner, the return normalization and the
+    # env's shaping potential alike), longer rollouts and a wider network: with
+    # Navigate-v0's entry 0.00 held-out at 2.4M steps; gamma 0.999 with [256, 256]
+    # 0.5-0.6 at 3-6M; this entry 0.70-0.78 from 5M on (seed 0).
+    <<: *ppo_navigate
+    n_timesteps: 12000000
+    train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}
+    normalize: {norm_obs: true, norm_reward: true, gamma: 0.999}
+    n_steps: 256
+    batch_size: 4096
+    gamma: 0.999
+    gae_lambda: 0.98
+    policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -0.5}
 
 sac:
   default:
