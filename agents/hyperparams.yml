@@ -149,6 +149,17 @@ her:
     tau: 0.05
     replay_buffer_kwargs: {n_sampled_goal: 4, goal_selection_strategy: future}
     policy_kwargs: {net_arch: [256, 256]}
+  polyworld/NavigateGoal-v0:
+    # Four environments of the native vector env, one gradient step per vector step
+    # (a replay ratio of 1/4): a SAC update costs 10-17 ms on one CPU thread here, so
+    # the budget is gradient steps: 0.50 held-out at 50k steps, 0.80 at 100k and 150k
+    # (seed 0, about 18 minutes for 150k).
+    n_timesteps: 160000
+    n_envs: 4
+    buffer_size: 1000000
+    learning_starts: 5000
+    train_freq: 1
+    gradient_steps: 1
 
 rllib_ppo:
   # agents/rllib_train.py (Ray RLlib's PPO, new API stack). Keys read by the script:

@@ -15,16 +15,18 @@ default:
   policy_kwargs: dict(net_arch=[64, 64])
   policy: MlpPolicy
 polyworld/NavigateGoal-v0:
-  n_timesteps: 50000
-  n_envs: 1
+  n_timesteps: 160000
+  n_envs: 4
   normalize: false
   learning_rate: 0.001
-  buffer_size: 200000
-  learning_starts: 1000
+  buffer_size: 1000000
+  learning_starts: 5000
   batch_size: 256
   gamma: 0.95
   tau: 0.05
   replay_buffer_kwargs: dict(n_sampled_goal=4, goal_selection_strategy='future')
   policy_kwargs: dict(net_arch=[256, 256])
+  train_freq: 1
+  gradient_steps: 1
   policy: MultiInputPolicy
   replay_buffer_class: HerReplayBuffer
