@@ -84,6 +84,16 @@ ppo:
     gamma: 0.999
     gae_lambda: 0.98
     policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -0.5}
+  polyworld/NavigateMaze-v0:
+    # The corridor's entry, not tuned further yet.  Trial (seed 0): Navigate-v0's entry with
+    # gamma 0.999 and [256, 256] reached 0.50-0.58 held-out at 8-10M steps (23 minutes).
+    <<: *ppo_geodesic
+  polyworld/NavigatePiano-v0:
+    # The corridor's entry, not tuned further yet.  Trial (seed 0): 0.30-0.52 held-out over
+    # 1-12M steps (10 minutes); at the end every task on the start's side of the wall
+    # succeeded (29 of 29) and none through the gap (0 of 31): the rod never learned to
+    # turn through it.
+    <<: *ppo_geodesic
 
 sac:
   default:
