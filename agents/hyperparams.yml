@@ -143,6 +143,20 @@ dqn:
     exploration_fraction: 0.12
     exploration_final_eps: 0.1
     policy_kwargs: {net_arch: [256, 256]}
+  polyworld/NavigateDiscrete-v0:
+    # Eight native environments, one gradient step per vector step, the training rules of
+    # PPO's entry (end at a collision, a small time penalty): held-out success of seed 0
+    # 0.62 at 100k steps, 0.86-0.96 from 500k on, with dips (0.64 at 700k).
+    n_timesteps: 1000000
+    n_envs: 8
+    buffer_size: 200000
+    learning_starts: 5000
+    target_update_interval: 1000
+    train_freq: 1
+    gradient_steps: 1
+    exploration_fraction: 0.1
+    exploration_final_eps: 0.05
+    train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
 
 her:
   # SAC with a HER replay buffer, for goal-conditioned IDs (Dict observations with
