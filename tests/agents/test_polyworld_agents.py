@@ -172,8 +172,9 @@ def test_off_policy_variants(tmp_path, algo, env_id):
     if env_id not in gym.registry:
         pytest.skip(f"{env_id} is not registered")
     run = tmp_path / "run"
-    # HER samples only from finished episodes: start learning after the first (250 steps)
-    starts = 260 if algo == "her" else 100
+    # HER samples only from finished episodes: start learning after the first ones (250
+    # steps in each of the entry's 4 environments)
+    starts = 4 * 250 + 10 if algo == "her" else 100
     run_script("train.py", "--algo", algo, "--env-id", env_id, "--total-timesteps", starts + 100, "--hp", f"learning_starts={starts}",
                "--run-dir", run, "--no-progress-bar", timeout=300)
     assert (run / "model.zip").exists()
