@@ -516,3 +516,20 @@ def random_convex_points_3d(rng: np.random.Generator, n: int | None = None, radi
         M = P - P.mean(0)
         if abs(np.linalg.det(M.T @ M)) > 1e-6 * radius**6:
             return P
+
+
+def robot_collides(world, q) -> bool:
+    """The robot of ``world`` (a polyworld World) at pose q meets an obstacle or a wall, or leaves the bounds."""
+    R = world.robot.radius
+    xmin, ymin, xmax, ymax = world.bounds
+    for part in world.robot.convex_parts():
+        V = transform(part.vertices, q)
+        if V[:, 0].min() < xmin or V[:, 0].max() > xmax or V[:, 1].min() < ymin or V[:, 1].max() > ymax:
+            return True
+        for O in world.all_obstacles:
+            x0, y0, x1, y1 = O.bounds
+            if q[0] + R < x0 or q[0] - R > x1 or q[1] + R < y0 or q[1] - R > y1:
+                continue
+            if polygons_intersect(V, O.vertices):
+                return True
+    return False

@@ -20,23 +20,6 @@ from polyworld.world import LAYOUTS, InfeasibleError, World, _extent
 
 
 # ============================================================================ helpers
-def collides_naive(world: World, q) -> bool:
-    """The robot at q meets an obstacle or a wall, or leaves the bounds (naive reference)."""
-    R = world.robot.radius
-    xmin, ymin, xmax, ymax = world.bounds
-    for part in world.robot.convex_parts():
-        V = naive.transform(part.vertices, q)
-        if V[:, 0].min() < xmin or V[:, 0].max() > xmax or V[:, 1].min() < ymin or V[:, 1].max() > ymax:
-            return True
-        for O in world.all_obstacles:
-            x0, y0, x1, y1 = O.bounds
-            if q[0] + R < x0 or q[0] - R > x1 or q[1] + R < y0 or q[1] - R > y1:
-                continue
-            if naive.polygons_intersect(V, O.vertices):
-                return True
-    return False
-
-
 def clearance_naive(world: World, q) -> float:
     """Distance between the robot at q and every obstacle and wall (naive reference)."""
     best = math.inf
@@ -51,7 +34,7 @@ def assert_path_collision_free(world: World, poses, step=0.02):
     """Dense samples along the path, no point of the robot moving more than ``step`` between them."""
     D = densify(poses, step, radius=world.robot.radius)
     for q in D:
-        assert not collides_naive(world, q), f"the robot at {q.tolist()} meets an obstacle"
+        assert not naive.robot_collides(world, q), f"the robot at {q.tolist()} meets an obstacle"
     return D
 
 
@@ -93,7 +76,7 @@ def test_node_clearance_is_the_distance_to_the_cobstacle_slice(cluttered):
         assert P.clearance_grid[i, j, k] == pytest.approx(ref, abs=1e-9)
         # free nodes are exactly those with clearance above the margin (naive collision agrees)
         if P.free[i, j, k]:
-            assert not collides_naive(w, q)
+            assert not naive.robot_collides(w, q)
 
 
 def test_free_cells_near_obstacles_match_naive(cluttered):
@@ -150,7 +133,7 @@ def test_certified_edges_are_collision_free(cluttered):
                 qa = P.node_pose(i, j, k)
                 qb = P.node_pose(i + _DI[b], j + _DJ[b], (k + _DK[b]) % P.n_theta)
                 for q in densify([qa, qb], 0.01, radius=P.world.robot.radius):
-                    assert not collides_naive(P.world, q)
+                    assert not naive.robot_collides(P.world, q)
                 checked += 1
                 break
     assert checked > 50
@@ -164,7 +147,7 @@ def test_is_free_matches_naive(cluttered):
     n_coll = 0
     for _ in range(400):
         q = (rng.uniform(-0.5, 10.5), rng.uniform(-0.5, 10.5), rng.uniform(-math.pi, math.pi))
-        ref = collides_naive(w, q)
+        ref = naive.robot_collides(w, q)
         assert P.is_free(q) == (not ref)
         n_coll += ref
     assert 20 < n_coll < 380
@@ -205,7 +188,7 @@ def test_every_layout_has_feasible_tasks_with_collision_free_plans(name):
     rng = np.random.default_rng(6)
     for _ in range(3):
         s, g, L = P.sample_task(rng, min_distance=2.0)
-        assert P.is_free(s) and P.is_free(g) and not collides_naive(P.world, s) and not collides_naive(P.world, g)
+        assert P.is_free(s) and P.is_free(g) and not naive.robot_collides(P.world, s) and not naive.robot_collides(P.world, g)
         r = P.plan(s, g)
         assert r.success
         np.testing.assert_allclose(r.poses[0], s)
@@ -484,7 +467,7 @@ def test_cobstacles_slice_agrees_with_the_exact_test(cluttered):
     for _ in range(300):
         x, y = rng.uniform(0.2, 9.8, 2)
         inside = any(naive.point_in_polygon((x, y), P.vertices) for P in polys)
-        assert inside == collides_naive(cluttered.world, (x, y, theta)) or abs(cluttered.clearance((x, y, theta))) < 1e-9
+        assert inside == naive.robot_collides(cluttered.world, (x, y, theta)) or abs(cluttered.clearance((x, y, theta))) < 1e-9
 
 
 def test_search_reports_a_full_heap(cluttered):

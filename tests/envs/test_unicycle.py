@@ -24,19 +24,6 @@ SIN_TOL = 1e-9
 
 
 # ============================================================================ helpers
-def collides_naive(world: World, q) -> bool:
-    """The robot at q meets an obstacle or a wall, or leaves the bounds (naive reference)."""
-    xmin, ymin, xmax, ymax = world.bounds
-    for part in world.robot.convex_parts():
-        V = naive.transform(part.vertices, q)
-        if V[:, 0].min() < xmin or V[:, 0].max() > xmax or V[:, 1].min() < ymin or V[:, 1].max() > ymax:
-            return True
-        for O in world.all_obstacles:
-            if naive.polygons_intersect(V, O.vertices):
-                return True
-    return False
-
-
 def moves(poses):
     """Classify each step of a path: ``("turn", dtheta)`` or ``("drive", signed length)``.
 
@@ -61,7 +48,7 @@ def moves(poses):
 
 def assert_collision_free(world, poses, step=0.02):
     for q in densify(poses, step, radius=world.robot.radius):
-        assert not collides_naive(world, q), f"the robot at {q.tolist()} meets an obstacle"
+        assert not naive.robot_collides(world, q), f"the robot at {q.tolist()} meets an obstacle"
 
 
 @pytest.fixture(scope="module")
@@ -227,7 +214,7 @@ def test_unicycle_expert_trajectories_are_collision_free_and_reach_the_goal(robo
         for a, b in zip(poses[:-1], poses[1:]):
             for t in (0.0, 0.5, 1.0):
                 q = a + t * np.array([b[0] - a[0], b[1] - a[1], math.remainder(b[2] - a[2], 2 * math.pi)])
-                assert not collides_naive(u.world, q), f"the robot at {q.tolist()} meets an obstacle"
+                assert not naive.robot_collides(u.world, q), f"the robot at {q.tolist()} meets an obstacle"
     assert wins == 3
 
 
