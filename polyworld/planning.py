@@ -1278,25 +1278,16 @@ class Planner:
         g_ids, g_cost = self._attach(qg, cg)
         if g_ids.size == 0:
             return fail(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
-        N = int(np.prod(self.shape))
-        tgt = np.full(N, np.inf)
-        np.minimum.at(tgt, g_ids, g_cost)
-        best, node, dist, parent = self._run_search(s_ids, s_cost, tgt, qg[0], qg[1], True)
-        if node < 0:
+        chain = self._search_chain(s_ids, s_cost, g_ids, g_cost, qg)
+        if not chain:
             return fail("no certified path: the goal is not connected to the start in the free configuration space")
-        chain = [int(node)]
-        while parent[chain[-1]] >= 0:
-            chain.append(int(parent[chain[-1]]))
-        chain.reverse()
         nodes = self._node_poses(chain)
         Q = np.vstack([qs, nodes, qg])
         # Unwrap headings along the path: each step turns along the shorter arc.
         steps = wrap_angle(np.diff(Q[:, 2]))
         Q[1:, 2] = Q[0, 2] + np.cumsum(steps)
         if shortcut and Q.shape[0] > 2:
-            C = np.empty(Q.shape[0])
-            for a in range(Q.shape[0]):
-                C[a] = _pose_clearance(*self._args(), Q[a, 0], Q[a, 1], Q[a, 2], np.inf, self._buf)
+            C = self._clearances(Q)
             keep = np.empty(Q.shape[0], dtype=np.int64)
             n = _shortcut(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, _SHORTCUT_MAX_DTHETA, keep)
             Q = Q[keep[:n]]
@@ -1304,6 +1295,25 @@ class Planner:
         cost = length + self.rotation_weight * float(np.sum(np.abs(np.diff(Q[:, 2]))))
         Q[:, 2] = wrap_angle(Q[:, 2])
         return PlanResult(True, Q, length, cost, "ok")
+
+    def _search_chain(self, s_ids, s_cost, g_ids, g_cost, qg) -> list[int]:
+        """The least-cost chain of lattice nodes from the start's links (``s_ids`` at
+        ``s_cost``) to the goal's (``g_ids``, ``g_cost``), first node first; empty when
+        none connects them."""
+        tgt = np.full(int(np.prod(self.shape)), np.inf)
+        np.minimum.at(tgt, g_ids, g_cost)
+        _, node, _, parent = self._run_search(s_ids, s_cost, tgt, qg[0], qg[1], True)
+        if node < 0:
+            return []
+        chain = [int(node)]
+        while parent[chain[-1]] >= 0:
+            chain.append(int(parent[chain[-1]]))
+        chain.reverse()
+        return chain
+
+    def _clearances(self, Q) -> np.ndarray:
+        """Exact clearance of the robot at each pose of ``Q`` (the shortcut passes' input)."""
+        return np.array([_pose_clearance(*self._args(), q[0], q[1], q[2], np.inf, self._buf) for q in Q])
 
     def _plan_unicycle(self, qs, qg, cs, cg, shortcut, fail) -> PlanResult:
         """:meth:`plan` for a unicycle: admissible moves only (module docstring, Dynamics)."""
@@ -1317,16 +1327,9 @@ class Planner:
         g_ids, g_cost, g_phi, g_pre = self._attach_unicycle(qg, cg, pre=True)
         if g_ids.size == 0:
             return fail(f"goal {tuple(np.round(qg, 6).tolist())} cannot be linked to the lattice by a certified motion")
-        N = int(np.prod(self.shape))
-        tgt = np.full(N, np.inf)
-        np.minimum.at(tgt, g_ids, g_cost)
-        best, node, dist, parent = self._run_search(s_ids, s_cost, tgt, qg[0], qg[1], True)
-        if node < 0:
+        chain = self._search_chain(s_ids, s_cost, g_ids, g_cost, qg)
+        if not chain:
             return fail("no certified path: the goal is not connected to the start by the unicycle's moves")
-        chain = [int(node)]
-        while parent[chain[-1]] >= 0:
-            chain.append(int(parent[chain[-1]]))
-        chain.reverse()
         a = np.flatnonzero(s_ids == chain[0])
         a = a[np.argmin(s_cost[a])]
         b = np.flatnonzero(g_ids == chain[-1])
@@ -1339,9 +1342,7 @@ class Planner:
         ])  # fmt: skip
         Q = _unwrap_moves(Q)
         if shortcut and Q.shape[0] > 2:
-            C = np.empty(Q.shape[0])
-            for t in range(Q.shape[0]):
-                C[t] = _pose_clearance(*self._args(), Q[t, 0], Q[t, 1], Q[t, 2], np.inf, self._buf)
+            C = self._clearances(Q)
             keep = np.empty(Q.shape[0], dtype=np.int64)
             phis = np.empty(Q.shape[0])
             n = _shortcut_unicycle(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, keep, phis)
