@@ -53,6 +53,24 @@ G_X0, G_Y0, G_H, G_INV_H, G_NX, G_NY, G_PAD, G_NE = range(8)
 G_HEADER = 8
 
 
+@kernel(inline=True)
+def _ray_edge(px, py, ex, ey, ox, oy, ux, uy, best):
+    """``best`` lowered to ``t`` where the ray ``o + t u`` (``t >= 0``) meets the edge
+    ``p + s e`` (``0 <= s <= 1``) before ``best``; a ray parallel to the edge meets none."""
+    den = ux * ey - uy * ex
+    if den == 0.0:
+        return best
+    wx = px - ox
+    wy = py - oy
+    t = (wx * ey - wy * ex) / den
+    if t < 0.0 or t >= best:
+        return best
+    s = (wx * uy - wy * ux) / den
+    if s >= 0.0 and s <= 1.0:
+        return t
+    return best
+
+
 @kernel
 def _cast_ray(W, woff, ox, oy, ux, uy, max_range):
     """Distance along the ray ``o + t u`` to the first edge of any part, capped at ``max_range``."""
@@ -67,17 +85,7 @@ def _cast_ray(W, woff, ox, oy, ux, uy, max_range):
             py = W[i, 1]
             ex = W[k, 0] - px
             ey = W[k, 1] - py
-            den = ux * ey - uy * ex
-            if den == 0.0:
-                continue
-            wx = px - ox
-            wy = py - oy
-            t = (wx * ey - wy * ex) / den
-            if t < 0.0 or t >= best:
-                continue
-            s = (wx * uy - wy * ux) / den
-            if s >= 0.0 and s <= 1.0:
-                best = t
+            best = _ray_edge(px, py, ex, ey, ox, oy, ux, uy, best)
     return best
 
 
@@ -178,25 +186,15 @@ def lidar_grid(W, woff, cells_per_edge: float = 4.0) -> tuple[np.ndarray, np.nda
 
 @kernel(inline=True, numpy_errors=True)
 def _hit_edges(G, C, base, c, ox, oy, ux, uy, best):
-    """``best`` lowered to the ray's ``t`` at each edge of cell ``c`` it meets (the test of
-    :func:`_cast_ray`); the cell's edge list starts at ``C[base + C[c]]``."""
+    """``best`` lowered to the ray's ``t`` at each edge of cell ``c`` it meets
+    (:func:`_ray_edge`); the cell's edge list starts at ``C[base + C[c]]``."""
     for q in range(base + C[c], base + C[c + 1]):
         g = G_HEADER + 4 * C[q]
         px = G[g]
         py = G[g + 1]
         ex = G[g + 2]
         ey = G[g + 3]
-        den = ux * ey - uy * ex
-        if den == 0.0:
-            continue
-        wx = px - ox
-        wy = py - oy
-        t = (wx * ey - wy * ex) / den
-        if t < 0.0 or t >= best:
-            continue
-        s = (wx * uy - wy * ux) / den
-        if s >= 0.0 and s <= 1.0:
-            best = t
+        best = _ray_edge(px, py, ex, ey, ox, oy, ux, uy, best)
     return best
 
 
