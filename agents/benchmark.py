@@ -128,6 +128,7 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
     if done.exists():
         return json.loads(done.read_text())
     log = run.parent / f"{algo}_s{seed}.log"
+    commit = _git_commit()  # the code the run trains with (a commit during a long run must not relabel it)
     py = sys.executable
     cmd = [py, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", algo, "--seed", str(seed),
            "--run-dir", str(run), "--no-progress-bar"]
@@ -143,7 +144,7 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
         "success_rate": ev["success_rate"], "spl": ev["spl"], "collision_rate": ev["collision_rate"],
         "mean_return": ev["mean_return"], "timesteps": tr["timesteps"], "train_wall_time_s": tr["wall_time_s"],
         "n_episodes": a.n_episodes, "eval_seed": a.eval_seed, "total_timesteps_override": a.total_timesteps,
-        "commit": _git_commit(), "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "commit": commit, "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
     for f in run.iterdir():
         if f.name not in KEEP:
