@@ -69,6 +69,15 @@ ppo:
     # Navigate-v0's entry (0.96 held-out at 500k steps, 1.00 from 1M on; seed 0)
     <<: *ppo_navigate
     n_timesteps: 1500000
+  polyworld/NavigateGoal-v0:
+    # Navigate-v0's entry on the Dict observation (MultiInputPolicy) and the ID's sparse
+    # reward (-1 a step until success): training keeps going after a collision, since
+    # ending the episode there would pay under a -1-a-step reward.  Trial (seed 0): 0.03
+    # held-out at 500k steps, 0.10-0.17 over 1-3M (5.5 minutes): PPO explores this sparse
+    # reward poorly; SAC + HER (below) is the ID's algorithm.
+    <<: *ppo_navigate
+    n_timesteps: 3000000
+    train_env_kwargs: {}
   polyworld/NavigateCorridor-v0: &ppo_geodesic
     # Walls between start and goal: paths of 10-30 units, episodes of up to 400 steps.
     # A far-sighted discount (0.999, for the learner, the return normalization and the
