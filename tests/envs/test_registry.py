@@ -70,3 +70,14 @@ def test_docstring_table_lists_every_id():
     doc = NavigateEnv.__doc__
     for env_id in ENV_IDS:
         assert f"`{env_id}`" in doc, env_id
+
+
+def test_doctests_of_envs_import_the_installed_modules():
+    # pytest names envs/*.py "envs.<name>"; the root conftest.py maps those names to the
+    # installed polyworld.envs modules, so no kernel is ever compiled (and cached) under "envs".
+    import polyworld.envs._kernels
+
+    assert sys.modules["envs._kernels"] is polyworld.envs._kernels
+    copies = [m for m in sys.modules if m.split(".")[0] == "envs" and sys.modules[m] is not sys.modules.get("polyworld." + m)]
+    assert copies == []
+    assert polyworld.envs._kernels._navigate_step.py_func.__module__ == "polyworld.envs._kernels"
