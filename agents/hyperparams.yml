@@ -5,7 +5,8 @@
 # Keys read by the script, not the algorithm:
 #   n_timesteps  environment steps to train for        n_envs   parallel environments
 #   vec_env      native | dummy | subproc (default: native for polyworld IDs, else dummy)
-#   policy       SB3 policy (default: Mlp/MultiInput)
+#   policy       SB3 policy (default: MultiInput for Dict observations, Cnn for images, else Mlp;
+#                VecNormalize leaves images alone)
 #   normalize    false | true | {VecNormalize kwargs}    env_kwargs  keyword arguments of gym.make (the task)
 #   train_env_kwargs  keyword arguments of gym.make for training only (evaluate.py and record.py
 #                leave them out: reward shaping, termination at a collision)

@@ -126,12 +126,19 @@ def train(args: Args, command: str | None = None) -> Path:
     set_random_seed(args.seed)
     env = common.make_vec(args.env_id, n_envs, args.seed, {**env_kwargs, **train_only}, vec_env)
     normalize = hp.get("normalize", False)
+    images = _image_keys(env.observation_space)
     if normalize:
         nkw = dict(normalize) if isinstance(normalize, dict) else {}
+        if images == [None]:  # an image observation (observation_mode="image"): pixels stay uint8
+            nkw["norm_obs"] = False
+        elif images:  # a Dict with images: normalize the other keys only
+            nkw.setdefault("norm_obs_keys", [k for k in env.observation_space.spaces if k not in images])
         env = VecNormalize(env, **nkw)
     cls = common.algo_class(args.algo)
     kwargs = common.algo_kwargs(hp, args.algo, env)
-    policy = hp.get("policy") or ("MultiInputPolicy" if _is_dict_space(env.observation_space) else "MlpPolicy")
+    policy = hp.get("policy") or (
+        "MultiInputPolicy" if _is_dict_space(env.observation_space) else "CnnPolicy" if images else "MlpPolicy"
+    )
     model = cls(policy, env, seed=args.seed, device=args.device, verbose=args.verbose,
                 tensorboard_log=args.tensorboard_log, **kwargs)
 
@@ -182,6 +189,15 @@ def _is_dict_space(space) -> bool:
     import gymnasium as gym
 
     return isinstance(space, gym.spaces.Dict)
+
+
+def _image_keys(space) -> list:
+    """The image keys of a Dict observation space, ``[None]`` for an image space, else ``[]`` (SB3's test)."""
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    if _is_dict_space(space):
+        return [k for k, s in space.spaces.items() if is_image_space(s)]
+    return [None] if is_image_space(space) else []
 
 
 def main(argv=None) -> Path:
