@@ -4,13 +4,20 @@
 # make test-rllib  - Ray RLlib: its own .venv-rllib (constraints-rllib.txt), the env tests on its
 #                    gymnasium, a two-node cluster on 127.0.0.1 and the learning test (agents/rllib_train.py)
 # make bench-rllib - bench/rllib.py: RLlib's sampled env-steps/s beside SB3 PPO on the native vector env
-# Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions;
-# .venv's install also compiles the everyday numba kernels into the cache once (polyworld/_warmup.py).
+# Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions.
+# .venv comes in two steps: make demo installs what the demo needs (the demo extra: train + video) and
+# compiles the everyday numba kernels into the cache once (polyworld/_warmup.py) while pip installs
+# that extra on the other core; make test and make bench add the rest (the all extra).
 
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
+# .venv with the demo extra and the warm kernel cache (make demo), then with every extra (make test)
+DSTAMP := $(VENV)/.demo-stamp
 STAMP  := $(VENV)/.installed-stamp
+# --no-compile: no .pyc for the thousands of modules of torch & co at install time (about a third of
+# pip's time); Python compiles the few a program imports when it imports them.
+PIP    := $(BIN)/python -m pip install -q --no-compile -c constraints.txt
 # Ray RLlib lives in a venv of its own: ray[rllib] pins gymnasium (1.2.2), constraints.txt has 1.4.0.
 RVENV  := .venv-rllib
 RBIN   := $(RVENV)/bin
@@ -20,11 +27,21 @@ export SDL_AUDIODRIVER ?= dummy
 
 .PHONY: demo test test-nojit test-rllib bench bench-rllib clean clean-numba
 
-$(STAMP): pyproject.toml constraints.txt
+# 1. the package and its own dependencies (and pyyaml, which numba imports when it is there: installed
+#    now, it is never half-written while the warm-up imports numba);
+# 2. the warm-up in the background while pip installs the demo extra's packages ("polyworld[demo]":
+#    the editable install of step 1 satisfies polyworld, so pip adds the extra's packages only and
+#    leaves the package the warm-up imports alone); the recipe fails if either fails.
+$(DSTAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -c constraints.txt -e ".[all]"
-	$(BIN)/python -m polyworld._warmup
+	$(PIP) -e . pyyaml
+	$(BIN)/python -m polyworld._warmup & warm=$$!; \
+	  $(PIP) "polyworld[demo]"; pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
+	touch $(DSTAMP)
+
+$(STAMP): $(DSTAMP)
+	$(PIP) "polyworld[all]"
 	touch $(STAMP)
 
 $(RSTAMP): pyproject.toml constraints-rllib.txt
@@ -33,7 +50,7 @@ $(RSTAMP): pyproject.toml constraints-rllib.txt
 	$(RBIN)/python -m pip install -q -c constraints-rllib.txt -e ".[rllib,train,test]"
 	touch $(RSTAMP)
 
-demo: $(STAMP)
+demo: $(DSTAMP)
 	$(BIN)/python agents/demo.py
 
 test: $(STAMP)

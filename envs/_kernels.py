@@ -305,10 +305,9 @@ def _observe(env, scene):
 def _navigate_reset(env, scene):
     """Initialize an episode whose pose and goal are already in ``env.state``: distances, potential, observation.
 
-    ``env`` and ``scene`` are :class:`Buffers` and :class:`Scene`, named or plain tuples.
+    ``env`` and ``scene`` are :class:`Buffers` and :class:`Scene` (named tuples, as the
+    kernels pass them; Python calls :func:`_navigate_reset_plain`).
     """
-    env = Buffers(*env)
-    scene = Scene(*scene)
     state = env.state
     params = scene.params
     state[S_VX] = 0.0
@@ -329,6 +328,16 @@ def _navigate_reset(env, scene):
     ex = state[S_GX] - state[S_X]
     ey = state[S_GY] - state[S_Y]
     out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _navigate_reset_plain(env, scene):
+    """:func:`_navigate_reset` called from Python, ``env`` and ``scene`` as plain tuples.
+
+    The bundles are named here, so :func:`_navigate_reset` is compiled once, for the
+    named bundles the vector environment's kernels pass too.
+    """
+    _navigate_reset(Buffers(*env), Scene(*scene))
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -28,7 +28,7 @@ from ._kernels import (  # fmt: skip
     N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_BONUS, P_DT,
     P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_LIDAR_R, P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX,
     P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX, S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers,
-    Scene, _navigate_reset, _navigate_step_checked, _sense_cutoff,
+    Scene, _navigate_reset_plain, _navigate_step_checked, _sense_cutoff,
 )
 
 __all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
@@ -594,7 +594,7 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
         st[S_GX], st[S_GY] = goal[0], goal[1]
         st[S_FROW] = float(row) if self._geodesic else -1.0
-        _navigate_reset(self._buffers, self._scene_args)
+        _navigate_reset_plain(self._buffers, self._scene_args)
         self._shortest = float(length)
         self._needs_reset = False
         self._path = None

@@ -199,26 +199,27 @@ def _reset_one(i, buffers, scene, episodes, tasks):
 @kernel(numpy_errors=True, allocates=False)
 def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     """Step (or autoreset) environment ``i``: see :func:`_vector_step`."""
-    buffers = Buffers(*buffers)
-    scene = Scene(*scene)
+    # the bundles stay plain tuples for _reset_one, as _vector_reset passes them: one compiled signature
+    bufs = Buffers(*buffers)
+    scn = Scene(*scene)
     ep = Episodes(*episodes)
     rules = Rules(*rules)
     res = Results(*results)
     res.ended[i] = False
     if ep.pending[i]:
-        _reset_one(i, buffers, scene, ep, tasks)
+        _reset_one(i, buffers, scene, episodes, tasks)
         res.rewards[i] = 0.0
         res.terminated[i] = False
         res.truncated[i] = False
         return
-    env = _row(buffers, i)
+    env = _row(bufs, i)
     out = env.out
-    _navigate_step(A[i], env, scene)
+    _navigate_step(A[i], env, scn)
     success = out[O_SUCCESS] != 0.0
     collided = out[O_COLLIDED] != 0.0
-    if scene.goal_conditioned:
+    if scn.goal_conditioned:
         r = 0.0 if success else -1.0
-        r = r - scene.params[P_W_COLLIDE] * out[O_COLLIDED]
+        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
     else:
         r = out[O_REWARD]
     term = success or (collided and rules.terminate_on_collision)
@@ -238,7 +239,7 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
                 res.final_out[i, q] = out[q]
             res.final_path[i] = env.state[S_PATH]
             res.final_task[i] = ep.task[i]
-            _reset_one(i, buffers, scene, ep, tasks)
+            _reset_one(i, buffers, scene, episodes, tasks)
         else:
             ep.pending[i] = True
 

@@ -9,7 +9,9 @@ It runs in the foreground and ends: nothing compiles in the background later.
 Compiled: the vector environment's serial kernels (``parallel=False``, what
 ``agents/train.py`` uses, and every ``gym.make_vec`` under ``PARALLEL_MIN_ENVS``
 environments), the single environment's reset and step (float32 actions, as SB3 and
-``action_space.sample()`` give), the task tables and the planner's plan.  The threaded
+``action_space.sample()`` give), the task tables, the planner's plan and a reset on a task
+of the caller's (``reset(options={"start": ..., "goal": ...})``, as ``make demo``'s
+evaluation on held-out tasks does).  The threaded
 build of the vector kernels compiles on first use (``num_envs >= PARALLEL_MIN_ENVS``
 without ``parallel=False``).  The cache is stamped with a hash of every source file, so
 an edit anywhere makes the next use compile again, this script or not.
@@ -23,6 +25,7 @@ import time
 def main() -> float:
     """Compile (or load) the kernels above; returns the seconds it took."""
     import gymnasium as gym
+    import numpy as np
 
     import polyworld  # noqa: F401  (registers the IDs)
 
@@ -35,6 +38,10 @@ def main() -> float:
     env.step(env.action_space.sample())
     env.unwrapped.expert_action()
     env.unwrapped.shortest_path_length()
+    # a task of the caller's, as agents/evaluate.py passes its held-out tasks (reset options)
+    base = env.unwrapped
+    start, goal, _ = base.planner.sample_task(np.random.default_rng(0), min_distance=base.min_goal_distance)
+    env.reset(seed=1, options={"start": start, "goal": goal})
     return time.perf_counter() - t0
 
 

@@ -54,15 +54,17 @@ def _turn(X, a, b, c):
 
 
 @kernel
-def _is_ear(X, prv, nxt, b, tol, closed):
+def _is_ear(X, prv, nxt, b, tol, s):
     """Whether vertex ``b`` of the remaining polygon is an ear.
 
     ``b`` must turn left by more than ``tol`` (distance from the line of its
     neighbours), and no other remaining vertex ``p`` may lie in the triangle
-    ``a b c``.  With ``closed`` a vertex counts as inside when its signed distance to
-    every side is at least ``-tol`` (within ``tol`` outside still counts); otherwise
-    only when it is strictly inside by more than ``tol`` (the fallback for nearly
-    degenerate input, used only when no ear passes the closed test).
+    ``a b c``.  With ``s = tol`` (the closed test) a vertex counts as inside when its
+    signed distance to every side is at least ``-tol`` (within ``tol`` outside still
+    counts); with ``s = -tol`` only when it is strictly inside by more than ``tol``
+    (the fallback for nearly degenerate input, used only when no ear passes the closed
+    test).  ``s`` is a float rather than a flag so that the callers' constants do not
+    compile one specialization each (numba types a constant argument as a literal).
     """
     a = prv[b]
     c = nxt[b]
@@ -76,7 +78,6 @@ def _is_ear(X, prv, nxt, b, tol, closed):
     # (w - u) x (p - u) >= 0, and that cross product is |w - u| times the distance.
     lab = math.hypot(bx - ax, by - ay)
     lbc = math.hypot(cx - bx, cy - by)
-    s = tol if closed else -tol
     p = nxt[c]
     while p != a:
         px, py = X[p, 0], X[p, 1]
@@ -124,12 +125,14 @@ def _ear_clip(X, tol):
     ear = np.zeros(n, np.bool_)
     score = np.zeros(n)
     for i in range(n):
-        ear[i] = _is_ear(X, prv, nxt, i, tol, True)
+        ear[i] = _is_ear(X, prv, nxt, i, tol, tol)
         score[i] = _angle(X, prv, nxt, i)
     tris = np.empty((max(n - 2, 0), 3), np.int64)
     k = 0
     m = n
-    start = 0
+    # np.int64, not a literal 0: numba would compile _turn, _is_ear and _angle once more
+    # for a literal vertex index (the loop variable is typed 0 before it is typed int64)
+    start = np.int64(0)
     while m > 3:
         best = -1
         for attempt in range(2):
@@ -144,7 +147,7 @@ def _ear_clip(X, tol):
                 break
             j = start
             for _ in range(m):
-                ear[j] = _is_ear(X, prv, nxt, j, tol, True)
+                ear[j] = _is_ear(X, prv, nxt, j, tol, tol)
                 score[j] = _angle(X, prv, nxt, j)
                 j = nxt[j]
         emit = True
@@ -162,7 +165,7 @@ def _ear_clip(X, tol):
             # Fallback 2: the open triangle test.
             j = start
             for _ in range(m):
-                if _is_ear(X, prv, nxt, j, tol, False):
+                if _is_ear(X, prv, nxt, j, tol, -tol):
                     best = j
                     break
                 j = nxt[j]
@@ -190,7 +193,7 @@ def _ear_clip(X, tol):
         ear[best] = False
         m -= 1
         for v in (a, c):
-            ear[v] = _is_ear(X, prv, nxt, v, tol, True)
+            ear[v] = _is_ear(X, prv, nxt, v, tol, tol)
             score[v] = _angle(X, prv, nxt, v)
         start = c
     if m == 3:

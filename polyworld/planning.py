@@ -422,7 +422,7 @@ def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx
     dist[:] = np.inf
     parent[:] = -1
     cap = hk.shape[0]
-    n = 0
+    n = np.int64(0)  # not a literal 0: numba would compile _heap_push and _heap_pop once more for it
     for q in range(src.shape[0]):
         u = src[q]
         if src_cost[q] < dist[u]:

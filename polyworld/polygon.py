@@ -56,7 +56,10 @@ def _shape_kernel(V):
 
 def _signed_area2(V: np.ndarray) -> float:
     """Twice the signed area (shoelace formula); positive for CCW."""
-    return float(_shape_kernel(np.ascontiguousarray(V, dtype=np.float64))[0])
+    # a read-only view, as Polygon._init_clean passes its vertices: one compiled signature
+    V = np.ascontiguousarray(V, dtype=np.float64).view()
+    V.setflags(write=False)
+    return float(_shape_kernel(V)[0])
 
 
 def _segments_intersect(p1, p2, q1, q2, tol: float) -> bool:
