@@ -571,6 +571,22 @@ class NavigateVectorEnv(VectorEnv):
             "path_length": (path.copy(), None),
         }
 
+    def _final_info_row(self, i: int, d: dict) -> dict:
+        """Environment ``i``'s row of the final infos (``infos["final_info"]`` of SAME_STEP mode) into
+        ``d`` as Python scalars: the keys and values of :meth:`_info_arrays` on the ``final_*`` rows,
+        a key left out where its mask is False.  For :class:`SB3VecEnv`, which needs the rows of the
+        few environments that ended only."""
+        o = self._final_out[i].tolist()
+        d["is_success"] = o[O_SUCCESS] != 0.0
+        d["collided"] = o[O_COLLIDED] != 0.0
+        d["min_clearance"] = o[O_CLEARANCE]
+        d["cost"] = o[O_COST]
+        k = int(self._final_task[i])
+        if k >= 0:  # shortest_path_length: only tasks of the task set carry one
+            d["shortest_path_length"] = self._lengths[k].item()
+        d["path_length"] = self._final_path[i].item()
+        return d
+
     def _infos(self) -> dict:
         infos = {}
         if self.full_info:
@@ -651,6 +667,14 @@ class NavigateVectorEnv(VectorEnv):
 
     def _convert_actions(self, actions):
         N = self.num_envs
+        if self._table is None and type(actions) is np.ndarray and actions.shape == (N, self._adim) and (
+            actions.dtype == np.float32 or actions.dtype == np.float64
+        ):
+            # the fast path of float arrays (SB3's, action_space.sample()'s): no float64 copy first;
+            # clipping then widening to float64 gives what widening then clipping gives
+            if np.isfinite(actions).all():
+                np.clip(actions, -1.0, 1.0, out=self._A)
+                return
         if self._table is not None:
             a = np.asarray(actions)
             if a.shape == (N, 1):
@@ -836,17 +860,14 @@ def _sb3_class():
             rew = v._rewards.astype(np.float32)
             dones = term | trunc
             out = [{} for _ in range(self.num_envs)]
-            idx = np.flatnonzero(dones)
+            idx = dones.nonzero()[0]
             if idx.size:
                 fo = v._observations(v._final_obs, v._final_goal)
-                fi = v._info_arrays(v._final_out, v._final_path, v._final_task)
-                for i in idx:  # only the environments that ended (about num_envs / episode length)
+                for i in idx.tolist():  # only the environments that ended (about num_envs / episode length)
                     d = out[i]
                     d["terminal_observation"] = {k: a[i] for k, a in fo.items()} if isinstance(fo, dict) else fo[i]
                     d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-                    for k, (a, m) in fi.items():
-                        if m is None or m[i]:
-                            d[k] = a[i].item()
+                    v._final_info_row(i, d)
             return obs, rew, dones, out
 
         def close(self):

@@ -344,6 +344,44 @@ def test_sb3_adapter_infos():
         SB3VecEnv(gym.vector.SyncVectorEnv([lambda: gym.make("CartPole-v1")]))
 
 
+@pytest.mark.parametrize("env_id,kw", [
+    ("polyworld/Navigate-v0", {}),
+    ("polyworld/Navigate-v0", {"task_set": "benchmark", "success_radius": 2.2, "terminate_on_collision": True}),
+    ("polyworld/NavigateGoal-v0", {}),
+])
+def test_sb3_adapter_equals_the_vector_env_in_same_step_mode(env_id, kw):
+    """SB3VecEnv's outputs, infos of the environments that ended included, are the SAME_STEP vector
+    env's: observations, float32 rewards, dones, and per ended environment its final observation,
+    TimeLimit.truncated and the final_info row (a key left out where its mask is False)."""
+    from polyworld.envs.vector import SB3VecEnv
+
+    n = 6
+    venv = SB3VecEnv(make_vec(env_id, n, max_episode_steps=7, **kw))
+    ref = make_vec(env_id, n, max_episode_steps=7, autoreset_mode=AutoresetMode.SAME_STEP, **kw)
+    venv.seed(3)
+    assert _same_obs(venv.reset(), ref.reset(seed=3)[0])
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(30):
+        a = rng.uniform(-1.5, 1.5, size=(n, 3)).astype(np.float32)
+        obs, rew, dones, infos = venv.step(a)
+        robs, rrew, rterm, rtrunc, rinfos = ref.step(a)
+        assert _same_obs(obs, robs) and rew.dtype == np.float32 and np.array_equal(rew, rrew.astype(np.float32))
+        assert np.array_equal(dones, rterm | rtrunc) and len(infos) == n
+        fi = rinfos["final_info"]
+        for i in range(n):
+            if not dones[i]:
+                assert infos[i] == {}
+                continue
+            ended += 1
+            want = {k: fi[k][i].item() for k in INFO_KEYS if fi["_" + k][i]}
+            got = {k: v for k, v in infos[i].items() if k not in ("terminal_observation", "TimeLimit.truncated")}
+            assert got == want and all(type(got[k]) is type(want[k]) for k in want)
+            assert infos[i]["TimeLimit.truncated"] is bool(rtrunc[i] and not rterm[i])
+            assert _same_obs(infos[i]["terminal_observation"], _row(rinfos["final_obs"], i))
+    assert ended >= n
+
+
 def test_sb3_adapter_dict_observations_and_her_methods():
     from polyworld.envs.vector import SB3VecEnv
 
