@@ -16,8 +16,15 @@ BIN    := $(VENV)/bin
 DSTAMP := $(VENV)/.demo-stamp
 STAMP  := $(VENV)/.installed-stamp
 # --no-compile: no .pyc for the thousands of modules of torch & co at install time (about a third of
-# pip's time); Python compiles the few a program imports when it imports them.
+# pip's time); PYC_DEMO then compiles the modules that the demo imports (beside the warm-up), so that
+# no run pays for them, even where Python writes no .pyc itself (PYTHONDONTWRITEBYTECODE).
 PIP    := $(BIN)/python -m pip install -q --no-compile -c constraints.txt
+DEMO_IMPORTS := torch stable_baselines3 stable_baselines3.common.env_util stable_baselines3.common.callbacks \
+                matplotlib.pyplot imageio.v2 imageio_ffmpeg PIL.ImageDraw tyro rich tqdm yaml pygame
+PYC_DEMO := MPLBACKEND=Agg $(BIN)/python -c 'import importlib, py_compile, sys; \
+	[importlib.import_module(m) for m in sys.argv[1:]]; \
+	files = {getattr(m, "__file__", None) or "" for m in list(sys.modules.values())}; \
+	[py_compile.compile(f, quiet=2) for f in files if f.endswith(".py") and "site-packages" in f]' $(DEMO_IMPORTS)
 # Ray RLlib lives in a venv of its own: ray[rllib] pins gymnasium (1.2.2), constraints.txt has 1.4.0.
 RVENV  := .venv-rllib
 RBIN   := $(RVENV)/bin
@@ -31,13 +38,14 @@ export SDL_AUDIODRIVER ?= dummy
 #    now, it is never half-written while the warm-up imports numba);
 # 2. the warm-up in the background while pip installs the demo extra's packages ("polyworld[demo]":
 #    the editable install of step 1 satisfies polyworld, so pip adds the extra's packages only and
-#    leaves the package the warm-up imports alone); the recipe fails if either fails.
+#    leaves the package the warm-up imports alone) and PYC_DEMO compiles the demo's imports;
+#    the recipe fails if either side fails.
 $(DSTAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(PIP) -e . pyyaml
 	$(BIN)/python -m polyworld._warmup & warm=$$!; \
-	  $(PIP) "polyworld[demo]"; pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
+	  $(PIP) "polyworld[demo]" && $(PYC_DEMO); pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
 	touch $(DSTAMP)
 
 $(STAMP): $(DSTAMP)

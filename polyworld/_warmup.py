@@ -1,10 +1,15 @@
 """Compile the kernels of everyday use into polyworld's on-disk cache: ``python -m polyworld._warmup``.
 
 A cold start (an empty cache, e.g. a fresh clone) compiles about 120 numba functions
-before the first ``gym.make_vec`` steps.  The Makefile runs this once right after
-installing, so that the install pays for it and the first ``gym.make_vec`` (and ``make
-demo``'s training, evaluation and planner calls) load machine code from the cache.
-It runs in the foreground and ends: nothing compiles in the background later.
+before the first ``gym.make_vec`` steps.  The Makefile runs this once during the install,
+as soon as the package and its own dependencies are in (on one core, while pip installs
+the ``demo`` extra on the other), so that the install pays for it and the first
+``gym.make_vec`` (and ``make demo``'s training, evaluation and planner calls) load
+machine code from the cache.  The install waits for it to end: nothing compiles in the
+background later.  It imports only what the first step installs: numpy, numba, gymnasium
+and their dependencies (cffi, which numba imports when it is there, comes with pymunk),
+and pyyaml, which numba imports when it is there too and which the Makefile therefore
+installs in that first step.
 
 Compiled: the vector environment's serial kernels (``parallel=False``, what
 ``agents/train.py`` uses, and every ``gym.make_vec`` under ``PARALLEL_MIN_ENVS``
