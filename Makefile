@@ -15,12 +15,12 @@ BIN    := $(VENV)/bin
 # .venv with the demo extra and the warm kernel cache (make demo), then with every extra (make test)
 DSTAMP := $(VENV)/.demo-stamp
 STAMP  := $(VENV)/.installed-stamp
-# --no-compile: no .pyc for the thousands of modules of torch & co at install time (about a third of
-# pip's time); PYC_DEMO then compiles the modules that the demo imports (beside the warm-up), so that
-# no run pays for them, even where Python writes no .pyc itself (PYTHONDONTWRITEBYTECODE).
-PIP    := $(BIN)/python -m pip install -q --no-compile -c constraints.txt
+PIP    := $(BIN)/python -m pip install -q -c constraints.txt
+# The demo extra (torch & co) without .pyc at install time (--no-compile: about a third of pip's time
+# for it); PYC_DEMO then compiles the modules that the demo imports, beside the warm-up, so that no run
+# compiles them again, even where Python writes no .pyc itself (PYTHONDONTWRITEBYTECODE).
 DEMO_IMPORTS := torch stable_baselines3 stable_baselines3.common.env_util stable_baselines3.common.callbacks \
-                matplotlib.pyplot imageio.v2 imageio_ffmpeg PIL.ImageDraw tyro rich tqdm yaml pygame
+                matplotlib.pyplot imageio.v2 imageio_ffmpeg PIL.ImageDraw tyro rich tqdm
 PYC_DEMO := MPLBACKEND=Agg $(BIN)/python -c 'import importlib, py_compile, sys; \
 	[importlib.import_module(m) for m in sys.argv[1:]]; \
 	files = {getattr(m, "__file__", None) or "" for m in list(sys.modules.values())}; \
@@ -45,7 +45,7 @@ $(DSTAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(PIP) -e . pyyaml
 	$(BIN)/python -m polyworld._warmup & warm=$$!; \
-	  $(PIP) "polyworld[demo]" && $(PYC_DEMO); pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
+	  $(PIP) --no-compile "polyworld[demo]" && $(PYC_DEMO); pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
 	touch $(DSTAMP)
 
 $(STAMP): $(DSTAMP)
