@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 
@@ -40,3 +43,22 @@ def test_the_vector_env_shares_the_scene_with_its_own_params():
     assert scene._replace(params=tpl.params) == tpl
     b = Buffers(*venv._kernel_args[0])
     assert b.state is venv._states and b.cache.shape == (2,) + venv._template._cache.shape
+
+
+def test_the_warm_up_compiles_each_kernel_once():
+    """Every kernel the warm-up reaches (vector and single env, task tables, planner) has one
+    compiled signature: call sites pass no literal constants (``0``, ``True``) and no mix of
+    read-only and writable arrays, and the bundles come either named or plain, not both; each
+    extra signature is a compilation of its own on a cold start.  In a fresh process, so that
+    only the warm-up's calls count (loading from the cache lists the same signatures)."""
+    code = (
+        "import sys, polyworld._warmup as w\n"
+        "w.main()\n"
+        "from numba.core.registry import CPUDispatcher\n"
+        "many = {f'{m.__name__}.{k}': [str(s) for s in v.signatures] for n, m in list(sys.modules.items())\n"
+        "        if n.startswith('polyworld') for k, v in vars(m).items()\n"
+        "        if isinstance(v, CPUDispatcher) and len(v.signatures) > 1}\n"
+        "print(many)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "{}"
