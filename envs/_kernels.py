@@ -39,6 +39,7 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.lidar import _cast_ray_grid
 from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
+from polyworld.raster import _fill_convex, _fill_disk, _fill_parts
 from polyworld.tasks import _field_lookup_q
 
 # ------------------------------------------------------------------------------ layout
@@ -60,7 +61,15 @@ P_SUCCESS_R = 4
 P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 5, 6, 7, 8, 9, 10, 11
 P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
 P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
-N_PARAMS = 19
+P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel size, containment tolerance
+N_PARAMS = 22
+
+# image channels (uint8, channels last) and their values
+C_OBSTACLES, C_GOAL, C_ROBOT = 0, 1, 2
+N_CHANNELS = 3
+#: value of a set pixel; the goal channel's direction marker (goal outside the window) is GOAL_MARKER
+PIXEL_ON = 255
+GOAL_MARKER = 128
 
 # out[] of a step (float64)
 O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
@@ -98,6 +107,16 @@ class Scene(NamedTuple):
     lidar_angles: np.ndarray
     lidar_grid: np.ndarray
     lidar_cells: np.ndarray
+    #: image observation: side in pixels (0: no image), and the number of leading world
+    #: parts drawn (the obstacles'; the walls are drawn as the outside of the bounds)
+    image_size: int
+    image_parts: int
+    #: half-plane rows (a, b, c) of the world's parts (rows as ``W``, :func:`polyworld.raster.part_halfplanes`),
+    #: then four rows: the closed half-planes outside the bounds, x <= x_min, x >= x_max, y <= y_min, y >= y_max
+    image_H: np.ndarray
+    #: the robot's parts: half-plane rows (local frame, rows as ``R``) and broad-phase bounds
+    image_RH: np.ndarray
+    image_rbounds: np.ndarray
 
 
 class Buffers(NamedTuple):
@@ -116,6 +135,10 @@ class Buffers(NamedTuple):
     goal_out: np.ndarray
     #: float64 (N_OUT,): the ``O_*`` outputs of the last step or reset
     out: np.ndarray
+    #: uint8 (n, n, N_CHANNELS): the image observation ((0, 0, N_CHANNELS) without one)
+    image: np.ndarray
+    #: int64 (n, 2): scratch of the rasterizer (row spans)
+    spans: np.ndarray
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -124,7 +147,7 @@ def _row(buffers, i):
     """Environment ``i``'s :class:`Buffers` of the vector environment's batched ones."""
     return Buffers(
         state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], obs=buffers.obs[i],
-        goal_out=buffers.goal_out[i], out=buffers.out[i],
+        goal_out=buffers.goal_out[i], out=buffers.out[i], image=buffers.image[i], spans=buffers.spans[i],
     )  # fmt: skip
 
 
@@ -299,6 +322,67 @@ def _observe(env, scene):
     goal_out[1] = y
     goal_out[2] = state[S_GX]
     goal_out[3] = state[S_GY]
+    if scene.image_size > 0:
+        _observe_image(env, scene)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe_image(env, scene):
+    """Rasterize the egocentric image of ``env.state`` into ``env.image`` (:mod:`polyworld.raster`).
+
+    Channels (NavigateEnv's Observation Space): ``C_OBSTACLES``: the obstacles' convex
+    parts and everything outside the world's bounds (the walls and beyond: the four
+    closed half-planes ``x <= x_min``, ``x >= x_max``, ``y <= y_min``, ``y >= y_max``);
+    ``C_GOAL``: the disk of radius ``success_radius`` about the goal, and when the goal
+    lies outside the window a ``GOAL_MARKER`` disk of that radius where the segment from
+    the robot to the goal leaves the window, drawn first; ``C_ROBOT``: the robot's
+    footprint (its parts in the local frame, which is the image's frame).
+    """
+    img = env.image
+    spans = env.spans
+    n = img.shape[0]
+    for r in range(n):
+        for k in range(n):
+            for q in range(img.shape[2]):
+                img[r, k, q] = 0
+    state = env.state
+    p = scene.params
+    x = state[S_X]
+    y = state[S_Y]
+    th = state[S_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    h = p[P_IMG_HALF]
+    pix = p[P_IMG_PIX]
+    tol = p[P_IMG_TOL]
+    _fill_parts(
+        img, C_OBSTACLES, PIXEL_ON, scene.image_H, scene.woff, scene.part_bounds, 0, scene.image_parts,
+        x, y, c, s, h, pix, tol, spans,
+    )  # fmt: skip
+    # outside the bounds (the walls and beyond): four half-planes, the last rows of image_H
+    m0 = scene.woff[scene.woff.shape[0] - 1]
+    for j in range(m0, m0 + 4):
+        _fill_convex(img, C_OBSTACLES, PIXEL_ON, scene.image_H, j, j + 1, 0, n - 1, x, y, c, s, h, pix, tol, spans)
+    ex = state[S_GX] - x
+    ey = state[S_GY] - y
+    gu = c * ex + s * ey
+    gv = -s * ex + c * ey
+    rg = p[P_SUCCESS_R]
+    m = max(abs(gu), abs(gv))
+    if m > h:  # outside the window: a marker where the way to the goal leaves it
+        f = h / m
+        _fill_disk(img, C_GOAL, GOAL_MARKER, f * gu, f * gv, rg, h, pix, spans)
+    _fill_disk(img, C_GOAL, PIXEL_ON, gu, gv, rg, h, pix, spans)
+    _fill_parts(
+        img, C_ROBOT, PIXEL_ON, scene.image_RH, scene.roff, scene.image_rbounds, 0, scene.roff.shape[0] - 1,
+        0.0, 0.0, 1.0, 0.0, h, pix, tol, spans,
+    )  # fmt: skip
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _image_at(env, scene):
+    """:func:`_observe_image` for bundles given as plain tuples (a call from Python)."""
+    _observe_image(Buffers(*env), Scene(*scene))
 
 
 @kernel(numpy_errors=True, allocates=False)

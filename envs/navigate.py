@@ -18,26 +18,38 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from polyworld._checks import count, nonneg, positive
 
-from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
+from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
 from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds
+from polyworld.raster import part_halfplanes
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_BONUS, P_DT,
-    P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_LIDAR_R, P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX,
-    P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX, S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers,
-    Scene, _navigate_reset, _navigate_step_checked, _sense_cutoff,
+    N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
+    P_BONUS, P_DT, P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
+    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
+    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _image_at, _navigate_reset, _navigate_step_checked,
+    _sense_cutoff,
 )
 
-__all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
+__all__ = [
+    "NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES",
+    "OBSERVATION_MODES", "IMAGE_CHANNELS", "IMAGE_SIZE_RANGE",
+]  # fmt: skip
 
 #: Reward-shaping potentials: "auto" picks "geodesic" for layouts with walls in the way.
 SHAPING = ("auto", "euclidean", "geodesic")
 #: Layouts where "auto" shaping is geodesic (walls between start and goal).
 _GEODESIC_LAYOUTS = ("corridor", "maze", "piano")
 ACTION_TYPES = ("continuous", "discrete")
+#: Observation modes: the vector Box, the egocentric image, or both in a Dict.
+OBSERVATION_MODES = ("vector", "image", "image+vector")
+#: The image's channels, in order (channels last).
+IMAGE_CHANNELS = ("obstacles", "goal", "robot")
+#: Least and largest image side in pixels (8: the smallest grid that still shows a
+#: footprint; 512: 768 KiB a frame, beyond any CNN observation in use).
+IMAGE_SIZE_RANGE = (8, 512)
 
 #: Discrete actions: index -> normalized continuous action, per dynamics model.
 DISCRETE_ACTIONS = {
@@ -338,6 +350,9 @@ class NavigateEnv(gym.Env, EzPickle):
         info_witnesses: bool = False,
         check_pymunk: bool = False,
         task_set: str | None = None,
+        observation_mode: str = "vector",
+        image_size: int = 64,
+        image_extent: float | None = None,
         **unknown,
     ):
         if unknown:
@@ -361,6 +376,18 @@ class NavigateEnv(gym.Env, EzPickle):
         if render_mode is not None:
             _choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
+        self.observation_mode = _choice("observation_mode", observation_mode, OBSERVATION_MODES)
+        lo_n, hi_n = IMAGE_SIZE_RANGE
+        if isinstance(image_size, bool) or not isinstance(image_size, (int, np.integer)) or not lo_n <= image_size <= hi_n:
+            raise ValueError(f"image_size (current value: {image_size!r}) must be an integer in [{lo_n}, {hi_n}] (pixels)")
+        self.image_size = int(image_size)
+        if image_extent is not None:
+            image_extent = positive(image_extent, "image_extent")
+        if self.observation_mode != "vector" and goal_conditioned:
+            raise ValueError(
+                f"observation_mode (current value: {observation_mode!r}) must be 'vector' with goal_conditioned=True "
+                "(the goal-conditioned Dict has no image)"
+            )
         self.k_nearest = count(k_nearest, "k_nearest")
         self.lidar_rays = count(lidar_rays, "lidar_rays")
         if isinstance(world_seed, bool) or not isinstance(world_seed, (int, np.integer)):
@@ -380,6 +407,8 @@ class NavigateEnv(gym.Env, EzPickle):
                     f"min_goal_distance ({min_goal_distance!r})"
                 )
         self.sensor_range = positive(sensor_range, "sensor_range")
+        #: side of the image's square window (world units): twice the sensor range unless given
+        self.image_extent = 2.0 * self.sensor_range if image_extent is None else image_extent
         self.lidar_range = positive(lidar_range, "lidar_range")
         self.gamma = positive(gamma, "gamma")
         if self.gamma > 1.0:
@@ -442,7 +471,16 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_SENSOR_R] = self.sensor_range
         P[P_LIDAR_R] = self.lidar_range
         P[P_GOAL_SCALE] = self._goal_scale
+        n_img = self.image_size if self.observation_mode != "vector" else 0
+        P[P_IMG_HALF] = 0.5 * self.image_extent
+        P[P_IMG_PIX] = self.image_extent / self.image_size
+        P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
         self._params = P
+        # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
+        # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
+        outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
+        image_H = np.ascontiguousarray(np.vstack([part_halfplanes(self._W, self._woff), outside]))
+        image_parts = int(np.searchsorted(self._owner, len(self.world.obstacles)))
         # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping
         # and its lattice are set on first reset (task_tables); a placeholder of the same
         # dtype and rank until then, and for Euclidean shaping
@@ -452,6 +490,8 @@ class NavigateEnv(gym.Env, EzPickle):
             R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
             fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
             lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
+            image_size=int(n_img), image_parts=image_parts, image_H=image_H,
+            image_RH=part_halfplanes(self._R, self._roff), image_rbounds=part_bounds(self._R, self._roff),
         ))  # fmt: skip
 
         # ---- spaces
@@ -473,7 +513,12 @@ class NavigateEnv(gym.Env, EzPickle):
         lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
         lo[i0 + 3 * self.k_nearest :] = 0.0
         vec_space = spaces.Box(lo, hi, dtype=np.float32)
-        if self.goal_conditioned:
+        image_space = spaces.Box(0, 255, shape=(self.image_size, self.image_size, N_CHANNELS), dtype=np.uint8)
+        if self.observation_mode == "image":
+            self.observation_space = image_space
+        elif self.observation_mode == "image+vector":
+            self.observation_space = spaces.Dict({"image": image_space, "vector": vec_space})
+        elif self.goal_conditioned:
             r = self._radius
             glo = np.array([b[0] - r, b[1] - r], dtype=np.float32)
             ghi = np.array([b[2] + r, b[3] + r], dtype=np.float32)
@@ -492,8 +537,10 @@ class NavigateEnv(gym.Env, EzPickle):
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._goal_out = np.zeros(4)
         self._out = np.zeros(N_OUT)
+        self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
         self._buffers = tuple(Buffers(
             state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
+            image=self._image, spans=np.zeros((n_img, 2), dtype=np.int64),
         ))  # fmt: skip
         self._action = np.zeros(adim)
         self._needs_reset = True
@@ -698,6 +745,10 @@ class NavigateEnv(gym.Env, EzPickle):
         return self._observation(), reward, terminated, False, info
 
     def _observation(self):
+        if self.observation_mode == "image":
+            return self._image.copy()
+        if self.observation_mode == "image+vector":
+            return {"image": self._image.copy(), "vector": self._obs.copy()}
         if self.goal_conditioned:
             g = self._goal_out.astype(np.float32)
             return {"observation": self._obs.copy(), "achieved_goal": g[:2], "desired_goal": g[2:]}
@@ -934,6 +985,39 @@ class NavigateEnv(gym.Env, EzPickle):
         return bool(d.min() > 0.3)
 
     # ------------------------------------------------------------------ geometry views
+    def observe_image(self, pose=None, goal=None) -> np.ndarray:
+        """The egocentric image (see Observation Space) of the robot at ``pose`` with the goal at ``goal``.
+
+        ``pose`` ``(x, y, theta)`` and ``goal`` ``(x, y)`` default to the current
+        ones; nothing of the episode changes.  Served in every ``observation_mode``
+        (``image_size`` and ``image_extent`` give the grid): the same kernel as the
+        image observation, so ``observe_image()`` equals the last image observation.
+        Returns a new ``(image_size, image_size, 3)`` uint8 array.
+
+        Examples
+        --------
+        >>> env = NavigateEnv(world="empty", image_size=16, image_extent=2.0)
+        >>> img = env.observe_image(pose=(5.0, 5.0, 0.0), goal=(9.0, 5.0))
+        >>> img.shape, int(img[..., 2].max()), int(img[..., 1].max())  # robot drawn; goal outside: the marker
+        ((16, 16, 3), 255, 128)
+        """
+        st = self._state.copy()
+        if pose is not None:
+            q = np.asarray(pose, dtype=np.float64)
+            if q.shape != (3,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"pose (current value: {pose!r}) must be a finite pose (x, y, theta)")
+            st[S_X], st[S_Y], st[S_TH] = q[0], q[1], _wrap_angle(q[2])
+        if goal is not None:
+            g = np.asarray(goal, dtype=np.float64)
+            if g.shape != (2,) or not np.all(np.isfinite(g)):
+                raise ValueError(f"goal (current value: {goal!r}) must be a finite position (x, y)")
+            st[S_GX], st[S_GY] = g
+        n = self.image_size
+        img = np.zeros((n, n, N_CHANNELS), dtype=np.uint8)
+        buffers = Buffers(*self._buffers)._replace(state=st, image=img, spans=np.zeros((n, 2), dtype=np.int64))
+        _image_at(tuple(buffers), self._scene_args)
+        return img
+
     def witnesses(self) -> list:
         """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles.
 

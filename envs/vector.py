@@ -144,6 +144,8 @@ class Results(NamedTuple):
     #: ended and reset in this step (SAME_STEP): the final_* rows are valid
     ended: np.ndarray
     final_obs: np.ndarray
+    #: uint8 (N, n, n, channels): the final image observations ((N, 0, 0, channels) without images)
+    final_image: np.ndarray
     final_goal: np.ndarray
     final_out: np.ndarray
     final_path: np.ndarray
@@ -232,6 +234,11 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
             res.ended[i] = True
             for q in range(env.obs.shape[0]):
                 res.final_obs[i, q] = env.obs[q]
+            img = env.image
+            for r in range(img.shape[0]):
+                for k in range(img.shape[1]):
+                    for q in range(img.shape[2]):
+                        res.final_image[i, r, k, q] = img[r, k, q]
             for q in range(4):
                 res.final_goal[i, q] = env.goal_out[q]
             for q in range(out.shape[0]):
@@ -484,9 +491,12 @@ class NavigateVectorEnv(VectorEnv):
         self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
         self._goal_out = np.zeros((N, 4))
         self._outs = np.zeros((N, N_OUT))
+        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
+        self.observation_mode = tpl.observation_mode
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
-            obs=self._obs, goal_out=self._goal_out, out=self._outs,
+            obs=self._obs, goal_out=self._goal_out, out=self._outs, image=self._image,
+            spans=np.zeros((N, tpl._image.shape[0], 2), dtype=np.int64),
         )  # fmt: skip
         self._A = np.zeros((N, self._adim))
         self._steps = np.zeros(N, dtype=np.int64)
@@ -501,13 +511,14 @@ class NavigateVectorEnv(VectorEnv):
         self._truncated = np.zeros(N, dtype=np.bool_)
         self._ended = np.zeros(N, dtype=np.bool_)
         self._final_obs = np.zeros_like(self._obs)
+        self._final_image = np.zeros_like(self._image)
         self._final_goal = np.zeros_like(self._goal_out)
         self._final_out = np.zeros_like(self._outs)
         self._final_path = np.zeros(N)
         self._final_task = np.zeros(N, dtype=np.int64)
         self._results = tuple(Results(
             rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
-            final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
+            final_obs=self._final_obs, final_image=self._final_image, final_goal=self._final_goal, final_out=self._final_out,
             final_path=self._final_path, final_task=self._final_task,
         ))  # fmt: skip
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
@@ -552,7 +563,11 @@ class NavigateVectorEnv(VectorEnv):
         """Goal positions ``(N, 2)`` (world frame), a copy."""
         return self._states[:, S_GX : S_GY + 1].copy()
 
-    def _observations(self, obs, goal):
+    def _observations(self, obs, goal, image):
+        if self.observation_mode == "image":
+            return image.copy()
+        if self.observation_mode == "image+vector":
+            return {"image": image.copy(), "vector": obs.copy()}
         if self.goal_conditioned:
             g = goal.astype(np.float32)
             return {"observation": obs.copy(), "achieved_goal": g[:, :2].copy(), "desired_goal": g[:, 2:].copy()}
@@ -578,7 +593,7 @@ class NavigateVectorEnv(VectorEnv):
                 infos["_" + k] = self._all if m is None else m
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             ended = self._ended.copy()
-            infos["final_obs"] = self._observations(self._final_obs, self._final_goal)
+            infos["final_obs"] = self._observations(self._final_obs, self._final_goal, self._final_image)
             infos["_final_obs"] = ended
             fi = {}
             for k, (v, m) in self._info_arrays(self._final_out, self._final_path, self._final_task).items():
@@ -646,7 +661,7 @@ class NavigateVectorEnv(VectorEnv):
         (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
         self._needs_reset = False
         self._ended[:] = False
-        return self._observations(self._obs, self._goal_out), self._infos()
+        return self._observations(self._obs, self._goal_out, self._image), self._infos()
 
     def _convert_actions(self, actions):
         N = self.num_envs
@@ -705,7 +720,7 @@ class NavigateVectorEnv(VectorEnv):
         """Step every environment (autoresetting those that ended: see the class docstring)."""
         self._step_buffers(actions)
         return (
-            self._observations(self._obs, self._goal_out),
+            self._observations(self._obs, self._goal_out, self._image),
             self._rewards.copy(),
             self._terminated.copy(),
             self._truncated.copy(),
@@ -830,14 +845,14 @@ def _sb3_class():
         def step_wait(self):
             v = self.venv
             v._step_buffers(self._actions)  # the kernel only: the outputs below are built from its buffers
-            obs = v._observations(v._obs, v._goal_out)
+            obs = v._observations(v._obs, v._goal_out, v._image)
             term, trunc = v._terminated, v._truncated
             rew = v._rewards.astype(np.float32)
             dones = term | trunc
             out = [{} for _ in range(self.num_envs)]
             idx = np.flatnonzero(dones)
             if idx.size:
-                fo = v._observations(v._final_obs, v._final_goal)
+                fo = v._observations(v._final_obs, v._final_goal, v._final_image)
                 fi = v._info_arrays(v._final_out, v._final_path, v._final_task)
                 for i in idx:  # only the environments that ended (about num_envs / episode length)
                     d = out[i]

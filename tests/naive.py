@@ -533,3 +533,69 @@ def robot_collides(world, q) -> bool:
             if polygons_intersect(V, O.vertices):
                 return True
     return False
+
+
+# --------------------------------------------------------------------- egocentric images
+def convex_value(V, p) -> float:
+    """``max_i n_i . (p - v_i)`` over the edges of the CCW convex polygon V (unit outward normals n_i).
+
+    ``<= 0`` exactly when p lies in the closed polygon; near the boundary it is the
+    signed distance to the nearest edge line.
+    """
+    worst = -math.inf
+    for i in range(len(V)):
+        ax, ay = float(V[i][0]), float(V[i][1])
+        bx, by = float(V[(i + 1) % len(V)][0]), float(V[(i + 1) % len(V)][1])
+        ex, ey = bx - ax, by - ay
+        L = math.hypot(ex, ey)
+        worst = max(worst, (ey * (p[0] - ax) - ex * (p[1] - ay)) / L)
+    return worst
+
+
+def egocentric_image(world, pose, goal, n, extent, success_radius, band):
+    """The image observation of NavigateEnv, pixel by pixel, and the pixels in doubt.
+
+    Every pixel centre is placed in the world (robot frame ``u`` forward, ``v`` left,
+    ``u_r = h - (r + 1/2) p``, ``v_k = h - (k + 1/2) p``) and tested: channel 0 is set
+    when it lies in a convex part of any obstacle or wall, or beyond the walls (outside
+    the bounds grown by the wall thickness); channel 1 is 255 within ``success_radius``
+    of the goal and, when the goal lies outside the window, 128 within it of the point
+    where the segment from the robot to the goal leaves the window; channel 2 is set in
+    the robot's footprint.  Returns ``(image, doubt)``: ``doubt[r, k, c]`` is True where
+    the centre lies within ``band`` of a boundary of that channel (either answer is
+    right there).
+    """
+    from polyworld.world import WALL_THICKNESS
+
+    x, y, th = (float(v) for v in pose)
+    gx, gy = (float(v) for v in goal)
+    h = 0.5 * extent
+    p = extent / n
+    c, s = math.cos(th), math.sin(th)
+    img = np.zeros((n, n, 3), dtype=np.uint8)
+    doubt = np.zeros((n, n, 3), dtype=bool)
+    parts = [part.vertices for O in world.all_obstacles for part in O.convex_parts()]
+    rparts = [part.vertices for part in world.robot.convex_parts()]
+    xmin, ymin, xmax, ymax = world.bounds
+    T = WALL_THICKNESS
+    ex, ey = gx - x, gy - y
+    gu, gv = c * ex + s * ey, -s * ex + c * ey
+    m = max(abs(gu), abs(gv))
+    marker = (gu * h / m, gv * h / m) if m > h else None
+    for r in range(n):
+        u = h - (r + 0.5) * p
+        for k in range(n):
+            v = h - (k + 0.5) * p
+            P = (x + c * u - s * v, y + s * u + c * v)
+            val = min((convex_value(V, P) for V in parts), default=math.inf)
+            beyond = P[0] < xmin - T or P[0] > xmax + T or P[1] < ymin - T or P[1] > ymax + T
+            img[r, k, 0] = 255 if (val <= 0.0 or beyond) else 0
+            doubt[r, k, 0] = abs(val) <= band
+            dg = math.hypot(u - gu, v - gv) - success_radius
+            dm = math.inf if marker is None else math.hypot(u - marker[0], v - marker[1]) - success_radius
+            img[r, k, 1] = 255 if dg <= 0.0 else (128 if dm <= 0.0 else 0)
+            doubt[r, k, 1] = abs(dg) <= band or abs(dm) <= band
+            val = min(convex_value(V, (u, v)) for V in rparts)
+            img[r, k, 2] = 255 if val <= 0.0 else 0
+            doubt[r, k, 2] = abs(val) <= band
+    return img, doubt
