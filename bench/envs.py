@@ -1,4 +1,4 @@
-"""Steps per second of polyworld/Navigate-v0 through gym.make, beside CartPole-v1.
+"""Steps per second of polyworld/Navigate-v0 through gym.make, beside CartPole-v1, and image frames per second.
 
 Both environments are made with ``gym.make`` (so both carry the same wrappers:
 TimeLimit, OrderEnforcing, PassiveEnvChecker) and stepped with random actions sampled
@@ -7,6 +7,14 @@ repeats interleaved with the others' (best of each), so the ratio is what to com
 across machines.  Navigate-v0 is the cluttered layout
 (12 obstacles + 4 walls) with k = 8 nearest obstacles; NavigateLidar-v0 adds 32
 exact lidar rays.
+
+Image observations (``observation_mode="image"``, 64 x 64 x 3, the default window of
+4 x 4 units): ``Navigate-v0 image`` is the same environment stepped through gym.make
+with the image as its observation (the vector observation is still computed: each
+step costs the vector step plus one frame), and ``rasterizer only`` the frames per
+second of the image kernel alone (``_observe_image``, single-threaded), called in a
+compiled loop over the poses and goals of a recorded random rollout (no Python per
+frame).  All in the same run, interleaved, so the ratios compare.
 
 Run: ``.venv/bin/python bench/envs.py [--steps N] [--repeats R]``.
 """
@@ -18,8 +26,54 @@ import os
 import time
 
 import gymnasium as gym
+import numba
+import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
+from polyworld.envs._kernels import Buffers, Scene, _observe_image
+
+IMAGE_KW = {"observation_mode": "image", "image_size": 64}
+
+
+@numba.njit(cache=False)
+def _raster_frames(states, env, scene):
+    """Rasterize the image of every row of ``states`` (S_* layout) in turn into ``env``'s image."""
+    env = Buffers(*env)
+    scene = Scene(*scene)
+    for i in range(states.shape[0]):
+        for q in range(states.shape[1]):
+            env.state[q] = states[i, q]
+        _observe_image(env, scene)
+    return env.image[0, 0, 0]
+
+
+def make_raster_runner(n_frames: int, seed: int = 0):
+    """A callable that rasterizes ``n_frames`` images of a recorded rollout and returns frames/s."""
+    env = gym.make("polyworld/Navigate-v0", **IMAGE_KW)
+    u = env.unwrapped
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    states = []
+    for _ in range(n_frames):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        states.append(u._state.copy())
+        if term or trunc:
+            env.reset()
+    states = np.array(states)
+    last = states[-1].copy()
+    args = (u._buffers, u._scene_args)
+    _raster_frames(states[:10], *args)  # compile
+    u._state[:] = last
+    check = u.observe_image()
+    _raster_frames(states, *args)
+    assert np.array_equal(u._image, check), "the benchmark's frames differ from observe_image()"
+
+    def run() -> float:
+        t0 = time.perf_counter()
+        _raster_frames(states, *args)
+        return n_frames / (time.perf_counter() - t0)
+
+    return run
 
 
 def make_runner(env_id: str, n_steps: int, seed: int = 0, **kwargs):
@@ -61,17 +115,24 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
     ids = ("CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0")
-    best = interleaved_best({i: make_runner(i, args.steps) for i in ids}, args.repeats)
+    runners = {i: make_runner(i, args.steps) for i in ids}
+    runners["Navigate-v0 image"] = make_runner("polyworld/Navigate-v0", args.steps, **IMAGE_KW)
+    runners["rasterizer only"] = make_raster_runner(args.steps)
+    best = interleaved_best(runners, args.repeats)
     cart = best["CartPole-v1"]
-    rows = [(i, best[i], best[i] / cart) for i in ids]
+    rows = [(i, best[i], best[i] / cart) for i in runners]
     print(f"{'environment':32s} {'steps/s':>10s} {'us/step':>9s} {'x CartPole':>11s}")
     for name, sps, ratio in rows:
         print(f"{name:32s} {sps:10.0f} {1e6 / sps:9.2f} {ratio:11.2f}")
     nav = rows[1][2]
     lidar = rows[2][2]
+    vec, img, ras = best["polyworld/Navigate-v0"], best["Navigate-v0 image"], best["rasterizer only"]
     print(f"\nNavigate-v0 runs at {nav:.2f} x CartPole-v1's rate (goal: >= 0.5).")
     print(f"NavigateLidar-v0 (32 rays, culled through a uniform grid over the world's edges) runs at "
           f"{lidar:.2f} x CartPole-v1's rate (goal: >= 1.0).")
+    print(f"Image observations (64 x 64 x 3): Navigate-v0 steps at {img / vec:.2f} x its rate with the vector "
+          f"observation ({img:.0f} vs {vec:.0f} steps/s); the rasterizer alone makes {ras:.0f} frames/s "
+          f"({1e6 / ras:.1f} us a frame, goal: >= 20,000 frames/s single-threaded).")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus (absolute rates are noisy under load; "
           "compare the ratios)")
 

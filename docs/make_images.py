@@ -11,6 +11,13 @@ in ``--cspace`` with the C-obstacles at the robot's heading drawn translucent (t
 reference-point positions where the robot, at that heading, would collide), and
 ``docs/img/cobstacles_cluttered_lshape.png`` for the non-convex L-shaped robot.
 
+``docs/img/image_observation.png`` shows the image observation of
+``polyworld/Navigate-v0`` (``observation_mode="image"``, 64 x 64): on the left the
+world with the robot part way along the scripted expert's path and the image's
+window (a square of the sensor range about the robot, turned with it) outlined, on
+the right the observation itself, heading up, each pixel drawn 7 x 7
+(:func:`polyworld.render.observation_rgb`).  ``--image-only`` draws only this one.
+
 Run from a checkout::
 
     .venv/bin/python docs/make_images.py            # all layouts, 480 x 480
@@ -34,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import polyworld as pw  # noqa: E402
-from polyworld.render import Renderer, save_png  # noqa: E402
+from polyworld.render import Renderer, observation_rgb, save_png  # noqa: E402
 
 
 def sample_task(world, rng):
@@ -123,6 +130,50 @@ def render_layout(name, size, seed, show_cspace, robot=None):
     return frames
 
 
+def _outline(frame, renderer, corners, color, width=2):
+    """Draw the closed polyline through world points ``corners`` onto ``frame`` (dense dots)."""
+    P = renderer.to_screen(np.vstack([corners, corners[:1]]))
+    for a, b in zip(P[:-1], P[1:]):
+        for t in np.linspace(0.0, 1.0, int(np.hypot(*(b - a))) * 2 + 2):
+            c, r = a + t * (b - a)
+            r0, c0 = int(round(r)) - width // 2, int(round(c)) - width // 2
+            frame[max(r0, 0) : max(r0 + width, 0), max(c0, 0) : max(c0 + width, 0)] = color
+
+
+def render_image_observation(size, seed):
+    """The world with the image window outlined, beside the 64 x 64 image observation (see the module docstring)."""
+    import gymnasium as gym
+
+    env = gym.make("polyworld/Navigate-v0", observation_mode="image")
+    u = env.unwrapped
+    obs, _ = env.reset(seed=seed)
+    trail = [u.pose[:2]]
+    h = 0.5 * u.image_extent
+    for _ in range(200):  # follow the expert until the goal is well inside the window
+        e = u.goal - u.pose[:2]
+        c, s = math.cos(u.pose[2]), math.sin(u.pose[2])
+        if max(abs(c * e[0] + s * e[1]), abs(-s * e[0] + c * e[1])) < 0.6 * h:
+            break
+        obs, _, term, _, _ = env.step(u.expert_action())
+        trail.append(u.pose[:2])
+        if term:
+            break
+    q = u.pose
+    c, s = math.cos(q[2]), math.sin(q[2])
+    corners = np.array([[q[0] + c * a - s * b, q[1] + s * a + c * b] for a, b in ((h, h), (-h, h), (-h, -h), (h, -h))])
+    renderer = Renderer(u.world, size=(size, size))
+    left = renderer.draw(q, goal=u.goal, trail=np.array(trail), hud={"observation": "image, 64 x 64"})
+    renderer.close()
+    _outline(left, renderer, corners, (30, 18, 10))
+    scale = max(1, (size - 32) // obs.shape[0])
+    img = observation_rgb(obs, scale)
+    right = np.full((size, img.shape[1] + 32, 3), 255, dtype=np.uint8)
+    top = (size - img.shape[0]) // 2
+    right[top - 2 : top + img.shape[0] + 2, 14 : 18 + img.shape[1]] = (30, 18, 10)  # frame of the image
+    right[top : top + img.shape[0], 16 : 16 + img.shape[1]] = img
+    return np.concatenate([left, right], axis=1)
+
+
 def main(argv=None):
     from polyworld.world import LAYOUTS
 
@@ -131,7 +182,11 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=480, help="image width and height in pixels")
     ap.add_argument("--seed", type=int, default=0, help="layout and task seed")
     ap.add_argument("--cspace", nargs="*", default=["cluttered", "piano"], help="layouts also drawn with C-obstacles")
+    ap.add_argument("--image-only", action="store_true", help="draw only docs/img/image_observation.png")
     args = ap.parse_args(argv)
+    print(save_png(render_image_observation(args.size, args.seed), args.out / "image_observation.png"))
+    if args.image_only:
+        return
     for name in LAYOUTS:
         frames = render_layout(name, args.size, args.seed, name in args.cspace)
         for kind, frame in frames.items():

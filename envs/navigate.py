@@ -145,6 +145,34 @@ class NavigateEnv(gym.Env, EzPickle):
     only what is near lets the step skip the GJK calls of far obstacles (a
     bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`).
 
+    ### Image observations
+
+    ``observation_mode="image"`` makes the observation an egocentric top-down image
+    instead: a uint8 ``Box(0, 255, (n, n, 3))``, channels last (stable-baselines3's
+    ``VecTransposeImage`` makes it channels-first for ``CnnPolicy``), ``n =
+    image_size`` (default 64), rasterized exactly from the world's polygons in numba
+    (:mod:`polyworld.raster`) at every reset and step.  ``observation_mode="image+vector"``
+    gives a ``Dict`` of both, ``{"image": ..., "vector": the Box above}``, for
+    ``MultiInputPolicy``.  :meth:`observe_image` draws the image at any pose.
+
+    | Channel | Content | Values |
+    |---------|---------|--------|
+    | 0 obstacles | the obstacles, and everything outside the world's bounds (the walls and beyond) | 0, 255 |
+    | 1 goal | the disk of radius ``success_radius`` about the goal; when the goal's centre lies outside the window, also a disk of that radius (128) centred where the segment from the robot to the goal leaves the window: the goal's direction, on the border | 0, 128, 255 |
+    | 2 robot | the robot's footprint | 0, 255 |
+
+    | Frame and scale | |
+    |---|---|
+    | window | a square of side ``image_extent`` world units (default ``2 sensor_range`` = 4 units), centred on the robot's reference point and turned with it |
+    | orientation | the heading points up: row 0 is farthest ahead, column 0 farthest to the robot's left (the image is the robot-frame view from above, x forward = up, y left = left) |
+    | pixel | ``p = image_extent / n`` units; pixel ``(r, k)`` has its centre at ``u = h - (r + 1/2) p`` ahead and ``v = h - (k + 1/2) p`` to the left, ``h = image_extent / 2`` |
+    | rule | a pixel is set when its centre lies in the closed shape (the boundary counts; within ``REL_EPS`` times the world's coordinate scale), tested against the exact convex parts: nothing is antialiased or approximated |
+
+    A frame costs about 10 us single-threaded at 64 x 64 on ``Navigate-v0``'s world
+    (``bench/envs.py``); the vector observation is computed as well (``info`` and the
+    reward use its distances), so every trajectory equals the vector mode's.  Not
+    served with ``goal_conditioned=True``.
+
     With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
     experience replay: ``"observation"`` is the table above with entries 0-4 replaced
     by ``(cos theta, sin theta)`` (nothing goal-dependent; 2 + 3 + 3 k + n entries), ``"achieved_goal"`` the
@@ -280,6 +308,9 @@ class NavigateEnv(gym.Env, EzPickle):
     | `info_witnesses` | bool | `False` | put the GJK witness pairs in `info` |
     | `check_pymunk` | bool | `False` | mirror every step in pymunk and raise on any disagreement about collision outside `TOUCH_BAND` |
     | `task_set` | str | `None` | `None`: fresh tasks every reset; `"benchmark"`: the fixed set of 1,024 planned tasks |
+    | `observation_mode` | str | `"vector"` | `vector` (the Box), `image` (the egocentric uint8 image) or `image+vector` (a Dict of both): see Observation Space |
+    | `image_size` | int | `64` | side of the image in pixels, in [8, 512] |
+    | `image_extent` | float | `None` | side of the image's square window in world units (`None`: `2 * sensor_range`) |
 
     Unknown arguments, layouts, robots or choices raise an error naming the value and
     the choices.

@@ -42,7 +42,7 @@ import numpy as np
 from ._checks import as_points as _as_points
 from .se2 import as_pose
 
-__all__ = ["Renderer", "save_png", "RENDER_MODES", "RENDER_FPS", "COLORS", "COBSTACLE_ALPHA"]
+__all__ = ["Renderer", "save_png", "observation_rgb", "RENDER_MODES", "RENDER_FPS", "COLORS", "COBSTACLE_ALPHA"]
 
 #: Render modes a :class:`Renderer` accepts (Gymnasium's names).
 RENDER_MODES = ("human", "rgb_array")
@@ -671,6 +671,37 @@ class Renderer:
             self.close()
         except Exception:  # interpreter shutdown: pygame may be gone already
             pass
+
+
+def observation_rgb(image, scale: int = 1) -> np.ndarray:
+    """An image observation of NavigateEnv (``observation_mode="image"``) as an RGB frame to look at.
+
+    ``image`` is ``(n, n, 3)`` uint8 with the channels obstacles, goal, robot; the frame
+    paints, on the ``free`` colour, obstacles in the ``obstacle`` colour, the goal disk
+    in ``goal``, the goal's direction marker (value 128) in ``goal_ghost`` and the
+    robot's footprint in ``robot`` (later channels on top), every pixel repeated
+    ``scale`` times in both directions.  Row 0 is ahead of the robot, as in the
+    observation.
+
+    Examples
+    --------
+    >>> img = np.zeros((2, 2, 3), dtype=np.uint8); img[0, 0, 0] = 255; img[1, 1, 2] = 255
+    >>> f = observation_rgb(img, scale=2)
+    >>> f.shape, tuple(f[0, 0].tolist()) == COLORS["obstacle"], tuple(f[3, 3].tolist()) == COLORS["robot"]
+    ((4, 4, 3), True, True)
+    """
+    a = np.asarray(image)
+    if a.ndim != 3 or a.shape[2] != 3 or a.dtype != np.uint8:
+        raise ValueError(f"image must be an (n, n, 3) uint8 image observation, got shape {a.shape} and dtype {a.dtype}")
+    if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
+        raise ValueError(f"scale (current value: {scale!r}) must be an integer >= 1")
+    out = np.empty(a.shape[:2] + (3,), dtype=np.uint8)
+    out[:] = COLORS["free"]
+    out[a[..., 0] > 0] = COLORS["obstacle"]
+    out[a[..., 1] == 128] = COLORS["goal_ghost"]
+    out[a[..., 1] == 255] = COLORS["goal"]
+    out[a[..., 2] > 0] = COLORS["robot"]
+    return np.repeat(np.repeat(out, int(scale), axis=0), int(scale), axis=1)
 
 
 def save_png(frame, path) -> Path:
