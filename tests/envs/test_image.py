@@ -321,3 +321,62 @@ def test_sb3_cnn_and_multi_input_policies_train():
         action, _ = model.predict(obs, deterministic=True)
         assert action.shape == (2, 3)
         venv.close()
+
+
+def _scanline_reference(env, pose, goal):
+    """The kernel's own per-pixel predicates, evaluated at every pixel centre in plain Python floats.
+
+    The scanline must give exactly this (no band): half-plane rows moved into the robot
+    frame as the kernel does, ``A u + B v - C <= tol`` for every row of a part; the disk
+    test ``du^2 + dv^2 <= rho^2``.  (IEEE double arithmetic in the same order as the
+    kernel: equal bit for bit.)
+    """
+    from polyworld.envs._kernels import P_IMG_HALF, P_IMG_PIX, P_IMG_TOL
+
+    sc = env._scene
+    n = env.image_size
+    h, p, tol = (float(sc.params[i]) for i in (P_IMG_HALF, P_IMG_PIX, P_IMG_TOL))
+    x, y, th = (float(v) for v in pose)
+    c, s = math.cos(th), math.sin(th)
+    cen = [h - (i + 0.5) * p for i in range(n)]
+    img = np.zeros((n, n, 3), dtype=np.uint8)
+
+    def fill(ch, val, H, rows, x, y, c, s):
+        A = [a * c + b * s for a, b, _ in H[rows]]
+        B = [b * c - a * s for a, b, _ in H[rows]]
+        C = [cc - (a * x + b * y) for a, b, cc in H[rows]]
+        for r in range(n):
+            for k in range(n):
+                if all(Aj * cen[r] + Bj * cen[k] - Cj <= tol for Aj, Bj, Cj in zip(A, B, C)):
+                    img[r, k, ch] = val
+
+    woff = sc.woff
+    for q in range(sc.image_parts):
+        fill(0, 255, sc.image_H.tolist(), slice(woff[q], woff[q + 1]), x, y, c, s)
+    Hl = sc.image_H.tolist()
+    for j in range(woff[-1], woff[-1] + 4):
+        fill(0, 255, Hl, slice(j, j + 1), x, y, c, s)
+    ex, ey = goal[0] - x, goal[1] - y
+    gu, gv = c * ex + s * ey, -s * ex + c * ey
+    rr = env.success_radius * env.success_radius
+    m = max(abs(gu), abs(gv))
+    disks = ([(gu * (h / m), gv * (h / m), 128)] if m > h else []) + [(gu, gv, 255)]
+    for du0, dv0, val in disks:
+        for r in range(n):
+            for k in range(n):
+                du, dv = cen[r] - du0, cen[k] - dv0
+                if du * du + dv * dv <= rr:
+                    img[r, k, 1] = val
+    for q in range(sc.roff.shape[0] - 1):
+        fill(2, 255, sc.image_RH.tolist(), slice(sc.roff[q], sc.roff[q + 1]), 0.0, 0.0, 1.0, 0.0)
+    return img
+
+
+@pytest.mark.parametrize("world", ["cluttered", "maze"])
+def test_scanline_equals_the_per_pixel_predicate_bit_for_bit(world):
+    env = NavigateEnv(world=world, robot="lshape", observation_mode="image", image_size=24, image_extent=5.0)
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        pose = (rng.uniform(-0.5, 10.5), rng.uniform(-0.5, 10.5), rng.uniform(-math.pi, math.pi))
+        goal = (rng.uniform(0, 10), rng.uniform(0, 10))
+        assert np.array_equal(env.observe_image(pose, goal), _scanline_reference(env, pose, goal)), pose
