@@ -307,14 +307,36 @@ def test_vector_env_equals_single_envs_bit_for_bit(mode, autoreset):
 
 
 # ----------------------------------------------------------------------------- stable-baselines3
+def test_sb3_vec_env_serves_images_and_terminal_observations():
+    from stable_baselines3.common.vec_env import VecTransposeImage
+
+    from polyworld.envs.vector import SB3VecEnv
+
+    venv = VecTransposeImage(SB3VecEnv(gym.make_vec("polyworld/Navigate-v0", num_envs=2, max_episode_steps=5,
+                                                    observation_mode="image", image_size=32)))  # fmt: skip
+    assert venv.observation_space.shape == (3, 32, 32)
+    obs = venv.reset()
+    assert obs.shape == (2, 3, 32, 32) and obs.dtype == np.uint8
+    for _ in range(5):
+        obs, rew, dones, infos = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert dones.all()
+    assert all(i["terminal_observation"].shape == (3, 32, 32) for i in infos)
+    venv.close()
+
+
 @pytest.mark.slow
 def test_sb3_cnn_and_multi_input_policies_train():
     """PPO with CnnPolicy on the image and MultiInputPolicy on the combined mode: a tiny budget runs."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
+    from polyworld.envs.vector import SB3VecEnv
+
     for mode, policy in (("image", "CnnPolicy"), ("image+vector", "MultiInputPolicy")):
-        venv = make_vec_env("polyworld/Navigate-v0", n_envs=2, seed=0, env_kwargs={"observation_mode": mode})
+        if mode == "image":  # DummyVecEnv of single environments
+            venv = make_vec_env("polyworld/Navigate-v0", n_envs=2, seed=0, env_kwargs={"observation_mode": mode})
+        else:  # the native vector environment
+            venv = SB3VecEnv(gym.make_vec("polyworld/Navigate-v0", num_envs=2, observation_mode=mode))
         model = PPO(policy, venv, n_steps=128, batch_size=64, n_epochs=1, seed=0, device="cpu")
         model.learn(total_timesteps=512)
         obs = venv.reset()
