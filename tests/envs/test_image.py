@@ -72,6 +72,26 @@ def test_matches_the_pixel_by_pixel_reference_on_random_poses(world, robot, n, e
     assert set_pixels > 0
 
 
+def test_obstacle_channel_is_polygon_contains_at_the_pixel_centres():
+    """A second reference: Polygon.contains (closed, REL_EPS) at polyworld.raster.pixel_centres, 64 x 64."""
+    from polyworld.raster import pixel_centres
+    from polyworld.world import WALL_THICKNESS
+
+    env = NavigateEnv(world="cluttered", observation_mode="image")
+    xmin, ymin, xmax, ymax = env.world.bounds
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        pose = (rng.uniform(0, 10), rng.uniform(0, 10), rng.uniform(-math.pi, math.pi))
+        P = pixel_centres(pose, 64, env.image_extent).reshape(-1, 2)
+        inside = np.zeros(len(P), dtype=bool)
+        for O in env.world.all_obstacles:
+            inside |= O.contains(P)
+        T = WALL_THICKNESS
+        inside |= (P[:, 0] < xmin - T) | (P[:, 0] > xmax + T) | (P[:, 1] < ymin - T) | (P[:, 1] > ymax + T)
+        img = env.observe_image(pose, (5.0, 5.0))
+        assert np.array_equal(img[..., 0].reshape(-1) == 255, inside), pose
+
+
 def test_the_default_image_of_navigate_v0_matches_the_reference():
     env = gym.make("polyworld/Navigate-v0", observation_mode="image").unwrapped
     assert (env.image_size, env.image_extent) == (64, 2.0 * env.sensor_range)
@@ -266,14 +286,18 @@ def test_observe_image_checks_its_arguments():
 
 # ----------------------------------------------------------------------------- the vector environment
 @pytest.mark.parametrize(
-    "mode, autoreset",
-    [("image", AutoresetMode.NEXT_STEP), ("image+vector", AutoresetMode.SAME_STEP), ("image", AutoresetMode.SAME_STEP)],
+    "mode, autoreset, parallel",
+    [
+        ("image", AutoresetMode.NEXT_STEP, False),
+        ("image+vector", AutoresetMode.SAME_STEP, False),
+        ("image", AutoresetMode.SAME_STEP, True),  # the threaded build of the kernel
+    ],
 )
-def test_vector_env_equals_single_envs_bit_for_bit(mode, autoreset):
+def test_vector_env_equals_single_envs_bit_for_bit(mode, autoreset, parallel):
     """3 environments, 400 steps, episodes of at most 60 steps and a wide success radius: many autoresets."""
     n, seed, kw = 3, 11, dict(observation_mode=mode, image_size=32, success_radius=1.5)
     venv = gym.make_vec("polyworld/Navigate-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                        max_episode_steps=60, autoreset_mode=autoreset, **kw)  # fmt: skip
+                        max_episode_steps=60, autoreset_mode=autoreset, parallel=parallel, **kw)  # fmt: skip
     singles = [gym.make("polyworld/Navigate-v0", max_episode_steps=60, **kw) for _ in range(n)]
     as_dict = lambda o: o if isinstance(o, dict) else {"image": o}  # noqa: E731
     vo, _ = venv.reset(seed=seed)
