@@ -30,21 +30,17 @@ import numba
 import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
-from polyworld.envs._kernels import Buffers, Scene, _observe_image
+from polyworld.envs._kernels import _observe_image
 
 IMAGE_KW = {"observation_mode": "image", "image_size": 64}
 
 
 @numba.njit(cache=False)
-def _raster_frames(states, env, scene):
-    """Rasterize the image of every row of ``states`` (S_* layout) in turn into ``env``'s image."""
-    env = Buffers(*env)
-    scene = Scene(*scene)
+def _raster_frames(states, image, spans, imaging):
+    """Rasterize the image of every row of ``states`` (S_* layout) in turn into ``image``."""
     for i in range(states.shape[0]):
-        for q in range(states.shape[1]):
-            env.state[q] = states[i, q]
-        _observe_image(env, scene)
-    return env.image[0, 0, 0]
+        _observe_image(states[i], image, spans, imaging)
+    return image[0, 0, 0]
 
 
 def make_raster_runner(n_frames: int, seed: int = 0):
@@ -61,12 +57,13 @@ def make_raster_runner(n_frames: int, seed: int = 0):
             env.reset()
     states = np.array(states)
     last = states[-1].copy()
-    args = (u._buffers, u._scene_args)
+    image = np.zeros_like(u._image)
+    args = (image, np.zeros_like(u._spans), u._imaging_args)
     _raster_frames(states[:10], *args)  # compile
     u._state[:] = last
     check = u.observe_image()
     _raster_frames(states, *args)
-    assert np.array_equal(u._image, check), "the benchmark's frames differ from observe_image()"
+    assert np.array_equal(image, check), "the benchmark's frames differ from observe_image()"
 
     def run() -> float:
         t0 = time.perf_counter()

@@ -107,16 +107,6 @@ class Scene(NamedTuple):
     lidar_angles: np.ndarray
     lidar_grid: np.ndarray
     lidar_cells: np.ndarray
-    #: image observation: side in pixels (0: no image), and the number of leading world
-    #: parts drawn (the obstacles'; the walls are drawn as the outside of the bounds)
-    image_size: int
-    image_parts: int
-    #: half-plane rows (a, b, c) of the world's parts (rows as ``W``, :func:`polyworld.raster.part_halfplanes`),
-    #: then four rows: the closed half-planes outside the bounds, x <= x_min, x >= x_max, y <= y_min, y >= y_max
-    image_H: np.ndarray
-    #: the robot's parts: half-plane rows (local frame, rows as ``R``) and broad-phase bounds
-    image_RH: np.ndarray
-    image_rbounds: np.ndarray
 
 
 class Buffers(NamedTuple):
@@ -135,10 +125,25 @@ class Buffers(NamedTuple):
     goal_out: np.ndarray
     #: float64 (N_OUT,): the ``O_*`` outputs of the last step or reset
     out: np.ndarray
-    #: uint8 (n, n, N_CHANNELS): the image observation ((0, 0, N_CHANNELS) without one)
-    image: np.ndarray
-    #: int64 (n, 2): scratch of the rasterizer (row spans)
-    spans: np.ndarray
+
+
+class Imaging(NamedTuple):
+    """What the image observation reads (:func:`_observe_image`): the world's and the robot's parts as half-planes."""
+
+    #: float64 (N_PARAMS,): the ``P_*`` settings (``P_IMG_*``, ``P_SUCCESS_R``)
+    params: np.ndarray
+    #: half-plane rows (a, b, c) of the world's parts (rows as ``Scene.W``, :func:`polyworld.raster.part_halfplanes`),
+    #: then four rows: the closed half-planes outside the bounds, x <= x_min, x >= x_max, y <= y_min, y >= y_max
+    H: np.ndarray
+    #: the world's part offsets and broad-phase bounds (``Scene.woff``, ``Scene.part_bounds``)
+    woff: np.ndarray
+    part_bounds: np.ndarray
+    #: the number of leading world parts drawn: the obstacles' (the walls are drawn as the outside of the bounds)
+    parts: int
+    #: the robot's parts: half-plane rows (local frame, rows as ``Scene.R``), offsets and broad-phase bounds
+    RH: np.ndarray
+    roff: np.ndarray
+    rbounds: np.ndarray
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -147,7 +152,7 @@ def _row(buffers, i):
     """Environment ``i``'s :class:`Buffers` of the vector environment's batched ones."""
     return Buffers(
         state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], obs=buffers.obs[i],
-        goal_out=buffers.goal_out[i], out=buffers.out[i], image=buffers.image[i], spans=buffers.spans[i],
+        goal_out=buffers.goal_out[i], out=buffers.out[i],
     )  # fmt: skip
 
 
@@ -322,31 +327,32 @@ def _observe(env, scene):
     goal_out[1] = y
     goal_out[2] = state[S_GX]
     goal_out[3] = state[S_GY]
-    if scene.image_size > 0:
-        _observe_image(env, scene)
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _observe_image(env, scene):
-    """Rasterize the egocentric image of ``env.state`` into ``env.image`` (:mod:`polyworld.raster`).
+def _observe_image(state, image, spans, imaging):
+    """Rasterize the egocentric image of ``state`` (``S_*`` layout) into ``image`` (:mod:`polyworld.raster`).
 
-    Channels (NavigateEnv's Observation Space): ``C_OBSTACLES``: the obstacles' convex
-    parts and everything outside the world's bounds (the walls and beyond: the four
-    closed half-planes ``x <= x_min``, ``x >= x_max``, ``y <= y_min``, ``y >= y_max``);
+    ``image`` is uint8 ``(n, n, N_CHANNELS)``, ``spans`` int64 ``(n, 2)`` scratch and
+    ``imaging`` the :class:`Imaging` bundle (named or a plain tuple).  Channels
+    (NavigateEnv's Observation Space): ``C_OBSTACLES``: the obstacles' convex parts and
+    everything outside the world's bounds (the walls and beyond: the four closed
+    half-planes ``x <= x_min``, ``x >= x_max``, ``y <= y_min``, ``y >= y_max``);
     ``C_GOAL``: the disk of radius ``success_radius`` about the goal, and when the goal
     lies outside the window a ``GOAL_MARKER`` disk of that radius where the segment from
     the robot to the goal leaves the window, drawn first; ``C_ROBOT``: the robot's
     footprint (its parts in the local frame, which is the image's frame).
+
+    A kernel of its own, called after the step kernels (not inside them): the vector
+    observation's kernels stay as they are, and compile as fast, when no image is asked for.
     """
-    img = env.image
-    spans = env.spans
-    n = img.shape[0]
+    im = Imaging(*imaging)
+    n = image.shape[0]
     for r in range(n):
         for k in range(n):
-            for q in range(img.shape[2]):
-                img[r, k, q] = 0
-    state = env.state
-    p = scene.params
+            for q in range(image.shape[2]):
+                image[r, k, q] = 0
+    p = im.params
     x = state[S_X]
     y = state[S_Y]
     th = state[S_TH]
@@ -355,14 +361,11 @@ def _observe_image(env, scene):
     h = p[P_IMG_HALF]
     pix = p[P_IMG_PIX]
     tol = p[P_IMG_TOL]
-    _fill_parts(
-        img, C_OBSTACLES, PIXEL_ON, scene.image_H, scene.woff, scene.part_bounds, 0, scene.image_parts,
-        x, y, c, s, h, pix, tol, spans,
-    )  # fmt: skip
-    # outside the bounds (the walls and beyond): four half-planes, the last rows of image_H
-    m0 = scene.woff[scene.woff.shape[0] - 1]
+    _fill_parts(image, C_OBSTACLES, PIXEL_ON, im.H, im.woff, im.part_bounds, 0, im.parts, x, y, c, s, h, pix, tol, spans)
+    # outside the bounds (the walls and beyond): four half-planes, the last rows of H
+    m0 = im.woff[im.woff.shape[0] - 1]
     for j in range(m0, m0 + 4):
-        _fill_convex(img, C_OBSTACLES, PIXEL_ON, scene.image_H, j, j + 1, 0, n - 1, x, y, c, s, h, pix, tol, spans)
+        _fill_convex(image, C_OBSTACLES, PIXEL_ON, im.H, j, j + 1, 0, n - 1, x, y, c, s, h, pix, tol, spans)
     ex = state[S_GX] - x
     ey = state[S_GY] - y
     gu = c * ex + s * ey
@@ -371,18 +374,12 @@ def _observe_image(env, scene):
     m = max(abs(gu), abs(gv))
     if m > h:  # outside the window: a marker where the way to the goal leaves it
         f = h / m
-        _fill_disk(img, C_GOAL, GOAL_MARKER, f * gu, f * gv, rg, h, pix, spans)
-    _fill_disk(img, C_GOAL, PIXEL_ON, gu, gv, rg, h, pix, spans)
+        _fill_disk(image, C_GOAL, GOAL_MARKER, f * gu, f * gv, rg, h, pix, spans)
+    _fill_disk(image, C_GOAL, PIXEL_ON, gu, gv, rg, h, pix, spans)
     _fill_parts(
-        img, C_ROBOT, PIXEL_ON, scene.image_RH, scene.roff, scene.image_rbounds, 0, scene.roff.shape[0] - 1,
-        0.0, 0.0, 1.0, 0.0, h, pix, tol, spans,
+        image, C_ROBOT, PIXEL_ON, im.RH, im.roff, im.rbounds, 0, im.roff.shape[0] - 1, 0.0, 0.0, 1.0, 0.0,
+        h, pix, tol, spans,
     )  # fmt: skip
-
-
-@kernel(numpy_errors=True, allocates=False)
-def _image_at(env, scene):
-    """:func:`_observe_image` for bundles given as plain tuples (a call from Python)."""
-    _observe_image(Buffers(*env), Scene(*scene))
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -29,8 +29,8 @@ from ._kernels import (  # fmt: skip
     N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
     P_BONUS, P_DT, P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
     P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
-    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _image_at, _navigate_reset, _navigate_step_checked,
-    _sense_cutoff,
+    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Imaging, Scene, _navigate_reset, _navigate_step_checked,
+    _observe_image, _sense_cutoff,
 )
 
 __all__ = [
@@ -502,7 +502,8 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_SENSOR_R] = self.sensor_range
         P[P_LIDAR_R] = self.lidar_range
         P[P_GOAL_SCALE] = self._goal_scale
-        n_img = self.image_size if self.observation_mode != "vector" else 0
+        self._images = self.observation_mode != "vector"
+        n_img = self.image_size if self._images else 0
         P[P_IMG_HALF] = 0.5 * self.image_extent
         P[P_IMG_PIX] = self.image_extent / self.image_size
         P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
@@ -521,9 +522,12 @@ class NavigateEnv(gym.Env, EzPickle):
             R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
             fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
             lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
-            image_size=int(n_img), image_parts=image_parts, image_H=image_H,
-            image_RH=part_halfplanes(self._R, self._roff), image_rbounds=part_bounds(self._R, self._roff),
         ))  # fmt: skip
+        self._imaging = Imaging(
+            params=P, H=image_H, woff=self._woff, part_bounds=self._wb, parts=image_parts,
+            RH=part_halfplanes(self._R, self._roff), roff=self._roff, rbounds=part_bounds(self._R, self._roff),
+        )  # fmt: skip
+        self._imaging_args = tuple(self._imaging)
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -569,9 +573,9 @@ class NavigateEnv(gym.Env, EzPickle):
         self._goal_out = np.zeros(4)
         self._out = np.zeros(N_OUT)
         self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
+        self._spans = np.zeros((n_img, 2), dtype=np.int64)
         self._buffers = tuple(Buffers(
             state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
-            image=self._image, spans=np.zeros((n_img, 2), dtype=np.int64),
         ))  # fmt: skip
         self._action = np.zeros(adim)
         self._needs_reset = True
@@ -673,6 +677,8 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_GX], st[S_GY] = goal[0], goal[1]
         st[S_FROW] = float(row) if self._geodesic else -1.0
         _navigate_reset(self._buffers, self._scene_args)
+        if self._images:
+            _observe_image(self._state, self._image, self._spans, self._imaging_args)
         self._shortest = float(length)
         self._needs_reset = False
         self._path = None
@@ -759,6 +765,8 @@ class NavigateEnv(gym.Env, EzPickle):
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
         if not _navigate_step_checked(v, self._action, self._buffers, self._scene_args):
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
+        if self._images:
+            _observe_image(self._state, self._image, self._spans, self._imaging_args)
         info = self._info()
         terminated = info["is_success"] or (info["collided"] and self.terminate_on_collision)
         if terminated:
@@ -1045,8 +1053,7 @@ class NavigateEnv(gym.Env, EzPickle):
             st[S_GX], st[S_GY] = g
         n = self.image_size
         img = np.zeros((n, n, N_CHANNELS), dtype=np.uint8)
-        buffers = Buffers(*self._buffers)._replace(state=st, image=img, spans=np.zeros((n, 2), dtype=np.int64))
-        _image_at(tuple(buffers), self._scene_args)
+        _observe_image(st, img, np.zeros((n, 2), dtype=np.int64), self._imaging_args)
         return img
 
     def witnesses(self) -> list:

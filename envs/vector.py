@@ -25,7 +25,7 @@ from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
     N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
-    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _row,
+    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _observe_image, _row,
 )
 from .navigate import NavigateEnv
 
@@ -144,12 +144,12 @@ class Results(NamedTuple):
     #: ended and reset in this step (SAME_STEP): the final_* rows are valid
     ended: np.ndarray
     final_obs: np.ndarray
-    #: uint8 (N, n, n, channels): the final image observations ((N, 0, 0, channels) without images)
-    final_image: np.ndarray
     final_goal: np.ndarray
     final_out: np.ndarray
     final_path: np.ndarray
     final_task: np.ndarray
+    #: float64 (N, N_STATE): the final states (the image observation's final frames are drawn from them)
+    final_state: np.ndarray
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -234,11 +234,8 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
             res.ended[i] = True
             for q in range(env.obs.shape[0]):
                 res.final_obs[i, q] = env.obs[q]
-            img = env.image
-            for r in range(img.shape[0]):
-                for k in range(img.shape[1]):
-                    for q in range(img.shape[2]):
-                        res.final_image[i, r, k, q] = img[r, k, q]
+            for q in range(N_STATE):
+                res.final_state[i, q] = env.state[q]
             for q in range(4):
                 res.final_goal[i, q] = env.goal_out[q]
             for q in range(out.shape[0]):
@@ -282,11 +279,25 @@ def _vector_step(A, buffers, scene, episodes, tasks, rules, results):
         _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
 
 
+def _vector_images(states, images, spans, imaging, ended, final_states, final_images):
+    """Draw every environment's image observation from its state (one parallel loop), after a step or reset.
+
+    Environment ``i``'s image is :func:`polyworld.envs._kernels._observe_image` of
+    ``states[i]``, exactly the single environment's; where ``ended[i]`` (SAME_STEP mode:
+    it ended and was reset in this step) also the final frame, from ``final_states[i]``.
+    """
+    for i in prange(states.shape[0]):
+        _observe_image(states[i], images[i], spans[i], imaging)
+        if ended[i]:
+            _observe_image(final_states[i], final_images[i], spans[i], imaging)
+
+
 #: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
 #: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
 #: Environments are independent, so both give the same results.
 _vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True)
 _vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True)
+_vector_images, _vector_images_par = twins(_vector_images, numpy_errors=True)
 #: Batches smaller than this run the serial kernels (waking the threads costs more than such a batch's work).
 PARALLEL_MIN_ENVS = 32
 
@@ -494,12 +505,14 @@ class NavigateVectorEnv(VectorEnv):
         self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
         self._goal_out = np.zeros((N, 4))
         self._outs = np.zeros((N, N_OUT))
-        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
         self.observation_mode = tpl.observation_mode
+        self._images = tpl._images
+        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
+        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        self._imaging_args = tuple(tpl._imaging._replace(params=self._params))
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
-            obs=self._obs, goal_out=self._goal_out, out=self._outs, image=self._image,
-            spans=np.zeros((N, tpl._image.shape[0], 2), dtype=np.int64),
+            obs=self._obs, goal_out=self._goal_out, out=self._outs,
         )  # fmt: skip
         self._A = np.zeros((N, self._adim))
         self._steps = np.zeros(N, dtype=np.int64)
@@ -515,14 +528,15 @@ class NavigateVectorEnv(VectorEnv):
         self._ended = np.zeros(N, dtype=np.bool_)
         self._final_obs = np.zeros_like(self._obs)
         self._final_image = np.zeros_like(self._image)
+        self._final_state = np.zeros_like(self._states)
         self._final_goal = np.zeros_like(self._goal_out)
         self._final_out = np.zeros_like(self._outs)
         self._final_path = np.zeros(N)
         self._final_task = np.zeros(N, dtype=np.int64)
         self._results = tuple(Results(
             rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
-            final_obs=self._final_obs, final_image=self._final_image, final_goal=self._final_goal, final_out=self._final_out,
-            final_path=self._final_path, final_task=self._final_task,
+            final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
+            final_path=self._final_path, final_task=self._final_task, final_state=self._final_state,
         ))  # fmt: skip
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
         self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
@@ -664,6 +678,7 @@ class NavigateVectorEnv(VectorEnv):
         (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
         self._needs_reset = False
         self._ended[:] = False
+        self._draw_images()
         return self._observations(self._obs, self._goal_out, self._image), self._infos()
 
     def _convert_actions(self, actions):
@@ -718,6 +733,15 @@ class NavigateVectorEnv(VectorEnv):
             same_step=self.autoreset_mode is AutoresetMode.SAME_STEP,
         )
         (_vector_step_par if self._parallel else _vector_step)(self._A, *self._kernel_args, tuple(rules), self._results)
+        self._draw_images()
+
+    def _draw_images(self):
+        """The image observations of every environment (and the final ones of SAME_STEP), when asked for."""
+        if self._images:
+            (_vector_images_par if self._parallel else _vector_images)(
+                self._states, self._image, self._spans, self._imaging_args, self._ended, self._final_state,
+                self._final_image,
+            )  # fmt: skip
 
     def step(self, actions):
         """Step every environment (autoresetting those that ended: see the class docstring)."""

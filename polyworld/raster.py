@@ -104,13 +104,13 @@ def pixel_centres(pose, n: int, extent: float) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------ kernels
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _centre(i, h, p):
     """Coordinate of the centre of row (or column) ``i``: ``h - (i + 1/2) p`` (one expression everywhere)."""
     return h - (i + 0.5) * p
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _index_estimate(t, n):
     """``t`` (a fractional pixel index) clamped to ``[-1, n]`` (NaN to -1), for the span estimates."""
     if not t > -1.0:
@@ -158,22 +158,29 @@ def _fill_convex(img, ch, value, H, k0, k1, r0, r1, x, y, c, s, h, p, tol, spans
                     spans[r, 0] = n
                     spans[r, 1] = -1
                 continue
-            # A u + B v - C <= tol  <=>  v <= vb (B > 0: columns k >= L_j) or v >= vb (B < 0: k <= R_j),
-            # with v_k = h - (k + 1/2) p; estimate the end, then move it to where the test changes
+            # A u + B v - C <= tol  <=>  v <= vb (B > 0) or v >= vb (B < 0); v_k = h - (k + 1/2) p
             vb = (C + tol - Au) / B
             t = _index_estimate((h - vb) / p - 0.5, n)
-            d = -1 if B > 0.0 else 1  # from the end towards the side that fails
-            e = int(math.ceil(t)) if B > 0.0 else int(math.floor(t))
-            e = min(max(e, 0), n - 1)
-            while 0 <= e + d < n and Au + B * _centre(e + d, h, p) - C <= tol:
-                e += d
-            while 0 <= e < n and not Au + B * _centre(e, h, p) - C <= tol:
-                e -= d  # may leave the row: no column holds
-            if B > 0.0:
-                if e > L:
-                    spans[r, 0] = e
-            elif e < R:
-                spans[r, 1] = e
+            if B > 0.0:  # holds for k >= Lk
+                Lk = int(math.ceil(t))
+                if Lk < 0:
+                    Lk = 0
+                while Lk > 0 and Au + B * _centre(Lk - 1, h, p) - C <= tol:
+                    Lk -= 1
+                while Lk < n and not Au + B * _centre(Lk, h, p) - C <= tol:
+                    Lk += 1
+                if Lk > L:
+                    spans[r, 0] = Lk
+            else:  # holds for k <= Rk
+                Rk = int(math.floor(t))
+                if Rk > n - 1:
+                    Rk = n - 1
+                while Rk < n - 1 and Au + B * _centre(Rk + 1, h, p) - C <= tol:
+                    Rk += 1
+                while Rk >= 0 and not Au + B * _centre(Rk, h, p) - C <= tol:
+                    Rk -= 1
+                if Rk < R:
+                    spans[r, 1] = Rk
     for r in range(r0, r1 + 1):
         for k in range(spans[r, 0], spans[r, 1] + 1):
             img[r, k, ch] = value

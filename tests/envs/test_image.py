@@ -379,7 +379,7 @@ def _scanline_reference(env, pose, goal):
     """
     from polyworld.envs._kernels import P_IMG_HALF, P_IMG_PIX, P_IMG_TOL
 
-    sc = env._scene
+    sc = env._imaging
     n = env.image_size
     h, p, tol = (float(sc.params[i]) for i in (P_IMG_HALF, P_IMG_PIX, P_IMG_TOL))
     x, y, th = (float(v) for v in pose)
@@ -397,9 +397,9 @@ def _scanline_reference(env, pose, goal):
                     img[r, k, ch] = val
 
     woff = sc.woff
-    for q in range(sc.image_parts):
-        fill(0, 255, sc.image_H.tolist(), slice(woff[q], woff[q + 1]), x, y, c, s)
-    Hl = sc.image_H.tolist()
+    for q in range(sc.parts):
+        fill(0, 255, sc.H.tolist(), slice(woff[q], woff[q + 1]), x, y, c, s)
+    Hl = sc.H.tolist()
     for j in range(woff[-1], woff[-1] + 4):
         fill(0, 255, Hl, slice(j, j + 1), x, y, c, s)
     ex, ey = goal[0] - x, goal[1] - y
@@ -414,7 +414,7 @@ def _scanline_reference(env, pose, goal):
                 if du * du + dv * dv <= rr:
                     img[r, k, 1] = val
     for q in range(sc.roff.shape[0] - 1):
-        fill(2, 255, sc.image_RH.tolist(), slice(sc.roff[q], sc.roff[q + 1]), 0.0, 0.0, 1.0, 0.0)
+        fill(2, 255, sc.RH.tolist(), slice(sc.roff[q], sc.roff[q + 1]), 0.0, 0.0, 1.0, 0.0)
     return img
 
 
