@@ -17,6 +17,10 @@ named tuples and reads their fields by name, at no cost in compiled code):
   outputs (``O_*`` layout).  The vector environment holds the same bundle with a
   leading axis of environments; :func:`_row` gives environment ``i``'s.
 
+The image observation (``observation_mode="image"``) has a kernel and a bundle of its
+own, :func:`_observe_image` and :class:`Imaging`, called after the step kernels: the
+step kernels do not change, nor their compile time, when no image is asked for.
+
 Python builds the bundles by keyword and the kernels read them by name, so no two
 arrays can trade places unnoticed.  Python hands them to a kernel as plain tuples
 (``tuple(bundle)``, made once): numba's dispatcher types a plain tuple of arrays in

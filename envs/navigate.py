@@ -168,10 +168,11 @@ class NavigateEnv(gym.Env, EzPickle):
     | pixel | ``p = image_extent / n`` units; pixel ``(r, k)`` has its centre at ``u = h - (r + 1/2) p`` ahead and ``v = h - (k + 1/2) p`` to the left, ``h = image_extent / 2`` |
     | rule | a pixel is set when its centre lies in the closed shape (the boundary counts; within ``REL_EPS`` times the world's coordinate scale), tested against the exact convex parts: nothing is antialiased or approximated |
 
-    A frame costs about 9 us single-threaded at 64 x 64 on ``Navigate-v0``'s world
-    (``bench/envs.py``); the vector observation is computed as well (``info`` and the
-    reward use its distances), so every trajectory equals the vector mode's.  Not
-    served with ``goal_conditioned=True``.
+    A frame costs about 6 us single-threaded at 64 x 64 on ``Navigate-v0``'s world
+    (``bench/envs.py``), drawn by a kernel of its own after the step's
+    (:func:`polyworld.envs._kernels._observe_image`); the vector observation is
+    computed as well (``info`` and the reward use its distances), so every trajectory
+    equals the vector mode's.  Not served with ``goal_conditioned=True``.
 
     With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
     experience replay: ``"observation"`` is the table above with entries 0-4 replaced

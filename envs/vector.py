@@ -380,9 +380,10 @@ class NavigateVectorEnv(VectorEnv):
     ``single_observation_space`` and ``single_action_space`` are the single
     environment's; the batched spaces have ``num_envs`` rows (a Dict of batched Boxes
     for goal-conditioned IDs; with ``observation_mode="image"`` a uint8 Box of shape
-    ``(num_envs, n, n, 3)``, the images rasterized inside the same kernel for every
-    environment, autoresets and SAME_STEP's ``final_obs`` included; a Dict of
-    both for ``"image+vector"``).  Rewards are float64, flags bool.  With
+    ``(num_envs, n, n, 3)``, every environment's image drawn by one kernel call right
+    after the step's (``_vector_images``: the single environment's ``_observe_image``
+    of each state, autoresets and SAME_STEP's ``final_obs`` included); a Dict of both
+    for ``"image+vector"``).  Rewards are float64, flags bool.  With
     ``full_info=True`` (default) ``infos`` is a dict of arrays of :data:`INFO_KEYS`
     (Gymnasium's vector convention; the ``_key`` masks are True where an environment
     reports the key: all of them every step, except ``shortest_path_length``, reported
