@@ -13,7 +13,7 @@ Two layers, dependencies pointing one way:
   ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
   queries, no notion of a world, a robot's motion or an environment;
 * **simulation** — ``world``, ``motion``, ``planning``, ``tasks``, ``lidar``,
-  ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the
+  ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the
   geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).
 
 Public names are loaded lazily, so ``import polyworld`` is cheap: it registers the

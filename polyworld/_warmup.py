@@ -9,7 +9,8 @@ It runs in the foreground and ends: nothing compiles in the background later.
 Compiled: the vector environment's serial kernels (``parallel=False``, what
 ``agents/train.py`` uses, and every ``gym.make_vec`` under ``PARALLEL_MIN_ENVS``
 environments), the single environment's reset and step (float32 actions, as SB3 and
-``action_space.sample()`` give), the task tables and the planner's plan.  The threaded
+``action_space.sample()`` give), the image observation's kernels (single and serial
+vector env), the task tables and the planner's plan.  The threaded
 build of the vector kernels compiles on first use (``num_envs >= PARALLEL_MIN_ENVS``
 without ``parallel=False``).  The cache is stamped with a hash of every source file, so
 an edit anywhere makes the next use compile again, this script or not.
@@ -35,6 +36,13 @@ def main() -> float:
     env.step(env.action_space.sample())
     env.unwrapped.expert_action()
     env.unwrapped.shortest_path_length()
+    # the image observation's kernels (observation_mode="image"): single and serial vector env
+    env = gym.make("polyworld/Navigate-v0", observation_mode="image")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    envs = gym.make_vec("polyworld/Navigate-v0", num_envs=2, parallel=False, observation_mode="image")
+    envs.reset(seed=0)
+    envs.step(envs.action_space.sample())
     return time.perf_counter() - t0
 
 
