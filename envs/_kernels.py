@@ -17,6 +17,10 @@ named tuples and reads their fields by name, at no cost in compiled code):
   outputs (``O_*`` layout).  The vector environment holds the same bundle with a
   leading axis of environments; :func:`_row` gives environment ``i``'s.
 
+The image observation (``observation_mode="image"``) has a kernel and a bundle of its
+own, :func:`_observe_image` and :class:`Imaging`, called after the step kernels: the
+step kernels do not change, nor their compile time, when no image is asked for.
+
 Python builds the bundles by keyword and the kernels read them by name, so no two
 arrays can trade places unnoticed.  Python hands them to a kernel as plain tuples
 (``tuple(bundle)``, made once): numba's dispatcher types a plain tuple of arrays in
@@ -39,6 +43,7 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.lidar import _cast_ray_grid
 from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
+from polyworld.raster import _fill_convex, _fill_disk, _fill_parts
 from polyworld.tasks import _field_lookup_q
 
 # ------------------------------------------------------------------------------ layout
@@ -60,7 +65,15 @@ P_SUCCESS_R = 4
 P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 5, 6, 7, 8, 9, 10, 11
 P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
 P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
-N_PARAMS = 19
+P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel size, containment tolerance
+N_PARAMS = 22
+
+# image channels (uint8, channels last) and their values
+C_OBSTACLES, C_GOAL, C_ROBOT = 0, 1, 2
+N_CHANNELS = 3
+#: value of a set pixel; the goal channel's direction marker (goal outside the window) is GOAL_MARKER
+PIXEL_ON = 255
+GOAL_MARKER = 128
 
 # out[] of a step (float64)
 O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
@@ -116,6 +129,25 @@ class Buffers(NamedTuple):
     goal_out: np.ndarray
     #: float64 (N_OUT,): the ``O_*`` outputs of the last step or reset
     out: np.ndarray
+
+
+class Imaging(NamedTuple):
+    """What the image observation reads (:func:`_observe_image`): the world's and the robot's parts as half-planes."""
+
+    #: float64 (N_PARAMS,): the ``P_*`` settings (``P_IMG_*``, ``P_SUCCESS_R``)
+    params: np.ndarray
+    #: half-plane rows (a, b, c) of the world's parts (rows as ``Scene.W``, :func:`polyworld.raster.part_halfplanes`),
+    #: then four rows: the closed half-planes outside the bounds, x <= x_min, x >= x_max, y <= y_min, y >= y_max
+    H: np.ndarray
+    #: the world's part offsets and broad-phase bounds (``Scene.woff``, ``Scene.part_bounds``)
+    woff: np.ndarray
+    part_bounds: np.ndarray
+    #: the number of leading world parts drawn: the obstacles' (the walls are drawn as the outside of the bounds)
+    parts: int
+    #: the robot's parts: half-plane rows (local frame, rows as ``Scene.R``), offsets and broad-phase bounds
+    RH: np.ndarray
+    roff: np.ndarray
+    rbounds: np.ndarray
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -299,6 +331,59 @@ def _observe(env, scene):
     goal_out[1] = y
     goal_out[2] = state[S_GX]
     goal_out[3] = state[S_GY]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe_image(state, image, spans, imaging):
+    """Rasterize the egocentric image of ``state`` (``S_*`` layout) into ``image`` (:mod:`polyworld.raster`).
+
+    ``image`` is uint8 ``(n, n, N_CHANNELS)``, ``spans`` int64 ``(n, 2)`` scratch and
+    ``imaging`` the :class:`Imaging` bundle (named or a plain tuple).  Channels
+    (NavigateEnv's Observation Space): ``C_OBSTACLES``: the obstacles' convex parts and
+    everything outside the world's bounds (the walls and beyond: the four closed
+    half-planes ``x <= x_min``, ``x >= x_max``, ``y <= y_min``, ``y >= y_max``);
+    ``C_GOAL``: the disk of radius ``success_radius`` about the goal, and when the goal
+    lies outside the window a ``GOAL_MARKER`` disk of that radius where the segment from
+    the robot to the goal leaves the window, drawn first; ``C_ROBOT``: the robot's
+    footprint (its parts in the local frame, which is the image's frame).
+
+    A kernel of its own, called after the step kernels (not inside them): the vector
+    observation's kernels stay as they are, and compile as fast, when no image is asked for.
+    """
+    im = Imaging(*imaging)
+    n = image.shape[0]
+    for r in range(n):
+        for k in range(n):
+            for q in range(image.shape[2]):
+                image[r, k, q] = 0
+    p = im.params
+    x = state[S_X]
+    y = state[S_Y]
+    th = state[S_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    h = p[P_IMG_HALF]
+    pix = p[P_IMG_PIX]
+    tol = p[P_IMG_TOL]
+    _fill_parts(image, C_OBSTACLES, PIXEL_ON, im.H, im.woff, im.part_bounds, 0, im.parts, x, y, c, s, h, pix, tol, spans)
+    # outside the bounds (the walls and beyond): four half-planes, the last rows of H
+    m0 = im.woff[im.woff.shape[0] - 1]
+    for j in range(m0, m0 + 4):
+        _fill_convex(image, C_OBSTACLES, PIXEL_ON, im.H, j, j + 1, 0, n - 1, x, y, c, s, h, pix, tol, spans)
+    ex = state[S_GX] - x
+    ey = state[S_GY] - y
+    gu = c * ex + s * ey
+    gv = -s * ex + c * ey
+    rg = p[P_SUCCESS_R]
+    m = max(abs(gu), abs(gv))
+    if m > h:  # outside the window: a marker where the way to the goal leaves it
+        f = h / m
+        _fill_disk(image, C_GOAL, GOAL_MARKER, f * gu, f * gv, rg, h, pix, spans)
+    _fill_disk(image, C_GOAL, PIXEL_ON, gu, gv, rg, h, pix, spans)
+    _fill_parts(
+        image, C_ROBOT, PIXEL_ON, im.RH, im.roff, im.rbounds, 0, im.roff.shape[0] - 1, 0.0, 0.0, 1.0, 0.0,
+        h, pix, tol, spans,
+    )  # fmt: skip
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -18,26 +18,38 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from polyworld._checks import count, nonneg, positive
 
-from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
+from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
 from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds
+from polyworld.raster import part_halfplanes
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_BONUS, P_DT,
-    P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_LIDAR_R, P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX,
-    P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX, S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers,
-    Scene, _navigate_reset_plain, _navigate_step_checked, _sense_cutoff,
+    N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
+    P_BONUS, P_DT, P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
+    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
+    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Imaging, Scene, _navigate_reset_plain, _navigate_step_checked,
+    _observe_image, _sense_cutoff,
 )
 
-__all__ = ["NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES"]
+__all__ = [
+    "NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES",
+    "OBSERVATION_MODES", "IMAGE_CHANNELS", "IMAGE_SIZE_RANGE",
+]  # fmt: skip
 
 #: Reward-shaping potentials: "auto" picks "geodesic" for layouts with walls in the way.
 SHAPING = ("auto", "euclidean", "geodesic")
 #: Layouts where "auto" shaping is geodesic (walls between start and goal).
 _GEODESIC_LAYOUTS = ("corridor", "maze", "piano")
 ACTION_TYPES = ("continuous", "discrete")
+#: Observation modes: the vector Box, the egocentric image, or both in a Dict.
+OBSERVATION_MODES = ("vector", "image", "image+vector")
+#: The image's channels, in order (channels last).
+IMAGE_CHANNELS = ("obstacles", "goal", "robot")
+#: Least and largest image side in pixels (8: the smallest grid that still shows a
+#: footprint; 512: 768 KiB a frame, beyond any CNN observation in use).
+IMAGE_SIZE_RANGE = (8, 512)
 
 #: Discrete actions: index -> normalized continuous action, per dynamics model.
 DISCRETE_ACTIONS = {
@@ -132,6 +144,35 @@ class NavigateEnv(gym.Env, EzPickle):
     the k nearest obstacles whenever those are within ``sensor_range``.  Sensing
     only what is near lets the step skip the GJK calls of far obstacles (a
     bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`).
+
+    ### Image observations
+
+    ``observation_mode="image"`` makes the observation an egocentric top-down image
+    instead: a uint8 ``Box(0, 255, (n, n, 3))``, channels last (stable-baselines3's
+    ``VecTransposeImage`` makes it channels-first for ``CnnPolicy``), ``n =
+    image_size`` (default 64), rasterized exactly from the world's polygons in numba
+    (:mod:`polyworld.raster`) at every reset and step.  ``observation_mode="image+vector"``
+    gives a ``Dict`` of both, ``{"image": ..., "vector": the Box above}``, for
+    ``MultiInputPolicy``.  :meth:`observe_image` draws the image at any pose.
+
+    | Channel | Content | Values |
+    |---------|---------|--------|
+    | 0 obstacles | the obstacles, and everything outside the world's bounds (the walls and beyond) | 0, 255 |
+    | 1 goal | the disk of radius ``success_radius`` about the goal; when the goal's centre lies outside the window, also a disk of that radius (128) centred where the segment from the robot to the goal leaves the window: the goal's direction, on the border | 0, 128, 255 |
+    | 2 robot | the robot's footprint | 0, 255 |
+
+    | Frame and scale | |
+    |---|---|
+    | window | a square of side ``image_extent`` world units (default ``2 sensor_range`` = 4 units), centred on the robot's reference point and turned with it |
+    | orientation | the heading points up: row 0 is farthest ahead, column 0 farthest to the robot's left (the image is the robot-frame view from above, x forward = up, y left = left) |
+    | pixel | ``p = image_extent / n`` units; pixel ``(r, k)`` has its centre at ``u = h - (r + 1/2) p`` ahead and ``v = h - (k + 1/2) p`` to the left, ``h = image_extent / 2`` |
+    | rule | a pixel is set when its centre lies in the closed shape (the boundary counts; within ``REL_EPS`` times the world's coordinate scale), tested against the exact convex parts: nothing is antialiased or approximated |
+
+    A frame costs about 6 us single-threaded at 64 x 64 on ``Navigate-v0``'s world
+    (``bench/envs.py``), drawn by a kernel of its own after the step's
+    (:func:`polyworld.envs._kernels._observe_image`); the vector observation is
+    computed as well (``info`` and the reward use its distances), so every trajectory
+    equals the vector mode's.  Not served with ``goal_conditioned=True``.
 
     With ``goal_conditioned=True`` the observation is a ``Dict`` for hindsight
     experience replay: ``"observation"`` is the table above with entries 0-4 replaced
@@ -268,6 +309,9 @@ class NavigateEnv(gym.Env, EzPickle):
     | `info_witnesses` | bool | `False` | put the GJK witness pairs in `info` |
     | `check_pymunk` | bool | `False` | mirror every step in pymunk and raise on any disagreement about collision outside `TOUCH_BAND` |
     | `task_set` | str | `None` | `None`: fresh tasks every reset; `"benchmark"`: the fixed set of 1,024 planned tasks |
+    | `observation_mode` | str | `"vector"` | `vector` (the Box), `image` (the egocentric uint8 image) or `image+vector` (a Dict of both): see Observation Space |
+    | `image_size` | int | `64` | side of the image in pixels, in [8, 512] |
+    | `image_extent` | float | `None` | side of the image's square window in world units (`None`: `2 * sensor_range`) |
 
     Unknown arguments, layouts, robots or choices raise an error naming the value and
     the choices.
@@ -338,6 +382,9 @@ class NavigateEnv(gym.Env, EzPickle):
         info_witnesses: bool = False,
         check_pymunk: bool = False,
         task_set: str | None = None,
+        observation_mode: str = "vector",
+        image_size: int = 64,
+        image_extent: float | None = None,
         **unknown,
     ):
         if unknown:
@@ -361,6 +408,18 @@ class NavigateEnv(gym.Env, EzPickle):
         if render_mode is not None:
             _choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
+        self.observation_mode = _choice("observation_mode", observation_mode, OBSERVATION_MODES)
+        lo_n, hi_n = IMAGE_SIZE_RANGE
+        if isinstance(image_size, bool) or not isinstance(image_size, (int, np.integer)) or not lo_n <= image_size <= hi_n:
+            raise ValueError(f"image_size (current value: {image_size!r}) must be an integer in [{lo_n}, {hi_n}] (pixels)")
+        self.image_size = int(image_size)
+        if image_extent is not None:
+            image_extent = positive(image_extent, "image_extent")
+        if self.observation_mode != "vector" and goal_conditioned:
+            raise ValueError(
+                f"observation_mode (current value: {observation_mode!r}) must be 'vector' with goal_conditioned=True "
+                "(the goal-conditioned Dict has no image)"
+            )
         self.k_nearest = count(k_nearest, "k_nearest")
         self.lidar_rays = count(lidar_rays, "lidar_rays")
         if isinstance(world_seed, bool) or not isinstance(world_seed, (int, np.integer)):
@@ -380,6 +439,8 @@ class NavigateEnv(gym.Env, EzPickle):
                     f"min_goal_distance ({min_goal_distance!r})"
                 )
         self.sensor_range = positive(sensor_range, "sensor_range")
+        #: side of the image's square window (world units): twice the sensor range unless given
+        self.image_extent = 2.0 * self.sensor_range if image_extent is None else image_extent
         self.lidar_range = positive(lidar_range, "lidar_range")
         self.gamma = positive(gamma, "gamma")
         if self.gamma > 1.0:
@@ -442,7 +503,17 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_SENSOR_R] = self.sensor_range
         P[P_LIDAR_R] = self.lidar_range
         P[P_GOAL_SCALE] = self._goal_scale
+        self._images = self.observation_mode != "vector"
+        n_img = self.image_size if self._images else 0
+        P[P_IMG_HALF] = 0.5 * self.image_extent
+        P[P_IMG_PIX] = self.image_extent / self.image_size
+        P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
         self._params = P
+        # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
+        # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
+        outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
+        image_H = np.ascontiguousarray(np.vstack([part_halfplanes(self._W, self._woff), outside]))
+        image_parts = int(np.searchsorted(self._owner, len(self.world.obstacles)))
         # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping
         # and its lattice are set on first reset (task_tables); a placeholder of the same
         # dtype and rank until then, and for Euclidean shaping
@@ -453,6 +524,11 @@ class NavigateEnv(gym.Env, EzPickle):
             fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
             lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
         ))  # fmt: skip
+        self._imaging = Imaging(
+            params=P, H=image_H, woff=self._woff, part_bounds=self._wb, parts=image_parts,
+            RH=part_halfplanes(self._R, self._roff), roff=self._roff, rbounds=part_bounds(self._R, self._roff),
+        )  # fmt: skip
+        self._imaging_args = tuple(self._imaging)
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -473,7 +549,12 @@ class NavigateEnv(gym.Env, EzPickle):
         lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
         lo[i0 + 3 * self.k_nearest :] = 0.0
         vec_space = spaces.Box(lo, hi, dtype=np.float32)
-        if self.goal_conditioned:
+        image_space = spaces.Box(0, 255, shape=(self.image_size, self.image_size, N_CHANNELS), dtype=np.uint8)
+        if self.observation_mode == "image":
+            self.observation_space = image_space
+        elif self.observation_mode == "image+vector":
+            self.observation_space = spaces.Dict({"image": image_space, "vector": vec_space})
+        elif self.goal_conditioned:
             r = self._radius
             glo = np.array([b[0] - r, b[1] - r], dtype=np.float32)
             ghi = np.array([b[2] + r, b[3] + r], dtype=np.float32)
@@ -492,6 +573,8 @@ class NavigateEnv(gym.Env, EzPickle):
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._goal_out = np.zeros(4)
         self._out = np.zeros(N_OUT)
+        self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
+        self._spans = np.zeros((n_img, 2), dtype=np.int64)
         self._buffers = tuple(Buffers(
             state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
         ))  # fmt: skip
@@ -595,6 +678,8 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_GX], st[S_GY] = goal[0], goal[1]
         st[S_FROW] = float(row) if self._geodesic else -1.0
         _navigate_reset_plain(self._buffers, self._scene_args)
+        if self._images:
+            _observe_image(self._state, self._image, self._spans, self._imaging_args)
         self._shortest = float(length)
         self._needs_reset = False
         self._path = None
@@ -681,6 +766,8 @@ class NavigateEnv(gym.Env, EzPickle):
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
         if not _navigate_step_checked(v, self._action, self._buffers, self._scene_args):
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
+        if self._images:
+            _observe_image(self._state, self._image, self._spans, self._imaging_args)
         info = self._info()
         terminated = info["is_success"] or (info["collided"] and self.terminate_on_collision)
         if terminated:
@@ -698,6 +785,10 @@ class NavigateEnv(gym.Env, EzPickle):
         return self._observation(), reward, terminated, False, info
 
     def _observation(self):
+        if self.observation_mode == "image":
+            return self._image.copy()
+        if self.observation_mode == "image+vector":
+            return {"image": self._image.copy(), "vector": self._obs.copy()}
         if self.goal_conditioned:
             g = self._goal_out.astype(np.float32)
             return {"observation": self._obs.copy(), "achieved_goal": g[:2], "desired_goal": g[2:]}
@@ -934,6 +1025,38 @@ class NavigateEnv(gym.Env, EzPickle):
         return bool(d.min() > 0.3)
 
     # ------------------------------------------------------------------ geometry views
+    def observe_image(self, pose=None, goal=None) -> np.ndarray:
+        """The egocentric image (see Observation Space) of the robot at ``pose`` with the goal at ``goal``.
+
+        ``pose`` ``(x, y, theta)`` and ``goal`` ``(x, y)`` default to the current
+        ones; nothing of the episode changes.  Served in every ``observation_mode``
+        (``image_size`` and ``image_extent`` give the grid): the same kernel as the
+        image observation, so ``observe_image()`` equals the last image observation.
+        Returns a new ``(image_size, image_size, 3)`` uint8 array.
+
+        Examples
+        --------
+        >>> env = NavigateEnv(world="empty", image_size=16, image_extent=2.0)
+        >>> img = env.observe_image(pose=(5.0, 5.0, 0.0), goal=(9.0, 5.0))
+        >>> img.shape, int(img[..., 2].max()), int(img[..., 1].max())  # robot drawn; goal outside: the marker
+        ((16, 16, 3), 255, 128)
+        """
+        st = self._state.copy()
+        if pose is not None:
+            q = np.asarray(pose, dtype=np.float64)
+            if q.shape != (3,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"pose (current value: {pose!r}) must be a finite pose (x, y, theta)")
+            st[S_X], st[S_Y], st[S_TH] = q[0], q[1], _wrap_angle(q[2])
+        if goal is not None:
+            g = np.asarray(goal, dtype=np.float64)
+            if g.shape != (2,) or not np.all(np.isfinite(g)):
+                raise ValueError(f"goal (current value: {goal!r}) must be a finite position (x, y)")
+            st[S_GX], st[S_GY] = g
+        n = self.image_size
+        img = np.zeros((n, n, N_CHANNELS), dtype=np.uint8)
+        _observe_image(st, img, np.zeros((n, 2), dtype=np.int64), self._imaging_args)
+        return img
+
     def witnesses(self) -> list:
         """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles.
 

@@ -16,8 +16,9 @@ Compiled: the vector environment's serial kernels (``parallel=False``, what
 environments), the single environment's reset and step (float32 actions, as SB3 and
 ``action_space.sample()`` give), the task tables, the planner's plan and a reset on a task
 of the caller's (``reset(options={"start": ..., "goal": ...})``, as ``make demo``'s
-evaluation on held-out tasks does).  The threaded
-build of the vector kernels compiles on first use (``num_envs >= PARALLEL_MIN_ENVS``
+evaluation on held-out tasks does).  The image observation's kernels
+(``observation_mode="image"``, a few seconds) and the threaded
+build of the vector kernels compile on first use (``num_envs >= PARALLEL_MIN_ENVS``
 without ``parallel=False``).  The cache is stamped with a hash of every source file, so
 an edit anywhere makes the next use compile again, this script or not.
 """
