@@ -165,6 +165,32 @@ def test_train_evaluate_record_on_navigate(tmp_path):
     assert (run / "rollout.mp4").stat().st_size > 0
 
 
+@pytest.mark.parametrize("mode, policy", [("image", "ActorCriticCnnPolicy"), ("image+vector", "MultiInputActorCriticPolicy")])
+def test_train_and_evaluate_on_image_observations(tmp_path, mode, policy):
+    """train.py picks SB3's image policy and leaves the pixels out of VecNormalize; evaluate.py scores it."""
+    import pickle
+
+    import yaml
+
+    run = tmp_path / "run"
+    run_script("train.py", "--env-id", NAV, "--env-kwargs", f"observation_mode={mode}", "--total-timesteps", 64,
+               "--n-envs", 2, "--hp", "n_steps=32", "batch_size=32", "n_epochs=1", "--run-dir", run, "--no-progress-bar",
+               timeout=300)
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["hyperparams"]["env_kwargs"] == {"observation_mode": mode}
+    with open(run / "vecnormalize.pkl", "rb") as f:
+        vecnorm = pickle.load(f)
+    if mode == "image":
+        assert vecnorm.norm_obs is False
+    else:
+        assert vecnorm.norm_obs and vecnorm.norm_obs_keys == ["vector"]
+    from stable_baselines3 import PPO
+
+    assert type(PPO.load(run / "model.zip").policy).__name__ == policy
+    run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1, timeout=300)
+    assert json.loads((run / "eval.json").read_text())["policies"]["model"]["n_episodes"] == 1
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("algo, env_id", [("her", "polyworld/NavigateGoal-v0"), ("dqn", "polyworld/NavigateDiscrete-v0"),
                                           ("sac", NAV), ("td3", NAV)])
