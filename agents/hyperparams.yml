@@ -95,14 +95,17 @@ ppo:
     gae_lambda: 0.98
     policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -0.5}
   polyworld/NavigateMaze-v0:
-    # The corridor's entry, not tuned further yet.  Trial (seed 0): Navigate-v0's entry with
-    # gamma 0.999 and [256, 256] reached 0.50-0.58 held-out at 8-10M steps (23 minutes).
+    # The corridor's entry: 0.82 +- 0.04 held-out over 3 seeds at 12M steps (17-19 minutes
+    # each, under load); its training success still rises at the end (0.91 for seed 0).
+    # Trial (seed 0): Navigate-v0's entry with gamma 0.999 and [256, 256] reached 0.50-0.58
+    # held-out at 8-10M steps (23 minutes).
     <<: *ppo_geodesic
   polyworld/NavigatePiano-v0:
-    # The corridor's entry, not tuned further yet.  Trial (seed 0): 0.30-0.52 held-out over
-    # 1-12M steps (10 minutes); at the end every task on the start's side of the wall
+    # The corridor's entry: 0.45 held-out (seed 0, 12M steps), its training success flat at
+    # about 0.42 from the first million steps on; every task on the start's side of the wall
     # succeeded (29 of 29) and none through the gap (0 of 31): the rod never learned to
-    # turn through it.
+    # turn through it.  8M-step trials without the end at a collision, and with that plus
+    # ent_coef 0.005 and log_std_init 0: 0.42 held-out each.
     <<: *ppo_geodesic
 
 sac:
