@@ -122,17 +122,21 @@ sac:
     train_freq: 1
     gradient_steps: 1
     policy_kwargs: {net_arch: [64, 64]}
-  polyworld/Navigate-v0:
+  polyworld/Navigate-v0: &sac_navigate
     # Eight native environments, one gradient step per vector step (the budget is
     # gradient steps: SB3's SAC update costs 10-17 ms on one CPU thread here, more under
     # load), the training rules of PPO's entry (end at a collision, a small time
-    # penalty).  Trial (seed 0): 0.47 held-out at 80k steps, 0.95 at 160k.
+    # penalty).  Trial (seed 0): 0.47 held-out at 80k steps, 0.95 at 160k;
+    # 1.00 over 3 seeds at 200k.
     n_timesteps: 200000
     n_envs: 8
     buffer_size: 1000000
     learning_starts: 5000
     policy_kwargs: {net_arch: [256, 256]}
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
+  polyworld/NavigateLidar-v0:
+    # Navigate-v0's entry, untuned.
+    <<: *sac_navigate
 
 td3:
   default:
