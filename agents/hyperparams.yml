@@ -101,11 +101,11 @@ ppo:
     # held-out at 8-10M steps (23 minutes).
     <<: *ppo_geodesic
   polyworld/NavigatePiano-v0:
-    # The corridor's entry: 0.45 held-out (seed 0, 12M steps), its training success flat at
-    # about 0.42 from the first million steps on; every task on the start's side of the wall
-    # succeeded (29 of 29) and none through the gap (0 of 31): the rod never learned to
-    # turn through it.  8M-step trials without the end at a collision, and with that plus
-    # ent_coef 0.005 and log_std_init 0: 0.42 held-out each.
+    # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
+    # success flat at about 0.42 from the first million steps on.  In seed 0's trial every
+    # task on the start's side of the wall succeeded (29 of 29) and none through the gap
+    # (0 of 31): the rod never learned to turn through it.  8M-step trials without the end
+    # at a collision, and with that plus ent_coef 0.005 and log_std_init 0: 0.42 each.
     <<: *ppo_geodesic
 
 sac:
