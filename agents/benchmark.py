@@ -261,6 +261,12 @@ def markdown(table: list[dict], command: str, commit: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _algo_color(algo: str) -> str:
+    """One colour per algorithm in every panel (matplotlib's cycle, in the order of ``common.ALGOS``)."""
+    names = list(common.ALGOS)
+    return f"C{names.index(algo) % 10}" if algo in names else "C9"
+
+
 def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
     """Success rate of training episodes against env steps: mean and min-max band over seeds."""
     import matplotlib
@@ -295,7 +301,7 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
             with np.errstate(all="ignore"):
                 mean = np.nanmean(Y, axis=0)
                 lo, hi = np.nanmin(Y, axis=0), np.nanmax(Y, axis=0)
-            line, = ax.plot(x, mean, label=f"{algo} ({len(rs)} seeds)")
+            line, = ax.plot(x, mean, label=f"{algo} ({len(rs)} seeds)", color=_algo_color(algo))
             ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
         ax.set_title(env_id.split("/")[-1], fontsize=10)
         ax.set_ylim(-0.02, 1.02)
