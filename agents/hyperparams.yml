@@ -140,6 +140,18 @@ sac:
   polyworld/NavigateLidar-v0:
     # Navigate-v0's entry as it is: 0.98 +- 0.02 held-out over 3 seeds at 200k steps.
     <<: *sac_navigate
+  polyworld/NavigateCorridor-v0: &sac_geodesic
+    # Navigate-v0's entry with PPO's far-sighted discount for the long paths of the walled
+    # IDs (0.999, for the learner and the env's shaping potential alike).
+    <<: *sac_navigate
+    gamma: 0.999
+    train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}
+  polyworld/NavigateMaze-v0:
+    # The corridor's entry.
+    <<: *sac_geodesic
+  polyworld/NavigatePiano-v0:
+    # The corridor's entry.
+    <<: *sac_geodesic
 
 td3:
   default:
