@@ -97,8 +97,9 @@ ppo:
   polyworld/NavigateMaze-v0:
     # The corridor's entry: 0.82 +- 0.04 held-out over 3 seeds at 12M steps (17-19 minutes
     # each, under load); its training success still rises at the end (0.91 for seed 0).
-    # Trial (seed 0): Navigate-v0's entry with gamma 0.999 and [256, 256] reached 0.50-0.58
-    # held-out at 8-10M steps (23 minutes).
+    # Trials (seed 0): Navigate-v0's entry with gamma 0.999 and [256, 256] reached 0.50-0.58
+    # held-out at 8-10M steps (23 minutes); this entry at 20M steps (its learning rate
+    # decaying over 20M) 0.35 held-out, the training success flat at 0.38 from 5M on.
     <<: *ppo_geodesic
   polyworld/NavigatePiano-v0:
     # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
