@@ -337,6 +337,8 @@ class NavigateEnv(gym.Env, EzPickle):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    #: Whether the class steps moving obstacles (:class:`polyworld.envs.dynamic.NavigateDynamicEnv` does).
+    _serves_moving = False
 
 
     def __new__(cls, *args, **kwargs):
@@ -463,6 +465,12 @@ class NavigateEnv(gym.Env, EzPickle):
         self.check_pymunk = bool(check_pymunk)
         self.weights = weights
         self.world = resolve_world(world, robot=robot, seed=int(world_seed))
+        if self.world.moving and not self._serves_moving:
+            raise ValueError(
+                f"world (current value: {self.world!r}) has {len(self.world.moving)} moving obstacles: "
+                f"{type(self).__name__} steps static worlds only; use polyworld.envs.dynamic.NavigateDynamicEnv "
+                f"(polyworld/NavigateDynamic-v0)"
+            )
         if self.shaping == "auto":
             self._geodesic = self.world.name in _GEODESIC_LAYOUTS
         else:
@@ -657,7 +665,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 task_start, task_goal, length = pool.task(int(_draw_index(self._stream, pool.size)))
                 row = tables.row_of(task_goal[0], task_goal[1])
             else:
-                task_start, task_goal, row = tables.draw(self._stream, self.min_goal_distance, self.max_goal_distance)
+                task_start, task_goal, row = self._draw(tables)
             if start is None:
                 start = task_start
             if goal is None:
@@ -677,7 +685,7 @@ class NavigateEnv(gym.Env, EzPickle):
         st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
         st[S_GX], st[S_GY] = goal[0], goal[1]
         st[S_FROW] = float(row) if self._geodesic else -1.0
-        _navigate_reset_plain(self._buffers, self._scene_args)
+        self._kernel_reset()
         if self._images:
             _observe_image(self._state, self._image, self._spans, self._imaging_args)
         self._shortest = float(length)
@@ -690,6 +698,23 @@ class NavigateEnv(gym.Env, EzPickle):
         if self.render_mode == "human":
             self.render()
         return self._observation(), info
+
+    # hooks of the step's kernels (NavigateDynamicEnv replaces them)
+    def _draw(self, tables):
+        """A drawn task ``(start, goal, field row)`` from the episode's stream."""
+        return tables.draw(self._stream, self.min_goal_distance, self.max_goal_distance)
+
+    def _kernel_reset(self):
+        """Run the reset kernel on the state set by :meth:`reset`."""
+        _navigate_reset_plain(self._buffers, self._scene_args)
+
+    def _kernel_step(self, v) -> bool:
+        """Run the step kernel on raw action ``v``: False (nothing changed) if it is not finite."""
+        return _navigate_step_checked(v, self._action, self._buffers, self._scene_args)
+
+    def _draw_extras(self) -> dict:
+        """Extra keyword arguments of :meth:`polyworld.render.Renderer.draw` (none here)."""
+        return {}
 
     @property
     def task_tables(self):
@@ -764,7 +789,7 @@ class NavigateEnv(gym.Env, EzPickle):
             v = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
             if v.shape != self._action.shape:
                 raise ValueError(f"action (current value: {action!r}) must have shape {self._action.shape}, got {v.shape}")
-        if not _navigate_step_checked(v, self._action, self._buffers, self._scene_args):
+        if not self._kernel_step(v):
             raise ValueError(f"action (current value: {action!r}) must be finite (no NaN or infinity)")
         if self._images:
             _observe_image(self._state, self._image, self._spans, self._imaging_args)
@@ -1112,6 +1137,7 @@ class NavigateEnv(gym.Env, EzPickle):
             witnesses=self.witnesses() or None,
             cobstacles=self.cobstacles() if self.render_cobstacles else None,
             hud=hud,
+            **self._draw_extras(),
         )
 
     def close(self):

@@ -428,6 +428,8 @@ class NavigateVectorEnv(VectorEnv):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    #: The single environment class that validates the arguments (NavigateDynamicVectorEnv's differs).
+    _template_class = NavigateEnv
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
                  full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
@@ -457,7 +459,7 @@ class NavigateVectorEnv(VectorEnv):
             if kwargs.get(name):
                 raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
         # the template validates every other argument and builds the packed tables
-        tpl = NavigateEnv(**kwargs)
+        tpl = self._template_class(**kwargs)
         self._template = tpl
         self.num_envs = int(num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
@@ -693,7 +695,7 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
+        self._run_reset(mask)
         self._needs_reset = False
         self._ended[:] = False
         self._draw_images()
@@ -758,8 +760,17 @@ class NavigateVectorEnv(VectorEnv):
             terminate_on_collision=self._template.terminate_on_collision,
             same_step=self.autoreset_mode is AutoresetMode.SAME_STEP,
         )
-        (_vector_step_par if self._parallel else _vector_step)(self._A, *self._kernel_args, tuple(rules), self._results)
+        self._run_step(tuple(rules))
         self._draw_images()
+
+    # hooks of the batched kernels (NavigateDynamicVectorEnv replaces them)
+    def _run_reset(self, mask):
+        """Run the batched reset kernel on the environments of ``mask``."""
+        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
+
+    def _run_step(self, rules):
+        """Run the batched step kernel on the converted actions ``self._A``."""
+        (_vector_step_par if self._parallel else _vector_step)(self._A, *self._kernel_args, rules, self._results)
 
     def _draw_images(self):
         """The image observations of every environment (and the final ones of SAME_STEP), when asked for."""

@@ -9,7 +9,7 @@ too (it only needs the import).
 
 from __future__ import annotations
 
-__all__ = ["register_all", "ENV_IDS", "CONFIGS", "ENTRY_POINT", "NAMESPACE"]
+__all__ = ["register_all", "ENV_IDS", "CONFIGS", "ENTRY_POINT", "NAMESPACE", "DYNAMIC_IDS", "DYNAMIC_CONFIGS"]
 
 NAMESPACE = "polyworld"
 
@@ -33,8 +33,17 @@ CONFIGS: dict[str, tuple[dict, int]] = {
     "polyworld/NavigatePiano-v0": ({"world": "piano", "robot": "rod"}, 400),
 }
 
-#: Every registered environment ID, in the order of the README's table.
+#: Every registered environment ID of the static worlds, in the order of the README's table.
 ENV_IDS: list[str] = list(CONFIGS)
+
+#: IDs with moving obstacles: ID -> (keyword arguments, max_episode_steps), served by their own classes.
+DYNAMIC_CONFIGS: dict[str, tuple[dict, int]] = {
+    "polyworld/NavigateDynamic-v0": ({"world": "dynamic", "dynamics": "holonomic"}, 300),
+}
+DYNAMIC_ENTRY_POINT = "polyworld.envs.dynamic:NavigateDynamicEnv"
+DYNAMIC_VECTOR_ENTRY_POINT = "polyworld.envs.dynamic:NavigateDynamicVectorEnv"
+#: The IDs of DYNAMIC_CONFIGS.
+DYNAMIC_IDS: list[str] = list(DYNAMIC_CONFIGS)
 
 
 def register_all() -> None:
@@ -46,3 +55,10 @@ def register_all() -> None:
             continue
         extra = {} if VECTOR_ENTRY_POINT is None else {"vector_entry_point": VECTOR_ENTRY_POINT}
         register(id=env_id, entry_point=ENTRY_POINT, max_episode_steps=steps, kwargs=dict(kwargs), **extra)
+    for env_id, (kwargs, steps) in DYNAMIC_CONFIGS.items():
+        if env_id in registry:
+            continue
+        register(
+            id=env_id, entry_point=DYNAMIC_ENTRY_POINT, vector_entry_point=DYNAMIC_VECTOR_ENTRY_POINT,
+            max_episode_steps=steps, kwargs=dict(kwargs),
+        )

@@ -60,6 +60,8 @@ COLORS = {
     "obstacle": (128, 140, 162),
     "obstacle_edge": (52, 58, 74),
     "obstacle_part": (165, 176, 196),  # faint diagonals of convex parts
+    "moving": (150, 92, 196),  # moving obstacles (polyworld.moving)
+    "moving_edge": (72, 34, 110),
     "robot": (226, 88, 40),
     "robot_edge": (120, 40, 16),
     "heading": (30, 18, 10),
@@ -432,7 +434,7 @@ class Renderer:
         return np.column_stack((c * V[:, 0] - s * V[:, 1] + q[0], s * V[:, 0] + c * V[:, 1] + q[1]))
 
     # ------------------------------------------------------------------ frame
-    def draw(self, pose, goal=None, trail=None, witnesses=None, cobstacles=None, hud=None):
+    def draw(self, pose, goal=None, trail=None, witnesses=None, cobstacles=None, hud=None, moving=None):
         """Draw one frame of the robot at ``pose`` with its annotations.
 
         Parameters
@@ -452,6 +454,9 @@ class Renderer:
         cobstacles : sequence of Polygon or (n, 2) arrays, optional
             C-obstacles at the robot's current heading, in world coordinates (the
             reference-point positions where the robot would collide), drawn translucent.
+        moving : sequence of (n, 2) arrays, optional
+            The moving obstacles' current world-frame polygons (drawn over the static
+            obstacles, in their own colour).
         hud : mapping, optional
             ``label -> value`` pairs drawn as small text lines in a box in a corner of
             the bounds: top left, or the first of top right, bottom left and bottom
@@ -481,6 +486,7 @@ class Renderer:
         T = _as_points(trail, "trail", ncols=(2, 3)) if trail is not None else np.zeros((0, 2))
         Wt = _as_witnesses(witnesses)
         C = _as_polygons(cobstacles, "cobstacles")
+        Mv = _as_polygons(moving, "moving")
         if hud is not None and not isinstance(hud, Mapping):
             raise ValueError(f"hud (current value: {hud!r}) must be a mapping label -> value")
 
@@ -515,6 +521,9 @@ class Renderer:
             surf.set_clip(None)
         else:  # no wall polygons: outline the bounds
             pg.draw.rect(surf, COLORS["wall"], self._bounds_rect().inflate(2 * lw, 2 * lw), lw)
+
+        for V in Mv:
+            self._polygon(surf, V, fill=COLORS["moving"], edge=COLORS["moving_edge"])
 
         if len(T) >= 2:
             P = T[:, :2]

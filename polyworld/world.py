@@ -72,7 +72,7 @@ ROBOT_PRESETS = ("box", "triangle", "lshape", "rod")
 _CLUTTERED_SIZE = (0.5, 1.5)
 
 #: Keys of a world file (see the module docstring).
-_FILE_KEYS = ("name", "bounds", "robot", "obstacles")
+_FILE_KEYS = ("name", "bounds", "robot", "obstacles", "moving")
 
 
 #: The convex parts of a world's obstacles packed for numba kernels: part ``k`` has
@@ -227,9 +227,9 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_hash")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_hash", "_moving")
 
-    def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom"):
+    def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
             raise GeometryError(f"obstacles (current value: {obstacles!r}) must be a sequence of polygons")
         try:
@@ -263,6 +263,7 @@ class World:
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
         object.__setattr__(self, "_hash", None)
+        object.__setattr__(self, "_moving", _as_moving(moving, b))
 
     def __setattr__(self, key, value):
         raise AttributeError(f"World is immutable: cannot set {key!r} (use with_robot or build a new World)")
@@ -298,6 +299,11 @@ class World:
         return self._obstacles + self._walls
 
     @property
+    def moving(self) -> tuple:
+        """The moving obstacles (:class:`polyworld.moving.MovingObstacle`; empty for a static world)."""
+        return self._moving
+
+    @property
     def robot_parts(self) -> list[Polygon]:
         """Convex parts of the robot (local frame)."""
         return self._robot.convex_parts()
@@ -325,11 +331,12 @@ class World:
     # ------------------------------------------------------------------ derived worlds
     def with_robot(self, robot) -> "World":
         """The same obstacles and bounds with another robot (preset name or polygon)."""
-        return World(self._obstacles, self._bounds, robot, self._name)
+        return World(self._obstacles, self._bounds, robot, self._name, moving=self._moving)
 
     # ------------------------------------------------------------------ dunder
     def _key(self):
-        return (self._bounds, self._name, self._robot, self._obstacles)
+        k = (self._bounds, self._name, self._robot, self._obstacles)
+        return k + (self._moving,) if self._moving else k
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, World):
@@ -356,12 +363,15 @@ class World:
         A preset robot is written by name; any other robot as its local vertex list.
         """
         rn = _robot_name(self._robot)
-        return {
+        d = {
             "name": self._name,
             "bounds": list(self._bounds),
             "robot": rn if rn else self._robot.vertices.tolist(),
             "obstacles": [P.vertices.tolist() for P in self._obstacles],
         }
+        if self._moving:
+            d["moving"] = [m.to_dict() for m in self._moving]
+        return d
 
     @classmethod
     def from_dict(cls, data) -> "World":
@@ -405,8 +415,15 @@ class World:
             R = _as_robot(robot)
         except ValueError as exc:
             raise ValueError(f"key 'robot': {exc}") from None
+        moving = data.get("moving", [])
+        if not isinstance(moving, (list, tuple)):
+            raise ValueError(f"key 'moving' (current value: {moving!r}) must be a list of moving-obstacle tables")
         try:
-            return cls(polys, bounds, R, name)
+            moving = _as_moving(moving, bounds, key="moving")
+        except ValueError as exc:
+            raise ValueError(f"key {exc}") from None
+        try:
+            return cls(polys, bounds, R, name, moving=moving)
         except ValueError as exc:
             raise ValueError(f"key 'obstacles': {exc}") from None
 
@@ -789,7 +806,34 @@ def _to_toml(d: dict) -> str:
     lines.append(f"robot = {_toml_value(r if isinstance(r, str) else [[float(a), float(b)] for a, b in r])}")
     for V in d["obstacles"]:
         lines += ["", "[[obstacles]]", f"vertices = {_toml_value([[float(a), float(b)] for a, b in V])}"]
+    for m in d.get("moving", ()):
+        lines += ["", "[[moving]]"] + [f"{k} = {_toml_value(_floats(v))}" for k, v in m.items()]
     return "\n".join(lines) + "\n"
+
+
+def _floats(v):
+    """Numbers of a moving-obstacle table as floats (TOML keeps 1 and 1.0 apart), strings as they are."""
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (list, tuple)):
+        return [_floats(x) for x in v]
+    return float(v)
+
+
+def _as_moving(moving, bounds, key: str = "moving") -> tuple:
+    """``moving`` as a tuple of MovingObstacles whose trajectories stay inside ``bounds`` (ValueError naming the item)."""
+    if not moving:
+        return ()
+    from .moving import moving_from_dict
+
+    if isinstance(moving, (dict, str, bytes)):
+        raise ValueError(f"{key} (current value: {moving!r}) must be a sequence of moving obstacles")
+    out = []
+    for i, item in enumerate(moving):
+        m = moving_from_dict(item, where=f"'{key}[{i}]'")
+        m.check_bounds(bounds, where=f"'{key}[{i}]'")
+        out.append(m)
+    return tuple(out)
 
 
 # ============================================================================ resolving
@@ -822,6 +866,10 @@ def resolve_world(world, robot=None, seed=None) -> World:
     ...
     ValueError: world (current value: 'nowhere') must be a World, a layout name of ['empty', 'cluttered', 'corridor', 'maze', 'piano'] or a path to a .json or .toml file
     """
+    if isinstance(world, str) and world in _dynamic_layouts():
+        from .moving import dynamic_layout
+
+        return dynamic_layout(world, seed=seed, robot=robot)
     if isinstance(world, World):
         w = world
     elif isinstance(world, dict):
@@ -843,3 +891,10 @@ def resolve_world(world, robot=None, seed=None) -> World:
             f"or a path to a .json or .toml file"
         )
     return w if robot is None else w.with_robot(robot)
+
+
+def _dynamic_layouts() -> tuple:
+    """Layout names with moving obstacles (:data:`polyworld.moving.DYNAMIC_LAYOUTS`), served by :func:`resolve_world`."""
+    from .moving import DYNAMIC_LAYOUTS
+
+    return DYNAMIC_LAYOUTS

@@ -1,0 +1,374 @@
+"""The step of one NavigateDynamic environment: the Navigate kernels' layouts plus moving obstacles.
+
+:class:`polyworld.envs.dynamic.NavigateDynamicEnv` and
+:class:`polyworld.envs.dynamic.NavigateDynamicVectorEnv` run these very kernels, one
+environment per call (the vector environment in one ``prange`` loop), so both give the
+same results bit for bit.  They reuse the layouts of :mod:`polyworld.envs._kernels`
+(``S_*``, ``P_*``, ``O_*``, :class:`~polyworld.envs._kernels.Scene`,
+:class:`~polyworld.envs._kernels.Buffers`) and add two bundles:
+
+* :class:`Movers`: the moving obstacles, shared and read only (:class:`polyworld.moving.PackedMoving`);
+* :class:`Motion`: one environment's moving-obstacle arrays: script clocks, placed
+  parts and their bounds, the (robot part, moving part) pair cache, scratch.
+
+The robot's motion is swept jointly with the obstacles' by
+:func:`polyworld.sweep._move_dynamic` (conservative advancement on relative motion).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from polyworld._numba import kernel
+
+from polyworld.constants import CONTACT_SKIN
+from polyworld.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3, _wrap_angle
+from polyworld.moving import M_VMAX, _mover_velocity, _place_movers
+from polyworld.sweep import _mover_pairs, _move_dynamic
+from polyworld.tasks import _draw_task
+
+from ._kernels import (  # fmt: skip
+    O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, O_T, P_BONUS, P_DT, P_GAMMA, P_GOAL_SCALE,
+    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
+    S_FIELD_LAST, S_GX, S_GY, S_PATH, S_PHI, S_TH, S_VX, S_VY, S_W, S_X, S_Y, Buffers, Scene, _clearance_cap,
+    _goal_distance, _sense_cutoff,
+)
+
+#: Steps over which a reset's start pose is certified clear of every moving obstacle's
+#: swept volume (the robot at rest there: the obstacle's points move at most
+#: ``START_CLEAR_STEPS dt max_point_speed``).  10 steps (1 s at the default dt) give
+#: a policy time to react to the nearest obstacle before it can arrive.
+START_CLEAR_STEPS = 10
+#: Task draws a reset tries for a start clear of the moving obstacles before it takes the
+#: fallback task (checked clear when the environment is built).
+DRAW_TRIES = 64
+#: Entries per sensed obstacle in the observation: distance, direction (2), relative velocity (2).
+SLOT = 5
+
+
+class Movers(NamedTuple):
+    """The moving obstacles of a world (:func:`polyworld.moving.pack_moving`); the kernels only read them."""
+
+    #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
+    ML: np.ndarray
+    moff: np.ndarray
+    mowner: np.ndarray
+    #: trajectories (``polyworld.moving.M_*`` rows) and the patrols' waypoints
+    MP: np.ndarray
+    WP: np.ndarray
+    #: obstacle index of moving obstacle 0 in the observation (static obstacles and walls come first)
+    first_id: int
+    #: relative speeds are divided by this (an upper bound: robot point speed plus the fastest obstacle's)
+    vel_scale: float
+    #: seconds of script per step (dt) and the start's clearance horizon in seconds
+    dtau: float
+    horizon: float
+
+
+class Motion(NamedTuple):
+    """One environment's moving-obstacle arrays (the vector environment's: a leading axis of environments)."""
+
+    #: float64 (M,): each obstacle's script time
+    clock: np.ndarray
+    #: float64 like Movers.ML: the parts placed at ``clock``; their broad-phase bounds (7 per part)
+    MW: np.ndarray
+    mwb: np.ndarray
+    #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
+    mcache: np.ndarray
+    #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
+    halt: np.ndarray
+    lim: np.ndarray
+    #: scratch of the observation: each obstacle's nearest pair (float distance, int pair code)
+    best: np.ndarray
+    bestp: np.ndarray
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _motion_row(motion, i):
+    """Environment ``i``'s :class:`Motion` of the vector environment's batched ones."""
+    return Motion(
+        clock=motion.clock[i], MW=motion.MW[i], mwb=motion.mwb[i], mcache=motion.mcache[i], halt=motion.halt[i],
+        lim=motion.lim[i], best=motion.best[i], bestp=motion.bestp[i],
+    )  # fmt: skip
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe_dynamic(env, mo, scene, mv):
+    """Write the observation of ``env.state`` into ``env.obs`` (NavigateDynamicEnv's Observation Space).
+
+    Entries 0-7 as Navigate's; then ``k`` slots of :data:`SLOT` entries for the ``k``
+    nearest obstacles within ``sensor_range`` (static, walls and moving alike; ties:
+    lower obstacle index first): GJK distance / sensor_range, unit direction robot ->
+    obstacle (robot frame), and the velocity of the obstacle's witness point relative
+    to the robot's witness point (robot frame) / ``vel_scale``.  Also the clearance and
+    cost into ``env.out`` and the goal pair, as :func:`polyworld.envs._kernels._observe`.
+    """
+    state = env.state
+    cache = env.cache
+    mcache = mo.mcache
+    obs = env.obs
+    params = scene.params
+    owner = scene.owner
+    x = state[S_X]
+    y = state[S_Y]
+    th = state[S_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    ex = state[S_GX] - x
+    ey = state[S_GY] - y
+    lx = c * ex + s * ey
+    ly = -s * ex + c * ey
+    obs[0] = lx / params[P_GOAL_SCALE]
+    obs[1] = ly / params[P_GOAL_SCALE]
+    dg = math.sqrt(lx * lx + ly * ly)
+    if dg > 0.0:
+        obs[2] = lx / dg
+        obs[3] = ly / dg
+    else:
+        obs[2] = 1.0
+        obs[3] = 0.0
+    obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+    obs[5] = state[S_VX] / params[P_VMAX]
+    obs[6] = state[S_VY] / params[P_VMAX]
+    obs[7] = state[S_W] / params[P_WMAX]
+    sr = params[P_SENSOR_R]
+    best = mo.best
+    bestp = mo.bestp
+    nob = best.shape[0]
+    for o in range(nob):
+        best[o] = np.inf
+        bestp[o] = -1
+    # each obstacle's nearest pair (code p >= 0: static pair p; code -1 - p: moving pair p), and the clearance
+    clear = np.inf
+    K = owner.shape[0]
+    for p in range(cache.shape[0]):
+        d = cache[p, 0]
+        if d < clear:
+            clear = d
+        o = owner[p % K]
+        if d < best[o]:
+            best[o] = d
+            bestp[o] = p
+    KM = mv.mowner.shape[0]
+    for p in range(mcache.shape[0]):
+        d = mcache[p, 0]
+        if d < clear:
+            clear = d
+        o = mv.first_id + mv.mowner[p % KM]
+        if d < best[o]:
+            best[o] = d
+            bestp[o] = -1 - p
+    # robot velocity (world frame) of the last step: v_ref and w
+    vxw = c * state[S_VX] - s * state[S_VY]
+    vyw = s * state[S_VX] + c * state[S_VY]
+    w = state[S_W]
+    k = scene.k_nearest
+    i = 8
+    last_d = -np.inf
+    last_o = -1
+    for m in range(k):
+        # the next nearest after (last_d, last_o) in (distance, index) order, within sensor_range
+        o_sel = -1
+        d_sel = np.inf
+        for o in range(nob):
+            d = best[o]
+            if not d <= sr:
+                continue
+            if d < last_d or (d == last_d and o <= last_o):
+                continue
+            if d < d_sel:
+                d_sel = d
+                o_sel = o
+        if o_sel < 0:
+            for q in range(SLOT):
+                obs[i + q] = 0.0
+            obs[i] = 1.0
+            i += SLOT
+            continue
+        last_d = d_sel
+        last_o = o_sel
+        p = bestp[o_sel]
+        if p >= 0:
+            row = cache[p]
+            ux = 0.0
+            uy = 0.0
+        else:
+            row = mcache[-1 - p]
+            mm = mv.mowner[(-1 - p) % KM]
+            ux, uy = _mover_velocity(mv.MP, mv.WP, mm, mo.clock[mm], row[5], row[6])
+        # minus the robot's witness point velocity v_ref + w x (a - p)
+        ux -= vxw - w * (row[4] - y)
+        uy -= vyw + w * (row[3] - x)
+        obs[i] = row[0] / sr
+        obs[i + 1] = c * row[1] + s * row[2]
+        obs[i + 2] = -s * row[1] + c * row[2]
+        vs = mv.vel_scale
+        obs[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
+        obs[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+        i += SLOT
+    clear = min(clear, _clearance_cap(params))
+    out = env.out
+    out[O_CLEARANCE] = clear
+    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
+    goal_out = env.goal_out
+    goal_out[0] = x
+    goal_out[1] = y
+    goal_out[2] = state[S_GX]
+    goal_out[3] = state[S_GY]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _dynamic_reset(env, mo, scene, mv):
+    """Initialize an episode whose pose and goal are in ``env.state``: clocks at 0, distances, potential, observation."""
+    state = env.state
+    params = scene.params
+    state[S_VX] = 0.0
+    state[S_VY] = 0.0
+    state[S_W] = 0.0
+    state[S_PATH] = 0.0
+    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    cut = _sense_cutoff(params)
+    _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
+    _pair_distances_near(
+        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, state[S_X], state[S_Y], params[P_RADIUS], cut,
+        env.cache,
+    )  # fmt: skip
+    for m in range(mo.clock.shape[0]):
+        mo.clock[m] = 0.0
+        mo.lim[m] = cut
+    _place_movers(mv.ML, mv.moff, mv.MP, mv.WP, mo.clock, mo.MW, mo.mwb)
+    _mover_pairs(env.RW, scene.roff, params[P_RADIUS], state[S_X], state[S_Y], mo.MW, mv.moff, mv.mowner, mo.mwb, mo.lim,
+                 mo.mcache)  # fmt: skip
+    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
+    out = env.out
+    for q in range(out.shape[0]):
+        out[q] = 0.0
+    _observe_dynamic(env, mo, scene, mv)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _dynamic_step(action, env, mo, scene, mv):
+    """One step: dynamics, the joint sweep of robot and moving obstacles, reward, observation.
+
+    The reward is :func:`polyworld.envs._kernels._navigate_step`'s, term for term.
+    """
+    state = env.state
+    params = scene.params
+    vx, vy, w = _velocity3(action, scene.dynamics, params[P_VMAX], params[P_WMAX])
+    dt = params[P_DT]
+    x0 = state[S_X]
+    y0 = state[S_Y]
+    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
+    t, collided = _move_dynamic(
+        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, _sense_cutoff(params),
+        state, dx, dy, dth, env.cache, env.RW,
+        mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mo.MW, mo.mwb, mo.mcache, mo.clock, mv.dtau, mo.halt, mo.lim,
+    )  # fmt: skip
+    if collided:
+        state[S_VX] = 0.0
+        state[S_VY] = 0.0
+        state[S_W] = 0.0
+    else:
+        state[S_VX] = vx
+        state[S_VY] = vy
+        state[S_W] = w
+    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
+    _observe_dynamic(env, mo, scene, mv)
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    success = de <= params[P_SUCCESS_R]
+    if success:
+        phi = 0.0
+    else:
+        phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
+    r = params[P_GAMMA] * phi - state[S_PHI]
+    out = env.out
+    clear = out[O_CLEARANCE]
+    margin = params[P_MARGIN]
+    if margin > 0.0 and clear < margin:
+        r -= params[P_W_CLEAR] * (margin - clear) / margin
+    if collided:
+        r -= params[P_W_COLLIDE]
+    if success:
+        r += params[P_BONUS]
+    r -= params[P_W_TIME]
+    state[S_PHI] = phi
+    out[O_REWARD] = r
+    out[O_COLLIDED] = 1.0 if collided else 0.0
+    out[O_SUCCESS] = 1.0 if success else 0.0
+    out[O_GOAL_DIST] = de
+    out[O_T] = t
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _dynamic_reset_plain(env, mo, scene, mv):
+    """:func:`_dynamic_reset` called from Python with plain tuples."""
+    _dynamic_reset(Buffers(*env), Motion(*mo), Scene(*scene), Movers(*mv))
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _dynamic_step_checked(raw, action, env, mo, scene, mv):
+    """:func:`_dynamic_step` for a raw action: False (and nothing changed) if it is not finite."""
+    for i in range(raw.shape[0]):
+        if not math.isfinite(raw[i]):
+            return False
+    for i in range(raw.shape[0]):
+        action[i] = min(1.0, max(-1.0, float(raw[i])))
+    _dynamic_step(action, Buffers(*env), Motion(*mo), Scene(*scene), Movers(*mv))
+    return True
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _start_clear(R, roff, x, y, th, RW, mo, mv):
+    """Whether the robot at ``(x, y, th)``, at rest, is clear of every moving obstacle's swept volume over ``mv.horizon`` s.
+
+    Obstacle ``m`` starts at script time 0; its points move at most ``horizon
+    max_point_speed`` (:attr:`polyworld.moving.MovingObstacle.max_point_speed`), so a
+    GJK distance (seed F.5) above that plus ``2 CONTACT_SKIN`` certifies the robot
+    untouched for the horizon.  Uses ``RW``, ``mo.MW``, ``mo.mwb``, ``mo.mcache``, ``mo.clock`` as scratch.
+    """
+    _place(R, x, y, th, RW)
+    for m in range(mo.clock.shape[0]):
+        mo.clock[m] = 0.0
+    _place_movers(mv.ML, mv.moff, mv.MP, mv.WP, mo.clock, mo.MW, mo.mwb)
+    nr = roff.shape[0] - 1
+    KM = mv.moff.shape[0] - 1
+    for i in range(nr):
+        for j in range(KM):
+            p = i * KM + j
+            _pair_gjk(RW, roff, mo.MW, mv.moff, i, j, p, mo.mcache)
+            need = mv.horizon * mv.MP[mv.mowner[j], M_VMAX] + 2.0 * CONTACT_SKIN
+            if not mo.mcache[p, 0] > need:
+                return False
+    return True
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _draw_dynamic_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, scene, mo, mv,
+                       out, RW):  # fmt: skip
+    """Draw a task from stream ``S`` whose start is clear of the moving obstacles (:func:`_start_clear`).
+
+    :func:`polyworld.tasks._draw_task` up to :data:`DRAW_TRIES` times; a draw that gives
+    up, or no clear start in that many, takes the ``fallback`` task (start, goal, row:
+    checked clear when the environment was built).  Returns the goal's field row;
+    ``out`` gets start and goal.
+    """
+    scene = Scene(*scene)
+    mo = Motion(*mo)
+    mv = Movers(*mv)
+    for _ in range(DRAW_TRIES):
+        row = _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, scene.R, scene.roff, scene.W,
+                         scene.woff, wbox, bounds, out, RW)  # fmt: skip
+        if row == -2:
+            break
+        if _start_clear(scene.R, scene.roff, out[0], out[1], out[2], RW, mo, mv):
+            return row
+    for q in range(6):
+        out[q] = fallback[q]
+    return int(fallback[6])

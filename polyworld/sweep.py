@@ -1,0 +1,329 @@
+"""Continuous collision of a moving robot against static and moving obstacles: CA on relative motion.
+
+Conservative advancement (Mirtich, "Impulse-based dynamic simulation of rigid body
+systems", PhD thesis, Berkeley 1996, sec. 2.3.2; Tang, Kim & Manocha, "C2A: controlled
+conservative advancement for continuous collision detection of polygonal models",
+ICRA 2009, sec. III-B, eq. 6) generalised from :mod:`polyworld.motion` (one moving body
+against fixed ones) to two moving bodies.
+
+The relative-motion bound
+-------------------------
+Let convex bodies ``A`` and ``B`` be at GJK distance ``d`` (seed F.5) with unit normal
+``n`` from ``A``'s witness point towards ``B``'s, so that ``min_{b in B} n.b -
+max_{a in A} n.a = d`` (the normal separates them).  Over a time ``s`` (step fractions)
+every point ``a`` of ``A`` moves along ``n`` by at most ``s mu_A`` and every point ``b``
+of ``B`` along ``-n`` by at most ``s mu_B``, so the separation along the fixed ``n``, a
+lower bound on the distance, stays at least ``d - s (mu_A + mu_B)``:
+
+    d(t + s) >= d(t) - s mu,    mu = mu_A + mu_B                      (relative CA bound)
+
+with, per body and per unit of step fraction,
+
+* a body moving along ``q(t) = q0 + t (dp, dtheta)`` (the robot; radius ``r`` about its
+  reference point): ``mu_A = n.dp + r |dtheta|`` (:func:`_body_closing`; the rotation
+  moves a point by at most ``r |dtheta|``, in any direction);
+* a body on a script (:mod:`polyworld.moving`), clock running at ``dtau`` seconds per
+  step fraction: ``mu_B = dtau * _mover_closing(-n)``, the largest speed of its
+  points along ``-n`` over the rest of the step (translation along ``-n`` plus
+  ``|rate| rho``);
+* a body at rest (static, or halted): 0.
+
+This is C2A's ``mu = n.(v_A - v_B) + |w_A| r_A + |w_B| r_B`` with the translation term
+taken as the maximum over the step.  It is what the multi-robot case needs too: two
+robots are two bodies of the first kind, ``mu = n.dp_A + r_A |dth_A| - n.dp_B + r_B
+|dth_B|``.
+
+Advancing all bodies together by ``s = (d - skin) / mu`` over every pair (``skin =
+CONTACT_SKIN``) keeps every pair at least ``skin`` apart; pairs with ``mu <= 0`` cannot
+close in.  Why nothing tunnels: each advance is certified by the bound above for
+every pair that could touch within the step (the others are farther than the sum of
+their bodies' reaches at the start, by the broad phase), so no pair's distance ever
+reaches 0 between two iterates, however thin or fast the bodies.
+
+Contact and halting
+-------------------
+A pair closing in (``mu > 0``) within ``2 skin`` is a contact: both of its bodies halt
+there for the rest of the step (the robot stops: a collision; a moving obstacle halts
+too, its script clock paused, so an obstacle pushing into a robot that cannot move
+away never overlaps it: it waits, and the step reports the collision).  A halted body
+contributes 0 to every ``mu`` from then on, so the others go on advancing.  An
+advance below ``ADVANCE_MIN_STEP`` halts the bodies of the pair that limits it;
+``ADVANCE_MAX_ITERS`` advances halt everything.  Every halt reports a collision of
+the robot, because every pair involves it.  The final configuration is verified by
+the contact test (seed F.2); were it to fail (it cannot, by the bound, beyond
+round-off), the caller puts every body back at the start of the step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._numba import kernel
+from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
+from .contact import _intersects_convex
+from .motion import _far, _pair_distances_near, _pair_gjk, _place, _wrap_angle
+from .moving import M_VMAX, _mover_closing, _place_mover
+
+__all__ = []
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _body_closing(nx, ny, dx, dy, r, dth):
+    """``mu = n . dp + r |dtheta|``: how far (per step) a point of a body on ``q0 + t (dp, dtheta)`` moves along ``n``."""
+    return nx * dx + ny * dy + r * abs(dth)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
+    """GJK distances of the (robot part, moving part) pairs the broad phase puts within ``lim[m]``; ``inf`` the others.
+
+    ``mcache[i * KM + j]`` as :func:`polyworld.motion._pair_distances` lays it out (KM
+    moving parts); ``lim[m]`` per moving obstacle ``m``.
+    """
+    nr = roff.shape[0] - 1
+    KM = moff.shape[0] - 1
+    for j in range(KM):
+        m = mowner[j]
+        if _far(mwb, j, x, y, radius, lim[m] + CONTACT_SKIN):
+            for i in range(nr):
+                mcache[i * KM + j, 0] = np.inf
+        else:
+            for i in range(nr):
+                _pair_gjk(RW, roff, MW, moff, i, j, i * KM + j, mcache)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
+           x, y, th, dx, dy, dth, halt, lim):  # fmt: skip
+    """Advance the robot along ``q0 + t (dx, dy, dth)`` and the moving obstacles along their scripts, jointly.
+
+    ``t`` in [0, 1] is the fraction of the step; moving obstacle ``m``'s script time is
+    ``clock[m] + t dtau`` while it moves.  On entry ``RW`` holds the robot placed at
+    ``q0``, ``cache`` the static pair distances there (exact for every pair within the
+    robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` / ``mwb`` the moving
+    parts placed at ``clock`` and their bounds; ``mcache`` (robot parts x moving parts,
+    7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
+
+    Returns ``(t_robot, collided, iterations)``; ``halt[m]`` is the fraction at which
+    obstacle ``m`` stopped (1: it ran the whole step).  On return ``RW``, ``MW`` and
+    ``mwb`` hold the final placements; ``cache`` / ``mcache`` the candidates'
+    distances at the last iterate (others stale).  See the module docstring.
+    """
+    M = MP.shape[0]
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    KM = moff.shape[0] - 1
+    rot = radius * abs(dth)
+    Lr = math.sqrt(dx * dx + dy * dy) + rot
+    reach = Lr + 2.0 * CONTACT_SKIN
+    for m in range(M):
+        halt[m] = 1.0
+        lim[m] = Lr + dtau * MP[m, M_VMAX] + 2.0 * CONTACT_SKIN
+    _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
+    # candidates: static pairs within the robot's reach, moving pairs within lim (finite in mcache)
+    robot_on = Lr > 0.0
+    tr = 1.0
+    ncand = 0
+    if robot_on:
+        for p in range(nr * K):
+            if cache[p, 0] <= reach:
+                ncand += 1
+    for p in range(nr * KM):
+        if mcache[p, 0] < np.inf:
+            ncand += 1
+    # a robot at rest stays where it is; only moving obstacles can then come into contact
+    moving = robot_on or M > 0
+    if ncand == 0 or not moving:
+        return 1.0, False, 0
+    collided = False
+    t = 0.0
+    it = 0
+    active = np.int64(0)
+    for m in range(M):
+        if halt[m] == 1.0:
+            active += 1
+    robot_moves = robot_on  # the robot's displacement still runs (else it rests at q(tr))
+    rest = not robot_on  # at rest from the start: contacts still halt obstacles and report a collision
+    while True:
+        rem = 1.0 - t
+        tau = rem
+        lim_kind = -1
+        lim_p = -1
+        event = False
+        if robot_moves:
+            for p in range(nr * K):
+                d = cache[p, 0]
+                if not d <= reach:
+                    continue
+                mu = _body_closing(cache[p, 1], cache[p, 2], dx, dy, radius, dth)
+                if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
+                    event = True
+                    break
+                if mu <= 0.0:
+                    continue
+                s = (d - CONTACT_SKIN) / mu
+                if s < tau:
+                    tau = s
+                    lim_kind = 0
+                    lim_p = p
+            if event:
+                robot_moves = False
+                tr = t
+                collided = True
+                continue
+        for p in range(nr * KM):
+            d = mcache[p, 0]
+            if not d < np.inf:
+                continue
+            m = mowner[p % KM]
+            on_m = halt[m] == 1.0 and t < 1.0
+            if not (robot_moves or on_m):
+                continue
+            nx = mcache[p, 1]
+            ny = mcache[p, 2]
+            mu = 0.0
+            if robot_moves:
+                mu += _body_closing(nx, ny, dx, dy, radius, dth)
+            if on_m:
+                mu += dtau * _mover_closing(MP, WP, m, clock[m] + t * dtau, clock[m] + dtau, nx, ny)
+            if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
+                event = True
+                if robot_moves:
+                    robot_moves = False
+                    tr = t
+                if on_m:
+                    halt[m] = t
+                    active -= 1
+                collided = True
+                break
+            if mu <= 0.0:
+                continue
+            s = (d - CONTACT_SKIN) / mu
+            if s < tau:
+                tau = s
+                lim_kind = 1
+                lim_p = p
+        if event:
+            continue
+        if not robot_moves and active == 0:
+            break
+        if tau >= rem:
+            t = 1.0
+            break
+        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+            collided = True
+            if it >= ADVANCE_MAX_ITERS or lim_kind < 0:
+                if robot_moves:
+                    robot_moves = False
+                    tr = t
+                for m in range(M):
+                    if halt[m] == 1.0:
+                        halt[m] = t
+                active = 0
+                break
+            if robot_moves:
+                robot_moves = False
+                tr = t
+            if lim_kind == 1:
+                m = mowner[lim_p % KM]
+                if halt[m] == 1.0:
+                    halt[m] = t
+                    active -= 1
+            continue
+        t += tau
+        it += 1
+        if robot_moves:
+            _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
+        for m in range(M):
+            if halt[m] == 1.0:
+                _place_mover(ML, moff, MP, WP, m, clock[m] + t * dtau, MW, mwb)
+        if robot_moves:
+            for p in range(nr * K):
+                if cache[p, 0] <= reach:
+                    _pair_gjk(RW, roff, W, woff, p // K, p % K, p, cache)
+        for p in range(nr * KM):
+            if mcache[p, 0] < np.inf:
+                m = mowner[p % KM]
+                if robot_moves or halt[m] == 1.0:
+                    _pair_gjk(RW, roff, MW, moff, p // KM, p % KM, p, mcache)
+    if robot_moves:
+        tr = t
+    if rest:
+        tr = 1.0  # nothing of the robot's motion was asked: report it as done
+    return tr, collided, it
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW,
+                  ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau, halt, lim):  # fmt: skip
+    """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``dtau`` seconds of script.
+
+    :func:`_sweep`, then every body placed at its final configuration: the robot at
+    ``q(t)`` (``state[0:3]`` updated, angle wrapped), obstacle ``m`` at ``clock[m] +
+    halt[m] dtau`` (``clock`` updated).  ``cache`` must hold the static pair distances
+    at the start pose (exact within the robot's reach) and ``MW`` / ``mwb`` the moving
+    parts at ``clock``; on return ``cache`` holds :func:`polyworld.motion._pair_distances_near`
+    at the final pose with cutoff ``max(cutoff, reach)`` and ``mcache`` the moving pairs
+    within that cutoff (``inf`` beyond).  The final configuration is verified with the
+    contact test (seed F.2); were it to fail, every body goes back to its start (verified by
+    the previous step).  Returns ``(t, collided)``.
+    """
+    x = state[0]
+    y = state[1]
+    th = state[2]
+    M = MP.shape[0]
+    _place(R, x, y, th, RW)
+    tr, collided, _it = _sweep(
+        R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
+        x, y, th, dx, dy, dth, halt, lim,
+    )  # fmt: skip
+    reach = math.sqrt(dx * dx + dy * dy) + radius * abs(dth) + 2.0 * CONTACT_SKIN
+    cut = max(cutoff, reach)
+    nx_ = x + tr * dx
+    ny_ = y + tr * dy
+    nth = th + tr * dth
+    _place(R, nx_, ny_, nth, RW)
+    for m in range(M):
+        _place_mover(ML, moff, MP, WP, m, clock[m] + halt[m] * dtau, MW, mwb)
+        lim[m] = cut
+    _pair_distances_near(RW, roff, W, woff, wb, nx_, ny_, radius, cut, cache)
+    _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
+    if _overlaps(RW, roff, W, woff, cache, reach, MW, moff, mcache):
+        tr = 0.0
+        collided = True
+        nx_, ny_, nth = x, y, th
+        _place(R, x, y, th, RW)
+        for m in range(M):
+            halt[m] = 0.0
+            _place_mover(ML, moff, MP, WP, m, clock[m], MW, mwb)
+        _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cut, cache)
+        _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
+    for m in range(M):
+        clock[m] += halt[m] * dtau
+    state[0] = nx_
+    state[1] = ny_
+    state[2] = _wrap_angle(nth)
+    return tr, collided
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _overlaps(RW, roff, W, woff, cache, reach, MW, moff, mcache):
+    """Whether the placed robot ``RW`` meets a static part within ``reach`` (by ``cache``) or a moving part in ``mcache``'s candidates.
+
+    The contact test of seed F.2 (:func:`polyworld.contact._intersects_convex`).
+    """
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    KM = moff.shape[0] - 1
+    for i in range(nr):
+        for j in range(K):
+            if cache[i * K + j, 0] <= reach:
+                if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
+                    return True
+        for j in range(KM):
+            if mcache[i * KM + j, 0] < np.inf:
+                if _intersects_convex(RW[roff[i] : roff[i + 1]], MW[moff[j] : moff[j + 1]]):
+                    return True
+    return False
