@@ -363,7 +363,9 @@ def _fold(u, lo, hi):
     ``floor((u - lo) / L)``, the number of reflections since the first (changes when one happens).
     """
     L = hi - lo
-    if not L > 0.0:
+    if L == np.inf:  # unbounded (no walls on this axis): no reflection
+        return u, 1.0, 0.0
+    if not L > 0.0:  # the obstacle exactly fills the axis: it cannot move along it
         return lo, 0.0, 0.0
     q = math.floor((u - lo) / L)
     w = (u - lo) - 2.0 * L * math.floor((u - lo) / (2.0 * L))

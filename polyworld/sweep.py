@@ -57,6 +57,7 @@ round-off), the caller puts every body back at the start of the step.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -66,7 +67,7 @@ from .contact import _intersects_convex
 from .motion import _far, _pair_distances_near, _pair_gjk, _place, _wrap_angle
 from .moving import M_VMAX, _mover_closing, _place_mover
 
-__all__ = []
+__all__ = ["advance_moving", "MovingAdvanceResult"]
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -327,3 +328,124 @@ def _overlaps(RW, roff, W, woff, cache, reach, MW, moff, mcache):
                 if _intersects_convex(RW[roff[i] : roff[i + 1]], MW[moff[j] : moff[j + 1]]):
                     return True
     return False
+
+
+# ---------------------------------------------------------------------------------
+# public wrapper
+# ---------------------------------------------------------------------------------
+class MovingAdvanceResult(NamedTuple):
+    """Result of :func:`advance_moving`.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (3,)
+        The robot's final pose (world frame, angle wrapped to ``(-pi, pi]``).
+    t : float
+        Fraction of the robot's requested motion performed, in ``[0, 1]``.
+    collided : bool
+        A contact stopped the robot or a moving obstacle (clearance about ``CONTACT_SKIN``).
+    clocks : ndarray, shape (M,)
+        Each moving obstacle's script time at the end (``clock + dtau`` unless it was halted).
+    clearance : float
+        GJK distance from the robot at ``pose`` to the nearest static or moving obstacle.
+    """
+
+    pose: np.ndarray
+    t: float
+    collided: bool
+    clocks: np.ndarray
+    clearance: float
+
+
+def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bounds=None) -> MovingAdvanceResult:
+    """Move ``robot`` by ``delta`` while the ``moving`` obstacles run ``dtau`` seconds of their scripts; stop at contact.
+
+    The joint conservative advancement of the module docstring: the robot follows the
+    straight line ``q(t) = pose + t delta`` and obstacle ``m`` its script from
+    ``clocks[m]`` to ``clocks[m] + dtau``; whichever pair comes into contact halts
+    both of its bodies there.
+
+    Parameters
+    ----------
+    robot : Polygon or array_like (n, 2)
+        The robot in its local frame.
+    obstacles : sequence of Polygon or array_like
+        Static obstacles, world frame.
+    moving : sequence of MovingObstacle
+    pose, delta : array_like (3,)
+        Start pose (touching nothing) and requested displacement ``(dx, dy, dtheta)``.
+    dtau : float
+        Seconds of script time per step (> 0).
+    clocks : array_like (M,), optional
+        Script times at the start (default 0).
+    bounds : (xmin, ymin, xmax, ymax), optional
+        The bounds ``bounce`` obstacles reflect off (default: unbounded).
+
+    Raises
+    ------
+    GeometryError
+        For non-finite input or a start where the robot meets an obstacle.
+
+    Examples
+    --------
+    A box driving at 2 units per step meets a 0.05-thick bar coming at 2 units per
+    step: relative motion of 4 per step, yet they stop at contact, never crossing.
+
+    >>> from polyworld.polygon import Polygon
+    >>> from polyworld.moving import MovingObstacle
+    >>> bar = MovingObstacle.bounce(Polygon.box(0.05, 1.0, center=(4.0, 0.0)).vertices, (-20.0, 0.0))
+    >>> r = advance_moving(Polygon.box(0.5, 0.5), [], [bar], (0, 0, 0), (2.0, 0, 0), 0.1)
+    >>> r.collided, round(float(r.pose[0]), 4), round(float(4.0 - 20.0 * r.clocks[0]), 4)
+    (True, 1.8625, 2.1375)
+    """
+    from .errors import GeometryError
+    from .moving import pack_moving
+    from .motion import _pair_distances, part_bounds
+    from .polygon import as_polygon, pack_parts
+    from .se2 import as_pose
+
+    R = as_polygon(robot, name="robot")
+    q = as_pose(pose)
+    dq = np.asarray(delta, dtype=np.float64)
+    if dq.shape != (3,) or not np.all(np.isfinite(dq)):
+        raise GeometryError(f"delta (current value: {delta!r}) must be three finite numbers (dx, dy, dtheta)")
+    if not (isinstance(dtau, (int, float, np.integer, np.floating)) and math.isfinite(dtau) and dtau > 0):
+        raise GeometryError(f"dtau (current value: {dtau!r}) must be a positive finite number (seconds)")
+    b = (-math.inf, -math.inf, math.inf, math.inf) if bounds is None else tuple(float(v) for v in bounds)
+    pm = pack_moving(moving, b)
+    M = pm.params.shape[0]
+    clk = np.zeros(M) if clocks is None else np.array(clocks, dtype=np.float64).reshape(-1)
+    if clk.shape != (M,) or not np.all(np.isfinite(clk)):
+        raise GeometryError(f"clocks (current value: {clocks!r}) must be {M} finite script times")
+    Rv, roff, _ = pack_parts([R])
+    obs = list(obstacles)
+    if obs:
+        W, woff, _ = pack_parts(obs)
+    else:
+        W, woff = np.zeros((0, 2)), np.zeros(1, dtype=np.int64)
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    KM = pm.offsets.shape[0] - 1
+    cache = np.zeros((nr * K, 7))
+    mcache = np.zeros((nr * KM, 7))
+    RW = np.empty_like(Rv)
+    MW = np.empty_like(pm.local)
+    mwb = np.zeros(7 * KM)
+    wb = part_bounds(W, woff)
+    _place(Rv, q[0], q[1], q[2], RW)
+    _pair_distances(RW, roff, W, woff, np.ones(1, dtype=np.bool_), False, cache)
+    from .moving import _place_movers
+
+    _place_movers(pm.local, pm.offsets, pm.params, pm.waypoints, clk, MW, mwb)
+    lim = np.full(M, math.inf)
+    _mover_pairs(RW, roff, R.radius, q[0], q[1], MW, pm.offsets, pm.owner, mwb, lim, mcache)
+    if (cache.shape[0] and cache[:, 0].min() <= 0.0) or (mcache.shape[0] and mcache[:, 0].min() <= 0.0):
+        raise GeometryError(f"pose (current value: {tuple(q.tolist())}) puts the robot in contact with an obstacle")
+    state = q.copy()
+    halt = np.zeros(M)
+    t, collided = _move_dynamic(
+        Rv, roff, R.radius, W, woff, wb, math.inf, state, dq[0], dq[1], dq[2], cache, RW,
+        pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, MW, mwb, mcache, clk, float(dtau), halt, lim,
+    )  # fmt: skip
+    d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)
+    return MovingAdvanceResult(state, float(t), bool(collided), clk, float(d))
