@@ -6,7 +6,9 @@ up front, resetting at episode ends; CartPole-v1 runs in the same process, its
 repeats interleaved with the others' (best of each), so the ratio is what to compare
 across machines.  Navigate-v0 is the cluttered layout
 (12 obstacles + 4 walls) with k = 8 nearest obstacles; NavigateLidar-v0 adds 32
-exact lidar rays.
+exact lidar rays.  NavigateDynamic-v0 is the ``dynamic`` layout (6 static obstacles + 4
+walls + 4 moving obstacles swept jointly with the robot, :mod:`polyworld.sweep`), k = 8
+with relative velocities.
 
 Image observations (``observation_mode="image"``, 64 x 64 x 3, the default window of
 4 x 4 units): ``Navigate-v0 image`` is the same environment stepped through gym.make
@@ -111,7 +113,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
-    ids = ("CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0")
+    ids = ("CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDynamic-v0")
     runners = {i: make_runner(i, args.steps) for i in ids}
     runners["Navigate-v0 image"] = make_runner("polyworld/Navigate-v0", args.steps, **IMAGE_KW)
     runners["rasterizer only"] = make_raster_runner(args.steps)
@@ -123,10 +125,13 @@ def main() -> None:
         print(f"{name:32s} {sps:10.0f} {1e6 / sps:9.2f} {ratio:11.2f}")
     nav = rows[1][2]
     lidar = rows[2][2]
+    dyn = rows[3][2]
     vec, img, ras = best["polyworld/Navigate-v0"], best["Navigate-v0 image"], best["rasterizer only"]
     print(f"\nNavigate-v0 runs at {nav:.2f} x CartPole-v1's rate (goal: >= 0.5).")
     print(f"NavigateLidar-v0 (32 rays, culled through a uniform grid over the world's edges) runs at "
           f"{lidar:.2f} x CartPole-v1's rate (goal: >= 1.0).")
+    print(f"NavigateDynamic-v0 (4 moving obstacles) runs at {dyn:.2f} x CartPole-v1's rate (goal: >= 0.5), "
+          f"{dyn / nav:.2f} x Navigate-v0's.")
     print(f"Image observations (64 x 64 x 3): Navigate-v0 steps at {img / vec:.2f} x its rate with the vector "
           f"observation ({img:.0f} vs {vec:.0f} steps/s); the rasterizer alone makes {ras:.0f} frames/s "
           f"({1e6 / ras:.1f} us a frame, goal: >= 20,000 frames/s single-threaded).")
