@@ -180,6 +180,25 @@ class NavigateDynamicEnv(NavigateEnv):
             out.append(mo.polygon_at(float(self._motion.clock[m]), self.world.bounds))
         return out
 
+    def witnesses(self) -> list:
+        """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles, moving ones included.
+
+        :meth:`NavigateEnv.witnesses` of the static obstacles merged with
+        :func:`polyworld.gjk.closest_points` to each moving obstacle, nearest first.
+        """
+        from polyworld.gjk import closest_points
+        from polyworld.polygon import Polygon
+
+        pairs = [(float(np.hypot(*(b - a))), a, b) for a, b in super().witnesses()]
+        if self.k_nearest == 0:
+            return []
+        q = self.pose
+        for V in self.moving_obstacles():
+            r = closest_points(self.world.robot, Polygon(V), pose=q)
+            pairs.append((float(r.distance), np.asarray(r.point_a, dtype=np.float64), np.asarray(r.point_b, dtype=np.float64)))
+        pairs.sort(key=lambda p: p[0])
+        return [(a, b) for _, a, b in pairs[: self.k_nearest]]
+
     @property
     def clocks(self) -> np.ndarray:
         """Each moving obstacle's script time (s), a copy: it pauses while the robot blocks the obstacle."""

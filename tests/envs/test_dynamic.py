@@ -455,3 +455,16 @@ def test_render_draws_the_moving_obstacles(tmp_path):
     venv.reset(seed=0)
     tile = venv.render()
     assert np.all(tile == np.array(COLORS["moving"], dtype=np.uint8), axis=-1).sum() > 200
+
+
+def test_witnesses_include_moving_obstacles():
+    env = NavigateDynamicEnv(world="dynamic", info_witnesses=True)
+    _o, info = env.reset(seed=4)
+    W = info["witnesses"]
+    assert len(W) == env.k_nearest
+    d = [float(np.hypot(*(b - a))) for a, b in W]
+    assert d == sorted(d)
+    Rw = _placed(env.world.robot.vertices, env.pose)
+    dmov = min(naive.polygon_distance(Rw, V) for V in env.moving_obstacles())
+    assert dmov <= d[-1]  # the nearest moving obstacle is among the k nearest (14 obstacles, k = 8) ...
+    assert any(abs(x - dmov) < 1e-9 for x in d)  # ... and its pair is reported
