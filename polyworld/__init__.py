@@ -12,7 +12,7 @@ Two layers, dependencies pointing one way:
   ``decompose``, ``contact``, ``cspace``, ``gjk``, ``polyhedron``, ``batch``,
   ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
   queries, no notion of a world, a robot's motion or an environment;
-* **simulation** — ``world``, ``motion``, ``planning``, ``tasks``, ``lidar``,
+* **simulation** — ``world``, ``motion``, ``moving``, ``sweep``, ``planning``, ``tasks``, ``lidar``,
   ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the
   geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).
 
@@ -51,6 +51,8 @@ _EXPORTS = {
     "distances_to_set": "polyworld.batch",
     "World": "polyworld.world",
     "advance": "polyworld.motion",
+    "MovingObstacle": "polyworld.moving",
+    "advance_moving": "polyworld.sweep",
     "cast_rays": "polyworld.lidar",
     "InfeasibleError": "polyworld.errors",
     "Planner": "polyworld.planning",
