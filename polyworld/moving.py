@@ -359,8 +359,10 @@ def _fold(u, lo, hi):
     """``u`` reflected into ``[lo, hi]`` (a triangle wave) and the sign of its velocity there.
 
     With ``L = hi - lo`` and ``w = (u - lo) mod 2L``: ``lo + w`` while ``w <= L``
-    (moving as ``u``, sign +1), else ``lo + 2L - w`` (mirrored, sign -1).  Also returns
-    ``floor((u - lo) / L)``, the number of reflections since the first (changes when one happens).
+    (moving as ``u``), else ``lo + 2L - w`` (mirrored).  Also returns ``q = floor((u -
+    lo) / L)``, which changes at each reflection; the sign of the velocity is +1 for
+    even ``q`` and -1 for odd ``q``, so that at a reflection instant it is the sign of
+    the motion that follows.
     """
     L = hi - lo
     if L == np.inf:  # unbounded (no walls on this axis): no reflection
@@ -369,9 +371,10 @@ def _fold(u, lo, hi):
         return lo, 0.0, 0.0
     q = math.floor((u - lo) / L)
     w = (u - lo) - 2.0 * L * math.floor((u - lo) / (2.0 * L))
+    sign = 1.0 - 2.0 * (q - 2.0 * math.floor(0.5 * q))
     if w <= L:
-        return lo + w, 1.0, q
-    return lo + 2.0 * L - w, -1.0, q
+        return lo + w, sign, q
+    return lo + 2.0 * L - w, sign, q
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -473,13 +476,15 @@ def _mover_closing(MP, WP, m, ta, tb, nx, ny):
         w0 = int(MP[m, M_C])
         nw = int(MP[m, M_D])
         ka, sa = _patrol_segment(MP, WP, m, ta)
-        nseg = nw
-        if speed * (tb - ta) < Ltot:
-            kb, sb = _patrol_segment(MP, WP, m, tb)
-            nseg = (kb - ka) % nw + 1
+        travel = speed * (tb - ta)
         best = -np.inf
-        for q in range(nseg):
+        for q in range(nw):
             k = (ka + q) % nw
+            if q > 0 and travel < Ltot:
+                # the segment's start along the loop, unwrapped past s_a: visited when reached within the interval
+                start = WP[w0 + k, 2] + (Ltot if k <= ka else 0.0)
+                if start > sa + travel:
+                    break
             a = w0 + k
             b = w0 + (k + 1) % nw
             ex = WP[b, 0] - WP[a, 0]

@@ -73,6 +73,21 @@ def test_bounce_reflects_inside_the_bounds():
     assert m.pose_at(t1 + 0.01, b)[0] == pytest.approx(3.5 - 0.037)
 
 
+def test_bounce_bound_at_a_reflection_instant():
+    """Regression: an interval starting exactly at a reflection takes the sign of the motion that follows.
+
+    The box (1 wide, x in [0.5, 3.5] for its centre) starts at x = 2 at 3 units/s and meets
+    the right wall at tau = 0.5 exactly; over [0.5, 0.6] it moves along -x at 3 units/s, so
+    its closing speed along -n for n = (1, 0) is 3 (the first version took the sign
+    before the reflection and gave -3).
+    """
+    m = MovingObstacle.bounce(Polygon.box(1.0, 1.0, center=(2.0, 2.0)).vertices, (3.0, 0.0))
+    pm = pack_moving([m], (0.0, 0.0, 4.0, 4.0))
+    assert m.pose_at(0.5, (0.0, 0.0, 4.0, 4.0))[0] == 3.5
+    assert _mover_closing(pm.params, pm.waypoints, 0, 0.5, 0.6, 1.0, 0.0) == 3.0
+    assert _mover_closing(pm.params, pm.waypoints, 0, 0.4, 0.5, -1.0, 0.0) == 3.0  # before it: along +x
+
+
 def test_patrol_and_rotate_positions():
     sq = [(0, 0), (1, 0), (1, 1), (0, 1)]
     m = MovingObstacle.patrol(sq, [(0.5, 0.5), (3.5, 0.5), (3.5, 4.5)], 1.0)
@@ -88,7 +103,7 @@ def test_patrol_and_rotate_positions():
     assert r.max_point_speed == pytest.approx(0.5 * r.rho)
 
 
-@pytest.mark.parametrize("kind", ["bounce", "patrol", "rotate"])
+@pytest.mark.parametrize("kind", ["bounce", "patrol", "small_patrol", "rotate"])
 def test_closing_bound_is_conservative(kind):
     """``_mover_closing`` bounds every vertex's speed along -n over the interval (finite differences, many n)."""
     rng = np.random.default_rng(1)
@@ -97,6 +112,9 @@ def test_closing_bound_is_conservative(kind):
     m = {
         "bounce": MovingObstacle.bounce(V, (2.9, -1.7)),
         "patrol": MovingObstacle.patrol(V, [(3.0, 2.5), (4.5, 2.5), (3.0, 3.7), (1.0, 1.0)], 1.3),
+        # a loop of 0.8 at 1.3 units/s: intervals up to 0.6 s travel up to 0.78 of it, some from late in one side
+        # back into it (regression: the first version then took that one side only)
+        "small_patrol": MovingObstacle.patrol(V, [(3.0, 2.5), (3.2, 2.5), (3.2, 2.7), (3.0, 2.7)], 1.3),
         "rotate": MovingObstacle.rotate(V, (2.6, 2.4), -2.2),
     }[kind]
     pm = pack_moving([m], b)
@@ -112,7 +130,7 @@ def test_closing_bound_is_conservative(kind):
             rate = (-(P1 - P0) @ np.array([nx, ny])) / (t1 - t0)
             assert rate.max() <= bound + 1e-9, (kind, ta, tb, a, rate.max(), bound)
     # and the bound is not vacuous: for the direction of motion it equals the speed somewhere
-    if kind != "rotate":
+    if kind not in ("rotate", "small_patrol"):
         x, y, _c, _s = _mover_pose(pm.params, pm.waypoints, 0, 0.0)
         x2, y2, _c, _s = _mover_pose(pm.params, pm.waypoints, 0, 0.01)
         d = np.array([x - x2, y - y2]) / math.hypot(x - x2, y - y2)
@@ -436,6 +454,20 @@ def test_single_equals_vector_bit_for_bit(mode):
             ends += te or tr
             collided += bool(info.get("collided"))
     assert ends > 0 and collided > 0  # autoresets and contacts were exercised
+
+
+def test_parallel_vector_kernel_equals_serial():
+    a = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", parallel=True)
+    b = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", parallel=False)
+    oa, _ = a.reset(seed=9)
+    ob, _ = b.reset(seed=9)
+    assert np.array_equal(oa, ob)
+    a.action_space.seed(9)
+    for _ in range(200):
+        act = a.action_space.sample()
+        ra = a.step(act)
+        rb = b.step(act)
+        assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
 
 
 def test_render_draws_the_moving_obstacles(tmp_path):
