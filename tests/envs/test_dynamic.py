@@ -500,3 +500,18 @@ def test_witnesses_include_moving_obstacles():
     dmov = min(naive.polygon_distance(Rw, V) for V in env.moving_obstacles())
     assert dmov <= d[-1]  # the nearest moving obstacle is among the k nearest (14 obstacles, k = 8) ...
     assert any(abs(x - dmov) < 1e-9 for x in d)  # ... and its pair is reported
+
+
+@pytest.mark.parametrize("kw", [{"dynamics": "unicycle"}, {"action_type": "discrete"}])
+def test_other_dynamics_and_actions_never_overlap(kw):
+    env = NavigateDynamicEnv(world="dynamic", **kw)
+    env.reset(seed=21)
+    env.action_space.seed(21)
+    for _ in range(400):
+        _o, _r, te, tr, _info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(_o)
+        Rw = _placed(env.world.robot.vertices, env.pose)
+        assert not naive.robot_collides(env.world, env.pose)
+        assert not any(naive.polygons_intersect(Rw, V) for V in env.moving_obstacles())
+        if te or tr:
+            env.reset()
