@@ -31,7 +31,8 @@ with, per body and per unit of step fraction,
 This is C2A's ``mu = n.(v_A - v_B) + |w_A| r_A + |w_B| r_B`` with the translation term
 taken as the maximum over the step.  It is what the multi-robot case needs too: two
 robots are two bodies of the first kind, ``mu = n.dp_A + r_A |dth_A| - n.dp_B + r_B
-|dth_B|``.
+|dth_B|`` (:func:`_advance_two`, :func:`time_of_contact`: two convex bodies, each on
+its own SE(2) line over the step).
 
 Advancing all bodies together by ``s = (d - skin) / mu`` over every pair (``skin =
 CONTACT_SKIN``) keeps every pair at least ``skin`` apart; pairs with ``mu <= 0`` cannot
@@ -64,10 +65,11 @@ import numpy as np
 from ._numba import kernel
 from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex
+from .gjk import _gjk2d_range  # GJK distance of seed F.5
 from .motion import _far, _pair_distances_near, _pair_gjk, _place, _wrap_angle
 from .moving import M_VMAX, _mover_closing, _place_mover
 
-__all__ = ["advance_moving", "MovingAdvanceResult"]
+__all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -307,6 +309,86 @@ def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cach
     state[1] = ny_
     state[2] = _wrap_angle(nth)
     return tr, collided
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dyB, dthB, AW, BW):
+    """Conservative advancement of two convex bodies, each on its own line in SE(2), to first contact.
+
+    ``A`` and ``B`` are convex CCW vertex arrays in their local frames (radii ``rA``,
+    ``rB`` about their reference points), placed at ``q_A(t) = q_A + t dq_A`` and
+    ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1]; ``AW``, ``BW`` are scratch of their shapes.
+    The relative CA bound of the module docstring with ``mu = _body_closing(n, A) +
+    _body_closing(-n, B)``: the building block of robot-robot sweeps.  Returns ``(t,
+    contact)``: the first ``t`` at which they come within ``2 CONTACT_SKIN`` closing in
+    (``contact`` True), never closer than ``CONTACT_SKIN`` before; ``t = 1`` when they
+    never meet in the step.  An advance below ``ADVANCE_MIN_STEP`` or
+    ``ADVANCE_MAX_ITERS`` iterations count as contact (conservative).
+    """
+    t = 0.0
+    it = 0
+    while True:
+        _place(A, xA + t * dxA, yA + t * dyA, thA + t * dthA, AW)
+        _place(B, xB + t * dxB, yB + t * dyB, thB + t * dthB, BW)
+        d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])
+        if d <= 0.0:
+            return t, True
+        nx = (bx - ax) / d
+        ny = (by - ay) / d
+        mu = _body_closing(nx, ny, dxA, dyA, rA, dthA) + _body_closing(-nx, -ny, dxB, dyB, rB, dthB)
+        if mu <= 0.0:
+            return 1.0, False
+        if d <= 2.0 * CONTACT_SKIN:
+            return t, True
+        s = (d - CONTACT_SKIN) / mu
+        if s >= 1.0 - t:
+            return 1.0, False
+        if s < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+            return t, True
+        t += s
+        it += 1
+
+
+def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool]:
+    """First contact of convex ``A`` and ``B`` moving along ``pose + t delta`` each, ``t`` in [0, 1].
+
+    Returns ``(t, contact)`` of :func:`_advance_two`: they stay at least
+    ``CONTACT_SKIN`` apart for every fraction below ``t``; ``contact`` when they come
+    into contact at ``t`` (else ``t = 1``).  Both must be convex and apart at ``t = 0``.
+
+    Examples
+    --------
+    Two unit boxes 3 apart (a gap of 2), each driving 2 towards the other, meet at t = 1/2:
+
+    >>> from polyworld.polygon import Polygon
+    >>> t, hit = time_of_contact(Polygon.box(1, 1), Polygon.box(1, 1), (0, 0, 0), (2, 0, 0), (3, 0, 0), (-2, 0, 0))
+    >>> hit, round(t, 6)
+    (True, 0.5)
+    """
+    from .errors import GeometryError
+    from .polygon import as_polygon
+    from .se2 import as_pose
+
+    PA, PB = as_polygon(A, name="A"), as_polygon(B, name="B")
+    for P, name in ((PA, "A"), (PB, "B")):
+        if not P.is_convex:
+            raise GeometryError(f"{name} (current value: {P!r}) must be convex (use its convex parts)")
+    qa, qb = as_pose(pose_a), as_pose(pose_b)
+    da = np.asarray(delta_a, dtype=np.float64)
+    db = np.asarray(delta_b, dtype=np.float64)
+    for d, name, raw in ((da, "delta_a", delta_a), (db, "delta_b", delta_b)):
+        if d.shape != (3,) or not np.all(np.isfinite(d)):
+            raise GeometryError(f"{name} (current value: {raw!r}) must be three finite numbers (dx, dy, dtheta)")
+    VA, VB = np.ascontiguousarray(PA.vertices), np.ascontiguousarray(PB.vertices)
+    AW, BW = np.empty_like(VA), np.empty_like(VB)
+    t, hit = _advance_two(VA, PA.radius, qa[0], qa[1], qa[2], da[0], da[1], da[2],
+                          VB, PB.radius, qb[0], qb[1], qb[2], db[0], db[1], db[2], AW, BW)  # fmt: skip
+    if hit and t == 0.0:
+        _place(VA, qa[0], qa[1], qa[2], AW)
+        _place(VB, qb[0], qb[1], qb[2], BW)
+        if _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])[0] <= 0.0:
+            raise GeometryError(f"pose_a {tuple(qa.tolist())} and pose_b {tuple(qb.tolist())} put A and B in contact")
+    return float(t), bool(hit)
 
 
 @kernel(numpy_errors=True, allocates=False)

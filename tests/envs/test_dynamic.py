@@ -515,3 +515,33 @@ def test_other_dynamics_and_actions_never_overlap(kw):
         assert not any(naive.polygons_intersect(Rw, V) for V in env.moving_obstacles())
         if te or tr:
             env.reset()
+
+
+def test_time_of_contact_of_two_moving_bodies():
+    """Two bodies each on its own SE(2) line (the robot-robot building block), fast and spinning: never overlap before t."""
+    from polyworld.errors import GeometryError
+    from polyworld.sweep import time_of_contact
+
+    rng = np.random.default_rng(5)
+    rod = Polygon.box(1.6, 0.04)
+    met = 0
+    for _ in range(40):
+        qa = np.array([0.0, rng.uniform(-0.5, 0.5), rng.uniform(-3, 3)])
+        qb = np.array([3.0, rng.uniform(-0.5, 0.5), rng.uniform(-3, 3)])
+        da = np.array([rng.uniform(1.0, 3.0), rng.uniform(-0.5, 0.5), rng.uniform(-4, 4)])
+        db = np.array([-rng.uniform(1.0, 3.0), rng.uniform(-0.5, 0.5), rng.uniform(-4, 4)])
+        if naive.polygons_intersect(_placed(ROBOT.vertices, qa), _placed(rod.vertices, qb)):
+            continue
+        t, hit = time_of_contact(ROBOT, rod, qa, da, qb, db)
+        for s in np.linspace(0.0, t, 300):
+            assert not naive.polygons_intersect(_placed(ROBOT.vertices, qa + s * da), _placed(rod.vertices, qb + s * db))
+        if hit:
+            met += 1
+            assert naive.polygon_distance(_placed(ROBOT.vertices, qa + t * da), _placed(rod.vertices, qb + t * db)) < 1e-3
+        else:
+            assert t == 1.0
+    assert met > 10
+    with pytest.raises(GeometryError, match="must be convex"):
+        time_of_contact(Polygon([(0, 0), (2, 0), (2, 2), (1, 0.5), (0, 2)]), rod, (0, 0, 0), (1, 0, 0), (3, 0, 0), (0, 0, 0))
+    with pytest.raises(GeometryError, match=r"delta_b \(current value"):
+        time_of_contact(ROBOT, rod, (0, 0, 0), (1, 0, 0), (3, 0, 0), (0, math.nan, 0))
