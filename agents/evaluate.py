@@ -127,7 +127,8 @@ def fresh_task(env, seed: int) -> dict:
     sampler (:mod:`polyworld.tasks`), the distribution training sees. This draws tasks
     with another generator, :meth:`polyworld.planning.Planner.sample_task`
     (collision-free, connected, as far apart as the environment asks), from
-    ``default_rng(seed)``.
+    ``default_rng(seed)``.  An environment with moving obstacles takes the first task whose
+    start is clear of them (its ``start_is_clear``).
     """
     base = env.unwrapped
     if not hasattr(base, "planner"):
@@ -137,6 +138,13 @@ def fresh_task(env, seed: int) -> dict:
     if getattr(base, "max_goal_distance", None) is not None:
         kw["max_distance"] = base.max_goal_distance
     start, goal, _ = base.planner.sample_task(rng, **kw)
+    clear = getattr(base, "start_is_clear", None)  # moving obstacles (NavigateDynamic-v0): the planner sees none
+    tries = 1
+    while clear is not None and not clear(start):
+        if tries == 1000:
+            raise ValueError(f"no start clear of the moving obstacles in {tries} planner tasks (seed {seed})")
+        start, goal, _ = base.planner.sample_task(rng, **kw)
+        tries += 1
     return {"start": np.asarray(start, dtype=float), "goal": np.asarray(goal, dtype=float)}
 
 

@@ -211,7 +211,7 @@ class NavigateDynamicEnv(NavigateEnv):
         hi = math.inf if self.max_goal_distance is None else float(self.max_goal_distance)
         if self._fallback_task is None:
             fb = tables.fallback(lo, hi)
-            if not self._clear(fb[:3]):
+            if not self.start_is_clear(fb[:3]):
                 raise ValueError(
                     f"world {self.world.name!r}: the fallback task's start {tuple(fb[:3].tolist())} is not clear of the "
                     f"moving obstacles over the first {START_CLEAR_STEPS} steps: move them or their starts"
@@ -227,15 +227,17 @@ class NavigateDynamicEnv(NavigateEnv):
     def _scratch_motion(self):
         return tuple(np.copy(a) if isinstance(a, np.ndarray) else a for a in self._motion)
 
-    def _clear(self, pose) -> bool:
-        """The robot at rest at ``pose`` is clear of every moving obstacle's swept volume over the first steps."""
+    def start_is_clear(self, pose) -> bool:
+        """Whether the robot at rest at ``pose`` = ``(x, y, theta)`` is clear of every moving obstacle's
+        swept volume over the first ``START_CLEAR_STEPS`` steps (the test a start of ``reset`` must pass;
+        the static obstacles are the planner's business)."""
         RW = np.empty_like(self._RW)
         return bool(_start_clear(self._R, self._roff, float(pose[0]), float(pose[1]), float(pose[2]), RW,
                                  Motion(*self._scratch_motion()), self._movers))  # fmt: skip
 
     def _check_start(self, start):
         q = super()._check_start(start)
-        if not self._clear(q):
+        if not self.start_is_clear(q):
             raise ValueError(
                 f"start (current value: {tuple(float(v) for v in q)}) is not clear of the moving obstacles' swept volume "
                 f"over the first {START_CLEAR_STEPS} steps"

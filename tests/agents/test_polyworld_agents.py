@@ -95,6 +95,27 @@ def test_fresh_tasks_are_distinct_and_seeded():
         evaluate.evaluate(NAV, ["random"], 1, tasks="pool")
 
 
+def test_fresh_tasks_of_moving_obstacles_start_clear():
+    """NavigateDynamic-v0: the planner sees only the static world, so a held-out task's start
+    must also clear the moving obstacles' first steps (reset refuses it otherwise)."""
+    import common
+
+    env = common.make_env("polyworld/NavigateDynamic-v0")
+    env.reset(seed=0)
+    base = env.unwrapped
+    tasks = [evaluate.fresh_task(env, s) for s in range(30)]
+    assert all(base.start_is_clear(t["start"]) for t in tasks)
+    # the planner alone draws starts in the obstacles' way for some of these seeds: the check is live
+    import numpy as np
+
+    raw = [base.planner.sample_task(np.random.default_rng(s), min_distance=base.min_goal_distance)[0] for s in range(30)]
+    assert not all(base.start_is_clear(q) for q in raw)
+    for t in tasks[:5]:
+        env.reset(seed=0, options=t)
+    res = evaluate.evaluate("polyworld/NavigateDynamic-v0", ["planner", "random"], n_episodes=3, seed=7, tasks="fresh")
+    assert set(res["policies"]) == {"planner", "random"}
+
+
 def test_training_envs_are_the_native_vector_env():
     """polyworld IDs train on NavigateVectorEnv (SB3VecEnv + VecMonitor), env i seeded seed + i."""
     import common
