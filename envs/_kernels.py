@@ -105,6 +105,9 @@ class Scene(NamedTuple):
     owner: np.ndarray
     #: broad-phase bounds of the world's parts (:func:`polyworld.motion.part_bounds`)
     part_bounds: np.ndarray
+    #: the uniform grid over the world's parts (:func:`polyworld.motion.world_grid`): header and cell lists
+    grid: np.ndarray
+    grid_cells: np.ndarray
     #: goal-cell field table (:attr:`polyworld.tasks.TaskTables.fields`; a placeholder for Euclidean shaping)
     fields: np.ndarray
     #: the lidar (:func:`polyworld.lidar.lidar_arrays`): ray angles, culling grid, cell lists
@@ -123,6 +126,9 @@ class Buffers(NamedTuple):
     cache: np.ndarray
     #: scratch of ``Scene.R``'s shape (the robot's placed vertices)
     RW: np.ndarray
+    #: int64 (world parts + 1,): the parts whose pairs ``cache`` holds computed, count first
+    #: (:func:`polyworld.motion._pair_distances_near`; ``near[0] = -1`` before the first reset)
+    near: np.ndarray
     #: float32: the observation vector
     obs: np.ndarray
     #: float64 (4,): ``(x, y, g_x, g_y)``, the achieved and desired goals
@@ -155,7 +161,7 @@ class Imaging(NamedTuple):
 def _row(buffers, i):
     """Environment ``i``'s :class:`Buffers` of the vector environment's batched ones."""
     return Buffers(
-        state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], obs=buffers.obs[i],
+        state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], near=buffers.near[i], obs=buffers.obs[i],
         goal_out=buffers.goal_out[i], out=buffers.out[i],
     )  # fmt: skip
 
@@ -229,7 +235,8 @@ def _observe(env, scene):
     s = math.sin(th)
     k = scene.k_nearest
     K = owner.shape[0]
-    npairs = cache.shape[0]
+    nr = scene.roff.shape[0] - 1
+    near = env.near
     i = 0
     if not scene.goal_conditioned:
         ex = state[S_GX] - x
@@ -261,47 +268,52 @@ def _observe(env, scene):
     # cutoff with inf), in one scan over the pairs.  The slots being filled hold,
     # meanwhile, each sensed obstacle's nearest pair so far and its index (integers,
     # exact in float32), kept sorted by (distance, obstacle index); the first pair of
-    # an obstacle to reach its minimum distance is the one reported.
+    # an obstacle to reach its minimum distance is the one reported.  Only the pairs
+    # of the parts listed in env.near are finite; they are visited in the order of
+    # the pair index p = i K + j (near is ascending), as a scan of all pairs would.
     sr = params[P_SENSOR_R]
     clear = np.inf
     cnt = 0
-    for p in range(npairs):
-        d = cache[p, 0]
-        if d < clear:
-            clear = d
-        if not d <= sr or k == 0:
-            continue
-        o = owner[p % K]
-        for m in range(cnt):  # already in a slot: keep the nearer pair
-            if int(obs[i + 3 * m + 1]) == o:
-                if not d < cache[int(obs[i + 3 * m]), 0]:
-                    o = -1
+    nn = near[0]
+    for ir in range(nr):
+        for jn in range(nn):
+            p = ir * K + near[1 + jn]
+            d = cache[p, 0]
+            if d < clear:
+                clear = d
+            if not d <= sr or k == 0:
+                continue
+            o = owner[p % K]
+            for m in range(cnt):  # already in a slot: keep the nearer pair
+                if int(obs[i + 3 * m + 1]) == o:
+                    if not d < cache[int(obs[i + 3 * m]), 0]:
+                        o = -1
+                        break
+                    for m2 in range(m, cnt - 1):
+                        obs[i + 3 * m2] = obs[i + 3 * m2 + 3]
+                        obs[i + 3 * m2 + 1] = obs[i + 3 * m2 + 4]
+                    cnt -= 1
                     break
-                for m2 in range(m, cnt - 1):
-                    obs[i + 3 * m2] = obs[i + 3 * m2 + 3]
-                    obs[i + 3 * m2 + 1] = obs[i + 3 * m2 + 4]
-                cnt -= 1
-                break
-        if o < 0:
-            continue
-        if cnt == k:
-            dl = cache[int(obs[i + 3 * (k - 1)]), 0]
-            if not (d < dl or (d == dl and o < int(obs[i + 3 * (k - 1) + 1]))):
-                continue  # not nearer than the k-th sensed so far
-            m = k - 1
-        else:
-            m = cnt
-            cnt += 1
-        while m > 0:
-            ds = cache[int(obs[i + 3 * (m - 1)]), 0]
-            if ds > d or (ds == d and int(obs[i + 3 * (m - 1) + 1]) > o):
-                obs[i + 3 * m] = obs[i + 3 * (m - 1)]
-                obs[i + 3 * m + 1] = obs[i + 3 * (m - 1) + 1]
-                m -= 1
+            if o < 0:
+                continue
+            if cnt == k:
+                dl = cache[int(obs[i + 3 * (k - 1)]), 0]
+                if not (d < dl or (d == dl and o < int(obs[i + 3 * (k - 1) + 1]))):
+                    continue  # not nearer than the k-th sensed so far
+                m = k - 1
             else:
-                break
-        obs[i + 3 * m] = p
-        obs[i + 3 * m + 1] = o
+                m = cnt
+                cnt += 1
+            while m > 0:
+                ds = cache[int(obs[i + 3 * (m - 1)]), 0]
+                if ds > d or (ds == d and int(obs[i + 3 * (m - 1) + 1]) > o):
+                    obs[i + 3 * m] = obs[i + 3 * (m - 1)]
+                    obs[i + 3 * m + 1] = obs[i + 3 * (m - 1) + 1]
+                    m -= 1
+                else:
+                    break
+            obs[i + 3 * m] = p
+            obs[i + 3 * m + 1] = o
     for m in range(k):
         if m < cnt:
             q = int(obs[i])
@@ -402,8 +414,8 @@ def _navigate_reset(env, scene):
     state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
     _pair_distances_near(
-        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds,
-        state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), env.cache,
+        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
+        state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), env.cache, env.near,
     )  # fmt: skip
     state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
     out = env.out
@@ -447,8 +459,8 @@ def _navigate_step(action, env, scene):
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
     t, collided = _move(
-        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, _sense_cutoff(params),
-        state, dx, dy, dth, env.cache, env.RW,
+        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
+        _sense_cutoff(params), state, dx, dy, dth, env.cache, env.RW, env.near,
     )  # fmt: skip
     if collided:
         state[S_VX] = 0.0

@@ -20,7 +20,9 @@ from polyworld._checks import count, nonneg, positive
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
-from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds
+from polyworld.motion import (  # fmt: skip
+    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, world_grid,
+)
 from polyworld.raster import part_halfplanes
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, stream_state
@@ -483,6 +485,10 @@ class NavigateEnv(gym.Env, EzPickle):
         npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
         self._cache = np.zeros((npairs, 7))
         self._RW = np.empty_like(self._R)
+        # the uniform grid over the world's parts (built once per world, shared through the world's cache)
+        # and the list of parts whose pairs the cache holds (-1: none yet, see polyworld.motion._pair_distances_near)
+        self._grid, self._grid_cells = self.world.part_grid
+        self._near = np.full(self._woff.shape[0], -1, dtype=np.int64)
         angles, grid, cells = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
@@ -521,6 +527,7 @@ class NavigateEnv(gym.Env, EzPickle):
             params=P, dynamics=int(DYNAMICS[self.dynamics]), k_nearest=int(self.k_nearest),
             goal_conditioned=self.goal_conditioned, geodesic=bool(self._geodesic), field_n_theta=0,
             R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
+            grid=self._grid, grid_cells=self._grid_cells,
             fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
             lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
         ))  # fmt: skip
@@ -576,7 +583,8 @@ class NavigateEnv(gym.Env, EzPickle):
         self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
         self._spans = np.zeros((n_img, 2), dtype=np.int64)
         self._buffers = tuple(Buffers(
-            state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
+            state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
+            out=self._out,
         ))  # fmt: skip
         self._action = np.zeros(adim)
         self._needs_reset = True
@@ -919,15 +927,17 @@ class NavigateEnv(gym.Env, EzPickle):
             st = np.empty(N_STATE)
             cache = np.empty_like(self._cache)
             RW = np.empty_like(self._RW)
+            near = np.empty_like(self._near)
             for k, a in enumerate(self._table):
                 vel = (a[0] * self.max_speed, a[1] * self.max_speed if self.dynamics == "holonomic" else 0.0,
                        a[-1] * self.max_turn_rate)  # fmt: skip
                 dx, dy, dd = _displacement(q[2], vel[0], vel[1], vel[2], self.dt)
                 st[:] = self._state
                 cache[:] = self._cache
+                near[:] = self._near
                 _t, hit = _move(
-                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, _sense_cutoff(self._params),
-                    st, dx, dy, dd, cache, RW,
+                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, self._grid, self._grid_cells,
+                    _sense_cutoff(self._params), st, dx, dy, dd, cache, RW, near,
                 )  # fmt: skip
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))
                 e += 10.0 * hit

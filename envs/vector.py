@@ -181,7 +181,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
         ep.task[i] = -1
         row = _draw_task(
             ep.rng[i], ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row,
-            scene.R, scene.roff, scene.W, scene.woff, ts.wbox, ts.bounds, d, env.RW,
+            scene.R, scene.roff, scene.W, scene.woff, ts.wbox, scene.grid, scene.grid_cells, ts.bounds, d, env.RW,
         )  # fmt: skip
         if row == -2:
             for q in range(6):
@@ -514,6 +514,7 @@ class NavigateVectorEnv(VectorEnv):
         self._imaging_args = tuple(tpl._imaging._replace(params=self._params))
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
+            near=np.full((N,) + tpl._near.shape, -1, dtype=np.int64),
             obs=self._obs, goal_out=self._goal_out, out=self._outs,
         )  # fmt: skip
         self._A = np.zeros((N, self._adim))

@@ -25,6 +25,7 @@ __all__ = [
     "EPA_REL_TOL",
     "HULL_REL_EPS",
     "LIDAR_GRID_PAD",
+    "PART_GRID_PAD",
     "ROTATION_TOL",
     "TOUCH_BAND",
     "ADVANCE_MIN_STEP",
@@ -81,6 +82,14 @@ HULL_REL_EPS = 1e-10
 #: never drops an edge the brute force would hit; 1e-9 is a million times that, and
 #: so small that it adds no measurable work.  Loosening it costs only speed.
 LIDAR_GRID_PAD = 1e-9
+
+#: Padding of the part grid (relative; polyworld.grid): a query for the box of half
+#: side ``e`` about a point visits the cells that the box grown by ``PART_GRID_PAD * s``
+#: world units meets, so that a part its caller's exact test keeps (a box gap or a
+#: disc-to-box distance within ``e``, computed with a few ulps of round-off, ~1e-15
+#: relative) is never left out.  As LIDAR_GRID_PAD: a million times the round-off,
+#: no measurable work; loosening it costs only speed.
+PART_GRID_PAD = 1e-9
 
 #: Tolerance (dimensionless) for accepting a 3 x 3 matrix as a rotation: every entry
 #: of ``R^T R - I`` must be within it (and ``det R > 0``).  A rotation built from

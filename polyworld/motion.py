@@ -62,10 +62,11 @@ from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
 from .gjk import _gjk2d_range  # GJK distance of seed F.5
+from .grid import _grid_query, part_grid
 from .polygon import as_polygon, pack_parts
 from .se2 import _transform, _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
-__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "part_bounds"]
+__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "part_bounds", "world_grid"]
 
 #: Dynamics model name -> kernel code.
 DYNAMICS = {"holonomic": 0, "unicycle": 1}
@@ -199,7 +200,7 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cutoff, cache):
+def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
 
     The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
@@ -207,21 +208,49 @@ def _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cutoff, cache):
     ``cutoff`` from every robot part: its pairs get ``cache[p, 0] = inf`` ("not
     computed, farther than cutoff") and no GJK call.  Every pair at distance
     ``<= cutoff`` is computed exactly; so are some a little farther.
+
+    The parts tested are those the world's part grid ``(grid, gcells)``
+    (:func:`polyworld.grid.part_grid` over the parts' boxes) lists near ``(x, y)``: a
+    superset of those :func:`_far` keeps, so the cache is the brute force's over
+    all ``K`` parts bit for bit (:mod:`polyworld.grid`), at a cost that does not grow
+    with ``K``.  ``near`` (int64, ``K + 1``) lists the parts whose entries are
+    computed: ``near[0]`` of them, ascending, in ``near[1:]``; every other part's
+    entries are ``inf``.  On entry it lists those of the previous call, whose
+    entries are reset to ``inf``; ``near[0] < 0`` marks a fresh cache, all reset.
     """
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
-    for j in range(K):
-        if _far(wb, j, x, y, radius, lim):
+    if near[0] < 0:
+        for p in range(cache.shape[0]):
+            cache[p, 0] = np.inf
+    else:
+        for a in range(near[0]):
+            j = near[1 + a]
             for i in range(nr):
                 cache[i * K + j, 0] = np.inf
-        else:
-            for i in range(nr):
-                _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
+    m = _grid_query(grid, gcells, x, y, lim + radius, near, 1)
+    # keep the parts the broad phase does not show far, in ascending order (insertion
+    # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
+    n = 0
+    for a in range(m):
+        j = near[1 + a]
+        if not _far(wb, j, x, y, radius, lim):
+            b = n
+            while b > 0 and near[b] > j:
+                near[1 + b] = near[b]
+                b -= 1
+            near[1 + b] = j
+            n += 1
+    near[0] = n
+    for a in range(n):
+        j = near[1 + a]
+        for i in range(nr):
+            _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW):
+def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
     ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances` or
@@ -234,7 +263,9 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
     the new pose; one found farther than ``reach`` there stays farther than
     ``CONTACT_SKIN`` over the rest of the step and drops out.  On return ``cache``
     holds the candidates' distances at the last pose computed (the other entries
-    are stale).
+    are stale).  ``near`` lists the parts with computed entries (as
+    :func:`_pair_distances_near` leaves it; the parts computed here are appended):
+    only their pairs are visited, in an order the results do not depend on.
 
     Returns ``(t, collided, iterations)``: the robot ends at ``q(t)``; ``collided``
     when it stopped at contact before ``t = 1``.  The CA bound of the module
@@ -243,28 +274,29 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
     L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
     if L == 0.0:
         return 1.0, False, 0
-    npairs = cache.shape[0]
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     reach = L + 2.0 * CONTACT_SKIN
     ncand = 0
-    placed = False
-    wide = reach > cutoff  # pairs not computed may be within reach
-    for j in range(K):
-        near = False
+    for a in range(near[0]):
+        j = near[1 + a]
         for i in range(nr):
-            d = cache[i * K + j, 0]
-            if wide and d == np.inf:
-                if not near:
-                    near = not _far(wb, j, x, y, radius, reach + CONTACT_SKIN)
-                if near:
-                    if not placed:
-                        _place(R, x, y, th, RW)
-                        placed = True
-                    _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
-                    d = cache[i * K + j, 0]
-            if d <= reach:
+            if cache[i * K + j, 0] <= reach:
                 ncand += 1
+    if reach > cutoff:  # pairs not computed may be within reach (never in the environments: _sense_cutoff)
+        placed = False
+        for j in range(K):
+            if nr == 0 or cache[j, 0] != np.inf or _far(wb, j, x, y, radius, reach + CONTACT_SKIN):
+                continue  # computed already (listed in near), or out of reach
+            if not placed:
+                _place(R, x, y, th, RW)
+                placed = True
+            for i in range(nr):
+                _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
+                if cache[i * K + j, 0] <= reach:
+                    ncand += 1
+            near[1 + near[0]] = j
+            near[0] += 1
     if ncand == 0:
         return 1.0, False, 0
     rot = radius * abs(dth)
@@ -275,22 +307,27 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         rem = 1.0 - t
         tau = rem
         contact = False
-        for p in range(npairs):
-            d = cache[p, 0]
-            if not d <= reach:
-                continue  # not a candidate (or dropped out)
-            if d <= 0.0:
-                contact = True
+        for a in range(near[0]):
+            j = near[1 + a]
+            for i in range(nr):
+                p = i * K + j
+                d = cache[p, 0]
+                if not d <= reach:
+                    continue  # not a candidate (or dropped out)
+                if d <= 0.0:
+                    contact = True
+                    break
+                mu = cache[p, 1] * dx + cache[p, 2] * dy + rot
+                if mu <= 0.0:
+                    continue  # this pair cannot close in over the rest of the step
+                if d <= 2.0 * CONTACT_SKIN:
+                    contact = True
+                    break
+                s = (d - CONTACT_SKIN) / mu
+                if s < tau:
+                    tau = s
+            if contact:
                 break
-            mu = cache[p, 1] * dx + cache[p, 2] * dy + rot
-            if mu <= 0.0:
-                continue  # this pair cannot close in over the rest of the step
-            if d <= 2.0 * CONTACT_SKIN:
-                contact = True
-                break
-            s = (d - CONTACT_SKIN) / mu
-            if s < tau:
-                tau = s
         if contact:
             collided = True
             break
@@ -303,19 +340,23 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         t += tau
         it += 1
         _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
-        for p in range(npairs):
-            if cache[p, 0] <= reach:
-                _pair_gjk(RW, roff, W, woff, p // K, p % K, p, cache)
+        for a in range(near[0]):
+            j = near[1 + a]
+            for i in range(nr):
+                p = i * K + j
+                if cache[p, 0] <= reach:
+                    _pair_gjk(RW, roff, W, woff, i, j, p, cache)
     return t, collided, it
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW):
+def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
-    ``cache`` holds the pair distances at the start pose as
-    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all of them);
-    ``RW`` is scratch of R's shape.  Updates
+    ``cache`` and ``near`` hold the pair distances at the start pose as
+    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all of them, all
+    parts listed in ``near``); ``(grid, gcells)`` is the world's part grid
+    (:func:`polyworld.grid.part_grid`); ``RW`` is scratch of R's shape.  Updates
     ``state[0:3]`` to the final pose and ``cache`` to the pair distances there by
     :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
     every pair); ``RW`` holds the robot's placed vertices on return.  Returns
@@ -329,7 +370,7 @@ def _move(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW):
     x = state[0]
     y = state[1]
     th = state[2]
-    t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW)
+    t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near)
     L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
     reach = L + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
@@ -337,13 +378,15 @@ def _move(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW):
     ny_ = y + t * dy
     nth = th + t * dth
     _place(R, nx_, ny_, nth, RW)
-    _pair_distances_near(RW, roff, W, woff, wb, nx_, ny_, radius, cut, cache)
-    # verify with the contact test (seed F.2) every pair the motion could reach
+    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
+    # verify with the contact test (seed F.2) every pair the motion could reach (the
+    # others are farther than reach: not listed in near, or listed with a larger distance)
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     bad = False
-    for i in range(nr):
-        for j in range(K):
+    for a in range(near[0]):
+        j = near[1 + a]
+        for i in range(nr):
             p = i * K + j
             if cache[p, 0] <= reach:
                 if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
@@ -353,7 +396,7 @@ def _move(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW):
         collided = True
         nx_, ny_, nth = x, y, th
         _place(R, x, y, th, RW)
-        _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cut, cache)
+        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
     state[0] = nx_
     state[1] = ny_
     state[2] = _wrap_angle(nth)
@@ -383,6 +426,15 @@ def part_bounds(W, woff) -> np.ndarray:
     out = np.zeros(BOUND_STRIDE * (woff.shape[0] - 1))
     _part_bounds(W, woff, out)
     return out
+
+
+def world_grid(wb) -> tuple[np.ndarray, np.ndarray]:
+    """The part grid (:func:`polyworld.grid.part_grid`) over the boxes of broad-phase bounds ``wb`` (:func:`part_bounds`).
+
+    The motion kernels' ``(grid, gcells)`` arguments; built once per world.
+    """
+    B = np.asarray(wb, dtype=np.float64).reshape(-1, BOUND_STRIDE)[:, 3:7]
+    return part_grid(B)
 
 
 def integrate(pose, velocity, dt: float) -> np.ndarray:
@@ -481,7 +533,10 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     if np.min(cache[:, 0]) <= 0.0:
         raise GeometryError(f"pose (current value: {tuple(q.tolist())}) puts the robot in contact with an obstacle")
     wb = part_bounds(W, woff)
-    t, collided = _move(Rv, roff, R.radius, W, woff, wb, math.inf, state, dq[0], dq[1], dq[2], cache, RW)
+    grid, gcells = world_grid(wb)
+    K = woff.shape[0] - 1
+    near = np.concatenate([[K], np.arange(K)]).astype(np.int64)  # every pair computed above
+    t, collided = _move(Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near)
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 
 

@@ -71,6 +71,7 @@ from .constants import PLAN_MARGIN, PLAN_MAX_EVALS
 from .contact import _intersects_convex_pose
 from .cspace import _star
 from .gjk import _gjk2d
+from .grid import G_NX, G_NY, _grid_range
 from .polygon import Polygon
 from .se2 import _transform, _wrap_angle, as_pose, wrap_angle
 from .world import InfeasibleError, World, resolve_world
@@ -216,51 +217,79 @@ def _bbox_gap(box, x, y):
 
 
 @kernel
-def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, x, y, th, cap, buf):
+def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, x, y, th, cap, buf):
     """``min(cap, distance between the robot at (x, y, th) and the obstacles)`` by GJK (seed F.5).
 
     Obstacle parts whose bounding box is farther than ``rrad + best`` from ``(x, y)``
-    are skipped: the robot lies in the disc of radius ``rrad`` about ``(x, y)``.
+    are skipped: the robot lies in the disc of radius ``rrad`` about ``(x, y)``.  The
+    parts tested are those the part grid ``(grid, gcells)`` (:mod:`polyworld.grid`)
+    lists within ``rrad + cap`` of ``(x, y)``, a superset of those the box test keeps;
+    the result, a minimum, does not depend on their order: it is the scan over all
+    parts' bit for bit.
     """
     c = math.cos(th)
     s = math.sin(th)
     _transform(Rloc, x, y, c, s, buf)
     best = cap
-    K = woff.shape[0] - 1
     P = roff.shape[0] - 1
-    for o in range(K):
-        if _bbox_gap(wbox[o], x, y) - rrad >= best:
-            continue
-        for p in range(P):
-            d = _gjk2d(buf[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]])[0]
-            if d < best:
-                best = d
-                if best <= 0.0:
-                    return 0.0
+    nx = int(grid[G_NX])
+    nc = nx * int(grid[G_NY])
+    F = nc + 1 + gcells[nc]
+    i0, i1, j0, j1 = _grid_range(grid, x, y, rrad + cap)
+    for cj in range(j0, j1 + 1):
+        for ci in range(i0, i1 + 1):
+            cell = ci + nx * cj
+            for q in range(nc + 1 + gcells[cell], nc + 1 + gcells[cell + 1]):
+                o = gcells[q]
+                if max(gcells[F + 2 * o], i0) != ci or max(gcells[F + 2 * o + 1], j0) != cj:
+                    continue  # reported from another cell
+                if _bbox_gap(wbox[o], x, y) - rrad >= best:
+                    continue
+                for p in range(P):
+                    d = _gjk2d(buf[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]])[0]
+                    if d < best:
+                        best = d
+                        if best <= 0.0:
+                            return 0.0
     return best
 
 
 @kernel
-def _pose_free(Rloc, roff, rrad, W, woff, wbox, bounds, x, y, th, buf):
+def _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, x, y, th, buf):
     """Exact test (seed F.2 contacts, :func:`polyworld.contact._intersects_convex_pose`):
-    the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part."""
+    the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part.
+
+    The parts tested are those the part grid ``(grid, gcells)`` lists within ``rrad``
+    of ``(x, y)`` whose box lies within ``rrad`` (the robot's disc); an "any" over them,
+    the scan over all parts' result exactly (:mod:`polyworld.grid`).
+    """
     c = math.cos(th)
     s = math.sin(th)
     _transform(Rloc, x, y, c, s, buf)
     for i in range(buf.shape[0]):
         if buf[i, 0] < bounds[0] or buf[i, 0] > bounds[2] or buf[i, 1] < bounds[1] or buf[i, 1] > bounds[3]:
             return False
-    for o in range(woff.shape[0] - 1):
-        if _bbox_gap(wbox[o], x, y) > rrad:
-            continue
-        for p in range(roff.shape[0] - 1):
-            if _intersects_convex_pose(Rloc[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]], x, y, c, s):
-                return False
+    nx = int(grid[G_NX])
+    nc = nx * int(grid[G_NY])
+    F = nc + 1 + gcells[nc]
+    i0, i1, j0, j1 = _grid_range(grid, x, y, rrad)
+    for cj in range(j0, j1 + 1):
+        for ci in range(i0, i1 + 1):
+            cell = ci + nx * cj
+            for q in range(nc + 1 + gcells[cell], nc + 1 + gcells[cell + 1]):
+                o = gcells[q]
+                if max(gcells[F + 2 * o], i0) != ci or max(gcells[F + 2 * o + 1], j0) != cj:
+                    continue  # reported from another cell
+                if _bbox_gap(wbox[o], x, y) > rrad:
+                    continue
+                for p in range(roff.shape[0] - 1):
+                    if _intersects_convex_pose(Rloc[roff[p]:roff[p + 1]], W[woff[o]:woff[o + 1]], x, y, c, s):
+                        return False
     return True
 
 
 @kernel
-def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
+def _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
     """Whether the straight motion ``q(t) = (ax + t dx, ay + t dy, ath + t dth)``, t in [0, 1],
     keeps clearance above ``margin``, given clearances (or lower bounds) ``ca``, ``cb`` at its ends.
 
@@ -296,7 +325,7 @@ def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, 
         # halves at once ((cm - m) > D (t1 - t0) / 2), and the cap lets the distance
         # query skip every obstacle part farther away than that.
         cm = _pose_clearance(
-            Rloc, roff, rrad, W, woff, wbox, ax + tm * dx, ay + tm * dy, ath + tm * dth, margin + D * (t1 - t0), buf
+            Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax + tm * dx, ay + tm * dy, ath + tm * dth, margin + D * (t1 - t0), buf
         )
         evals += 1
         if cm <= margin:
@@ -314,7 +343,7 @@ def _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, dx, dy, dth, ca, cb, 
 
 
 @kernel
-def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, x0, y0, budget, DI, DJ, DK, edges):
+def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, x0, y0, budget, DI, DJ, DK, edges):
     """Certify every lattice edge (forward directions 0, 2, 4, 6, 8 and their mirrors).
 
     Returns the number of edges that needed GJK bisection.
@@ -346,7 +375,7 @@ def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, x0, y0,
                     if not ok:
                         hard += 1
                         ok = _certify(
-                            Rloc, roff, rrad, W, woff, wbox, x0 + i * h, y0 + j * h, k * dth, ddx, ddy, ddt, ca, cb,
+                            Rloc, roff, rrad, W, woff, wbox, grid, gcells, x0 + i * h, y0 + j * h, k * dth, ddx, ddy, ddt, ca, cb,
                             margin, budget, buf,
                         )
                     if ok:
@@ -508,7 +537,7 @@ def _components(edges, DI, DJ, DK, free, labels):
 
 
 @kernel
-def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost):
+def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, budget, out_ids, out_cost):
     """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
 
     Candidates: the two lattice headings around ``pth`` and the cells within ``steps``
@@ -535,7 +564,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
                     continue
                 dx = x0 + i * h - px
                 dy = y0 + j * h - py
-                if _certify(Rloc, roff, rrad, W, woff, wbox, px, py, pth, dx, dy, dt, cp, cb, link_margin, budget, buf):
+                if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, dx, dy, dt, cp, cb, link_margin, budget, buf):
                     out_ids[cnt] = (i * ny + j) * T + k
                     out_cost[cnt] = math.sqrt(dx * dx + dy * dy) + wrot * abs(dt)
                     cnt += 1
@@ -543,7 +572,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
 
 
 @kernel
-def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, keep):
+def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budget, max_dth, keep):
     """Greedy shortcutting: from waypoint ``a``, jump to the farthest ``b`` whose direct
     motion is certified (scanning forward until the first failure).  ``Q`` (K, 3) are the
     waypoints with headings unwrapped along the path, ``C`` their clearances.  Writes the
@@ -561,7 +590,7 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, ke
             dt = Q[b, 2] - Q[a, 2]
             if abs(dt) > max_dth:
                 break
-            if _certify(Rloc, roff, rrad, W, woff, wbox, Q[a, 0], Q[a, 1], Q[a, 2], Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
+            if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2], Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
                 best = b
             else:
                 break
@@ -572,7 +601,7 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, max_dth, ke
 
 
 @kernel
-def _rdr_link(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, ca, bx, by, bth, cb, margin, budget, buf):
+def _rdr_link(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, ca, bx, by, bth, cb, margin, budget, buf):
     """Certify the unicycle motion rotate-drive-rotate from pose ``a`` to pose ``b``.
 
     Turn in place at ``(ax, ay)`` from ``ath`` to the heading ``phi`` of the segment
@@ -591,7 +620,7 @@ def _rdr_link(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, ca, bx, by, bth, cb,
     d = math.sqrt(dx * dx + dy * dy)
     if d == 0.0:
         r = _wrap_angle(bth - ath)
-        ok = _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, 0.0, 0.0, r, ca, cb, margin, budget, buf)
+        ok = _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, 0.0, 0.0, r, ca, cb, margin, budget, buf)
         return ok, ath, abs(r)
     r1 = _wrap_angle(math.atan2(dy, dx) - ath)
     if r1 > 0.5 * math.pi:
@@ -603,21 +632,21 @@ def _rdr_link(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, ca, bx, by, bth, cb,
     cap = margin + d + rrad * (abs(r1) + abs(r2))
     c1 = ca
     if r1 != 0.0:
-        c1 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, ax, ay, phi, cap, buf)
-        if not _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, ath, 0.0, 0.0, r1, ca, c1, margin, budget, buf):
+        c1 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, phi, cap, buf)
+        if not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, 0.0, 0.0, r1, ca, c1, margin, budget, buf):
             return False, phi, 0.0
     c2 = cb
     if r2 != 0.0:
-        c2 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, bx, by, phi, cap, buf)
-    if not _certify(Rloc, roff, rrad, W, woff, wbox, ax, ay, phi, dx, dy, 0.0, c1, c2, margin, budget, buf):
+        c2 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bx, by, phi, cap, buf)
+    if not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, phi, dx, dy, 0.0, c1, c2, margin, budget, buf):
         return False, phi, 0.0
-    if r2 != 0.0 and not _certify(Rloc, roff, rrad, W, woff, wbox, bx, by, phi, 0.0, 0.0, r2, c2, cb, margin, budget, buf):
+    if r2 != 0.0 and not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bx, by, phi, 0.0, 0.0, r2, c2, cb, margin, budget, buf):
         return False, phi, 0.0
     return True, phi, abs(r1) + abs(r2)
 
 
 @kernel
-def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, budget, out_ids, out_cost, out_phi):
+def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, budget, out_ids, out_cost, out_phi):
     """:func:`_attach` for a unicycle: link ``(px, py, pth)`` to nearby free nodes by
     rotate-drive-rotate motions (:func:`_rdr_link`).
 
@@ -654,7 +683,7 @@ def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rl
                 if cb <= margin:
                     continue
                 ok, phi, turn = _rdr_link(
-                    Rloc, roff, rrad, W, woff, wbox, px, py, pth, cp, x0 + i * h, y0 + j * h, k * dth, cb, link_margin,
+                    Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, x0 + i * h, y0 + j * h, k * dth, cb, link_margin,
                     budget, buf,
                 )
                 if ok:
@@ -666,7 +695,7 @@ def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rl
 
 
 @kernel
-def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, keep, phis):
+def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budget, keep, phis):
     """:func:`_shortcut` for a unicycle: from waypoint ``a``, jump to the farthest ``b``
     whose rotate-drive-rotate motion (:func:`_rdr_link`) is certified, scanning forward
     until the first failure; a jump to ``a + 1`` keeps the path's own move.  Writes the
@@ -684,7 +713,7 @@ def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, budget, ke
         best_phi = np.nan
         for b in range(a + 2, K):
             ok, phi, _turn = _rdr_link(
-                Rloc, roff, rrad, W, woff, wbox, Q[a, 0], Q[a, 1], Q[a, 2], C[a], Q[b, 0], Q[b, 1], Q[b, 2], C[b], margin,
+                Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2], C[a], Q[b, 0], Q[b, 1], Q[b, 2], C[b], margin,
                 budget, buf,
             )
             if ok:
@@ -1031,6 +1060,7 @@ class Planner:
             V = self._W[self._woff[o]:self._woff[o + 1]]
             self._wbox[o] = (V[:, 0].min(), V[:, 1].min(), V[:, 0].max(), V[:, 1].max())
         self._bounds = np.array(world.bounds, dtype=np.float64)
+        self._grid, self._gcells = world.part_grid  # broad phase of the clearance and contact queries
         # theta-slices of the C-obstacles (seed F.4), star algorithm per part pair (F.3).
         P = self._roff.shape[0] - 1
         ks = np.arange(T) * self.dtheta
@@ -1051,6 +1081,7 @@ class Planner:
         self.hard_edges = int(
             _build_edges(
                 clear, h, self.dtheta, self.margin, self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox,
+                self._grid, self._gcells,
                 x0, y0, PLAN_MAX_EVALS, _DI, _DJ, _DK, edges,
             )
         )
@@ -1064,7 +1095,7 @@ class Planner:
 
     # ------------------------------------------------------------------ geometry
     def _args(self):
-        return (self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox)
+        return (self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells)
 
     def node_pose(self, i: int, j: int, k: int) -> np.ndarray:
         """The pose of lattice node ``(i, j, k)`` (heading wrapped to ``(-pi, pi]``)."""
@@ -1085,7 +1116,7 @@ class Planner:
         (touching counts as collision).
         """
         q = as_pose(pose)
-        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._bounds, q[0], q[1], q[2], self._buf))
+        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells, self._bounds, q[0], q[1], q[2], self._buf))
 
     def clearance(self, pose) -> float:
         """Distance between the robot at ``pose`` and the nearest obstacle or wall (GJK, seed F.5)."""

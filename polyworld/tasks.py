@@ -190,7 +190,7 @@ def stream_states(seeds) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ drawing kernels
 @kernel(numpy_errors=True)
-def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
+def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
     """Write a pose near free lattice node ``u`` into ``out[0:3]`` (step 1 of the module docstring).
 
     Returns False when not even the node's own pose passes the exact contact test (the
@@ -218,7 +218,7 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
             dy *= f
             dt *= f
         th = _wrap(tn + dt)
-        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn + dx, yn + dy, th, buf):
+        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn + dx, yn + dy, th, buf):
             out[0] = xn + dx
             out[1] = yn + dy
             out[2] = th
@@ -227,11 +227,11 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
     out[0] = xn
     out[1] = yn
     out[2] = th
-    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn, yn, th, buf)
+    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn, yn, th, buf)
 
 
 @kernel(numpy_errors=True)
-def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, bounds, out, buf):
+def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
     """Draw a certified task from stream ``S`` (the module docstring): start ``out[0:3]``, goal ``out[3:6]``.
 
     ``lo <= |goal - start| <= hi`` in ``(x, y)``.  Returns the goal cell's field row
@@ -245,7 +245,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
     slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
     for _ in range(START_TRIES):
         u = nodes[_draw_index(S, n)]
-        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[0:3], buf):
+        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[0:3], buf):
             continue
         lab = labels[u]
         a = comp_off[lab]
@@ -259,7 +259,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
             dn = h * math.sqrt(float((gi - su) ** 2 + (gj - sv) ** 2))
             if dn < lo - slack or dn > hi + slack:
                 continue
-            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[3:6], buf):
+            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[3:6], buf):
                 continue
             d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
             if d < lo or d > hi:
@@ -356,7 +356,7 @@ class TaskTables:
         Row of :attr:`fields` of each ``(x, y)`` cell (-1: the cell has no free node).
     tparams : ndarray of float64
         Lattice numbers of the kernels (``T_*`` indices).
-    wbox, bounds
+    wbox, grid, gcells, bounds
         Obstacle-part bounding boxes and the world's bounds, for the exact contact test.
     fallback : ndarray, shape (7,)
         A task drawn when the tables are built (start, goal, field row), returned by
@@ -399,6 +399,7 @@ class TaskTables:
         self.Rloc, self.roff = L._Rloc, L._roff
         self.W, self.woff = L._W, L._woff
         self.wbox = np.ascontiguousarray(L._wbox)
+        self.grid, self.gcells = L._grid, L._gcells
         self.bounds = np.ascontiguousarray(L._bounds)
         self._fields = None
         self.quantum = 1.0
@@ -435,7 +436,7 @@ class TaskTables:
         buf = np.empty_like(self.Rloc)
         return int(
             _draw_task(S, lo, hi, self.tparams, self.nodes, self.labels, self.comp_off, self.clear, self.cell_row,
-                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.bounds, out, buf)
+                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.grid, self.gcells, self.bounds, out, buf)
         )  # fmt: skip
 
     def draw(self, S, min_distance: float, max_distance=None):

@@ -227,7 +227,7 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_hash")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_hash")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom"):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -262,6 +262,7 @@ class World:
         object.__setattr__(self, "_walls", walls)
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
+        object.__setattr__(self, "_part_grid", None)
         object.__setattr__(self, "_hash", None)
 
     def __setattr__(self, key, value):
@@ -308,6 +309,30 @@ class World:
         if self._packed is None:
             object.__setattr__(self, "_packed", _pack(self.all_obstacles))
         return self._packed
+
+    @property
+    def part_boxes(self) -> np.ndarray:
+        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)``."""
+        W, off, _ = self.packed
+        if off.shape[0] < 2:
+            return np.zeros((0, 4))
+        return np.column_stack([
+            np.minimum.reduceat(W[:, 0], off[:-1]), np.minimum.reduceat(W[:, 1], off[:-1]),
+            np.maximum.reduceat(W[:, 0], off[:-1]), np.maximum.reduceat(W[:, 1], off[:-1]),
+        ])  # fmt: skip
+
+    @property
+    def part_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """The uniform grid over :attr:`part_boxes` (cached): :func:`polyworld.grid.part_grid`'s ``(G, C)``.
+
+        Built once per world and shared by the environments' motion and observation
+        kernels, the planner and the task draw: the broad phase of every query near a point.
+        """
+        if self._part_grid is None:
+            from .grid import part_grid
+
+            object.__setattr__(self, "_part_grid", part_grid(self.part_boxes))
+        return self._part_grid
 
     @property
     def robot_packed(self) -> PackedWorld:

@@ -1,0 +1,191 @@
+"""A uniform grid over the bounding boxes of convex parts: the broad phase of queries near a point.
+
+The motion of a step (:mod:`polyworld.motion`), the k-nearest observation of the
+environments, the planner's clearance and contact queries (:mod:`polyworld.planning`)
+and the task draw (:mod:`polyworld.tasks`) all ask the same question: which convex
+parts of the world may lie within ``e`` of a point ``(x, y)``?  Testing every part
+costs ``K`` per query, so a step would cost more the more obstacles a world has.  A
+uniform grid (Ericson 2005, "Real-Time Collision Detection", sec. 7.1.1-7.1.3), built
+once per world, answers it in time that depends on how many parts lie near the
+point, not on ``K``:
+
+- the grid covers the union of the parts' axis-aligned boxes with square cells of
+  side ``h`` (about :data:`PARTS_PER_CELL` parts' worth of area per cell), cell
+  ``(i, j)`` spanning ``[x0 + i h, x0 + (i + 1) h) x [y0 + j h, y0 + (j + 1) h)``;
+- every part is listed in each cell its box meets: the cells ``i`` from
+  ``floor((x_min - x0) / h)`` to ``floor((x_max - x0) / h)`` (clamped), and ``j``
+  alike;
+- a query visits the cells that the square ``[x - e', x + e'] x [y - e', y + e']``
+  meets, ``e' = e + delta`` with ``delta = PART_GRID_PAD * s``
+  (:mod:`polyworld.constants`), and reports each part listed there once: from the
+  first cell of its own range that lies in the query's range, ``(max(i_0, a_0),
+  max(j_0, b_0))`` (its own first cell ``(a_0, b_0)``, the query's ``(i_0, j_0)``), so
+  no mark array is needed.
+
+Exactness.  Callers apply to what the grid reports the very test that the brute
+force applies to every part (a box gap, or :func:`polyworld.motion._far`), so the
+grid only has to report a superset of the parts that test keeps.  A part kept lies,
+up to the round-off of that test (a few ulps), within ``e`` of ``(x, y)`` in both
+axes, so its box meets the padded square; cell indices are ``floor((v - x0) / h)``,
+monotone in ``v`` in floating point as in exact arithmetic, so its cell range meets
+the query's, and it is reported.  The results are therefore those of the brute
+force bit for bit, as long as the caller's result does not depend on the order the
+parts come in (a minimum, an "any"), or the caller sorts them
+(:func:`polyworld.motion._pair_distances_near`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._numba import kernel
+from .constants import PART_GRID_PAD, length_scale
+from .errors import GeometryError
+
+__all__ = ["part_grid", "grid_query", "PARTS_PER_CELL"]
+
+#: Target number of parts per cell (a cost knob only: results do not depend on it).
+#: About one: a query of the environments (half side ~2.3 units at the default
+#: sensor range) then visits 3 x 3 cells of a default-density world.
+PARTS_PER_CELL = 1.0
+#: Largest number of cells along one axis (keeps the grid's arrays small for a
+#: world of a few parts spread far apart).
+MAX_CELLS_PER_AXIS = 1024
+
+# Layout of the grid's float array ``G``.
+G_X0, G_Y0, G_H, G_INV_H, G_NX, G_NY, G_PAD, G_K = range(8)
+G_HEADER = 8
+
+
+def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
+    """Build the uniform grid over parts' boxes ``(x_min, y_min, x_max, y_max)``, one row per part.
+
+    Returns
+    -------
+    G : ndarray float64, shape (8,)
+        ``(x0, y0, h, 1 / h, nx, ny, delta, K)``: the lower corner, the cell side and
+        its inverse, the cell counts, the query padding ``delta = PART_GRID_PAD * s``
+        (``s`` = :func:`polyworld.constants.length_scale` of the boxes) and the number
+        of parts.
+    C : ndarray int64
+        ``C[:nx ny + 1]``: cell starts (cell ``c = i + nx j``); then the part indices
+        listed in the cells, cell by cell, ascending within a cell
+        (``C[nx ny + 1 + C[c] : nx ny + 1 + C[c + 1]]``); then each part's first cell
+        ``(a_0, b_0)`` at ``C[F + 2 k], C[F + 2 k + 1]`` with ``F = nx ny + 1 + C[nx ny]``.
+
+    Raises
+    ------
+    GeometryError
+        For boxes that are not an ``(K, 4)`` array of finite numbers with
+        ``x_min <= x_max`` and ``y_min <= y_max``.
+
+    Examples
+    --------
+    >>> G, C = part_grid([[0.0, 0.0, 1.0, 1.0], [3.0, 0.0, 4.0, 1.0]])
+    >>> out = np.empty(2, dtype=np.int64)
+    >>> n = grid_query(G, C, 0.5, 0.5, 0.1, out)
+    >>> out[:n].tolist()
+    [0]
+    >>> sorted(out[: grid_query(G, C, 2.0, 0.5, 5.0, out)].tolist())
+    [0, 1]
+    """
+    B = np.asarray(boxes, dtype=np.float64)
+    if B.ndim != 2 or B.shape[1] != 4 or not np.all(np.isfinite(B)) or np.any(B[:, 2] < B[:, 0]) or np.any(B[:, 3] < B[:, 1]):
+        raise GeometryError(
+            f"boxes (shape {B.shape}) must be a (K, 4) array of finite (x_min, y_min, x_max, y_max) with min <= max"
+        )
+    K = B.shape[0]
+    delta = PART_GRID_PAD * length_scale(B)
+    if K == 0:
+        return np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, delta, 0.0]), np.zeros(2, dtype=np.int64)
+    x0, y0 = float(B[:, 0].min()), float(B[:, 1].min())
+    width = max(float(B[:, 2].max()) - x0, 1e-300)
+    height = max(float(B[:, 3].max()) - y0, 1e-300)
+    h = max(math.sqrt(width * height * PARTS_PER_CELL / K), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
+    if not h > 0.0:  # every box a single point, all at one place
+        h = 1.0
+    nx = max(1, int(math.ceil(width / h)))
+    ny = max(1, int(math.ceil(height / h)))
+    inv_h = 1.0 / h
+    a0 = np.clip(np.floor((B[:, 0] - x0) * inv_h), 0, nx - 1).astype(np.int64)
+    a1 = np.clip(np.floor((B[:, 2] - x0) * inv_h), 0, nx - 1).astype(np.int64)
+    b0 = np.clip(np.floor((B[:, 1] - y0) * inv_h), 0, ny - 1).astype(np.int64)
+    b1 = np.clip(np.floor((B[:, 3] - y0) * inv_h), 0, ny - 1).astype(np.int64)
+    na = a1 - a0 + 1
+    nb = b1 - b0 + 1
+    counts = na * nb
+    part = np.repeat(np.arange(K, dtype=np.int64), counts)
+    # the r-th cell of part k's range: i = a0 + r % na, j = b0 + r // na
+    r = np.arange(part.shape[0], dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+    cells = (a0[part] + r % na[part]) + nx * (b0[part] + r // na[part])
+    order = np.argsort(cells, kind="stable")  # stable: parts ascending within a cell
+    starts = np.zeros(nx * ny + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cells, minlength=nx * ny), out=starts[1:])
+    first = np.column_stack([a0, b0]).reshape(-1)
+    C = np.concatenate([starts, part[order], first])
+    G = np.array([x0, y0, h, inv_h, float(nx), float(ny), delta, float(K)])
+    return G, C
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _grid_index(v, v0, inv_h, n):
+    """``floor((v - v0) / h)`` clamped to ``[0, n - 1]`` (``v`` may be infinite).
+
+    ``np.floor`` keeps the float (numba's ``math.floor`` returns an integer, undefined for ``inf``).
+    """
+    f = np.floor((v - v0) * inv_h)
+    if f < 0.0:
+        return 0
+    if f > n - 1:
+        return n - 1
+    return int(f)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _grid_range(G, x, y, e):
+    """The cells ``(i0, i1, j0, j1)`` (inclusive) that the square of half side ``e + delta`` about ``(x, y)`` meets."""
+    nx = int(G[G_NX])
+    ny = int(G[G_NY])
+    ep = e + G[G_PAD]
+    inv = G[G_INV_H]
+    i0 = _grid_index(x - ep, G[G_X0], inv, nx)
+    i1 = _grid_index(x + ep, G[G_X0], inv, nx)
+    j0 = _grid_index(y - ep, G[G_Y0], inv, ny)
+    j1 = _grid_index(y + ep, G[G_Y0], inv, ny)
+    return i0, i1, j0, j1
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _grid_query(G, C, x, y, e, out, base):
+    """Write into ``out[base:]`` every part listed in the cells the padded square about ``(x, y)`` meets, once each.
+
+    Returns the number written.  Order: by cell (``i`` fastest), ascending within a
+    cell; not sorted overall.  ``out`` needs room for ``K`` entries after ``base``.
+    """
+    nx = int(G[G_NX])
+    nc = nx * int(G[G_NY])
+    F = nc + 1 + C[nc]
+    i0, i1, j0, j1 = _grid_range(G, x, y, e)
+    n = 0
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            c = i + nx * j
+            for q in range(nc + 1 + C[c], nc + 1 + C[c + 1]):
+                k = C[q]
+                if max(C[F + 2 * k], i0) == i and max(C[F + 2 * k + 1], j0) == j:
+                    out[base + n] = k
+                    n += 1
+    return n
+
+
+def grid_query(G, C, x: float, y: float, e: float, out) -> int:
+    """The parts of grid ``(G, C)`` (:func:`part_grid`) listed in cells near ``(x, y)``: a superset of those within ``e``.
+
+    Writes each such part's index once into ``out`` (int64, room for ``K``) and returns
+    how many; see the module docstring for the guarantee.
+    """
+    if not (math.isfinite(x) and math.isfinite(y)) or not e >= 0:
+        raise GeometryError(f"(x, y, e) (current value: {(x, y, e)!r}) must be finite coordinates and a distance e >= 0")
+    return int(_grid_query(G, C, float(x), float(y), float(e), out, 0))
