@@ -304,7 +304,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `success_bonus` | float | `10.0` | bonus on success |
     | `time_penalty` | float | `0.0` | penalty per step |
     | `terminate_on_collision` | bool | `False` | end the episode at a collision |
-    | `planner_resolution` | float | `0.1` | lattice step of the planner (world units) |
+    | `planner_resolution` | float | `None` | lattice step of the planner (world units); `None`: 0.1, coarsened on large worlds to keep the lattice within 4,000,000 nodes (:func:`polyworld.planning.lattice_resolution`) |
     | `planner_n_theta` | int | `16` | headings of the planner's lattice (a multiple of 8 for the unicycle) |
     | `render_mode` | str | `None` | `human` or `rgb_array` |
     | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
@@ -377,7 +377,7 @@ class NavigateEnv(gym.Env, EzPickle):
         success_bonus: float = 10.0,
         time_penalty: float = 0.0,
         terminate_on_collision: bool = False,
-        planner_resolution: float = 0.1,
+        planner_resolution: float | None = None,
         planner_n_theta: int = 16,
         render_mode: str | None = None,
         render_cobstacles: bool = False,
@@ -454,7 +454,7 @@ class NavigateEnv(gym.Env, EzPickle):
             ("success_bonus", success_bonus), ("time_penalty", time_penalty),
         ):  # fmt: skip
             weights[name] = nonneg(v, name)
-        self.planner_resolution = positive(planner_resolution, "planner_resolution")
+        self.planner_resolution = None if planner_resolution is None else positive(planner_resolution, "planner_resolution")
         if isinstance(planner_n_theta, bool) or not isinstance(planner_n_theta, (int, np.integer)) or planner_n_theta < 1:
             raise ValueError(f"planner_n_theta (current value: {planner_n_theta!r}) must be an integer >= 1")
         self.planner_n_theta = int(planner_n_theta)

@@ -76,7 +76,10 @@ from .polygon import Polygon
 from .se2 import _transform, _wrap_angle, as_pose, wrap_angle
 from .world import InfeasibleError, World, resolve_world
 
-__all__ = ["Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify", "DYNAMICS"]
+__all__ = [
+    "Planner", "PlanResult", "DistanceField", "InfeasibleError", "get_planner", "densify", "lattice_resolution", "DYNAMICS",
+    "DEFAULT_RESOLUTION", "MAX_NODES",
+]  # fmt: skip
 
 # Lattice directions (di, dj, dk); bit b of a node's edge mask means "edge along
 # direction b"; the opposite direction of b is b ^ 1.
@@ -98,8 +101,17 @@ _SHORTCUT_MAX_DTHETA = 0.5 * math.pi
 #: Motion models a planner plans for (see the module docstring, Dynamics).
 DYNAMICS = ("holonomic", "unicycle")
 
-#: Largest lattice the planner builds (nodes); about 40 MB of grids.
-_MAX_NODES = 4_000_000
+#: Largest lattice the planner builds (nodes).  A node costs about 19 bytes of grids
+#: (clearance float64, edges uint16, free flag, component label int64) and a search
+#: about 64 more (distances, parents and the lazy heap of :meth:`Planner._run_search`):
+#: about 330 MB at this size.
+MAX_NODES = 4_000_000
+_MAX_NODES = MAX_NODES
+
+#: Lattice step (world units) of a planner built with default arguments on a world
+#: small enough (:func:`lattice_resolution`): 100 x 100 cells on the default 10 x 10
+#: world, fine enough for the layouts' narrowest passages (the piano's gap).
+DEFAULT_RESOLUTION = 0.1
 
 #: Default cost of turning, world units per radian (see :class:`Planner`).
 _ROTATION_WEIGHT = 0.05
@@ -948,14 +960,52 @@ class DistanceField:
 
 
 # ============================================================================ planner
+def lattice_resolution(bounds, n_theta: int, resolution=None, default: float = DEFAULT_RESOLUTION,
+                       max_nodes: int = MAX_NODES) -> float:  # fmt: skip
+    """The lattice step of a planner over ``bounds`` with ``n_theta`` headings.
+
+    A given ``resolution`` is returned as it is (:class:`Planner` checks it).  With
+    ``resolution=None``: ``default``, or, on a world too large for it, the finest step
+    that keeps the lattice within ``max_nodes`` nodes.  A ``W x H`` world has
+    ``floor(W / h) floor(H / h) T <= W H T / h^2`` nodes, so ``h* = sqrt(W H T /
+    max_nodes)`` fits; it is rounded up to three significant digits.  The lattice then
+    grows no finer than the budget however large the world, and every guarantee of
+    the planner (certified edges, links and shortcuts) holds at any step.
+
+    Examples
+    --------
+    >>> lattice_resolution((0, 0, 10, 10), 16)
+    0.1
+    >>> lattice_resolution((0, 0, 100, 100), 16)
+    0.2
+    >>> lattice_resolution((0, 0, 100, 100), 16, resolution=0.05)
+    0.05
+    """
+    if resolution is not None:
+        return resolution
+    xmin, ymin, xmax, ymax = bounds
+    area = (xmax - xmin) * (ymax - ymin)
+    h = float(default)
+    if area * n_theta / (h * h) > max_nodes:
+        hs = math.sqrt(area * n_theta / max_nodes)
+        e = 10.0 ** (math.floor(math.log10(hs)) - 2)
+        h = math.ceil(hs / e - 1e-9) * e
+        h = float(f"{h:.3g}")
+        while math.floor((xmax - xmin) / h) * math.floor((ymax - ymin) / h) * n_theta > max_nodes:
+            h = float(f"{h * 1.01:.3g}")  # round-off of the rounding: one notch up
+    return h
+
+
 class Planner:
     """A certified lattice planner for the world's robot among its obstacles (module docstring).
 
     Parameters
     ----------
     world : World or anything :func:`polyworld.world.resolve_world` accepts
-    resolution : float
-        Lattice step ``h`` in ``(x, y)``, world units.
+    resolution : float, optional
+        Lattice step ``h`` in ``(x, y)``, world units.  Default (None):
+        :data:`DEFAULT_RESOLUTION` = 0.1, coarsened on large worlds to keep the lattice
+        within :data:`MAX_NODES` nodes (:func:`lattice_resolution`).
     n_theta : int
         Number of headings (``>= 4``).
     margin : float, optional
@@ -999,19 +1049,20 @@ class Planner:
     1.0
     """
 
-    def __init__(self, world, resolution: float = 0.1, n_theta: int = 16, margin=None, rotation_weight=None,
+    def __init__(self, world, resolution=None, n_theta: int = 16, margin=None, rotation_weight=None,
                  dynamics: str = "holonomic"):
         import time
 
         t_start = time.perf_counter()
         if not isinstance(world, World):
             world = resolve_world(world)
+        if isinstance(n_theta, bool) or not isinstance(n_theta, (int, np.integer)) or n_theta < 4:
+            raise ValueError(f"n_theta (current value: {n_theta!r}) must be an integer >= 4")
+        resolution = lattice_resolution(world.bounds, int(n_theta), resolution)
         if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating)) or not (
             math.isfinite(resolution) and resolution > 0
         ):
-            raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number")
-        if isinstance(n_theta, bool) or not isinstance(n_theta, (int, np.integer)) or n_theta < 4:
-            raise ValueError(f"n_theta (current value: {n_theta!r}) must be an integer >= 4")
+            raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number or None")
         if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
             raise ValueError(f"dynamics (current value: {dynamics!r}) must be one of {list(DYNAMICS)}")
         if dynamics == "unicycle" and n_theta % 8:
@@ -1035,7 +1086,8 @@ class Planner:
         if nx * ny * T > _MAX_NODES:
             raise ValueError(
                 f"resolution {resolution!r} and n_theta {n_theta!r} give {nx * ny * T} lattice nodes, more than {_MAX_NODES}: "
-                f"use a coarser lattice"
+                f"use a coarser lattice, or resolution=None for the finest that fits "
+                f"({lattice_resolution(world.bounds, T)!r} here)"
             )
         self.world = world
         self.resolution = h
@@ -1537,14 +1589,20 @@ _CACHE: "OrderedDict[tuple, Planner]" = OrderedDict()
 _CACHE_SIZE = 8
 
 
-def get_planner(world, resolution: float = 0.1, n_theta: int = 16, margin=None, dynamics: str = "holonomic") -> Planner:
+def get_planner(world, resolution=None, n_theta: int = 16, margin=None, dynamics: str = "holonomic") -> Planner:
     """The :class:`Planner` of ``world``, built on first use and cached (per world content, lattice, dynamics).
 
     Worlds are immutable and hashable, so two equal worlds share a planner.  Keeps
-    the 8 most recently used planners.
+    the 8 most recently used planners.  ``resolution=None`` is the step
+    :func:`lattice_resolution` picks (0.1 on worlds that fit): the same planner as
+    that step given explicitly.
     """
     if not isinstance(world, World):
         world = resolve_world(world)
+    if isinstance(n_theta, (int, np.integer)) and not isinstance(n_theta, bool) and n_theta >= 1:
+        resolution = lattice_resolution(world.bounds, int(n_theta), resolution)
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating)):
+        raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number or None")
     key = (world, float(resolution), int(n_theta), margin, dynamics)
     p = _CACHE.get(key)
     if p is None:

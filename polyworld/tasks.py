@@ -6,7 +6,8 @@ new one, in microseconds, from tables built once per world (:class:`TaskTables`)
 
 **The task lattice.**  :func:`polyworld.planning.get_planner` at
 :data:`TASK_RESOLUTION` and :data:`TASK_N_THETA` (a coarse lattice, built in
-milliseconds): its free nodes (clearance above the planner's margin), grouped by the
+milliseconds; on worlds too large for it, coarsened to fit
+:data:`polyworld.planning.MAX_NODES` by :func:`polyworld.planning.lattice_resolution`): its free nodes (clearance above the planner's margin), grouped by the
 connected component of the certified lattice graph (:attr:`Planner.labels`).
 
 **The draw** (:func:`_draw_task`, a numba kernel, so that the batched environment draws
@@ -100,6 +101,11 @@ GOAL_TRIES = 64
 START_TRIES = 256
 #: Field value meaning "unreachable from this node".
 FIELD_UNREACHABLE = 65535
+#: Largest goal-cell field table built (bytes): the fields of every cell cost
+#: ``2 cells N`` bytes, quadratic in the world's area (a 10 x 10 layout: about 40 MB;
+#: a 20 x 20 world already 16 times that), so geodesic shaping serves worlds up to
+#: about 15 x 15 units and larger ones get a ValueError that says so.
+FIELD_MAX_BYTES = 256 * 2**20
 
 #: Named fixed task sets (``task_set=`` of the environments).
 TASK_SETS = ("benchmark",)
@@ -367,7 +373,14 @@ class TaskTables:
         from .errors import InfeasibleError
         from .planning import get_planner
 
-        L = get_planner(world, resolution=TASK_RESOLUTION, n_theta=TASK_N_THETA)
+        from .planning import lattice_resolution
+        from .world import World, resolve_world
+
+        if not isinstance(world, World):
+            world = resolve_world(world)
+        # TASK_RESOLUTION, coarsened on worlds too large for it (planning.MAX_NODES)
+        h = lattice_resolution(world.bounds, TASK_N_THETA, default=TASK_RESOLUTION)
+        L = get_planner(world, resolution=h, n_theta=TASK_N_THETA)
         self.lattice = L
         self.world = L.world
         labels = np.ascontiguousarray(L.labels, dtype=np.int64)
@@ -476,6 +489,13 @@ class TaskTables:
         L = self.lattice
         nx, ny, T = L.shape
         N = nx * ny * T
+        size = 2 * self.cells.size * N
+        if size > FIELD_MAX_BYTES:
+            raise ValueError(
+                f"geodesic shaping on world {self.world.name!r} needs goal-cell fields of {self.cells.size} cells x {N} "
+                f"lattice nodes ({size / 2**20:.0f} MiB), more than FIELD_MAX_BYTES ({FIELD_MAX_BYTES / 2**20:.0f} MiB): "
+                f"use shaping='euclidean' on a world this large"
+            )
         # The graph is symmetric, so within a component every cost is at most twice the
         # eccentricity of any one node: one Dijkstra per component bounds them all.
         ecc = 0.0

@@ -646,6 +646,12 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
     Stops early (returns fewer) when a circle finds no place in ``tries`` draws.
     """
     out = []
+    # A hash of the placed circles by cell of side s = hi + gap: a circle that could be
+    # too close (|c - c'| < r + q + gap <= s) lies in one of the 3 x 3 cells about the
+    # new centre, so only those are tested; every other one passes the test anyway, so
+    # the draws and the result are those of testing all of them.
+    s = hi + gap
+    cells: dict = {}
     for _k in range(n):
         r = 0.5 * rng.uniform(lo, hi)
         m = r + gap
@@ -654,8 +660,11 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
         for _ in range(tries):
             cx = rng.uniform(b[0] + m, b[2] - m)
             cy = rng.uniform(b[1] + m, b[3] - m)
-            if all(math.hypot(cx - x, cy - y) >= r + q + gap for x, y, q in out):
+            i, j = int(math.floor((cx - b[0]) / s)), int(math.floor((cy - b[1]) / s))
+            near = [c for di in (-1, 0, 1) for dj in (-1, 0, 1) for c in cells.get((i + di, j + dj), ())]
+            if all(math.hypot(cx - x, cy - y) >= r + q + gap for x, y, q in near):
                 out.append((cx, cy, r))
+                cells.setdefault((i, j), []).append((cx, cy, r))
                 break
         else:
             return out
