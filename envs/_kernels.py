@@ -121,8 +121,9 @@ class Buffers(NamedTuple):
 
     #: float64 (N_STATE,): the ``S_*`` state, updated in place
     state: np.ndarray
-    #: float64 (robot parts x world parts, 7): pair distances at the current pose, kept up to date
-    #: (exact within :func:`_sense_cutoff`, ``inf`` for pairs beyond it; :func:`polyworld.motion._pair_distances`)
+    #: float64 (robot parts x world parts, 7): pair distances at the current pose, kept up to date for the
+    #: parts listed in ``near`` (exact within :func:`_sense_cutoff`; the other parts' pairs are beyond it and
+    #: never read: :func:`polyworld.motion._pair_distances_near`)
     cache: np.ndarray
     #: scratch of ``Scene.R``'s shape (the robot's placed vertices)
     RW: np.ndarray

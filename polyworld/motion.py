@@ -214,21 +214,20 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     superset of those :func:`_far` keeps, so the cache is the brute force's over
     all ``K`` parts bit for bit (:mod:`polyworld.grid`), at a cost that does not grow
     with ``K``.  ``near`` (int64, ``K + 1``) lists the parts whose entries are
-    computed: ``near[0]`` of them, ascending, in ``near[1:]``; every other part's
-    entries are ``inf``.  On entry it lists those of the previous call, whose
-    entries are reset to ``inf``; ``near[0] < 0`` marks a fresh cache, all reset.
+    computed: ``near[0]`` of them, ascending, in ``near[1:]``.  The kernels read the
+    entries of listed parts only; the others mean "farther than ``cutoff``", whatever
+    they hold (``inf`` once listed, the caller's initial value if never: nothing else
+    touches them, so a fresh cache costs no memory traffic for the parts it never
+    comes near).  On entry ``near`` lists the parts of the previous call, whose entries
+    are reset to ``inf``; ``near[0] < 0`` marks a fresh cache with none.
     """
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
-    if near[0] < 0:
-        for p in range(cache.shape[0]):
-            cache[p, 0] = np.inf
-    else:
-        for a in range(near[0]):
-            j = near[1 + a]
-            for i in range(nr):
-                cache[i * K + j, 0] = np.inf
+    for a in range(max(near[0], 0)):
+        j = near[1 + a]
+        for i in range(nr):
+            cache[i * K + j, 0] = np.inf
     m = _grid_query(grid, gcells, x, y, lim + radius, near, 1)
     # keep the parts the broad phase does not show far, in ascending order (insertion
     # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
@@ -285,8 +284,12 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
                 ncand += 1
     if reach > cutoff:  # pairs not computed may be within reach (never in the environments: _sense_cutoff)
         placed = False
+        n0 = near[0]
+        a = 0  # walks the listed parts (ascending) beside j
         for j in range(K):
-            if nr == 0 or cache[j, 0] != np.inf or _far(wb, j, x, y, radius, reach + CONTACT_SKIN):
+            while a < n0 and near[1 + a] < j:
+                a += 1
+            if nr == 0 or (a < n0 and near[1 + a] == j) or _far(wb, j, x, y, radius, reach + CONTACT_SKIN):
                 continue  # computed already (listed in near), or out of reach
             if not placed:
                 _place(R, x, y, th, RW)
