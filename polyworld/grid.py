@@ -59,8 +59,13 @@ G_X0, G_Y0, G_H, G_INV_H, G_NX, G_NY, G_PAD, G_K = range(8)
 G_HEADER = 8
 
 
-def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
+def part_grid(boxes, cell=None) -> tuple[np.ndarray, np.ndarray]:
     """Build the uniform grid over parts' boxes ``(x_min, y_min, x_max, y_max)``, one row per part.
+
+    ``cell`` is the cell side; None (default) picks about :data:`PARTS_PER_CELL` parts'
+    worth of area per cell (at most :data:`MAX_CELLS_PER_AXIS` cells along an axis).
+    It changes the cost only, never what the callers compute; ``cell=math.inf`` makes
+    one cell that lists every part: the scan over all parts, as a reference.
 
     Returns
     -------
@@ -79,7 +84,7 @@ def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
     ------
     GeometryError
         For boxes that are not an ``(K, 4)`` array of finite numbers with
-        ``x_min <= x_max`` and ``y_min <= y_max``.
+        ``x_min <= x_max`` and ``y_min <= y_max``, or a ``cell`` that is not positive.
 
     Examples
     --------
@@ -96,6 +101,8 @@ def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
         raise GeometryError(
             f"boxes (shape {B.shape}) must be a (K, 4) array of finite (x_min, y_min, x_max, y_max) with min <= max"
         )
+    if cell is not None and not (isinstance(cell, (int, float, np.integer, np.floating)) and cell > 0):
+        raise GeometryError(f"cell (current value: {cell!r}) must be a positive number (or None)")
     K = B.shape[0]
     delta = PART_GRID_PAD * length_scale(B)
     if K == 0:
@@ -103,11 +110,14 @@ def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
     x0, y0 = float(B[:, 0].min()), float(B[:, 1].min())
     width = max(float(B[:, 2].max()) - x0, 1e-300)
     height = max(float(B[:, 3].max()) - y0, 1e-300)
-    h = max(math.sqrt(width * height * PARTS_PER_CELL / K), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
-    if not h > 0.0:  # every box a single point, all at one place
-        h = 1.0
-    nx = max(1, int(math.ceil(width / h)))
-    ny = max(1, int(math.ceil(height / h)))
+    if cell is None:
+        h = max(math.sqrt(width * height * PARTS_PER_CELL / K), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
+        if not h > 0.0:  # every box a single point, all at one place
+            h = 1.0
+    else:
+        h = max(float(cell), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
+    nx = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(width / h))))
+    ny = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(height / h))))
     inv_h = 1.0 / h
     a0 = np.clip(np.floor((B[:, 0] - x0) * inv_h), 0, nx - 1).astype(np.int64)
     a1 = np.clip(np.floor((B[:, 2] - x0) * inv_h), 0, nx - 1).astype(np.int64)
@@ -131,12 +141,12 @@ def part_grid(boxes) -> tuple[np.ndarray, np.ndarray]:
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _grid_index(v, v0, inv_h, n):
-    """``floor((v - v0) / h)`` clamped to ``[0, n - 1]`` (``v`` may be infinite).
+    """``floor((v - v0) / h)`` clamped to ``[0, n - 1]`` (``v`` may be infinite, ``inv_h = 1 / h`` zero).
 
     ``np.floor`` keeps the float (numba's ``math.floor`` returns an integer, undefined for ``inf``).
     """
     f = np.floor((v - v0) * inv_h)
-    if f < 0.0:
+    if not f > 0.0:  # below the grid, or NaN (an infinite v on a one-cell grid, inv_h = 0)
         return 0
     if f > n - 1:
         return n - 1

@@ -1,0 +1,234 @@
+"""Worlds of any size (issue 16): the part grid, the adaptive lattice, large worlds with default arguments.
+
+The grid is checked against the brute force it replaces (every part tested), on random
+worlds and random queries, including queries on cell boundaries, of radius 0 and
+infinity and outside the grid; the environments with the grid against the same
+environments with a one-cell grid (which lists every part: the scan over all parts),
+bit for bit; plans on a 1,000-obstacle world against tests/naive.py at dense samples.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+
+import gymnasium as gym
+import naive
+import numpy as np
+import pytest
+
+import polyworld as pw
+from polyworld.envs._kernels import N_STATE
+from polyworld.grid import G_H, G_NX, G_NY, G_X0, G_Y0, grid_query, part_grid
+from polyworld.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, world_grid
+from polyworld.planning import DEFAULT_RESOLUTION, MAX_NODES, Planner, densify, get_planner, lattice_resolution
+from polyworld.tasks import FIELD_MAX_BYTES, TASK_RESOLUTION, get_task_tables
+
+
+def _box_gap(box, x, y):
+    """Distance from (x, y) to an axis-aligned box (plain Python)."""
+    dx = max(box[0] - x, 0.0, x - box[2])
+    dy = max(box[1] - y, 0.0, y - box[3])
+    return math.hypot(dx, dy)
+
+
+def _worlds():
+    yield pw.World.generate(48, bounds=(0, 0, 20, 20), seed=4)
+    yield pw.World.generate(150, bounds=(0, 0, 40, 40), seed=5, robot="lshape")
+    yield pw.World.generate(30, size=(0.2, 3.0), bounds=(-7, 3, 30, 17), seed=6, min_gap=0.3)
+    yield pw.World.layout("maze")
+
+
+# ============================================================================ the grid
+@pytest.mark.parametrize("world", list(_worlds()), ids=lambda w: f"{len(w.obstacles)} obstacles")
+def test_grid_reports_every_part_near_a_point_once(world):
+    """grid_query returns each part once, and a superset of the parts whose box lies within e (brute force)."""
+    boxes = world.part_boxes
+    G, C = world.part_grid
+    K = boxes.shape[0]
+    rng = np.random.default_rng(0)
+    xmin, ymin, xmax, ymax = world.bounds
+    x0, y0, h = G[G_X0], G[G_Y0], G[G_H]
+    out = np.empty(K, dtype=np.int64)
+    queries = [(rng.uniform(xmin - 3, xmax + 3), rng.uniform(ymin - 3, ymax + 3), e)
+               for e in (0.0, 0.3, 2.3, 7.0) for _ in range(150)]  # fmt: skip
+    # points on cell boundaries and radii that end exactly on them
+    queries += [(x0 + i * h, y0 + j * h, e) for i in range(0, int(G[G_NX]) + 1, 3) for j in range(0, int(G[G_NY]) + 1, 3)
+                for e in (0.0, h, 0.5 * h)]  # fmt: skip
+    queries += [(0.5 * (xmin + xmax), 0.5 * (ymin + ymax), math.inf), (xmin - 100.0, ymax + 100.0, 1.0)]
+    for x, y, e in queries:
+        n = grid_query(G, C, x, y, e, out)
+        got = out[:n].tolist()
+        assert len(got) == len(set(got)), (x, y, e)
+        want = {k for k in range(K) if _box_gap(boxes[k], x, y) <= e}
+        assert want <= set(got), (x, y, e, sorted(want - set(got)))
+    assert grid_query(G, C, 0.0, 0.0, math.inf, out) == K  # everything, once
+
+
+def test_grid_boxes_are_the_parts_boxes():
+    w = pw.World.generate(40, bounds=(0, 0, 20, 20), seed=2)
+    wb = part_bounds(w.packed.vertices, w.packed.offsets).reshape(-1, BOUND_STRIDE)
+    assert np.array_equal(w.part_boxes, wb[:, 3:7])
+    G, C = w.part_grid
+    G2, C2 = world_grid(wb.reshape(-1))
+    assert np.array_equal(G, G2) and np.array_equal(C, C2)
+    assert w.part_grid is w.part_grid  # built once per world
+
+
+@pytest.mark.parametrize("world", list(_worlds())[:3], ids=lambda w: f"{len(w.obstacles)} obstacles")
+def test_pair_distances_near_equals_the_scan_over_all_parts(world):
+    """The step's broad phase through the grid gives the brute force's pairs and distances, bit for bit."""
+    W, woff, _ = world.packed
+    Rp = world.robot_packed
+    R, roff = Rp.vertices, Rp.offsets
+    wb = part_bounds(W, woff)
+    G, C = world.part_grid
+    K, nr = woff.shape[0] - 1, roff.shape[0] - 1
+    radius = world.robot.radius
+    rng = np.random.default_rng(1)
+    xmin, ymin, xmax, ymax = world.bounds
+    cache = np.zeros((nr * K, 7))
+    ref = np.zeros((nr * K, 7))
+    near = np.full(K + 1, -1, dtype=np.int64)
+    RW = np.empty_like(R)
+    for t in range(300):
+        x, y, th = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax), rng.uniform(-math.pi, math.pi)
+        cutoff = (0.0, 0.4, 2.0, 6.0)[t % 4]
+        _place(R, x, y, th, RW)
+        _pair_distances_near(RW, roff, W, woff, wb, G, C, x, y, radius, cutoff, cache, near)
+        keep = [j for j in range(K) if not _far(wb, j, x, y, radius, cutoff + pw.constants.CONTACT_SKIN)]
+        assert near[1 : 1 + near[0]].tolist() == keep, (x, y, cutoff)  # the same parts, ascending
+        for j in keep:
+            for i in range(nr):
+                _pair_gjk(RW, roff, W, woff, i, j, i * K + j, ref)
+                assert np.array_equal(cache[i * K + j], ref[i * K + j])
+        dropped = np.ones(K, dtype=bool)
+        dropped[keep] = False
+        listed_before = np.isinf(cache[:, 0]).reshape(nr, K).all(axis=0) | (cache[:, 0] == 0.0).reshape(nr, K).all(axis=0)
+        assert listed_before[dropped].all()  # the others hold inf (listed once) or their initial value
+
+
+@pytest.mark.parametrize("env_id", ["polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDiscrete-v0"])
+def test_env_with_the_grid_equals_the_env_scanning_every_part(env_id):
+    """A one-cell grid lists every part (the scan over all of them): the trajectories are the same bit for bit."""
+    world = pw.World.generate(192, bounds=(0, 0, 40, 40), seed=0, robot="lshape")
+    a = gym.make(env_id, world=world)
+    b = gym.make(env_id, world=world)
+    ub = b.unwrapped
+    G1, C1 = part_grid(world.part_boxes, cell=math.inf)
+    assert G1[G_NX] == G1[G_NY] == 1
+    ub._grid, ub._grid_cells = G1, C1
+    ub._set_scene(ub._scene._replace(grid=G1, grid_cells=C1))
+    oa, _ = a.reset(seed=7)
+    ob, _ = b.reset(seed=7)
+    assert np.array_equal(oa, ob)
+    a.action_space.seed(0)
+    for t in range(1500):
+        act = a.action_space.sample()
+        ra = a.step(act)
+        rb = b.step(act)
+        assert np.array_equal(ra[0], rb[0]) and ra[1:4] == rb[1:4] and ra[4] == rb[4], t
+        assert np.array_equal(a.unwrapped._state[:N_STATE], ub._state[:N_STATE])
+        if ra[2] or ra[3]:
+            assert np.array_equal(a.reset()[0], b.reset()[0])
+
+
+def test_vector_env_equals_single_envs_on_a_large_world():
+    """The vector env and the single envs give the same steps on a 192-obstacle world (the grid in both)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from test_vector import run_equivalence
+
+    world = pw.World.generate(192, bounds=(0, 0, 40, 40), seed=3)
+    run_equivalence("polyworld/Navigate-v0", n=3, steps=600, world=world)
+
+
+@pytest.mark.parametrize("bad", [[[0, 0, 1]], [[0, 0, -1, 1]], [[0, 0, np.nan, 1]]])
+def test_part_grid_bad_boxes(bad):
+    with pytest.raises(pw.GeometryError, match="boxes"):
+        part_grid(bad)
+    with pytest.raises(pw.GeometryError, match="cell"):
+        part_grid([[0, 0, 1, 1]], cell=0.0)
+
+
+# ============================================================================ the lattice
+def test_lattice_resolution_fits_the_node_budget():
+    assert lattice_resolution((0, 0, 10, 10), 16) == DEFAULT_RESOLUTION == 0.1
+    assert lattice_resolution((0, 0, 10, 10), 8, default=TASK_RESOLUTION) == TASK_RESOLUTION
+    assert lattice_resolution((0, 0, 100, 100), 16, resolution=0.3) == 0.3  # given: as it is
+    for side in (20.0, 49.0, 50.0, 51.0, 100.0, 160.0, 333.3, 1000.0):
+        for T in (8, 16):
+            h = lattice_resolution((0, 0, side, 0.7 * side), T)
+            nodes = math.floor(side / h) * math.floor(0.7 * side / h) * T
+            assert h >= DEFAULT_RESOLUTION and nodes <= MAX_NODES, (side, T, h, nodes)
+            if h > DEFAULT_RESOLUTION:  # coarsened: within 2 % of the finest step that fits
+                assert h <= 1.02 * math.sqrt(side * 0.7 * side * T / MAX_NODES), (side, T, h)
+
+
+def test_planner_default_is_the_same_planner_as_the_explicit_step():
+    assert get_planner("maze") is get_planner("maze", resolution=None) is get_planner("maze", resolution=0.1)
+
+
+def test_too_fine_a_lattice_names_the_value_and_the_fix():
+    w = pw.World(bounds=(0, 0, 100, 100))
+    with pytest.raises(ValueError, match=r"resolution 0\.1 .* more than 4000000.*resolution=None .*0\.2"):
+        Planner(w, resolution=0.1)
+
+
+def test_geodesic_fields_refuse_a_world_too_large_for_them():
+    world = pw.World.generate(48, bounds=(0, 0, 40, 40), seed=1)
+    env = gym.make("polyworld/Navigate-v0", world=world, shaping="geodesic")
+    with pytest.raises(ValueError, match="FIELD_MAX_BYTES.*shaping='euclidean'"):
+        env.reset(seed=0)
+    assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts fit
+
+
+def test_generate_draws_the_worlds_it_drew_before():
+    """World.generate tests only nearby circles now: the same worlds as testing all (digest of the old code's output)."""
+    d = pw.World.generate(300, bounds=(0, 0, 60, 60), seed=11).to_dict()
+    digest = hashlib.sha256(json.dumps(d).encode()).hexdigest()
+    assert digest == GENERATE_300_DIGEST
+
+
+#: sha256 of ``json.dumps(World.generate(300, bounds=(0, 0, 60, 60), seed=11).to_dict())``
+#: by the code before the nearby-circle hash (commit c6e1b4d).
+GENERATE_300_DIGEST = "f6d886655dcae2d7a0df58f804780135b12a0abea0ff501837e306629ed3ef8b"
+
+
+# ============================================================================ a 1,000-obstacle world
+@pytest.fixture(scope="module")
+def big():
+    return pw.World.generate(1000, bounds=(0, 0, 100, 100), seed=0)
+
+
+def test_thousand_obstacle_world_makes_with_default_arguments(big):
+    env = gym.make("polyworld/Navigate-v0", world=big)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    u = env.unwrapped
+    assert u.task_tables.lattice.resolution == TASK_RESOLUTION
+    for _ in range(50):
+        obs, r, te, tr, info = env.step(env.action_space.sample())
+        assert math.isfinite(r)
+    assert u.planner.resolution == lattice_resolution(big.bounds, 16) == 0.2
+    assert math.prod(u.planner.shape) <= MAX_NODES
+    L = u.shortest_path_length()
+    assert math.isfinite(L) and L >= math.hypot(*(u.goal - u._start_pose[:2])) - 1e-9
+
+
+@pytest.mark.slow
+def test_planner_certified_on_a_large_world(big):
+    """Plans on the 1,000-obstacle world are collision-free for tests/naive.py at dense samples."""
+    P = get_planner(big)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        s, g, length = P.sample_task(rng, min_distance=15.0, max_distance=30.0)
+        res = P.plan(s, g)
+        assert res.success and abs(res.length - length) < 1e-9
+        D = densify(res.poses, 0.02, radius=big.robot.radius)
+        assert len(D) > 500
+        for q in D:
+            assert not naive.robot_collides(big, q), f"the robot at {q.tolist()} meets an obstacle"
