@@ -11,7 +11,9 @@ the kernels compiled and cached beforehand (compilation excluded):
 * ``reset``: a reset once the tables exist (mean over many);
 * ``step``: steps per second of the single environment (``gym.make``'s wrappers
   included) with random actions, *including* the resets of the episodes that end;
-* ``vec build``: ``gym.make_vec(..., num_envs=1024)`` and its first ``reset``;
+* ``vec build``: ``gym.make_vec(..., num_envs=1024)`` and its first ``reset``, the
+  process's second one (``first``: its first one, which also loads the vector
+  kernels' machine code from numba's cache, a cost per process and not per world);
 * ``vec step``: env-steps per second of that vector environment, random actions;
 * ``peak MB``: the process's peak resident memory (``ru_maxrss``), Python, numba and
   the compiled kernels included (the ``baseline`` line: the same process before any world).
@@ -39,8 +41,9 @@ WORLDS = ((12, 10.0), (48, 20.0), (192, 40.0), (768, 80.0), (3072, 160.0), (1000
 ENV_ID = "polyworld/Navigate-v0"
 VEC_ENVS = 1024
 #: Issue 16's goals for the 1,000-obstacle world: make + first reset (s), memory (MB),
-#: single env-steps/s including resets, make_vec(1024) build (s), vector env-steps/s.
-GOALS = {"make": 3.0, "peak_mb": 1024.0, "steps_per_s": 100_000.0, "vec_build": 5.0, "vec_steps_per_s": 500_000.0}
+#: single env-steps/s including resets, make_vec(1024) build (s, the process's first:
+#: the strict reading), vector env-steps/s.
+GOALS = {"make": 3.0, "peak_mb": 1024.0, "steps_per_s": 100_000.0, "vec_build_first": 5.0, "vec_steps_per_s": 500_000.0}
 
 
 def _world(n, side):
@@ -86,6 +89,14 @@ def _measure(n, side, quick):
             episodes += 1
     out["steps_per_s"] = steps / (time.perf_counter() - t)
     out["episodes"] = episodes
+    # the first make_vec of a process also loads the vector kernels' machine code from
+    # numba's cache (a cost per process, not per world); the second one is the world's
+    t = time.perf_counter()
+    v = gym.make_vec(ENV_ID, num_envs=VEC_ENVS, world=w)
+    v.reset(seed=0)
+    out["vec_build_first"] = time.perf_counter() - t
+    v.close()
+    del v
     t = time.perf_counter()
     v = gym.make_vec(ENV_ID, num_envs=VEC_ENVS, world=w)
     v.reset(seed=0)
@@ -185,11 +196,12 @@ def main():
         print(f"  measured {n} obstacles ({side:g} x {side:g}) at load {r['load']:.2f}", file=sys.stderr, flush=True)
     print(f"polyworld/Navigate-v0 at constant density; {os.cpu_count()} cores; load average {os.getloadavg()}")
     head = (f"{'obstacles':>10} {'world':>9} {'make+reset':>11} {'reset':>9} {'steps/s':>9} "
-            f"{'vec build':>10} {'vec steps/s':>12} {'peak MB':>8} {'load':>5}")  # fmt: skip
+            f"{'vec build (first)':>18} {'vec steps/s':>12} {'peak MB':>8} {'load':>5}")  # fmt: skip
     print(head)
     for r in rows:
         print(f"{r['obstacles']:>10,} {r['side']:>4g}x{r['side']:<4g} {r['make']:>10.2f}s {r['reset'] * 1e6:>7.1f}us "
-              f"{_fmt_rate(r['steps_per_s']):>9} {r['vec_build']:>9.2f}s {_fmt_rate(r['vec_steps_per_s']):>12} "
+              f"{_fmt_rate(r['steps_per_s']):>9} {r['vec_build']:>8.2f}s ({r['vec_build_first']:.2f}s) "
+              f"{_fmt_rate(r['vec_steps_per_s']):>12} "
               f"{r['peak_mb']:>8.0f} {r['load']:>5.2f}")  # fmt: skip
     print(f"baseline (process before any world): {rows[0]['baseline_mb']:.0f} MB")
     a = rows[0]

@@ -145,7 +145,10 @@ class NavigateEnv(gym.Env, EzPickle):
     first, nearest first (ties: lower obstacle index first), so the k entries are
     the k nearest obstacles whenever those are within ``sensor_range``.  Sensing
     only what is near lets the step skip the GJK calls of far obstacles (a
-    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`).
+    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`,
+    over the parts a uniform grid built once per world lists near the robot,
+    :mod:`polyworld.grid`): a step costs about the same in a world of 12 obstacles
+    or of 3,000 (``bench/scale.py``).
 
     ### Image observations
 

@@ -38,7 +38,12 @@ the step and are skipped; a broad phase (:func:`part_bounds`: a bounding circle 
 box per world part, the disc of radius ``r`` about the reference point for the
 robot) skips them without a GJK call when its lower bound on the distance already
 exceeds that reach, and the end-of-step distances are computed only for the pairs
-that may lie within the caller's cutoff (``inf`` marks the others).  Iterating stops when the whole step is certified, or at
+that may lie within the caller's cutoff (``inf`` marks the others).  The parts the
+broad phase tests come from the world's part grid (:mod:`polyworld.grid`, built once
+per world), a superset of those it keeps, so a step costs the same whatever the
+number of obstacles, with the results of testing every part, bit for bit; the
+kernels keep the list of parts whose pairs are computed (``near``) and visit only
+those.  Iterating stops when the whole step is certified, or at
 contact: a pair closing in (``mu > 0``) within ``2 skin``, an advance below
 ``ADVANCE_MIN_STEP``, or ``ADVANCE_MAX_ITERS`` iterations.  At contact the robot
 stays at the last certified pose, so it never tunnels through a thin wall and never
