@@ -121,14 +121,14 @@ class Buffers(NamedTuple):
 
     #: float64 (N_STATE,): the ``S_*`` state, updated in place
     state: np.ndarray
-    #: float64 (robot parts x world parts, 7): pair distances at the current pose, kept up to date for the
-    #: parts listed in ``near`` (exact within :func:`_sense_cutoff`; the other parts' pairs are beyond it and
-    #: never read: :func:`polyworld.motion._pair_distances_near`)
+    #: float64 (robot parts x M slots, 7): the pair distances at the current pose of the parts within
+    #: :func:`_sense_cutoff` (and some a little farther), pair ``(i, slot a)`` at ``i * M + a``; the parts without a
+    #: slot are farther (:func:`polyworld.motion._pair_distances_near`)
     cache: np.ndarray
     #: scratch of ``Scene.R``'s shape (the robot's placed vertices)
     RW: np.ndarray
-    #: int64 (world parts + 1,): the parts whose pairs ``cache`` holds computed, count first
-    #: (:func:`polyworld.motion._pair_distances_near`; ``near[0] = -1`` before the first reset)
+    #: int64 (M + 1,): how many slots are used, then the part of each slot, ascending
+    #: (:func:`polyworld.motion._pair_distances_near`; ``M`` = :func:`polyworld.motion.slots_for`)
     near: np.ndarray
     #: float32: the observation vector
     obs: np.ndarray
@@ -201,7 +201,7 @@ def _clearance_cap(params):
 
 @kernel(numpy_errors=True, allocates=False)
 def _sense_cutoff(params):
-    """Distance within which a step computes exact pair distances (the others are marked ``inf``).
+    """Distance within which a step computes exact pair distances (the other parts get no slot in the cache).
 
     At least :func:`_clearance_cap` (obstacles beyond ``sensor_range`` are "not
     sensed"; the clearance penalty and the safety cost need the exact clearance
@@ -220,7 +220,7 @@ def _observe(env, scene):
     """Write the observation of ``env.state`` into ``env.obs``.
 
     ``env.cache`` holds the pair distances at the current pose, exact up to
-    :func:`_sense_cutoff` (``inf`` marks pairs not computed, farther than it); also
+    :func:`_sense_cutoff` (the parts without a slot are farther than it); also
     writes the minimum clearance (capped at :func:`_clearance_cap`) and the safety cost into
     ``env.out`` and ``(x, y, g_x, g_y)`` into ``env.goal_out``.
     """
@@ -235,9 +235,9 @@ def _observe(env, scene):
     c = math.cos(th)
     s = math.sin(th)
     k = scene.k_nearest
-    K = owner.shape[0]
     nr = scene.roff.shape[0] - 1
     near = env.near
+    M = near.shape[0] - 1
     i = 0
     if not scene.goal_conditioned:
         ex = state[S_GX] - x
@@ -265,26 +265,26 @@ def _observe(env, scene):
     obs[i + 2] = state[S_W] / params[P_WMAX]
     i += 3
     # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
-    # obstacle's parts and the robot's parts; the cache marks pairs beyond the sensing
-    # cutoff with inf), in one scan over the pairs.  The slots being filled hold,
+    # obstacle's parts and the robot's parts; the cache holds the pairs within the
+    # sensing cutoff), in one scan over the pairs.  The slots being filled hold,
     # meanwhile, each sensed obstacle's nearest pair so far and its index (integers,
     # exact in float32), kept sorted by (distance, obstacle index); the first pair of
     # an obstacle to reach its minimum distance is the one reported.  Only the pairs
-    # of the parts listed in env.near are finite; they are visited in the order of
-    # the pair index p = i K + j (near is ascending), as a scan of all pairs would.
+    # of the parts in env.near's slots are computed; they are visited in the order of
+    # the pair index i K + j (the slots' parts ascend), as a scan of all pairs would.
     sr = params[P_SENSOR_R]
     clear = np.inf
     cnt = 0
     nn = near[0]
     for ir in range(nr):
         for jn in range(nn):
-            p = ir * K + near[1 + jn]
+            p = ir * M + jn
             d = cache[p, 0]
             if d < clear:
                 clear = d
             if not d <= sr or k == 0:
                 continue
-            o = owner[p % K]
+            o = owner[near[1 + jn]]
             for m in range(cnt):  # already in a slot: keep the nearer pair
                 if int(obs[i + 3 * m + 1]) == o:
                     if not d < cache[int(obs[i + 3 * m]), 0]:

@@ -21,7 +21,7 @@ from polyworld._checks import count, nonneg, positive
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
 from polyworld.motion import (  # fmt: skip
-    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, world_grid,
+    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
 )
 from polyworld.raster import part_halfplanes
 from polyworld.se2 import wrap_angle
@@ -219,7 +219,8 @@ class NavigateEnv(gym.Env, EzPickle):
 
     Every reset draws a fresh task (:mod:`polyworld.tasks`, in microseconds): the start
     pose is uniform over the free nodes of a coarse lattice of the configuration space
-    (0.25 units, 8 headings; free: clearance above the planner's margin) plus a
+    (0.25 units, 8 headings, coarsened on worlds too large for it,
+    :func:`polyworld.planning.lattice_resolution`; free: clearance above the planner's margin) plus a
     continuous offset within the node's cell, and the goal pose is drawn the same way
     among the nodes of the start's connected component, at a straight-line distance in
     ``[min_goal_distance, max_goal_distance]`` (rejection sampling).  Both poses pass
@@ -485,13 +486,10 @@ class NavigateEnv(gym.Env, EzPickle):
         assert np.all(np.diff(self._owner) >= 0), "packed world parts must be grouped by obstacle"
         self._wb = part_bounds(self._W, self._woff)
         self._radius = float(self.world.robot.radius)
-        npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
-        self._cache = np.zeros((npairs, 7))
+        self._npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)  # all (robot part, world part) pairs
         self._RW = np.empty_like(self._R)
         # the uniform grid over the world's parts (built once per world, shared through the world's cache)
-        # and the list of parts whose pairs the cache holds (-1: none yet, see polyworld.motion._pair_distances_near)
         self._grid, self._grid_cells = self.world.part_grid
-        self._near = np.full(self._woff.shape[0], -1, dtype=np.int64)
         angles, grid, cells = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
@@ -518,6 +516,11 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_IMG_PIX] = self.image_extent / self.image_size
         P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
         self._params = P
+        # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
+        # can list near any point, polyworld.motion.slots_for), and the part of each slot (near[0]: how many)
+        M = slots_for(self._grid, self._grid_cells, self._radius, float(_sense_cutoff(P)))
+        self._cache = np.zeros(((self._roff.shape[0] - 1) * M, 7))
+        self._near = np.zeros(M + 1, dtype=np.int64)
         # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
         # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
         outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
@@ -752,7 +755,7 @@ class NavigateEnv(gym.Env, EzPickle):
 
     def _touches(self, pose) -> bool:
         """The robot at ``pose`` meets an obstacle (GJK distance 0; nothing of the episode changes)."""
-        cache = np.empty_like(self._cache)
+        cache = np.empty((self._npairs, 7))
         RW = np.empty_like(self._RW)
         _place(self._R, float(pose[0]), float(pose[1]), float(pose[2]), RW)
         _pair_distances(RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, cache)
@@ -1076,7 +1079,7 @@ class NavigateEnv(gym.Env, EzPickle):
         Computed afresh for every pair (the step's cache holds only the pairs within
         the sensing cutoff), so the k nearest are reported however far they are.
         """
-        C = np.empty_like(self._cache)
+        C = np.empty((self._npairs, 7))
         if C.shape[0] == 0 or self.k_nearest == 0:
             return []
         RW = np.empty_like(self._RW)
@@ -1138,13 +1141,16 @@ class NavigateEnv(gym.Env, EzPickle):
         from polyworld.crosscheck import pymunk_intersects
 
         C = self._cache
-        K = self._owner.shape[0]
+        M = self._near.shape[0] - 1
         RWp = self._RW
         for p in range(C.shape[0]):
+            i, a = divmod(p, M)
+            if a >= self._near[0]:
+                continue  # a free slot
+            j = int(self._near[1 + a])
             d = float(C[p, 0])
             if d <= TOUCH_BAND or d > 4.0 * CONTACT_SKIN + self._radius:
-                continue  # inside the band, too far for pymunk to be in doubt, or not computed (inf)
-            i, j = divmod(p, K)
+                continue  # inside the band, or too far for pymunk to be in doubt
             A = RWp[self._roff[i] : self._roff[i + 1]]
             B = self._W[self._woff[j] : self._woff[j + 1]]
             if pymunk_intersects(A, B):

@@ -514,7 +514,7 @@ class NavigateVectorEnv(VectorEnv):
         self._imaging_args = tuple(tpl._imaging._replace(params=self._params))
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
-            near=np.full((N,) + tpl._near.shape, -1, dtype=np.int64),
+            near=np.zeros((N,) + tpl._near.shape, dtype=np.int64),
             obs=self._obs, goal_out=self._goal_out, out=self._outs,
         )  # fmt: skip
         self._A = np.zeros((N, self._adim))

@@ -44,7 +44,7 @@ from ._numba import kernel
 from .constants import PART_GRID_PAD, length_scale
 from .errors import GeometryError
 
-__all__ = ["part_grid", "grid_query", "PARTS_PER_CELL"]
+__all__ = ["part_grid", "grid_query", "grid_capacity", "PARTS_PER_CELL"]
 
 #: Target number of parts per cell (a cost knob only: results do not depend on it).
 #: About one: a query of the environments (half side ~2.3 units at the default
@@ -168,11 +168,12 @@ def _grid_range(G, x, y, e):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _grid_query(G, C, x, y, e, out, base):
+def _grid_query(G, C, x, y, e, out, base, cap):
     """Write into ``out[base:]`` every part listed in the cells the padded square about ``(x, y)`` meets, once each.
 
-    Returns the number written.  Order: by cell (``i`` fastest), ascending within a
-    cell; not sorted overall.  ``out`` needs room for ``K`` entries after ``base``.
+    Returns the number written, or -1 if there are more than ``cap`` (``out`` has room
+    for ``cap`` entries after ``base``; :func:`grid_capacity` bounds the count).  Order:
+    by cell (``i`` fastest), ascending within a cell; not sorted overall.
     """
     nx = int(G[G_NX])
     nc = nx * int(G[G_NY])
@@ -185,6 +186,8 @@ def _grid_query(G, C, x, y, e, out, base):
             for q in range(nc + 1 + C[c], nc + 1 + C[c + 1]):
                 k = C[q]
                 if max(C[F + 2 * k], i0) == i and max(C[F + 2 * k + 1], j0) == j:
+                    if n == cap:
+                        return -1
                     out[base + n] = k
                     n += 1
     return n
@@ -198,4 +201,36 @@ def grid_query(G, C, x: float, y: float, e: float, out) -> int:
     """
     if not (math.isfinite(x) and math.isfinite(y)) or not e >= 0:
         raise GeometryError(f"(x, y, e) (current value: {(x, y, e)!r}) must be finite coordinates and a distance e >= 0")
-    return int(_grid_query(G, C, float(x), float(y), float(e), out, 0))
+    n = int(_grid_query(G, C, float(x), float(y), float(e), out, 0, out.shape[0]))
+    if n < 0:
+        raise GeometryError(f"out (length {out.shape[0]}) has no room for every part listed: give it grid_capacity(G, C, e) entries")
+    return n
+
+
+def grid_capacity(G, C, e: float) -> int:
+    """An upper bound on the number of parts a query of half side ``e`` reports, wherever its centre.
+
+    A query visits at most ``B = floor(2 (e + delta) / h) + 3`` cells along each axis
+    (one more than the span needs, for the round-off of the cell indices), so it
+    reports at most the largest number of listings in any ``B x B`` block of cells
+    (a part listed in several of them is counted in each: an over-count); never
+    more than ``K``.  Sizes the slots of the environments' caches.
+
+    Examples
+    --------
+    >>> G, C = part_grid([[0.0, 0.0, 1.0, 1.0], [3.0, 0.0, 4.0, 1.0], [9.0, 9.0, 9.5, 9.5]])
+    >>> grid_capacity(G, C, 0.0) <= 3, grid_capacity(G, C, 100.0)
+    (True, 3)
+    """
+    K = int(G[G_K])
+    if not e < math.inf:
+        return K
+    nx, ny = int(G[G_NX]), int(G[G_NY])
+    nc = nx * ny
+    counts = np.diff(C[: nc + 1]).reshape(ny, nx)
+    B = int(math.floor(2.0 * (e + G[G_PAD]) * G[G_INV_H])) + 3
+    bx, by = min(B, nx), min(B, ny)
+    S = np.zeros((ny + 1, nx + 1), dtype=np.int64)
+    S[1:, 1:] = counts.cumsum(axis=0).cumsum(axis=1)
+    block = S[by:, bx:] - S[:-by, bx:] - S[by:, :-bx] + S[:-by, :-bx]
+    return int(min(K, block.max()))

@@ -42,8 +42,9 @@ that may lie within the caller's cutoff (``inf`` marks the others).  The parts t
 broad phase tests come from the world's part grid (:mod:`polyworld.grid`, built once
 per world), a superset of those it keeps, so a step costs the same whatever the
 number of obstacles, with the results of testing every part, bit for bit; the
-kernels keep the list of parts whose pairs are computed (``near``) and visit only
-those.  Iterating stops when the whole step is certified, or at
+kernels keep the pairs of those parts only, in slots (``near`` names the part of
+each slot; :func:`_pair_distances_near`), so an environment's cache is small
+however many parts the world has.  Iterating stops when the whole step is certified, or at
 contact: a pair closing in (``mu > 0``) within ``2 skin``, an advance below
 ``ADVANCE_MIN_STEP``, or ``ADVANCE_MAX_ITERS`` iterations.  At contact the robot
 stays at the last certified pose, so it never tunnels through a thin wall and never
@@ -67,11 +68,11 @@ from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
 from .gjk import _gjk2d_range  # GJK distance of seed F.5
-from .grid import _grid_query, part_grid
+from .grid import _grid_query, grid_capacity, part_grid
 from .polygon import as_polygon, pack_parts
 from .se2 import _transform, _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
-__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "part_bounds", "world_grid"]
+__all__ = ["DYNAMICS", "AdvanceResult", "advance", "integrate", "part_bounds", "world_grid", "slots_for"]
 
 #: Dynamics model name -> kernel code.
 DYNAMICS = {"holonomic": 0, "unicycle": 1}
@@ -206,34 +207,31 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
 
 @kernel(numpy_errors=True, allocates=False)
 def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
-    """:func:`_pair_distances` of the pairs that may be within ``cutoff``; ``inf`` for the others.
+    """:func:`_pair_distances` of the pairs that may be within ``cutoff``, in slots; the others are not computed.
 
     The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
     part shown (:func:`_far`) farther than ``cutoff + CONTACT_SKIN`` is farther than
-    ``cutoff`` from every robot part: its pairs get ``cache[p, 0] = inf`` ("not
-    computed, farther than cutoff") and no GJK call.  Every pair at distance
-    ``<= cutoff`` is computed exactly; so are some a little farther.
+    ``cutoff`` from every robot part: it gets no GJK call and no slot ("not computed,
+    farther than cutoff").  Every pair at distance ``<= cutoff`` is computed exactly;
+    so are some a little farther.
 
     The parts tested are those the world's part grid ``(grid, gcells)``
     (:func:`polyworld.grid.part_grid` over the parts' boxes) lists near ``(x, y)``: a
-    superset of those :func:`_far` keeps, so the cache is the brute force's over
-    all ``K`` parts bit for bit (:mod:`polyworld.grid`), at a cost that does not grow
-    with ``K``.  ``near`` (int64, ``K + 1``) lists the parts whose entries are
-    computed: ``near[0]`` of them, ascending, in ``near[1:]``.  The kernels read the
-    entries of listed parts only; the others mean "farther than ``cutoff``", whatever
-    they hold (``inf`` once listed, the caller's initial value if never: nothing else
-    touches them, so a fresh cache costs no memory traffic for the parts it never
-    comes near).  On entry ``near`` lists the parts of the previous call, whose entries
-    are reset to ``inf``; ``near[0] < 0`` marks a fresh cache with none.
+    superset of those :func:`_far` keeps, so the pairs and their distances are the
+    brute force's over all ``K`` parts bit for bit (:mod:`polyworld.grid`), at a cost
+    that does not grow with ``K``.  The kept parts get the slots ``a = 0, 1, ...`` in
+    ascending order: ``near[0]`` is their number and ``near[1 + a]`` the part of slot
+    ``a``; the pair of robot part ``i`` and slot ``a`` is ``cache[i * M + a]``, ``M =
+    near.shape[0] - 1`` slots (at least :func:`polyworld.grid.grid_capacity` for the
+    query's half side ``cutoff + CONTACT_SKIN + radius``; the whole cache is rewritten,
+    so nothing of an earlier call remains; ``RuntimeError`` if the grid lists more).
     """
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    M = near.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
-    for a in range(max(near[0], 0)):
-        j = near[1 + a]
-        for i in range(nr):
-            cache[i * K + j, 0] = np.inf
-    m = _grid_query(grid, gcells, x, y, lim + radius, near, 1)
+    m = _grid_query(grid, gcells, x, y, lim + radius, near, 1, M)
+    if m < 0:
+        raise RuntimeError("the part grid lists more parts near the robot than the cache has slots")
     # keep the parts the broad phase does not show far, in ascending order (insertion
     # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
     n = 0
@@ -250,26 +248,27 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     for a in range(n):
         j = near[1 + a]
         for i in range(nr):
-            _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
+            _pair_gjk(RW, roff, W, woff, i, j, i * M + a, cache)
 
 
 @kernel(numpy_errors=True, allocates=False)
 def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
-    ``cache`` holds the pair distances at ``q0`` (from :func:`_pair_distances` or
-    :func:`_pair_distances_near` with ``cutoff``: ``inf`` marks a pair not computed,
-    whose lower bound exceeds ``cutoff + CONTACT_SKIN``); ``RW`` is scratch of R's
-    shape.  Pairs that can be reached in the step (distance at most ``reach = |dp| +
-    r |dtheta| + 2 CONTACT_SKIN``) are the candidates.  When ``reach > cutoff``, a
-    pair not computed whose lower bound is within ``reach`` is computed first; the
-    others are farther than ``reach``.  Each iteration recomputes the candidates at
-    the new pose; one found farther than ``reach`` there stays farther than
-    ``CONTACT_SKIN`` over the rest of the step and drops out.  On return ``cache``
-    holds the candidates' distances at the last pose computed (the other entries
-    are stale).  ``near`` lists the parts with computed entries (as
-    :func:`_pair_distances_near` leaves it; the parts computed here are appended):
-    only their pairs are visited, in an order the results do not depend on.
+    ``cache`` and ``near`` hold the pair distances at ``q0`` in slots, as
+    :func:`_pair_distances_near` with ``cutoff`` leaves them (a part without a slot
+    was not computed: its lower bound exceeds ``cutoff + CONTACT_SKIN``); ``RW`` is
+    scratch of R's shape.  Pairs that can be reached in the step (distance at most
+    ``reach = |dp| + r |dtheta| + 2 CONTACT_SKIN``) are the candidates.  When ``reach
+    > cutoff``, a part without a slot whose lower bound is within ``reach`` is
+    computed first, into the next free slot (if none is free the robot does not
+    move: ``(0, True, 0)``; never in the environments, whose cutoff exceeds any
+    step's reach, :func:`polyworld.envs._kernels._sense_cutoff`); the others are
+    farther than ``reach``.  Each iteration recomputes the candidates at the new pose;
+    one found farther than ``reach`` there stays farther than ``CONTACT_SKIN`` over
+    the rest of the step and drops out.  On return ``cache`` holds the candidates'
+    distances at the last pose computed (the other slots are stale).  The results
+    do not depend on the order the slots are visited in.
 
     Returns ``(t, collided, iterations)``: the robot ends at ``q(t)``; ``collided``
     when it stopped at contact before ``t = 1``.  The CA bound of the module
@@ -280,31 +279,34 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         return 1.0, False, 0
     nr = roff.shape[0] - 1
     K = woff.shape[0] - 1
+    M = near.shape[0] - 1
     reach = L + 2.0 * CONTACT_SKIN
     ncand = 0
     for a in range(near[0]):
-        j = near[1 + a]
         for i in range(nr):
-            if cache[i * K + j, 0] <= reach:
+            if cache[i * M + a, 0] <= reach:
                 ncand += 1
     if reach > cutoff:  # pairs not computed may be within reach (never in the environments: _sense_cutoff)
         placed = False
         n0 = near[0]
-        a = 0  # walks the listed parts (ascending) beside j
+        a = 0  # walks the slots' parts (ascending) beside j
         for j in range(K):
             while a < n0 and near[1 + a] < j:
                 a += 1
             if nr == 0 or (a < n0 and near[1 + a] == j) or _far(wb, j, x, y, radius, reach + CONTACT_SKIN):
-                continue  # computed already (listed in near), or out of reach
+                continue  # computed already (in a slot), or out of reach
+            if near[0] >= M:
+                return 0.0, True, 0  # no free slot: do not move (never in the environments)
             if not placed:
                 _place(R, x, y, th, RW)
                 placed = True
+            q = near[0]
             for i in range(nr):
-                _pair_gjk(RW, roff, W, woff, i, j, i * K + j, cache)
-                if cache[i * K + j, 0] <= reach:
+                _pair_gjk(RW, roff, W, woff, i, j, i * M + q, cache)
+                if cache[i * M + q, 0] <= reach:
                     ncand += 1
-            near[1 + near[0]] = j
-            near[0] += 1
+            near[1 + q] = j
+            near[0] = q + 1
     if ncand == 0:
         return 1.0, False, 0
     rot = radius * abs(dth)
@@ -316,9 +318,8 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         tau = rem
         contact = False
         for a in range(near[0]):
-            j = near[1 + a]
             for i in range(nr):
-                p = i * K + j
+                p = i * M + a
                 d = cache[p, 0]
                 if not d <= reach:
                     continue  # not a candidate (or dropped out)
@@ -351,7 +352,7 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         for a in range(near[0]):
             j = near[1 + a]
             for i in range(nr):
-                p = i * K + j
+                p = i * M + a
                 if cache[p, 0] <= reach:
                     _pair_gjk(RW, roff, W, woff, i, j, p, cache)
     return t, collided, it
@@ -361,11 +362,11 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
 def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
-    ``cache`` and ``near`` hold the pair distances at the start pose as
-    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all of them, all
-    parts listed in ``near``); ``(grid, gcells)`` is the world's part grid
+    ``cache`` and ``near`` hold the pair distances at the start pose in slots, as
+    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all pairs, part ``j``
+    in slot ``j``); ``(grid, gcells)`` is the world's part grid
     (:func:`polyworld.grid.part_grid`); ``RW`` is scratch of R's shape.  Updates
-    ``state[0:3]`` to the final pose and ``cache`` to the pair distances there by
+    ``state[0:3]`` to the final pose and ``cache`` and ``near`` to the pair distances there by
     :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
     every pair); ``RW`` holds the robot's placed vertices on return.  Returns
     ``(t, collided)``.  (The distances are recomputed even when the robot did not
@@ -388,15 +389,14 @@ def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth
     _place(R, nx_, ny_, nth, RW)
     _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
     # verify with the contact test (seed F.2) every pair the motion could reach (the
-    # others are farther than reach: not listed in near, or listed with a larger distance)
+    # parts without a slot are farther than cut >= reach)
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    M = near.shape[0] - 1
     bad = False
     for a in range(near[0]):
         j = near[1 + a]
         for i in range(nr):
-            p = i * K + j
-            if cache[p, 0] <= reach:
+            if cache[i * M + a, 0] <= reach:
                 if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
                     bad = True
     if bad:
@@ -434,6 +434,15 @@ def part_bounds(W, woff) -> np.ndarray:
     out = np.zeros(BOUND_STRIDE * (woff.shape[0] - 1))
     _part_bounds(W, woff, out)
     return out
+
+
+def slots_for(grid, gcells, radius, cutoff) -> int:
+    """Slots an environment's cache needs: :func:`polyworld.grid.grid_capacity` for the broad phase's query.
+
+    The query of :func:`_pair_distances_near` has half side ``cutoff + CONTACT_SKIN +
+    radius``; at least one slot.
+    """
+    return max(1, grid_capacity(grid, gcells, cutoff + CONTACT_SKIN + radius))
 
 
 def world_grid(wb) -> tuple[np.ndarray, np.ndarray]:
@@ -543,7 +552,7 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     wb = part_bounds(W, woff)
     grid, gcells = world_grid(wb)
     K = woff.shape[0] - 1
-    near = np.concatenate([[K], np.arange(K)]).astype(np.int64)  # every pair computed above
+    near = np.concatenate([[K], np.arange(K)]).astype(np.int64)  # every pair computed above: part j in slot j
     t, collided = _move(Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near)
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 

@@ -496,9 +496,14 @@ def test_pymunk_check_mode():
     O = env.world.obstacles[0]
     cx, cy = O.centroid
     env._state[:3] = (cx, cy, 0.0)
-    from polyworld.motion import _place
+    from polyworld.envs._kernels import _sense_cutoff
+    from polyworld.motion import _pair_distances_near, _place
 
     _place(env._R, cx, cy, 0.0, env._RW)
+    # the cache's slots at the new pose (the parts near it), then a small positive distance claimed for all
+    _pair_distances_near(env._RW, env._roff, env._W, env._woff, env._wb, env._grid, env._grid_cells, cx, cy,
+                         env._radius, _sense_cutoff(env._params), env._cache, env._near)  # fmt: skip
+    assert env._near[0] > 0
     env._cache[:, 0] = 1e-3
     with pytest.raises(AssertionError, match="pymunk"):
         env._check_pymunk()

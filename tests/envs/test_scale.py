@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 import polyworld as pw
-from polyworld.envs._kernels import N_STATE
+from polyworld.envs._kernels import N_STATE, Buffers
 from polyworld.grid import G_H, G_NX, G_NY, G_X0, G_Y0, grid_query, part_grid
-from polyworld.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, world_grid
+from polyworld.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, slots_for, world_grid
 from polyworld.planning import DEFAULT_RESOLUTION, MAX_NODES, Planner, densify, get_planner, lattice_resolution
 from polyworld.tasks import FIELD_MAX_BYTES, TASK_RESOLUTION, get_task_tables
 
@@ -88,9 +88,11 @@ def test_pair_distances_near_equals_the_scan_over_all_parts(world):
     radius = world.robot.radius
     rng = np.random.default_rng(1)
     xmin, ymin, xmax, ymax = world.bounds
-    cache = np.zeros((nr * K, 7))
+    M = slots_for(G, C, radius, 6.0)
+    assert M <= K
+    cache = np.zeros((nr * M, 7))
     ref = np.zeros((nr * K, 7))
-    near = np.full(K + 1, -1, dtype=np.int64)
+    near = np.zeros(M + 1, dtype=np.int64)
     RW = np.empty_like(R)
     for t in range(300):
         x, y, th = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax), rng.uniform(-math.pi, math.pi)
@@ -98,15 +100,29 @@ def test_pair_distances_near_equals_the_scan_over_all_parts(world):
         _place(R, x, y, th, RW)
         _pair_distances_near(RW, roff, W, woff, wb, G, C, x, y, radius, cutoff, cache, near)
         keep = [j for j in range(K) if not _far(wb, j, x, y, radius, cutoff + pw.constants.CONTACT_SKIN)]
-        assert near[1 : 1 + near[0]].tolist() == keep, (x, y, cutoff)  # the same parts, ascending
-        for j in keep:
+        assert near[1 : 1 + near[0]].tolist() == keep, (x, y, cutoff)  # the same parts, ascending, one slot each
+        for a, j in enumerate(keep):
             for i in range(nr):
                 _pair_gjk(RW, roff, W, woff, i, j, i * K + j, ref)
-                assert np.array_equal(cache[i * K + j], ref[i * K + j])
-        dropped = np.ones(K, dtype=bool)
-        dropped[keep] = False
-        listed_before = np.isinf(cache[:, 0]).reshape(nr, K).all(axis=0) | (cache[:, 0] == 0.0).reshape(nr, K).all(axis=0)
-        assert listed_before[dropped].all()  # the others hold inf (listed once) or their initial value
+                assert np.array_equal(cache[i * M + a], ref[i * K + j])
+
+
+def test_slots_bound_the_parts_any_query_lists():
+    """grid_capacity bounds what a query reports anywhere (brute force over many centres), and is K for e = inf."""
+    from polyworld.grid import grid_capacity
+
+    for world in _worlds():
+        G, C = world.part_grid
+        K = world.part_boxes.shape[0]
+        out = np.empty(K, dtype=np.int64)
+        rng = np.random.default_rng(2)
+        xmin, ymin, xmax, ymax = world.bounds
+        assert grid_capacity(G, C, math.inf) == K
+        for e in (0.0, 0.5, 2.3, 9.0):
+            cap = grid_capacity(G, C, e)
+            most = max(grid_query(G, C, rng.uniform(xmin - 2, xmax + 2), rng.uniform(ymin - 2, ymax + 2), e, out)
+                       for _ in range(400))  # fmt: skip
+            assert most <= cap <= K, (e, most, cap)
 
 
 @pytest.mark.parametrize("env_id", ["polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDiscrete-v0"])
@@ -120,6 +136,9 @@ def test_env_with_the_grid_equals_the_env_scanning_every_part(env_id):
     assert G1[G_NX] == G1[G_NY] == 1
     ub._grid, ub._grid_cells = G1, C1
     ub._set_scene(ub._scene._replace(grid=G1, grid_cells=C1))
+    K, nr = ub._woff.shape[0] - 1, ub._roff.shape[0] - 1  # a slot for every part
+    ub._cache, ub._near = np.zeros((nr * K, 7)), np.zeros(K + 1, dtype=np.int64)
+    ub._buffers = tuple(Buffers(*ub._buffers)._replace(cache=ub._cache, near=ub._near))
     oa, _ = a.reset(seed=7)
     ob, _ = b.reset(seed=7)
     assert np.array_equal(oa, ob)
@@ -210,6 +229,8 @@ def test_thousand_obstacle_world_makes_with_default_arguments(big):
     assert env.observation_space.contains(obs)
     u = env.unwrapped
     assert u.task_tables.lattice.resolution == TASK_RESOLUTION
+    slots, parts = u._near.shape[0] - 1, u._woff.shape[0] - 1
+    assert parts > 1000 and slots < parts / 10  # the step's cache holds the pairs of nearby parts only
     for _ in range(50):
         obs, r, te, tr, info = env.step(env.action_space.sample())
         assert math.isfinite(r)
