@@ -88,6 +88,7 @@ bench: $(STAMP)
 	test ! -f bench/envs.py || $(BIN)/python bench/envs.py
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 	test ! -f bench/train.py || $(BIN)/python bench/train.py
+	test ! -f bench/scale.py || $(BIN)/python bench/scale.py
 
 # Drop every compiled kernel (never needed for correctness: the cache is stamped with a
 # hash of all sources, so an edit anywhere recompiles; this frees disk or forces a cold start).

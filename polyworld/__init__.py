@@ -10,7 +10,8 @@ Two layers, dependencies pointing one way:
 
 * **geometry** — ``errors``, ``constants``, ``results``, ``se2``, ``polygon``,
   ``decompose``, ``contact``, ``cspace``, ``gjk``, ``polyhedron``, ``batch``,
-  ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
+  ``grid`` (a uniform grid over convex parts' boxes, the broad phase of queries near
+  a point), ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
   queries, no notion of a world, a robot's motion or an environment;
 * **simulation** — ``world``, ``motion``, ``planning``, ``tasks``, ``lidar``,
   ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the

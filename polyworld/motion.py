@@ -229,7 +229,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     nr = roff.shape[0] - 1
     M = near.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
-    m = _grid_query(grid, gcells, x, y, lim + radius, near, 1, M)
+    m = _grid_query(grid, gcells, x, y, lim + radius, near, np.int64(1), M)  # not a literal 1: one signature
     if m < 0:
         raise RuntimeError("the part grid lists more parts near the robot than the cache has slots")
     # keep the parts the broad phase does not show far, in ascending order (insertion

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 GEOMETRY = ["errors", "constants", "_checks", "_numba", "results", "se2", "polygon", "decompose", "contact",
-            "cspace", "gjk", "polyhedron", "batch", "crosscheck", "plot"]
+            "cspace", "gjk", "polyhedron", "batch", "crosscheck", "plot", "grid"]
 SIMULATION = ["world", "motion", "planning", "tasks", "lidar", "raster", "render", "play", "_warmup", "envs"]
 
 
