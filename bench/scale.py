@@ -160,7 +160,7 @@ def _plot(rows, path):
     ax.set_ylabel("seconds per operation")
     ax.set_title("Time")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7.5, loc="center left", bbox_to_anchor=(0.0, 0.47))
+    ax.legend(fontsize=7.5, loc="center right", bbox_to_anchor=(1.0, 0.40))
     bx.loglog(n, [r["peak_mb"] for r in rows], "o-", color="C5", label="peak RSS")
     bx.loglog(n, [r["baseline_mb"] for r in rows], "--", color="gray",
               label="Python, numpy, gymnasium imported (before numba and the world)")  # fmt: skip
