@@ -7,8 +7,9 @@ new one, in microseconds, from tables built once per world (:class:`TaskTables`)
 **The task lattice.**  :func:`polyworld.planning.get_planner` at
 :data:`TASK_RESOLUTION` and :data:`TASK_N_THETA` (a coarse lattice, built in
 milliseconds; on worlds too large for it, coarsened to fit
-:data:`polyworld.planning.MAX_NODES` by :func:`polyworld.planning.lattice_resolution`): its free nodes (clearance above the planner's margin), grouped by the
-connected component of the certified lattice graph (:attr:`Planner.labels`).
+:data:`polyworld.planning.MAX_NODES` by :func:`polyworld.planning.lattice_resolution`):
+its free nodes (clearance above the planner's margin), grouped by the connected
+component of the certified lattice graph (:attr:`Planner.labels`).
 
 **The draw** (:func:`_draw_task`, a numba kernel, so that the batched environment draws
 inside its parallel loop exactly as the single one does):
@@ -363,7 +364,8 @@ class TaskTables:
     tparams : ndarray of float64
         Lattice numbers of the kernels (``T_*`` indices).
     wbox, grid, gcells, bounds
-        Obstacle-part bounding boxes and the world's bounds, for the exact contact test.
+        Obstacle-part bounding boxes, their part grid (:attr:`polyworld.world.World.part_grid`,
+        the broad phase) and the world's bounds, for the exact contact test.
     fallback : ndarray, shape (7,)
         A task drawn when the tables are built (start, goal, field row), returned by
         the kernels in the rare case a draw gives up.
@@ -371,9 +373,7 @@ class TaskTables:
 
     def __init__(self, world):
         from .errors import InfeasibleError
-        from .planning import get_planner
-
-        from .planning import lattice_resolution
+        from .planning import get_planner, lattice_resolution
         from .world import World, resolve_world
 
         if not isinstance(world, World):
