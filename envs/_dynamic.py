@@ -142,12 +142,15 @@ def _observe_dynamic(env, mo, scene, mv):
         bestp[o] = -1
     # each obstacle's nearest pair (code p >= 0: static pair p; code -1 - p: moving pair p), and the clearance
     clear = np.inf
-    K = owner.shape[0]
+    near = env.near
+    Ms = near.shape[0] - 1  # static pairs in slots (polyworld.motion._pair_distances_near): slot a < near[0] in use
     for p in range(cache.shape[0]):
+        if p % Ms >= near[0]:
+            continue
         d = cache[p, 0]
         if d < clear:
             clear = d
-        o = owner[p % K]
+        o = owner[near[1 + p % Ms]]
         if d < best[o]:
             best[o] = d
             bestp[o] = p
@@ -232,8 +235,8 @@ def _dynamic_reset(env, mo, scene, mv):
     cut = _sense_cutoff(params)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
     _pair_distances_near(
-        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, state[S_X], state[S_Y], params[P_RADIUS], cut,
-        env.cache,
+        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells, state[S_X], state[S_Y],
+        params[P_RADIUS], cut, env.cache, env.near,
     )  # fmt: skip
     for m in range(mo.clock.shape[0]):
         mo.clock[m] = 0.0
@@ -265,8 +268,8 @@ def _dynamic_step(action, env, mo, scene, mv):
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
     t, collided = _move_dynamic(
-        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, _sense_cutoff(params),
-        state, dx, dy, dth, env.cache, env.RW,
+        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
+        _sense_cutoff(params), state, dx, dy, dth, env.cache, env.RW, env.near,
         mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mo.MW, mo.mwb, mo.mcache, mo.clock, mv.dtau, mo.halt, mo.lim,
     )  # fmt: skip
     if collided:
@@ -364,7 +367,7 @@ def _draw_dynamic_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, 
     mv = Movers(*mv)
     for _ in range(DRAW_TRIES):
         row = _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, scene.R, scene.roff, scene.W,
-                         scene.woff, wbox, bounds, out, RW)  # fmt: skip
+                         scene.woff, wbox, scene.grid, scene.grid_cells, bounds, out, RW)  # fmt: skip
         if row == -2:
             break
         if _start_clear(scene.R, scene.roff, out[0], out[1], out[2], RW, mo, mv):

@@ -165,7 +165,8 @@ class NavigateDynamicEnv(NavigateEnv):
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._buffers = tuple(Buffers(
-            state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
+            state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
+            out=self._out,
         ))  # fmt: skip
         self._fallback_task = None
 

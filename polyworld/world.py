@@ -227,7 +227,7 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_hash", "_moving")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_hash", "_moving")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -262,6 +262,7 @@ class World:
         object.__setattr__(self, "_walls", walls)
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
+        object.__setattr__(self, "_part_grid", None)
         object.__setattr__(self, "_hash", None)
         object.__setattr__(self, "_moving", _as_moving(moving, b))
 
@@ -314,6 +315,30 @@ class World:
         if self._packed is None:
             object.__setattr__(self, "_packed", _pack(self.all_obstacles))
         return self._packed
+
+    @property
+    def part_boxes(self) -> np.ndarray:
+        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)``."""
+        W, off, _ = self.packed
+        if off.shape[0] < 2:
+            return np.zeros((0, 4))
+        return np.column_stack([
+            np.minimum.reduceat(W[:, 0], off[:-1]), np.minimum.reduceat(W[:, 1], off[:-1]),
+            np.maximum.reduceat(W[:, 0], off[:-1]), np.maximum.reduceat(W[:, 1], off[:-1]),
+        ])  # fmt: skip
+
+    @property
+    def part_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """The uniform grid over :attr:`part_boxes` (cached): :func:`polyworld.grid.part_grid`'s ``(G, C)``.
+
+        Built once per world and shared by the environments' motion and observation
+        kernels, the planner and the task draw: the broad phase of every query near a point.
+        """
+        if self._part_grid is None:
+            from .grid import part_grid
+
+            object.__setattr__(self, "_part_grid", part_grid(self.part_boxes))
+        return self._part_grid
 
     @property
     def robot_packed(self) -> PackedWorld:
@@ -638,6 +663,12 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
     Stops early (returns fewer) when a circle finds no place in ``tries`` draws.
     """
     out = []
+    # A hash of the placed circles by cell of side s = hi + gap: a circle that could be
+    # too close (|c - c'| < r + q + gap <= s) lies in one of the 3 x 3 cells about the
+    # new centre, so only those are tested; every other one passes the test anyway, so
+    # the draws and the result are those of testing all of them.
+    s = hi + gap
+    cells: dict = {}
     for _k in range(n):
         r = 0.5 * rng.uniform(lo, hi)
         m = r + gap
@@ -646,8 +677,11 @@ def _place_circles(rng, n, lo, hi, gap, b, tries):
         for _ in range(tries):
             cx = rng.uniform(b[0] + m, b[2] - m)
             cy = rng.uniform(b[1] + m, b[3] - m)
-            if all(math.hypot(cx - x, cy - y) >= r + q + gap for x, y, q in out):
+            i, j = int(math.floor((cx - b[0]) / s)), int(math.floor((cy - b[1]) / s))
+            near = [c for di in (-1, 0, 1) for dj in (-1, 0, 1) for c in cells.get((i + di, j + dj), ())]
+            if all(math.hypot(cx - x, cy - y) >= r + q + gap for x, y, q in near):
                 out.append((cx, cy, r))
+                cells.setdefault((i, j), []).append((cx, cy, r))
                 break
         else:
             return out
