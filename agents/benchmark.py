@@ -56,6 +56,7 @@ DEFAULT_ALGOS = {
     "polyworld/NavigateCorridor-v0": ("ppo", "sac"),
     "polyworld/NavigateMaze-v0": ("ppo", "sac"),
     "polyworld/NavigatePiano-v0": ("ppo", "sac"),
+    "polyworld/NavigateDynamic-v0": ("ppo", "sac"),
 }
 #: First seed of the held-out evaluation tasks (far from every training seed).
 EVAL_SEED = 100_000

@@ -79,6 +79,10 @@ ppo:
     <<: *ppo_navigate
     n_timesteps: 3000000
     train_env_kwargs: {}
+  polyworld/NavigateDynamic-v0:
+    # Navigate-v0's entry, longer: four moving obstacles among the static ones.
+    <<: *ppo_navigate
+    n_timesteps: 2000000
   polyworld/NavigateCorridor-v0: &ppo_geodesic
     # Walls between start and goal: paths of 10-30 units, episodes of up to 400 steps.
     # A far-sighted discount (0.999, for the learner, the return normalization and the
