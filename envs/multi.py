@@ -1,0 +1,750 @@
+"""MultiNavigate: K polygon robots drive to their own goals among polygon obstacles (a PettingZoo ParallelEnv).
+
+:func:`parallel_env` builds :class:`MultiNavigateEnv`; ``polyworld.multi.parallel_env`` is
+the same function.  One step of all K robots is one numba call (:func:`_multi_step`):
+dynamics, the joint continuous-collision sweep of :mod:`polyworld.multisweep`, rewards
+and every robot's observation.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from polyworld._numba import kernel
+from polyworld.constants import CONTACT_SKIN
+from polyworld.contact import _intersects_convex
+from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds
+from polyworld.multisweep import _move_robots, _robot_pairs
+from polyworld.polygon import Polygon, pack_parts
+from polyworld.world import World, resolve_world
+
+__all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
+
+#: Entries per sensed obstacle or robot: distance, direction (2), relative velocity (2).
+SLOT = 5
+#: Per-robot state columns.
+X_GX, X_GY, X_VX, X_VY, X_W, X_PHI = 0, 1, 2, 3, 4, 5
+N_ST = 6
+#: Parameters (the kernel reads them from one float64 array).
+Q_DT, Q_VMAX, Q_WMAX, Q_RADIUS, Q_SUCCESS_R, Q_W_PROGRESS, Q_W_CLEAR, Q_MARGIN = 0, 1, 2, 3, 4, 5, 6, 7
+Q_W_COLLIDE, Q_BONUS, Q_GAMMA, Q_W_TIME, Q_SENSOR_R, Q_GOAL_SCALE, Q_VEL_SCALE, Q_CUTOFF = 8, 9, 10, 11, 12, 13, 14, 15
+N_Q = 16
+#: Preset tasks (``task=``): "swap" puts the robots on a circle of radius 3.5 about the
+#: centre of the empty 10 x 10 world, facing the centre, each with the diametrically
+#: opposite point as its goal.
+TASKS = ("swap",)
+SWAP_RADIUS = 3.5
+#: Rejection-sampling tries per drawn start or goal before reset gives up.
+DRAW_TRIES = 1000
+
+
+# ------------------------------------------------------------------------------ kernels
+@kernel(numpy_errors=True, allocates=False)
+def _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear):
+    """Every robot's observation into ``obs[k]`` (the Observation Space table) and its clearance into ``clear[k]``.
+
+    ``caches[k]`` holds robot k's static pair rows, ``rr`` / ``near`` the robot pairs
+    (:func:`polyworld.multisweep._robot_pairs`), all at the current poses ``X``.
+    ``best`` / ``bestp`` are scratch of ``max(nob, N)`` entries.
+    """
+    N = X.shape[0]
+    K = owner.shape[0]
+    nrr = rr.shape[2]
+    sr = prm[Q_SENSOR_R]
+    vs = prm[Q_VEL_SCALE]
+    for k in range(N):
+        o = obs[k]
+        x = X[k, 0]
+        y = X[k, 1]
+        th = X[k, 2]
+        c = math.cos(th)
+        s = math.sin(th)
+        ex = S[k, X_GX] - x
+        ey = S[k, X_GY] - y
+        lx = c * ex + s * ey
+        ly = -s * ex + c * ey
+        o[0] = lx / prm[Q_GOAL_SCALE]
+        o[1] = ly / prm[Q_GOAL_SCALE]
+        dg = math.sqrt(lx * lx + ly * ly)
+        if dg > 0.0:
+            o[2] = lx / dg
+            o[3] = ly / dg
+        else:
+            o[2] = 1.0
+            o[3] = 0.0
+        o[4] = min(dg, sr) / sr
+        o[5] = S[k, X_VX] / prm[Q_VMAX]
+        o[6] = S[k, X_VY] / prm[Q_VMAX]
+        o[7] = S[k, X_W] / prm[Q_WMAX]
+        vxw = c * S[k, X_VX] - s * S[k, X_VY]
+        vyw = s * S[k, X_VX] + c * S[k, X_VY]
+        w = S[k, X_W]
+        cl = np.inf
+        # ---- static obstacles: each one's nearest part pair
+        cache = caches[k]
+        for q in range(nob):
+            best[q] = np.inf
+            bestp[q] = -1
+        for p in range(cache.shape[0]):
+            d = cache[p, 0]
+            cl = min(cl, d)
+            q = owner[p % K]
+            if d < best[q]:
+                best[q] = d
+                bestp[q] = p
+        i = 8
+        last_d = -np.inf
+        last_q = -1
+        for m in range(k_obs):
+            q_sel = -1
+            d_sel = np.inf
+            for q in range(nob):
+                d = best[q]
+                if not d <= sr or d < last_d or (d == last_d and q <= last_q):
+                    continue
+                if d < d_sel:
+                    d_sel = d
+                    q_sel = q
+            for z in range(SLOT):
+                o[i + z] = 0.0
+            if q_sel >= 0:
+                last_d = d_sel
+                last_q = q_sel
+                row = cache[bestp[q_sel]]
+                # a static point's velocity (0) minus the robot's witness point's v + w x (a - p)
+                ux = -(vxw - w * (row[4] - y))
+                uy = -(vyw + w * (row[3] - x))
+                o[i] = row[0] / sr
+                o[i + 1] = c * row[1] + s * row[2]
+                o[i + 2] = -s * row[1] + c * row[2]
+                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
+                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+            else:
+                o[i] = 1.0
+            i += SLOT
+        # ---- other robots: each one's nearest part pair (rows of a < b seen from either side)
+        for b in range(N):
+            best[b] = np.inf
+            bestp[b] = -1
+        for b in range(N):
+            if b == k:
+                continue
+            a0 = min(k, b)
+            b0 = max(k, b)
+            if not near[a0, b0]:
+                continue
+            for q in range(nrr):
+                d = rr[a0, b0, q, 0]
+                if d < best[b]:
+                    best[b] = d
+                    bestp[b] = q
+        for b in range(N):
+            cl = min(cl, best[b])
+        clear[k] = cl
+        last_d = -np.inf
+        last_q = -1
+        for m in range(k_rob):
+            q_sel = -1
+            d_sel = np.inf
+            for b in range(N):
+                d = best[b]
+                if not d <= sr or d < last_d or (d == last_d and b <= last_q):
+                    continue
+                if d < d_sel:
+                    d_sel = d
+                    q_sel = b
+            for z in range(SLOT):
+                o[i + z] = 0.0
+            if q_sel >= 0:
+                last_d = d_sel
+                last_q = q_sel
+                b = q_sel
+                row = rr[min(k, b), max(k, b), bestp[b]]
+                sg = 1.0 if k < b else -1.0
+                nx = sg * row[1]
+                ny = sg * row[2]
+                if k < b:
+                    mx, my, ox, oy = row[3], row[4], row[5], row[6]
+                else:
+                    mx, my, ox, oy = row[5], row[6], row[3], row[4]
+                cb = math.cos(X[b, 2])
+                sb = math.sin(X[b, 2])
+                vbx = cb * S[b, X_VX] - sb * S[b, X_VY]
+                vby = sb * S[b, X_VX] + cb * S[b, X_VY]
+                wb = S[b, X_W]
+                # the other's witness point velocity minus mine (each v + w x (point - reference))
+                ux = (vbx - wb * (oy - X[b, 1])) - (vxw - w * (my - y))
+                uy = (vby + wb * (ox - X[b, 0])) - (vyw + w * (mx - x))
+                o[i] = row[0] / sr
+                o[i + 1] = c * nx + s * ny
+                o[i + 2] = -s * nx + c * ny
+                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
+                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+            else:
+                o[i] = 1.0
+            i += SLOT
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, owner, nob, k_obs, k_rob, X, S, D, alive, RWs, caches,
+                rr, near, tr, coll, X0, obs, best, bestp, clear, rew, succ):  # fmt: skip
+    """One step of every robot: dynamics, the joint sweep, rewards (NavigateEnv's terms), observations.
+
+    ``A[k]`` is robot k's action, already in [-1, 1]; a robot not ``active`` (its episode
+    ended) stays where it is, a body at rest, with reward 0.
+    """
+    N = X.shape[0]
+    dt = prm[Q_DT]
+    for k in range(N):
+        D[k, 0] = 0.0
+        D[k, 1] = 0.0
+        D[k, 2] = 0.0
+        if active[k]:
+            vx, vy, w = _velocity3(A[k], dynamics, prm[Q_VMAX], prm[Q_WMAX])
+            S[k, X_VX] = vx
+            S[k, X_VY] = vy
+            S[k, X_W] = w
+            dx, dy, dth = _displacement(X[k, 2], vx, vy, w, dt)
+            D[k, 0] = dx
+            D[k, 1] = dy
+            D[k, 2] = dth
+        else:
+            S[k, X_VX] = 0.0
+            S[k, X_VY] = 0.0
+            S[k, X_W] = 0.0
+    _move_robots(R, roff, prm[Q_RADIUS], W, woff, wb, prm[Q_CUTOFF], X, D, alive, RWs, caches, rr, near, tr, coll, X0)
+    for k in range(N):
+        if coll[k]:
+            S[k, X_VX] = 0.0
+            S[k, X_VY] = 0.0
+            S[k, X_W] = 0.0
+    _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+    for k in range(N):
+        rew[k] = 0.0
+        succ[k] = False
+        if not active[k]:
+            continue
+        ex = S[k, X_GX] - X[k, 0]
+        ey = S[k, X_GY] - X[k, 1]
+        de = math.sqrt(ex * ex + ey * ey)
+        success = de <= prm[Q_SUCCESS_R]
+        phi = 0.0 if success else -prm[Q_W_PROGRESS] * de
+        r = prm[Q_GAMMA] * phi - S[k, X_PHI]
+        margin = prm[Q_MARGIN]
+        if margin > 0.0 and clear[k] < margin:
+            r -= prm[Q_W_CLEAR] * (margin - clear[k]) / margin
+        if coll[k]:
+            r -= prm[Q_W_COLLIDE]
+        if success:
+            r += prm[Q_BONUS]
+        r -= prm[Q_W_TIME]
+        S[k, X_PHI] = phi
+        rew[k] = r
+        succ[k] = success
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_reset(prm, R, roff, W, woff, wb, owner, nob, k_obs, k_rob, X, S, alive, RWs, caches, rr, near, obs, best,
+                 bestp, clear):  # fmt: skip
+    """Distances, potentials and observations of a new episode whose poses are in ``X`` and goals in ``S``."""
+    N = X.shape[0]
+    for k in range(N):
+        S[k, X_VX] = 0.0
+        S[k, X_VY] = 0.0
+        S[k, X_W] = 0.0
+        S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
+        _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+        _pair_distances_near(RWs[k], roff, W, woff, wb, X[k, 0], X[k, 1], prm[Q_RADIUS], prm[Q_CUTOFF], caches[k])
+    _robot_pairs(RWs, roff, prm[Q_RADIUS], X, alive, prm[Q_CUTOFF], rr, near)
+    _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _start_conflicts(R, roff, radius, W, woff, X, RWs):
+    """The first start that meets an obstacle (``(k, -1)``) or an earlier robot (``(k, j)``), else ``(-1, -1)``.
+
+    The contact test of seed F.2 on every pair of convex parts (touching counts).
+    """
+    N = X.shape[0]
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    for k in range(N):
+        _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+        for i in range(nr):
+            for j in range(K):
+                if _intersects_convex(RWs[k][roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
+                    return k, -1
+        for b in range(k):
+            ex = X[k, 0] - X[b, 0]
+            ey = X[k, 1] - X[b, 1]
+            if math.sqrt(ex * ex + ey * ey) > 2.0 * radius + CONTACT_SKIN:
+                continue
+            for i in range(nr):
+                for j in range(nr):
+                    if _intersects_convex(RWs[k][roff[i] : roff[i + 1]], RWs[b][roff[j] : roff[j + 1]]):
+                        return k, b
+    return -1, -1
+
+
+# ------------------------------------------------------------------------------ the environment
+class MultiNavigateEnv(ParallelEnv):
+    r"""K polygon robots, each driving to its own goal among polygon obstacles and each other.
+
+    ## Description
+
+    NavigateEnv's task (:class:`polyworld.envs.navigate.NavigateEnv`) for ``num_robots``
+    robots of one shape (any polygon, convex or not) in one world, as a PettingZoo
+    ``ParallelEnv``: agents ``"robot_0"`` ... ``"robot_{K-1}"`` act at once.  Every
+    step sweeps all robots' motions jointly by conservative advancement on their
+    relative motion (:mod:`polyworld.multisweep`): no robot passes through an obstacle
+    or another robot within a step, however fast; at contact the robots of the pair
+    stop there (each reports a collision) and bodies never overlap.  A robot whose
+    episode ended (success, or a collision with ``terminate_on_collision``) leaves
+    ``agents`` and stays where it is, an obstacle at rest to the others, until reset.
+    :meth:`robot_polygons` gives every robot's world-frame polygon.
+
+    ## Action Space
+
+    Per robot, NavigateEnv's continuous actions: ``Box(-1, 1, (3,))`` (holonomic:
+    body-frame ``v_x, v_y, w`` over ``max_speed``, ``max_turn_rate``) or ``(2,)``
+    (unicycle).
+
+    ## Observation Space
+
+    Per robot a float32 ``Box`` of ``8 + 5 k_obstacles + 5 k_robots`` entries:
+
+    | Num | Observation | Min | Max |
+    |-----|-------------|-----|-----|
+    | 0, 1 | goal in the robot's frame / (world diagonal + 2 radius) | -1 | 1 |
+    | 2, 3 | unit direction to the goal, robot frame | -1 | 1 |
+    | 4 | goal distance / sensor_range, capped at 1 | 0 | 1 |
+    | 5, 6, 7 | last step's body velocity ``v_x, v_y`` / max_speed, ``w`` / max_turn_rate (0 after a collision) | -1 | 1 |
+    | 8 + 5 i | GJK distance to the i-th nearest static obstacle (walls too) within ``sensor_range``, / sensor_range (1: none) | 0 | 1 |
+    | 9 + 5 i, 10 + 5 i | unit direction, robot frame, from the robot's closest point to the obstacle's (0, 0: none) | -1 | 1 |
+    | 11 + 5 i, 12 + 5 i | velocity of the obstacle's closest point relative to the robot's (robot frame) / ``2 (sqrt(2) max_speed + radius max_turn_rate)`` | -1 | 1 |
+    | 8 + 5 k_obstacles + 5 j ... | the same five entries for the j-th nearest other robot (its witness point moving with its last step's velocity) | | |
+
+    ## Rewards
+
+    Per robot, NavigateEnv's terms with the Euclidean goal distance: ``gamma phi' -
+    phi`` (``phi = -progress_weight * distance``, 0 at success), the clearance penalty
+    ``clearance_weight (margin - c) / margin`` when the clearance ``c`` to the nearest
+    obstacle or robot is below ``clearance_margin``, ``-collision_penalty`` at a
+    collision, ``+success_bonus`` at success, ``-time_penalty``.  0 once ended.
+
+    ## Starting State
+
+    Starts and goals drawn uniformly in the bounds (rejection sampling on the env's
+    seeded generator): every start clear of the obstacles and of the other robots by
+    ``clearance_margin`` (GJK), every goal a place where the robot fits (at heading 0),
+    at least ``min_goal_distance`` from its start and ``2 (radius + success_radius)``
+    from the other goals.  ``options={"starts": [(x, y, theta)] * K, "goals": [(x,
+    y)] * K}`` sets them (validated; ``ValueError`` naming the value otherwise).
+    ``task="swap"`` is the swap preset (:data:`TASKS`): in the empty world, the robots
+    on a circle of radius 3.5 about the centre at even angles, facing the centre, each
+    with the diametrically opposite point as its goal.
+
+    ## Episode End
+
+    A robot's episode terminates at success (its reference point within
+    ``success_radius`` of its goal) and, with ``terminate_on_collision``, at a collision;
+    every robot's is truncated after ``max_steps`` steps.
+
+    ## Arguments
+
+    ``num_robots`` (K), ``world`` (World, layout name or file; "empty" for the swap
+    task), ``robot`` (shape or preset name), ``task`` (None or "swap"), ``dynamics``,
+    ``k_obstacles``, ``k_robots``, and NavigateEnv's ``dt``, ``max_speed``,
+    ``max_turn_rate``, ``success_radius``, ``min_goal_distance``, ``sensor_range``,
+    ``gamma``, ``progress_weight``, ``clearance_weight``, ``clearance_margin``,
+    ``collision_penalty``, ``success_bonus``, ``time_penalty``,
+    ``terminate_on_collision``, ``max_steps``, ``render_mode`` ("rgb_array").
+
+    ```python
+    >>> import polyworld.multi
+    >>> env = polyworld.multi.parallel_env(num_robots=4, task="swap")
+    >>> obs, infos = env.reset(seed=0)
+    >>> sorted(obs), obs["robot_0"].shape
+    (['robot_0', 'robot_1', 'robot_2', 'robot_3'], (43,))
+
+    ```
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "name": "polyworld_multi_navigate_v0", "render_fps": 10, "is_parallelizable": True}
+
+    def __init__(
+        self,
+        num_robots: int = 4,
+        world="cluttered",
+        robot=None,
+        task: str | None = None,
+        world_seed: int = 0,
+        dynamics: str = "holonomic",
+        k_obstacles: int = 4,
+        k_robots: int = 3,
+        dt: float = 0.1,
+        max_speed: float = 1.0,
+        max_turn_rate: float = 2.0,
+        success_radius: float = 0.3,
+        min_goal_distance: float = 2.0,
+        sensor_range: float = 2.0,
+        gamma: float = 0.99,
+        progress_weight: float = 1.0,
+        clearance_weight: float = 0.1,
+        clearance_margin: float = 0.2,
+        collision_penalty: float = 1.0,
+        success_bonus: float = 10.0,
+        time_penalty: float = 0.0,
+        terminate_on_collision: bool = False,
+        max_steps: int = 300,
+        render_mode: str | None = None,
+    ):
+        if not (isinstance(num_robots, (int, np.integer)) and not isinstance(num_robots, bool) and num_robots >= 1):
+            raise ValueError(f"num_robots (current value: {num_robots!r}) must be an integer >= 1")
+        if task is not None and task not in TASKS:
+            raise ValueError(f"task (current value: {task!r}) must be None or one of {list(TASKS)}")
+        if task == "swap" and world == "cluttered":
+            world = "empty"
+        if dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics (current value: {dynamics!r}) must be one of {list(DYNAMICS)}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode (current value: {render_mode!r}) must be None or 'rgb_array'")
+        for name, v in (("k_obstacles", k_obstacles), ("k_robots", k_robots)):
+            if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 0):
+                raise ValueError(f"{name} (current value: {v!r}) must be an integer >= 0")
+        for name, v in (("dt", dt), ("max_speed", max_speed), ("max_turn_rate", max_turn_rate),
+                        ("success_radius", success_radius), ("sensor_range", sensor_range)):  # fmt: skip
+            if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} (current value: {v!r}) must be a positive finite number")
+        if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
+            raise ValueError(f"max_steps (current value: {max_steps!r}) must be an integer >= 1")
+        w = resolve_world(world, robot=robot, seed=world_seed)
+        if w.moving:
+            raise ValueError(f"world (current value: {w.name!r}) has moving obstacles: MultiNavigateEnv takes static worlds")
+        self.world: World = w
+        self.num_robots = int(num_robots)
+        self.task = task
+        self.dynamics = dynamics
+        self.k_obstacles = int(k_obstacles)
+        self.k_robots = int(k_robots)
+        self.dt, self.max_speed, self.max_turn_rate = float(dt), float(max_speed), float(max_turn_rate)
+        self.success_radius, self.min_goal_distance = float(success_radius), float(min_goal_distance)
+        self.sensor_range = float(sensor_range)
+        self.clearance_margin = float(clearance_margin)
+        self.terminate_on_collision = bool(terminate_on_collision)
+        self.max_steps = int(max_steps)
+        self.render_mode = render_mode
+        N = self.num_robots
+        self.possible_agents = [f"robot_{k}" for k in range(N)]
+        self.agents = []
+        self._index = {a: k for k, a in enumerate(self.possible_agents)}
+        # ---- packed geometry
+        Rp = w.robot
+        self._Rpoly = Rp
+        self._R, self._roff, _ = pack_parts([Rp])
+        self._radius = float(Rp.radius)
+        self._W, self._woff, self._owner = pack_parts(list(w.all_obstacles))
+        self._wb = part_bounds(self._W, self._woff)
+        self._nob = int(self._owner.max()) + 1 if self._owner.shape[0] else 0
+        nr = self._roff.shape[0] - 1
+        K = self._woff.shape[0] - 1
+        b = w.bounds
+        reach = dt * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
+        prm = np.zeros(N_Q)
+        prm[Q_DT], prm[Q_VMAX], prm[Q_WMAX], prm[Q_RADIUS] = dt, max_speed, max_turn_rate, self._radius
+        prm[Q_SUCCESS_R], prm[Q_W_PROGRESS], prm[Q_W_CLEAR], prm[Q_MARGIN] = (
+            success_radius, progress_weight, clearance_weight, clearance_margin,
+        )  # fmt: skip
+        prm[Q_W_COLLIDE], prm[Q_BONUS], prm[Q_GAMMA], prm[Q_W_TIME] = collision_penalty, success_bonus, gamma, time_penalty
+        prm[Q_SENSOR_R] = sensor_range
+        prm[Q_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
+        prm[Q_VEL_SCALE] = 2.0 * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
+        # exact distances within the sensor range, the clearance margin and any step's reach (both robots')
+        prm[Q_CUTOFF] = max(sensor_range, clearance_margin, 2.0 * reach + 4.0 * CONTACT_SKIN)
+        self._prm = prm
+        self._dyn = DYNAMICS[dynamics]
+        self._X = np.zeros((N, 3))
+        self._S = np.zeros((N, N_ST))
+        self._D = np.zeros((N, 3))
+        self._X0 = np.zeros((N, 3))
+        self._alive = np.ones(N, dtype=np.bool_)
+        self._active = np.zeros(N, dtype=np.bool_)
+        self._RWs = np.zeros((N,) + self._R.shape)
+        self._caches = np.zeros((N, nr * K, 7))
+        self._rr = np.zeros((N, N, nr * nr, 7))
+        self._near = np.zeros((N, N), dtype=np.bool_)
+        self._tr = np.zeros(N)
+        self._coll = np.zeros(N, dtype=np.bool_)
+        n_obs = 8 + SLOT * (self.k_obstacles + self.k_robots)
+        self._obs = np.zeros((N, n_obs), dtype=np.float32)
+        self._best = np.zeros(max(self._nob, N))
+        self._bestp = np.zeros(max(self._nob, N), dtype=np.int64)
+        self._clear = np.zeros(N)
+        self._rew = np.zeros(N)
+        self._succ = np.zeros(N, dtype=np.bool_)
+        self._A = np.zeros((N, ACTION_DIM[dynamics]))
+        lo = np.full(n_obs, -1.0, dtype=np.float32)
+        hi = np.ones(n_obs, dtype=np.float32)
+        lo[4] = 0.0
+        lo[8 :: SLOT] = 0.0
+        self._obs_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (ACTION_DIM[dynamics],), dtype=np.float32)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+        self._steps = 0
+        self.np_random, _ = seeding.np_random(None)
+        self._renderer = None
+
+    # ------------------------------------------------------------------ PettingZoo API
+    @functools.lru_cache(maxsize=None)  # noqa: B019  (PettingZoo's idiom: one space object per agent)
+    def observation_space(self, agent):
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019
+    def action_space(self, agent):
+        return self._act_space
+
+    def _kernel_args(self):
+        return (self._prm, self._R, self._roff, self._W, self._woff, self._wb, self._owner, self._nob,
+                self.k_obstacles, self.k_robots)  # fmt: skip
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        options = {} if options is None else dict(options)
+        for single in ("start", "goal"):  # NavigateEnv's keys: a likely slip (other keys are ignored, as Gymnasium's envs do)
+            if single in options:
+                raise ValueError(
+                    f"options (current value: {options!r}): MultiNavigateEnv takes {single + 's'!r} (one per robot), not {single!r}"
+                )
+        starts, goals = self._tasks(options.get("starts"), options.get("goals"))
+        self._X[:] = starts
+        self._X[:, 2] = np.arctan2(np.sin(starts[:, 2]), np.cos(starts[:, 2]))
+        self._S[:] = 0.0
+        self._S[:, X_GX] = goals[:, 0]
+        self._S[:, X_GY] = goals[:, 1]
+        self._active[:] = True
+        self._steps = 0
+        prm, R, roff, W, woff, wb, owner, nob, ko, kr = self._kernel_args()
+        _multi_reset(prm, R, roff, W, woff, wb, owner, nob, ko, kr, self._X, self._S, self._alive, self._RWs, self._caches,
+                     self._rr, self._near, self._obs, self._best, self._bestp, self._clear)  # fmt: skip
+        self.agents = list(self.possible_agents)
+        obs = {a: self._obs[k].copy() for k, a in enumerate(self.possible_agents)}
+        infos = {a: self._info(k, False) for k, a in enumerate(self.possible_agents)}
+        return obs, infos
+
+    def step(self, actions):
+        N = self.num_robots
+        for a, v in actions.items():
+            if a not in self._index:
+                raise ValueError(f"actions: agent (current value: {a!r}) is not one of {self.possible_agents}")
+            if a not in self.agents:
+                raise ValueError(f"actions: agent (current value: {a!r}) has ended its episode (agents: {self.agents})")
+            arr = np.asarray(v, dtype=np.float64).reshape(-1)
+            if arr.shape != (self._A.shape[1],) or not np.all(np.isfinite(arr)):
+                raise ValueError(f"action of {a} (current value: {v!r}) must be {self._A.shape[1]} finite numbers")
+            self._A[self._index[a]] = np.clip(arr, -1.0, 1.0)
+        act = self._active.copy()
+        for k, a in enumerate(self.possible_agents):
+            if act[k] and a not in actions:
+                self._A[k] = 0.0  # an agent without an action stands still
+        prm, R, roff, W, woff, wb, owner, nob, ko, kr = self._kernel_args()
+        _multi_step(self._A, act, self._dyn, prm, R, roff, W, woff, wb, owner, nob, ko, kr, self._X, self._S, self._D,
+                    self._alive, self._RWs, self._caches, self._rr, self._near, self._tr, self._coll, self._X0, self._obs,
+                    self._best, self._bestp, self._clear, self._rew, self._succ)  # fmt: skip
+        self._steps += 1
+        trunc_all = self._steps >= self.max_steps
+        obs, rew, term, trunc, infos = {}, {}, {}, {}, {}
+        for a in self.agents:
+            k = self._index[a]
+            obs[a] = self._obs[k].copy()
+            rew[a] = float(self._rew[k])
+            term[a] = bool(self._succ[k] or (self._coll[k] and self.terminate_on_collision))
+            trunc[a] = bool(trunc_all and not term[a])
+            infos[a] = self._info(k, bool(self._coll[k]))
+            if term[a] or trunc[a]:
+                self._active[k] = False
+        self.agents = [a for a in self.agents if self._active[self._index[a]]]
+        return obs, rew, term, trunc, infos
+
+    def _info(self, k, collided):
+        """Robot k's info: success, collision, goal distance, clearance, and ``t``: the fraction of its step performed."""
+        g = self._S[k, X_GX : X_GY + 1]
+        return {
+            "is_success": bool(self._succ[k]) if self._steps else False,
+            "collided": collided,
+            "goal_distance": float(np.hypot(*(g - self._X[k, :2]))),
+            "clearance": float(self._clear[k]),
+            "t": float(self._tr[k]) if self._steps else 0.0,
+        }
+
+    # ------------------------------------------------------------------ tasks
+    def _check_starts(self, starts):
+        N = self.num_robots
+        try:
+            Q = np.array(starts, dtype=np.float64)
+        except (TypeError, ValueError):
+            Q = None
+        if Q is None or Q.shape != (N, 3) or not np.all(np.isfinite(Q)):
+            raise ValueError(f"starts (current value: {starts!r}) must be {N} finite poses (x, y, theta)")
+        k, j = _start_conflicts(self._R, self._roff, self._radius, self._W, self._woff, Q, np.zeros_like(self._RWs))
+        if k >= 0 and j < 0:
+            raise ValueError(f"starts[{k}] (current value: {tuple(Q[k].tolist())}) puts robot {k} in contact with an obstacle or a wall")
+        if k >= 0:
+            raise ValueError(
+                f"starts[{k}] (current value: {tuple(Q[k].tolist())}) puts robot {k} in contact with robot {j} "
+                f"at {tuple(Q[j].tolist())}"
+            )
+        return Q
+
+    def _check_goals(self, goals):
+        N = self.num_robots
+        try:
+            G = np.array(goals, dtype=np.float64)
+        except (TypeError, ValueError):
+            G = None
+        if G is None or G.shape != (N, 2) or not np.all(np.isfinite(G)):
+            raise ValueError(f"goals (current value: {goals!r}) must be {N} finite points (x, y)")
+        b = self.world.bounds
+        for k in range(N):
+            if not (b[0] <= G[k, 0] <= b[2] and b[1] <= G[k, 1] <= b[3]):
+                raise ValueError(f"goals[{k}] (current value: {tuple(G[k].tolist())}) lies outside the bounds {b}")
+        return G
+
+    def _swap_task(self):
+        N = self.num_robots
+        b = self.world.bounds
+        cx, cy = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
+        a = 2.0 * math.pi * np.arange(N) / N
+        starts = np.stack([cx + SWAP_RADIUS * np.cos(a), cy + SWAP_RADIUS * np.sin(a), a + math.pi], axis=1)
+        goals = np.stack([cx - SWAP_RADIUS * np.cos(a), cy - SWAP_RADIUS * np.sin(a)], axis=1)
+        return starts, goals
+
+    def _fits(self, x, y, th, placed, gap):
+        """The robot at (x, y, th) is at least ``gap`` (GJK) from every obstacle and ``gap`` beyond the discs of ``placed``."""
+        from polyworld.gjk import distance
+
+        for p in placed:
+            if math.hypot(x - p[0], y - p[1]) < 2.0 * self._radius + gap:
+                return False
+        Rw = self._Rpoly
+        for O in self.world.all_obstacles:
+            x0, y0, x1, y1 = O.bounds
+            if x + self._radius + gap < x0 or x - self._radius - gap > x1 or y + self._radius + gap < y0 or y - self._radius - gap > y1:
+                continue
+            if distance(Rw, O, pose=(x, y, th)) < gap:
+                return False
+        return True
+
+    def _tasks(self, starts, goals):
+        if self.task == "swap":
+            s0, g0 = self._swap_task()
+            starts = s0 if starts is None else starts
+            goals = g0 if goals is None else goals
+        N = self.num_robots
+        b = self.world.bounds
+        r = self._radius
+        rng = self.np_random
+        gap = max(self.clearance_margin, 4.0 * CONTACT_SKIN)
+        if starts is None:
+            placed = []
+            for k in range(N):
+                for _ in range(DRAW_TRIES):
+                    x, y = rng.uniform(b[0] + r, b[2] - r), rng.uniform(b[1] + r, b[3] - r)
+                    th = rng.uniform(-math.pi, math.pi)
+                    if self._fits(x, y, th, placed, gap):
+                        placed.append((x, y, th))
+                        break
+                else:
+                    raise RuntimeError(f"world {self.world.name!r}: found no clear start for robot {k} of {N} in {DRAW_TRIES} draws")
+            starts = np.array(placed)
+        Q = self._check_starts(starts)
+        if goals is None:
+            placed = []
+            for k in range(N):
+                for _ in range(DRAW_TRIES):
+                    x, y = rng.uniform(b[0] + r, b[2] - r), rng.uniform(b[1] + r, b[3] - r)
+                    if math.hypot(x - Q[k, 0], y - Q[k, 1]) < self.min_goal_distance:
+                        continue
+                    if any(math.hypot(x - p[0], y - p[1]) < 2.0 * (r + self.success_radius) for p in placed):
+                        continue
+                    if self._fits(x, y, 0.0, [], gap):
+                        placed.append((x, y))
+                        break
+                else:
+                    raise RuntimeError(f"world {self.world.name!r}: found no goal for robot {k} of {N} in {DRAW_TRIES} draws")
+            goals = np.array(placed)
+        G = self._check_goals(goals)
+        return Q, G
+
+    # ------------------------------------------------------------------ accessors
+    def robot_polygons(self) -> list:
+        """Every robot's current world-frame polygon: a list of ``(n, 2)`` vertex arrays (copies), robot 0 first.
+
+        A non-convex robot comes as its one polygon (not its convex parts).
+        """
+        return [self._Rpoly.transformed(tuple(self._X[k])).vertices.copy() for k in range(self.num_robots)]
+
+    @property
+    def poses(self) -> np.ndarray:
+        """Every robot's pose ``(x, y, theta)`` (world frame), a ``(K, 3)`` copy."""
+        return self._X.copy()
+
+    @property
+    def goals(self) -> np.ndarray:
+        """Every robot's goal ``(x, y)``, a ``(K, 2)`` copy."""
+        return self._S[:, X_GX : X_GY + 1].copy()
+
+    def state(self) -> np.ndarray:
+        """The global state: poses, goals and last velocities of all robots, flattened (float32)."""
+        return np.concatenate([self._X, self._S[:, :5]], axis=1).astype(np.float32).reshape(-1)
+
+    # ------------------------------------------------------------------ rendering
+    #: robot colours, cycled (RGB)
+    PALETTE = ((66, 133, 244), (219, 68, 55), (15, 157, 88), (244, 160, 0), (171, 71, 188), (0, 172, 193),
+               (255, 112, 67), (124, 179, 66))  # fmt: skip
+
+    def render(self):
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode (use render_mode='rgb_array')")
+            return None
+        from polyworld.render import COLORS, Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.world, render_mode="rgb_array")
+        rd = self._renderer
+        rd.draw(self._X[0].copy(), goal=self._S[0, X_GX : X_GY + 1].copy())
+        surf = rd._canvas
+        dot = max(2, int(round(min(rd.size) / 200)))
+        rad = max(dot + 2, int(round(0.12 * rd.scale)))
+        for k in range(self.num_robots):
+            col = self.PALETTE[k % len(self.PALETTE)]
+            rd._dot(surf, self._S[k, X_GX : X_GY + 1], rad, col, COLORS["goal_edge"])
+        for k in range(self.num_robots):
+            col = self.PALETTE[k % len(self.PALETTE)]
+            rd._polygon(surf, self._Rpoly.transformed(tuple(self._X[k])).vertices, fill=col, edge=COLORS["robot_edge"])
+            rd._heading(surf, self._X[k], COLORS["heading"], max(1, int(round(min(rd.size) / 300))))
+        pg = rd._pygame
+        return np.array(pg.surfarray.pixels3d(surf).transpose(1, 0, 2), dtype=np.uint8, copy=True)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(num_robots: int = 4, world="cluttered", robot=None, **kwargs) -> MultiNavigateEnv:
+    """Make the multi-robot ParallelEnv (:class:`MultiNavigateEnv`; ``task="swap"`` for the swap preset)."""
+    return MultiNavigateEnv(num_robots=num_robots, world=world, robot=robot, **kwargs)

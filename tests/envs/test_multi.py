@@ -1,0 +1,231 @@
+"""The multi-robot ParallelEnv (polyworld.multi): exact sweeps judged by tests/naive.py, the PettingZoo API, seeding, input errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+
+import polyworld.multi  # noqa: E402
+from polyworld.polygon import Polygon  # noqa: E402
+from polyworld.world import World  # noqa: E402
+from tests import naive  # noqa: E402
+
+
+def _gap_world(gap: float) -> World:
+    """A 10 x 4 room split by a wall at x = 5 with one opening of width ``gap`` centred at y = 2."""
+    lo, hi = 2.0 - 0.5 * gap, 2.0 + 0.5 * gap
+    wall = [Polygon.box(0.1, lo, center=(5.0, 0.5 * lo)), Polygon.box(0.1, 4.0 - hi, center=(5.0, 0.5 * (hi + 4.0)))]
+    return World(wall, bounds=(0.0, 0.0, 10.0, 4.0), robot="box", name="gap")
+
+
+def _overlaps(world, polys_local, poses) -> str | None:
+    """The naive judge: which robot meets an obstacle, a wall or another robot at ``poses`` (None: nothing)."""
+    for k, q in enumerate(poses):
+        if naive.robot_collides(world, q):
+            return f"robot {k} at {tuple(q)} meets an obstacle"
+    parts = [p.vertices for p in world.robot.convex_parts()]
+    for a in range(len(poses)):
+        for b in range(a + 1, len(poses)):
+            if math.hypot(poses[a][0] - poses[b][0], poses[a][1] - poses[b][1]) > 2 * world.robot.radius:
+                continue
+            for Pa in parts:
+                for Pb in parts:
+                    if naive.polygons_intersect(naive.transform(Pa, poses[a]), naive.transform(Pb, poses[b])):
+                        return f"robots {a} and {b} overlap at {tuple(poses[a])}, {tuple(poses[b])}"
+    return None
+
+
+def _densely(world, X0, X1, ts, samples):
+    """Judge one step's motion: robot k at ``X0 + min(s, t_k) / t_k (X1 - X0)`` for ``samples`` fractions s."""
+    dq = X1 - X0
+    dq[:, 2] = np.arctan2(np.sin(dq[:, 2]), np.cos(dq[:, 2]))
+    for s in np.linspace(0.0, 1.0, samples):
+        poses = []
+        for k in range(len(X0)):
+            f = 0.0 if ts[k] == 0.0 else min(s, ts[k]) / ts[k]
+            poses.append(X0[k] + f * dq[k])
+        bad = _overlaps(world, None, poses)
+        if bad:
+            return f"at s = {s}: {bad}"
+    return None
+
+
+@pytest.mark.parametrize("spin", [0.0, 1.0])
+def test_swap_through_narrow_gap_at_full_speed_never_overlaps(spin):
+    # 2 units per step (8 robot lengths of 0.5): without the robot-robot sweep they pass through each other
+    world = _gap_world(0.5)
+    env = polyworld.multi.parallel_env(num_robots=2, world=world, max_speed=20.0, max_turn_rate=10.0, k_obstacles=2, k_robots=1)
+    starts = [(2.0, 2.0, 0.0), (8.0, 2.0, 0.0)]
+    goals = [(8.0, 2.0), (2.0, 2.0)]
+    env.reset(seed=0, options={"starts": starts, "goals": goals})
+    rng = np.random.default_rng(1)
+    hits = 0
+    for step in range(40):
+        X0 = env.poses
+        acts = {}
+        for a in env.agents:
+            k = int(a.split("_")[1])
+            gx, gy = env.goals[k]
+            dx, dy = gx - X0[k, 0], gy - X0[k, 1]
+            c, s = math.cos(X0[k, 2]), math.sin(X0[k, 2])
+            v = np.array([c * dx + s * dy, -s * dx + c * dy])
+            v = v / max(1e-9, np.abs(v).max())
+            acts[a] = np.array([v[0], v[1] + rng.uniform(-0.3, 0.3), spin * rng.choice([-1.0, 1.0])])
+        if not acts:
+            break
+        _, _, _, _, infos = env.step(acts)
+        ts = np.array([infos.get(f"robot_{k}", {"t": 0.0})["t"] for k in range(2)])
+        hits += sum(int(i["collided"]) for i in infos.values())
+        bad = _densely(world, X0, env.poses, ts, 60)
+        assert bad is None, f"step {step}: {bad}"
+    assert hits > 0  # the robots (or the wall) did stop them: the test exercised contacts
+
+
+def test_4000_random_steps_no_overlap():
+    env = polyworld.multi.parallel_env(num_robots=6, world="cluttered", max_speed=3.0, max_turn_rate=4.0, max_steps=100)
+    rng = np.random.default_rng(0)
+    env.reset(seed=3)
+    world = env.world
+    steps = collisions = robot_contacts = 0
+    while steps < 4000:
+        if not env.agents:
+            env.reset()
+        acts = {a: np.sign(rng.uniform(-1, 1, 3)) * rng.uniform(0.5, 1.0, 3) for a in env.agents}
+        _, _, _, _, infos = env.step(acts)
+        steps += 1
+        collisions += sum(int(i["collided"]) for i in infos.values())
+        P = env.poses
+        bad = _overlaps(world, None, list(P))
+        assert bad is None, f"step {steps}: {bad}"
+        for a in range(len(P)):
+            for b in range(a + 1, len(P)):
+                if math.hypot(*(P[a, :2] - P[b, :2])) < 2 * world.robot.radius + 0.01:
+                    robot_contacts += 1
+    assert collisions > 50
+
+
+def test_parallel_api():
+    from pettingzoo.test import parallel_api_test
+
+    parallel_api_test(polyworld.multi.parallel_env(num_robots=3, max_steps=50), num_cycles=200)
+    parallel_api_test(polyworld.multi.parallel_env(num_robots=4, task="swap", max_steps=50), num_cycles=200)
+
+
+def _rollout(seed):
+    env = polyworld.multi.parallel_env(num_robots=4, max_steps=40)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(7)
+    out = [np.stack([obs[a] for a in sorted(obs)])]
+    while env.agents:
+        acts = {a: rng.uniform(-1, 1, 3) for a in sorted(env.agents)}
+        obs, rew, _, _, _ = env.step(acts)
+        out.append(np.array([rew[a] for a in sorted(rew)]))
+        out.append(np.stack([obs[a] for a in sorted(obs)]))
+    return out, env.poses
+
+
+def test_seeding_reproducible():
+    a, pa = _rollout(5)
+    b, pb = _rollout(5)
+    c, _ = _rollout(6)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert np.array_equal(pa, pb)
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_swap_preset_and_robot_polygons():
+    env = polyworld.multi.parallel_env(num_robots=4, task="swap")
+    env.reset(seed=0)
+    P = env.robot_polygons()
+    assert len(P) == 4 and all(V.shape == (4, 2) for V in P)
+    np.testing.assert_allclose(env.goals, [[1.5, 5.0], [5.0, 1.5], [8.5, 5.0], [5.0, 8.5]], atol=1e-12)
+    np.testing.assert_allclose(P[0].mean(0), [8.5, 5.0], atol=1e-12)
+    # the swap's goals are diametrically opposite its starts
+    np.testing.assert_allclose(env.poses[:, :2] + env.goals, np.full((4, 2), 10.0), atol=1e-12)
+
+
+def test_nonconvex_robot():
+    env = polyworld.multi.parallel_env(num_robots=3, robot="lshape", world="empty", max_speed=5.0)
+    env.reset(seed=1)
+    rng = np.random.default_rng(2)
+    for _ in range(150):
+        if not env.agents:
+            env.reset()
+        env.step({a: rng.uniform(-1, 1, 3) for a in env.agents})
+        assert _overlaps(env.world, None, list(env.poses)) is None
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"starts": [(5.0, 5.0, 0.0), (5.2, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts\[1\] \(current value: \(5.2, 5.0, 0.0\)\).*robot 0"),
+        ({"starts": [(0.1, 5.0, 0.0), (5.0, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts\[0\] \(current value: \(0.1, 5.0, 0.0\)\).*obstacle"),
+        ({"starts": [(2.0, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts \(current value: \[\(2.0, 5.0, 0.0\)\]\) must be 2"),
+        ({"starts": [(2.0, 5.0, 0.0), (7.0, 5.0, float("nan"))]}, r"starts \(current value"),
+        ({"starts": [(2.0, 5.0, 0.0), (7.0, 5.0, 0.0)], "goals": [(1, 1), (19, 9)]}, r"goals\[1\] \(current value: \(19.0, 9.0\)\)"),
+        ({"goals": [(1, 1)]}, r"goals \(current value: \[\(1, 1\)\]\) must be 2"),
+        ({"start": (1, 1, 0)}, r"takes 'starts' \(one per robot\), not 'start'"),
+    ],
+)
+def test_bad_reset_options_raise(options, match):
+    env = polyworld.multi.parallel_env(num_robots=2, world="empty")
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"num_robots": 0}, r"num_robots \(current value: 0\)"),
+        ({"task": "circle"}, r"task \(current value: 'circle'\)"),
+        ({"dynamics": "car"}, r"dynamics \(current value: 'car'\)"),
+        ({"max_speed": -1.0}, r"max_speed \(current value: -1.0\)"),
+        ({"k_robots": -2}, r"k_robots \(current value: -2\)"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        polyworld.multi.parallel_env(**kwargs)
+
+
+def test_bad_action_raises():
+    env = polyworld.multi.parallel_env(num_robots=2, world="empty")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action of robot_1 \(current value: \[nan"):
+        env.step({"robot_0": np.zeros(3), "robot_1": [float("nan"), 0.0, 0.0]})
+    with pytest.raises(ValueError, match=r"agent \(current value: 'robot_9'\)"):
+        env.step({"robot_9": np.zeros(3)})
+
+
+def test_success_terminates_and_parks():
+    env = polyworld.multi.parallel_env(num_robots=2, world="empty")
+    env.reset(seed=0, options={"starts": [(2.0, 2.0, 0.0), (8.0, 8.0, 0.0)], "goals": [(2.2, 2.0), (2.0, 8.0)]})
+    _, rew, term, trunc, infos = env.step({"robot_0": np.zeros(3), "robot_1": np.zeros(3)})
+    assert term["robot_0"] and infos["robot_0"]["is_success"] and rew["robot_0"] > 9.0
+    assert env.agents == ["robot_1"]
+    # the parked robot is still a body: robot 1 driving into it stops at contact
+    env.reset(options={"starts": [(2.0, 2.0, 0.0), (4.0, 2.0, 0.0)], "goals": [(2.2, 2.0), (1.0, 8.0)]})
+    env.step({"robot_0": np.zeros(3), "robot_1": np.zeros(3)})
+    for _ in range(30):
+        _, _, _, _, infos = env.step({"robot_1": np.array([-1.0, 0.0, 0.0])})
+    assert infos["robot_1"]["collided"]
+    assert _overlaps(env.world, None, list(env.poses)) is None
+    assert env.poses[1, 0] - env.poses[0, 0] == pytest.approx(0.5, abs=1e-5)
+
+
+def test_render_draws_every_robot(tmp_path):
+    from polyworld.render import save_png
+
+    env = polyworld.multi.parallel_env(num_robots=4, task="swap", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.dtype == np.uint8
+    colours = {tuple(c) for c in frame.reshape(-1, 3).tolist()}
+    for k in range(4):
+        assert tuple(env.PALETTE[k]) in colours
+    save_png(frame, tmp_path / "swap.png")
+    assert (tmp_path / "swap.png").stat().st_size > 0
