@@ -54,8 +54,8 @@ def _densely(world, X0, X1, ts, samples):
     return None
 
 
-@pytest.mark.parametrize("spin", [0.0, 1.0])
-def test_swap_through_narrow_gap_at_full_speed_never_overlaps(spin):
+@pytest.mark.parametrize("spin, wobble", [(0.0, 0.0), (0.0, 0.02), (1.0, 0.05)])
+def test_swap_through_narrow_gap_at_full_speed_never_overlaps(spin, wobble):
     # 2 units per step (8 robot lengths of 0.5): without the robot-robot sweep they pass through each other
     world = _gap_world(0.5)
     env = polyworld.multi.parallel_env(num_robots=2, world=world, max_speed=20.0, max_turn_rate=10.0, k_obstacles=2, k_robots=1)
@@ -74,7 +74,7 @@ def test_swap_through_narrow_gap_at_full_speed_never_overlaps(spin):
             c, s = math.cos(X0[k, 2]), math.sin(X0[k, 2])
             v = np.array([c * dx + s * dy, -s * dx + c * dy])
             v = v / max(1e-9, np.abs(v).max())
-            acts[a] = np.array([v[0], v[1] + rng.uniform(-0.3, 0.3), spin * rng.choice([-1.0, 1.0])])
+            acts[a] = np.array([v[0], v[1] + rng.uniform(-wobble, wobble), spin * rng.choice([-1.0, 1.0])])
         if not acts:
             break
         _, _, _, _, infos = env.step(acts)
@@ -106,6 +106,7 @@ def test_4000_random_steps_no_overlap():
                 if math.hypot(*(P[a, :2] - P[b, :2])) < 2 * world.robot.radius + 0.01:
                     robot_contacts += 1
     assert collisions > 50
+    assert robot_contacts > 0  # robots did come into contact with each other
 
 
 def test_parallel_api():
