@@ -18,7 +18,13 @@ second of the image kernel alone (``_observe_image``, single-threaded), called i
 compiled loop over the poses and goals of a recorded random rollout (no Python per
 frame).  All in the same run, interleaved, so the ratios compare.
 
-Run: ``.venv/bin/python bench/envs.py [--steps N] [--repeats R]``.
+Multi-robot rows (``polyworld.multi.parallel_env``, the cluttered layout, k = 4 obstacles
+and 3 robots sensed): robot-steps per second (K robots each stepped once per env step,
+the whole joint sweep in one kernel call), K = 4 and 16, random actions sampled up
+front, resetting when every robot's episode has ended.  ``--multi-only`` runs these
+beside CartPole-v1 alone.
+
+Run: ``.venv/bin/python bench/envs.py [--steps N] [--repeats R] [--multi-only]``.
 """
 
 from __future__ import annotations
@@ -98,6 +104,38 @@ def make_runner(env_id: str, n_steps: int, seed: int = 0, **kwargs):
     return run
 
 
+def make_multi_runner(num_robots: int, n_steps: int, seed: int = 0):
+    """A callable that runs ``n_steps`` random steps of the K-robot ParallelEnv and returns robot-steps/s."""
+    import polyworld.multi
+
+    env = polyworld.multi.parallel_env(num_robots=num_robots, world="cluttered")
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1.0, 1.0, (n_steps, num_robots, 3)).astype(np.float32)
+    names = env.possible_agents
+
+    def episode_steps(steps):
+        for A in steps:
+            if not env.agents:
+                env.reset()
+            env.step({a: A[env._index[a]] for a in env.agents})
+
+    episode_steps(actions[:200])  # warm-up: compile, fill caches
+
+    def run() -> float:
+        env.reset(seed=seed)
+        t0 = time.perf_counter()
+        robot_steps = 0
+        for A in actions:
+            if not env.agents:
+                env.reset()
+            robot_steps += len(env.agents)
+            env.step({a: A[k] for k, a in enumerate(names) if a in env.agents})
+        return robot_steps / (time.perf_counter() - t0)
+
+    return run
+
+
 def interleaved_best(runners: dict, repeats: int) -> dict:
     """Best steps/s of each runner over ``repeats`` rounds, run round-robin so that the
     load of a shared machine hits all of them alike."""
@@ -112,17 +150,30 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--multi-only", action="store_true", help="only CartPole-v1 and the multi-robot rows")
     args = ap.parse_args()
-    ids = ("CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDynamic-v0")
+    ids = ("CartPole-v1",) if args.multi_only else (
+        "CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDynamic-v0")
     runners = {i: make_runner(i, args.steps) for i in ids}
-    runners["Navigate-v0 image"] = make_runner("polyworld/Navigate-v0", args.steps, **IMAGE_KW)
-    runners["rasterizer only"] = make_raster_runner(args.steps)
+    if not args.multi_only:
+        runners["Navigate-v0 image"] = make_runner("polyworld/Navigate-v0", args.steps, **IMAGE_KW)
+        runners["rasterizer only"] = make_raster_runner(args.steps)
+    multi_steps = max(1, args.steps // 4)
+    for K in (4, 16):
+        runners[f"multi K={K} (robot-steps/s)"] = make_multi_runner(K, multi_steps)
     best = interleaved_best(runners, args.repeats)
     cart = best["CartPole-v1"]
     rows = [(i, best[i], best[i] / cart) for i in runners]
     print(f"{'environment':32s} {'steps/s':>10s} {'us/step':>9s} {'x CartPole':>11s}")
     for name, sps, ratio in rows:
         print(f"{name:32s} {sps:10.0f} {1e6 / sps:9.2f} {ratio:11.2f}")
+    for K in (4, 16):
+        r = best[f"multi K={K} (robot-steps/s)"]
+        print(f"multi-robot K={K}: {r:.0f} robot-steps/s, {r / cart:.2f} x CartPole-v1's steps/s "
+              f"({r / K:.0f} env steps/s of all {K} robots)")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
+    if args.multi_only:
+        return
     nav = rows[1][2]
     lidar = rows[2][2]
     dyn = rows[3][2]
