@@ -68,6 +68,8 @@ class Args:
     ent_coef: float = 0.0
     eval_episodes: int = 20
     """episodes of each evaluated policy"""
+    eval_jitter: float = 0.2
+    """the swap preset is deterministic: it is also evaluated with its starts perturbed by up to this much in x and y (and 1.5 times it in heading, radians)"""
     run_dir: str | None = None
     """folder of this run (default: runs/multi_ppo_<task>_k<K>_s<seed>_<time>)"""
     torch_threads: int = 1
@@ -198,14 +200,24 @@ def planner_policy(env):
     return begin, act
 
 
-def evaluate(env, policy: str, episodes: int, seed: int, model=None) -> dict:
-    """Robot success rate, collision rate (robots that collided at least once) and mean return of ``policy``."""
+def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: float = 0.0) -> dict:
+    """Robot success rate, collision rate (robots that collided at least once) and mean return of ``policy``.
+
+    ``jitter`` > 0 (the swap task): each episode's starts are the preset's plus uniform
+    noise of up to ``jitter`` in x and y and ``1.5 jitter`` in heading (goals unchanged).
+    """
     rng = np.random.default_rng(seed)
+    jrng = np.random.default_rng(seed + 1)
     begin, plan_act = planner_policy(env) if policy == "planner" else (None, None)
     succ = coll = n = 0
     ret = 0.0
     for e in range(episodes):
-        obs, _ = env.reset(seed=seed + e)
+        options = None
+        if jitter > 0.0:
+            starts, goals = env.swap_task()
+            starts = starts + jrng.uniform(-1.0, 1.0, starts.shape) * np.array([jitter, jitter, 1.5 * jitter])
+            options = {"starts": starts, "goals": goals}
+        obs, _ = env.reset(seed=seed + e, options=options)
         if begin:
             begin()
         done_ok = {a: False for a in env.possible_agents}
@@ -220,6 +232,7 @@ def evaluate(env, policy: str, episodes: int, seed: int, model=None) -> dict:
             else:
                 acts = {a: rng.uniform(-1, 1, env.action_space(a).shape).astype(np.float32) for a in env.agents}
             obs, r, term, trunc, infos = env.step(acts)
+            obs = {a: obs[a] for a in env.agents}  # the robots still running (ended ones report once)
             for a in r:
                 ret += r[a]
                 done_ok[a] |= bool(infos[a]["is_success"])
@@ -260,6 +273,12 @@ def main(args: Args) -> dict:
         "planner": evaluate(env, "planner", args.eval_episodes, 10_000),
         "random": evaluate(env, "random", args.eval_episodes, 10_000),
     }  # fmt: skip
+    if args.task == "swap" and args.eval_jitter > 0.0:
+        j = args.eval_jitter
+        results["eval_jitter"] = j
+        results["ppo_jittered"] = evaluate(env, "ppo", args.eval_episodes, 20_000, model, jitter=j)
+        results["planner_jittered"] = evaluate(env, "planner", args.eval_episodes, 20_000, jitter=j)
+        results["random_jittered"] = evaluate(env, "random", args.eval_episodes, 20_000, jitter=j)
     (run / "results.json").write_text(json.dumps(results, indent=2))
     print(json.dumps(results, indent=2))
     print(f"run folder: {run}")

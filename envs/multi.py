@@ -621,7 +621,8 @@ class MultiNavigateEnv(ParallelEnv):
                 raise ValueError(f"goals[{k}] (current value: {tuple(G[k].tolist())}) lies outside the bounds {b}")
         return G
 
-    def _swap_task(self):
+    def swap_task(self):
+        """The swap preset's starts ``(K, 3)`` and goals ``(K, 2)`` in this world (:data:`TASKS`), whatever ``task`` is."""
         N = self.num_robots
         b = self.world.bounds
         cx, cy = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
@@ -648,7 +649,7 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _tasks(self, starts, goals):
         if self.task == "swap":
-            s0, g0 = self._swap_task()
+            s0, g0 = self.swap_task()
             starts = s0 if starts is None else starts
             goals = g0 if goals is None else goals
         N = self.num_robots
