@@ -109,6 +109,7 @@ def test_4000_random_steps_no_overlap():
     assert robot_contacts > 0  # robots did come into contact with each other
 
 
+@pytest.mark.filterwarnings("ignore:The old environment creation API:DeprecationWarning")
 def test_parallel_api():
     from pettingzoo.test import parallel_api_test
 
@@ -149,15 +150,44 @@ def test_swap_preset_and_robot_polygons():
     np.testing.assert_allclose(env.poses[:, :2] + env.goals, np.full((4, 2), 10.0), atol=1e-12)
 
 
-def test_nonconvex_robot():
-    env = polyworld.multi.parallel_env(num_robots=3, robot="lshape", world="empty", max_speed=5.0)
+def test_nonconvex_robots_judged_densely():
+    env = polyworld.multi.parallel_env(num_robots=4, robot="lshape", world="empty", max_speed=5.0, max_turn_rate=8.0)
     env.reset(seed=1)
     rng = np.random.default_rng(2)
-    for _ in range(150):
+    hits = 0
+    for step in range(150):
         if not env.agents:
             env.reset()
-        env.step({a: rng.uniform(-1, 1, 3) for a in env.agents})
-        assert _overlaps(env.world, None, list(env.poses)) is None
+        X0 = env.poses
+        # every robot drives at the centroid of the others at full speed, spinning
+        acts = {}
+        for a in env.agents:
+            k = int(a.split("_")[1])
+            d = np.delete(X0[:, :2], k, axis=0).mean(0) - X0[k, :2]
+            c, s = math.cos(X0[k, 2]), math.sin(X0[k, 2])
+            v = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+            acts[a] = np.array([*(v / max(1e-9, np.abs(v).max())), rng.uniform(-1, 1)])
+        _, _, _, _, infos = env.step(acts)
+        ts = np.array([infos[f"robot_{k}"]["t"] if f"robot_{k}" in infos else 0.0 for k in range(4)])
+        hits += sum(int(i["collided"]) for i in infos.values())
+        bad = _densely(env.world, X0, env.poses, ts, 25)
+        assert bad is None, f"step {step}: {bad}"
+    assert hits > 0
+
+
+def test_spinning_rods_never_sweep_through_each_other():
+    # rods of length 1 side by side, 0.3 apart, spinning at 3 rad a step: only the r |dtheta| term of mu stops them
+    env = polyworld.multi.parallel_env(num_robots=2, robot="rod", world="empty", max_turn_rate=30.0)
+    env.reset(seed=0, options={"starts": [(5.0, 5.0, 0.0), (5.0, 5.3, 0.0)], "goals": [(1.0, 1.0), (9.0, 9.0)]})
+    hits = 0
+    for step in range(20):
+        X0 = env.poses
+        _, _, _, _, infos = env.step({"robot_0": np.array([0.0, 0.0, 1.0]), "robot_1": np.array([0.0, 0.0, -1.0])})
+        ts = np.array([infos[f"robot_{k}"]["t"] for k in range(2)])
+        hits += sum(int(i["collided"]) for i in infos.values())
+        bad = _densely(env.world, X0, env.poses, ts, 200)
+        assert bad is None, f"step {step}: {bad}"
+    assert hits > 0
 
 
 @pytest.mark.parametrize(
