@@ -260,3 +260,43 @@ def test_render_draws_every_robot(tmp_path):
         assert tuple(env.PALETTE[k]) in colours
     save_png(frame, tmp_path / "swap.png")
     assert (tmp_path / "swap.png").stat().st_size > 0
+
+
+def test_observation_slots_match_gjk():
+    import polyworld as pw
+
+    env = polyworld.multi.parallel_env(num_robots=2, world="empty", k_obstacles=2, k_robots=1)
+    qa, qb = (1.0, 5.0, 0.0), (2.2, 5.1, 0.3)
+    obs, _ = env.reset(seed=0, options={"starts": [qa, qb], "goals": [(8, 8), (8, 2)]})
+    sr, R = env.sensor_range, env.world.robot
+    o = obs["robot_0"]
+    # the left wall, 0.75 away, straight behind-left: direction (-1, 0) in robot 0's frame (heading 0)
+    assert o[8] * sr == pytest.approx(0.75, abs=1e-9)
+    np.testing.assert_allclose(o[9:11], [-1.0, 0.0], atol=1e-6)
+    np.testing.assert_array_equal(o[13:18], [1, 0, 0, 0, 0])  # no second obstacle within the sensor range
+    r = pw.closest_points(Polygon(naive.transform(R.vertices, qa)), Polygon(naive.transform(R.vertices, qb)))
+    d = r.distance
+    assert o[18] * sr == pytest.approx(d, rel=1e-6)
+    np.testing.assert_allclose(o[19:21], (np.asarray(r.point_b) - r.point_a) / d, atol=1e-6)
+    # seen from robot 1: the same distance, the reversed direction, in its own frame
+    o1 = obs["robot_1"]
+    n = -(np.asarray(r.point_b) - r.point_a) / d
+    c, s = math.cos(0.3), math.sin(0.3)
+    np.testing.assert_allclose(o1[19:21], [c * n[0] + s * n[1], -s * n[0] + c * n[1]], atol=1e-6)
+    # robot 1 slides sideways (body v_y = max_speed, no turn): robot 0 sees it move at its world velocity
+    obs, *_ = env.step({"robot_0": np.zeros(3), "robot_1": np.array([0.0, 1.0, 0.0])})
+    vs = 2.0 * (math.sqrt(2.0) * env.max_speed + R.radius * env.max_turn_rate)
+    np.testing.assert_allclose(obs["robot_0"][21:23], np.array([-s, c]) * env.max_speed / vs, atol=1e-6)
+
+
+def test_pickle_round_trip():
+    import pickle
+
+    env = polyworld.multi.parallel_env(num_robots=3, max_steps=20)
+    env.reset(seed=4)
+    env.step({a: np.full(3, 0.5) for a in env.agents})
+    twin = pickle.loads(pickle.dumps(env))
+    acts = {a: np.array([0.3, -0.2, 0.1]) for a in env.agents}
+    o1, r1, *_ = env.step(acts)
+    o2, r2, *_ = twin.step(acts)
+    assert r1 == r2 and all(np.array_equal(o1[a], o2[a]) for a in o1)
