@@ -12,8 +12,9 @@ Two layers, dependencies pointing one way:
   ``decompose``, ``contact``, ``cspace``, ``gjk``, ``polyhedron``, ``batch``,
   ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
   queries, no notion of a world, a robot's motion or an environment;
-* **simulation** — ``world``, ``motion``, ``moving``, ``sweep``, ``planning``, ``tasks``, ``lidar``,
-  ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs``, built on the
+* **simulation** — ``world``, ``motion``, ``moving``, ``sweep``, ``multisweep``, ``planning``, ``tasks``, ``lidar``,
+  ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs`` (with
+  ``multi``, the public name of the multi-robot ParallelEnv of ``polyworld.envs.multi``), built on the
   geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).
 
 Public names are loaded lazily, so ``import polyworld`` is cheap: it registers the
