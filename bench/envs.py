@@ -171,8 +171,9 @@ def main() -> None:
         r = best[f"multi K={K} (robot-steps/s)"]
         print(f"multi-robot K={K}: {r:.0f} robot-steps/s, {r / cart:.2f} x CartPole-v1's steps/s "
               f"({r / K:.0f} env steps/s of all {K} robots)")
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
     if args.multi_only:
+        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus (absolute rates are noisy under load; "
+              "compare the ratios)")
         return
     nav = rows[1][2]
     lidar = rows[2][2]

@@ -341,8 +341,8 @@ class MultiNavigateEnv(ParallelEnv):
     ## Starting State
 
     Starts and goals drawn uniformly in the bounds (rejection sampling on the env's
-    seeded generator): every start clear of the obstacles and of the other robots by
-    ``clearance_margin`` (GJK), every goal a place where the robot fits (at heading 0),
+    seeded generator): every start at least ``clearance_margin`` (GJK) from the obstacles
+    and beyond the other robots' bounding discs (radius about the reference point) by as much, every goal a place where the robot fits (at heading 0),
     at least ``min_goal_distance`` from its start and ``2 (radius + success_radius)``
     from the other goals.  ``options={"starts": [(x, y, theta)] * K, "goals": [(x,
     y)] * K}`` sets them (validated; ``ValueError`` naming the value otherwise).

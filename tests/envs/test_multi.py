@@ -90,7 +90,7 @@ def test_4000_random_steps_no_overlap():
     rng = np.random.default_rng(0)
     env.reset(seed=3)
     world = env.world
-    steps = collisions = robot_contacts = 0
+    steps = collisions = close_calls = 0
     while steps < 4000:
         if not env.agents:
             env.reset()
@@ -104,9 +104,9 @@ def test_4000_random_steps_no_overlap():
         for a in range(len(P)):
             for b in range(a + 1, len(P)):
                 if math.hypot(*(P[a, :2] - P[b, :2])) < 2 * world.robot.radius + 0.01:
-                    robot_contacts += 1
+                    close_calls += 1  # bounding discs within 0.01: robot pairs were tested up close
     assert collisions > 50
-    assert robot_contacts > 0  # robots did come into contact with each other
+    assert close_calls > 0
 
 
 @pytest.mark.filterwarnings("ignore:The old environment creation API:DeprecationWarning")
