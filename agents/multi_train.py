@@ -74,6 +74,8 @@ class Args:
     """folder of this run (default: runs/multi_ppo_<task>_k<K>_s<seed>_<time>)"""
     torch_threads: int = 1
     """torch CPU threads (1: the machine is shared)"""
+    frame_step: int = 35
+    """save the frame (render_mode="rgb_array") of this step of one deterministic episode as frame_step<N>.png (0: none)"""
 
 
 class ParallelVecEnv(VecEnv):
@@ -244,6 +246,22 @@ def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: flo
             "robots": n, "episodes": episodes}  # fmt: skip
 
 
+def save_frame(model, make, step: int, path) -> Path:
+    """Run one deterministic episode of ``model`` (seed 0) and save its frame after ``step`` steps (or the last) as a PNG."""
+    from polyworld.render import save_png
+
+    env = make(render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    t = 0
+    while env.agents and t < step:
+        names = list(obs)
+        A, _ = model.predict(np.stack([obs[a] for a in names]), deterministic=True)
+        obs, *_ = env.step(dict(zip(names, A)))
+        obs = {a: obs[a] for a in env.agents}
+        t += 1
+    return save_png(env.render(), path)
+
+
 def main(args: Args) -> dict:
     import torch
     from stable_baselines3 import PPO
@@ -255,8 +273,9 @@ def main(args: Args) -> dict:
     (run / "args.json").write_text(json.dumps(asdict(args), indent=2))
     (run / "command.txt").write_text(shlex.join([sys.executable, *sys.argv]) + "\n")
 
-    def make():
-        return polyworld.multi.parallel_env(num_robots=args.num_robots, world=args.world, task=args.task, max_steps=args.max_steps)
+    def make(**kw):
+        return polyworld.multi.parallel_env(num_robots=args.num_robots, world=args.world, task=args.task,
+                                            max_steps=args.max_steps, **kw)  # fmt: skip
 
     venv = ParallelVecEnv(make, args.copies, args.seed)  # it writes info['episode'] itself (no VecMonitor: ghosts)
     model = PPO("MlpPolicy", venv, n_steps=args.n_steps, batch_size=args.batch_size, learning_rate=args.learning_rate,
@@ -280,6 +299,8 @@ def main(args: Args) -> dict:
         results["planner_jittered"] = evaluate(env, "planner", args.eval_episodes, 20_000, jitter=j)
         results["random_jittered"] = evaluate(env, "random", args.eval_episodes, 20_000, jitter=j)
     (run / "results.json").write_text(json.dumps(results, indent=2))
+    if args.frame_step > 0:
+        save_frame(model, make, args.frame_step, run / f"frame_step{args.frame_step}.png")
     print(json.dumps(results, indent=2))
     print(f"run folder: {run}")
     return results

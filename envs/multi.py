@@ -519,6 +519,11 @@ class MultiNavigateEnv(ParallelEnv):
                 self.k_obstacles, self.k_robots)  # fmt: skip
 
     def reset(self, seed=None, options=None):
+        """Start an episode of every robot: ``options={"starts": (K, 3), "goals": (K, 2)}`` or drawn ones (Starting State).
+
+        Other option keys are ignored (PettingZoo's API test passes its own); NavigateEnv's
+        singular ``"start"`` / ``"goal"`` raise.  Returns ``(observations, infos)`` per agent.
+        """
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
         options = {} if options is None else dict(options)
@@ -544,7 +549,11 @@ class MultiNavigateEnv(ParallelEnv):
         return obs, infos
 
     def step(self, actions):
-        N = self.num_robots
+        """Step every running robot at once: ``actions`` maps agents to actions (a running agent left out stands still).
+
+        Returns PettingZoo's ``(observations, rewards, terminations, truncations, infos)``
+        for the agents that were running; those that ended leave :attr:`agents`.
+        """
         for a, v in actions.items():
             if a not in self._index:
                 raise ValueError(f"actions: agent (current value: {a!r}) is not one of {self.possible_agents}")

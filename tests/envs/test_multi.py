@@ -300,3 +300,18 @@ def test_pickle_round_trip():
     o1, r1, *_ = env.step(acts)
     o2, r2, *_ = twin.step(acts)
     assert r1 == r2 and all(np.array_equal(o1[a], o2[a]) for a in o1)
+
+
+def test_terminate_on_collision_ends_both_robots_of_the_pair():
+    env = polyworld.multi.parallel_env(num_robots=3, world="empty", terminate_on_collision=True)
+    starts = [(3.0, 5.0, 0.0), (4.0, 5.0, 0.0), (8.0, 8.0, 0.0)]
+    env.reset(seed=0, options={"starts": starts, "goals": [(9.0, 5.0), (1.0, 5.0), (8.0, 2.0)]})
+    for _ in range(10):
+        _, rew, term, trunc, infos = env.step({a: np.array([1.0, 0.0, 0.0]) if a == "robot_0" else np.array([-1.0, 0.0, 0.0])
+                                                if a == "robot_1" else np.zeros(3) for a in env.agents})
+        if term.get("robot_0"):
+            break
+    assert term["robot_0"] and term["robot_1"] and not term["robot_2"]
+    assert infos["robot_0"]["collided"] and infos["robot_1"]["collided"] and not infos["robot_0"]["is_success"]
+    assert rew["robot_0"] < 0.0 and env.agents == ["robot_2"]
+    assert env.poses[1, 0] - env.poses[0, 0] == pytest.approx(0.5, abs=1e-5)
