@@ -14,7 +14,15 @@ import math
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
-from pettingzoo import ParallelEnv
+try:
+    from pettingzoo import ParallelEnv
+except ModuleNotFoundError as _e:  # the optional "multi" extra: the module still imports (the root conftest loads every env module)
+    if _e.name != "pettingzoo":
+        raise
+    ParallelEnv = object
+    _PETTINGZOO_MISSING = True
+else:
+    _PETTINGZOO_MISSING = False
 
 from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
@@ -409,6 +417,10 @@ class MultiNavigateEnv(ParallelEnv):
         max_steps: int = 300,
         render_mode: str | None = None,
     ):
+        if _PETTINGZOO_MISSING:
+            from gymnasium.error import DependencyNotInstalled
+
+            raise DependencyNotInstalled('pettingzoo is not installed: pip install "polyworld[multi]"')
         if not (isinstance(num_robots, (int, np.integer)) and not isinstance(num_robots, bool) and num_robots >= 1):
             raise ValueError(f"num_robots (current value: {num_robots!r}) must be an integer >= 1")
         if task is not None and task not in TASKS:

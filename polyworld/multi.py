@@ -13,14 +13,8 @@ __all__ = ["parallel_env", "MultiNavigateEnv", "TASKS"]
 
 def parallel_env(num_robots: int = 4, world="cluttered", robot=None, **kwargs):
     """Make the K-robot ParallelEnv: :func:`polyworld.envs.multi.parallel_env` (read its docstring)."""
-    try:
-        from polyworld.envs.multi import parallel_env as make
-    except ModuleNotFoundError as e:  # pragma: no cover - depends on the installed extras
-        if e.name == "pettingzoo":
-            from gymnasium.error import DependencyNotInstalled
+    from polyworld.envs.multi import parallel_env as make  # raises DependencyNotInstalled without pettingzoo
 
-            raise DependencyNotInstalled('pettingzoo is not installed: pip install "polyworld[multi]"') from e
-        raise
     return make(num_robots=num_robots, world=world, robot=robot, **kwargs)
 
 
