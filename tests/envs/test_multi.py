@@ -117,6 +117,13 @@ def test_parallel_api():
     parallel_api_test(polyworld.multi.parallel_env(num_robots=4, task="swap", max_steps=50), num_cycles=200)
 
 
+@pytest.mark.filterwarnings("ignore:The old environment creation API:DeprecationWarning")
+def test_pettingzoo_parallel_seed_test():
+    from pettingzoo.test import parallel_seed_test
+
+    parallel_seed_test(lambda: polyworld.multi.parallel_env(num_robots=3, max_steps=50), num_cycles=100)
+
+
 def _rollout(seed):
     env = polyworld.multi.parallel_env(num_robots=4, max_steps=40)
     obs, _ = env.reset(seed=seed)
