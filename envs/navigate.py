@@ -20,7 +20,9 @@ from polyworld._checks import count, nonneg, positive
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
-from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds
+from polyworld.motion import (  # fmt: skip
+    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
+)
 from polyworld.raster import part_halfplanes
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, stream_state
@@ -143,7 +145,10 @@ class NavigateEnv(gym.Env, EzPickle):
     first, nearest first (ties: lower obstacle index first), so the k entries are
     the k nearest obstacles whenever those are within ``sensor_range``.  Sensing
     only what is near lets the step skip the GJK calls of far obstacles (a
-    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`).
+    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`,
+    over the parts a uniform grid built once per world lists near the robot,
+    :mod:`polyworld.grid`): a step costs about the same in a world of 12 obstacles
+    or of 3,000 (``bench/scale.py``).
 
     ### Image observations
 
@@ -214,7 +219,8 @@ class NavigateEnv(gym.Env, EzPickle):
 
     Every reset draws a fresh task (:mod:`polyworld.tasks`, in microseconds): the start
     pose is uniform over the free nodes of a coarse lattice of the configuration space
-    (0.25 units, 8 headings; free: clearance above the planner's margin) plus a
+    (0.25 units, 8 headings, coarsened on worlds too large for it,
+    :func:`polyworld.planning.lattice_resolution`; free: clearance above the planner's margin) plus a
     continuous offset within the node's cell, and the goal pose is drawn the same way
     among the nodes of the start's connected component, at a straight-line distance in
     ``[min_goal_distance, max_goal_distance]`` (rejection sampling).  Both poses pass
@@ -302,7 +308,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `success_bonus` | float | `10.0` | bonus on success |
     | `time_penalty` | float | `0.0` | penalty per step |
     | `terminate_on_collision` | bool | `False` | end the episode at a collision |
-    | `planner_resolution` | float | `0.1` | lattice step of the planner (world units) |
+    | `planner_resolution` | float | `None` | lattice step of the planner (world units); `None`: 0.1, coarsened on large worlds to keep the lattice within 4,000,000 nodes (:func:`polyworld.planning.lattice_resolution`) |
     | `planner_n_theta` | int | `16` | headings of the planner's lattice (a multiple of 8 for the unicycle) |
     | `render_mode` | str | `None` | `human` or `rgb_array` |
     | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
@@ -377,7 +383,7 @@ class NavigateEnv(gym.Env, EzPickle):
         success_bonus: float = 10.0,
         time_penalty: float = 0.0,
         terminate_on_collision: bool = False,
-        planner_resolution: float = 0.1,
+        planner_resolution: float | None = None,
         planner_n_theta: int = 16,
         render_mode: str | None = None,
         render_cobstacles: bool = False,
@@ -454,7 +460,7 @@ class NavigateEnv(gym.Env, EzPickle):
             ("success_bonus", success_bonus), ("time_penalty", time_penalty),
         ):  # fmt: skip
             weights[name] = nonneg(v, name)
-        self.planner_resolution = positive(planner_resolution, "planner_resolution")
+        self.planner_resolution = None if planner_resolution is None else positive(planner_resolution, "planner_resolution")
         if isinstance(planner_n_theta, bool) or not isinstance(planner_n_theta, (int, np.integer)) or planner_n_theta < 1:
             raise ValueError(f"planner_n_theta (current value: {planner_n_theta!r}) must be an integer >= 1")
         self.planner_n_theta = int(planner_n_theta)
@@ -488,9 +494,10 @@ class NavigateEnv(gym.Env, EzPickle):
         assert np.all(np.diff(self._owner) >= 0), "packed world parts must be grouped by obstacle"
         self._wb = part_bounds(self._W, self._woff)
         self._radius = float(self.world.robot.radius)
-        npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)
-        self._cache = np.zeros((npairs, 7))
+        self._npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)  # all (robot part, world part) pairs
         self._RW = np.empty_like(self._R)
+        # the uniform grid over the world's parts (built once per world, shared through the world's cache)
+        self._grid, self._grid_cells = self.world.part_grid
         angles, grid, cells = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
         b = self.world.bounds
         self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
@@ -517,6 +524,11 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_IMG_PIX] = self.image_extent / self.image_size
         P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
         self._params = P
+        # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
+        # can list near any point, polyworld.motion.slots_for), and the part of each slot (near[0]: how many)
+        M = slots_for(self._grid, self._grid_cells, self._radius, float(_sense_cutoff(P)))
+        self._cache = np.zeros(((self._roff.shape[0] - 1) * M, 7))
+        self._near = np.zeros(M + 1, dtype=np.int64)
         # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
         # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
         outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
@@ -529,6 +541,7 @@ class NavigateEnv(gym.Env, EzPickle):
             params=P, dynamics=int(DYNAMICS[self.dynamics]), k_nearest=int(self.k_nearest),
             goal_conditioned=self.goal_conditioned, geodesic=bool(self._geodesic), field_n_theta=0,
             R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
+            grid=self._grid, grid_cells=self._grid_cells,
             fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
             lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
         ))  # fmt: skip
@@ -584,7 +597,8 @@ class NavigateEnv(gym.Env, EzPickle):
         self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
         self._spans = np.zeros((n_img, 2), dtype=np.int64)
         self._buffers = tuple(Buffers(
-            state=self._state, cache=self._cache, RW=self._RW, obs=self._obs, goal_out=self._goal_out, out=self._out,
+            state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
+            out=self._out,
         ))  # fmt: skip
         self._action = np.zeros(adim)
         self._needs_reset = True
@@ -766,7 +780,7 @@ class NavigateEnv(gym.Env, EzPickle):
 
     def _touches(self, pose) -> bool:
         """The robot at ``pose`` meets an obstacle (GJK distance 0; nothing of the episode changes)."""
-        cache = np.empty_like(self._cache)
+        cache = np.empty((self._npairs, 7))
         RW = np.empty_like(self._RW)
         _place(self._R, float(pose[0]), float(pose[1]), float(pose[2]), RW)
         _pair_distances(RW, self._roff, self._W, self._woff, np.zeros(1, dtype=np.bool_), False, cache)
@@ -944,15 +958,17 @@ class NavigateEnv(gym.Env, EzPickle):
             st = np.empty(N_STATE)
             cache = np.empty_like(self._cache)
             RW = np.empty_like(self._RW)
+            near = np.empty_like(self._near)
             for k, a in enumerate(self._table):
                 vel = (a[0] * self.max_speed, a[1] * self.max_speed if self.dynamics == "holonomic" else 0.0,
                        a[-1] * self.max_turn_rate)  # fmt: skip
                 dx, dy, dd = _displacement(q[2], vel[0], vel[1], vel[2], self.dt)
                 st[:] = self._state
                 cache[:] = self._cache
+                near[:] = self._near
                 _t, hit = _move(
-                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, _sense_cutoff(self._params),
-                    st, dx, dy, dd, cache, RW,
+                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, self._grid, self._grid_cells,
+                    _sense_cutoff(self._params), st, dx, dy, dd, cache, RW, near,
                 )  # fmt: skip
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))
                 e += 10.0 * hit
@@ -1088,7 +1104,7 @@ class NavigateEnv(gym.Env, EzPickle):
         Computed afresh for every pair (the step's cache holds only the pairs within
         the sensing cutoff), so the k nearest are reported however far they are.
         """
-        C = np.empty_like(self._cache)
+        C = np.empty((self._npairs, 7))
         if C.shape[0] == 0 or self.k_nearest == 0:
             return []
         RW = np.empty_like(self._RW)
@@ -1151,13 +1167,16 @@ class NavigateEnv(gym.Env, EzPickle):
         from polyworld.crosscheck import pymunk_intersects
 
         C = self._cache
-        K = self._owner.shape[0]
+        M = self._near.shape[0] - 1
         RWp = self._RW
         for p in range(C.shape[0]):
+            i, a = divmod(p, M)
+            if a >= self._near[0]:
+                continue  # a free slot
+            j = int(self._near[1 + a])
             d = float(C[p, 0])
             if d <= TOUCH_BAND or d > 4.0 * CONTACT_SKIN + self._radius:
-                continue  # inside the band, too far for pymunk to be in doubt, or not computed (inf)
-            i, j = divmod(p, K)
+                continue  # inside the band, or too far for pymunk to be in doubt
             A = RWp[self._roff[i] : self._roff[i + 1]]
             B = self._W[self._woff[j] : self._woff[j + 1]]
             if pymunk_intersects(A, B):

@@ -98,14 +98,15 @@ def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
+def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
            x, y, th, dx, dy, dth, halt, lim):  # fmt: skip
     """Advance the robot along ``q0 + t (dx, dy, dth)`` and the moving obstacles along their scripts, jointly.
 
     ``t`` in [0, 1] is the fraction of the step; moving obstacle ``m``'s script time is
     ``clock[m] + t dtau`` while it moves.  On entry ``RW`` holds the robot placed at
-    ``q0``, ``cache`` the static pair distances there (exact for every pair within the
-    robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` / ``mwb`` the moving
+    ``q0``, ``cache`` / ``near`` the static pair distances there in slots, as
+    :func:`polyworld.motion._pair_distances_near` leaves them (exact for every pair within
+    the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` / ``mwb`` the moving
     parts placed at ``clock`` and their bounds; ``mcache`` (robot parts x moving parts,
     7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
 
@@ -116,7 +117,8 @@ def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mw
     """
     M = MP.shape[0]
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
+    ns = near[0]
     KM = moff.shape[0] - 1
     rot = radius * abs(dth)
     Lr = math.sqrt(dx * dx + dy * dy) + rot
@@ -130,8 +132,8 @@ def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mw
     tr = 1.0
     ncand = 0
     if robot_on:
-        for p in range(nr * K):
-            if cache[p, 0] <= reach:
+        for p in range(nr * Ms):
+            if p % Ms < ns and cache[p, 0] <= reach:
                 ncand += 1
     for p in range(nr * KM):
         if mcache[p, 0] < np.inf:
@@ -156,9 +158,9 @@ def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mw
         lim_p = -1
         event = False
         if robot_moves:
-            for p in range(nr * K):
+            for p in range(nr * Ms):
                 d = cache[p, 0]
-                if not d <= reach:
+                if p % Ms >= ns or not d <= reach:
                     continue
                 mu = _body_closing(cache[p, 1], cache[p, 2], dx, dy, radius, dth)
                 if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
@@ -243,9 +245,9 @@ def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mw
             if halt[m] == 1.0:
                 _place_mover(ML, moff, MP, WP, m, clock[m] + t * dtau, MW, mwb)
         if robot_moves:
-            for p in range(nr * K):
-                if cache[p, 0] <= reach:
-                    _pair_gjk(RW, roff, W, woff, p // K, p % K, p, cache)
+            for p in range(nr * Ms):
+                if p % Ms < ns and cache[p, 0] <= reach:
+                    _pair_gjk(RW, roff, W, woff, p // Ms, near[1 + p % Ms], p, cache)
         for p in range(nr * KM):
             if mcache[p, 0] < np.inf:
                 m = mowner[p % KM]
@@ -259,15 +261,16 @@ def _sweep(R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mw
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cache, RW,
+def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near,
                   ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau, halt, lim):  # fmt: skip
     """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``dtau`` seconds of script.
 
     :func:`_sweep`, then every body placed at its final configuration: the robot at
     ``q(t)`` (``state[0:3]`` updated, angle wrapped), obstacle ``m`` at ``clock[m] +
     halt[m] dtau`` (``clock`` updated).  ``cache`` must hold the static pair distances
-    at the start pose (exact within the robot's reach) and ``MW`` / ``mwb`` the moving
-    parts at ``clock``; on return ``cache`` holds :func:`polyworld.motion._pair_distances_near`
+    at the start pose in the slots of ``near`` (exact within the robot's reach; ``(grid,
+    gcells)`` the world's part grid) and ``MW`` / ``mwb`` the moving parts at ``clock``;
+    on return ``cache`` / ``near`` hold :func:`polyworld.motion._pair_distances_near`
     at the final pose with cutoff ``max(cutoff, reach)`` and ``mcache`` the moving pairs
     within that cutoff (``inf`` beyond).  The final configuration is verified with the
     contact test (seed F.2); were it to fail, every body goes back to its start (verified by
@@ -279,7 +282,7 @@ def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cach
     M = MP.shape[0]
     _place(R, x, y, th, RW)
     tr, collided, _it = _sweep(
-        R, roff, radius, W, woff, cache, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
+        R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
         x, y, th, dx, dy, dth, halt, lim,
     )  # fmt: skip
     reach = math.sqrt(dx * dx + dy * dy) + radius * abs(dth) + 2.0 * CONTACT_SKIN
@@ -291,9 +294,9 @@ def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cach
     for m in range(M):
         _place_mover(ML, moff, MP, WP, m, clock[m] + halt[m] * dtau, MW, mwb)
         lim[m] = cut
-    _pair_distances_near(RW, roff, W, woff, wb, nx_, ny_, radius, cut, cache)
+    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
     _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
-    if _overlaps(RW, roff, W, woff, cache, reach, MW, moff, mcache):
+    if _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
         tr = 0.0
         collided = True
         nx_, ny_, nth = x, y, th
@@ -301,7 +304,7 @@ def _move_dynamic(R, roff, radius, W, woff, wb, cutoff, state, dx, dy, dth, cach
         for m in range(M):
             halt[m] = 0.0
             _place_mover(ML, moff, MP, WP, m, clock[m], MW, mwb)
-        _pair_distances_near(RW, roff, W, woff, wb, x, y, radius, cut, cache)
+        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
         _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
     for m in range(M):
         clock[m] += halt[m] * dtau
@@ -392,17 +395,18 @@ def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _overlaps(RW, roff, W, woff, cache, reach, MW, moff, mcache):
-    """Whether the placed robot ``RW`` meets a static part within ``reach`` (by ``cache``) or a moving part in ``mcache``'s candidates.
+def _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
+    """Whether the placed robot ``RW`` meets a static part within ``reach`` (by ``cache``'s slots) or a moving part in ``mcache``'s candidates.
 
     The contact test of seed F.2 (:func:`polyworld.contact._intersects_convex`).
     """
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    Ms = near.shape[0] - 1
     KM = moff.shape[0] - 1
     for i in range(nr):
-        for j in range(K):
-            if cache[i * K + j, 0] <= reach:
+        for a in range(near[0]):
+            if cache[i * Ms + a, 0] <= reach:
+                j = near[1 + a]
                 if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
                     return True
         for j in range(KM):
@@ -482,7 +486,7 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     """
     from .errors import GeometryError
     from .moving import pack_moving
-    from .motion import _pair_distances, part_bounds
+    from .motion import _pair_distances, part_bounds, world_grid
     from .polygon import as_polygon, pack_parts
     from .se2 import as_pose
 
@@ -514,6 +518,9 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     MW = np.empty_like(pm.local)
     mwb = np.zeros(7 * KM)
     wb = part_bounds(W, woff)
+    grid, gcells = world_grid(wb)
+    near = np.arange(-1, K, dtype=np.int64)  # every part in a slot of its own: slot a = part a
+    near[0] = K
     _place(Rv, q[0], q[1], q[2], RW)
     _pair_distances(RW, roff, W, woff, np.ones(1, dtype=np.bool_), False, cache)
     from .moving import _place_movers
@@ -526,7 +533,7 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     state = q.copy()
     halt = np.zeros(M)
     t, collided = _move_dynamic(
-        Rv, roff, R.radius, W, woff, wb, math.inf, state, dq[0], dq[1], dq[2], cache, RW,
+        Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near,
         pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, MW, mwb, mcache, clk, float(dtau), halt, lim,
     )  # fmt: skip
     d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)

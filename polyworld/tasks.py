@@ -6,8 +6,10 @@ new one, in microseconds, from tables built once per world (:class:`TaskTables`)
 
 **The task lattice.**  :func:`polyworld.planning.get_planner` at
 :data:`TASK_RESOLUTION` and :data:`TASK_N_THETA` (a coarse lattice, built in
-milliseconds): its free nodes (clearance above the planner's margin), grouped by the
-connected component of the certified lattice graph (:attr:`Planner.labels`).
+milliseconds; on worlds too large for it, coarsened to fit
+:data:`polyworld.planning.MAX_NODES` by :func:`polyworld.planning.lattice_resolution`):
+its free nodes (clearance above the planner's margin), grouped by the connected
+component of the certified lattice graph (:attr:`Planner.labels`).
 
 **The draw** (:func:`_draw_task`, a numba kernel, so that the batched environment draws
 inside its parallel loop exactly as the single one does):
@@ -100,6 +102,11 @@ GOAL_TRIES = 64
 START_TRIES = 256
 #: Field value meaning "unreachable from this node".
 FIELD_UNREACHABLE = 65535
+#: Largest goal-cell field table built (bytes): the fields of every cell cost
+#: ``2 cells N`` bytes, quadratic in the world's area (a 10 x 10 layout: about 40 MB;
+#: a 20 x 20 world already 16 times that), so geodesic shaping serves worlds up to
+#: about 15 x 15 units and larger ones get a ValueError that says so.
+FIELD_MAX_BYTES = 256 * 2**20
 
 #: Named fixed task sets (``task_set=`` of the environments).
 TASK_SETS = ("benchmark",)
@@ -190,7 +197,7 @@ def stream_states(seeds) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ drawing kernels
 @kernel(numpy_errors=True)
-def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
+def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
     """Write a pose near free lattice node ``u`` into ``out[0:3]`` (step 1 of the module docstring).
 
     Returns False when not even the node's own pose passes the exact contact test (the
@@ -218,7 +225,7 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
             dy *= f
             dt *= f
         th = _wrap(tn + dt)
-        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn + dx, yn + dy, th, buf):
+        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn + dx, yn + dy, th, buf):
             out[0] = xn + dx
             out[1] = yn + dy
             out[2] = th
@@ -227,11 +234,11 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out, buf):
     out[0] = xn
     out[1] = yn
     out[2] = th
-    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, bounds, xn, yn, th, buf)
+    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn, yn, th, buf)
 
 
 @kernel(numpy_errors=True)
-def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, bounds, out, buf):
+def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
     """Draw a certified task from stream ``S`` (the module docstring): start ``out[0:3]``, goal ``out[3:6]``.
 
     ``lo <= |goal - start| <= hi`` in ``(x, y)``.  Returns the goal cell's field row
@@ -245,7 +252,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
     slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
     for _ in range(START_TRIES):
         u = nodes[_draw_index(S, n)]
-        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[0:3], buf):
+        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[0:3], buf):
             continue
         lab = labels[u]
         a = comp_off[lab]
@@ -259,7 +266,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
             dn = h * math.sqrt(float((gi - su) ** 2 + (gj - sv) ** 2))
             if dn < lo - slack or dn > hi + slack:
                 continue
-            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, bounds, out[3:6], buf):
+            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[3:6], buf):
                 continue
             d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
             if d < lo or d > hi:
@@ -356,8 +363,9 @@ class TaskTables:
         Row of :attr:`fields` of each ``(x, y)`` cell (-1: the cell has no free node).
     tparams : ndarray of float64
         Lattice numbers of the kernels (``T_*`` indices).
-    wbox, bounds
-        Obstacle-part bounding boxes and the world's bounds, for the exact contact test.
+    wbox, grid, gcells, bounds
+        Obstacle-part bounding boxes, their part grid (:attr:`polyworld.world.World.part_grid`,
+        the broad phase) and the world's bounds, for the exact contact test.
     fallback : ndarray, shape (7,)
         A task drawn when the tables are built (start, goal, field row), returned by
         the kernels in the rare case a draw gives up.
@@ -365,9 +373,14 @@ class TaskTables:
 
     def __init__(self, world):
         from .errors import InfeasibleError
-        from .planning import get_planner
+        from .planning import get_planner, lattice_resolution
+        from .world import World, resolve_world
 
-        L = get_planner(world, resolution=TASK_RESOLUTION, n_theta=TASK_N_THETA)
+        if not isinstance(world, World):
+            world = resolve_world(world)
+        # TASK_RESOLUTION, coarsened on worlds too large for it (planning.MAX_NODES)
+        h = lattice_resolution(world.bounds, TASK_N_THETA, default=TASK_RESOLUTION)
+        L = get_planner(world, resolution=h, n_theta=TASK_N_THETA)
         self.lattice = L
         self.world = L.world
         labels = np.ascontiguousarray(L.labels, dtype=np.int64)
@@ -399,6 +412,7 @@ class TaskTables:
         self.Rloc, self.roff = L._Rloc, L._roff
         self.W, self.woff = L._W, L._woff
         self.wbox = np.ascontiguousarray(L._wbox)
+        self.grid, self.gcells = L._grid, L._gcells
         self.bounds = np.ascontiguousarray(L._bounds)
         self._fields = None
         self.quantum = 1.0
@@ -435,7 +449,7 @@ class TaskTables:
         buf = np.empty_like(self.Rloc)
         return int(
             _draw_task(S, lo, hi, self.tparams, self.nodes, self.labels, self.comp_off, self.clear, self.cell_row,
-                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.bounds, out, buf)
+                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.grid, self.gcells, self.bounds, out, buf)
         )  # fmt: skip
 
     def draw(self, S, min_distance: float, max_distance=None):
@@ -475,6 +489,13 @@ class TaskTables:
         L = self.lattice
         nx, ny, T = L.shape
         N = nx * ny * T
+        size = 2 * self.cells.size * N
+        if size > FIELD_MAX_BYTES:
+            raise ValueError(
+                f"geodesic shaping on world {self.world.name!r} needs goal-cell fields of {self.cells.size} cells x {N} "
+                f"lattice nodes ({size / 2**20:.0f} MiB), more than FIELD_MAX_BYTES ({FIELD_MAX_BYTES / 2**20:.0f} MiB): "
+                f"use shaping='euclidean' on a world this large"
+            )
         # The graph is symmetric, so within a component every cost is at most twice the
         # eccentricity of any one node: one Dijkstra per component bounds them all.
         ecc = 0.0
