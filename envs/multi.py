@@ -27,7 +27,9 @@ else:
 from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.contact import _intersects_convex
-from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds
+from polyworld.motion import (  # fmt: skip
+    ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds, slots_for, world_grid,
+)
 from polyworld.multisweep import _move_robots, _robot_pairs
 from polyworld.polygon import Polygon, pack_parts
 from polyworld.world import World, resolve_world
@@ -54,15 +56,15 @@ DRAW_TRIES = 1000
 
 # ------------------------------------------------------------------------------ kernels
 @kernel(numpy_errors=True, allocates=False)
-def _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear):
+def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear):
     """Every robot's observation into ``obs[k]`` (the Observation Space table) and its clearance into ``clear[k]``.
 
-    ``caches[k]`` holds robot k's static pair rows, ``rr`` / ``near`` the robot pairs
+    ``caches[k]`` / ``nears[k]`` hold robot k's static pair rows in slots, ``rr`` / ``near`` the robot pairs
     (:func:`polyworld.multisweep._robot_pairs`), all at the current poses ``X``.
     ``best`` / ``bestp`` are scratch of ``max(nob, N)`` entries.
     """
     N = X.shape[0]
-    K = owner.shape[0]
+    Ms = nears.shape[1] - 1
     nrr = rr.shape[2]
     sr = prm[Q_SENSOR_R]
     vs = prm[Q_VEL_SCALE]
@@ -99,10 +101,13 @@ def _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, b
         for q in range(nob):
             best[q] = np.inf
             bestp[q] = -1
+        ns = nears[k, 0]
         for p in range(cache.shape[0]):
+            if p % Ms >= ns:
+                continue  # a slot not in use (stale)
             d = cache[p, 0]
             cl = min(cl, d)
-            q = owner[p % K]
+            q = owner[nears[k, 1 + p % Ms]]
             if d < best[q]:
                 best[q] = d
                 bestp[q] = p
@@ -200,8 +205,8 @@ def _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, b
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, owner, nob, k_obs, k_rob, X, S, D, alive, RWs, caches,
-                rr, near, tr, coll, X0, obs, best, bestp, clear, rew, succ):  # fmt: skip
+def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, D, alive,
+                RWs, caches, nears, rr, near, tr, coll, X0, obs, best, bestp, clear, rew, succ):  # fmt: skip
     """One step of every robot: dynamics, the joint sweep, rewards (NavigateEnv's terms), observations.
 
     ``A[k]`` is robot k's action, already in [-1, 1]; a robot not ``active`` (its episode
@@ -226,13 +231,14 @@ def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, owner, nob, k_ob
             S[k, X_VX] = 0.0
             S[k, X_VY] = 0.0
             S[k, X_W] = 0.0
-    _move_robots(R, roff, prm[Q_RADIUS], W, woff, wb, prm[Q_CUTOFF], X, D, alive, RWs, caches, rr, near, tr, coll, X0)
+    _move_robots(R, roff, prm[Q_RADIUS], W, woff, wb, grid, gcells, prm[Q_CUTOFF], X, D, alive, RWs, caches, nears, rr,
+                 near, tr, coll, X0)  # fmt: skip
     for k in range(N):
         if coll[k]:
             S[k, X_VX] = 0.0
             S[k, X_VY] = 0.0
             S[k, X_W] = 0.0
-    _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
     for k in range(N):
         rew[k] = 0.0
         succ[k] = False
@@ -258,8 +264,8 @@ def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, owner, nob, k_ob
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _multi_reset(prm, R, roff, W, woff, wb, owner, nob, k_obs, k_rob, X, S, alive, RWs, caches, rr, near, obs, best,
-                 bestp, clear):  # fmt: skip
+def _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, alive, RWs, caches, nears, rr,
+                 near, obs, best, bestp, clear):  # fmt: skip
     """Distances, potentials and observations of a new episode whose poses are in ``X`` and goals in ``S``."""
     N = X.shape[0]
     for k in range(N):
@@ -268,9 +274,10 @@ def _multi_reset(prm, R, roff, W, woff, wb, owner, nob, k_obs, k_rob, X, S, aliv
         S[k, X_W] = 0.0
         S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
         _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-        _pair_distances_near(RWs[k], roff, W, woff, wb, X[k, 0], X[k, 1], prm[Q_RADIUS], prm[Q_CUTOFF], caches[k])
+        _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], prm[Q_RADIUS], prm[Q_CUTOFF],
+                             caches[k], nears[k])  # fmt: skip
     _robot_pairs(RWs, roff, prm[Q_RADIUS], X, alive, prm[Q_CUTOFF], rr, near)
-    _multi_observe(X, S, caches, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -467,9 +474,9 @@ class MultiNavigateEnv(ParallelEnv):
         self._radius = float(Rp.radius)
         self._W, self._woff, self._owner = pack_parts(list(w.all_obstacles))
         self._wb = part_bounds(self._W, self._woff)
+        self._grid, self._gcells = world_grid(self._wb)
         self._nob = int(self._owner.max()) + 1 if self._owner.shape[0] else 0
         nr = self._roff.shape[0] - 1
-        K = self._woff.shape[0] - 1
         b = w.bounds
         reach = dt * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
         prm = np.zeros(N_Q)
@@ -492,7 +499,9 @@ class MultiNavigateEnv(ParallelEnv):
         self._alive = np.ones(N, dtype=np.bool_)
         self._active = np.zeros(N, dtype=np.bool_)
         self._RWs = np.zeros((N,) + self._R.shape)
-        self._caches = np.zeros((N, nr * K, 7))
+        Ms = slots_for(self._grid, self._gcells, self._radius, float(prm[Q_CUTOFF]))
+        self._caches = np.zeros((N, nr * Ms, 7))
+        self._nears = np.zeros((N, Ms + 1), dtype=np.int64)
         self._rr = np.zeros((N, N, nr * nr, 7))
         self._near = np.zeros((N, N), dtype=np.bool_)
         self._tr = np.zeros(N)
@@ -527,8 +536,8 @@ class MultiNavigateEnv(ParallelEnv):
         return self._act_space
 
     def _kernel_args(self):
-        return (self._prm, self._R, self._roff, self._W, self._woff, self._wb, self._owner, self._nob,
-                self.k_obstacles, self.k_robots)  # fmt: skip
+        return (self._prm, self._R, self._roff, self._W, self._woff, self._wb, self._grid, self._gcells, self._owner,
+                self._nob, self.k_obstacles, self.k_robots)  # fmt: skip
 
     def reset(self, seed=None, options=None):
         """Start an episode of every robot: ``options={"starts": (K, 3), "goals": (K, 2)}`` or drawn ones (Starting State).
@@ -552,9 +561,9 @@ class MultiNavigateEnv(ParallelEnv):
         self._S[:, X_GY] = goals[:, 1]
         self._active[:] = True
         self._steps = 0
-        prm, R, roff, W, woff, wb, owner, nob, ko, kr = self._kernel_args()
-        _multi_reset(prm, R, roff, W, woff, wb, owner, nob, ko, kr, self._X, self._S, self._alive, self._RWs, self._caches,
-                     self._rr, self._near, self._obs, self._best, self._bestp, self._clear)  # fmt: skip
+        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
+        _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S, self._alive, self._RWs,
+                     self._caches, self._nears, self._rr, self._near, self._obs, self._best, self._bestp, self._clear)  # fmt: skip
         self.agents = list(self.possible_agents)
         obs = {a: self._obs[k].copy() for k, a in enumerate(self.possible_agents)}
         infos = {a: self._info(k, False) for k, a in enumerate(self.possible_agents)}
@@ -579,10 +588,10 @@ class MultiNavigateEnv(ParallelEnv):
         for k, a in enumerate(self.possible_agents):
             if act[k] and a not in actions:
                 self._A[k] = 0.0  # an agent without an action stands still
-        prm, R, roff, W, woff, wb, owner, nob, ko, kr = self._kernel_args()
-        _multi_step(self._A, act, self._dyn, prm, R, roff, W, woff, wb, owner, nob, ko, kr, self._X, self._S, self._D,
-                    self._alive, self._RWs, self._caches, self._rr, self._near, self._tr, self._coll, self._X0, self._obs,
-                    self._best, self._bestp, self._clear, self._rew, self._succ)  # fmt: skip
+        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
+        _multi_step(self._A, act, self._dyn, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S,
+                    self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll,
+                    self._X0, self._obs, self._best, self._bestp, self._clear, self._rew, self._succ)  # fmt: skip
         self._steps += 1
         trunc_all = self._steps >= self.max_steps
         obs, rew, term, trunc, infos = {}, {}, {}, {}, {}

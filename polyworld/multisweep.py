@@ -109,18 +109,19 @@ def _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, rr, near, tr, coll):
+def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll):
     """Advance every alive robot ``k`` along ``X[k] + t D[k]`` jointly, to the first contacts (module docstring).
 
-    On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` its static pair
-    distances there (exact within its reach).  ``rr`` / ``near`` are scratch
+    On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
+    static pair distances there in slots, as :func:`polyworld.motion._pair_distances_near`
+    leaves them (exact within its reach; pair (part i, slot a) at ``i * Ms + a``).  ``rr`` / ``near`` are scratch
     (:func:`_robot_pairs`).  On return ``tr[k]`` is the fraction robot k performed,
     ``coll[k]`` whether it stopped at a contact; ``RWs`` holds the robots at their last
     placement.  Returns the number of advances.  A robot not ``alive`` is not a body.
     """
     N = X.shape[0]
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    Ms = nears.shape[1] - 1  # static slots per robot
     npp = nr * nr
     # moving[k]: robot k's motion still runs; L[k]: the farthest any of its points travels in the step
     Lmax = 0.0
@@ -164,7 +165,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, rr, near, 
             nmov += 1
             reach = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2]) + 2.0 * CONTACT_SKIN
             cache = caches[k]
-            for p in range(nr * K):
+            ns = nears[k, 0]
+            for p in range(nr * Ms):
+                if p % Ms >= ns:
+                    continue
                 d = cache[p, 0]
                 if not d <= reach:
                     continue
@@ -253,9 +257,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, rr, near, 
             if tr[k] < 0.0:
                 reach = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2]) + 2.0 * CONTACT_SKIN
                 cache = caches[k]
-                for p in range(nr * K):
-                    if cache[p, 0] <= reach:
-                        _pair_gjk(RWs[k], roff, W, woff, p // K, p % K, p, cache)
+                ns = nears[k, 0]
+                for p in range(nr * Ms):
+                    if p % Ms < ns and cache[p, 0] <= reach:
+                        _pair_gjk(RWs[k], roff, W, woff, p // Ms, nears[k, 1 + p % Ms], p, cache)
         for a in range(N):
             for b in range(a + 1, N):
                 if near[a, b] and (tr[a] < 0.0 or tr[b] < 0.0):
@@ -269,40 +274,43 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, rr, near, 
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_robots(R, roff, radius, W, woff, wb, cutoff, X, D, alive, RWs, caches, rr, near, tr, coll, X0):
+def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive, RWs, caches, nears, rr, near, tr, coll, X0):
     """Move every alive robot ``X[k]`` by ``D[k]`` with joint continuous collision (:func:`_sweep_robots`).
 
-    ``caches[k]`` must hold robot k's static pair distances at ``X[k]`` as
+    ``caches[k]`` / ``nears[k]`` must hold robot k's static pair distances at ``X[k]`` as
     :func:`polyworld.motion._pair_distances_near` leaves them with ``cutoff`` (at least
-    every robot's reach).  On return ``X`` holds the final poses (angles wrapped),
-    ``RWs`` / ``caches`` the placements and static distances there (same cutoff), and
+    every robot's reach) and the world's part grid ``(grid, gcells)``.  On return ``X``
+    holds the final poses (angles wrapped), ``RWs`` / ``caches`` / ``nears`` the
+    placements and static distances there (same cutoff), and
     ``rr`` / ``near`` the robot pairs within ``cutoff`` (:func:`_robot_pairs`).  The
     final configuration is verified with the contact test (seed F.2); were any pair to
     meet, every robot goes back to ``X0`` (its start, copied here) with a collision.
     """
     N = X.shape[0]
     nr = roff.shape[0] - 1
-    K = woff.shape[0] - 1
+    Ms = nears.shape[1] - 1
     for k in range(N):
         for c in range(3):
             X0[k, c] = X[k, c]
         if alive[k]:
             _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-    _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, rr, near, tr, coll)
+    _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll)
     for k in range(N):
         if alive[k]:
             for c in range(3):
                 X[k, c] = X0[k, c] + tr[k] * D[k, c]
             _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-            _pair_distances_near(RWs[k], roff, W, woff, wb, X[k, 0], X[k, 1], radius, cutoff, caches[k])
+            _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
+                                 nears[k])
     _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     bad = False
     for k in range(N):
         if not alive[k]:
             continue
-        for i in range(nr):
-            for j in range(K):
-                if caches[k][i * K + j, 0] <= cutoff:
+        for a in range(nears[k, 0]):
+            j = nears[k, 1 + a]
+            for i in range(nr):
+                if caches[k][i * Ms + a, 0] <= cutoff:
                     if _intersects_convex(RWs[k][roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
                         bad = True
     for a in range(N):
@@ -321,7 +329,8 @@ def _move_robots(R, roff, radius, W, woff, wb, cutoff, X, D, alive, RWs, caches,
                 for c in range(3):
                     X[k, c] = X0[k, c]
                 _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-                _pair_distances_near(RWs[k], roff, W, woff, wb, X[k, 0], X[k, 1], radius, cutoff, caches[k])
+                _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
+                                 nears[k])
         _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     for k in range(N):
         X[k, 2] = _wrap_angle(X[k, 2])
