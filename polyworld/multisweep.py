@@ -114,8 +114,8 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
 
     On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
     static pair distances there in slots, as :func:`polyworld.motion._pair_distances_near`
-    leaves them (exact within its reach; pair (part i, slot a) at ``i * Ms + a``).  ``rr`` / ``near`` are scratch
-    (:func:`_robot_pairs`).  On return ``tr[k]`` is the fraction robot k performed,
+    leaves them (exact within its reach; pair (part i, slot a) at ``i * Ms + a``).
+    ``rr`` / ``near`` are scratch (:func:`_robot_pairs`).  On return ``tr[k]`` is the fraction robot k performed,
     ``coll[k]`` whether it stopped at a contact; ``RWs`` holds the robots at their last
     placement.  Returns the number of advances.  A robot not ``alive`` is not a body.
     """
@@ -123,7 +123,7 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
     nr = roff.shape[0] - 1
     Ms = nears.shape[1] - 1  # static slots per robot
     npp = nr * nr
-    # moving[k]: robot k's motion still runs; L[k]: the farthest any of its points travels in the step
+    # L_k = |dp_k| + r |dth_k|: the farthest any point of robot k travels in the step; Lmax over the robots
     Lmax = 0.0
     for k in range(N):
         tr[k] = 1.0
