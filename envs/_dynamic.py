@@ -24,16 +24,15 @@ import numpy as np
 from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN
-from polyworld.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3, _wrap_angle
+from polyworld.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
 from polyworld.moving import M_VMAX, _mover_velocity, _place_movers
 from polyworld.sweep import _mover_pairs, _move_dynamic
 from polyworld.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, O_T, P_BONUS, P_DT, P_GAMMA, P_GOAL_SCALE,
-    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
-    S_FIELD_LAST, S_GX, S_GY, S_PATH, S_PHI, S_TH, S_VX, S_VY, S_W, S_X, S_Y, Buffers, Scene, _clearance_cap,
-    _goal_distance, _sense_cutoff,
+    O_CLEARANCE, O_COST, O_GOAL_DIST, P_DT, P_GOAL_SCALE, P_MARGIN, P_RADIUS, P_SENSOR_R, P_VMAX, P_W_PROGRESS,
+    P_WMAX, S_FIELD_LAST, S_GX, S_GY, S_PATH, S_PHI, S_TH, S_VX, S_VY, S_W, S_X, S_Y, Buffers, Scene,
+    _clearance_cap, _goal_distance, _score, _sense_cutoff,
 )
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
@@ -258,7 +257,7 @@ def _dynamic_reset(env, mo, scene, mv):
 def _dynamic_step(action, env, mo, scene, mv):
     """One step: dynamics, the joint sweep of robot and moving obstacles, reward, observation.
 
-    The reward is :func:`polyworld.envs._kernels._navigate_step`'s, term for term.
+    The reward is :func:`polyworld.envs._kernels._navigate_step`'s (:func:`polyworld.envs._kernels._score`).
     """
     state = env.state
     params = scene.params
@@ -282,31 +281,7 @@ def _dynamic_step(action, env, mo, scene, mv):
         state[S_W] = w
     state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
     _observe_dynamic(env, mo, scene, mv)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
-    success = de <= params[P_SUCCESS_R]
-    if success:
-        phi = 0.0
-    else:
-        phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
-    r = params[P_GAMMA] * phi - state[S_PHI]
-    out = env.out
-    clear = out[O_CLEARANCE]
-    margin = params[P_MARGIN]
-    if margin > 0.0 and clear < margin:
-        r -= params[P_W_CLEAR] * (margin - clear) / margin
-    if collided:
-        r -= params[P_W_COLLIDE]
-    if success:
-        r += params[P_BONUS]
-    r -= params[P_W_TIME]
-    state[S_PHI] = phi
-    out[O_REWARD] = r
-    out[O_COLLIDED] = 1.0 if collided else 0.0
-    out[O_SUCCESS] = 1.0 if success else 0.0
-    out[O_GOAL_DIST] = de
-    out[O_T] = t
+    _score(env, scene, collided, t)
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -439,6 +439,44 @@ def _navigate_reset_plain(env, scene):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _score(env, scene, collided, t):
+    """The step's reward and outputs, once the observation (and its clearance) is in ``env``.
+
+    The reward of :func:`_navigate_step`'s docstring: shaping ``gamma Phi(s') - Phi(s)``,
+    the clearance penalty, the collision penalty, the success bonus and the time charge;
+    ``env.out`` gets reward, collided, success, goal distance and ``t``, ``state[S_PHI]``
+    the new potential.  Shared by every step kernel (NavigateDynamic-v0's too).
+    """
+    state = env.state
+    params = scene.params
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    de = math.sqrt(ex * ex + ey * ey)
+    success = de <= params[P_SUCCESS_R]
+    if success:
+        phi = 0.0
+    else:
+        phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
+    r = params[P_GAMMA] * phi - state[S_PHI]
+    out = env.out
+    clear = out[O_CLEARANCE]
+    margin = params[P_MARGIN]
+    if margin > 0.0 and clear < margin:
+        r -= params[P_W_CLEAR] * (margin - clear) / margin
+    if collided:
+        r -= params[P_W_COLLIDE]
+    if success:
+        r += params[P_BONUS]
+    r -= params[P_W_TIME]
+    state[S_PHI] = phi
+    out[O_REWARD] = r
+    out[O_COLLIDED] = 1.0 if collided else 0.0
+    out[O_SUCCESS] = 1.0 if success else 0.0
+    out[O_GOAL_DIST] = de
+    out[O_T] = t
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _navigate_step(action, env, scene):
     """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
 
@@ -473,31 +511,7 @@ def _navigate_step(action, env, scene):
         state[S_W] = w
     state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
     _observe(env, scene)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
-    success = de <= params[P_SUCCESS_R]
-    if success:
-        phi = 0.0
-    else:
-        phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
-    r = params[P_GAMMA] * phi - state[S_PHI]
-    out = env.out
-    clear = out[O_CLEARANCE]
-    margin = params[P_MARGIN]
-    if margin > 0.0 and clear < margin:
-        r -= params[P_W_CLEAR] * (margin - clear) / margin
-    if collided:
-        r -= params[P_W_COLLIDE]
-    if success:
-        r += params[P_BONUS]
-    r -= params[P_W_TIME]
-    state[S_PHI] = phi
-    out[O_REWARD] = r
-    out[O_COLLIDED] = 1.0 if collided else 0.0
-    out[O_SUCCESS] = 1.0 if success else 0.0
-    out[O_GOAL_DIST] = de
-    out[O_T] = t
+    _score(env, scene, collided, t)
 
 
 @kernel(numpy_errors=True, allocates=False)

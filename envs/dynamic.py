@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 
 from polyworld.moving import pack_moving
 from polyworld.motion import _wrap_angle
@@ -18,15 +17,14 @@ from polyworld._numba import kernel, twins
 from numba import prange
 
 from ._dynamic import (  # fmt: skip
-    DRAW_TRIES, SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
+    SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
     _dynamic_step, _dynamic_step_checked, _motion_row, _start_clear,
 )
 from ._kernels import (  # fmt: skip
-    N_STATE, O_COLLIDED, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers,
-    Scene, _row,
+    O_COLLIDED, O_REWARD, O_SUCCESS, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _row,
 )
 from .navigate import NavigateEnv
-from .vector import Episodes, NavigateVectorEnv, Results, Rules, TaskSource
+from .vector import Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _save_final
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -325,17 +323,7 @@ def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, 
     res.truncated[i] = trunc
     if term or trunc:
         if rules.same_step:
-            res.ended[i] = True
-            for q in range(env.obs.shape[0]):
-                res.final_obs[i, q] = env.obs[q]
-            for q in range(N_STATE):
-                res.final_state[i, q] = env.state[q]
-            for q in range(4):
-                res.final_goal[i, q] = env.goal_out[q]
-            for q in range(out.shape[0]):
-                res.final_out[i, q] = out[q]
-            res.final_path[i] = env.state[S_PATH]
-            res.final_task[i] = ep.task[i]
+            _save_final(i, env, ep, res)
             _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
         else:
             ep.pending[i] = True

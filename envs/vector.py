@@ -199,6 +199,25 @@ def _reset_one(i, buffers, scene, episodes, tasks):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _save_final(i, env, ep, res):
+    """Keep environment ``i``'s last step (observation, state, goal pair, outputs, path, task) in ``res.final_*``.
+
+    SAME_STEP autoreset: the step's results before the environment resets in the same call.
+    """
+    res.ended[i] = True
+    for q in range(env.obs.shape[0]):
+        res.final_obs[i, q] = env.obs[q]
+    for q in range(N_STATE):
+        res.final_state[i, q] = env.state[q]
+    for q in range(4):
+        res.final_goal[i, q] = env.goal_out[q]
+    for q in range(env.out.shape[0]):
+        res.final_out[i, q] = env.out[q]
+    res.final_path[i] = env.state[S_PATH]
+    res.final_task[i] = ep.task[i]
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     """Step (or autoreset) environment ``i``: see :func:`_vector_step`."""
     # the bundles stay plain tuples for _reset_one, as _vector_reset passes them: one compiled signature
@@ -232,17 +251,7 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     res.truncated[i] = trunc
     if term or trunc:
         if rules.same_step:
-            res.ended[i] = True
-            for q in range(env.obs.shape[0]):
-                res.final_obs[i, q] = env.obs[q]
-            for q in range(N_STATE):
-                res.final_state[i, q] = env.state[q]
-            for q in range(4):
-                res.final_goal[i, q] = env.goal_out[q]
-            for q in range(out.shape[0]):
-                res.final_out[i, q] = out[q]
-            res.final_path[i] = env.state[S_PATH]
-            res.final_task[i] = ep.task[i]
+            _save_final(i, env, ep, res)
             _reset_one(i, buffers, scene, episodes, tasks)
         else:
             ep.pending[i] = True
