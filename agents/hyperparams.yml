@@ -145,6 +145,10 @@ sac:
   polyworld/NavigateLidar-v0:
     # Navigate-v0's entry as it is: 0.98 +- 0.02 held-out over 3 seeds at 200k steps.
     <<: *sac_navigate
+  polyworld/NavigateDynamic-v0:
+    # Navigate-v0's entry as it is.  (SAC's default entry, 50k steps on one env, gave 0.61
+    # and 0.37 held-out on seeds 0 and 1.)
+    <<: *sac_navigate
   polyworld/NavigateCorridor-v0: &sac_geodesic
     # Navigate-v0's entry with PPO's far-sighted discount for the long paths of the walled
     # IDs (0.999, for the learner and the env's shaping potential alike).

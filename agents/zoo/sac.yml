@@ -65,6 +65,23 @@ polyworld/NavigateLidar-v0:
   env_kwargs:
     terminate_on_collision: true
     time_penalty: 0.01
+polyworld/NavigateDynamic-v0:
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.001
+  buffer_size: 1000000
+  learning_starts: 5000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: dict(net_arch=[256, 256])
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
 polyworld/NavigateCorridor-v0:
   n_timesteps: 200000
   n_envs: 8
