@@ -2,7 +2,7 @@
 
 Worlds of ``pw.World.generate`` at constant density, 12 obstacles per 10 x 10 (the
 ``cluttered`` layout's): 12, 48, 192, 768 and 3,072 obstacles in squares of side
-10, 20, 40, 80 and 160, and the goal world of issue 16, 1,000 obstacles in 100 x 100.
+10, 20, 40, 80 and 160, and the goal world, 1,000 obstacles in 100 x 100.
 Each world is measured in a fresh process (so that its peak memory is its own), with
 the kernels compiled and cached beforehand (compilation excluded):
 
@@ -40,7 +40,7 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 WORLDS = ((12, 10.0), (48, 20.0), (192, 40.0), (768, 80.0), (3072, 160.0), (1000, 100.0))
 ENV_ID = "polyworld/Navigate-v0"
 VEC_ENVS = 1024
-#: Issue 16's goals for the 1,000-obstacle world: make + first reset (s), memory (MB),
+#: The goals for the 1,000-obstacle world: make + first reset (s), memory (MB),
 #: single env-steps/s including resets, make_vec(1024) build (s, the process's first:
 #: the strict reading), vector env-steps/s.
 GOALS = {"make": 3.0, "peak_mb": 1024.0, "steps_per_s": 100_000.0, "vec_build_first": 5.0, "vec_steps_per_s": 500_000.0}
@@ -214,7 +214,7 @@ def main():
           f"vector step time x{a['vec_steps_per_s'] / b['vec_steps_per_s']:.2f}, "
           f"peak memory above baseline x{(b['peak_mb'] - b['baseline_mb']) / max(a['peak_mb'] - a['baseline_mb'], 1.0):.1f}")  # fmt: skip
     g = next(r for r in rows if r["obstacles"] == 1000)
-    print("issue 16's goals, 1,000 obstacles in 100 x 100:")
+    print("goals, 1,000 obstacles in 100 x 100:")
     for key, goal in GOALS.items():
         val = g[key]
         ok = val >= goal if key.endswith("per_s") else val <= goal

@@ -1,4 +1,4 @@
-"""Worlds of any size (issue 16): the part grid, the adaptive lattice, large worlds with default arguments.
+"""Worlds of any size: the part grid, the adaptive lattice, large worlds with default arguments.
 
 The grid is checked against the brute force it replaces (every part tested), on random
 worlds and random queries, including queries on cell boundaries, of radius 0 and
