@@ -30,9 +30,9 @@ from polyworld.sweep import _mover_pairs, _move_dynamic
 from polyworld.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    O_CLEARANCE, O_COST, O_GOAL_DIST, P_DT, P_GOAL_SCALE, P_MARGIN, P_RADIUS, P_SENSOR_R, P_VMAX, P_W_PROGRESS,
+    O_CLEARANCE, O_COST, O_GOAL_DIST, P_DT, P_MARGIN, P_RADIUS, P_SENSOR_R, P_VMAX, P_W_PROGRESS,
     P_WMAX, S_FIELD_LAST, S_GX, S_GY, S_PATH, S_PHI, S_TH, S_VX, S_VY, S_W, S_X, S_Y, Buffers, Scene,
-    _clearance_cap, _goal_distance, _score, _sense_cutoff,
+    _clearance_cap, _goal_distance, _observe_goal, _score, _sense_cutoff,
 )
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
@@ -115,20 +115,7 @@ def _observe_dynamic(env, mo, scene, mv):
     th = state[S_TH]
     c = math.cos(th)
     s = math.sin(th)
-    ex = state[S_GX] - x
-    ey = state[S_GY] - y
-    lx = c * ex + s * ey
-    ly = -s * ex + c * ey
-    obs[0] = lx / params[P_GOAL_SCALE]
-    obs[1] = ly / params[P_GOAL_SCALE]
-    dg = math.sqrt(lx * lx + ly * ly)
-    if dg > 0.0:
-        obs[2] = lx / dg
-        obs[3] = ly / dg
-    else:
-        obs[2] = 1.0
-        obs[3] = 0.0
-    obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+    _observe_goal(obs, state, params, x, y, c, s)
     obs[5] = state[S_VX] / params[P_VMAX]
     obs[6] = state[S_VY] / params[P_VMAX]
     obs[7] = state[S_W] / params[P_WMAX]

@@ -216,6 +216,27 @@ def _sense_cutoff(params):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _observe_goal(obs, state, params, x, y, c, s):
+    """Observation entries 0-4: the goal in the robot's frame (``(c, s)`` its heading's cosine and sine)
+    over the goal scale, its unit direction, and its distance over ``sensor_range`` capped at 1."""
+    ex = state[S_GX] - x
+    ey = state[S_GY] - y
+    lx = c * ex + s * ey
+    ly = -s * ex + c * ey
+    obs[0] = lx / params[P_GOAL_SCALE]
+    obs[1] = ly / params[P_GOAL_SCALE]
+    dg = math.sqrt(lx * lx + ly * ly)
+    if dg > 0.0:
+        obs[2] = lx / dg
+        obs[3] = ly / dg
+    else:
+        obs[2] = 1.0
+        obs[3] = 0.0
+    # goal distance at sensor resolution: fine-grained where the goal is near
+    obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _observe(env, scene):
     """Write the observation of ``env.state`` into ``env.obs``.
 
@@ -240,21 +261,7 @@ def _observe(env, scene):
     M = near.shape[0] - 1
     i = 0
     if not scene.goal_conditioned:
-        ex = state[S_GX] - x
-        ey = state[S_GY] - y
-        lx = c * ex + s * ey
-        ly = -s * ex + c * ey
-        obs[0] = lx / params[P_GOAL_SCALE]
-        obs[1] = ly / params[P_GOAL_SCALE]
-        dg = math.sqrt(lx * lx + ly * ly)
-        if dg > 0.0:
-            obs[2] = lx / dg
-            obs[3] = ly / dg
-        else:
-            obs[2] = 1.0
-            obs[3] = 0.0
-        # goal distance at sensor resolution: fine-grained where the goal is near
-        obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
+        _observe_goal(obs, state, params, x, y, c, s)
         i = 5
     else:
         obs[0] = c

@@ -21,10 +21,10 @@ from ._dynamic import (  # fmt: skip
     _dynamic_step, _dynamic_step_checked, _motion_row, _start_clear,
 )
 from ._kernels import (  # fmt: skip
-    O_COLLIDED, O_REWARD, O_SUCCESS, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _row,
+    O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _row,
 )
 from .navigate import NavigateEnv
-from .vector import Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _save_final
+from .vector import Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -312,21 +312,8 @@ def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, 
     env = _row(bufs, i)
     out = env.out
     _dynamic_step(A[i], env, _motion_row(mot, i), scn, mv)
-    success = out[O_SUCCESS] != 0.0
-    collided = out[O_COLLIDED] != 0.0
-    r = out[O_REWARD]
-    term = success or (collided and rules.terminate_on_collision)
-    ep.steps[i] += 1
-    trunc = rules.max_steps > 0 and ep.steps[i] >= rules.max_steps
-    res.rewards[i] = r
-    res.terminated[i] = term
-    res.truncated[i] = trunc
-    if term or trunc:
-        if rules.same_step:
-            _save_final(i, env, ep, res)
-            _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
-        else:
-            ep.pending[i] = True
+    if _end_step(i, env, out[O_REWARD], ep, rules, res):
+        _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
 
 def _dyn_vector_reset(mask, buffers, motion, scene, movers, episodes, tasks):

@@ -218,6 +218,27 @@ def _save_final(i, env, ep, res):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _end_step(i, env, r, ep, rules, res):
+    """Environment ``i``'s step results after its kernel ran: reward ``r``, terminated (success, or a
+    collision under ``terminate_on_collision``), truncated (``max_steps``).  An episode that ended is
+    kept by :func:`_save_final` and True returned under SAME_STEP (the caller resets it now); under
+    NEXT_STEP it is marked pending.  Shared by every vector env's step."""
+    out = env.out
+    term = out[O_SUCCESS] != 0.0 or (out[O_COLLIDED] != 0.0 and rules.terminate_on_collision)
+    ep.steps[i] += 1
+    trunc = rules.max_steps > 0 and ep.steps[i] >= rules.max_steps
+    res.rewards[i] = r
+    res.terminated[i] = term
+    res.truncated[i] = trunc
+    if term or trunc:
+        if rules.same_step:
+            _save_final(i, env, ep, res)
+            return True
+        ep.pending[i] = True
+    return False
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     """Step (or autoreset) environment ``i``: see :func:`_vector_step`."""
     # the bundles stay plain tuples for _reset_one, as _vector_reset passes them: one compiled signature
@@ -236,25 +257,13 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     env = _row(bufs, i)
     out = env.out
     _navigate_step(A[i], env, scn)
-    success = out[O_SUCCESS] != 0.0
-    collided = out[O_COLLIDED] != 0.0
     if scn.goal_conditioned:
-        r = 0.0 if success else -1.0
+        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
         r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
     else:
         r = out[O_REWARD]
-    term = success or (collided and rules.terminate_on_collision)
-    ep.steps[i] += 1
-    trunc = rules.max_steps > 0 and ep.steps[i] >= rules.max_steps
-    res.rewards[i] = r
-    res.terminated[i] = term
-    res.truncated[i] = trunc
-    if term or trunc:
-        if rules.same_step:
-            _save_final(i, env, ep, res)
-            _reset_one(i, buffers, scene, episodes, tasks)
-        else:
-            ep.pending[i] = True
+    if _end_step(i, env, r, ep, rules, res):
+        _reset_one(i, buffers, scene, episodes, tasks)
 
 
 def _vector_reset(mask, buffers, scene, episodes, tasks):
