@@ -28,6 +28,9 @@ reset options (:func:`fresh_task`): another generator than the env's (uniform co
 poses, :meth:`polyworld.planning.Planner.sample_task`), so a model that fitted the env's
 draws would show it. A model is evaluated with its run's task ``env_kwargs`` (not its
 ``train_env_kwargs``). It prints a table and writes JSON (default: ``<run>/eval.json``).
+``--plot FILE`` also draws the first policy's paths over the world as a PNG grid
+(:func:`plot_paths`: up to ``--plot-episodes`` panels, failures first), to see where a
+policy fails.
 
 Examples
 --------
@@ -35,6 +38,7 @@ Examples
 
     python agents/evaluate.py --model runs/demo --n-episodes 100 --tasks fresh
     python agents/evaluate.py --env-id polyworld/Navigate-v0 --policies planner random
+    python agents/evaluate.py --model runs/demo --tasks fresh --plot runs/demo/paths.png
 """
 
 from __future__ import annotations
@@ -78,6 +82,10 @@ class Args:
     """env: the tasks reset(seed) draws (polyworld: a fresh task from the env's own distribution); fresh: held-out tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
     output: str | None = None
     """JSON file to write (default: <run>/eval.json, else runs/eval_<env>.json)"""
+    plot: str | None = None
+    """PNG file to draw the first policy's paths in (failures first); none by default"""
+    plot_episodes: int = 8
+    """panels of --plot"""
 
 
 def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = True):
@@ -148,9 +156,17 @@ def fresh_task(env, seed: int) -> dict:
     return {"start": np.asarray(start, dtype=float), "goal": np.asarray(goal, dtype=float)}
 
 
-def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
-    """Run one episode and return its record (return, length, success, collisions, SPL terms)."""
+def run_episode(env, act, seed: int, options: dict | None = None, trace: dict | None = None) -> dict:
+    """Run one episode and return its record (return, length, success, collisions, SPL terms).
+
+    ``trace``, a dict, receives the episode's ``"goal"`` and its ``"poses"``, an array of the
+    robot's pose (``env.unwrapped.pose``) at the reset and after every step.
+    """
     obs, info = env.reset(seed=seed, options=options or None)
+    poses = None
+    if trace is not None:
+        trace["goal"] = np.asarray(env.unwrapped.goal, dtype=float).copy()
+        poses = [np.asarray(env.unwrapped.pose, dtype=float).copy()]
     ell = info.get("shortest_path_length")
     if ell is None and hasattr(env.unwrapped, "shortest_path_length"):
         ell = env.unwrapped.shortest_path_length()  # polyworld's drawn tasks: planned on demand
@@ -159,6 +175,8 @@ def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
     ret, steps, collisions = 0.0, 0, 0
     while True:
         obs, reward, terminated, truncated, info = env.step(act(obs))
+        if poses is not None:
+            poses.append(np.asarray(env.unwrapped.pose, dtype=float).copy())
         ret += float(reward)
         steps += 1
         collisions += int(bool(info.get("collided", False)))
@@ -168,6 +186,8 @@ def run_episode(env, act, seed: int, options: dict | None = None) -> dict:
             xy = nxt
         if terminated or truncated:
             break
+    if poses is not None:
+        trace["poses"] = np.array(poses)
     success = None if info.get("is_success") is None else bool(info["is_success"])  # None: the env gives none
     path = float(info["path_length"]) if "path_length" in info else (driven if xy is not None else None)
     spl = None
@@ -216,11 +236,13 @@ def evaluate(
     reset_options: dict | None = None,
     deterministic: bool = True,
     tasks: str = "env",
+    traces: dict | None = None,
 ) -> dict:
     """Evaluate each policy on the same ``n_episodes`` seeded tasks; return the JSON-ready result.
 
     ``tasks="env"`` resets with ``seed + i`` (and ``reset_options``); ``tasks="fresh"``
-    also passes a held-out task of :func:`fresh_task` as the reset options.
+    also passes a held-out task of :func:`fresh_task` as the reset options.  ``traces``,
+    a dict, receives per policy the list of the episodes' traces (:func:`run_episode`).
     """
     if tasks not in TASKS:
         raise ValueError(f"tasks (current value: {tasks!r}) must be one of {list(TASKS)}")
@@ -243,13 +265,65 @@ def evaluate(
             options = [{**(reset_options or {}), **fresh_task(env, seed + i)} for i in range(n_episodes)]
         else:
             options = [reset_options] * n_episodes
-        records = [run_episode(env, act, seed + i, options[i]) for i in range(n_episodes)]
+        paths = [{} for _ in range(n_episodes)] if traces is not None else [None] * n_episodes
+        records = [run_episode(env, act, seed + i, options[i], paths[i]) for i in range(n_episodes)]
+        if traces is not None:
+            traces[name] = paths
         env.close()
         summary = summarize(records)
         summary["wall_time_s"] = round(time.perf_counter() - t0, 2)
         out["policies"][name] = summary
         out["episodes"][name] = records
     return common.to_jsonable(out)
+
+
+def plot_paths(env_id: str, env_kwargs: dict | None, records: list[dict], traces: list[dict], path, n_panels: int = 8,
+               title: str = ""):  # fmt: skip
+    """Draw episodes' paths (their ``traces`` of :func:`run_episode`) over the world, one panel each, failures first.
+
+    Saves a PNG at ``path`` and returns the figure.
+
+    A panel shows the obstacles and walls, the path of the robot's reference point (red when
+    the episode failed, blue when it succeeded), the robot's footprint at the start (green)
+    and at the end (the path's colour) and the goal position (a star).
+    """
+    if n_panels < 1:
+        raise ValueError(f"n_panels (current value: {n_panels!r}) must be at least 1")
+    if len(records) != len(traces):
+        raise ValueError(f"records ({len(records)}) and traces ({len(traces)}) must have the same length")
+    from polyworld.plot import _draw_polygon_2d, _new_figure
+
+    env = common.make_env(env_id, env_kwargs=env_kwargs)
+    world = env.unwrapped.world
+    robot = world.robot
+    env.close()
+    order = sorted(range(len(records)), key=lambda i: (bool(records[i]["success"]), i))[:n_panels]
+    cols = min(4, len(order))
+    rows = -(-len(order) // cols)
+    x0, y0, x1, y1 = world.bounds
+    fig = _new_figure((3.2 * cols, 3.2 * rows * (y1 - y0) / max(x1 - x0, 1e-9) + 0.4))
+    for n, i in enumerate(order):
+        ax = fig.add_subplot(rows, cols, n + 1)
+        for P in world.all_obstacles:
+            _draw_polygon_2d(ax, P, facecolor="0.55", edgecolor="0.3", lw=0.5)
+        e, q, goal = records[i], traces[i]["poses"], traces[i]["goal"]
+        col = "tab:blue" if e["success"] else "tab:red"
+        _draw_polygon_2d(ax, robot.transformed(q[0]), facecolor="tab:green", edgecolor="k", lw=0.5, alpha=0.8)
+        _draw_polygon_2d(ax, robot.transformed(q[-1]), facecolor=col, edgecolor="k", lw=0.5, alpha=0.8)
+        ax.plot(goal[0], goal[1], "*", color="k", ms=9)
+        ax.plot(q[:, 0], q[:, 1], "-", color=col, lw=0.8)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        outcome = "success" if e["success"] else ("collided" if e["collided"] else "failed")
+        ax.set_title(f"seed {e['seed']}: {outcome}, {e['length']} steps", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    return fig
 
 
 def format_table(result: dict) -> str:
@@ -276,8 +350,11 @@ def main(argv=None) -> dict:
     env_kwargs = dict(run_args.get("env_kwargs_resolved") or {})
     env_kwargs.update(common.parse_kv(args.env_kwargs, "--env-kwargs"))
     policies = args.policies or ((["model"] if args.model else []) + ["planner", "random"])
+    if args.plot_episodes < 1:
+        raise ValueError(f"plot_episodes (current value: {args.plot_episodes!r}) must be at least 1")
+    traces = {} if args.plot else None
     result = evaluate(env_id, policies, args.n_episodes, args.seed, args.model, args.algo, env_kwargs,
-                      common.parse_kv(args.reset_options, "--reset-options"), args.deterministic, args.tasks)
+                      common.parse_kv(args.reset_options, "--reset-options"), args.deterministic, args.tasks, traces)
     if args.output:
         path = Path(args.output)
     elif args.model:
@@ -288,6 +365,11 @@ def main(argv=None) -> dict:
     path.write_text(json.dumps(result, indent=2) + "\n")
     print(format_table(result))
     print(f"saved: {path}")
+    if args.plot:
+        name = policies[0]
+        plot_paths(env_id, env_kwargs, result["episodes"][name], traces[name], args.plot, args.plot_episodes,
+                   title=f"{env_id}, {name}" + (f" ({args.model})" if name == "model" else ""))  # fmt: skip
+        print(f"saved: {args.plot}")
     return result
 
 

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parents[1]
@@ -75,6 +76,38 @@ def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
     result = json.loads(out.read_text())
     assert result["policies"]["planner"]["spl"] == pytest.approx(1.0, abs=1e-9)
     assert set(result["policies"]) == {"planner", "random"}
+
+
+def test_traces_follow_the_episode_and_the_plot_puts_failures_first(tmp_path):
+    """evaluate(traces=...) keeps each episode's poses (the reset's, then one per step) and goal;
+    plot_paths draws one panel per episode, failed ones first; the CLI's --plot writes the PNG."""
+    traces = {}
+    result = evaluate.evaluate(NAV, ["planner", "random"], n_episodes=3, seed=5, traces=traces)
+    for name in ("planner", "random"):
+        for e, t in zip(result["episodes"][name], traces[name]):
+            assert t["poses"].shape == (e["length"] + 1, 3)
+            assert e["path_length"] == pytest.approx(np.hypot(*np.diff(t["poses"][:, :2], axis=0).T).sum(), rel=1e-9)
+            assert t["goal"].shape == (2,)
+        for e, e2 in zip(result["episodes"][name], result["episodes"][name][1:]):
+            assert e2["seed"] == e["seed"] + 1
+    # the planner succeeds and random fails: mixed, the failures come first
+    rec = [result["episodes"]["planner"][0], result["episodes"]["random"][0], result["episodes"]["planner"][1]]
+    tr = [traces["planner"][0], traces["random"][0], traces["planner"][1]]
+    assert [e["success"] for e in rec] == [True, False, True]
+    fig = evaluate.plot_paths(NAV, None, rec, tr, tmp_path / "p.png", n_panels=2)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert len(titles) == 2 and "success" not in titles[0] and "success" in titles[1]
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="n_panels"):
+        evaluate.plot_paths(NAV, None, rec, tr, tmp_path / "q.png", n_panels=0)
+    with pytest.raises(ValueError, match="same length"):
+        evaluate.plot_paths(NAV, None, rec, tr[:2], tmp_path / "q.png")
+    assert not (tmp_path / "q.png").exists()
+
+    out = tmp_path / "cli.png"
+    run_script("evaluate.py", "--env-id", NAV, "--policies", "random", "--n-episodes", 2, "--output",
+               tmp_path / "e.json", "--plot", out, "--plot-episodes", 1)
+    assert out.stat().st_size > 0
 
 
 def test_fresh_tasks_are_distinct_and_seeded():
