@@ -174,16 +174,21 @@ def algo_kwargs(hp: dict, algo: str, env) -> dict:
 
 
 def algo_class(algo: str):
-    """Return the SB3 class of ``algo`` (``her`` is SAC with a HER replay buffer)."""
+    """Return the SB3 class of ``algo`` (``her`` is SAC with a HER replay buffer; ``ppo_lstm``
+    is sb3-contrib's RecurrentPPO, PPO with an LSTM policy, rl-baselines3-zoo's name for it)."""
     from stable_baselines3 import DQN, PPO, SAC, TD3
 
+    if algo == "ppo_lstm":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
     classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "dqn": DQN, "her": SAC}
     if algo not in classes:
-        raise ValueError(f"algo (current value: {algo!r}) must be one of {sorted(classes)}")
+        raise ValueError(f"algo (current value: {algo!r}) must be one of {sorted([*classes, 'ppo_lstm'])}")
     return classes[algo]
 
 
-ALGOS = ("ppo", "sac", "td3", "dqn", "her")
+ALGOS = ("ppo", "sac", "td3", "dqn", "her", "ppo_lstm")
 
 
 # ---------------------------------------------------------------------- environments

@@ -89,7 +89,10 @@ class Args:
 
 
 def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = True):
-    """Return ``act(obs) -> action`` of the policy ``name`` acting in ``env``."""
+    """Return ``act(obs) -> action`` of the policy ``name`` acting in ``env``.
+
+    Call ``act.reset()``, where it exists (a recurrent model's), at every episode's start.
+    """
     if name == "model":
         if model is None:
             raise ValueError("policy 'model' needs --model (a run folder of train.py)")
@@ -97,11 +100,25 @@ def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = 
         import gymnasium as gym
 
         discrete = isinstance(env.action_space, gym.spaces.Discrete)
+        # a recurrent policy (ppo_lstm) carries its LSTM state through the episode: act.reset() clears it
+        recurrent = hasattr(model.policy, "lstm_actor")
+        memory = {"state": None, "start": np.ones(1, dtype=bool)}
 
         def act(obs):
             o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
-            action, _ = model.predict(o, deterministic=deterministic)
+            if recurrent:
+                action, memory["state"] = model.predict(o, state=memory["state"], episode_start=memory["start"],
+                                                        deterministic=deterministic)  # fmt: skip
+                memory["start"][:] = False
+            else:
+                action, _ = model.predict(o, deterministic=deterministic)
             return int(action) if discrete else action  # predict gives a 0-d array for Discrete
+
+        def reset():
+            memory["state"] = None
+            memory["start"][:] = True
+
+        act.reset = reset
 
     elif name == "planner":
         if not hasattr(env.unwrapped, "expert_action"):
@@ -163,6 +180,8 @@ def run_episode(env, act, seed: int, options: dict | None = None, trace: dict | 
     robot's pose (``env.unwrapped.pose``) at the reset and after every step.
     """
     obs, info = env.reset(seed=seed, options=options or None)
+    if hasattr(act, "reset"):
+        act.reset()
     poses = None
     if trace is not None:
         trace["goal"] = np.asarray(env.unwrapped.goal, dtype=float).copy()

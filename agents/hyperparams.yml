@@ -162,6 +162,29 @@ sac:
     # The corridor's entry.
     <<: *sac_geodesic
 
+ppo_lstm:
+  # sb3-contrib's RecurrentPPO: PPO with an LSTM between the features and the heads (actor
+  # and critic each), for tasks whose observation does not tell the whole state.
+  default:
+    n_timesteps: 100000
+    n_envs: 8
+    normalize: true
+    n_steps: 128
+    batch_size: 128
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    ent_coef: 0.0
+    clip_range: 0.2
+    policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, lstm_hidden_size: 64}
+  polyworld/NavigateMaze-v0: &ppo_lstm_geodesic
+    # PPO's entry for the walled IDs with an LSTM of 128 units before [128, 128]: the
+    # observation is egocentric and local (no absolute pose, obstacles within 2 units), so
+    # which way leads around a wall is often out of view; memory can tell a dead end tried.
+    <<: *ppo_geodesic
+    policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -0.5, lstm_hidden_size: 128}
+
 td3:
   default:
     n_timesteps: 50000

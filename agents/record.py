@@ -181,6 +181,8 @@ def record(
         if tasks == "fresh":
             options.update(evaluate.fresh_task(env, seed + ep))
         obs, info = env.reset(seed=seed + ep, options=options or None)
+        if hasattr(act, "reset"):
+            act.reset()
         trail = [np.asarray(base.pose, float)[:2].copy()] if world is not None else []
         ret, step, reward, done = 0.0, 0, 0.0, False
         while True:

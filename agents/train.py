@@ -137,8 +137,8 @@ def train(args: Args, command: str | None = None) -> Path:
     cls = common.algo_class(args.algo)
     kwargs = common.algo_kwargs(hp, args.algo, env)
     policy = hp.get("policy") or (
-        "MultiInputPolicy" if _is_dict_space(env.observation_space) else "CnnPolicy" if images else "MlpPolicy"
-    )
+        "MultiInput" if _is_dict_space(env.observation_space) else "Cnn" if images else "Mlp"
+    ) + ("LstmPolicy" if args.algo == "ppo_lstm" else "Policy")
     model = cls(policy, env, seed=args.seed, device=args.device, verbose=args.verbose,
                 tensorboard_log=args.tensorboard_log, **kwargs)
 

@@ -43,6 +43,7 @@ def run_script(script: str, *args, timeout: float = 120) -> subprocess.Completed
         ("sac", "Pendulum-v1", ["--hp", "learning_starts=100"]),
         ("td3", "Pendulum-v1", ["--hp", "learning_starts=100"]),
         ("dqn", "CartPole-v1", ["--hp", "learning_starts=100"]),
+        ("ppo_lstm", "CartPole-v1", ["--hp", "n_steps=32"]),
     ],
 )
 def test_train_writes_a_run_folder(tmp_path, algo, env_id, extra):
@@ -88,6 +89,38 @@ def test_evaluate_and_record_a_model(tmp_path):
     assert 3 + 2 <= len(gif) <= 21 + 2 and max(gif.shape[1:3]) == 96
     assert out.with_suffix(".mp4").stat().st_size > 0
     assert (tmp_path / "clip_frame.png").exists()
+
+
+def test_a_recurrent_model_starts_every_episode_afresh(tmp_path):
+    """ppo_lstm (RecurrentPPO): evaluate.py's policy carries the LSTM state within an episode and
+    clears it at the next (act.reset): a second episode acts as a fresh policy would, bit for bit."""
+    run = tmp_path / "run"
+    run_script("train.py", "--algo", "ppo_lstm", "--env-id", "Pendulum-v1", "--total-timesteps", 64, "--run-dir", run,
+               "--no-progress-bar", "--hp", "n_steps=32")
+    model, vecnorm, _ = common.load_model(run)
+    env = common.make_env("Pendulum-v1")
+
+    def actions(act, seed, n=20):
+        obs, _ = env.reset(seed=seed)
+        act.reset()
+        out = []
+        for _ in range(n):
+            a = act(obs)
+            out.append(np.array(a))
+            obs, *_ = env.step(a)
+        return np.array(out)
+
+    act = evaluate.make_policy("model", env, model, vecnorm)
+    actions(act, 1)
+    second = actions(act, 2)
+    np.testing.assert_array_equal(second, actions(evaluate.make_policy("model", env, model, vecnorm), 2))
+    # the memory matters: the same episode without the reset acts otherwise
+    stale = evaluate.make_policy("model", env, model, vecnorm)
+    actions(stale, 1)
+    stale.reset = lambda: None
+    assert not np.array_equal(actions(stale, 2), second)
+    proc = run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 2)
+    assert "| model |" in proc.stdout
 
 
 def test_same_seed_same_training(tmp_path):
