@@ -164,7 +164,10 @@ sac:
 
 ppo_lstm:
   # sb3-contrib's RecurrentPPO: PPO with an LSTM between the features and the heads (actor
-  # and critic each), for tasks whose observation does not tell the whole state.
+  # and critic each), for tasks whose observation does not tell the whole state.  Too slow
+  # for the walled IDs' budget here: PPO's corridor entry with a 128-unit LSTM trained the
+  # maze at 266 steps/s (200k steps in 13 minutes, three other jobs on the 2 cores), where
+  # PPO needs millions of steps.
   default:
     n_timesteps: 100000
     n_envs: 8
@@ -178,12 +181,6 @@ ppo_lstm:
     ent_coef: 0.0
     clip_range: 0.2
     policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, lstm_hidden_size: 64}
-  polyworld/NavigateMaze-v0: &ppo_lstm_geodesic
-    # PPO's entry for the walled IDs with an LSTM of 128 units before [128, 128]: the
-    # observation is egocentric and local (no absolute pose, obstacles within 2 units), so
-    # which way leads around a wall is often out of view; memory can tell a dead end tried.
-    <<: *ppo_geodesic
-    policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -0.5, lstm_hidden_size: 128}
 
 td3:
   default:
