@@ -35,7 +35,6 @@ from pathlib import Path
 
 import numpy as np
 import tyro
-from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 import polyworld.multi
