@@ -58,6 +58,10 @@ DEFAULT_ALGOS = {
     "polyworld/NavigatePiano-v0": ("ppo", "sac"),
     "polyworld/NavigateDynamic-v0": ("ppo", "sac"),
 }
+#: The goal of the table: held-out success of the best algorithm of an ID, per seed ...
+GOAL_SUCCESS = 0.9
+#: ... within this many minutes of training per seed.
+GOAL_MINUTES = 20
 #: First seed of the held-out evaluation tasks (far from every training seed).
 EVAL_SEED = 100_000
 #: Rows a kept learning curve is thinned to (means over runs of consecutive episodes).
@@ -239,6 +243,22 @@ def rows(runs: list[dict], refs: dict) -> list[dict]:
     return out
 
 
+def best(table: list[dict]) -> list[dict]:
+    """Per ID, the trained row of highest mean success (ties: the faster), against :data:`GOAL_SUCCESS`
+    within :data:`GOAL_MINUTES` per seed."""
+    out = {}
+    for r in table:
+        if r["algo"] in ("planner", "random"):
+            continue
+        b = out.get(r["env_id"])
+        if b is None or (r["success_mean"], -r["train_wall_time_s"]) > (b["success_mean"], -b["train_wall_time_s"]):
+            out[r["env_id"]] = r
+    return [{"env_id": i, "algo": r["algo"], "success_mean": r["success_mean"], "success_std": r["success_std"],
+             "train_wall_time_s": r["train_wall_time_s"], "seeds": r["seeds"],
+             "meets_goal": r["success_mean"] >= GOAL_SUCCESS and r["train_wall_time_s"] <= 60 * GOAL_MINUTES}
+            for i, r in out.items()]
+
+
 def markdown(table: list[dict], command: str, commit: str) -> str:
     lines = [
         "# Baselines",
@@ -259,6 +279,20 @@ def markdown(table: list[dict], command: str, commit: str) -> str:
         seeds = "-" if ref else " ".join(map(str, r["seeds"]))
         lines.append(f"| `{r['env_id']}` | {r['algo']} | {success} | {r['spl']:.2f} | {r['collision_rate']:.2f} | "
                      f"{r['mean_return']:.1f} | {steps} | {wall} | {seeds} | {r['n_episodes']} | {' '.join(r['commits']) or '-'} |")
+    tops = best(table)
+    lines += [
+        "",
+        f"Each ID's best algorithm against the goal: held-out success of at least {GOAL_SUCCESS} within "
+        f"{GOAL_MINUTES} minutes of training per seed (mean wall time of the seeds on this shared 2-core machine).",
+        "",
+        "| env_id | best algo | success | training time (min) | seeds | goal met |",
+        "|---|---|---|---:|---|---|",
+    ]
+    for r in tops:
+        lines.append(f"| `{r['env_id']}` | {r['algo']} | {r['success_mean']:.2f} ± {r['success_std']:.2f} | "
+                     f"{r['train_wall_time_s'] / 60:.1f} | {' '.join(map(str, r['seeds']))} | {'yes' if r['meets_goal'] else 'no'} |")
+    met = sum(r["meets_goal"] for r in tops)
+    lines += ["", f"{met} of {len(tops)} IDs meet the goal."]
     return "\n".join(lines) + "\n"
 
 
@@ -327,8 +361,8 @@ def write_table(a: Args, command: str) -> list[dict]:
     md = Path(a.table)
     md.parent.mkdir(parents=True, exist_ok=True)
     md.write_text(markdown(table, command, commit))
-    md.with_suffix(".json").write_text(json.dumps({"command": command, "commit": commit, "rows": table, "runs": runs},
-                                                  indent=2) + "\n")
+    md.with_suffix(".json").write_text(json.dumps({"command": command, "commit": commit, "rows": table, "best": best(table),
+                                                   "runs": runs}, indent=2) + "\n")  # fmt: skip
     plot_curves(out, runs, Path(a.curves))
     return table
 

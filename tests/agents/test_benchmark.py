@@ -95,3 +95,26 @@ def test_thin_curve_keeps_equal_weight_means(tmp_path):
     before = path.read_text()
     benchmark.thin_curve(path, rows=100)  # already short: unchanged
     assert path.read_text() == before
+
+
+def _row(env_id, algo, success, minutes, seeds=(0, 1, 2)):
+    return {"env_id": env_id, "algo": algo, "success_mean": success, "success_std": 0.01, "spl": 0.5,
+            "collision_rate": 0.0, "mean_return": 1.0, "timesteps": 1000, "train_wall_time_s": 60.0 * minutes,
+            "seeds": list(seeds), "n_episodes": 100, "override": False, "commits": ["abc"]}
+
+
+def test_best_row_per_id_against_the_goal():
+    """best(): the trained row of highest success per ID (the planner's never counts; ties: the faster),
+    the goal met at success >= 0.9 within 20 minutes, both bounds inclusive; the table says how many meet it."""
+    table = [
+        _row("A", "ppo", 0.9, 20.0), _row("A", "sac", 0.5, 1.0), _row("A", "planner", 1.0, 0.0, ()),
+        _row("B", "ppo", 0.95, 21.0), _row("B", "sac", 0.95, 25.0),
+        _row("C", "ppo", 0.89, 1.0), _row("C", "random", 0.0, 0.0, ()),
+    ]
+    got = {r["env_id"]: r for r in benchmark.best(table)}
+    assert [got[i]["algo"] for i in "ABC"] == ["ppo", "ppo", "ppo"]
+    assert [got[i]["meets_goal"] for i in "ABC"] == [True, False, False]
+    text = benchmark.markdown(table, "python agents/benchmark.py", "abc")
+    assert "| `A` | ppo | 0.90 ± 0.01 | 20.0 | 0 1 2 | yes |" in text
+    assert "| `C` | ppo | 0.89 ± 0.01 | 1.0 | 0 1 2 | no |" in text
+    assert "1 of 3 IDs meet the goal." in text
