@@ -44,7 +44,7 @@ from polyworld.constants import CONTACT_SKIN
 from polyworld.lidar import _cast_ray_grid
 from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
 from polyworld.raster import _fill_convex, _fill_disk, _fill_parts
-from polyworld.tasks import _field_lookup_q
+from polyworld.tasks import _field_lookup_q, _landmark_bound
 
 # ------------------------------------------------------------------------------ layout
 # state[] of one environment (float64)
@@ -66,7 +66,8 @@ P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 5, 
 P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
 P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
 P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel size, containment tolerance
-N_PARAMS = 22
+P_FLANDMARKS = 22  # 1: the field table holds landmark fields, S_FROW the goal's cell (polyworld.tasks, "Landmarks")
+N_PARAMS = 23
 
 # image channels (uint8, channels last) and their values
 C_OBSTACLES, C_GOAL, C_ROBOT = 0, 1, 2
@@ -173,7 +174,9 @@ def _goal_distance(state, scene):
 
     With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
     ``S_FROW`` of the goal-cell field table ``scene.fields`` of :class:`polyworld.tasks.TaskTables`
-    (:func:`polyworld.tasks._field_lookup_q`); where the lattice has no finite value
+    (:func:`polyworld.tasks._field_lookup_q`), or on a world too large for those, the
+    landmarks' lower bound on it (:func:`polyworld.tasks._landmark_bound`, ``S_FROW`` the
+    goal's cell); where the lattice has no finite value
     about the robot (cells it counts blocked although the exact robot is free), the
     last finite value stands in.  Otherwise the Euclidean distance to the goal.
     """
@@ -183,10 +186,16 @@ def _goal_distance(state, scene):
     if state[S_FROW] < 0.0:
         return de
     p = scene.params
-    g = _field_lookup_q(
-        scene.fields, int(state[S_FROW]), p[P_FX0], p[P_FY0], p[P_FH], scene.field_n_theta, p[P_FQ],
-        state[S_X], state[S_Y], state[S_TH],
-    )  # fmt: skip
+    if p[P_FLANDMARKS] > 0.0:  # a large world: the landmarks' lower bound
+        g = _landmark_bound(
+            scene.fields, int(state[S_FROW]), p[P_FX0], p[P_FY0], p[P_FH], scene.field_n_theta, p[P_FQ],
+            state[S_X], state[S_Y], state[S_TH],
+        )  # fmt: skip
+    else:
+        g = _field_lookup_q(
+            scene.fields, int(state[S_FROW]), p[P_FX0], p[P_FY0], p[P_FH], scene.field_n_theta, p[P_FQ],
+            state[S_X], state[S_Y], state[S_TH],
+        )  # fmt: skip
     if math.isfinite(g):
         state[S_FIELD_LAST] = g
         return g

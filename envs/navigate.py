@@ -29,7 +29,7 @@ from polyworld.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
     N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
-    P_BONUS, P_DT, P_FH, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
+    P_BONUS, P_DT, P_FH, P_FLANDMARKS, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
     P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
     S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Imaging, Scene, _navigate_reset_plain, _navigate_step_checked,
     _observe_image, _sense_cutoff,
@@ -205,7 +205,10 @@ class NavigateEnv(gym.Env, EzPickle):
     between lattice nodes (:func:`polyworld.tasks._field_lookup_q`) and stored to
     within 0.001 units.  The fields of every cell are computed once per world (30-40 MB
     of uint16; :class:`polyworld.tasks.TaskTables`), so any goal has
-    one and none is capped.  It differs from the geodesic to the goal point by at most
+    one and none is capped.  On a world too large for them (beyond
+    :data:`polyworld.tasks.FIELD_MAX_BYTES`, about 15 x 15 units) ``d`` is instead the
+    landmarks' lower bound on that cost (16 fields, linear in the area:
+    :func:`polyworld.tasks._landmark_bound`).  It differs from the geodesic to the goal point by at most
     about the cell's size (0.25 units); inside cells the lattice counts blocked the
     last finite value stands in.  A goal in a cell with no free node (possible only
     for ``reset`` options or the task set) gets Euclidean shaping for that episode.
@@ -745,6 +748,7 @@ class NavigateEnv(gym.Env, EzPickle):
             if self._geodesic:
                 changes["fields"] = self._tables.fields
                 P[P_FQ] = self._tables.quantum
+                P[P_FLANDMARKS] = float(self._tables.n_landmarks > 0)
             self._set_scene(self._scene._replace(**changes))
         return self._tables
 

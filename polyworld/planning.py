@@ -741,21 +741,10 @@ def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcel
 
 
 @kernel(inline=True)
-def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
-    """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
-
-    ``(x0, y0)`` is the centre of cell (0, 0), ``h`` the step, heading ``k`` is
-    ``2 pi k / ntheta``.  Trilinear interpolation over the 8 surrounding nodes when all
-    are finite; otherwise ``min(grid[node] + |(x, y) - node|)`` over the finite ones (an
-    upper estimate that never reads across a C-obstacle thicker than ``h``); ``inf``
-    when none is finite.  Poses off the lattice are clamped to its border cells.
-    
-    The grid's values are ``scale * grid[node]``, ``unreachable`` marking nodes with no
-    finite value (``1.0, inf`` for a float grid; the uint16 goal-cell fields of
-    :mod:`polyworld.tasks` pass their quantum and 65535).
-    """
-    nx = grid.shape[0]
-    ny = grid.shape[1]
+def _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta):
+    """The lattice cube about a continuous pose: ``(i0, j0, k0, fu, fv, fw)``, its lowest node
+    and the pose's fractions along its edges, clamped to the ``nx x ny`` lattice
+    (:func:`_field_interp`)."""
     dth = 2.0 * math.pi / ntheta
     u = (x - x0) / h
     v = (y - y0) / h
@@ -782,6 +771,26 @@ def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
         fv = 1.0 if ny > 1 else 0.0
     fu = min(1.0, max(0.0, fu))
     fv = min(1.0, max(0.0, fv))
+    return i0, j0, k0, fu, fv, fw
+
+
+@kernel(inline=True)
+def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
+    """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
+
+    ``(x0, y0)`` is the centre of cell (0, 0), ``h`` the step, heading ``k`` is
+    ``2 pi k / ntheta``.  Trilinear interpolation over the 8 surrounding nodes when all
+    are finite; otherwise ``min(grid[node] + |(x, y) - node|)`` over the finite ones (an
+    upper estimate that never reads across a C-obstacle thicker than ``h``); ``inf``
+    when none is finite.  Poses off the lattice are clamped to its border cells.
+    
+    The grid's values are ``scale * grid[node]``, ``unreachable`` marking nodes with no
+    finite value (``1.0, inf`` for a float grid; the uint16 goal-cell fields of
+    :mod:`polyworld.tasks` pass their quantum and 65535).
+    """
+    nx = grid.shape[0]
+    ny = grid.shape[1]
+    i0, j0, k0, fu, fv, fw = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
     acc = 0.0
     allfin = True
     best = np.inf

@@ -45,6 +45,19 @@ geodesic cost-to-cell of every node: ``(x, y)`` path length plus
 world.  A goal's field is its cell's (:attr:`TaskTables.cell_row`), so
 there are as many distinct fields as cells, and goals are not capped at all.
 
+**Landmarks** (worlds whose fields of every cell would pass :data:`FIELD_MAX_BYTES`).
+Storing a field per cell is quadratic in the area; instead :data:`FIELD_LANDMARKS`
+landmark cells get a field each (the same Dijkstra), chosen by farthest-point selection
+(each the free node farthest from the landmarks so far; a component no landmark reaches
+comes first), and the shaping distance is the ALT lower bound (Goldberg & Harrelson,
+"Computing the shortest path: A* search meets graph theory", SODA 2005): the lattice is
+symmetric, so for a landmark cell ``L``, ``d(p, goal) >= |d(p, L) - d(goal, L)|`` by the
+triangle inequality, and the bound is the largest over the landmarks
+(:func:`_landmark_bound`).  Memory and build time are linear in the area (16 Dijkstras).
+The bound is exact where the goal lies on a shortest path from ``p`` to a landmark and is
+otherwise lower; it is a potential like any other for the shaping.  A goal's row is then
+its flat cell index (:attr:`TaskTables.cell_row`).
+
 **Streams.**  Which task an episode gets is decided by a small generator kept per
 environment, MRG32k3a (L'Ecuyer, "Good parameters and implementations for combined
 multiple recursive random number generators", Operations Research 47(1), 1999),
@@ -80,7 +93,7 @@ from collections import OrderedDict
 import numpy as np
 
 from ._numba import kernel
-from .planning import _field_interp, _pose_free, _search
+from .planning import _field_cube, _field_interp, _pose_free, _search
 from .se2 import _wrap_angle as _wrap
 
 __all__ = [
@@ -104,9 +117,11 @@ START_TRIES = 256
 FIELD_UNREACHABLE = 65535
 #: Largest goal-cell field table built (bytes): the fields of every cell cost
 #: ``2 cells N`` bytes, quadratic in the world's area (a 10 x 10 layout: about 40 MB;
-#: a 20 x 20 world already 16 times that), so geodesic shaping serves worlds up to
-#: about 15 x 15 units and larger ones get a ValueError that says so.
+#: a 20 x 20 world already 16 times that).  Worlds beyond it (larger than about 15 x 15
+#: units) get the landmark bound instead (:data:`FIELD_LANDMARKS` fields, linear in the area).
 FIELD_MAX_BYTES = 256 * 2**20
+#: Landmarks of the geodesic lower bound of worlds too large for the fields of every cell.
+FIELD_LANDMARKS = 16
 
 #: Named fixed task sets (``task_set=`` of the environments).
 TASK_SETS = ("benchmark",)
@@ -299,6 +314,59 @@ def _field_lookup_q(fields, row, x0, y0, h, ntheta, q, x, y, theta):
     return _field_interp(fields[row], x0, y0, h, ntheta, x, y, theta, q, FIELD_UNREACHABLE)
 
 
+@kernel(numpy_errors=True)
+def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
+    """The ALT lower bound (module docstring, "Landmarks") on the geodesic cost from a pose to goal cell ``cell``.
+
+    ``fields[i, j, k, l]`` is landmark ``l``'s uint16 field at node ``(i, j, k)`` (``q``
+    per unit, 65535: unreachable; landmark-minor, so a node's values share a cache line)
+    and ``cell`` the goal cell's flat index ``i * ny + j``.  The goal cell's value for a
+    landmark spans ``[lo, hi]`` over its free headings (``fields[i, j, ntheta, l]`` and
+    ``fields[i, j, ntheta + 1, l]``, 65535 when none); at a lattice node of value ``f``
+    the landmark bounds the node's cost to the cell by the distance from ``f`` to
+    ``[lo, hi]``, and the node's bound is the largest over the landmarks that reach it
+    and the cell.  The pose's value interpolates the bounds of the 8 nodes about it as
+    :func:`polyworld.planning._field_interp` interpolates a field's values (trilinear, or
+    ``min(bound + |(x, y) - node|)`` when one is missing), so it stays below the exact
+    goal-cell field's value wherever the fields of every cell would give one; ``inf``
+    when no node has a bound.
+    """
+    nx = fields.shape[0]
+    ny = fields.shape[1]
+    gi = cell // ny
+    gj = cell - gi * ny
+    i0, j0, k0, fu, fv, fw = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
+    acc = 0.0
+    allfin = True
+    best = np.inf
+    for a in range(2):
+        ii = min(i0 + a, nx - 1)
+        wa = fu if a == 1 else 1.0 - fu
+        for b in range(2):
+            jj = min(j0 + b, ny - 1)
+            wb = fv if b == 1 else 1.0 - fv
+            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
+            for c in range(2):
+                kk = (k0 + c) % ntheta
+                wc = fw if c == 1 else 1.0 - fw
+                node = np.int64(-1)  # the node's bound, in quanta (-1: no landmark reaches both)
+                for m in range(fields.shape[3]):
+                    f = np.int64(fields[ii, jj, kk, m])  # signed: the differences below may be negative
+                    if f == FIELD_UNREACHABLE:
+                        continue
+                    lo = np.int64(fields[gi, gj, ntheta, m])
+                    if lo != FIELD_UNREACHABLE:
+                        node = max(node, lo - f, f - np.int64(fields[gi, gj, ntheta + 1, m]), 0)
+                if node >= 0:
+                    g = q * node
+                    acc += wa * wb * wc * g
+                    if g + dxy < best:
+                        best = g + dxy
+                else:
+                    allfin = False
+    return acc if allfin else best
+
+
 @kernel
 def _build_cell_fields(edges, free, step_cost, DI, DJ, DK, x0, y0, h, cells, quantum, out):
     """Dijkstra from every cell of ``cells`` (flat ``i * ny + j``): ``out[r, node]`` = cost / quantum.
@@ -399,8 +467,11 @@ class TaskTables:
         nx, ny, T = L.shape
         has = L.free.any(axis=2).reshape(nx * ny)
         self.cells = np.ascontiguousarray(np.flatnonzero(has), dtype=np.int64)
+        #: landmarks of the geodesic bound: 0 when the fields of every cell fit (module docstring)
+        self.n_landmarks = 0 if 2 * self.cells.size * nx * ny * T <= FIELD_MAX_BYTES else min(FIELD_LANDMARKS, self.cells.size)
         self.cell_row = np.full(nx * ny, -1, dtype=np.int64)
-        self.cell_row[self.cells] = np.arange(self.cells.size)
+        # a goal's row: its cell's field, or with landmarks its flat cell index
+        self.cell_row[self.cells] = self.cells if self.n_landmarks else np.arange(self.cells.size)
         tp = np.zeros(N_TPARAMS)
         tp[T_X0], tp[T_Y0] = L.origin
         tp[T_H] = L.resolution
@@ -415,6 +486,8 @@ class TaskTables:
         self.grid, self.gcells = L._grid, L._gcells
         self.bounds = np.ascontiguousarray(L._bounds)
         self._fields = None
+        #: the landmark cells (flat indices; built with the fields), None without landmarks
+        self.landmarks = None
         self.quantum = 1.0
         self._fallbacks = {}
 
@@ -477,7 +550,10 @@ class TaskTables:
         """Goal-cell distance fields, uint16, shape ``(cells, nx, ny, n_theta)`` (built on first use).
 
         ``quantum * fields[r, i, j, k]``: the geodesic cost from node ``(i, j, k)`` to
-        cell ``cells[r]`` (module docstring); 65535 where unreachable.
+        cell ``cells[r]`` (module docstring); 65535 where unreachable.  With landmarks
+        (:attr:`n_landmarks` > 0) the landmark cells' fields instead (:attr:`landmarks`),
+        landmark-minor, each cell's least and largest value over its headings after the
+        headings: shape ``(nx, ny, n_theta + 2, n_landmarks)`` (:func:`_landmark_bound`).
         """
         if self._fields is None:
             self._build_fields()
@@ -489,11 +565,13 @@ class TaskTables:
         L = self.lattice
         nx, ny, T = L.shape
         N = nx * ny * T
-        size = 2 * self.cells.size * N
+        rows = self.n_landmarks or self.cells.size
+        size = 2 * rows * N
         if size > FIELD_MAX_BYTES:
             raise ValueError(
-                f"geodesic shaping on world {self.world.name!r} needs goal-cell fields of {self.cells.size} cells x {N} "
-                f"lattice nodes ({size / 2**20:.0f} MiB), more than FIELD_MAX_BYTES ({FIELD_MAX_BYTES / 2**20:.0f} MiB): "
+                f"geodesic shaping on world {self.world.name!r} needs {rows} {'landmark' if self.n_landmarks else 'goal-cell'} "
+                f"fields of {N} lattice nodes "
+                f"({size / 2**20:.0f} MiB), more than FIELD_MAX_BYTES ({FIELD_MAX_BYTES / 2**20:.0f} MiB): "
                 f"use shaping='euclidean' on a world this large"
             )
         # The graph is symmetric, so within a component every cost is at most twice the
@@ -504,21 +582,53 @@ class TaskTables:
             fin = dist[np.isfinite(dist)]
             ecc = max(ecc, float(fin.max()) if fin.size else 0.0)
         self.quantum = max(2.0 * ecc / 65000.0, 1e-6)
-        out = np.empty((self.cells.size, N), dtype=np.uint16)
-        _build_cell_fields(L.edges, L.free, L._step_cost, _DI, _DJ, _DK, L.origin[0], L.origin[1], L.resolution,
-                           self.cells, self.quantum, out)  # fmt: skip
-        self._fields = out.reshape(self.cells.size, nx, ny, T)
+        args = (L.edges, L.free, L._step_cost, _DI, _DJ, _DK, L.origin[0], L.origin[1], L.resolution)
+        if not self.n_landmarks:
+            out = np.empty((self.cells.size, N), dtype=np.uint16)
+            _build_cell_fields(*args, self.cells, self.quantum, out)
+            self._fields = out.reshape(self.cells.size, nx, ny, T)
+            return
+        # farthest-point landmarks: the first farthest from the first free node, each next
+        # the free node farthest from those so far (65535, unreached, is the largest value)
+        out = np.empty((self.n_landmarks, N), dtype=np.uint16)
+        probe = np.empty((1, N), dtype=np.uint16)
+        _build_cell_fields(*args, np.array([self.nodes[0] // T]), self.quantum, probe)
+        vals = probe[0, self.nodes]
+        reach = vals != FIELD_UNREACHABLE
+        v = int(self.nodes[np.flatnonzero(reach)[np.argmax(vals[reach])]])
+        near = np.full(self.nodes.size, FIELD_UNREACHABLE, dtype=np.uint16)
+        cells = []
+        for m in range(self.n_landmarks):
+            cells.append(v // T)
+            _build_cell_fields(*args, np.array([v // T]), self.quantum, out[m:m + 1])
+            np.minimum(near, out[m, self.nodes], out=near)
+            far = int(np.argmax(near))
+            if near[far] == 0:  # every free node lies in a landmark cell
+                out = out[:m + 1]
+                break
+            v = int(self.nodes[far])
+        self.n_landmarks = out.shape[0]
+        self.landmarks = np.array(cells, dtype=np.int64)
+        F = np.empty((nx, ny, T + 2, self.n_landmarks), dtype=np.uint16)
+        F[:, :, :T] = out.reshape(self.n_landmarks, nx, ny, T).transpose(1, 2, 3, 0)
+        reach = F[:, :, :T] != FIELD_UNREACHABLE  # each cell's span over its reached headings
+        F[:, :, T] = np.where(reach, F[:, :, :T], FIELD_UNREACHABLE).min(axis=2)
+        F[:, :, T + 1] = np.where(reach.any(axis=2), np.where(reach, F[:, :, :T], 0).max(axis=2), FIELD_UNREACHABLE)
+        self._fields = F
 
     def field_value(self, row: int, pose) -> float:
-        """The shaping distance of field ``row`` at ``pose``: :func:`_field_lookup_q` (world units)."""
+        """The shaping distance of goal row ``row`` at ``pose`` (world units): :func:`_field_lookup_q`,
+        or with landmarks :func:`_landmark_bound`."""
         L = self.lattice
         q = np.asarray(pose, dtype=np.float64)
-        return float(_field_lookup_q(self.fields, int(row), L.origin[0], L.origin[1], L.resolution, L.n_theta,
-                                     self.quantum, q[0], q[1], q[2]))  # fmt: skip
+        lookup = _landmark_bound if self.n_landmarks else _field_lookup_q
+        return float(lookup(self.fields, int(row), L.origin[0], L.origin[1], L.resolution, L.n_theta,
+                            self.quantum, q[0], q[1], q[2]))  # fmt: skip
 
     def __repr__(self) -> str:
         return (f"TaskTables(world={self.world.name!r}, nodes={self.nodes.size}, components={self.comp_off.size - 1}, "
-                f"cells={self.cells.size}, fields={'built' if self._fields is not None else 'not built'})")
+                f"cells={self.cells.size}, fields={'built' if self._fields is not None else 'not built'}"
+                + (f", landmarks={self.n_landmarks}" if self.n_landmarks else "") + ")")
 
 
 _TABLES: "OrderedDict[object, TaskTables]" = OrderedDict()

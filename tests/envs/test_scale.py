@@ -197,12 +197,75 @@ def test_too_fine_a_lattice_names_the_value_and_the_fix():
         Planner(w, resolution=0.1)
 
 
-def test_geodesic_fields_refuse_a_world_too_large_for_them():
+def _landmark_tables(monkeypatch, world):
+    """TaskTables of ``world`` forced to landmarks: the fields of every cell made not to fit."""
+    import polyworld.tasks as tasks
+
+    monkeypatch.setattr(tasks, "FIELD_MAX_BYTES", 2 * tasks.FIELD_LANDMARKS * int(np.prod(get_task_tables(world).lattice.shape)))
+    T = tasks.TaskTables(world)
+    assert T.n_landmarks == tasks.FIELD_LANDMARKS and T.fields.shape == (*T.lattice.shape[:2], T.lattice.shape[2] + 2, T.n_landmarks)
+    return T
+
+
+def test_landmark_bound_is_below_the_geodesic_and_exact_at_a_landmark(monkeypatch):
+    """The ALT bound of a large world never passes the exact goal-cell field (the fields of every
+    cell, which fit for the maze) by more than the uint16 rounding, at lattice nodes and at poses
+    between free nodes; with the goal in a landmark's cell it is that exact field; on average it
+    is well above zero."""
+    exact = get_task_tables("maze")
+    assert exact.fields.shape[0] == exact.cells.size  # built before FIELD_MAX_BYTES is lowered
+    L = exact.lattice
+    T = _landmark_tables(monkeypatch, "maze")
+    assert T.quantum == exact.quantum
+    nx, ny, nt = L.shape
+    tol = 2.0 * T.quantum
+    rng = np.random.default_rng(0)
+    ratios = []
+    goals = list(rng.choice(exact.cells, 12, replace=False)) + list(T.landmarks[:3])
+    for cell in goals:
+        for _ in range(40):
+            q = int(rng.choice(exact.nodes))
+            i, j, k = q // (ny * nt), (q // nt) % ny, q % nt
+            pose = [L.origin[0] + i * L.resolution + rng.uniform(0, L.resolution) * (rng.random() < 0.5),
+                    L.origin[1] + j * L.resolution, 2 * np.pi * k / nt]
+            cube = [(min(i + a, nx - 1), min(j + b, ny - 1), (k + c) % nt) for a in (0, 1) for b in (0, 1) for c in (0, 1)]
+            if not all(L.free[c] for c in cube):
+                pose[0] = L.origin[0] + i * L.resolution  # at the node itself
+            e = exact.field_value(int(exact.cell_row[cell]), pose)
+            b = T.field_value(int(T.cell_row[cell]), pose)
+            if not np.isfinite(e):
+                continue
+            assert b <= e + tol, (cell, pose)
+            if cell in T.landmarks:
+                assert b == pytest.approx(e, abs=tol)
+            elif e > 1.0:
+                ratios.append(b / e)
+    assert np.mean(ratios) > 0.6, np.mean(ratios)
+
+
+def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
+    """A 40 x 40 world with geodesic shaping: 16 landmark fields instead of the fields of every cell
+    (which would take 16 times FIELD_MAX_BYTES); the vector env equals the single envs on it."""
+    import sys
+    from pathlib import Path
+
     world = pw.World.generate(48, bounds=(0, 0, 40, 40), seed=1)
+    T = get_task_tables(world)
+    assert T.n_landmarks == 16 and 2 * T.cells.size * np.prod(T.lattice.shape) > 16 * FIELD_MAX_BYTES
     env = gym.make("polyworld/Navigate-v0", world=world, shaping="geodesic")
-    with pytest.raises(ValueError, match="FIELD_MAX_BYTES.*shaping='euclidean'"):
-        env.reset(seed=0)
-    assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts fit
+    env.reset(seed=0)
+    nx, ny, nt = T.lattice.shape
+    assert env.unwrapped.task_tables.fields.shape == (nx, ny, nt + 2, 16)
+    for _ in range(50):
+        _, r, term, trunc, _ = env.step(env.action_space.sample())
+        assert np.isfinite(r)
+        if term or trunc:
+            env.reset()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from test_vector import run_equivalence
+
+    run_equivalence("polyworld/Navigate-v0", n=2, steps=300, world=world, shaping="geodesic")
+    assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts keep the fields of every cell
 
 
 def test_generate_draws_the_worlds_it_drew_before():
