@@ -211,7 +211,7 @@ def test_landmark_bound_is_below_the_geodesic_and_exact_at_a_landmark(monkeypatc
     """The ALT bound of a large world never passes the exact goal-cell field (the fields of every
     cell, which fit for the maze) by more than the uint16 rounding, at lattice nodes and at poses
     between free nodes; with the goal in a landmark's cell it is that exact field; on average it
-    is well above zero."""
+    is close to it."""
     exact = get_task_tables("maze")
     assert exact.fields.shape[0] == exact.cells.size  # built before FIELD_MAX_BYTES is lowered
     L = exact.lattice
@@ -240,7 +240,7 @@ def test_landmark_bound_is_below_the_geodesic_and_exact_at_a_landmark(monkeypatc
                 assert b == pytest.approx(e, abs=tol)
             elif e > 1.0:
                 ratios.append(b / e)
-    assert np.mean(ratios) > 0.6, np.mean(ratios)
+    assert np.mean(ratios) > 0.9, np.mean(ratios)  # about 0.985 (3,876 node poses, 40 goals)
 
 
 def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
