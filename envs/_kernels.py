@@ -41,7 +41,7 @@ import numpy as np
 from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN
-from polyworld.lidar import _cast_ray_grid
+from polyworld.lidar import _cast_rays_grid_scaled
 from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
 from polyworld.raster import _fill_convex, _fill_disk, _fill_parts
 from polyworld.tasks import _field_lookup_q
@@ -338,11 +338,10 @@ def _observe(env, scene):
         i += 3
     # clearance: exact below max(sensor_range, clearance_margin), capped there
     clear = min(clear, _clearance_cap(params))
-    angles = scene.lidar_angles
-    for r in range(angles.shape[0]):
-        a = th + angles[r]
-        reach = _cast_ray_grid(scene.lidar_grid, scene.lidar_cells, x, y, math.cos(a), math.sin(a), params[P_LIDAR_R])
-        obs[i + r] = reach / params[P_LIDAR_R]
+    # the lidar: each ray's range over lidar_range, all the rays in one call
+    _cast_rays_grid_scaled(
+        scene.lidar_grid, scene.lidar_cells, x, y, th, scene.lidar_angles, params[P_LIDAR_R], params[P_LIDAR_R], obs, i,
+    )  # fmt: skip
     out = env.out
     out[O_CLEARANCE] = clear
     out[O_COST] = max(0.0, params[P_MARGIN] - clear)

@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from polyworld._checks import count, nonneg, positive
+from polyworld._numba import bound, kernel
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.lidar import lidar_arrays
@@ -76,6 +77,13 @@ DISCRETE_ACTIONS = {
         ("forward + rotate right", (1.0, -1.0)),
     ),
 }
+
+
+@kernel(allocates=False)
+def _load_action(raw, out):
+    """``out[i] = raw[i]`` as float64: exact for every real dtype, as the step kernel's own ``float(raw[i])``."""
+    for i in range(out.shape[0]):
+        out[i] = raw[i]
 
 
 def _planner_for(world, resolution, n_theta, dynamics="holonomic"):
@@ -601,6 +609,7 @@ class NavigateEnv(gym.Env, EzPickle):
             out=self._out,
         ))  # fmt: skip
         self._action = np.zeros(adim)
+        self._raw = np.zeros(adim)  # the raw action, as float64 (_kernel_step)
         self._needs_reset = True
         self._shortest = math.nan
         self._path = None  # planner path for expert_action
@@ -720,11 +729,21 @@ class NavigateEnv(gym.Env, EzPickle):
 
     def _kernel_reset(self):
         """Run the reset kernel on the state set by :meth:`reset`."""
-        _navigate_reset_plain(self._buffers, self._scene_args)
+        if self._reset_call is None:
+            self._reset_call = bound(_navigate_reset_plain, (self._buffers, self._scene_args))
+        self._reset_call()
 
     def _kernel_step(self, v) -> bool:
-        """Run the step kernel on raw action ``v``: False (nothing changed) if it is not finite."""
-        return _navigate_step_checked(v, self._action, self._buffers, self._scene_args)
+        """Run the step kernel on raw action ``v``: False (nothing changed) if it is not finite.
+
+        ``v`` is copied into the float64 ``_raw`` first (:func:`_load_action`, exact for
+        every real dtype), so that the step kernel is called through :func:`polyworld._numba.bound`
+        on the environment's own arrays alone (no typing of its bundles per step).
+        """
+        _load_action(v, self._raw)
+        if self._step_call is None:
+            self._step_call = bound(_navigate_step_checked, (self._raw, self._action, self._buffers, self._scene_args))
+        return self._step_call()
 
     def _draw_extras(self) -> dict:
         """Extra keyword arguments of :meth:`polyworld.render.Renderer.draw` (none here)."""
@@ -752,6 +771,7 @@ class NavigateEnv(gym.Env, EzPickle):
         """Set the step's :class:`polyworld.envs._kernels.Scene`, and its plain tuple the kernels are called with."""
         self._scene = scene
         self._scene_args = tuple(scene)
+        self._step_call = self._reset_call = None  # the kernels bound to the new scene on next use
 
     @property
     def task_pool(self):

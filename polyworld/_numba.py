@@ -21,7 +21,8 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
     ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).
 
 :func:`twins` compiles one Python function twice, serial and parallel, under two
-names (numba's cache keys on the name).
+names (numba's cache keys on the name); :func:`bound` binds a kernel to the arguments
+an environment calls it with on every step, skipping numba's typing of them per call.
 
 **The cache.** numba's own on-disk cache checks only the file that defines a kernel:
 an edit to ``constants.py`` (module globals are compile-time constants) or to a
@@ -54,8 +55,9 @@ from pathlib import Path
 
 import numba
 from numba.core import caching
+from numba.core.dispatcher import Dispatcher
 
-__all__ = ["kernel", "twins", "clear_cache", "cache_dirs", "source_stamp"]
+__all__ = ["kernel", "twins", "bound", "clear_cache", "cache_dirs", "source_stamp"]
 
 #: numba versions whose private ``_nrt`` option polyworld was tested with; the bound in
 #: ``pyproject.toml`` is the same.
@@ -121,6 +123,39 @@ def twins(func, **flags):
     serial = kernel(_renamed(func, name), **flags)
     par = kernel(_renamed(func, name + "_par"), parallel=True, **flags)
     return serial, par
+
+
+def bound(dispatcher, args: tuple):
+    """A function of no argument that runs ``dispatcher(*args)``, these very objects, without numba's typing per call.
+
+    On every call numba's dispatcher types each argument to pick the compiled overload:
+    about 0.1 us per array inside a tuple (a step of a Navigate environment passes
+    some twenty arrays in its two bundles, about 1.7 us of typing against a few us of
+    work).  Here the overload for the types of ``args`` is compiled, or loaded from the
+    cache, once (``Dispatcher.compile``, numba's public API, returns its entry point),
+    and the returned function calls that entry point with ``args``.
+
+    The entry point does not check the types again: an array of another dtype or rank
+    would be read as if it had the bound one.  Hence the arguments are bound here and
+    never passed per call; the arrays may change in place, and whoever replaces one of
+    the objects binds again.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> @numba.njit
+    ... def _total(a, pair):
+    ...     return a.sum() + pair[0].sum() + pair[1]
+    >>> a = np.ones(3)
+    >>> run = bound(_total, (a, (np.ones(2), 1.5)))
+    >>> a[0] = 10.0  # in place: seen by the bound call
+    >>> float(run())
+    15.5
+    """
+    if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT: a plain Python function
+        return functools.partial(dispatcher, *args)
+    entry = dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
+    return functools.partial(entry, *args)
 
 
 # ------------------------------------------------------------------------------ the cache

@@ -22,8 +22,9 @@ padded by ``delta = LIDAR_GRID_PAD * s`` (:mod:`polyworld.constants`), meets it.
 :func:`_cast_ray_grid` walks the cells the ray crosses in order of ``t`` (the
 incremental traversal of Amanatides & Woo 1987, "A fast voxel traversal algorithm
 for ray tracing", Eurographics), tests the listed edges with the formula above, and
-stops once the next cell starts beyond ``best + delta``.  The result equals the brute
-force :func:`_cast_ray` bit for bit:
+stops once the next cell starts beyond ``best + delta``; :func:`_cast_rays_grid_scaled`
+casts all the rays of a lidar in one call.  The result equals the brute force
+:func:`_cast_ray` bit for bit:
 
 - each edge's ``t`` and ``s`` are computed from the same floats by the same
   operations, and the answer, ``min(max_range, min t)`` over the edges that pass the
@@ -56,19 +57,24 @@ G_HEADER = 8
 @kernel(inline=True)
 def _ray_edge(px, py, ex, ey, ox, oy, ux, uy, best):
     """``best`` lowered to ``t`` where the ray ``o + t u`` (``t >= 0``) meets the edge
-    ``p + s e`` (``0 <= s <= 1``) before ``best``; a ray parallel to the edge meets none."""
+    ``p + s e`` (``0 <= s <= 1``) before ``best``; a ray parallel to the edge meets none.
+
+    Branch-free: ``t`` and ``s`` are always computed and one select keeps or drops
+    ``t``; for a parallel edge (``den = 0``) they are divided by 1 instead, and the
+    ``den != 0`` term drops them.  The test is the same as the branching one it
+    replaced, for every input: ``den != 0``, then ``not (t < 0 or t >= best)`` (a NaN
+    ``t`` passes, as before), then ``0 <= s <= 1``.  Without branches a cell's edges
+    cost no mispredicted jumps: which of them a ray meets is data, not a pattern a
+    branch predictor learns.
+    """
     den = ux * ey - uy * ex
-    if den == 0.0:
-        return best
+    d = den if den != 0.0 else 1.0  # parallel: any nonzero divisor, the result is dropped
     wx = px - ox
     wy = py - oy
-    t = (wx * ey - wy * ex) / den
-    if t < 0.0 or t >= best:
-        return best
-    s = (wx * uy - wy * ux) / den
-    if s >= 0.0 and s <= 1.0:
-        return t
-    return best
+    t = (wx * ey - wy * ex) / d
+    s = (wx * uy - wy * ux) / d
+    keep = (den != 0.0) & (not ((t < 0.0) | (t >= best))) & (s >= 0.0) & (s <= 1.0)
+    return t if keep else best
 
 
 @kernel
@@ -198,7 +204,7 @@ def _hit_edges(G, C, base, c, ox, oy, ux, uy, best):
     return best
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True)
 def _cast_ray_grid(G, C, ox, oy, ux, uy, max_range):
     """:func:`_cast_ray` through the grid of :func:`lidar_grid`: the same result, bit for bit
     (module docstring), visiting only the cells the ray crosses before its first hit."""
@@ -244,60 +250,81 @@ def _cast_ray_grid(G, C, ox, oy, ux, uy, max_range):
             return best
         if t0 > t1:
             return best
-    # The cell of the entry point, then Amanatides & Woo's traversal.
+    # The cell of the entry point, then Amanatides & Woo's traversal: tx, ty are the t
+    # at which the ray crosses the next vertical and the next horizontal cell boundary,
+    # dtx, dty the t between two of them; the cell index c = ix + nx iy moves by
+    # sx = +-1 across a vertical boundary and by sy = +-nx across a horizontal one, and
+    # mx, my count the crossings left in x and in y before the ray leaves the grid.
     ix = min(max(int(math.floor((ox + t0 * ux - x0) * inv_h)), 0), nx - 1)
     iy = min(max(int(math.floor((oy + t0 * uy - y0) * inv_h)), 0), ny - 1)
     if ux > 0.0:
         sx = 1
+        mx = nx - 1 - ix
         tx = (x0 + (ix + 1) * h - ox) * rx
         dtx = h * rx
     elif ux < 0.0:
         sx = -1
+        mx = ix
         tx = (x0 + ix * h - ox) * rx
         dtx = -h * rx
     else:
         sx = 0
+        mx = 0
         tx = np.inf
         dtx = 0.0
     if uy > 0.0:
-        sy = 1
+        sy = nx
+        my = ny - 1 - iy
         ty = (y0 + (iy + 1) * h - oy) * ry
         dty = h * ry
     elif uy < 0.0:
-        sy = -1
+        sy = -nx
+        my = iy
         ty = (y0 + iy * h - oy) * ry
         dty = -h * ry
     else:
         sy = 0
+        my = 0
         ty = np.inf
         dty = 0.0
+    c = ix + nx * iy
     while True:
-        best = _hit_edges(G, C, base, ix + nx * iy, ox, oy, ux, uy, best)
+        best = _hit_edges(G, C, base, c, ox, oy, ux, uy, best)
         # the next cell starts at min(tx, ty): stop when no hit can lie beyond that
-        if tx < ty:
-            if tx > best + pad or tx > t1:
-                break
-            ix += sx
+        across_x = tx < ty
+        t_next = tx if across_x else ty
+        if t_next > best + pad or t_next > t1:
+            break
+        if across_x:
+            c += sx
             tx += dtx
-            if ix < 0 or ix >= nx:
+            mx -= 1
+            if mx < 0:
                 break
         else:
-            if ty > best + pad or ty > t1:
-                break
-            iy += sy
+            c += sy
             ty += dty
-            if iy < 0 or iy >= ny:
+            my -= 1
+            if my < 0:
                 break
     return best
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _cast_rays_grid_scaled(G, C, ox, oy, theta, angles, max_range, scale, out, i0):
+    """``out[i0 + r]`` = range of the ray at angle ``theta + angles[r]`` from ``(ox, oy)``, through the grid,
+    divided by ``scale``: all the rays of a lidar in one call (an observation writes ``range / max_range``
+    into its float32 entries; :func:`_cast_rays_grid` is ``scale = 1``, which changes no bit)."""
+    for r in range(angles.shape[0]):
+        a = theta + angles[r]
+        out[i0 + r] = _cast_ray_grid(G, C, ox, oy, math.cos(a), math.sin(a), max_range) / scale
 
 
 @kernel(numpy_errors=True, allocates=False)
 def _cast_rays_grid(G, C, ox, oy, theta, angles, max_range, out):
     """``out[r]`` = range of the ray at angle ``theta + angles[r]`` from ``(ox, oy)``, through the grid
     (equal to :func:`_cast_rays` on the world the grid was built from)."""
-    for r in range(angles.shape[0]):
-        a = theta + angles[r]
-        out[r] = _cast_ray_grid(G, C, ox, oy, math.cos(a), math.sin(a), max_range)
+    _cast_rays_grid_scaled(G, C, ox, oy, theta, angles, max_range, 1.0, out, 0)
 
 
 def ray_angles(n: int) -> np.ndarray:

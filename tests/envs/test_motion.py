@@ -14,7 +14,9 @@ import pytest
 
 from polyworld.constants import CONTACT_SKIN
 from polyworld.errors import GeometryError
-from polyworld.lidar import G_NE, G_NX, G_NY, _cast_rays, _cast_rays_grid, cast_rays, lidar_grid, ray_angles
+from polyworld.lidar import (  # fmt: skip
+    G_NE, G_NX, G_NY, _cast_rays, _cast_rays_grid, _cast_rays_grid_scaled, _ray_edge, cast_rays, lidar_grid, ray_angles,
+)
 from polyworld.motion import _wrap_angle, advance, integrate
 from polyworld.polygon import pack_parts
 from polyworld.polygon import Polygon
@@ -305,6 +307,12 @@ def test_culled_lidar_equals_brute_force_on_degenerate_rays():
             for max_range in (2.0, 40.0):
                 brute, culled = brute_and_culled(W, woff, ox, oy, 0.0, angles, max_range)
                 np.testing.assert_array_equal(culled, brute)
+        # rays aimed at every vertex (grazing the corners of the boxes, or through them), from origins
+        # between the boxes, on a box's edge line and on a vertex
+        for ox, oy in ((0.0 + shift[0], 1.0 + shift[1]), (-2.0 + shift[0], 0.5 + shift[1]), tuple(W[5])):
+            aims = np.array([math.atan2(vy - oy, vx - ox) for vx, vy in W if (vx, vy) != (ox, oy)])
+            brute, culled = brute_and_culled(W, woff, ox, oy, 0.0, aims, 40.0)
+            np.testing.assert_array_equal(culled, brute)
     one = Polygon([(0, 0), (1, 0), (0.5, 1e-9)])
     W, woff, _ = pack_parts([one])
     brute, culled = brute_and_culled(W, woff, 0.5, -1.0, 0.0, ray_angles(360), 5.0)
@@ -316,6 +324,81 @@ def test_culled_lidar_equals_brute_force_on_degenerate_rays():
     out = np.empty(3)
     _cast_rays_grid(G, C, 0.0, 0.0, 0.0, ray_angles(3), 2.5, out)
     assert out.tolist() == [2.5, 2.5, 2.5]
+
+
+def branching_ray_edge(px, py, ex, ey, ox, oy, ux, uy, best):
+    """polyworld.lidar._ray_edge as it was written before it went branch-free, in plain Python floats
+    (the same IEEE operations in the same order)."""
+    den = ux * ey - uy * ex
+    if den == 0.0:
+        return best
+    wx = px - ox
+    wy = py - oy
+    t = (wx * ey - wy * ex) / den
+    if t < 0.0 or t >= best:
+        return best
+    s = (wx * uy - wy * ux) / den
+    if s >= 0.0 and s <= 1.0:
+        return t
+    return best
+
+
+def same_float(a, b) -> bool:
+    """Bit for bit: -0.0 differs from 0.0, a NaN equals a NaN."""
+    return np.array(a, dtype=np.float64).view(np.int64) == np.array(b, dtype=np.float64).view(np.int64) or (
+        math.isnan(a) and math.isnan(b)
+    )
+
+
+def test_branch_free_ray_edge_equals_the_branching_test():
+    """The branch-free ray-edge test against the branching one it replaced, bit for bit, on inputs drawn
+    from small sets so that the degenerate cases come up often: rays through vertices (s = 0 or 1 exactly),
+    parallel and collinear edges (den = 0), grazing, origins on an edge or at a vertex (t = 0, also -0.0),
+    hits exactly at best, tiny and huge coordinates, and non-finite values."""
+    coords = [-2.0, -1.0, -0.5, -0.0, 0.0, 0.5, 1.0, 2.0, 3e-17, -1e-300, 1e150]
+    units = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0), (math.cos(math.pi / 4), math.sin(math.pi / 4)),
+             (math.cos(2.0), math.sin(2.0)), (1.0, 1.0), (2.0, -1.0), (1e-17, 1.0)]
+    bests = [0.0, 0.5, 1.0, 2.0, 4.0, math.inf]
+    rng = np.random.default_rng(7)
+    cases = [
+        (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # through the vertex (1, 0): s = 0, t = 1
+        (1.0, -1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # through the end vertex (1, 0): s = 1
+        (1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # collinear with the ray: parallel, none
+        (1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # parallel, offset
+        (0.0, -1.0, 0.0, 2.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # origin on the edge: t = 0
+        (1.0, -1.0, 0.0, 2.0, 0.0, 0.0, 1.0, 0.0, 1.0),  # the hit exactly at best: kept out
+        (1.0, -1.0, 0.0, 2.0, 0.0, 0.0, 1.0, 0.0, math.nan),  # best NaN
+        (math.inf, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0),  # non-finite input
+        (math.nan, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 4.0),
+    ]
+    for _ in range(20000):
+        px, py, ex, ey, ox, oy = rng.choice(coords, 6)
+        ux, uy = units[rng.integers(len(units))]
+        cases.append((px, py, ex, ey, ox, oy, ux, uy, bests[rng.integers(len(bests))]))
+    kept = 0
+    for c in cases:
+        c = tuple(float(v) for v in c)
+        want = branching_ray_edge(*c)
+        got = _ray_edge(*c)
+        assert same_float(got, want), (c, got, want)
+        kept += not same_float(want, c[-1])
+    assert kept > 1000  # hits, not only misses
+
+
+def test_scaled_lidar_writes_ranges_over_scale_at_an_offset():
+    """_cast_rays_grid_scaled (all the rays in one call, as the environments' observation uses it) equals
+    _cast_rays_grid divided by the scale, written from index i0, into float32 too."""
+    sq = Polygon.box(1, 1, center=(2.0, 0.0))
+    W, woff, _ = pack_parts([sq, Polygon.box(0.5, 2.0, center=(-1.5, 0.5))])
+    G, C = lidar_grid(W, woff)
+    angles = ray_angles(24)
+    ref = np.empty(24)
+    _cast_rays_grid(G, C, 0.1, -0.2, 0.3, angles, 4.0, ref)
+    for dtype in (np.float64, np.float32):
+        out = np.full(30, -7.0, dtype=dtype)
+        _cast_rays_grid_scaled(G, C, 0.1, -0.2, 0.3, angles, 4.0, 4.0, out, 3)
+        np.testing.assert_array_equal(out[3:27], (ref / 4.0).astype(dtype))
+        assert np.all(out[:3] == -7.0) and np.all(out[27:] == -7.0)
 
 
 def test_lidar_bad_input():
