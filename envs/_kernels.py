@@ -38,7 +38,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from polyworld._numba import kernel
+from polyworld._numba import _prefetch, kernel
 
 from polyworld.constants import CONTACT_SKIN
 from polyworld.lidar import _cast_ray_grid
@@ -158,7 +158,7 @@ class Imaging(NamedTuple):
 
 
 # ------------------------------------------------------------------------------ kernels
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _row(buffers, i):
     """Environment ``i``'s :class:`Buffers` of the vector environment's batched ones."""
     return Buffers(
@@ -168,6 +168,32 @@ def _row(buffers, i):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _prefetch_row(buffers, i):
+    """Prefetch environment ``i``'s used pair-cache rows (:func:`polyworld._numba._prefetch`; no effect on results).
+
+    The batched step calls it for the next environment while it steps this one: each
+    environment's cache starts a kilobyte or so after the previous one's, a stride the
+    hardware prefetcher does not follow, and the step's first read of it (the
+    conservative advancement's) otherwise waits for memory.  Rows ``r M`` to ``r M +
+    near[0]`` of each robot part ``r`` (``M`` slots), one element per cache line.
+    """
+    if i >= buffers.cache.shape[0]:
+        return
+    cache = buffers.cache[i]
+    near = buffers.near[i]
+    M = near.shape[0] - 1
+    w = cache.shape[1]
+    n = near[0]
+    if n <= 0:
+        return
+    for r0 in range(0, cache.shape[0], M):
+        q1 = (r0 + n) * w
+        for q in range(r0 * w, q1, 8):  # 8 float64 = one 64-byte line
+            _prefetch(cache, q)
+        _prefetch(cache, q1 - 1)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _goal_distance(state, scene):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
@@ -236,7 +262,7 @@ def _observe_goal(obs, state, params, x, y, c, s):
     obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _observe(env, scene):
     """Write the observation of ``env.state`` into ``env.obs``.
 
@@ -445,7 +471,7 @@ def _navigate_reset_plain(env, scene):
     _navigate_reset(Buffers(*env), Scene(*scene))
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _score(env, scene, collided, t):
     """The step's reward and outputs, once the observation (and its clearance) is in ``env``.
 
@@ -483,7 +509,7 @@ def _score(env, scene, collided, t):
     out[O_T] = t
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _navigate_step(action, env, scene):
     """One step of one Navigate environment: dynamics, continuous collision, reward, observation.
 

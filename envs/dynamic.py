@@ -21,10 +21,10 @@ from ._dynamic import (  # fmt: skip
     _dynamic_step, _dynamic_step_checked, _motion_row, _start_clear,
 )
 from ._kernels import (  # fmt: skip
-    O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _row,
+    O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _prefetch_row, _row,
 )
 from .navigate import NavigateEnv
-from .vector import Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
+from .vector import STEP_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -292,7 +292,7 @@ def _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks):
     ep.pending[i] = False
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, results):
     """Step (or autoreset) environment ``i``: :func:`polyworld.envs.vector._step_one` with the dynamic kernels."""
     bufs = Buffers(*buffers)
@@ -302,6 +302,7 @@ def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, 
     ep = Episodes(*episodes)
     rules = Rules(*rules)
     res = Results(*results)
+    _prefetch_row(bufs, i + 1)  # the next environment's (polyworld.envs.vector._step_one)
     res.ended[i] = False
     if ep.pending[i]:
         _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
@@ -323,14 +324,25 @@ def _dyn_vector_reset(mask, buffers, motion, scene, movers, episodes, tasks):
             _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
 
-def _dyn_vector_step(A, buffers, motion, scene, movers, episodes, tasks, rules, results):
-    """Step (or autoreset) all environments in one parallel loop (:func:`polyworld.envs.vector._vector_step`)."""
-    for i in prange(A.shape[0]):
+@kernel(numpy_errors=True, allocates=False)
+def _dyn_step_range(lo, hi, A, buffers, motion, scene, movers, episodes, tasks, rules, results):
+    """Step (or autoreset) environments ``lo`` to ``hi - 1`` (:func:`_dyn_step_one`, inlined here)."""
+    for i in range(lo, hi):
         _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, results)
 
 
-_dyn_vector_reset, _dyn_vector_reset_par = twins(_dyn_vector_reset, numpy_errors=True)
-_dyn_vector_step, _dyn_vector_step_par = twins(_dyn_vector_step, numpy_errors=True)
+def _dyn_vector_step(A, buffers, motion, scene, movers, episodes, tasks, rules, results):
+    """Step (or autoreset) all environments in one parallel loop over runs of ``STEP_CHUNK``
+    (:func:`polyworld.envs.vector._vector_step`)."""
+    n = A.shape[0]
+    for c in prange((n + STEP_CHUNK - 1) // STEP_CHUNK):
+        _dyn_step_range(
+            c * STEP_CHUNK, min(n, (c + 1) * STEP_CHUNK), A, buffers, motion, scene, movers, episodes, tasks, rules, results,
+        )  # fmt: skip
+
+
+_dyn_vector_reset, _dyn_vector_reset_par = twins(_dyn_vector_reset, numpy_errors=True, allocates=False)
+_dyn_vector_step, _dyn_vector_step_par = twins(_dyn_vector_step, numpy_errors=True, allocates=False)
 
 
 class NavigateDynamicVectorEnv(NavigateVectorEnv):

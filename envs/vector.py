@@ -25,7 +25,8 @@ from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
     N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
-    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _observe_image, _row,
+    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _observe_image,
+    _prefetch_row, _row,
 )
 from .navigate import NavigateEnv
 
@@ -217,7 +218,7 @@ def _save_final(i, env, ep, res):
     res.final_task[i] = ep.task[i]
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _end_step(i, env, r, ep, rules, res):
     """Environment ``i``'s step results after its kernel ran: reward ``r``, terminated (success, or a
     collision under ``terminate_on_collision``), truncated (``max_steps``).  An episode that ended is
@@ -238,7 +239,7 @@ def _end_step(i, env, r, ep, rules, res):
     return False
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     """Step (or autoreset) environment ``i``: see :func:`_vector_step`."""
     # the bundles stay plain tuples for _reset_one, as _vector_reset passes them: one compiled signature
@@ -247,6 +248,7 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     ep = Episodes(*episodes)
     rules = Rules(*rules)
     res = Results(*results)
+    _prefetch_row(bufs, i + 1)  # the next environment's (the loop's next iteration on this thread)
     res.ended[i] = False
     if ep.pending[i]:
         _reset_one(i, buffers, scene, episodes, tasks)
@@ -264,6 +266,31 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
         r = out[O_REWARD]
     if _end_step(i, env, r, ep, rules, res):
         _reset_one(i, buffers, scene, episodes, tasks)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _info_columns(out, path, success, collided, clearance, cost, path_length):
+    """The infos' columns of the ``(N, N_OUT)`` outputs ``out`` and the path lengths ``path`` (a strided
+    column of the states), copied into contiguous arrays in one pass (numpy's strided copies, one per
+    key, cost about twice as much at N = 4096)."""
+    for i in range(out.shape[0]):
+        success[i] = out[i, O_SUCCESS] != 0.0
+        collided[i] = out[i, O_COLLIDED] != 0.0
+        clearance[i] = out[i, O_CLEARANCE]
+        cost[i] = out[i, O_COST]
+        path_length[i] = path[i]
+
+
+#: Environments per iteration of the batched step's parallel loop (:func:`_step_range`): a call
+#: passes the bundles' ~50 arrays, field by field, so one call steps a run of environments.
+STEP_CHUNK = 16
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _step_range(lo, hi, A, buffers, scene, episodes, tasks, rules, results):
+    """Step (or autoreset) environments ``lo`` to ``hi - 1`` (:func:`_step_one`, inlined here)."""
+    for i in range(lo, hi):
+        _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
 
 
 def _vector_reset(mask, buffers, scene, episodes, tasks):
@@ -292,10 +319,13 @@ def _vector_step(A, buffers, scene, episodes, tasks, rules, results):
 
     ``buffers``, ``scene``, ``episodes``, ``tasks``, ``rules``, ``results``:
     :class:`Buffers` (batched), :class:`Scene`, :class:`Episodes`, :class:`TaskSource`,
-    :class:`Rules`, :class:`Results`, as plain tuples.
+    :class:`Rules`, :class:`Results`, as plain tuples.  The parallel loop runs over runs of
+    :data:`STEP_CHUNK` environments (:func:`_step_range`; environments are independent, so
+    the results do not depend on how they are split).
     """
-    for i in prange(A.shape[0]):
-        _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
+    n = A.shape[0]
+    for c in prange((n + STEP_CHUNK - 1) // STEP_CHUNK):
+        _step_range(c * STEP_CHUNK, min(n, (c + 1) * STEP_CHUNK), A, buffers, scene, episodes, tasks, rules, results)
 
 
 def _vector_images(states, images, spans, imaging, ended, final_states, final_images):
@@ -313,10 +343,12 @@ def _vector_images(states, images, spans, imaging, ended, final_states, final_im
 
 #: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
 #: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
-#: Environments are independent, so both give the same results.
-_vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True)
-_vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True)
-_vector_images, _vector_images_par = twins(_vector_images, numpy_errors=True)
+#: Environments are independent, so both give the same results.  Without reference
+#: counting (``allocates=False``): otherwise each iteration's call would count references
+#: to every array of the bundles it passes, atomically, on counts both threads write.
+_vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True, allocates=False)
+_vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True, allocates=False)
+_vector_images, _vector_images_par = twins(_vector_images, numpy_errors=True, allocates=False)
 #: Batches smaller than this run the serial kernels (waking the threads costs more than such a batch's work).
 PARALLEL_MIN_ENVS = 32
 
@@ -616,13 +648,18 @@ class NavigateVectorEnv(VectorEnv):
     def _info_arrays(self, out, path, task) -> dict:
         """Info arrays, and ``_key`` masks where an environment may lack the key (else None)."""
         known = task >= 0  # shortest_path_length: only tasks of the task set carry one
+        n = out.shape[0]
+        success, collided = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        clearance, cost, path_length = np.empty(n), np.empty(n), np.empty(n)
+        _info_columns(out, path, success, collided, clearance, cost, path_length)  # the strided columns, one pass
+        lengths = np.where(known, self._lengths[np.maximum(task, 0)], np.nan) if self._lengths.size else np.full(n, np.nan)
         return {
-            "is_success": (out[:, O_SUCCESS] != 0.0, None),
-            "collided": (out[:, O_COLLIDED] != 0.0, None),
-            "min_clearance": (out[:, O_CLEARANCE].copy(), None),
-            "cost": (out[:, O_COST].copy(), None),
-            "shortest_path_length": (np.where(known, self._lengths[np.maximum(task, 0)] if self._lengths.size else np.nan, np.nan), known),
-            "path_length": (path.copy(), None),
+            "is_success": (success, None),
+            "collided": (collided, None),
+            "min_clearance": (clearance, None),
+            "cost": (cost, None),
+            "shortest_path_length": (lengths, known),
+            "path_length": (path_length, None),
         }
 
     def _final_info_row(self, i: int, d: dict) -> dict:

@@ -18,10 +18,14 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
     the kernel creates no array, list or other reference-counted object (it only reads
     and writes arrays it is given), so it is compiled without numba's reference
     counting (the private option ``_nrt=False``, tested on the numba versions that
-    ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).
+    ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).  A
+    ``prange`` kernel that passes bundles of arrays to a callee on every iteration
+    needs it most: with reference counting each call increments and decrements the
+    count of every array of the bundles, atomically, on counts the threads share.
 
 :func:`twins` compiles one Python function twice, serial and parallel, under two
-names (numba's cache keys on the name).
+names (numba's cache keys on the name).  :func:`_prefetch`, a cache hint that kernels
+may call, changes no value.
 
 **The cache.** numba's own on-disk cache checks only the file that defines a kernel:
 an edit to ``constants.py`` (module globals are compile-time constants) or to a
@@ -53,7 +57,10 @@ import types
 from pathlib import Path
 
 import numba
+from llvmlite import ir
 from numba.core import caching
+from numba.core import types as nbtypes
+from numba.extending import intrinsic
 
 __all__ = ["kernel", "twins", "clear_cache", "cache_dirs", "source_stamp"]
 
@@ -121,6 +128,30 @@ def twins(func, **flags):
     serial = kernel(_renamed(func, name), **flags)
     par = kernel(_renamed(func, name + "_par"), parallel=True, **flags)
     return serial, par
+
+
+@intrinsic
+def _prefetch(typingctx, ary, index):
+    """Ask the CPU to bring the cache line of element ``index`` of C-contiguous ``ary`` (flat index) into cache.
+
+    A hint only (LLVM's ``llvm.prefetch``: read, high locality): it changes no value,
+    and an address outside the array is harmless (a prefetch never faults).  Kernels
+    call it for data a later iteration will read, where the hardware prefetcher cannot
+    guess the address (a stride of a kilobyte from one environment's rows to the next).
+    """
+    if not isinstance(ary, nbtypes.Array) or not isinstance(index, nbtypes.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        a = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = builder.gep(a.data, [args[1]])
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = builder.module.globals.get("llvm.prefetch.p0") or ir.Function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [ptr, ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return nbtypes.void(ary, index), codegen
 
 
 # ------------------------------------------------------------------------------ the cache

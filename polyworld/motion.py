@@ -251,7 +251,7 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
             _pair_gjk(RW, roff, W, woff, i, j, i * M + a, cache)
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
@@ -358,7 +358,7 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
     return t, collided, it
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
