@@ -31,7 +31,7 @@ from polyworld.motion import (  # fmt: skip
     ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds, slots_for, world_grid,
 )
 from polyworld.multisweep import _move_robots, _robot_pairs
-from polyworld.polygon import Polygon, pack_parts
+from polyworld.polygon import pack_parts
 from polyworld.world import World, resolve_world
 
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
