@@ -278,6 +278,9 @@ def evaluate(
            "policies": {}, "episodes": {}}
     for name in policies:
         env = common.make_env(env_id, seed=seed, env_kwargs=env_kwargs)
+        if traces is not None and not all(hasattr(env.unwrapped, a) for a in ("pose", "goal", "world")):
+            env.close()
+            raise ValueError(f"traces (--plot) need an environment with a pose, a goal and a world (polyworld's); {env_id!r} has none")
         act = make_policy(name, env, model, vecnorm, deterministic)
         t0 = time.perf_counter()
         if tasks == "fresh":

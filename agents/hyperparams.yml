@@ -88,7 +88,10 @@ ppo:
     # A far-sighted discount (0.999, for the learner, the return normalization and the
     # env's shaping potential alike), longer rollouts and a wider network: with
     # Navigate-v0's entry 0.00 held-out at 2.4M steps; gamma 0.999 with [256, 256]
-    # 0.5-0.6 at 3-6M; this entry 0.70-0.78 from 5M on (seed 0).
+    # 0.5-0.6 at 3-6M; this entry 0.70-0.78 from 5M on (seed 0).  This entry at 20M steps
+    # (its learning rate decaying over 20M; seed 0, a trial outside the table): 0.95
+    # held-out, the training success 0.93 from 11M on (the 12M run's: 0.79 at its end), in
+    # 63 minutes at load 5 (about 13 idle): a longer budget for the corridor's rows.
     <<: *ppo_navigate
     n_timesteps: 12000000
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}

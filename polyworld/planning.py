@@ -775,6 +775,22 @@ def _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta):
 
 
 @kernel(inline=True)
+def _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y):
+    """Node ``n`` (0-7, ``n = 4 a + 2 b + c``: x, y and heading offsets) of the cube of
+    :func:`_field_cube`: ``(i, j, k, trilinear weight, |(x, y) - node|)``."""
+    a = n >> 2
+    b = (n >> 1) & 1
+    c = n & 1
+    ii = min(i0 + a, nx - 1)
+    wa = fu if a == 1 else 1.0 - fu
+    jj = min(j0 + b, ny - 1)
+    wb = fv if b == 1 else 1.0 - fv
+    kk = (k0 + c) % ntheta
+    wc = fw if c == 1 else 1.0 - fw
+    return ii, jj, kk, wa * wb * wc, math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
+
+
+@kernel(inline=True)
 def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     """Geodesic cost-to-goal at a continuous pose from the lattice field ``grid`` (nx, ny, ntheta).
 
@@ -794,24 +810,16 @@ def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     acc = 0.0
     allfin = True
     best = np.inf
-    for a in range(2):
-        ii = min(i0 + a, nx - 1)
-        wa = fu if a == 1 else 1.0 - fu
-        for b in range(2):
-            jj = min(j0 + b, ny - 1)
-            wb = fv if b == 1 else 1.0 - fv
-            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
-            for c in range(2):
-                kk = (k0 + c) % ntheta
-                wc = fw if c == 1 else 1.0 - fw
-                raw = grid[ii, jj, kk]
-                if raw != unreachable:
-                    g = scale * raw
-                    acc += wa * wb * wc * g
-                    if g + dxy < best:
-                        best = g + dxy
-                else:
-                    allfin = False
+    for n in range(8):
+        ii, jj, kk, wt, dxy = _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y)
+        raw = grid[ii, jj, kk]
+        if raw != unreachable:
+            g = scale * raw
+            acc += wt * g
+            if g + dxy < best:
+                best = g + dxy
+        else:
+            allfin = False
     return acc if allfin else best
 
 

@@ -93,7 +93,7 @@ from collections import OrderedDict
 import numpy as np
 
 from ._numba import kernel
-from .planning import _field_cube, _field_interp, _pose_free, _search
+from .planning import _cube_node, _field_cube, _field_interp, _pose_free, _search
 from .se2 import _wrap_angle as _wrap
 
 __all__ = [
@@ -339,31 +339,23 @@ def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
     acc = 0.0
     allfin = True
     best = np.inf
-    for a in range(2):
-        ii = min(i0 + a, nx - 1)
-        wa = fu if a == 1 else 1.0 - fu
-        for b in range(2):
-            jj = min(j0 + b, ny - 1)
-            wb = fv if b == 1 else 1.0 - fv
-            dxy = math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
-            for c in range(2):
-                kk = (k0 + c) % ntheta
-                wc = fw if c == 1 else 1.0 - fw
-                node = np.int64(-1)  # the node's bound, in quanta (-1: no landmark reaches both)
-                for m in range(fields.shape[3]):
-                    f = np.int64(fields[ii, jj, kk, m])  # signed: the differences below may be negative
-                    if f == FIELD_UNREACHABLE:
-                        continue
-                    lo = np.int64(fields[gi, gj, ntheta, m])
-                    if lo != FIELD_UNREACHABLE:
-                        node = max(node, lo - f, f - np.int64(fields[gi, gj, ntheta + 1, m]), 0)
-                if node >= 0:
-                    g = q * node
-                    acc += wa * wb * wc * g
-                    if g + dxy < best:
-                        best = g + dxy
-                else:
-                    allfin = False
+    for n in range(8):
+        ii, jj, kk, wt, dxy = _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y)
+        node = np.int64(-1)  # the node's bound, in quanta (-1: no landmark reaches both)
+        for m in range(fields.shape[3]):
+            f = np.int64(fields[ii, jj, kk, m])  # signed: the differences below may be negative
+            if f == FIELD_UNREACHABLE:
+                continue
+            lo = np.int64(fields[gi, gj, ntheta, m])
+            if lo != FIELD_UNREACHABLE:
+                node = max(node, lo - f, f - np.int64(fields[gi, gj, ntheta + 1, m]), 0)
+        if node >= 0:
+            g = q * node
+            acc += wt * g
+            if g + dxy < best:
+                best = g + dxy
+        else:
+            allfin = False
     return acc if allfin else best
 
 

@@ -104,6 +104,8 @@ def test_traces_follow_the_episode_and_the_plot_puts_failures_first(tmp_path):
         evaluate.plot_paths(NAV, None, rec, tr[:2], tmp_path / "q.png")
     assert not (tmp_path / "q.png").exists()
 
+    with pytest.raises(ValueError, match="traces .* 'CartPole-v1' has none"):
+        evaluate.evaluate("CartPole-v1", ["random"], n_episodes=1, traces={})
     out = tmp_path / "cli.png"
     run_script("evaluate.py", "--env-id", NAV, "--policies", "random", "--n-episodes", 2, "--output",
                tmp_path / "e.json", "--plot", out, "--plot-episodes", 1)
