@@ -105,7 +105,7 @@ def main():
         sync = f"{r_sync:,.0f}" if np.isfinite(r_sync) else "-"
         print(f"| {n} | {r_vec:,.0f} | {r_min:,.0f} | {sync} | {ratio_sync} | {r_cp:,.0f} | {r_vec / r_cp:.3f} |")
     best = max(r for _, r, _, _, _ in rows)
-    print(f"\nbest polyworld rate: {best:,.0f} env-steps/s (goal: 1,000,000 at N = 4096 on 2 cores)")
+    print(f"\nbest polyworld rate: {best:,.0f} env-steps/s (goal: 2,000,000 at N = 4096 on 2 cores)")
 
 
 def _layer_rates(layer: str) -> dict:
