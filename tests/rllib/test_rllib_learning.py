@@ -41,6 +41,9 @@ def test_ppo_reaches_the_target_on_held_out_tasks(tmp_path):
     ev = summary["eval"]
     print(f"held-out success {ev['success_rate']:.2f}, SPL {ev['spl']:.3f}, collision rate {ev['collision_rate']:.2f}, "
           f"{summary['env_steps']} env-steps in {summary['train_s']} s (wall {summary['wall_s']} s)")  # fmt: skip
-    assert summary["env_steps"] >= 40 * 8192
+    # 40 iterations of a train batch of 8,192: RLlib's sampled count per iteration varies
+    # about the batch (on one host: 320,807 and 329,031 in all for this code, 320,807 for
+    # the code of a session before), so the floor leaves it 10%
+    assert summary["iterations"] == 40 and summary["env_steps"] >= 0.9 * 40 * 8192
     assert ev["n_episodes"] == 100
     assert ev["success_rate"] >= TARGET_SUCCESS, ev
