@@ -53,7 +53,8 @@ comes first), and the shaping distance is the ALT lower bound (Goldberg & Harrel
 "Computing the shortest path: A* search meets graph theory", SODA 2005): the lattice is
 symmetric, so for a landmark cell ``L``, ``d(p, goal) >= |d(p, L) - d(goal, L)|`` by the
 triangle inequality, and the bound is the largest over the landmarks
-(:func:`_landmark_bound`).  Memory and build time are linear in the area (16 Dijkstras).
+(:func:`_landmark_bound`).  Memory and build time are linear in the area (a Dijkstra per
+landmark, beside the one per component that every field table runs).
 The bound is exact where the goal lies on a shortest path from ``p`` to a landmark and is
 otherwise lower; it is a potential like any other for the shaping.  A goal's row is then
 its flat cell index (:attr:`TaskTables.cell_row`).
@@ -558,7 +559,7 @@ class TaskTables:
         nx, ny, T = L.shape
         N = nx * ny * T
         rows = self.n_landmarks or self.cells.size
-        size = 2 * rows * N
+        size = 2 * rows * (nx * ny * (T + 2) if self.n_landmarks else N)  # landmarks: + each cell's span
         if size > FIELD_MAX_BYTES:
             raise ValueError(
                 f"geodesic shaping on world {self.world.name!r} needs {rows} {'landmark' if self.n_landmarks else 'goal-cell'} "
@@ -569,8 +570,10 @@ class TaskTables:
         # The graph is symmetric, so within a component every cost is at most twice the
         # eccentricity of any one node: one Dijkstra per component bounds them all.
         ecc = 0.0
+        first = None  # the costs from the first free node (the first landmark is the farthest of them)
         for u in self.nodes[self.comp_off[:-1]]:
             _, _, dist, _ = L._run_search(np.array([u], dtype=np.int64), np.zeros(1), np.full(N, np.inf), 0.0, 0.0, False)
+            first = dist if first is None else first
             fin = dist[np.isfinite(dist)]
             ecc = max(ecc, float(fin.max()) if fin.size else 0.0)
         self.quantum = max(2.0 * ecc / 65000.0, 1e-6)
@@ -580,14 +583,12 @@ class TaskTables:
             _build_cell_fields(*args, self.cells, self.quantum, out)
             self._fields = out.reshape(self.cells.size, nx, ny, T)
             return
-        # farthest-point landmarks: the first farthest from the first free node, each next
-        # the free node farthest from those so far (65535, unreached, is the largest value)
+        # farthest-point landmarks: the first farthest from the first free node (its
+        # eccentricity search above), each next the free node farthest from those so far
+        # (65535, unreached, is the largest value)
         out = np.empty((self.n_landmarks, N), dtype=np.uint16)
-        probe = np.empty((1, N), dtype=np.uint16)
-        _build_cell_fields(*args, np.array([self.nodes[0] // T]), self.quantum, probe)
-        vals = probe[0, self.nodes]
-        reach = vals != FIELD_UNREACHABLE
-        v = int(self.nodes[np.flatnonzero(reach)[np.argmax(vals[reach])]])
+        cost = np.where(np.isfinite(first[self.nodes]), first[self.nodes], -1.0)
+        v = int(self.nodes[np.argmax(cost)])
         near = np.full(self.nodes.size, FIELD_UNREACHABLE, dtype=np.uint16)
         cells = []
         for m in range(self.n_landmarks):

@@ -201,7 +201,8 @@ def _landmark_tables(monkeypatch, world):
     """TaskTables of ``world`` forced to landmarks: the fields of every cell made not to fit."""
     import polyworld.tasks as tasks
 
-    monkeypatch.setattr(tasks, "FIELD_MAX_BYTES", 2 * tasks.FIELD_LANDMARKS * int(np.prod(get_task_tables(world).lattice.shape)))
+    nx, ny, nt = get_task_tables(world).lattice.shape
+    monkeypatch.setattr(tasks, "FIELD_MAX_BYTES", 2 * tasks.FIELD_LANDMARKS * nx * ny * (nt + 2))  # the landmarks' table
     T = tasks.TaskTables(world)
     assert T.n_landmarks == tasks.FIELD_LANDMARKS and T.fields.shape == (*T.lattice.shape[:2], T.lattice.shape[2] + 2, T.n_landmarks)
     return T
