@@ -184,7 +184,7 @@ def algo_class(algo: str):
         return RecurrentPPO
     classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "dqn": DQN, "her": SAC}
     if algo not in classes:
-        raise ValueError(f"algo (current value: {algo!r}) must be one of {sorted([*classes, 'ppo_lstm'])}")
+        raise ValueError(f"algo (current value: {algo!r}) must be one of {list(ALGOS)}")
     return classes[algo]
 
 
