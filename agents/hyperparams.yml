@@ -91,9 +91,10 @@ ppo:
     # 0.5-0.6 at 3-6M; this entry 0.70-0.78 from 5M on (seed 0).  This entry at 20M steps
     # (its learning rate decaying over 20M; seed 0, a trial outside the table): 0.95
     # held-out, the training success 0.93 from 11M on (the 12M run's: 0.79 at its end), in
-    # 63 minutes at load 5 (about 13 idle): a longer budget for the corridor's rows.
+    # 63 minutes at load 5 (about 13 idle): the corridor's rows train 20M steps (at 12M:
+    # 0.87 +- 0.06 over 3 seeds).
     <<: *ppo_navigate
-    n_timesteps: 12000000
+    n_timesteps: 20000000
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.999}
     n_steps: 256
@@ -108,6 +109,7 @@ ppo:
     # held-out at 8-10M steps (23 minutes); this entry at 20M steps (its learning rate
     # decaying over 20M) 0.35 held-out, the training success flat at 0.38 from 5M on.
     <<: *ppo_geodesic
+    n_timesteps: 12000000
   polyworld/NavigatePiano-v0:
     # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
     # success flat at about 0.42 from the first million steps on.  In seed 0's trial every
@@ -115,6 +117,7 @@ ppo:
     # (0 of 31): the rod never learned to turn through it.  8M-step trials without the end
     # at a collision, and with that plus ent_coef 0.005 and log_std_init 0: 0.42 each.
     <<: *ppo_geodesic
+    n_timesteps: 12000000
 
 sac:
   default:
