@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import math
 import os
 import re
 import sys
@@ -42,7 +43,7 @@ CURVE_PNG = "learning_curve.png"
 
 #: Keys of a hyperparameter entry that configure the script, not the algorithm.
 SCRIPT_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "vec_env", "noise_type", "noise_std", "policy",
-               "train_env_kwargs")
+               "train_env_kwargs", "goal_curriculum")
 
 
 def ensure_repo_on_path() -> None:
@@ -357,6 +358,87 @@ def make_curve_callback(csv_path: str | os.PathLike):
             self.flush()
 
     return CurveCallback()
+
+
+#: Keys of a ``goal_curriculum`` entry and their defaults (``start`` has none).
+CURRICULUM_DEFAULTS = {"start": None, "end": None, "fraction": 0.5, "stages": 10}
+
+
+def goal_curriculum(spec) -> dict:
+    """Check a hyperparameter entry's ``goal_curriculum`` and fill in its defaults.
+
+    ``{start, end, fraction, stages}``: the cap on the drawn tasks' straight-line start-goal
+    distance (``max_goal_distance`` of the training environments) starts at ``start``
+    (world units) and grows in ``stages`` equal steps over the first ``fraction`` of the
+    training steps to ``end``; ``end: null`` (the default) grows it to the world's diagonal
+    and then lifts the cap: the environment's own distribution for the rest of training.
+    """
+    if not isinstance(spec, dict):
+        raise ValueError(f"goal_curriculum (current value: {spec!r}) must be a mapping with keys {list(CURRICULUM_DEFAULTS)}")
+    unknown = sorted(set(spec) - set(CURRICULUM_DEFAULTS))
+    if unknown:
+        raise ValueError(f"goal_curriculum has unknown keys {unknown}: the keys are {list(CURRICULUM_DEFAULTS)}")
+    c = {**CURRICULUM_DEFAULTS, **spec}
+
+    def number(key, ok, what):
+        v = c[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not ok(v):
+            raise ValueError(f"goal_curriculum {key} (current value: {v!r}) must be {what}")
+        return float(v)
+
+    c["start"] = number("start", lambda v: v > 0, "a positive number (world units)")
+    if c["end"] is not None:
+        c["end"] = number("end", lambda v: v >= c["start"], f"null or a number >= start ({c['start']})")
+    c["fraction"] = number("fraction", lambda v: 0 < v <= 1, "a number in (0, 1]")
+    if isinstance(c["stages"], bool) or not isinstance(c["stages"], int) or c["stages"] < 1:
+        raise ValueError(f"goal_curriculum stages (current value: {c['stages']!r}) must be an integer >= 1")
+    return c
+
+
+def curriculum_cap(c: dict, timesteps: int, total: int, diagonal: float):
+    """The distance cap of curriculum ``c`` (from :func:`goal_curriculum`) after ``timesteps`` of ``total``
+    (``None``: no cap); ``diagonal`` is the world's, the growth's end when ``c["end"]`` is None."""
+    stage = min(c["stages"], int(c["stages"] * timesteps / (c["fraction"] * total)))
+    if stage == c["stages"]:
+        return c["end"]
+    end = diagonal if c["end"] is None else c["end"]
+    return c["start"] + (max(end, c["start"]) - c["start"]) * stage / c["stages"]
+
+
+def make_curriculum_callback(c: dict, total: int, env):
+    """Return an SB3 callback that applies curriculum ``c`` (:func:`goal_curriculum`) to the SB3
+    vector environment ``env`` (polyworld environments, single or vector, through ``env_method``):
+    ``set_goal_distances`` now, with the first cap (before the first reset draws any task), and
+    whenever the cap of :func:`curriculum_cap` changes.  Its ``stages`` list holds ``(timesteps, cap)``
+    per change."""
+    BaseCallback = _callback_base()
+    try:
+        lo = float(env.get_attr("min_goal_distance")[0])
+        (x0, y0), (x1, y1) = np.asarray(env.get_attr("world")[0].bounds, dtype=float).reshape(2, 2)
+    except AttributeError as exc:
+        raise ValueError("goal_curriculum needs a polyworld environment (min_goal_distance and world)") from exc
+    if c["start"] < lo:
+        raise ValueError(f"goal_curriculum start (current value: {c['start']!r}) must be at least the env's min_goal_distance ({lo})")
+    diagonal = math.hypot(x1 - x0, y1 - y0)
+
+    class CurriculumCallback(BaseCallback):
+        def __init__(self):
+            super().__init__(verbose=0)
+            self.stages: list[tuple] = []
+            self._apply(0)
+
+        def _apply(self, timesteps: int) -> None:
+            cap = curriculum_cap(c, timesteps, total, diagonal)
+            if self.stages and cap == self.stages[-1][1]:
+                return
+            env.env_method("set_goal_distances", lo, cap)
+            self.stages.append((int(timesteps), cap))
+
+        def _on_step(self) -> bool:
+            self._apply(self.num_timesteps)
+            return True
+
+    return CurriculumCallback()
 
 
 def read_curve(csv_path: str | os.PathLike) -> dict[str, np.ndarray]:

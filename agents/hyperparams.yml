@@ -11,6 +11,9 @@
 #   train_env_kwargs  keyword arguments of gym.make for training only (evaluate.py and record.py
 #                leave them out: reward shaping, termination at a collision)
 #   noise_type   normal | ornstein-uhlenbeck (TD3/SAC)   noise_std   its standard deviation
+#   goal_curriculum  {start, end: null, fraction: 0.5, stages: 10}: the training envs' cap on the
+#                start-goal distance grows from start to end (null: the world's diagonal, then no
+#                cap) in equal stages over that fraction of n_timesteps (polyworld IDs)
 # Every other key goes to the algorithm's constructor. `lin_<x>` is a linear schedule from x to 0;
 # policy_kwargs.activation_fn is a name (tanh, relu, elu, leaky_relu).
 

@@ -9,10 +9,11 @@ its own folder (``runs/<algo>_<env>_s<seed>_<time>/`` unless ``--run-dir`` is gi
     config.yml          the hyperparameters actually used (and where they came from)
     args.json           the parsed arguments
     command.txt         the command line that made the run
-    progress.csv        one row per training episode: timesteps, return, length, success
+    progress.csv        one row per training episode: timesteps, return, length, success (with a
+                        goal_curriculum: on the curriculum's tasks, not the env's own distribution)
     evaluations.npz     periodic deterministic evaluations (with --eval-freq; SB3's EvalCallback)
     learning_curve.png  return and success rate against environment steps
-    train.json          wall time, steps per second, versions
+    train.json          wall time, steps per second, versions (and the goal curriculum's stages)
 
 Examples
 --------
@@ -103,6 +104,7 @@ def train(args: Args, command: str | None = None) -> Path:
         raise ValueError(f"n_envs (current value: {n_envs!r}) must be at least 1")
     if total < 1:
         raise ValueError(f"total_timesteps (current value: {total!r}) must be at least 1")
+    curriculum = common.goal_curriculum(hp["goal_curriculum"]) if hp.get("goal_curriculum") is not None else None
 
     run_dir = Path(args.run_dir) if args.run_dir else common.RUNS_ROOT / (
         f"{args.algo}_{common.slug(args.env_id)}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
@@ -144,6 +146,9 @@ def train(args: Args, command: str | None = None) -> Path:
 
     curve = common.make_curve_callback(run_dir / common.CURVE_CSV)
     callbacks = [curve]
+    if curriculum is not None:
+        schedule = common.make_curriculum_callback(curriculum, total, env)
+        callbacks.append(schedule)
     if args.eval_freq > 0:
         from stable_baselines3.common.callbacks import EvalCallback
 
@@ -177,6 +182,7 @@ def train(args: Args, command: str | None = None) -> Path:
         "timesteps": int(model.num_timesteps),
         "steps_per_s": round(model.num_timesteps / max(learn_s, 1e-9), 1),
         "episodes": len(curve.rows),
+        **({"goal_curriculum": [list(x) for x in schedule.stages]} if curriculum is not None else {}),
         "python": platform.python_version(),
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,

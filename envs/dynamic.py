@@ -166,7 +166,7 @@ class NavigateDynamicEnv(NavigateEnv):
             state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
             out=self._out,
         ))  # fmt: skip
-        self._fallback_task = None
+        self._fallback_task = None  # ((lo, hi), the fallback task) of the last bounds asked for
 
     # ------------------------------------------------------------------ moving obstacles
     def moving_obstacles(self) -> list:
@@ -204,23 +204,28 @@ class NavigateDynamicEnv(NavigateEnv):
         return self._motion.clock.copy()
 
     # ------------------------------------------------------------------ hooks
+    def _fallback_for(self, lo: float, hi: float):
+        """The static world's fallback task for ``[lo, hi]``, whose start must also be clear of the moving obstacles."""
+        if self._fallback_task is not None and self._fallback_task[0] == (lo, hi):
+            return self._fallback_task[1]
+        fb = self.task_tables.fallback(lo, hi)
+        if not self.start_is_clear(fb[:3]):
+            raise ValueError(
+                f"world {self.world.name!r}: the fallback task's start {tuple(fb[:3].tolist())} is not clear of the "
+                f"moving obstacles over the first {START_CLEAR_STEPS} steps: move them or their starts"
+            )
+        self._fallback_task = ((lo, hi), fb)
+        return fb
+
     def _task_source(self):
         tables = self.task_tables
         lo = float(self.min_goal_distance)
         hi = math.inf if self.max_goal_distance is None else float(self.max_goal_distance)
-        if self._fallback_task is None:
-            fb = tables.fallback(lo, hi)
-            if not self.start_is_clear(fb[:3]):
-                raise ValueError(
-                    f"world {self.world.name!r}: the fallback task's start {tuple(fb[:3].tolist())} is not clear of the "
-                    f"moving obstacles over the first {START_CLEAR_STEPS} steps: move them or their starts"
-                )
-            self._fallback_task = fb
         return TaskSource(
             pool_starts=np.zeros((0, 3)), pool_goals=np.zeros((0, 3)), pool_rows=np.zeros(0, dtype=np.int64), lo=lo, hi=hi,
             tparams=tables.tparams, nodes=tables.nodes, labels=tables.labels, comp_off=tables.comp_off,
             clear=tables.clear, cell_row=tables.cell_row, wbox=tables.wbox, bounds=tables.bounds,
-            fallback=self._fallback_task,
+            fallback=self._fallback_for(lo, hi),
         )  # fmt: skip
 
     def _scratch_motion(self):
@@ -366,6 +371,10 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
         buffers, scene, episodes, _tasks = self._kernel_args
         tasks = tpl._task_source()
         self._dyn_args = (buffers, tuple(self._motions), scene, tpl._movers_args, episodes, tuple(tasks))
+
+    def _set_task_bounds(self):
+        super()._set_task_bounds()
+        self._dyn_args = self._dyn_args[:-1] + (tuple(self._template._task_source()),)
 
     def _run_reset(self, mask):
         (_dyn_vector_reset_par if self._parallel else _dyn_vector_reset)(mask, *self._dyn_args)

@@ -102,6 +102,19 @@ def _choice(name, value, choices):
     return value
 
 
+def _goal_distances(min_goal_distance, max_goal_distance) -> tuple:
+    """``(min, max)`` straight-line start-goal distances of drawn tasks, checked (``max`` None: no cap)."""
+    lo = nonneg(min_goal_distance, "min_goal_distance")
+    if max_goal_distance is None:
+        return lo, None
+    hi = positive(max_goal_distance, "max_goal_distance")
+    if hi < lo:
+        raise ValueError(
+            f"max_goal_distance (current value: {max_goal_distance!r}) must be at least min_goal_distance ({min_goal_distance!r})"
+        )
+    return lo, hi
+
+
 class NavigateEnv(gym.Env, EzPickle):
     r"""A polygon robot drives to a goal among polygon obstacles.
 
@@ -447,16 +460,7 @@ class NavigateEnv(gym.Env, EzPickle):
         self.max_speed = positive(max_speed, "max_speed")
         self.max_turn_rate = positive(max_turn_rate, "max_turn_rate")
         self.success_radius = positive(success_radius, "success_radius")
-        self.min_goal_distance = nonneg(min_goal_distance, "min_goal_distance")
-        if max_goal_distance is None:
-            self.max_goal_distance = None
-        else:
-            self.max_goal_distance = positive(max_goal_distance, "max_goal_distance")
-            if self.max_goal_distance < self.min_goal_distance:
-                raise ValueError(
-                    f"max_goal_distance (current value: {max_goal_distance!r}) must be at least "
-                    f"min_goal_distance ({min_goal_distance!r})"
-                )
+        self.min_goal_distance, self.max_goal_distance = _goal_distances(min_goal_distance, max_goal_distance)
         self.sensor_range = positive(sensor_range, "sensor_range")
         #: side of the image's square window (world units): twice the sensor range unless given
         self.image_extent = 2.0 * self.sensor_range if image_extent is None else image_extent
@@ -724,6 +728,44 @@ class NavigateEnv(gym.Env, EzPickle):
         if self.render_mode == "human":
             self.render()
         return self._observation(), info
+
+    def set_goal_distances(self, min_goal_distance, max_goal_distance=None) -> None:
+        """Draw the tasks of later resets at a straight-line start-goal distance in
+        ``[min_goal_distance, max_goal_distance]`` (``None``: no cap), as the constructor's
+        arguments of those names do: the knob of a distance curriculum
+        (``agents/train.py``'s ``goal_curriculum``).  The episode under way is not changed.
+
+        Raises
+        ------
+        ValueError
+            For a value the constructor refuses, or on an environment with a ``task_set``
+            (its tasks come from a fixed pool, not from draws).
+        polyworld.errors.InfeasibleError
+            When the world has no two connected free poses that far apart.
+
+        Either error leaves the bounds as they were.
+
+        Examples
+        --------
+        >>> import gymnasium as gym, polyworld
+        >>> env = gym.make("polyworld/NavigateMaze-v0").unwrapped
+        >>> env.set_goal_distances(2.0, 4.0)
+        >>> _ = env.reset(seed=0)
+        >>> 2.0 <= float(((env.pose[:2] - env.goal) ** 2).sum() ** 0.5) <= 4.0
+        True
+        """
+        lo, hi = _goal_distances(min_goal_distance, max_goal_distance)
+        if self.task_set is not None:
+            raise ValueError(
+                f"set_goal_distances: this environment's tasks come from task_set={self.task_set!r} (a fixed pool); "
+                "goal distances bound drawn tasks only (task_set=None)"
+            )
+        self._fallback_for(lo, math.inf if hi is None else hi)  # raises InfeasibleError before anything changes
+        self.min_goal_distance, self.max_goal_distance = lo, hi
+
+    def _fallback_for(self, lo: float, hi: float):
+        """The task a draw within ``[lo, hi]`` falls back on (:meth:`polyworld.tasks.TaskTables.fallback`)."""
+        return self.task_tables.fallback(lo, hi)
 
     # hooks of the step's kernels (NavigateDynamicEnv replaces them)
     def _draw(self, tables):

@@ -635,6 +635,47 @@ class NavigateVectorEnv(VectorEnv):
         """Goal positions ``(N, 2)`` (world frame), a copy."""
         return self._states[:, S_GX : S_GY + 1].copy()
 
+    @property
+    def min_goal_distance(self) -> float:
+        """Least straight-line start-goal distance of drawn tasks (:meth:`set_goal_distances`)."""
+        return self._template.min_goal_distance
+
+    @property
+    def max_goal_distance(self):
+        """Largest straight-line start-goal distance of drawn tasks (None: no cap)."""
+        return self._template.max_goal_distance
+
+    def set_goal_distances(self, min_goal_distance, max_goal_distance=None) -> None:
+        """Draw every environment's later tasks at a straight-line start-goal distance in
+        ``[min_goal_distance, max_goal_distance]`` (``None``: no cap): the single
+        environment's :meth:`polyworld.envs.navigate.NavigateEnv.set_goal_distances`, for
+        all environments at once (the knob of a distance curriculum).  Episodes under way
+        are not changed; each environment's next reset draws within the new bounds.  The
+        same errors, and an error leaves the bounds as they were.
+
+        Examples
+        --------
+        >>> import gymnasium as gym, polyworld
+        >>> envs = gym.make_vec("polyworld/NavigateMaze-v0", num_envs=4)
+        >>> envs.set_goal_distances(2.0, 3.0)
+        >>> _ = envs.reset(seed=0)
+        >>> d = ((envs.poses[:, :2] - envs.goals) ** 2).sum(axis=1) ** 0.5
+        >>> bool(((d >= 2.0) & (d <= 3.0)).all())
+        True
+        """
+        self._template.set_goal_distances(min_goal_distance, max_goal_distance)
+        self._set_task_bounds()
+
+    def _set_task_bounds(self):
+        """Hand the template's goal distances (and their fallback task) to the reset kernel."""
+        tpl = self._template
+        lo = float(tpl.min_goal_distance)
+        hi = math.inf if tpl.max_goal_distance is None else float(tpl.max_goal_distance)
+        self._fallback = tpl._fallback_for(lo, hi)
+        buffers, scene, episodes, tasks = self._kernel_args
+        tasks = TaskSource(*tasks)._replace(lo=lo, hi=hi, fallback=self._fallback)
+        self._kernel_args = (buffers, scene, episodes, tuple(tasks))
+
     def _observations(self, obs, goal, image):
         if self.observation_mode == "image":
             return image.copy()

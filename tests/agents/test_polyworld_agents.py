@@ -293,3 +293,100 @@ def test_tensorboard_log_has_the_success_rate(tmp_path):
     tags = set(acc.Tags()["scalars"])
     assert {"rollout/success_rate", "rollout/ep_rew_mean", "train/loss"} <= tags
     assert all(0.0 <= e.value <= 1.0 for e in acc.Scalars("rollout/success_rate"))
+
+
+# ------------------------------------------------------------------------ goal curriculum
+def test_curriculum_caps_by_hand():
+    import common
+
+    c = common.goal_curriculum({"start": 2.0, "stages": 4})
+    assert c == {"start": 2.0, "end": None, "fraction": 0.5, "stages": 4}
+    caps = [common.curriculum_cap(c, t, 1000, 10.0) for t in (0, 124, 125, 250, 499, 500, 1000)]
+    assert caps == [2.0, 2.0, 4.0, 6.0, 8.0, None, None]  # 2 + 8 k / 4, then no cap
+    c = common.goal_curriculum({"start": 1.0, "end": 3.0, "fraction": 1.0, "stages": 2})
+    assert [common.curriculum_cap(c, t, 100, 50.0) for t in (0, 49, 50, 99, 100)] == [1.0, 1.0, 2.0, 2.0, 3.0]
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ([3.0], "must be a mapping"),
+        ({"start": 3.0, "speed": 1}, r"unknown keys \['speed'\]"),
+        ({}, "start \\(current value: None\\)"),
+        ({"start": 0.0}, "start .* positive"),
+        ({"start": True}, "start .* positive"),
+        ({"start": 3.0, "end": 2.0}, "end .* >= start"),
+        ({"start": 3.0, "fraction": 0.0}, r"fraction .* \(0, 1\]"),
+        ({"start": 3.0, "fraction": 1.5}, r"fraction .* \(0, 1\]"),
+        ({"start": 3.0, "stages": 0}, "stages .* integer >= 1"),
+        ({"start": 3.0, "stages": 2.5}, "stages .* integer >= 1"),
+    ],
+)
+def test_bad_curricula_are_refused(spec, match):
+    import common
+
+    with pytest.raises(ValueError, match=match):
+        common.goal_curriculum(spec)
+
+
+@pytest.mark.parametrize("vec_env", ["native", "dummy"])
+def test_curriculum_callback_caps_the_drawn_tasks(vec_env):
+    """Every task drawn during training is within the cap in force, and the cap is lifted at the end."""
+    import common
+    from stable_baselines3 import PPO
+
+    env_id = "polyworld/NavigateMaze-v0"
+    c = common.goal_curriculum({"start": 2.5, "stages": 3, "fraction": 0.75})
+    total = 1536
+    venv = common.make_vec(env_id, 4, 0, {"max_episode_steps": 10} if vec_env == "native" else {}, vec_env)
+    schedule = common.make_curriculum_callback(c, total, venv)
+    BaseCallback = common._callback_base()
+    drawn = []
+
+    class Probe(BaseCallback):
+        def _on_step(self):
+            caps = venv.get_attr("max_goal_distance")
+            assert len(set(caps)) == 1 and caps[0] == schedule.stages[-1][1]
+            if vec_env == "native":
+                d = venv.venv.venv._drawn
+                drawn.append((np.hypot(*(d[:, 3:5] - d[:, :2]).T).max(), caps[0]))
+            return True
+
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0)
+    model.learn(total, callback=[schedule, Probe()])
+    diagonal = 10.0 * 2**0.5
+    expected = [(t, common.curriculum_cap(c, t, total, diagonal)) for t in (0, 384, 768, 1152)]
+    assert [cap for _, cap in schedule.stages] == [cap for _, cap in expected]
+    assert all(abs(t - te) <= 4 * 1 for (t, _), (te, _) in zip(schedule.stages, expected))  # within a vector step
+    assert venv.get_attr("max_goal_distance") == [None] * 4
+    if vec_env == "native":
+        assert all(cap is None or d <= cap for d, cap in drawn)
+        assert any(cap is not None and d > 2.5 for d, cap in drawn)  # the cap grew past its start
+
+
+def test_train_records_the_curriculum_and_refuses_a_bad_one(tmp_path):
+    run = tmp_path / "run"
+    run_script("train.py", "--algo", "ppo", "--env-id", "polyworld/NavigateMaze-v0", "--total-timesteps", 512,
+               "--n-envs", 4, "--run-dir", run, "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64",
+               "goal_curriculum={start: 3.0, stages: 2}", timeout=300)  # fmt: skip
+    stats = json.loads((run / "train.json").read_text())
+    assert [cap for _, cap in stats["goal_curriculum"]] == [3.0, 3.0 + (10.0 * 2**0.5 - 3.0) / 2, None]
+    import subprocess
+
+    bad = tmp_path / "bad"
+    proc = subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--env-id", "polyworld/NavigateMaze-v0",
+                           "--run-dir", str(bad), "--hp", "goal_curriculum={start: -1}"],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode != 0 and "goal_curriculum start (current value: -1)" in proc.stderr
+    assert not bad.exists()
+
+
+def test_curriculum_refuses_a_start_below_the_env_minimum_and_a_foreign_env():
+    import common
+
+    maze = common.make_vec("polyworld/NavigateMaze-v0", 2, 0)
+    with pytest.raises(ValueError, match=r"start \(current value: 1.0\) must be at least the env's min_goal_distance \(2.0\)"):
+        common.make_curriculum_callback(common.goal_curriculum({"start": 1.0}), 100, maze)
+    assert maze.get_attr("max_goal_distance") == [None, None]  # unchanged
+    with pytest.raises(ValueError, match="needs a polyworld environment"):
+        common.make_curriculum_callback(common.goal_curriculum({"start": 3.0}), 100, common.make_vec("CartPole-v1", 1, 0))
