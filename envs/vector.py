@@ -530,7 +530,7 @@ class NavigateVectorEnv(VectorEnv):
         self._tables = tables
         lo = float(tpl.min_goal_distance)
         hi = math.inf if tpl.max_goal_distance is None else float(tpl.max_goal_distance)
-        self._fallback = tables.fallback(lo, hi)  # raises InfeasibleError now if no task exists
+        self._fallback = tpl._fallback_for(lo, hi)  # raises InfeasibleError now if no task exists
         if tpl.task_set is not None:
             pool = tpl.task_pool.build_all()  # the kernel reads every task: build them before it runs
             self._pool = pool
