@@ -119,8 +119,13 @@ ppo:
     # task on the start's side of the wall succeeded (29 of 29) and none through the gap
     # (0 of 31): the rod never learned to turn through it.  8M-step trials without the end
     # at a collision, and with that plus ent_coef 0.005 and log_std_init 0: 0.42 each.
+    # A goal-distance curriculum solves it: the cap on the start-goal distance grows from
+    # 2.5 units to the diagonal over the first 6M steps (tasks across the wall start near
+    # the gap first), 0.98 held-out (seed 0 trial, SPL 0.83), the training success 0.99
+    # from 8M on.  The same curriculum on the maze: 0.84 held-out (seed 0; 0.88 without).
     <<: *ppo_geodesic
     n_timesteps: 12000000
+    goal_curriculum: {start: 2.5}
 
 sac:
   default:
