@@ -94,8 +94,9 @@ ppo:
     # 0.5-0.6 at 3-6M; this entry 0.70-0.78 from 5M on (seed 0).  This entry at 20M steps
     # (its learning rate decaying over 20M; seed 0, a trial outside the table): 0.95
     # held-out, the training success 0.93 from 11M on (the 12M run's: 0.79 at its end), in
-    # 63 minutes at load 5 (about 13 idle): the corridor's rows train 20M steps (at 12M:
-    # 0.87 +- 0.06 over 3 seeds).
+    # 63 minutes at load 5 (about 13 idle): the corridor's rows train 20M steps, 0.88 +-
+    # 0.06 over 3 seeds (0.95, 0.80, 0.89; at 12M 0.87 +- 0.06), 21-27 minutes per seed on
+    # a slow day beside a second training.
     <<: *ppo_navigate
     n_timesteps: 20000000
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}
@@ -122,7 +123,9 @@ ppo:
     # A goal-distance curriculum solves it: the cap on the start-goal distance grows from
     # 2.5 units to the diagonal over the first 6M steps (tasks across the wall start near
     # the gap first), 0.98 held-out (seed 0 trial, SPL 0.83), the training success 0.99
-    # from 8M on.  The same curriculum on the maze: 0.84 held-out (seed 0; 0.88 without).
+    # from 8M on.  The rows: 0.98, 0.91, 0.98 over 3 seeds (0.96 +- 0.03), 12-13 minutes
+    # each.  The same curriculum on the maze: 0.84 held-out (seed 0; 0.88 without), on the
+    # corridor (start 3.0, 12M steps): 0.80 (seed 0; 0.84 without).
     <<: *ppo_geodesic
     n_timesteps: 12000000
     goal_curriculum: {start: 2.5}
