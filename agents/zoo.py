@@ -18,7 +18,8 @@ tanh`` -> ``nn.Tanh``); ``env_kwargs`` and ``train_env_kwargs`` join as the zoo'
 given); the SAC + HER entries of the ``her`` section become ``sac`` entries with
 ``replay_buffer_class: HerReplayBuffer``; ``vec_env`` (polyworld's native vector env)
 has no zoo counterpart and is dropped: the zoo steps single environments in its own
-vector env.
+vector env; so is ``goal_curriculum`` (agents/train.py's callback: the zoo trains on the
+env's own task distribution from the start, which the piano's entry is not tuned for).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ AGENTS = Path(__file__).resolve().parent
 OUT = AGENTS / "zoo"
 ALGOS = ("ppo", "sac", "td3", "dqn")
 #: Keys of agents/hyperparams.yml the zoo does not read.
-DROPPED = ("vec_env", "fresh_tasks")
+DROPPED = ("vec_env", "fresh_tasks", "goal_curriculum")
 _ACTIVATIONS = {"tanh": "nn.Tanh", "relu": "nn.ReLU", "elu": "nn.ELU", "leaky_relu": "nn.LeakyReLU"}
 #: IDs with Dict observations (MultiInputPolicy).
 _DICT_OBS = ("polyworld/NavigateGoal-v0",)

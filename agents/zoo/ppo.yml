@@ -128,7 +128,7 @@ polyworld/NavigateDynamic-v0:
     terminate_on_collision: true
     time_penalty: 0.01
 polyworld/NavigateCorridor-v0:
-  n_timesteps: 12000000
+  n_timesteps: 20000000
   n_envs: 64
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.999)
   n_steps: 256

@@ -32,6 +32,7 @@ def test_zoo_entries_speak_the_zoos_language():
     assert nav["policy_kwargs"].startswith("dict(") and "nn." in nav["policy_kwargs"]
     assert not set(nav) & set(zoo.DROPPED) and "train_env_kwargs" not in nav
     assert nav.get("env_kwargs", {}) == {**(merged.get("env_kwargs") or {}), **(merged.get("train_env_kwargs") or {})}
+    assert "goal_curriculum" not in files["ppo"]["polyworld/NavigatePiano-v0"]  # train.py's, not a PPO argument
     goal = files["sac"]["polyworld/NavigateGoal-v0"]
     assert goal["policy"] == "MultiInputPolicy" and goal["replay_buffer_class"] == "HerReplayBuffer"
     for entries in files.values():  # every string the zoo evaluates is valid Python
