@@ -61,8 +61,11 @@ $(RSTAMP): pyproject.toml constraints-rllib.txt
 demo: $(DSTAMP)
 	$(BIN)/python agents/demo.py
 
+# --dist loadgroup: the 3D tests share one worker (xdist_group "kernels3d"), so that a cold cache
+# compiles the 3D kernels once, not once per worker (the tests that compiled them: 773 s in two
+# workers at once, 303 s in one worker)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 	$(MAKE) test-nojit
 
 # The numba kernels once more as plain Python, so coverage and tracebacks see them.

@@ -28,6 +28,10 @@ from polyworld.batch import (
 from polyworld.constants import length_scale
 from polyworld.polyhedron import _gjk3d
 
+#: The 3D tests' xdist group, with tests/geometry/test_polyhedron.py's: one worker compiles the 3D
+#: kernels on a cold cache (minutes; make test runs --dist loadgroup).
+KERNELS_3D = pytest.mark.xdist_group("kernels3d")
+
 SEED = 4242
 L_SHAPE = pw.Polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
 
@@ -253,6 +257,7 @@ def random_polyhedra(rng, n, spread=2.0, k=None):
     ]
 
 
+@KERNELS_3D
 def test_polyhedron_set_layout_repr_pickle():
     rng = np.random.default_rng(SEED + 10)
     polys = random_polyhedra(rng, 30) + [pw.Polyhedron.box(1, 1, 1, center=(-2e5, 3, 0))]
@@ -297,6 +302,7 @@ def test_bad_polyhedron_sets_raise(bad, match):
         PolyhedronSet(bad)
 
 
+@KERNELS_3D
 def test_mixing_2d_and_3d_is_a_clear_error():
     S2 = PolygonSet([pw.Polygon.box(1, 1)])
     S3 = PolyhedronSet([pw.Polyhedron.box(1, 1, 1)])
@@ -310,6 +316,7 @@ def test_mixing_2d_and_3d_is_a_clear_error():
 
 
 # ----------------------------------------------------------------- 3D: batch queries
+@KERNELS_3D
 def test_batch_distance_3d_equals_single_calls_and_naive():
     rng = np.random.default_rng(SEED + 11)
     As = random_polyhedra(rng, 300, spread=0.6)
@@ -333,6 +340,7 @@ def test_batch_distance_3d_equals_single_calls_and_naive():
     np.testing.assert_array_equal(hit, d == 0.0)
 
 
+@KERNELS_3D
 def test_batch_3d_broadcasts_and_parallel_equals_serial():
     rng = np.random.default_rng(SEED + 12)
     Bs = PolyhedronSet(random_polyhedra(rng, 200))
@@ -348,6 +356,7 @@ def test_batch_3d_broadcasts_and_parallel_equals_serial():
     np.testing.assert_array_equal(batch_intersects(Bs, A), batch_distance(Bs, A) == 0.0)
 
 
+@KERNELS_3D
 def test_batch_3d_degenerate_pairs():
     C = pw.Polyhedron.box(1, 1, 1)
     cube = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
@@ -376,6 +385,7 @@ def test_batch_3d_degenerate_pairs():
 
 
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="the flags belong to compiled kernels")
+@KERNELS_3D
 def test_batch_3d_kernels_allocate_nothing():
     """Compiled without numba's reference counting: such a kernel cannot allocate (numba
     refuses to compile an allocation without NRT), so no pair allocates."""

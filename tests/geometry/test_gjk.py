@@ -415,6 +415,7 @@ def test_polyhedron_dispatch(monkeypatch):
             f(SQ, Q)
 
 
+@pytest.mark.xdist_group("kernels3d")  # with test_polyhedron.py: one worker compiles the 3D kernels
 def test_polyhedron_dispatch_real_module():
     """With the real polyworld.polyhedron: two unit tetrahedra 2 apart along x."""
     ph = pytest.importorskip("polyworld.polyhedron")
