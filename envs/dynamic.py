@@ -219,8 +219,7 @@ class NavigateDynamicEnv(NavigateEnv):
 
     def _task_source(self):
         tables = self.task_tables
-        lo = float(self.min_goal_distance)
-        hi = math.inf if self.max_goal_distance is None else float(self.max_goal_distance)
+        lo, hi = self._distance_bounds()
         return TaskSource(
             pool_starts=np.zeros((0, 3)), pool_goals=np.zeros((0, 3)), pool_rows=np.zeros(0, dtype=np.int64), lo=lo, hi=hi,
             tparams=tables.tparams, nodes=tables.nodes, labels=tables.labels, comp_off=tables.comp_off,

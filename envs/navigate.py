@@ -763,6 +763,10 @@ class NavigateEnv(gym.Env, EzPickle):
         self._fallback_for(lo, math.inf if hi is None else hi)  # raises InfeasibleError before anything changes
         self.min_goal_distance, self.max_goal_distance = lo, hi
 
+    def _distance_bounds(self) -> tuple:
+        """``(min_goal_distance, max_goal_distance)`` as the kernels read them: floats, no cap as ``inf``."""
+        return float(self.min_goal_distance), math.inf if self.max_goal_distance is None else float(self.max_goal_distance)
+
     def _fallback_for(self, lo: float, hi: float):
         """The task a draw within ``[lo, hi]`` falls back on (:meth:`polyworld.tasks.TaskTables.fallback`)."""
         return self.task_tables.fallback(lo, hi)

@@ -528,8 +528,7 @@ class NavigateVectorEnv(VectorEnv):
         # ---- where tasks come from (tables built once per process, shared with NavigateEnv)
         tables = tpl.task_tables  # also sets the field lattice in tpl._params
         self._tables = tables
-        lo = float(tpl.min_goal_distance)
-        hi = math.inf if tpl.max_goal_distance is None else float(tpl.max_goal_distance)
+        lo, hi = tpl._distance_bounds()
         self._fallback = tpl._fallback_for(lo, hi)  # raises InfeasibleError now if no task exists
         if tpl.task_set is not None:
             pool = tpl.task_pool.build_all()  # the kernel reads every task: build them before it runs
@@ -668,10 +667,8 @@ class NavigateVectorEnv(VectorEnv):
 
     def _set_task_bounds(self):
         """Hand the template's goal distances (and their fallback task) to the reset kernel."""
-        tpl = self._template
-        lo = float(tpl.min_goal_distance)
-        hi = math.inf if tpl.max_goal_distance is None else float(tpl.max_goal_distance)
-        self._fallback = tpl._fallback_for(lo, hi)
+        lo, hi = self._template._distance_bounds()
+        self._fallback = self._template._fallback_for(lo, hi)
         buffers, scene, episodes, tasks = self._kernel_args
         tasks = TaskSource(*tasks)._replace(lo=lo, hi=hi, fallback=self._fallback)
         self._kernel_args = (buffers, scene, episodes, tuple(tasks))
