@@ -62,8 +62,7 @@ demo: $(DSTAMP)
 	$(BIN)/python agents/demo.py
 
 # --dist loadgroup: the 3D tests share one worker (xdist_group "kernels3d"), so that a cold cache
-# compiles the 3D kernels once, not once per worker (the tests that compiled them: 773 s in two
-# workers at once, 303 s in one worker)
+# compiles the 3D kernels (about 20 s) once, not once per worker
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 	$(MAKE) test-nojit

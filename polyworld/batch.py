@@ -22,10 +22,10 @@ A :class:`PolyhedronSet` does the same for convex polyhedra in 3D::
 
 and :func:`batch_distance` / :func:`batch_intersects` accept either kind of set (both
 sides of one kind).  The 3D kernel runs the allocation-free GJK of
-:func:`polyworld.polyhedron._gjk3d_range` on each pair, with the length scale of the
-pair ``max(scales[i], scales[j])`` read from the set instead of recomputed, which is
-the scale :func:`polyworld.polyhedron.distance3d` computes, so a batched distance
-equals the single-pair one bit for bit.
+:func:`polyworld.polyhedron._gjk3d_distance_range` on each pair (no witness points),
+with the length scale of the pair ``max(scales[i], scales[j])`` read from the set
+instead of recomputed, which is the scale :func:`polyworld.polyhedron.distance3d`
+computes, so a batched distance equals the single-pair one bit for bit.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from .contact import _intersects_convex
 from .errors import GeometryError
 from .gjk import _gjk2d_range
 from .polygon import Polygon, as_polygon, pack_parts
-from .polyhedron import _OVERLAP, Polyhedron, _gjk3d_range, as_polyhedron
+from .polyhedron import _OVERLAP, Polyhedron, _gjk3d_distance_range, as_polyhedron
 from .se2 import _transform, as_pose
 
 __all__ = ["PolygonSet", "PolyhedronSet", "batch_distance", "batch_intersects", "distances_to_set"]
@@ -445,11 +445,11 @@ _batch_intersects, _batch_intersects_par = twins(_batch_intersects)
 def _batch_distance3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
     """``out[p] = d(A_i, B_j)`` for convex polyhedra, ``i = p * sa``, ``j = p * sb``
     (``sa``, ``sb`` 1, or 0 to broadcast polyhedron 0): GJK (seed F.5) per pair,
-    allocation-free (:func:`polyworld.polyhedron._gjk3d_range`)."""
+    allocation-free (:func:`polyworld.polyhedron._gjk3d_distance_range`)."""
     for p in prange(out.shape[0]):
         i = p * sa
         j = p * sb
-        out[p] = _gjk3d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
+        out[p] = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
 
 
 _batch_distance3d, _batch_distance3d_par = twins(_batch_distance3d, numpy_errors=True, allocates=False)
@@ -462,8 +462,8 @@ def _batch_intersects3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
     for p in prange(out.shape[0]):
         i = p * sa
         j = p * sb
-        r = _gjk3d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))
-        out[p] = r[8] == _OVERLAP
+        r = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))
+        out[p] = r[1] == _OVERLAP
 
 
 _batch_intersects3d, _batch_intersects3d_par = twins(_batch_intersects3d, numpy_errors=True, allocates=False)

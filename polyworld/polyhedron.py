@@ -276,17 +276,19 @@ def _hull3d(P, tol):
 
 # ============================================================ signed-volume sub-algorithm
 # Points of Z travel as 3-tuples ``(x, y, z)``: numba keeps them in registers, so the
-# GJK kernel below allocates nothing (no simplex arrays, no shifted copies).  The
-# sub-algorithm is inlined at numba's IR level (S3D -> 4 x S2D -> 3 x S1D): faster per
-# pair than numba's calls between kernels (bench/geometry.py), at the price
-# of a slow first compile of the 3D kernels on a cold cache.
+# GJK kernel below allocates nothing (no simplex arrays, no shifted copies).  S1D, S2D
+# and S3D are kernels of their own, called, not inlined at numba's IR level: inlined
+# (S3D -> 4 x S2D -> 3 x S1D, in every 3D entry point and for each array type) they took
+# 5 minutes of a cold cache's compile (82 s for the first pw.distance, 112 s for the first
+# batch, 121 s for the signed distance), against 17 s called, at the same time per pair
+# (bench/geometry.py) and with the same results bit for bit.
 @kernel(inline=True)
 def _same_sign(a, b):
     """Montanari et al. 2017, ``compareSigns``: both strictly positive or both strictly negative."""
     return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0)
 
 
-@kernel(inline=True, numpy_errors=True)
+@kernel(numpy_errors=True, allocates=False)
 def _s1d(a, b):
     """Nearest point to the origin on segment ``a b`` (3-tuples): ``(lambda_a, lambda_b, x, y, z)``.
 
@@ -315,7 +317,7 @@ def _pick(t, U):
     return t[0] if U == 0 else (t[1] if U == 1 else t[2])
 
 
-@kernel(inline=True, numpy_errors=True)
+@kernel(numpy_errors=True, allocates=False)
 def _s2d(a, b, c):
     """Nearest point to the origin on triangle ``a b c`` (3-tuples): ``(l_a, l_b, l_c, x, y, z)``.
 
@@ -402,7 +404,7 @@ def _det3(ax, ay, az, bx, by, bz, cx, cy, cz):
     return ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
 
 
-@kernel(inline=True, numpy_errors=True)
+@kernel(numpy_errors=True, allocates=False)
 def _s3d(w0, w1, w2, w3):
     """Nearest point to the origin in tetrahedron ``w0 w1 w2 w3`` (3-tuples): ``(l0, l1, l2, l3, x, y, z)``.
 
@@ -643,8 +645,7 @@ def _gjk3d_range(VA, ia0, ia1, VB, ib0, ib1, s):
 
     Returns ``(dist, ax, ay, az, bx, by, bz, iterations, status_code)`` with the
     witness points in the world frame; ``dist = 0`` exactly when the status is
-    ``_OVERLAP`` (the shapes meet).  Allocation-free: the kernel the batched queries
-    of :mod:`polyworld.batch` call per pair.
+    ``_OVERLAP`` (the shapes meet).  Allocation-free.
     """
     n, xx, it, status, a1, a2, a3, a4, b1, b2, b3, b4, l1, l2, l3, l4 = _gjk3d_simplex(VA, ia0, ia1, VB, ib0, ib1, s)
     o0, o1, o2 = VA[ia0, 0], VA[ia0, 1], VA[ia0, 2]
@@ -652,6 +653,15 @@ def _gjk3d_range(VA, ia0, ia1, VB, ib0, ib1, s):
     bx, by, bz = _witness_range(VB, o0, o1, o2, n, b1, b2, b3, b4, l1, l2, l3, l4)
     d = 0.0 if status == _OVERLAP else math.sqrt(xx)
     return d, ax, ay, az, bx, by, bz, it, status
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _gjk3d_distance_range(VA, ia0, ia1, VB, ib0, ib1, s):
+    """:func:`_gjk3d_range` without the witness points: ``(dist, status_code)``, the
+    same distance bit for bit.  The kernel the batched queries of :mod:`polyworld.batch`
+    call per pair (the witness points are 8% of the time per pair)."""
+    r = _gjk3d_simplex(VA, ia0, ia1, VB, ib0, ib1, s)
+    return (0.0 if r[3] == _OVERLAP else math.sqrt(r[1])), r[3]
 
 
 @kernel(numpy_errors=True, allocates=False)

@@ -29,9 +29,8 @@ from polyworld.polyhedron import (
 )
 from polyworld.results import Status
 
-# Every test here runs the 3D kernels, whose first compile on a cold cache takes minutes
-# (polyworld/polyhedron.py inlines the signed-volume sub-algorithm at numba's IR level):
-# one xdist group, so that one worker compiles them (make test runs --dist loadgroup).
+# Every test here runs the 3D kernels, whose first compile on a cold cache takes about
+# 20 s: one xdist group, so that one worker compiles them (make test runs --dist loadgroup).
 pytestmark = pytest.mark.xdist_group("kernels3d")
 
 CUBE = np.array([(x, y, z) for x in (0.0, 1.0) for y in (0.0, 1.0) for z in (0.0, 1.0)])
