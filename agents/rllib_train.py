@@ -15,12 +15,13 @@ environments in one numba kernel call.
   ``(seed + k) * num_envs_per_env_runner + i``, distinct over all runners.
 - Dict observations (``NavigateGoal-v0``) go through RLlib's ``FlattenObservations``
   env-to-module connector (the same flattening is applied in the evaluation here).
-- numba cache: every worker gets ``POLYWORLD_CACHE_DIR`` (and ``NUMBA_CACHE_DIR``) set
-  to ``--numba-cache-dir``, a writable directory that the workers of one machine share
-  (default: ``polyworld-numba`` under the system's temporary directory; polyworld
-  stamps cached kernels with a hash of its sources, so an edit never loads stale
-  machine code), so a worker loads the kernels that the first one compiled instead
-  of compiling them again.
+- numba cache: the workers of one machine share polyworld's own cache (beside the
+  package's sources when that is writable, else the user's cache directory:
+  :mod:`polyworld._numba`), the one that this install's tests, trainings and warm-up
+  have filled, so a worker loads the kernels instead of compiling them again (an edit
+  never loads stale machine code: polyworld stamps cached kernels with a hash of its
+  sources). ``--numba-cache-dir`` gives every worker and the driver
+  ``POLYWORLD_CACHE_DIR`` (and ``NUMBA_CACHE_DIR``) instead.
 - Output in ``--run-dir``: a checkpoint (``checkpoint/``, every ``--checkpoint-freq``
   iterations and at the end; ``--restore`` continues from one), ``progress.csv`` (one
   row per iteration, also printed as one line), ``runners.json`` (where each EnvRunner
@@ -53,7 +54,6 @@ import os
 import shlex
 import socket
 import sys
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -114,7 +114,7 @@ class Args:
     eval_tasks: str = "fresh"
     """fresh: held-out tasks drawn by the planner; env: the ID's own reset(seed) tasks (fresh tasks from its own distribution)"""
     numba_cache_dir: str | None = None
-    """numba cache directory of the workers, shared by those of one machine (default: <tmp>/polyworld-numba)"""
+    """numba cache directory of the driver and the workers (default: polyworld's own cache, which the workers of a machine share)"""
     num_cpus: int | None = None
     """CPUs of the Ray instance started for the run (no --address; default: all)"""
     torch_threads: int = 1
@@ -200,20 +200,29 @@ def check_args(args: Args) -> None:
 
 
 # --------------------------------------------------------------------------- numba cache
-def numba_cache_dir(arg: str | None) -> str:
-    """The workers' numba cache directory: ``arg``, else ``<tmp>/polyworld-numba``.
+def numba_cache_dir(arg: str | None) -> str | None:
+    """The numba cache directory asked for: ``arg`` resolved, else None (polyworld's own cache).
 
     polyworld stamps its cached kernels with a hash of all its sources
     (:mod:`polyworld._numba`), so one directory serves every version of the code.
     """
-    if arg:
-        return str(Path(arg).expanduser().resolve())
-    return str(Path(tempfile.gettempdir()) / "polyworld-numba")
+    return str(Path(arg).expanduser().resolve()) if arg else None
 
 
-def worker_env_vars(cache_dir: str, threads: int) -> dict[str, str]:
-    """Environment variables of every Ray worker: the shared numba cache and numba's thread count."""
-    return {"NUMBA_CACHE_DIR": cache_dir, "POLYWORLD_CACHE_DIR": cache_dir, "NUMBA_NUM_THREADS": str(threads)}
+def worker_env_vars(cache_dir: str | None, threads: int) -> dict[str, str]:
+    """Environment variables of every Ray worker: numba's thread count, and the numba cache when one is asked for."""
+    env = {"NUMBA_NUM_THREADS": str(threads)}
+    if cache_dir is not None:
+        env.update(NUMBA_CACHE_DIR=cache_dir, POLYWORLD_CACHE_DIR=cache_dir)
+    return env
+
+
+def kernel_cache_dir() -> str | None:
+    """Where this process caches polyworld's kernels: the folder of its 2D GJK kernel's cache (None without the JIT)."""
+    from polyworld import gjk
+
+    stats = getattr(gjk._gjk2d_range, "stats", None)
+    return None if stats is None else str(stats.cache_path)
 
 
 def connect(address: str | None, env_vars: dict[str, str], num_cpus: int | None):
@@ -348,7 +357,7 @@ def _runner_report(runner) -> dict:
         "num_envs": None if base is None else int(base.num_envs),
         "seed_stride": getattr(base, "seed_stride", None),
         "runner_seed": getattr(runner, "_seed", None),
-        "numba_cache_dir": os.environ.get("NUMBA_CACHE_DIR"),
+        "numba_cache_dir": kernel_cache_dir(),
         "numba_threads": __import__("numba").get_num_threads(),
     }
 
@@ -436,6 +445,10 @@ def format_progress(row: dict, iterations: int) -> str:
 def train(args: Args, command: str | None = None) -> dict:
     """Train (and evaluate) as the command line asks; returns the run's summary (also ``summary.json``)."""
     check_args(args)
+    cache_dir = numba_cache_dir(args.numba_cache_dir)
+    if cache_dir is not None:  # before this process imports polyworld: its kernels find their cache at import
+        Path(cache_dir).mkdir(parents=True, exist_ok=True)
+        os.environ.update(NUMBA_CACHE_DIR=cache_dir, POLYWORLD_CACHE_DIR=cache_dir)
     prefixed, plain = resolve_env_id(args.env_id)
     address = check_address(args.address)
     require_ray()
@@ -449,19 +462,14 @@ def train(args: Args, command: str | None = None) -> dict:
     (run_dir / common.ARGS_FILE).write_text(json.dumps(asdict(args), indent=2) + "\n")
     (run_dir / common.COMMAND_FILE).write_text((command or shlex.join([sys.executable, *sys.argv])) + "\n")
 
-    cache_dir = numba_cache_dir(args.numba_cache_dir)
     env_vars = worker_env_vars(cache_dir, args.num_cpus_per_env_runner)
-    # the driver samples too when there is no remote runner, and it evaluates: same cache
-    os.environ.setdefault("NUMBA_CACHE_DIR", cache_dir)
-    os.environ.setdefault("POLYWORLD_CACHE_DIR", cache_dir)
-    Path(cache_dir).mkdir(parents=True, exist_ok=True)
     config, resolved = build_config(args, prefixed, plain, hp)
     iterations = resolved["iterations"]
     (run_dir / "config.json").write_text(json.dumps(common.to_jsonable(resolved), indent=2) + "\n")
 
     t0 = time.perf_counter()
     ctx = connect(address, env_vars, args.num_cpus)
-    summary: dict = {"env_id": prefixed, "address": address, "ray_version": ray.__version__, "numba_cache_dir": cache_dir,
+    summary: dict = {"env_id": prefixed, "address": address, "ray_version": ray.__version__, "numba_cache_dir": kernel_cache_dir(),
                      "nodes": len([n for n in ray.nodes() if n.get("Alive")]), **resolved}
     algo = None
     try:

@@ -122,8 +122,7 @@ def main():
     import rllib_train
 
     torch.set_num_threads(1)
-    cache = rllib_train.numba_cache_dir(None)
-    os.environ.setdefault("NUMBA_CACHE_DIR", cache)
+    cache = rllib_train.kernel_cache_dir()
     t_all = time.perf_counter()
     print(f"ray {ray.__version__}, gymnasium {gym.__version__}, torch {torch.__version__}, cpu count {os.cpu_count()}, "
           f"numba cache {cache}", flush=True)  # fmt: skip
@@ -132,7 +131,7 @@ def main():
         s, t = sb3_sampling(n)
         rows.append(("SB3 PPO, SB3VecEnv in the process", 0, n, s, t))
         print(f"SB3  N={n:4d}: sampling {s:10,.0f} env-steps/s" + (f", PPO iteration {t:8,.0f}" if t else ""), flush=True)
-    rllib_train.connect(None, rllib_train.worker_env_vars(cache, 1), num_cpus=max(RUNNERS))
+    rllib_train.connect(None, rllib_train.worker_env_vars(None, 1), num_cpus=max(RUNNERS))
     try:
         for runners in RUNNERS:
             for n in ENVS:

@@ -47,8 +47,8 @@ def test_two_nodes_each_run_a_runner_stepping_the_native_vector_env(ray_cluster,
     # RLlib seeds runner k with seed + k; with the stride no two environments share a seed
     seeds = [x["runner_seed"] * x["seed_stride"] + i for x in runners for i in range(x["num_envs"])]
     assert len(set(seeds)) == len(seeds) == 2 * N_ENVS
-    # the workers of this machine share one numba cache (default: per version of the sources)
-    assert any(cache.rglob("*.nbi"))
+    # the workers of this machine share polyworld's own cache (here: beside the checkout's sources)
+    assert cache.is_relative_to(REPO) and any(cache.glob("*.nbi"))
 
     rows = list(csv.DictReader(open(run_dir / "progress.csv")))
     assert [int(row["iteration"]) for row in rows] == [1, 2]
