@@ -7,7 +7,8 @@
 # Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions.
 # .venv comes in two steps: make demo installs what the demo needs (the demo extra: train + video) and
 # compiles the everyday numba kernels into the cache once (polyworld/_warmup.py) while pip installs
-# that extra on the other core; make test and make bench add the rest (the all extra).
+# that extra on the other core; make test and make bench add the rest (the all extra) and compile
+# every module of site-packages to .pyc (PYC_ALL).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -18,13 +19,28 @@ STAMP  := $(VENV)/.installed-stamp
 PIP    := $(BIN)/python -m pip install -q -c constraints.txt
 # The demo extra (torch & co) without .pyc at install time (--no-compile: about a third of pip's time
 # for it); PYC_DEMO then compiles the modules that the demo imports, beside the warm-up, so that no run
-# compiles them again, even where Python writes no .pyc itself (PYTHONDONTWRITEBYTECODE).
-DEMO_IMPORTS := torch stable_baselines3 stable_baselines3.common.env_util stable_baselines3.common.callbacks \
-                matplotlib.pyplot imageio.v2 imageio_ffmpeg PIL.ImageDraw tyro rich tqdm
+# compiles them again, even where Python writes no .pyc itself (PYTHONDONTWRITEBYTECODE).  Besides
+# the eager imports, those that training, evaluating and recording import on first use: torch._dynamo
+# (torch.optim's constructors import it, and it imports sympy: 4-5 s of compiling in every process
+# without them), typeguard (tyro's parser), matplotlib's Agg backend, imageio's plugins and the image
+# formats PIL registers first; what is left compiles in ~0.1-0.3 s (PIL's other formats, tyro's backends).
+DEMO_IMPORTS := torch torch._dynamo stable_baselines3 stable_baselines3.common.env_util stable_baselines3.common.callbacks \
+                matplotlib.pyplot matplotlib.backends.backend_agg imageio.v2 imageio.plugins.pillow imageio.plugins.ffmpeg \
+                imageio_ffmpeg PIL.ImageDraw PIL.PngImagePlugin PIL.GifImagePlugin PIL.JpegImagePlugin PIL.BmpImagePlugin \
+                PIL.PpmImagePlugin tyro typeguard rich tqdm
 PYC_DEMO := MPLBACKEND=Agg $(BIN)/python -c 'import importlib, py_compile, sys; \
 	[importlib.import_module(m) for m in sys.argv[1:]]; \
 	files = {getattr(m, "__file__", None) or "" for m in list(sys.modules.values())}; \
 	[py_compile.compile(f, quiet=2) for f in files if f.endswith(".py") and "site-packages" in f]' $(DEMO_IMPORTS)
+# Every module of site-packages to .pyc (make test's install): pip compiles what it installs for the
+# all extra, but the demo extra's packages came with --no-compile and PYC_DEMO covers the demo's imports
+# only (the tests import more of those packages: sb3_contrib, tensorboard, more of torch).  In a
+# fresh .venv some 5,800 of its ~11,000 files have no .pyc yet: ~22 s on 2 cores (files with a fresh
+# .pyc are skipped).  A few packages ship test or template files that are not valid Python: they stay
+# without .pyc, as pip leaves them (compile_dir returns False, quietly; their SyntaxWarnings are
+# silenced); anything that stops compileall itself (no such folder, a worker that dies) fails the recipe.
+PYC_ALL := $(BIN)/python -W ignore::SyntaxWarning -c 'import compileall, os, sysconfig; site = sysconfig.get_paths()["purelib"]; \
+	os.listdir(site); compileall.compile_dir(site, quiet=2, workers=2)'
 # Ray RLlib lives in a venv of its own: ray[rllib] pins gymnasium (1.2.2), constraints.txt has 1.4.0.
 RVENV  := .venv-rllib
 RBIN   := $(RVENV)/bin
@@ -50,6 +66,7 @@ $(DSTAMP): pyproject.toml constraints.txt
 
 $(STAMP): $(DSTAMP)
 	$(PIP) "polyworld[all]"
+	$(PYC_ALL)
 	touch $(STAMP)
 
 $(RSTAMP): pyproject.toml constraints-rllib.txt
