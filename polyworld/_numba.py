@@ -191,16 +191,23 @@ def _prefetch(typingctx, ary, index):
 
 # ------------------------------------------------------------------------------ the cache
 @functools.lru_cache(maxsize=1)
-def _package_roots() -> tuple[Path, ...]:
-    """The directories of ``polyworld`` and ``polyworld.envs`` (they differ in a checkout)."""
-    roots = [Path(__file__).resolve().parent]
+def _named_roots() -> tuple[tuple[Path, str], ...]:
+    """``(directory, its place in the installed package)`` of ``polyworld`` (``""``) and of
+    ``polyworld.envs`` where it lies outside it (a checkout's ``envs/``: ``"envs/"``)."""
+    roots = [(Path(__file__).resolve().parent, "")]
     spec = importlib.util.find_spec("polyworld.envs")
     if spec is not None and spec.submodule_search_locations:
         for loc in spec.submodule_search_locations:
             p = Path(loc).resolve()
-            if p not in roots and not any(r in p.parents for r in roots):
-                roots.append(p)
+            if not any(r == p or r in p.parents for r, _ in roots):
+                roots.append((p, spec.name.rpartition(".")[2] + "/"))
     return tuple(roots)
+
+
+@functools.lru_cache(maxsize=1)
+def _package_roots() -> tuple[Path, ...]:
+    """The directories of ``polyworld`` and ``polyworld.envs`` (they differ in a checkout)."""
+    return tuple(root for root, _ in _named_roots())
 
 
 def _sources() -> list[Path]:
@@ -212,15 +219,24 @@ def _sources() -> list[Path]:
 
 @functools.lru_cache(maxsize=1)
 def source_stamp() -> str:
-    """A hash of every source file of the package (paths relative to their root and
-    contents); the freshness stamp of every cached kernel."""
+    """A hash of every source file of the package (its path in the installed package,
+    ``envs/navigate.py``, and its contents); the freshness stamp of every cached kernel.
+
+    The paths are those of the installed layout wherever the sources lie, so a checkout
+    (``polyworld.envs`` in the repository's ``envs/``) and a wheel installed from it
+    (``polyworld/envs/``) stamp the same sources alike, and either loads kernels that
+    the other compiled (``tests/envs/test_wheel.py`` copies the checkout's cache).
+    """
+    files: dict[str, Path] = {}
+    for root, place in _named_roots():
+        for f in root.rglob("*.py"):
+            files.setdefault(place + f.relative_to(root).as_posix(), f)
     h = hashlib.sha256()
-    for root in _package_roots():
-        for f in sorted(root.rglob("*.py")):
-            h.update(str(f.relative_to(root)).encode())
-            h.update(b"\0")
-            h.update(f.read_bytes())
-            h.update(b"\0")
+    for name in sorted(files):
+        h.update(name.encode())
+        h.update(b"\0")
+        h.update(files[name].read_bytes())
+        h.update(b"\0")
     return h.hexdigest()
 
 
