@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import math
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -16,7 +19,15 @@ ROOT = Path(__file__).resolve().parents[2]
 PROBE = r"""
 import json, os, sys
 import gymnasium as gym
+import numpy as np
 import polyworld, polyworld.envs
+from numba.core.dispatcher import Dispatcher
+from polyworld import gjk
+# first of all, the kernel that the test made sure the checkout had cached
+square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+dist = float(gjk._gjk2d(square, square + 2.0)[0])
+st = gjk._gjk2d.stats
+gjk2d = {"dist": dist, "cache": st.cache_path, "hits": sum(st.cache_hits.values()), "misses": sum(st.cache_misses.values())}
 ids = sorted(k for k in gym.registry if k.startswith("polyworld/"))
 for i in ids:
     env = gym.make(i)
@@ -25,10 +36,38 @@ for i in ids:
     envs = gym.make_vec(i, num_envs=2)
     envs.reset(seed=0)
     envs.step(envs.action_space.sample())
-from polyworld import gjk
+kernels = {id(d): d for m in list(sys.modules.values()) if getattr(m, "__name__", "").startswith("polyworld")
+           for d in vars(m).values() if isinstance(d, Dispatcher)}.values()
 print(json.dumps({"ids": ids, "package": polyworld.__file__, "envs": polyworld.envs.__file__,
-                  "cache": gjk._gjk2d_range.stats.cache_path}))
+                  "cache": gjk._gjk2d_range.stats.cache_path,
+                  "gjk2d": gjk2d,
+                  "hits": sum(sum(d.stats.cache_hits.values()) for d in kernels),
+                  "misses": sum(sum(d.stats.cache_misses.values()) for d in kernels)}))
 """
+
+
+def copy_kernel_cache(site: Path) -> int:
+    """Copy the checkout's cached kernels (``__pycache__/*.nbi``, ``*.nbc`` of ``polyworld/`` and
+    of ``envs/``, which installs as ``polyworld/envs``) beside the same sources under ``site``.
+
+    The installed sources are the checkout's, and the stamp hashes the sources by their
+    installed paths (``polyworld._numba.source_stamp``): the installed copy loads these
+    kernels instead of compiling them.  Kernels the checkout has not cached (a cold cache),
+    or cached for other sources, are compiled by the installed copy as before.  The index
+    files are copied first: numba writes a kernel's data file before the index that names it,
+    so a kernel cached meanwhile by another test process is either whole or absent here.
+    """
+    pairs = [(ROOT / "polyworld", site / "polyworld"), (ROOT / "envs", site / "polyworld" / "envs")]
+    copied = 0
+    for ext in ("nbi", "nbc"):
+        for src, dst in pairs:
+            for f in src.glob(f"**/__pycache__/*.{ext}"):
+                target = dst / f.relative_to(src)
+                if target.parent.parent.is_dir():  # beside sources that the wheel installed
+                    target.parent.mkdir(exist_ok=True)
+                    shutil.copyfile(f, target)
+                    copied += 1
+    return copied
 
 
 @pytest.mark.slow
@@ -43,6 +82,17 @@ def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path
     site = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
                    check=True, capture_output=True, timeout=600)
+    # One kernel surely in the checkout's cache (this process compiles or loads it), for the probe
+    # to load from its own copy; then every kernel the checkout has cached so far.
+    from numba.core.dispatcher import Dispatcher
+
+    from polyworld import gjk
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    gjk._gjk2d(square, square + 2.0)
+    cached_here = isinstance(gjk._gjk2d, Dispatcher) and (
+        Path(gjk._gjk2d.stats.cache_path).resolve() == (ROOT / "polyworld" / "__pycache__").resolve())
+    copied = copy_kernel_cache(site)
     cwd = tmp_path / "elsewhere"
     cwd.mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_CACHE", "POLYWORLD_"))}
@@ -53,6 +103,11 @@ def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path
     assert len(r["ids"]) >= 8
     assert r["package"].startswith(str(site)) and r["envs"].startswith(str(site / "polyworld" / "envs"))
     assert r["cache"].startswith(str(site))  # site-packages writable here: the cache sits beside the sources
+    assert r["gjk2d"]["dist"] == pytest.approx(math.sqrt(2.0))
+    assert r["gjk2d"]["cache"].startswith(str(site))
+    if cached_here:  # (not when POLYWORLD_CACHE_DIR or NUMBA_CACHE_DIR moves the checkout's cache)
+        # the installed copy loaded machine code from its own folder, copied from the checkout's
+        assert copied > 0 and r["gjk2d"]["hits"] == 1 and r["gjk2d"]["misses"] == 0, (copied, r)
 
 
 def test_read_only_package_folder_caches_in_the_user_cache(tmp_path, monkeypatch):
