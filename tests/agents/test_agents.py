@@ -1,8 +1,11 @@
-"""The agents/ scripts end to end (subprocess runs with tiny budgets) and their helpers.
+"""The agents/ scripts end to end (tiny budgets) and their helpers.
 
-Every script runs from a checkout as ``python agents/<script>.py``, so each is run here
-in a subprocess, as a user would, and its files are checked.  The polyworld-specific
-parts (the planner as a scripted expert, SPL, the demo) are in ``test_polyworld_agents.py``.
+Every script runs from a checkout as ``python agents/<script>.py``: train.py, evaluate.py and
+record.py run so here once each, in a subprocess as a user would run them (``run_script``),
+and their files are checked; the other runs call the script's ``main(argv)`` in this process
+(the ``run_main`` fixture of ``conftest.py``: the same command line and files without a new
+interpreter's imports).  The polyworld-specific parts (the planner as a scripted expert, SPL,
+the demo) are in ``test_polyworld_agents.py``.
 """
 
 from __future__ import annotations
@@ -27,7 +30,10 @@ RUN_FILES = ("model.zip", "config.yml", "args.json", "command.txt", "progress.cs
 
 
 def run_script(script: str, *args, timeout: float = 120) -> subprocess.CompletedProcess:
-    """Run ``agents/<script>`` with the test's interpreter; fail with its output if it fails."""
+    """Run ``agents/<script>`` with the test's interpreter, as a user would; fail with its output if it fails.
+
+    Some 8 s of imports per run: tests that check what a script does use ``run_main``.
+    """
     env = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy", PYTHONHASHSEED="0")
     cmd = [sys.executable, str(AGENTS / script), *map(str, args)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
@@ -46,10 +52,12 @@ def run_script(script: str, *args, timeout: float = 120) -> subprocess.Completed
         ("ppo_lstm", "CartPole-v1", ["--hp", "n_steps=32"]),
     ],
 )
-def test_train_writes_a_run_folder(tmp_path, algo, env_id, extra):
+def test_train_writes_a_run_folder(tmp_path, run_main, algo, env_id, extra):
+    """PPO runs as a user runs it (``python agents/train.py``), the other algorithms in this process."""
     run = tmp_path / "run"
-    proc = run_script("train.py", "--algo", algo, "--env-id", env_id, "--total-timesteps", 400, "--n-envs", 2,
-                      "--run-dir", run, "--no-progress-bar", "--seed", 3, *extra)
+    args = ("--algo", algo, "--env-id", env_id, "--total-timesteps", 400, "--n-envs", 2, "--run-dir", run,
+            "--no-progress-bar", "--seed", 3, *extra)
+    proc = run_script("train.py", *args) if algo == "ppo" else run_main("train.py", *args)
     assert str(run) in proc.stdout
     for name in RUN_FILES:
         assert (run / name).stat().st_size > 0, name
@@ -67,9 +75,10 @@ def test_train_writes_a_run_folder(tmp_path, algo, env_id, extra):
     assert len(curve["timesteps"]) == stats["episodes"] and np.all(np.diff(curve["timesteps"]) >= 0)
 
 
-def test_evaluate_and_record_a_model(tmp_path):
+def test_evaluate_and_record_a_model(tmp_path, run_main):
+    """evaluate.py and record.py as a user runs them (``python agents/<script>.py``) on a model trained here."""
     run = tmp_path / "run"
-    run_script("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 256, "--run-dir", run, "--no-progress-bar")
+    run_main("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 256, "--run-dir", run, "--no-progress-bar")
     proc = run_script("evaluate.py", "--model", run, "--policies", "model", "random", "--n-episodes", 3)
     assert "| model |" in proc.stdout and "| random |" in proc.stdout
     result = json.loads((run / "eval.json").read_text())
@@ -91,11 +100,11 @@ def test_evaluate_and_record_a_model(tmp_path):
     assert (tmp_path / "clip_frame.png").exists()
 
 
-def test_a_recurrent_model_starts_every_episode_afresh(tmp_path):
+def test_a_recurrent_model_starts_every_episode_afresh(tmp_path, run_main):
     """ppo_lstm (RecurrentPPO): evaluate.py's policy carries the LSTM state within an episode and
     clears it at the next (act.reset): a second episode acts as a fresh policy would, bit for bit."""
     run = tmp_path / "run"
-    run_script("train.py", "--algo", "ppo_lstm", "--env-id", "Pendulum-v1", "--total-timesteps", 64, "--run-dir", run,
+    run_main("train.py", "--algo", "ppo_lstm", "--env-id", "Pendulum-v1", "--total-timesteps", 64, "--run-dir", run,
                "--no-progress-bar", "--hp", "n_steps=32")
     model, vecnorm, _ = common.load_model(run)
     env = common.make_env("Pendulum-v1")
@@ -119,16 +128,17 @@ def test_a_recurrent_model_starts_every_episode_afresh(tmp_path):
     actions(stale, 1)
     stale.reset = lambda: None
     assert not np.array_equal(actions(stale, 2), second)
-    proc = run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 2)
+    proc = run_main("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 2)
     assert "| model |" in proc.stdout
 
 
-def test_same_seed_same_training(tmp_path):
-    """Seeded: two runs with the same seed learn the same curve."""
+def test_same_seed_same_training(tmp_path, run_main):
+    """Seeded: two runs with the same seed learn the same curve (two trainings, one after the
+    other in this process: each seeds every RNG it draws from, whatever ran before it)."""
     curves = []
     for k in range(2):
         run = tmp_path / f"r{k}"
-        run_script("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 512, "--run-dir", run, "--no-progress-bar",
+        run_main("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 512, "--run-dir", run, "--no-progress-bar",
                    "--seed", 7, "--hp", "n_steps=32")
         curves.append((run / "progress.csv").read_text())
     assert curves[0] == curves[1]

@@ -1,4 +1,4 @@
-"""agents/benchmark.py end to end with a tiny budget, and a committed model re-scored."""
+"""agents/benchmark.py end to end with a tiny budget (its main, in this process), and a committed model re-scored."""
 
 from __future__ import annotations
 
@@ -10,21 +10,19 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parents[1]
 sys.path.insert(0, str(ROOT / "agents"))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import benchmark  # noqa: E402
 import evaluate  # noqa: E402
-from test_agents import run_script  # noqa: E402
 
 NAV = "polyworld/Navigate-v0"
 
 
 @pytest.mark.slow
-def test_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path):
+def test_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path, run_main):
     out, md, png = tmp_path / "bench", tmp_path / "benchmark.md", tmp_path / "curves.png"
     argv = ["--env-ids", NAV, "--algos", "ppo", "--seeds", "0", "1", "--total-timesteps", "1024", "--n-episodes", "3",
             "--out", str(out), "--table", str(md), "--curves", str(png)]
-    run_script("benchmark.py", *argv, timeout=1200)
+    run_main("benchmark.py", *argv)
     runs = out / "runs" / "polyworld_Navigate-v0"
     for seed in (0, 1):
         files = {p.name for p in (runs / f"ppo_s{seed}").iterdir()}
@@ -43,7 +41,7 @@ def test_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path):
     assert png.stat().st_size > 10_000
     # resuming trains nothing: the result files stay as they are
     stamp = (runs / "ppo_s0" / "result.json").stat().st_mtime_ns
-    run_script("benchmark.py", *argv, timeout=1200)
+    run_main("benchmark.py", *argv)
     assert (runs / "ppo_s0" / "result.json").stat().st_mtime_ns == stamp
 
 

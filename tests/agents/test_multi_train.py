@@ -1,4 +1,4 @@
-"""agents/multi_train.py end to end with a tiny budget, and its VecEnv adapter's slots and ghosts."""
+"""agents/multi_train.py end to end with a tiny budget (its main, in this process), and its VecEnv adapter's slots and ghosts."""
 
 from __future__ import annotations
 
@@ -14,17 +14,14 @@ pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "agents"))
-sys.path.insert(0, str(ROOT / "tests" / "agents"))
-
-from test_agents import run_script  # noqa: E402
 
 import multi_train  # noqa: E402
 import polyworld.multi  # noqa: E402
 
 
-def test_multi_train_smoke(tmp_path):
-    run_script("multi_train.py", "--total-timesteps", "1024", "--copies", "2", "--n-steps", "64", "--batch-size", "64",
-               "--eval-episodes", "1", "--max-steps", "30", "--run-dir", tmp_path, timeout=600)  # fmt: skip
+def test_multi_train_smoke(tmp_path, run_main):
+    run_main("multi_train.py", "--total-timesteps", "1024", "--copies", "2", "--n-steps", "64", "--batch-size", "64",
+             "--eval-episodes", "1", "--max-steps", "30", "--run-dir", tmp_path)  # fmt: skip
     for f in ("model.zip", "args.json", "command.txt", "results.json"):
         assert (tmp_path / f).is_file(), f
     res = json.loads((tmp_path / "results.json").read_text())

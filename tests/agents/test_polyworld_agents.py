@@ -1,12 +1,15 @@
 """agents/ on polyworld's environments: the planner as scripted expert, SPL, HER, DQN, the demo.
 
-The scripts run in subprocesses with tiny budgets, as in ``test_agents.py``; the SPL
-checks also run in-process (``evaluate.evaluate``) to look at the episode records.
+The scripts run with tiny budgets, their ``main(argv)`` in this process (``run_main``, see
+``conftest.py``), but for the demo, which runs as ``make demo`` runs it, in a subprocess
+(``test_agents.py`` runs train.py, evaluate.py and record.py so); the SPL checks also call
+``evaluate.evaluate`` to look at the episode records.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -67,9 +70,9 @@ def test_spl_is_below_one_for_a_detour():
     assert s["spl"] <= s["success_rate"]
 
 
-def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
+def test_evaluate_cli_planner_on_empty_world(tmp_path, run_main, empty_world_file):
     out = tmp_path / "eval.json"
-    proc = run_script("evaluate.py", "--env-id", NAV, "--policies", "planner", "random", "--n-episodes", 2,
+    proc = run_main("evaluate.py", "--env-id", NAV, "--policies", "planner", "random", "--n-episodes", 2,
                       "--env-kwargs", f"world={empty_world_file}", "--reset-options", "start=[2.0, 5.0, 0.0]",
                       "goal=[8.0, 5.0]", "--output", out)
     assert "| planner |" in proc.stdout
@@ -78,7 +81,7 @@ def test_evaluate_cli_planner_on_empty_world(tmp_path, empty_world_file):
     assert set(result["policies"]) == {"planner", "random"}
 
 
-def test_traces_follow_the_episode_and_the_plot_puts_failures_first(tmp_path):
+def test_traces_follow_the_episode_and_the_plot_puts_failures_first(tmp_path, run_main):
     """evaluate(traces=...) keeps each episode's poses (the reset's, then one per step) and goal;
     plot_paths draws one panel per episode, failed ones first; the CLI's --plot writes the PNG."""
     traces = {}
@@ -107,7 +110,7 @@ def test_traces_follow_the_episode_and_the_plot_puts_failures_first(tmp_path):
     with pytest.raises(ValueError, match="traces .* 'CartPole-v1' has none"):
         evaluate.evaluate("CartPole-v1", ["random"], n_episodes=1, traces={})
     out = tmp_path / "cli.png"
-    run_script("evaluate.py", "--env-id", NAV, "--policies", "random", "--n-episodes", 2, "--output",
+    run_main("evaluate.py", "--env-id", NAV, "--policies", "random", "--n-episodes", 2, "--output",
                tmp_path / "e.json", "--plot", out, "--plot-episodes", 1)
     assert out.stat().st_size > 0
 
@@ -202,18 +205,18 @@ def test_record_draws_witnesses_and_hud(tmp_path):
 
 
 @pytest.mark.slow
-def test_train_evaluate_record_on_navigate(tmp_path):
+def test_train_evaluate_record_on_navigate(tmp_path, run_main):
     run = tmp_path / "run"
-    run_script("train.py", "--env-id", NAV, "--total-timesteps", 256, "--n-envs", 2, "--hp", "n_steps=64",
-               "batch_size=64", "--run-dir", run, "--no-progress-bar", timeout=300)
+    run_main("train.py", "--env-id", NAV, "--total-timesteps", 256, "--n-envs", 2, "--hp", "n_steps=64",
+             "batch_size=64", "--run-dir", run, "--no-progress-bar")
     for name in (*RUN_FILES, "vecnormalize.pkl"):
         assert (run / name).exists(), name
-    run_script("evaluate.py", "--model", run, "--n-episodes", 2, timeout=300)
+    run_main("evaluate.py", "--model", run, "--n-episodes", 2)
     result = json.loads((run / "eval.json").read_text())
     assert set(result["policies"]) == {"model", "planner", "random"}
     for s in result["policies"].values():
         assert 0.0 <= s["success_rate"] <= 1.0 and 0.0 <= s["spl"] <= s["success_rate"] + 1e-12
-    run_script("record.py", "--model", run, "--size", 160, "--max-steps", 15, "--hold", 1, timeout=300)
+    run_main("record.py", "--model", run, "--size", 160, "--max-steps", 15, "--hold", 1)
     import imageio.v3 as iio
 
     gif = iio.imread(run / "rollout.gif")
@@ -222,16 +225,15 @@ def test_train_evaluate_record_on_navigate(tmp_path):
 
 
 @pytest.mark.parametrize("mode, policy", [("image", "ActorCriticCnnPolicy"), ("image+vector", "MultiInputActorCriticPolicy")])
-def test_train_and_evaluate_on_image_observations(tmp_path, mode, policy):
+def test_train_and_evaluate_on_image_observations(tmp_path, run_main, mode, policy):
     """train.py picks SB3's image policy and leaves the pixels out of VecNormalize; evaluate.py scores it."""
     import pickle
 
     import yaml
 
     run = tmp_path / "run"
-    run_script("train.py", "--env-id", NAV, "--env-kwargs", f"observation_mode={mode}", "--total-timesteps", 64,
-               "--n-envs", 2, "--hp", "n_steps=32", "batch_size=32", "n_epochs=1", "--run-dir", run, "--no-progress-bar",
-               timeout=300)
+    run_main("train.py", "--env-id", NAV, "--env-kwargs", f"observation_mode={mode}", "--total-timesteps", 64,
+             "--n-envs", 2, "--hp", "n_steps=32", "batch_size=32", "n_epochs=1", "--run-dir", run, "--no-progress-bar")
     config = yaml.safe_load((run / "config.yml").read_text())
     assert config["hyperparams"]["env_kwargs"] == {"observation_mode": mode}
     with open(run / "vecnormalize.pkl", "rb") as f:
@@ -243,30 +245,31 @@ def test_train_and_evaluate_on_image_observations(tmp_path, mode, policy):
     from stable_baselines3 import PPO
 
     assert type(PPO.load(run / "model.zip").policy).__name__ == policy
-    run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1, timeout=300)
+    run_main("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1)
     assert json.loads((run / "eval.json").read_text())["policies"]["model"]["n_episodes"] == 1
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo, env_id", [("her", "polyworld/NavigateGoal-v0"), ("dqn", "polyworld/NavigateDiscrete-v0"),
                                           ("sac", NAV), ("td3", NAV)])
-def test_off_policy_variants(tmp_path, algo, env_id):
+def test_off_policy_variants(tmp_path, run_main, algo, env_id):
     if env_id not in gym.registry:
         pytest.skip(f"{env_id} is not registered")
     run = tmp_path / "run"
     # HER samples only from finished episodes: start learning after the first ones (250
     # steps in each of the entry's 4 environments)
     starts = 4 * 250 + 10 if algo == "her" else 100
-    run_script("train.py", "--algo", algo, "--env-id", env_id, "--total-timesteps", starts + 100, "--hp", f"learning_starts={starts}",
-               "--run-dir", run, "--no-progress-bar", timeout=300)
+    run_main("train.py", "--algo", algo, "--env-id", env_id, "--total-timesteps", starts + 100, "--hp", f"learning_starts={starts}",
+             "--run-dir", run, "--no-progress-bar")
     assert (run / "model.zip").exists()
-    run_script("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1, timeout=300)
+    run_main("evaluate.py", "--model", run, "--policies", "model", "--n-episodes", 1)
     assert json.loads((run / "eval.json").read_text())["policies"]["model"]["n_episodes"] == 1
 
 
 @pytest.mark.slow
 def test_demo_smoke(tmp_path):
-    """The demo's whole pipeline on a tiny budget: every file, summary keys."""
+    """The demo's whole pipeline on a tiny budget, as ``make demo`` runs it (``python agents/demo.py``,
+    a subprocess: some 5-7 s of imports): every file, summary keys."""
     out = tmp_path / "demo"
     proc = run_script("demo.py", "--out", out, "--total-timesteps", 512, "--n-episodes", 2, "--record-episodes", 1,
                       "--no-progress-bar", timeout=600)
@@ -280,12 +283,12 @@ def test_demo_smoke(tmp_path):
         assert Path(path).exists(), path
 
 
-def test_tensorboard_log_has_the_success_rate(tmp_path):
+def test_tensorboard_log_has_the_success_rate(tmp_path, run_main):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    run_script("train.py", "--env-id", NAV, "--algo", "ppo", "--total-timesteps", "2048", "--n-envs", "4",
-               "--hp", "n_steps=256", "batch_size=256", "--train-env-kwargs", "max_episode_steps=16",
-               "--run-dir", tmp_path / "run", "--tensorboard-log", tmp_path / "tb", "--no-progress-bar", timeout=600)
+    run_main("train.py", "--env-id", NAV, "--algo", "ppo", "--total-timesteps", "2048", "--n-envs", "4",
+             "--hp", "n_steps=256", "batch_size=256", "--train-env-kwargs", "max_episode_steps=16",
+             "--run-dir", tmp_path / "run", "--tensorboard-log", tmp_path / "tb", "--no-progress-bar")
     (logdir,) = (tmp_path / "tb").iterdir()
     assert logdir.name.startswith("ppo_polyworld-Navigate-v0_s0")
     acc = EventAccumulator(str(logdir))
@@ -364,20 +367,19 @@ def test_curriculum_callback_caps_the_drawn_tasks(vec_env):
         assert any(cap is not None and d > 2.5 for d, cap in drawn)  # the cap grew past its start
 
 
-def test_train_records_the_curriculum_and_refuses_a_bad_one(tmp_path):
+def test_train_records_the_curriculum_and_refuses_a_bad_one(tmp_path, run_main):
     run = tmp_path / "run"
-    run_script("train.py", "--algo", "ppo", "--env-id", "polyworld/NavigateMaze-v0", "--total-timesteps", 512,
-               "--n-envs", 4, "--run-dir", run, "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64",
-               "goal_curriculum={start: 3.0, stages: 2}", timeout=300)  # fmt: skip
+    run_main("train.py", "--algo", "ppo", "--env-id", "polyworld/NavigateMaze-v0", "--total-timesteps", 512,
+             "--n-envs", 4, "--run-dir", run, "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64",
+             "goal_curriculum={start: 3.0, stages: 2}")  # fmt: skip
     stats = json.loads((run / "train.json").read_text())
     assert [cap for _, cap in stats["goal_curriculum"]] == [3.0, 3.0 + (10.0 * 2**0.5 - 3.0) / 2, None]
-    import subprocess
-
+    # train.py stops with this error before it writes anything (that such an error ends `python
+    # agents/train.py` with a non-zero status and its message on stderr: test_agents.py's
+    # test_bad_arguments_fail_with_a_clear_message)
     bad = tmp_path / "bad"
-    proc = subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--env-id", "polyworld/NavigateMaze-v0",
-                           "--run-dir", str(bad), "--hp", "goal_curriculum={start: -1}"],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert proc.returncode != 0 and "goal_curriculum start (current value: -1)" in proc.stderr
+    with pytest.raises(ValueError, match=re.escape("goal_curriculum start (current value: -1)")):
+        run_main("train.py", "--env-id", "polyworld/NavigateMaze-v0", "--run-dir", bad, "--hp", "goal_curriculum={start: -1}")
     assert not bad.exists()
 
 
