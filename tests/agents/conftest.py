@@ -1,4 +1,4 @@
-"""``run_main``: an agents/ script's ``main(argv)`` in the test's own process; torch on one thread.
+"""``run_main``: an agents/ script's ``main(argv)`` in the test's own process.
 
 A subprocess run (``test_agents.run_script``) pays 5-8 s of imports (torch, SB3,
 torch._dynamo, matplotlib) before the script does anything; most tests check what a
@@ -81,22 +81,6 @@ class _State:
             if self.backend is not None and matplotlib.get_backend() != self.backend:
                 plt.switch_backend(self.backend)
         return False
-
-
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """torch on one thread in every test here, as train.py runs it (``--torch-threads 1``), then as before.
-
-    ``make test`` runs two xdist workers on two cores: torch's default of a thread per core
-    in both oversubscribes them, and its small ops then wait for each other's threads (a
-    PPO test of 1536 steps took 7-11 s on two threads beside a busy process, 0.7 s on one).
-    """
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture
