@@ -3,7 +3,8 @@
 For N = 1, 64, 1024 and 4096 environments of ``polyworld/Navigate-v0``:
 
 * ``gym.make_vec(..., vectorization_mode="vector_entry_point")``: NavigateVectorEnv,
-  one numba kernel call per step (``parallel=True`` over the environments);
+  one numba kernel call per step (over numba's threads from
+  ``polyworld.envs.vector.PARALLEL_MIN_ENVS`` environments on, the serial build below);
 * ``gym.vector.SyncVectorEnv`` of the single environment (N = 1 and 64 only: it is a
   Python loop over environments);
 * CartPole's native vector environment (``gym.make_vec("CartPole-v1", ...,
@@ -17,9 +18,10 @@ average: another process on the machine shows there first); the run takes about 
 ``numba.get_num_threads()`` threads (set ``NUMBA_NUM_THREADS`` to change it).
 
 Run: ``.venv/bin/python bench/vector.py``.  ``--threading-layers workqueue omp`` instead
-measures N = 64 and 4096 under each numba threading layer, one fresh process per layer
-(the layer is process-wide and fixed at the first parallel launch): the figure behind
-the vector environment's default layer, ``workqueue`` (polyworld.envs.vector.THREADING_LAYER).
+measures N = 64 and 4096 on numba's threads (``parallel=True``) under each threading
+layer, one fresh process per layer (the layer is process-wide and fixed at the first
+parallel launch): the figure behind the vector environment's default layer,
+``workqueue`` (polyworld.envs.vector.THREADING_LAYER).
 """
 
 from __future__ import annotations
@@ -68,9 +70,10 @@ def _rate(envs, n_envs, seconds=SECONDS, seed=0):
 
 def main():
     t = time.perf_counter()
-    warm = gym.make_vec(ENV_ID, num_envs=64, vectorization_mode="vector_entry_point")
-    warm.reset(seed=0)
-    warm.step(warm.action_space.sample())
+    for parallel in (False, True):  # both builds of the kernels
+        warm = gym.make_vec(ENV_ID, num_envs=64, vectorization_mode="vector_entry_point", parallel=parallel)
+        warm.reset(seed=0)
+        warm.step(warm.action_space.sample())
     print(f"first make_vec + reset + step (planner, task pool, compilation): {time.perf_counter() - t:.1f} s")
     print(
         f"numba threads: {numba.get_num_threads()}, threading layer: {numba.threading_layer()}, "
@@ -112,7 +115,9 @@ def _layer_rates(layer: str) -> dict:
     """Env-steps/s at N = 64 and 4096 with numba's threads on ``layer`` (this process)."""
     out = {}
     for n in (64, 4096):
-        envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", threading_layer=layer)
+        envs = gym.make_vec(
+            ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", threading_layer=layer, parallel=True
+        )
         out[n] = _rate(envs, n)
     out["running"] = numba.threading_layer()
     return out

@@ -349,8 +349,16 @@ def _vector_images(states, images, spans, imaging, ended, final_states, final_im
 _vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True, allocates=False)
 _vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True, allocates=False)
 _vector_images, _vector_images_par = twins(_vector_images, numpy_errors=True, allocates=False)
-#: Batches smaller than this run the serial kernels (waking the threads costs more than such a batch's work).
-PARALLEL_MIN_ENVS = 32
+#: Batches smaller than this run the serial kernels: below it, a launch on numba's threads costs
+#: more than it saves.  A launch wakes each worker twice (numba's ``parallel_for`` first syncs the
+#: workers' thread counts, then runs the tasks; workqueue's workers sleep between launches): an empty
+#: launch cost 84-104 us of wall and CPU time on the shared 2-core machine at load 2.5-3.  There,
+#: ``step()`` of Navigate-v0 (random actions, serial against parallel, medians of 3) ran 661k against
+#: 340k env-steps/s at N = 64, 810k against 609k at 256, 616k against 487k (and 814k against 815k in a
+#: second run) at 1024, 510k against 590k at 2048; omp's spinning threads were 10-70 times slower than
+#: serial under that load.  On idle days (earlier sessions) workqueue's parallel step gave 217k-289k at
+#: N = 64 and 774k at 1024, below the serial step()'s 887k at N = 4096 (load 0.4).
+PARALLEL_MIN_ENVS = 2048
 
 
 # ------------------------------------------------------------------------------ vector env

@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
-from polyworld.envs.vector import INFO_KEYS, NavigateVectorEnv
+from polyworld.envs.vector import INFO_KEYS, PARALLEL_MIN_ENVS, NavigateVectorEnv
 from polyworld.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
 
 FAST_IDS = [
@@ -258,6 +258,13 @@ def test_bad_arguments():
         NavigateVectorEnv(num_envs=2, parallel="yes")
 
 
+def test_default_parallel_from_parallel_min_envs():
+    """Without ``parallel``, batches of PARALLEL_MIN_ENVS environments and more run the threaded kernels, smaller ones the serial."""
+    assert not NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS - 1)._parallel
+    assert NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS)._parallel
+    assert NavigateVectorEnv(num_envs=2, parallel=True)._parallel
+
+
 def test_serial_and_parallel_kernels_agree_bit_for_bit():
     """The kernels' parallel and serial builds step the same environments to the same results."""
     a = make_vec("polyworld/Navigate-v0", 6, parallel=True, max_episode_steps=40)
@@ -493,13 +500,13 @@ try:
     gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer="openmp")
 except ValueError as e:
     out["bad"] = str(e)
-envs = gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer=LAYER)
+envs = gym.make_vec("polyworld/Navigate-v0", num_envs=64, parallel=True, threading_layer=LAYER)
 envs.reset(seed=0)
 envs.step(envs.action_space.sample())
 out["running"] = numba.threading_layer()
 with warnings.catch_warnings(record=True) as w:
     warnings.simplefilter("always")
-    gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer="tbb")
+    gym.make_vec("polyworld/Navigate-v0", num_envs=64, parallel=True, threading_layer="tbb")
 out["warned"] = [str(x.message) for x in w]
 print(json.dumps(out))
 """
