@@ -125,10 +125,10 @@ def _warm():
     env = gym.make(ENV_ID, world=w)
     env.reset(seed=0)
     env.step(np.zeros(3, dtype=np.float32))
-    for n in (8, VEC_ENVS):  # the serial and the parallel kernels
-        v = gym.make_vec(ENV_ID, num_envs=n, world=w)
-        v.reset(seed=0)
-        v.step(np.zeros((n, 3), dtype=np.float32))
+    # the kernels that make_vec(VEC_ENVS) runs: the serial ones, below PARALLEL_MIN_ENVS
+    v = gym.make_vec(ENV_ID, num_envs=VEC_ENVS, world=w)
+    v.reset(seed=0)
+    v.step(np.zeros((VEC_ENVS, 3), dtype=np.float32))
 
 
 def _fmt_rate(x):
