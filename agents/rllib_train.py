@@ -209,12 +209,14 @@ def numba_cache_dir(arg: str | None) -> str | None:
     return str(Path(arg).expanduser().resolve()) if arg else None
 
 
+def cache_env_vars(cache_dir: str | None) -> dict[str, str]:
+    """The variables that point polyworld's and numba's caches at ``cache_dir`` (none for None)."""
+    return {} if cache_dir is None else {"NUMBA_CACHE_DIR": cache_dir, "POLYWORLD_CACHE_DIR": cache_dir}
+
+
 def worker_env_vars(cache_dir: str | None, threads: int) -> dict[str, str]:
     """Environment variables of every Ray worker: numba's thread count, and the numba cache when one is asked for."""
-    env = {"NUMBA_NUM_THREADS": str(threads)}
-    if cache_dir is not None:
-        env.update(NUMBA_CACHE_DIR=cache_dir, POLYWORLD_CACHE_DIR=cache_dir)
-    return env
+    return {"NUMBA_NUM_THREADS": str(threads), **cache_env_vars(cache_dir)}
 
 
 def kernel_cache_dir() -> str | None:
@@ -448,7 +450,7 @@ def train(args: Args, command: str | None = None) -> dict:
     cache_dir = numba_cache_dir(args.numba_cache_dir)
     if cache_dir is not None:  # before this process imports polyworld: its kernels find their cache at import
         Path(cache_dir).mkdir(parents=True, exist_ok=True)
-        os.environ.update(NUMBA_CACHE_DIR=cache_dir, POLYWORLD_CACHE_DIR=cache_dir)
+        os.environ.update(cache_env_vars(cache_dir))
     prefixed, plain = resolve_env_id(args.env_id)
     address = check_address(args.address)
     require_ray()

@@ -68,3 +68,14 @@ def test_missing_ray_gives_the_pip_command(tmp_path):
 def test_bad_counts():
     line = one_line(run("--num-envs-per-env-runner", "0"))
     assert "num_envs_per_env_runner (current value: 0)" in line
+
+
+def test_numba_cache_dir_reaches_the_workers_only_when_asked_for(tmp_path):
+    sys.path.insert(0, str(REPO / "agents"))
+    import rllib_train
+
+    assert rllib_train.numba_cache_dir(None) is None
+    assert rllib_train.worker_env_vars(None, 2) == {"NUMBA_NUM_THREADS": "2"}  # polyworld's own cache
+    d = rllib_train.numba_cache_dir(str(tmp_path / "x" / ".." / "cache"))
+    assert d == str((tmp_path / "cache").resolve())
+    assert rllib_train.worker_env_vars(d, 1) == {"NUMBA_NUM_THREADS": "1", "NUMBA_CACHE_DIR": d, "POLYWORLD_CACHE_DIR": d}
