@@ -255,7 +255,7 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None
         from polyworld.envs.vector import SB3VecEnv
 
         # Serial kernels: the learner waits for every step anyway, and on a busy 2-core machine
-        # waking numba's threads between torch updates costs more than it saves (bench/train.py).
+        # waking the step's threads between torch updates costs more than it saves (bench/train.py).
         kw = {"parallel": False, **dict(env_kwargs or {})}
         venv = SB3VecEnv(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kw))
         venv.seed(seed)  # the first reset seeds environment i with seed + i

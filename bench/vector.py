@@ -3,8 +3,10 @@
 For N = 1, 64, 1024 and 4096 environments of ``polyworld/Navigate-v0``:
 
 * ``gym.make_vec(..., vectorization_mode="vector_entry_point")``: NavigateVectorEnv,
-  one numba kernel call per step (over numba's threads from
-  ``polyworld.envs.vector.PARALLEL_MIN_ENVS`` environments on, the serial build below);
+  one numba kernel call per step (from ``polyworld.envs.vector.PARALLEL_MIN_ENVS``
+  environments on, made by ``num_threads`` threads at once, :mod:`polyworld._team`;
+  below, by the calling thread alone), with and without infos, and on one thread
+  (``parallel=False``) where the default is threaded;
 * ``gym.vector.SyncVectorEnv`` of the single environment (N = 1 and 64 only: it is a
   Python loop over environments);
 * CartPole's native vector environment (``gym.make_vec("CartPole-v1", ...,
@@ -14,14 +16,15 @@ For N = 1, 64, 1024 and 4096 environments of ``polyworld/Navigate-v0``:
 Actions are random and drawn before timing; each measurement runs for about
 ``SECONDS`` seconds after a warm-up (numba compilation excluded).  Prints env-steps
 per second and the ratios (and the time per env-step and thread, with the load
-average: another process on the machine shows there first); the run takes about a minute.  Numba uses
-``numba.get_num_threads()`` threads (set ``NUMBA_NUM_THREADS`` to change it).
+average: another process on the machine shows there first); the run takes about a
+minute.  The threads are ``numba.config.NUMBA_NUM_THREADS`` (set ``NUMBA_NUM_THREADS``
+to change it).
 
 Run: ``.venv/bin/python bench/vector.py``.  ``--threading-layers workqueue omp`` instead
-measures N = 64 and 4096 on numba's threads (``parallel=True``) under each threading
-layer, one fresh process per layer (the layer is process-wide and fixed at the first
-parallel launch): the figure behind the vector environment's default layer,
-``workqueue`` (polyworld.envs.vector.THREADING_LAYER).
+compares, at N = 64 and 4096 with ``parallel=True``, the vector environment's threads
+with numba's ``prange`` over the same per-environment kernel under each numba
+threading layer, one fresh process per layer (the layer is process-wide): the figure
+behind polyworld's own threads.
 """
 
 from __future__ import annotations
@@ -70,14 +73,12 @@ def _rate(envs, n_envs, seconds=SECONDS, seed=0):
 
 def main():
     t = time.perf_counter()
-    for parallel in (False, True):  # both builds of the kernels
-        warm = gym.make_vec(ENV_ID, num_envs=64, vectorization_mode="vector_entry_point", parallel=parallel)
-        warm.reset(seed=0)
-        warm.step(warm.action_space.sample())
+    warm = gym.make_vec(ENV_ID, num_envs=64, vectorization_mode="vector_entry_point", parallel=True)
+    warm.reset(seed=0)
+    warm.step(warm.action_space.sample())
     print(f"first make_vec + reset + step (planner, task pool, compilation): {time.perf_counter() - t:.1f} s")
     print(
-        f"numba threads: {numba.get_num_threads()}, threading layer: {numba.threading_layer()}, "
-        f"cpu count: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}"
+        f"threads: {numba.config.NUMBA_NUM_THREADS}, cpu count: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}"
     )
     rows = []
     for n in SIZES:
@@ -85,6 +86,11 @@ def main():
         r_vec = _rate(pw_full, n)
         pw_min = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", full_info=False)
         r_min = _rate(pw_min, n)
+        r_one = float("nan")
+        if pw_full.unwrapped.num_threads > 1:
+            one = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=False)
+            r_one = _rate(one, n)
+        threads = pw_full.unwrapped.num_threads
         cp = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
         r_cp = _rate(cp, n)
         r_sync = float("nan")
@@ -92,53 +98,80 @@ def main():
             sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
             r_sync = _rate(sync, n)
             sync.close()
-        rows.append((n, r_vec, r_min, r_sync, r_cp))
+        rows.append((n, threads, r_vec, r_min, r_one, r_sync, r_cp))
         print(
-            f"N={n:5d}  polyworld vector {r_vec:12,.0f}/s  (no infos {r_min:12,.0f}/s)  "
-            f"SyncVectorEnv {r_sync:10,.0f}/s  CartPole vector {r_cp:12,.0f}/s  "
-            f"({1e9 * numba.get_num_threads() / r_vec:,.0f} ns per env-step and thread; "
-            f"load average {os.getloadavg()[0]:.1f})",
+            f"N={n:5d}  polyworld vector {r_vec:12,.0f}/s on {threads} thread(s)  (no infos {r_min:12,.0f}/s, "
+            f"one thread {r_one:12,.0f}/s)  SyncVectorEnv {r_sync:10,.0f}/s  CartPole vector {r_cp:12,.0f}/s  "
+            f"({1e9 * threads / r_vec:,.0f} ns per env-step and thread; load average {os.getloadavg()[0]:.1f})",
             flush=True,
         )
     print()
-    print("| N | polyworld vector (env-steps/s) | no infos | SyncVectorEnv of NavigateEnv | vector / sync | CartPole vector | polyworld / CartPole |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
-    for n, r_vec, r_min, r_sync, r_cp in rows:
+    print("| N | threads | polyworld vector (env-steps/s) | no infos | one thread | SyncVectorEnv of NavigateEnv | vector / sync | CartPole vector | polyworld / CartPole |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+
+    def num(x):
+        return f"{x:,.0f}" if np.isfinite(x) else "-"
+
+    for n, threads, r_vec, r_min, r_one, r_sync, r_cp in rows:
         ratio_sync = f"{r_vec / r_sync:.1f}x" if np.isfinite(r_sync) else "-"
-        sync = f"{r_sync:,.0f}" if np.isfinite(r_sync) else "-"
-        print(f"| {n} | {r_vec:,.0f} | {r_min:,.0f} | {sync} | {ratio_sync} | {r_cp:,.0f} | {r_vec / r_cp:.3f} |")
-    best = max(r for _, r, _, _, _ in rows)
+        print(f"| {n} | {threads} | {r_vec:,.0f} | {r_min:,.0f} | {num(r_one)} | {num(r_sync)} | {ratio_sync} | "
+              f"{r_cp:,.0f} | {r_vec / r_cp:.3f} |")
+    best = max(row[2] for row in rows)
     print(f"\nbest polyworld rate: {best:,.0f} env-steps/s (goal: 2,000,000 at N = 4096 on 2 cores)")
 
 
+def _prange_step():
+    """numba's ``prange`` over the environments, as the vector environment stepped before polyworld._team: runs of
+    16 environments (the same :func:`polyworld.envs.vector._step_range`), split by numba's threading layer."""
+    from polyworld.envs.vector import _step_range
+
+    def step(A, buffers, scene, episodes, tasks, rules, results):
+        n = A.shape[0]
+        for c in numba.prange((n + 15) // 16):
+            _step_range(c * 16, min(n, (c + 1) * 16), A, buffers, scene, episodes, tasks, rules, results)
+
+    return numba.njit(parallel=True, error_model="numpy", _nrt=False)(step)
+
+
 def _layer_rates(layer: str) -> dict:
-    """Env-steps/s at N = 64 and 4096 with numba's threads on ``layer`` (this process)."""
+    """Env-steps/s at N = 64 and 4096 of the vector environment's threads (polyworld._team) and of numba's
+    ``prange`` on ``layer`` (this process), alternated."""
+    numba.config.THREADING_LAYER = layer
+    prange_step = _prange_step()
     out = {}
     for n in (64, 4096):
-        envs = gym.make_vec(
-            ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", threading_layer=layer, parallel=True
-        )
-        out[n] = _rate(envs, n)
+        team = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=True)
+        pr = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=True)
+        u = pr.unwrapped
+        u._run_step = lambda rules, u=u: prange_step(u._A, *u._kernel_args, rules, u._results)
+        rates = {"team": [], "prange": []}
+        for _ in range(2):
+            rates["team"].append(_rate(team, n))
+            rates["prange"].append(_rate(pr, n))
+        out[n] = {k: max(v) for k, v in rates.items()}
     out["running"] = numba.threading_layer()
     return out
 
 
 def compare_layers(layers):
-    print(f"threading layers, one process each (cpu count {os.cpu_count()}):")
-    print("| layer | N = 64 (env-steps/s) | N = 4096 | load average |")
-    print("|---|---:|---:|---:|")
+    print(f"polyworld's threads against numba's prange on each threading layer, one process per layer, the better of "
+          f"two alternated runs (cpu count {os.cpu_count()}, {numba.config.NUMBA_NUM_THREADS} threads):")
+    print("| numba layer | N = 64: polyworld threads | prange | N = 4096: polyworld threads | prange | load average |")
+    print("|---|---:|---:|---:|---:|---:|")
     for layer in layers:
         res = subprocess.run([sys.executable, __file__, "--one-layer", layer], capture_output=True, text=True)
         if res.returncode != 0:
-            print(f"| {layer} | unavailable: {res.stderr.strip().splitlines()[-1] if res.stderr.strip() else res.returncode} | | |")
+            print(f"| {layer} | unavailable: {res.stderr.strip().splitlines()[-1] if res.stderr.strip() else res.returncode} | | | | |")
             continue
         r = json.loads(res.stdout.strip().splitlines()[-1])
-        print(f"| {r['running']} | {r['64']:,.0f} | {r['4096']:,.0f} | {os.getloadavg()[0]:.1f} |", flush=True)
+        a, b = r["64"], r["4096"]
+        print(f"| {r['running']} | {a['team']:,.0f} | {a['prange']:,.0f} | {b['team']:,.0f} | {b['prange']:,.0f} | "
+              f"{os.getloadavg()[0]:.1f} |", flush=True)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--threading-layers", nargs="+", help="compare numba threading layers instead")
+    ap.add_argument("--threading-layers", nargs="+", help="compare polyworld's threads with numba's prange on these layers instead")
     ap.add_argument("--one-layer", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.one_layer:

@@ -2,7 +2,7 @@
 
 :class:`polyworld.envs.dynamic.NavigateDynamicEnv` and
 :class:`polyworld.envs.dynamic.NavigateDynamicVectorEnv` run these very kernels, one
-environment per call (the vector environment in one ``prange`` loop), so both give the
+environment per call (the vector environment in one loop over them), so both give the
 same results bit for bit.  They reuse the layouts of :mod:`polyworld.envs._kernels`
 (``S_*``, ``P_*``, ``O_*``, :class:`~polyworld.envs._kernels.Scene`,
 :class:`~polyworld.envs._kernels.Buffers`) and add two bundles:

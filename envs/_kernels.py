@@ -2,7 +2,7 @@
 
 :class:`polyworld.envs.navigate.NavigateEnv` and
 :class:`polyworld.envs.vector.NavigateVectorEnv` run these very kernels, one
-environment per call (the vector environment in a ``prange`` loop), so that both give
+environment per call (the vector environment in a loop over them), so that both give
 the same results bit for bit.
 
 Arguments come in two named bundles (``typing.NamedTuple``; numba types them as

@@ -13,8 +13,8 @@ from gymnasium import spaces
 
 from polyworld.moving import pack_moving
 from polyworld.motion import _wrap_angle
-from polyworld._numba import kernel, twins
-from numba import prange
+from polyworld._numba import kernel
+from polyworld._team import _claim
 
 from ._dynamic import (  # fmt: skip
     SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
@@ -24,7 +24,7 @@ from ._kernels import (  # fmt: skip
     O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _prefetch_row, _row,
 )
 from .navigate import NavigateEnv
-from .vector import STEP_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
+from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -321,11 +321,18 @@ def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, 
         _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
 
-def _dyn_vector_reset(mask, buffers, motion, scene, movers, episodes, tasks):
-    """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
-    for i in prange(mask.shape[0]):
-        if mask[i]:
-            _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _dyn_vector_reset(counter, mask, buffers, motion, scene, movers, episodes, tasks):
+    """Reset every environment ``i`` with ``mask[i]``, in the runs this thread claims
+    (:func:`polyworld.envs.vector._vector_reset`)."""
+    n = mask.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+            if mask[i]:
+                _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -335,18 +342,16 @@ def _dyn_step_range(lo, hi, A, buffers, motion, scene, movers, episodes, tasks, 
         _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, results)
 
 
-def _dyn_vector_step(A, buffers, motion, scene, movers, episodes, tasks, rules, results):
-    """Step (or autoreset) all environments in one parallel loop over runs of ``STEP_CHUNK``
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _dyn_vector_step(counter, A, buffers, motion, scene, movers, episodes, tasks, rules, results):
+    """Step (or autoreset) every environment, in the runs this thread claims
     (:func:`polyworld.envs.vector._vector_step`)."""
     n = A.shape[0]
-    for c in prange((n + STEP_CHUNK - 1) // STEP_CHUNK):
-        _dyn_step_range(
-            c * STEP_CHUNK, min(n, (c + 1) * STEP_CHUNK), A, buffers, motion, scene, movers, episodes, tasks, rules, results,
-        )  # fmt: skip
-
-
-_dyn_vector_reset, _dyn_vector_reset_par = twins(_dyn_vector_reset, numpy_errors=True, allocates=False)
-_dyn_vector_step, _dyn_vector_step_par = twins(_dyn_vector_step, numpy_errors=True, allocates=False)
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        _dyn_step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, motion, scene, movers, episodes, tasks, rules, results)
 
 
 class NavigateDynamicVectorEnv(NavigateVectorEnv):
@@ -355,8 +360,9 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
     :class:`polyworld.envs.vector.NavigateVectorEnv` (its arguments, autoreset modes,
     infos and seeding: environment ``i`` of a vector reset with ``seed=s`` equals
     :class:`NavigateDynamicEnv` reset with ``seed=s + i``, bit for bit) running the
-    kernels of :mod:`polyworld.envs._dynamic`: one kernel call per step, a ``prange``
-    loop over the environments, each environment with its own moving-obstacle clocks.
+    kernels of :mod:`polyworld.envs._dynamic`: one kernel call per step, a loop over
+    the environments (on several threads, as NavigateVectorEnv's), each environment
+    with its own moving-obstacle clocks.
     """
 
     _template_class = NavigateDynamicEnv
@@ -376,10 +382,10 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
         self._dyn_args = self._dyn_args[:-1] + (tuple(self._template._task_source()),)
 
     def _run_reset(self, mask):
-        (_dyn_vector_reset_par if self._parallel else _dyn_vector_reset)(mask, *self._dyn_args)
+        self._launch(_dyn_vector_reset, mask, *self._dyn_args)
 
     def _run_step(self, rules):
-        (_dyn_vector_step_par if self._parallel else _dyn_vector_step)(self._A, *self._dyn_args, rules, self._results)
+        self._launch(_dyn_vector_step, self._A, *self._dyn_args, rules, self._results)
 
     def moving_obstacles(self, i: int = 0) -> list:
         """Environment ``i``'s moving obstacles, world frame: a list of ``(n, 2)`` vertex arrays."""

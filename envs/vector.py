@@ -6,19 +6,17 @@ ID (``vector_entry_point``), and :class:`SB3VecEnv` adapts it to stable-baseline
 
 from __future__ import annotations
 
+import functools
 import math
-import os
-import warnings
 from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-import numba
-from numba import prange
 
-from polyworld._numba import kernel, twins
+from polyworld._numba import kernel
+from polyworld._team import _claim, default_threads, team
 
 from polyworld.motion import _wrap_angle
 from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
@@ -30,7 +28,7 @@ from ._kernels import (  # fmt: skip
 )
 from .navigate import NavigateEnv
 
-__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES", "select_threading_layer"]
+__all__ = ["NavigateVectorEnv", "SB3VecEnv", "AUTORESET_MODES"]
 
 #: Autoreset modes served (Gymnasium's names): NEXT_STEP is the default.
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
@@ -38,49 +36,8 @@ AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 RENDER_ENVS = 4
 #: Pixel size of one environment's tile in :meth:`NavigateVectorEnv.render`.
 RENDER_TILE = 300
-#: numba threading layer :class:`NavigateVectorEnv` selects when its
-#: ``threading_layer`` argument is None and ``NUMBA_THREADING_LAYER`` is not set:
-#: numba's own pool.  numba's default choice, OpenMP when libgomp is present, can
-#: stall the batch at every launch while another process holds a core
-#: (``bench/vector.py --threading-layers workqueue omp`` compares them);
-#: ``workqueue`` does not allow parallel kernels launched from several Python threads
-#: at once (choose ``"tbb"`` or ``"omp"`` for that).
-THREADING_LAYER = "workqueue"
 #: Keys of the info dict (same as the single environment's, witnesses excepted).
 INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
-
-
-def select_threading_layer(layer=None) -> str:
-    """Choose numba's (process-wide) threading layer for the parallel kernels.
-
-    ``layer`` is a numba layer name (``"workqueue"``, ``"omp"``, ``"tbb"``, or one of
-    numba's selectors ``"default"``, ``"safe"``, ``"threadsafe"``, ``"forksafe"``);
-    None means ``$NUMBA_THREADING_LAYER`` if set, else :data:`THREADING_LAYER`.  The
-    choice takes effect only before numba starts its threads (the first parallel
-    kernel launch of the process); afterwards a different request warns and the
-    running layer stays.  Returns the layer requested (or running, once started).
-    """
-    if layer is None:
-        if "NUMBA_THREADING_LAYER" in os.environ or "NUMBA_THREADING_LAYER_PRIORITY" in os.environ:
-            return str(numba.config.THREADING_LAYER)
-        layer = THREADING_LAYER
-    if layer not in _LAYERS:
-        raise ValueError(f"threading_layer (current value: {layer!r}) must be one of {list(_LAYERS)} or None")
-    try:
-        running = numba.threading_layer()  # raises ValueError until numba's threads start
-    except ValueError:
-        numba.config.THREADING_LAYER = layer
-        return layer
-    if layer != running and layer not in ("default", "safe", "threadsafe", "forksafe"):
-        warnings.warn(
-            f"threading_layer={layer!r} ignored: numba's threads already run on {running!r} in this process "
-            "(choose the layer before the first parallel kernel runs)",
-            stacklevel=3,
-        )
-    return running
-
-
-_LAYERS = ("workqueue", "omp", "tbb", "default", "safe", "threadsafe", "forksafe")
 
 
 # ------------------------------------------------------------------------------ bundles
@@ -281,9 +238,10 @@ def _info_columns(out, path, success, collided, clearance, cost, path_length):
         path_length[i] = path[i]
 
 
-#: Environments per iteration of the batched step's parallel loop (:func:`_step_range`): a call
-#: passes the bundles' ~50 arrays, field by field, so one call steps a run of environments.
-STEP_CHUNK = 16
+#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
+#: Threads claim runs in turn, so neighbouring runs are written by different threads: a run of 64
+#: fills whole cache lines of the per-environment bool and float arrays, which a run of 16 shared.
+CLAIM_CHUNK = 64
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -293,15 +251,22 @@ def _step_range(lo, hi, A, buffers, scene, episodes, tasks, rules, results):
         _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
 
 
-def _vector_reset(mask, buffers, scene, episodes, tasks):
-    """Reset every environment ``i`` with ``mask[i]`` (one parallel loop)."""
-    for i in prange(mask.shape[0]):
-        if mask[i]:
-            _reset_one(i, buffers, scene, episodes, tasks)
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _vector_reset(counter, mask, buffers, scene, episodes, tasks):
+    """Reset every environment ``i`` with ``mask[i]``, in the runs this thread claims (:mod:`polyworld._team`)."""
+    n = mask.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+            if mask[i]:
+                _reset_one(i, buffers, scene, episodes, tasks)
 
 
-def _vector_step(A, buffers, scene, episodes, tasks, rules, results):
-    """Step (or autoreset) all environments: one parallel loop over them.
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _vector_step(counter, A, buffers, scene, episodes, tasks, rules, results):
+    """Step (or autoreset) every environment, in the runs this thread claims (:mod:`polyworld._team`).
 
     For each environment ``i`` (``A[i]`` its action, already clipped to ``[-1, 1]``
     and mapped from the discrete table where there is one):
@@ -317,48 +282,46 @@ def _vector_step(A, buffers, scene, episodes, tasks, rules, results):
       (NEXT_STEP) or, in SAME_STEP mode, has its final observation, goal, outputs, path
       length and task copied to the ``final_*`` rows of ``results`` and is reset at once.
 
+    ``counter``: int64 (1,), zero when the call starts, shared by the threads that make
+    the call (:meth:`polyworld._team.Team.run`; one thread alone steps them all).
     ``buffers``, ``scene``, ``episodes``, ``tasks``, ``rules``, ``results``:
     :class:`Buffers` (batched), :class:`Scene`, :class:`Episodes`, :class:`TaskSource`,
-    :class:`Rules`, :class:`Results`, as plain tuples.  The parallel loop runs over runs of
-    :data:`STEP_CHUNK` environments (:func:`_step_range`; environments are independent, so
-    the results do not depend on how they are split).
+    :class:`Rules`, :class:`Results`, as plain tuples.  Environments are independent, so
+    the results do not depend on which thread steps which run of :data:`CLAIM_CHUNK`.
     """
     n = A.shape[0]
-    for c in prange((n + STEP_CHUNK - 1) // STEP_CHUNK):
-        _step_range(c * STEP_CHUNK, min(n, (c + 1) * STEP_CHUNK), A, buffers, scene, episodes, tasks, rules, results)
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        _step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, scene, episodes, tasks, rules, results)
 
 
-def _vector_images(states, images, spans, imaging, ended, final_states, final_images):
-    """Draw every environment's image observation from its state (one parallel loop), after a step or reset.
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _vector_images(counter, states, images, spans, imaging, ended, final_states, final_images):
+    """Draw the image observations of the runs of environments this thread claims, after a step or reset.
 
     Environment ``i``'s image is :func:`polyworld.envs._kernels._observe_image` of
     ``states[i]``, exactly the single environment's; where ``ended[i]`` (SAME_STEP mode:
     it ended and was reset in this step) also the final frame, from ``final_states[i]``.
     """
-    for i in prange(states.shape[0]):
-        _observe_image(states[i], images[i], spans[i], imaging)
-        if ended[i]:
-            _observe_image(final_states[i], final_images[i], spans[i], imaging)
+    n = states.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+            _observe_image(states[i], images[i], spans[i], imaging)
+            if ended[i]:
+                _observe_image(final_states[i], final_images[i], spans[i], imaging)
 
 
-#: The batched kernels, compiled twice: over numba's threads (``prange``) and serial
-#: (``prange`` runs as ``range``), for batches too small to pay for waking the threads.
-#: Environments are independent, so both give the same results.  Without reference
-#: counting (``allocates=False``): otherwise each iteration's call would count references
-#: to every array of the bundles it passes, atomically, on counts both threads write.
-_vector_reset, _vector_reset_par = twins(_vector_reset, numpy_errors=True, allocates=False)
-_vector_step, _vector_step_par = twins(_vector_step, numpy_errors=True, allocates=False)
-_vector_images, _vector_images_par = twins(_vector_images, numpy_errors=True, allocates=False)
-#: Batches smaller than this run the serial kernels: below it, a launch on numba's threads costs
-#: more than it saves.  A launch wakes each worker twice (numba's ``parallel_for`` first syncs the
-#: workers' thread counts, then runs the tasks; workqueue's workers sleep between launches): an empty
-#: launch cost 84-104 us of wall and CPU time on the shared 2-core machine at load 2.5-3.  There,
-#: ``step()`` of Navigate-v0 (random actions, serial against parallel, medians of 3) ran 661k against
-#: 340k env-steps/s at N = 64, 810k against 609k at 256, 616k against 487k (and 814k against 815k in a
-#: second run) at 1024, 510k against 590k at 2048; omp's spinning threads were 10-70 times slower than
-#: serial under that load.  On idle days (earlier sessions) workqueue's parallel step gave 217k-289k at
-#: N = 64 and 774k at 1024, below the serial step()'s 887k at N = 4096 (load 0.4).
-PARALLEL_MIN_ENVS = 2048
+#: Batches smaller than this run on the calling thread alone: below it, waking the team's
+#: workers (:mod:`polyworld._team`) costs more than it saves.  On the 2-core machine (load 0.4-0.8,
+#: ``step()`` of Navigate-v0 with random actions, serial against two threads, alternated): 764k/478k
+#: against 531k/486k env-steps/s at N = 128, 728k/822k against 845k/747k at 256, 847k/867k against
+#: 980k/988k at 512, 756k/894k against 1.02M/1.24M at 1024, 858k/902k against 1.31M/1.32M at 2048.
+PARALLEL_MIN_ENVS = 512
 
 
 # ------------------------------------------------------------------------------ vector env
@@ -389,16 +352,15 @@ class NavigateVectorEnv(VectorEnv):
 
     The batched form of :class:`polyworld.envs.navigate.NavigateEnv`, for the same
     arguments and registered IDs: ``gym.make_vec("polyworld/Navigate-v0", num_envs=N)``
-    returns one (``vector_entry_point``).  A step is one numba kernel call
-    (``parallel=True``, a ``prange`` loop over the environments) that for each
-    environment either autoresets it or calls the single environment's own step kernel
-    (``_navigate_step`` of :mod:`polyworld.envs._kernels`) — dynamics, continuous collision by conservative advancement,
-    GJK observations and rewards — so no Python loop runs over environments or
-    obstacles.  Buffers are allocated once; ``step`` returns copies.  The kernel runs
-    on numba's threads (``numba.set_num_threads``; the layer is the
-    ``threading_layer`` argument, see :func:`select_threading_layer`: numba's own
-    ``workqueue`` unless told otherwise); batches under :data:`PARALLEL_MIN_ENVS` environments
-    run a serial build of the same kernel.
+    returns one (``vector_entry_point``).  A step is one numba kernel call, a loop
+    over the environments that for each either autoresets it or calls the single
+    environment's own step kernel (``_navigate_step`` of :mod:`polyworld.envs._kernels`)
+    — dynamics, continuous collision by conservative advancement, GJK observations and
+    rewards — so no Python loop runs over environments or obstacles.  Buffers are
+    allocated once; ``step`` returns copies.  From :data:`PARALLEL_MIN_ENVS`
+    environments on (or with ``parallel=True``) ``num_threads`` threads make that call
+    at once, the calling thread among them, and share the environments out in runs
+    (:mod:`polyworld._team`); smaller batches run on the calling thread alone.
 
     ## Equivalence with single environments
 
@@ -473,9 +435,9 @@ class NavigateVectorEnv(VectorEnv):
     | `full_info` | `True` | infos as arrays of every key (else `{}`) |
     | `render_mode` | `None` | `"rgb_array"` or `None` |
     | `render_envs` | `4` | environments drawn by `render()` |
-    | `parallel` | `None` | run the kernels on numba's threads (`None`: when `num_envs >= PARALLEL_MIN_ENVS`) |
+    | `parallel` | `None` | run the kernels on `num_threads` threads (`None`: when `num_envs >= PARALLEL_MIN_ENVS`) |
+    | `num_threads` | `None` | threads of a parallel step, the calling one included (an integer >= 1; `None`: `$NUMBA_NUM_THREADS`, else the number of CPUs) |
     | `seed_stride` | `None` | `reset(seed=s)` seeds environment `i` with `s * seed_stride + i` instead of `s + i` (an integer >= `num_envs`): vector environments reset with seeds `s`, `s + 1`, ... (RLlib's env runners) then share no seed |
-    | `threading_layer` | `None` | numba's threading layer, chosen when the environment is made (:func:`select_threading_layer`; `None`: `$NUMBA_THREADING_LAYER`, else `"workqueue"`) |
     | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
@@ -491,7 +453,7 @@ class NavigateVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
                  full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
-                 threading_layer=None, parallel=None, **kwargs):  # fmt: skip
+                 parallel=None, num_threads=None, **kwargs):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -505,12 +467,14 @@ class NavigateVectorEnv(VectorEnv):
                 f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
             )
         mode = _as_mode(autoreset_mode)
-        if threading_layer is not None and threading_layer not in _LAYERS:
-            raise ValueError(f"threading_layer (current value: {threading_layer!r}) must be one of {list(_LAYERS)} or None")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
         if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
             raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
+        if num_threads is not None and (
+            isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1
+        ):
+            raise ValueError(f"num_threads (current value: {num_threads!r}) must be an integer >= 1 or None")
         if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
             raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
         for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
@@ -605,8 +569,9 @@ class NavigateVectorEnv(VectorEnv):
         self._all = np.ones(N, dtype=np.bool_)
         self._all.setflags(write=False)
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
-        if self._parallel:
-            self.threading_layer = select_threading_layer(threading_layer)
+        #: threads that make each kernel call (1: the calling thread alone)
+        self.num_threads = (default_threads() if num_threads is None else int(num_threads)) if self._parallel else 1
+        self._counter = np.zeros(1, dtype=np.int64)  # the runs claimed so far in a kernel call (polyworld._team)
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -866,19 +831,24 @@ class NavigateVectorEnv(VectorEnv):
         self._draw_images()
 
     # hooks of the batched kernels (NavigateDynamicVectorEnv replaces them)
+    def _launch(self, kernel, *args):
+        """Run a batched kernel (:mod:`polyworld._team`: its first argument the counter) on ``num_threads`` threads."""
+        self._counter[0] = 0
+        team().run(functools.partial(kernel, self._counter, *args), self.num_threads)
+
     def _run_reset(self, mask):
         """Run the batched reset kernel on the environments of ``mask``."""
-        (_vector_reset_par if self._parallel else _vector_reset)(mask, *self._kernel_args)
+        self._launch(_vector_reset, mask, *self._kernel_args)
 
     def _run_step(self, rules):
         """Run the batched step kernel on the converted actions ``self._A``."""
-        (_vector_step_par if self._parallel else _vector_step)(self._A, *self._kernel_args, rules, self._results)
+        self._launch(_vector_step, self._A, *self._kernel_args, rules, self._results)
 
     def _draw_images(self):
         """The image observations of every environment (and the final ones of SAME_STEP), when asked for."""
         if self._images:
-            (_vector_images_par if self._parallel else _vector_images)(
-                self._states, self._image, self._spans, self._imaging_args, self._ended, self._final_state,
+            self._launch(
+                _vector_images, self._states, self._image, self._spans, self._imaging_args, self._ended, self._final_state,
                 self._final_image,
             )  # fmt: skip
 

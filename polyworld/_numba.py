@@ -14,6 +14,9 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
     numba's ``error_model="numpy"``: a float division by zero gives ``inf``/``nan``
     instead of raising, so the loop carries no exception checks.  Use it only where
     every division is guarded or its ``inf`` is harmless.
+``nogil=True``
+    the kernel releases Python's GIL while it runs, so that several Python threads run
+    it at once (:mod:`polyworld._team`).
 ``allocates=False``
     the kernel creates no array, list or other reference-counted object (it only reads
     and writes arrays it is given), so it is compiled without numba's reference
@@ -26,7 +29,8 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
 :func:`twins` compiles one Python function twice, serial and parallel, under two
 names (numba's cache keys on the name); :func:`bound` binds a kernel to the arguments
 an environment calls it with on every step, skipping numba's typing of them per call.
-:func:`_prefetch`, a cache hint that kernels may call, changes no value.
+:func:`_prefetch`, a cache hint that kernels may call, changes no value;
+:func:`_fetch_add`, an atomic increment, lets the threads of :mod:`polyworld._team` share out work.
 
 **The cache.** numba's own on-disk cache checks only the file that defines a kernel:
 an edit to ``constants.py`` (module globals are compile-time constants) or to a
@@ -76,8 +80,10 @@ def _numba_version() -> tuple[int, int]:
     return int(major), int(minor)
 
 
-def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool) -> dict:
+def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool, nogil: bool = False) -> dict:
     flags: dict = {"cache": True}
+    if nogil:
+        flags["nogil"] = True
     if inline:
         flags["inline"] = "always"
     if parallel:
@@ -98,13 +104,13 @@ def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool) ->
 
 
 def kernel(func=None, /, *, inline: bool = False, parallel: bool = False,
-           numpy_errors: bool = False, allocates: bool = True):
+           numpy_errors: bool = False, allocates: bool = True, nogil: bool = False):
     """Compile ``func`` with numba under polyworld's cache (see the module docstring).
 
     Use as ``@kernel`` or ``@kernel(inline=True)`` and so on.
     """
     _install_locator()
-    flags = _flags(inline, parallel, numpy_errors, allocates)
+    flags = _flags(inline, parallel, numpy_errors, allocates, nogil)
     if func is None:
         return numba.njit(**flags)
     return numba.njit(**flags)(func)
@@ -187,6 +193,27 @@ def _prefetch(typingctx, ary, index):
         return context.get_dummy_value()
 
     return nbtypes.void(ary, index), codegen
+
+
+@intrinsic
+def _fetch_add(typingctx, ary, index, value):
+    """Add ``value`` to element ``index`` of the int64 C-contiguous ``ary`` atomically; return the element before.
+
+    LLVM's ``atomicrmw add`` (sequentially consistent; ``lock xadd`` on x86): threads that
+    add at once each get a distinct old value, so a counter shared by the threads of
+    :mod:`polyworld._team` hands each run of work to exactly one of them.
+    """
+    if not (isinstance(ary, nbtypes.Array) and ary.dtype == nbtypes.int64 and isinstance(index, nbtypes.Integer)
+            and isinstance(value, nbtypes.Integer)):  # fmt: skip
+        return None
+
+    def codegen(context, builder, signature, args):
+        a = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = builder.gep(a.data, [args[1]])
+        v = context.cast(builder, args[2], signature.args[2], nbtypes.int64)
+        return builder.atomic_rmw("add", ptr, v, "seq_cst")
+
+    return nbtypes.int64(ary, index, value), codegen
 
 
 # ------------------------------------------------------------------------------ the cache

@@ -11,15 +11,13 @@ and their dependencies (cffi, which numba imports when it is there, comes with p
 and pyyaml, which numba imports when it is there too and which the Makefile therefore
 installs in that first step.
 
-Compiled: the vector environment's serial kernels (``parallel=False``, what
-``agents/train.py`` uses, and every ``gym.make_vec`` under ``PARALLEL_MIN_ENVS``
-environments), the single environment's reset and step (float32 actions, as SB3 and
-``action_space.sample()`` give), the task tables, the planner's plan and a reset on a task
-of the caller's (``reset(options={"start": ..., "goal": ...})``, as ``make demo``'s
-evaluation on held-out tasks does).  The image observation's kernels
-(``observation_mode="image"``, a few seconds) and the threaded
-build of the vector kernels compile on first use (``num_envs >= PARALLEL_MIN_ENVS``
-without ``parallel=False``).  The cache is stamped with a hash of every source file, so
+Compiled: the vector environment's kernels (one build serves the calling thread alone
+and the threads of :mod:`polyworld._team` alike), the single environment's reset and
+step (float32 actions, as SB3 and ``action_space.sample()`` give), the task tables, the
+planner's plan and a reset on a task of the caller's (``reset(options={"start": ...,
+"goal": ...})``, as ``make demo``'s evaluation on held-out tasks does).  The image
+observation's kernels (``observation_mode="image"``, a few seconds) compile on first use.
+The cache is stamped with a hash of every source file, so
 an edit anywhere makes the next use compile again, this script or not.
 """
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numba
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from gymnasium.vector import AutoresetMode
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
-from polyworld.envs.vector import INFO_KEYS, PARALLEL_MIN_ENVS, NavigateVectorEnv
+from polyworld.envs.vector import CLAIM_CHUNK, INFO_KEYS, PARALLEL_MIN_ENVS, NavigateVectorEnv
 from polyworld.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
 
 FAST_IDS = [
@@ -37,6 +39,16 @@ def _same_obs(a, b):
     if isinstance(a, dict):
         return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
     return np.array_equal(a, b)
+
+
+def _same_infos(a, b):
+    """Equal info dicts of a vector step (nested dicts, arrays of numbers or of objects, the final infos)."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and set(a) == set(b) and all(_same_infos(a[k], b[k]) for k in a)
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == object:
+        return a.shape == b.shape and all(_same_infos(x, y) for x, y in zip(a.ravel(), b.ravel()))
+    return np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
 
 
 def _row(obs, i):
@@ -256,28 +268,46 @@ def test_bad_arguments():
         NavigateVectorEnv(num_envs=2, dynamics="hover")
     with pytest.raises(ValueError, match=r"parallel \(current value: 'yes'\)"):
         NavigateVectorEnv(num_envs=2, parallel="yes")
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=rf"num_threads \(current value: {bad!r}\) must be an integer >= 1 or None"):
+            NavigateVectorEnv(num_envs=2, parallel=True, num_threads=bad)
 
 
 def test_default_parallel_from_parallel_min_envs():
-    """Without ``parallel``, batches of PARALLEL_MIN_ENVS environments and more run the threaded kernels, smaller ones the serial."""
-    assert not NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS - 1)._parallel
-    assert NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS)._parallel
-    assert NavigateVectorEnv(num_envs=2, parallel=True)._parallel
+    """Without ``parallel``, batches of PARALLEL_MIN_ENVS environments and more run on the team's threads, smaller ones
+    on the calling thread alone; ``num_threads`` defaults to numba's NUMBA_NUM_THREADS."""
+    assert NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS - 1).num_threads == 1
+    assert NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS).num_threads == numba.config.NUMBA_NUM_THREADS
+    assert NavigateVectorEnv(num_envs=2, parallel=True, num_threads=3).num_threads == 3
+    assert NavigateVectorEnv(num_envs=PARALLEL_MIN_ENVS, parallel=False, num_threads=3).num_threads == 1
 
 
-def test_serial_and_parallel_kernels_agree_bit_for_bit():
-    """The kernels' parallel and serial builds step the same environments to the same results."""
-    a = make_vec("polyworld/Navigate-v0", 6, parallel=True, max_episode_steps=40)
-    b = make_vec("polyworld/Navigate-v0", 6, parallel=False, max_episode_steps=40)
-    assert a.unwrapped._parallel and not b.unwrapped._parallel
-    oa, _ = a.reset(seed=9)
-    ob, _ = b.reset(seed=9)
-    assert np.array_equal(oa, ob)
+@pytest.mark.parametrize("mode", ["NEXT_STEP", "SAME_STEP"])
+def test_threaded_and_serial_steps_agree_bit_for_bit(mode):
+    """Three threads sharing out runs of CLAIM_CHUNK environments (N not a multiple of it) step them to the serial
+    results, autoresets included; so do two threads on two vector environments stepped from two Python threads at
+    once (one of them finds the team busy and steps alone)."""
+    import threading
+
+    n = 2 * CLAIM_CHUNK + 11
+    kw = dict(max_episode_steps=30, autoreset_mode=mode)
+    a = make_vec("polyworld/Navigate-v0", n, parallel=True, num_threads=3, **kw)
+    b = make_vec("polyworld/Navigate-v0", n, parallel=False, **kw)
+    c = make_vec("polyworld/Navigate-v0", n, parallel=True, num_threads=2, **kw)
+    assert (a.unwrapped.num_threads, b.unwrapped.num_threads) == (3, 1)
+    outs = [e.reset(seed=9)[0] for e in (a, b, c)]
+    assert np.array_equal(outs[0], outs[1]) and np.array_equal(outs[2], outs[1])
     a.action_space.seed(0)
-    for _ in range(100):  # two autoresets each
+    for _ in range(70):  # two autoresets each
         act = a.action_space.sample()
+        res = {}
+        t = threading.Thread(target=lambda: res.setdefault("c", c.step(act)))
+        t.start()
         ra, rb = a.step(act), b.step(act)
-        assert all(np.array_equal(x, y) for x, y in zip(ra[:4], rb[:4]))
+        t.join()
+        for r in (ra, res["c"]):
+            assert all(np.array_equal(x, y) for x, y in zip(r[:4], rb[:4]))
+            assert _same_infos(r[4], rb[4])
 
 
 def test_bad_actions_name_the_value_and_change_nothing():
@@ -487,45 +517,3 @@ def test_equivalence_with_the_task_set():
         "polyworld/Navigate-v0", n=4, steps=1000, task_set="benchmark", success_radius=2.2, terminate_on_collision=True
     )
     assert term >= 10
-
-
-THREADING_PROBE = r"""
-import json, warnings
-import numba
-import gymnasium as gym
-import polyworld
-import polyworld.envs.vector as V
-out = {"after_import": numba.config.THREADING_LAYER}
-try:
-    gym.make_vec("polyworld/Navigate-v0", num_envs=64, threading_layer="openmp")
-except ValueError as e:
-    out["bad"] = str(e)
-envs = gym.make_vec("polyworld/Navigate-v0", num_envs=64, parallel=True, threading_layer=LAYER)
-envs.reset(seed=0)
-envs.step(envs.action_space.sample())
-out["running"] = numba.threading_layer()
-with warnings.catch_warnings(record=True) as w:
-    warnings.simplefilter("always")
-    gym.make_vec("polyworld/Navigate-v0", num_envs=64, parallel=True, threading_layer="tbb")
-out["warned"] = [str(x.message) for x in w]
-print(json.dumps(out))
-"""
-
-
-def test_threading_layer_is_chosen_by_the_constructor_not_the_import(layer=None, env_layer=None, expected="workqueue"):
-    import json
-    import os
-    import subprocess
-    import sys
-
-    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_THREADING_LAYER")}
-    if env_layer:
-        env["NUMBA_THREADING_LAYER"] = env_layer
-    code = THREADING_PROBE.replace("LAYER)", f"{layer!r})")
-    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr
-    out = json.loads(res.stdout.strip().splitlines()[-1])
-    assert out["after_import"] == (env_layer or "default")  # importing changes nothing
-    assert "threading_layer (current value: 'openmp') must be one of" in out["bad"]
-    assert out["running"] == expected
-    assert len(out["warned"]) == 1 and "threading_layer='tbb' ignored" in out["warned"][0]

@@ -1,0 +1,141 @@
+"""polyworld._team: one nogil kernel call made by several threads that claim runs of work atomically."""
+
+from __future__ import annotations
+
+import functools
+import os
+import threading
+
+import numba
+import numpy as np
+import pytest
+
+from polyworld._numba import _fetch_add
+from polyworld._team import Team, _claim, default_threads, team
+
+
+@numba.njit(nogil=True)
+def _count_runs(counter, entered, hits, chunk, spin):
+    """Claim runs of ``chunk`` of ``hits``' items and add 1 to each item of the runs claimed (after ``spin`` work)."""
+    _fetch_add(entered, 0, 1)
+    n = hits.shape[0]
+    acc = 0.0
+    while True:
+        lo = _claim(counter, chunk)
+        if lo >= n:
+            return acc
+        for i in range(lo, min(n, lo + chunk)):
+            for k in range(spin):
+                acc += np.sqrt(k + i)
+            hits[i] += 1
+
+
+@numba.njit(nogil=True)
+def _add_many(counter, times):
+    for _ in range(times):
+        _fetch_add(counter, 0, 1)
+
+
+def _job(threads, n=1000, chunk=7, spin=200):
+    counter = np.zeros(1, dtype=np.int64)
+    entered = np.zeros(1, dtype=np.int64)
+    hits = np.zeros(n, dtype=np.int64)
+    return functools.partial(_count_runs, counter, entered, hits, chunk, spin), entered, hits
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3, 5])
+def test_every_run_goes_to_exactly_one_thread(threads):
+    """Every item is done once, whatever the number of threads, and every thread made the call."""
+    call, entered, hits = _job(threads)
+    team().run(call, threads)
+    assert entered[0] == threads
+    assert np.all(hits == 1)
+    assert team().workers >= threads - 1
+
+
+def test_fetch_add_is_atomic_under_contention():
+    """Two threads adding 1 a million times each to one counter: not one increment lost."""
+    counter = np.zeros(1, dtype=np.int64)
+    t = Team()
+    t.run(functools.partial(_add_many, counter, 1_000_000), 2)
+    assert counter[0] == 2_000_000
+    c = np.array([4], dtype=np.int64)
+    assert _claim(c, 16) == 64 and c[0] == 5  # the run before the increment, times the chunk
+
+
+def test_a_busy_team_runs_the_call_on_the_caller_alone():
+    """While the team runs a call, another call from another thread does not wait: it runs alone, completely."""
+    t = Team()
+    started = threading.Event()
+    release = threading.Event()
+
+    def long_call():
+        started.set()
+        release.wait(10)
+
+    holder = threading.Thread(target=t.run, args=(long_call, 2))
+    holder.start()
+    assert started.wait(10)
+    call, entered, hits = _job(3)
+    t.run(call, 3)  # the team is busy: this thread alone
+    assert entered[0] == 1 and np.all(hits == 1)
+    release.set()
+    holder.join(10)
+    call, entered, hits = _job(3)
+    t.run(call, 3)  # free again: all three
+    assert entered[0] == 3 and np.all(hits == 1)
+
+
+def test_a_workers_exception_is_raised_by_run_and_the_team_stays_usable():
+    t = Team()
+    main = threading.get_ident()
+    finished = []
+
+    def call():
+        if threading.get_ident() != main:
+            raise ValueError("worker failed")
+        finished.append("caller")
+
+    with pytest.raises(ValueError, match="worker failed"):
+        t.run(call, 2)
+    assert finished == ["caller"]  # the caller's share ran to its end first
+    call, entered, hits = _job(2)
+    t.run(call, 2)
+    assert entered[0] == 2 and np.all(hits == 1)
+
+
+def test_the_callers_exception_waits_for_the_workers():
+    """An exception in the calling thread's share is raised only after the workers returned (they write the caller's arrays)."""
+    t = Team()
+    main = threading.get_ident()
+    done = []
+
+    def call():
+        if threading.get_ident() == main:
+            raise KeyError("caller failed")
+        release_after = threading.Event()
+        release_after.wait(0.2)
+        done.append("worker")
+
+    with pytest.raises(KeyError):
+        t.run(call, 2)
+    assert done == ["worker"]
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_a_forked_child_gets_a_team_of_its_own():
+    team().run(_job(2)[0], 2)  # the parent's workers exist now
+    pid = os.fork()
+    if pid == 0:  # the child: the parent's worker threads are gone; a new team starts its own
+        try:
+            call, entered, hits = _job(2)
+            team().run(call, 2)
+            os._exit(0 if entered[0] == 2 and np.all(hits == 1) else 1)
+        except BaseException:
+            os._exit(2)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+
+
+def test_default_threads_is_numbas_setting():
+    assert default_threads() == numba.config.NUMBA_NUM_THREADS >= 1
