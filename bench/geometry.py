@@ -22,13 +22,14 @@ benchmark dependency (``pip install -e ".[bench]"``); without it the 3D rows are
 printed without their peer.  Accuracy lines compare the distances with coal's (run
 with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
 
-Threads: the ``prange`` rows beside the ``1 thread`` rows are why ``parallel=True``
-is opt-in in polyworld.batch.  On this project's shared 2-core machine under load
-(random 8-gons) the prange kernels ran 1.2x faster than one thread at 100,000 pairs
-but 6-50x slower at 1,000-16,000 pairs, where the busy second core stalls the
-work-sharing barrier; on an idle multi-core machine they paid from about 10,000
-pairs on.  Per-pair costs of the kernel presets (polyworld.gjk's docstring): numba's
-reference counting cost about 15 ns of the ~160 ns of a 2D pair before ``_nrt=False``.
+Threads: the ``N threads`` rows beside the ``1 thread`` rows are what ``parallel=True``
+gives in polyworld.batch (the calling thread and its team's workers claim runs of
+pairs, :mod:`polyworld._team`).  Earlier, with numba's ``prange`` on the shared 2-core
+machine under load (random 8-gons), the threaded kernels ran 1.2x faster than one
+thread at 100,000 pairs but 6-50x slower at 1,000-16,000 pairs, where the busy second
+core stalled the work-sharing barrier.  Per-pair costs of the kernel presets
+(polyworld.gjk's docstring): numba's reference counting cost about 15 ns of the
+~160 ns of a 2D pair before ``_nrt=False``.
 """
 
 from __future__ import annotations
@@ -39,7 +40,6 @@ import os
 import sys
 import time
 
-import numba
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -47,22 +47,25 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import polyworld as pw  # noqa: E402
 from polyworld.batch import (  # noqa: E402
     PolygonSet,
+    _run,
     _batch_distance,
     _batch_distance_convex,
-    _batch_distance_convex_par,
     _batch_intersects,
     _batch_intersects_convex,
-    _batch_intersects_convex_par,
     _distances_to_set,
 )
 from polyworld.batch import (  # noqa: E402
     PolyhedronSet,
     _batch_distance3d,
-    _batch_distance3d_par,
     _batch_intersects3d,
 )
+from polyworld._team import default_threads  # noqa: E402
 from polyworld.polygon import Polygon  # noqa: E402
 from polyworld.polyhedron import Polyhedron  # noqa: E402
+
+
+#: Threads of the threaded rows (``pw.batch_distance(..., parallel=True)``: polyworld._team).
+THREADS = default_threads()
 
 
 def random_octagons(rng, n):
@@ -122,13 +125,13 @@ def bench3d(args):
     hit = np.empty(N, dtype=np.bool_)
     kk = (SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales, 1, 1)
     batched = {
-        "3D batch_distance kernel, 1 thread": lambda: _batch_distance3d(*kk, dist),
-        "3D batch_distance kernel, prange": lambda: _batch_distance3d_par(*kk, dist),
+        "3D batch_distance kernel, 1 thread": lambda: _run(_batch_distance3d, False, *kk, dist),
+        f"3D batch_distance kernel, {THREADS} threads": lambda: _run(_batch_distance3d, True, *kk, dist),
         "pw.batch_distance(PolyhedronSet, PolyhedronSet)": lambda: pw.batch_distance(SA, SB),
-        "3D batch_intersects kernel, 1 thread": lambda: _batch_intersects3d(*kk, hit),
+        "3D batch_intersects kernel, 1 thread": lambda: _run(_batch_intersects3d, False, *kk, hit),
     }
     t_batched = {k: v / N for k, v in interleaved_best(batched, args.repeats).items()}
-    _batch_distance3d(*kk, dist)
+    _run(_batch_distance3d, False, *kk, dist)
 
     k = min(N, args.calls)
     PA, PB = SA.polyhedra[:k], SB.polyhedra[:k]
@@ -377,13 +380,13 @@ def main(argv=None):
 
     cc = (SA.vertices, SA.offsets, SB.vertices, SB.offsets, 1, 1)
     batched = {
-        "batch_distance convex kernel, 1 thread": lambda: _batch_distance_convex(*cc, dist),
-        "batch_distance convex kernel, prange": lambda: _batch_distance_convex_par(*cc, dist),
-        "batch_distance part-pair kernel, 1 thread": lambda: _batch_distance(*aa, dist),
+        "batch_distance convex kernel, 1 thread": lambda: _run(_batch_distance_convex, False, *cc, dist),
+        f"batch_distance convex kernel, {THREADS} threads": lambda: _run(_batch_distance_convex, True, *cc, dist),
+        "batch_distance part-pair kernel, 1 thread": lambda: _run(_batch_distance, False, *aa, dist),
         "pw.batch_distance(PolygonSet, PolygonSet)": lambda: pw.batch_distance(SA, SB),
-        "batch_intersects convex kernel, 1 thread": lambda: _batch_intersects_convex(*cc, hit),
-        "batch_intersects convex kernel, prange": lambda: _batch_intersects_convex_par(*cc, hit),
-        "batch_intersects part-pair kernel, 1 thread": lambda: _batch_intersects(*aa, hit),
+        "batch_intersects convex kernel, 1 thread": lambda: _run(_batch_intersects_convex, False, *cc, hit),
+        f"batch_intersects convex kernel, {THREADS} threads": lambda: _run(_batch_intersects_convex, True, *cc, hit),
+        "batch_intersects part-pair kernel, 1 thread": lambda: _run(_batch_intersects, False, *aa, hit),
         "_distances_to_set, 1 robot to N obstacles": lambda: _distances_to_set(
             R0, SB.vertices, SB.offsets, SB.part_offsets, d_k, pa, pb
         ),
@@ -453,10 +456,10 @@ def main(argv=None):
             pm_hit[i] = len(sa.shapes_collide(sb).points) > 0
         except AssertionError:
             pm_hit[i] = False
-    _batch_distance_convex(*cc, dist)
+    _run(_batch_distance_convex, False, *cc, dist)
 
     print(f"polyworld geometry benchmark: {N:,} pairs of random convex 8-gons ({np.mean(dist == 0):.0%} overlap)")
-    print(f"best of {args.repeats} interleaved repeats; numba threads: {numba.get_num_threads()}; "
+    print(f"best of {args.repeats} interleaved repeats; threads of the threaded rows: {THREADS}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
     print()
     rows = list(t_batched.items()) + list(t_calls.items())

@@ -8,8 +8,6 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
 ``inline=True``
     numba inlines the function into its callers at the IR level (small helpers of hot
     loops: a support search, a placement).
-``parallel=True``
-    ``prange`` loops run on numba's threads.
 ``numpy_errors=True``
     numba's ``error_model="numpy"``: a float division by zero gives ``inf``/``nan``
     instead of raising, so the loop carries no exception checks.  Use it only where
@@ -22,12 +20,12 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
     and writes arrays it is given), so it is compiled without numba's reference
     counting (the private option ``_nrt=False``, tested on the numba versions that
     ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).  A
-    ``prange`` kernel that passes bundles of arrays to a callee on every iteration
+    batched kernel that passes bundles of arrays to a callee on every iteration
     needs it most: with reference counting each call increments and decrements the
     count of every array of the bundles, atomically, on counts the threads share.
 
-:func:`twins` compiles one Python function twice, serial and parallel, under two
-names (numba's cache keys on the name); :func:`bound` binds a kernel to the arguments
+No kernel uses numba's ``parallel=True``: the batched kernels run on polyworld's own
+threads (:mod:`polyworld._team`, which says why).  :func:`bound` binds a kernel to the arguments
 an environment calls it with on every step, skipping numba's typing of them per call.
 :func:`_prefetch`, a cache hint that kernels may call, changes no value;
 :func:`_fetch_add`, an atomic increment, lets the threads of :mod:`polyworld._team` share out work.
@@ -58,7 +56,7 @@ import hashlib
 import importlib.util
 import os
 import tempfile
-import types
+import threading
 from pathlib import Path
 
 import numba
@@ -68,7 +66,7 @@ from numba.core import types as nbtypes
 from numba.core.dispatcher import Dispatcher
 from numba.extending import intrinsic
 
-__all__ = ["kernel", "twins", "bound", "clear_cache", "cache_dirs", "source_stamp"]
+__all__ = ["kernel", "bound", "clear_cache", "cache_dirs", "source_stamp"]
 
 #: numba versions whose private ``_nrt`` option polyworld was tested with; the bound in
 #: ``pyproject.toml`` is the same.
@@ -80,14 +78,12 @@ def _numba_version() -> tuple[int, int]:
     return int(major), int(minor)
 
 
-def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool, nogil: bool = False) -> dict:
+def _flags(inline: bool, numpy_errors: bool, allocates: bool, nogil: bool) -> dict:
     flags: dict = {"cache": True}
-    if nogil:
-        flags["nogil"] = True
     if inline:
         flags["inline"] = "always"
-    if parallel:
-        flags["parallel"] = True
+    if nogil:
+        flags["nogil"] = True
     if numpy_errors:
         flags["error_model"] = "numpy"
     if not allocates:
@@ -103,39 +99,17 @@ def _flags(inline: bool, parallel: bool, numpy_errors: bool, allocates: bool, no
     return flags
 
 
-def kernel(func=None, /, *, inline: bool = False, parallel: bool = False,
-           numpy_errors: bool = False, allocates: bool = True, nogil: bool = False):
+def kernel(func=None, /, *, inline: bool = False, numpy_errors: bool = False, allocates: bool = True,
+           nogil: bool = False):
     """Compile ``func`` with numba under polyworld's cache (see the module docstring).
 
     Use as ``@kernel`` or ``@kernel(inline=True)`` and so on.
     """
     _install_locator()
-    flags = _flags(inline, parallel, numpy_errors, allocates, nogil)
+    flags = _flags(inline, numpy_errors, allocates, nogil)
     if func is None:
         return numba.njit(**flags)
     return numba.njit(**flags)(func)
-
-
-def _renamed(f, name: str):
-    """A copy of function ``f`` named ``name`` (numba's on-disk cache is keyed by name)."""
-    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
-    g.__qualname__ = name
-    g.__doc__ = f.__doc__
-    g.__module__ = f.__module__
-    return g
-
-
-def twins(func, **flags):
-    """``(serial, parallel)`` kernels of one Python function whose loop is a ``prange``.
-
-    The serial one (``prange`` runs as ``range``) keeps the function's name, the
-    parallel one is named ``name + "_par"``: numba's on-disk cache keys on the name.
-    ``flags`` are :func:`kernel`'s, without ``parallel``.
-    """
-    name = func.__name__
-    serial = kernel(_renamed(func, name), **flags)
-    par = kernel(_renamed(func, name + "_par"), parallel=True, **flags)
-    return serial, par
 
 
 def bound(dispatcher, args: tuple):
@@ -214,6 +188,16 @@ def _fetch_add(typingctx, ary, index, value):
         return builder.atomic_rmw("add", ptr, v, "seq_cst")
 
     return nbtypes.int64(ary, index, value), codegen
+
+
+if numba.config.DISABLE_JIT:  # the kernels run as Python: the same increment, under a lock
+    _FETCH_ADD_LOCK = threading.Lock()
+
+    def _fetch_add(ary, index, value):  # noqa: F811
+        with _FETCH_ADD_LOCK:
+            old = int(ary[index])
+            ary[index] = old + value
+        return old
 
 
 # ------------------------------------------------------------------------------ the cache

@@ -32,10 +32,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from numba import prange
+import functools
 
-from ._numba import kernel, twins
+import numpy as np
+
+from ._numba import kernel
+from ._team import _claim, default_threads, team
 
 from .contact import _intersects_convex
 from .errors import GeometryError
@@ -46,9 +48,17 @@ from .se2 import _transform, as_pose
 
 __all__ = ["PolygonSet", "PolyhedronSet", "batch_distance", "batch_intersects", "distances_to_set"]
 
-# Threads (``parallel=True``) are opt-in: a core busy with another process stalls the
-# work-sharing barrier at every launch, so the prange kernels pay only for large
-# batches, and most on otherwise idle cores (bench/geometry.py times both builds).
+# Threads (``parallel=True``) are opt-in: they pay only for large batches.  The batched
+# kernels claim runs of CLAIM_PAIRS pairs (polyworld._team), so one build serves one
+# thread and several alike, with the same results (bench/geometry.py times both).
+#: Pairs per run that a thread of the batched kernels claims.
+CLAIM_PAIRS = 1024
+
+
+def _run(kernel, parallel, *args) -> None:
+    """Run a batched kernel (its first argument the run counter) on this thread, or with ``parallel`` on the team's."""
+    counter = np.zeros(1, dtype=np.int64)
+    team().run(functools.partial(kernel, counter, *args), default_threads() if parallel else 1)
 
 
 def _shapes(items, name, set_cls, shape_cls, coerce, plural, one, arrays) -> list:
@@ -378,34 +388,38 @@ def _pair_distance(VA, offA, poA, i, VB, offB, poB, j):
     return best
 
 
-def _batch_distance_convex(VA, offA, VB, offB, sa, sb, out):
+@kernel(nogil=True)
+def _batch_distance_convex(counter, VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_distance` when every polygon is one convex part (part = polygon).
 
     ``sa`` (``sb``) is 1, or 0 to broadcast polygon 0 of A (B).  A flat loop with one
     call site of the GJK: measured 1.08x the C port against 1.8x for the part-pair
     loop of :func:`_batch_distance` (bench/geometry.py).
     """
-    for p in prange(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            i = p * sa
+            j = p * sb
+            out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
 
 
-_batch_distance_convex, _batch_distance_convex_par = twins(_batch_distance_convex)
-
-
-def _batch_distance(VA, offA, poA, VB, offB, poB, out):
-    """``out[p] = d(A_i, B_j)`` with ``i = p`` (or 0 if A has one polygon), same for ``j``.
-
-    Compiled twice (:func:`polyworld._numba.twins`): serial, and ``_par`` over threads.
-    """
+@kernel(nogil=True)
+def _batch_distance(counter, VA, offA, poA, VB, offB, poB, out):
+    """``out[p] = d(A_i, B_j)`` with ``i = p`` (or 0 if A has one polygon), same for ``j``, for the runs of
+    pairs this thread claims (``counter``: zero when the batch starts, :mod:`polyworld._team`)."""
     sa = 1 if poA.shape[0] > 2 else 0
     sb = 1 if poB.shape[0] > 2 else 0
-    for p in prange(out.shape[0]):
-        out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
-
-
-_batch_distance, _batch_distance_par = twins(_batch_distance)
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
 @kernel(inline=True)
@@ -419,54 +433,66 @@ def _pair_intersects(VA, offA, poA, i, VB, offB, poB, j):
     return False
 
 
-def _batch_intersects_convex(VA, offA, VB, offB, sa, sb, out):
+@kernel(nogil=True)
+def _batch_intersects_convex(counter, VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_intersects` when every polygon is one convex part (see
     :func:`_batch_distance_convex`)."""
-    for p in prange(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            i = p * sa
+            j = p * sb
+            out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
 
 
-_batch_intersects_convex, _batch_intersects_convex_par = twins(_batch_intersects_convex)
-
-
-def _batch_intersects(VA, offA, poA, VB, offB, poB, out):
+@kernel(nogil=True)
+def _batch_intersects(counter, VA, offA, poA, VB, offB, poB, out):
     """``out[p] = A_i meets B_j`` (closed sets), broadcasting as :func:`_batch_distance`."""
     sa = 1 if poA.shape[0] > 2 else 0
     sb = 1 if poB.shape[0] > 2 else 0
-    for p in prange(out.shape[0]):
-        out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
-_batch_intersects, _batch_intersects_par = twins(_batch_intersects)
-
-
-def _batch_distance3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _batch_distance3d(counter, VA, offA, scA, VB, offB, scB, sa, sb, out):
     """``out[p] = d(A_i, B_j)`` for convex polyhedra, ``i = p * sa``, ``j = p * sb``
     (``sa``, ``sb`` 1, or 0 to broadcast polyhedron 0): GJK (seed F.5) per pair,
     allocation-free (:func:`polyworld.polyhedron._gjk3d_distance_range`)."""
-    for p in prange(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        out[p] = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            i = p * sa
+            j = p * sb
+            out[p] = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
 
 
-_batch_distance3d, _batch_distance3d_par = twins(_batch_distance3d, numpy_errors=True, allocates=False)
-
-
-def _batch_intersects3d(VA, offA, scA, VB, offB, scB, sa, sb, out):
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _batch_intersects3d(counter, VA, offA, scA, VB, offB, scB, sa, sb, out):
     """``out[p] = A_i meets B_j`` for convex polyhedra (closed sets): GJK ends with
     status overlap, i.e. ``|x_k| <= REL_EPS * s`` or a tetrahedron of ``Z`` holds the
     origin, exactly when :func:`_batch_distance3d` gives 0."""
-    for p in prange(out.shape[0]):
-        i = p * sa
-        j = p * sb
-        r = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))
-        out[p] = r[1] == _OVERLAP
-
-
-_batch_intersects3d, _batch_intersects3d_par = twins(_batch_intersects3d, numpy_errors=True, allocates=False)
+    n = out.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_PAIRS)
+        if lo >= n:
+            return
+        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+            i = p * sa
+            j = p * sb
+            r = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))
+            out[p] = r[1] == _OVERLAP
 
 
 @kernel
@@ -517,8 +543,9 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
         once with :class:`PolygonSet` or :class:`PolyhedronSet` to query the same
         shapes repeatedly.
     parallel : bool
-        Run over numba's threads (prange).  Off by default: it pays only for large
-        batches on an otherwise idle multi-core machine (see the module source).
+        Share the pairs out among ``numba.config.NUMBA_NUM_THREADS`` threads, this one
+        among them (:mod:`polyworld._team`; the same results).  Off by default: it pays
+        only for large batches (bench/geometry.py).
 
     Returns
     -------
@@ -552,16 +579,14 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
     out = np.empty(n, dtype=np.float64)
     par = bool(parallel)
     if isinstance(SA, PolyhedronSet):
-        kernel = _batch_distance3d_par if par else _batch_distance3d
-        kernel(SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
-               int(len(SA) > 1), int(len(SB) > 1), out)
+        _run(_batch_distance3d, par, SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
+             int(len(SA) > 1), int(len(SB) > 1), out)
         return out
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
-        kernel = _batch_distance_convex_par if par else _batch_distance_convex
-        kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
+        _run(_batch_distance_convex, par, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+             int(len(SB) > 1), out)
         return out
-    kernel = _batch_distance_par if par else _batch_distance
-    kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
+    _run(_batch_distance, par, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
     return out
 
 
@@ -601,16 +626,14 @@ def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
     out = np.empty(n, dtype=np.bool_)
     par = bool(parallel)
     if isinstance(SA, PolyhedronSet):
-        kernel = _batch_intersects3d_par if par else _batch_intersects3d
-        kernel(SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
-               int(len(SA) > 1), int(len(SB) > 1), out)
+        _run(_batch_intersects3d, par, SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
+             int(len(SA) > 1), int(len(SB) > 1), out)
         return out
     if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
-        kernel = _batch_intersects_convex_par if par else _batch_intersects_convex
-        kernel(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
+        _run(_batch_intersects_convex, par, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+             int(len(SB) > 1), out)
         return out
-    kernel = _batch_intersects_par if par else _batch_intersects
-    kernel(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
+    _run(_batch_intersects, par, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
     return out
 
 

@@ -13,14 +13,14 @@ import polyworld as pw
 from polyworld.batch import (
     PolygonSet,
     PolyhedronSet,
+    CLAIM_PAIRS,
     _batch_distance,
     _batch_distance3d,
-    _batch_distance3d_par,
     _batch_distance_convex,
     _batch_intersects,
     _batch_intersects3d,
-    _batch_intersects3d_par,
     _batch_intersects_convex,
+    _run,
     batch_distance,
     batch_intersects,
     distances_to_set,
@@ -144,23 +144,29 @@ def test_convex_fast_path_equals_part_pair_kernel():
     for SA, SB, n in ((As, Bs, 300), (As[:1], Bs, 300), (As, Bs[:1], 300)):
         fast = np.empty(n)
         general = np.empty(n)
-        _batch_distance_convex(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), fast)
-        _batch_distance(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, general)
+        _run(_batch_distance_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+             int(len(SB) > 1), fast)
+        _run(_batch_distance, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets,
+             general)
         np.testing.assert_array_equal(fast, general)
         np.testing.assert_array_equal(fast, batch_distance(SA, SB))
         hit_fast = np.empty(n, dtype=np.bool_)
         hit_general = np.empty(n, dtype=np.bool_)
-        _batch_intersects_convex(SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), hit_fast)
-        _batch_intersects(SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, hit_general)
+        _run(_batch_intersects_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+             int(len(SB) > 1), hit_fast)
+        _run(_batch_intersects, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets,
+             SB.part_offsets, hit_general)
         np.testing.assert_array_equal(hit_fast, hit_general)
         assert 0 < hit_fast.sum() < n
 
 
 def test_batch_distance_parallel_equals_serial():
+    """Threads claim runs of CLAIM_PAIRS pairs: batches over several runs, not a multiple of it, give the serial results."""
     rng = np.random.default_rng(SEED + 3)
+    n = 2 * CLAIM_PAIRS + 37
     for share in (0.5, 1.0):  # the part-pair kernels and the all-convex flat kernels
-        As = PolygonSet(random_polygons(rng, 300, convex_share=share))
-        Bs = PolygonSet(random_polygons(rng, 300, convex_share=share))
+        As = PolygonSet(random_polygons(rng, n, convex_share=share))
+        Bs = PolygonSet(random_polygons(rng, n, convex_share=share))
         np.testing.assert_array_equal(batch_distance(As, Bs, parallel=True), batch_distance(As, Bs, parallel=False))
         np.testing.assert_array_equal(
             batch_intersects(As, Bs, parallel=True), batch_intersects(As, Bs, parallel=False)
@@ -389,6 +395,6 @@ def test_batch_3d_degenerate_pairs():
 def test_batch_3d_kernels_allocate_nothing():
     """Compiled without numba's reference counting: such a kernel cannot allocate (numba
     refuses to compile an allocation without NRT), so no pair allocates."""
-    for k in (_batch_distance3d, _batch_distance3d_par, _batch_intersects3d, _batch_intersects3d_par, _gjk3d):
+    for k in (_batch_distance3d, _batch_intersects3d, _gjk3d):
         assert k.targetoptions.get("_nrt") is False
         assert k.targetoptions.get("error_model") == "numpy"

@@ -100,26 +100,29 @@ def test_kernels_use_the_stamped_locator():
         pytest.skip("no dispatchers without the JIT")
     from polyworld import batch, gjk
 
-    for dispatcher in (gjk._gjk2d_range, batch._batch_distance_convex, batch._batch_distance_convex_par):
+    for dispatcher in (gjk._gjk2d_range, batch._batch_distance_convex):
         assert isinstance(dispatcher._cache._impl.locator, _numba._StampedLocator)
         assert dispatcher._cache._impl.locator.get_source_stamp() == _numba.source_stamp()
 
 
-def test_twins_are_serial_and_parallel_under_distinct_names():
+def test_batched_kernels_release_the_gil():
+    """The kernels that polyworld._team's threads run together are compiled nogil (else they would take turns)."""
     if os.environ.get("NUMBA_DISABLE_JIT") == "1":
         pytest.skip("no dispatchers without the JIT")
     from polyworld import batch
+    from polyworld.envs import dynamic, vector
 
-    serial, par = batch._batch_distance_convex, batch._batch_distance_convex_par
-    assert serial.py_func.__name__ == "_batch_distance_convex"
-    assert par.py_func.__name__ == "_batch_distance_convex_par"
-    assert not serial.targetoptions.get("parallel") and par.targetoptions.get("parallel")
+    for k in (batch._batch_distance_convex, batch._batch_distance, batch._batch_intersects_convex,
+              batch._batch_intersects, batch._batch_distance3d, batch._batch_intersects3d, vector._vector_step,
+              vector._vector_reset, vector._vector_images, dynamic._dyn_vector_step, dynamic._dyn_vector_reset):  # fmt: skip
+        assert k.targetoptions.get("nogil") is True, k
+        assert not k.targetoptions.get("parallel"), k
 
 
 def test_presets_map_to_numba_flags():
-    assert _numba._flags(False, False, False, True) == {"cache": True}
-    assert _numba._flags(True, True, True, False) == {
-        "cache": True, "inline": "always", "parallel": True, "error_model": "numpy", "_nrt": False
+    assert _numba._flags(False, False, True, False) == {"cache": True}
+    assert _numba._flags(True, True, False, True) == {
+        "cache": True, "inline": "always", "nogil": True, "error_model": "numpy", "_nrt": False
     }
 
 
