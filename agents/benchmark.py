@@ -36,6 +36,7 @@ import shlex
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -333,7 +334,8 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
                 curves.append(y)
             Y = np.array(curves)
             x = 0.5 * (edges[1:] + edges[:-1])
-            with np.errstate(all="ignore"):
+            with warnings.catch_warnings():  # bins no run reached: NaN, not drawn (numpy warns, not errstate)
+                warnings.simplefilter("ignore", RuntimeWarning)
                 mean = np.nanmean(Y, axis=0)
                 lo, hi = np.nanmin(Y, axis=0), np.nanmax(Y, axis=0)
             line, = ax.plot(x, mean, label=f"{algo} ({len(rs)} seeds)", color=_algo_color(algo))
