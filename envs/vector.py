@@ -239,8 +239,8 @@ def _info_columns(out, path, success, collided, clearance, cost, path_length):
 
 
 #: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
-#: Threads claim runs in turn, so neighbouring runs are written by different threads: a run of 64
-#: fills whole cache lines of the per-environment bool and float arrays, which a run of 16 shared.
+#: Neighbouring runs may go to different threads: in runs of 64 they share few cache lines of the
+#: per-environment arrays (16 bools are a quarter of a line).  A run costs ~80 us, against ~3 ms a step at N = 4096.
 CLAIM_CHUNK = 64
 
 
