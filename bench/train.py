@@ -6,7 +6,7 @@ batch size, VecNormalize, the training env kwargs) on
 
 * ``native``: ``gym.make_vec(..., vectorization_mode="vector_entry_point",
   parallel=False)`` behind ``SB3VecEnv`` (what ``agents/train.py`` uses), N = 8, 16
-  and 64; ``native-parallel``: the same at N = 64 with the kernels on numba's threads;
+  and 64; ``native-parallel``: the same at N = 64 with the kernels on polyworld's threads (polyworld._team);
 * ``subproc``: SB3's ``SubprocVecEnv`` of N = 8 single environments (fork);
 * ``dummy``: SB3's ``DummyVecEnv`` of N = 8 single environments.
 
