@@ -6,7 +6,6 @@ ID (``vector_entry_point``), and :class:`SB3VecEnv` adapts it to stable-baseline
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import NamedTuple
 
@@ -16,7 +15,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from polyworld._numba import kernel
-from polyworld._team import _claim, default_threads, team
+from polyworld._team import _claim, default_threads, launch
 
 from polyworld.motion import _wrap_angle
 from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
@@ -571,7 +570,6 @@ class NavigateVectorEnv(VectorEnv):
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
         #: threads that make each kernel call (1: the calling thread alone)
         self.num_threads = (default_threads() if num_threads is None else int(num_threads)) if self._parallel else 1
-        self._counter = np.zeros(1, dtype=np.int64)  # the runs claimed so far in a kernel call (polyworld._team)
         self._seeded = False
         self._needs_reset = True
         self._renderer = None
@@ -833,8 +831,7 @@ class NavigateVectorEnv(VectorEnv):
     # hooks of the batched kernels (NavigateDynamicVectorEnv replaces them)
     def _launch(self, kernel, *args):
         """Run a batched kernel (:mod:`polyworld._team`: its first argument the counter) on ``num_threads`` threads."""
-        self._counter[0] = 0
-        team().run(functools.partial(kernel, self._counter, *args), self.num_threads)
+        launch(kernel, self.num_threads, *args)
 
     def _run_reset(self, mask):
         """Run the batched reset kernel on the environments of ``mask``."""

@@ -29,14 +29,16 @@ there).
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 
 import numba
+import numpy as np
 
 from ._numba import _fetch_add, kernel
 
-__all__ = ["Team", "team", "default_threads"]
+__all__ = ["Team", "team", "launch", "default_threads"]
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -127,6 +129,12 @@ class Team:
                 interrupted = e
         if interrupted is not None:
             raise interrupted
+
+
+def launch(kernel, threads: int, *args) -> None:
+    """Run the batched ``kernel(counter, *args)`` on ``threads`` threads of the process's team, with a fresh
+    counter (zero: no run claimed yet); see :meth:`Team.run`."""
+    team().run(functools.partial(kernel, np.zeros(1, dtype=np.int64), *args), threads)
 
 
 _TEAM: Team | None = None

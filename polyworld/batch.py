@@ -32,12 +32,10 @@ from __future__ import annotations
 
 import math
 
-import functools
-
 import numpy as np
 
 from ._numba import kernel
-from ._team import _claim, default_threads, team
+from ._team import _claim, default_threads, launch
 
 from .contact import _intersects_convex
 from .errors import GeometryError
@@ -57,8 +55,7 @@ CLAIM_PAIRS = 1024
 
 def _run(kernel, parallel, *args) -> None:
     """Run a batched kernel (its first argument the run counter) on this thread, or with ``parallel`` on the team's."""
-    counter = np.zeros(1, dtype=np.int64)
-    team().run(functools.partial(kernel, counter, *args), default_threads() if parallel else 1)
+    launch(kernel, default_threads() if parallel else 1, *args)
 
 
 def _shapes(items, name, set_cls, shape_cls, coerce, plural, one, arrays) -> list:

@@ -36,7 +36,7 @@ def _add_many(counter, times):
         _fetch_add(counter, 0, 1)
 
 
-def _job(threads, n=1000, chunk=7, spin=200):
+def _job(n=1000, chunk=7, spin=200):
     counter = np.zeros(1, dtype=np.int64)
     entered = np.zeros(1, dtype=np.int64)
     hits = np.zeros(n, dtype=np.int64)
@@ -46,7 +46,7 @@ def _job(threads, n=1000, chunk=7, spin=200):
 @pytest.mark.parametrize("threads", [1, 2, 3, 5])
 def test_every_run_goes_to_exactly_one_thread(threads):
     """Every item is done once, whatever the number of threads, and every thread made the call."""
-    call, entered, hits = _job(threads)
+    call, entered, hits = _job()
     team().run(call, threads)
     assert entered[0] == threads
     assert np.all(hits == 1)
@@ -76,12 +76,12 @@ def test_a_busy_team_runs_the_call_on_the_caller_alone():
     holder = threading.Thread(target=t.run, args=(long_call, 2))
     holder.start()
     assert started.wait(10)
-    call, entered, hits = _job(3)
+    call, entered, hits = _job()
     t.run(call, 3)  # the team is busy: this thread alone
     assert entered[0] == 1 and np.all(hits == 1)
     release.set()
     holder.join(10)
-    call, entered, hits = _job(3)
+    call, entered, hits = _job()
     t.run(call, 3)  # free again: all three
     assert entered[0] == 3 and np.all(hits == 1)
 
@@ -99,7 +99,7 @@ def test_a_workers_exception_is_raised_by_run_and_the_team_stays_usable():
     with pytest.raises(ValueError, match="worker failed"):
         t.run(call, 2)
     assert finished == ["caller"]  # the caller's share ran to its end first
-    call, entered, hits = _job(2)
+    call, entered, hits = _job()
     t.run(call, 2)
     assert entered[0] == 2 and np.all(hits == 1)
 
@@ -124,11 +124,11 @@ def test_the_callers_exception_waits_for_the_workers():
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
 def test_a_forked_child_gets_a_team_of_its_own():
-    team().run(_job(2)[0], 2)  # the parent's workers exist now
+    team().run(_job()[0], 2)  # the parent's workers exist now
     pid = os.fork()
     if pid == 0:  # the child: the parent's worker threads are gone; a new team starts its own
         try:
-            call, entered, hits = _job(2)
+            call, entered, hits = _job()
             team().run(call, 2)
             os._exit(0 if entered[0] == 2 and np.all(hits == 1) else 1)
         except BaseException:
