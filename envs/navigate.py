@@ -542,6 +542,8 @@ class NavigateEnv(gym.Env, EzPickle):
         # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
         # can list near any point, polyworld.motion.slots_for), and the part of each slot (near[0]: how many)
         M = slots_for(self._grid, self._grid_cells, self._radius, float(_sense_cutoff(P)))
+        # and with each cell's list of the parts near it for the step's queries (polyworld.grid.grid_neighbourhoods)
+        self._grid, self._grid_cells = self.world.part_grid_near(float(_sense_cutoff(P)) + CONTACT_SKIN + self._radius)
         self._cache = np.zeros(((self._roff.shape[0] - 1) * M, 7))
         self._near = np.zeros(M + 1, dtype=np.int64)
         # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,

@@ -135,37 +135,14 @@ def _gjk2d_normal(A, B):
     return _gjk2d_range(A, z, A.shape[0], B, z, B.shape[0])
 
 
-@kernel(numpy_errors=True, allocates=False)
-def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
-    """GJK distance between the convex hulls of the point sets ``A = VA[ia0:ia1]`` and
-    ``B = VB[ib0:ib1]`` (rows of (., 2) float64 arrays, world frame, finite, non-empty).
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _gjk2d_witness(VA, ia0, ia1, VB, ib0, ib1):
+    """:func:`_gjk2d_range` without the normal: ``(dist, ax, ay, bx, by, iters, status)`` and, for the
+    normal, the final simplex ``(count, x, y, w1x, w1y, w2x, w2y)``.
 
-    Any point sets work: only support functions are used (seed eqs. F.13-F.14).
-    Taking index ranges instead of array slices lets the batched kernels of
-    :mod:`polyworld.batch` walk packed arrays without making array views (each view
-    costs numba reference counting on every call).
-
-    Returns
-    -------
-    (dist, ax, ay, bx, by, nx, ny, iters, status)
-        ``dist >= 0`` (0 when the hulls meet); ``(ax, ay)`` on A and ``(bx, by)`` on B
-        with ``|b - a| = dist`` (a common point when they meet); ``(nx, ny)`` the unit
-        normal from A towards B, ``(b - a) / dist``, taken from the final simplex so
-        that it stays accurate when ``dist`` is tiny (zero when they meet); ``iters``
-        support evaluations; ``status`` 0 converged, 1 repeated support, 2 overlap,
-        3 cap.
-
-    Notes
-    -----
-    Coordinates are shifted to the local origin ``o = VA[ia0]`` before any difference is
-    formed, so shapes far from the world origin keep their relative precision.  The
-    simplex lives in scalars ``(w_i, a_i, b_i, l_i)``: point of Z, indices of the A
-    and B vertices that made it, barycentric coordinate.  Allocation-free.
-
-    The shapes count as meeting when ``|x_k| <= REL_EPS * s`` with
-    ``s = max(1, |o|, max |w_i|)`` (the length-scale convention of
-    :mod:`polyworld.constants`): at coordinates near 1e6, shapes closer than about
-    1e-6 touch.
+    Inlined into :func:`_gjk2d_range` and into the callers that need no normal
+    (:func:`polyworld.motion._pair_gjk`), where the compiler drops what is not used:
+    the same operations on the same values, so the same results bit for bit.
     """
     ox = VA[ia0, 0]
     oy = VA[ia0, 1]
@@ -379,8 +356,6 @@ def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
         pay = oy + l1 * (VA[a1, 1] - oy) + l2 * (VA[a2, 1] - oy) + l3 * (VA[a3, 1] - oy)
         pbx = ox + l1 * (VB[b1, 0] - ox) + l2 * (VB[b2, 0] - ox) + l3 * (VB[b3, 0] - ox)
         pby = oy + l1 * (VB[b1, 1] - oy) + l2 * (VB[b2, 1] - oy) + l3 * (VB[b3, 1] - oy)
-    nx = 0.0
-    ny = 0.0
     if status == _OVERLAP:
         dist = 0.0
         # One common point: the shapes meet there (up to round-off).
@@ -390,6 +365,47 @@ def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
         pby = pay
     else:
         dist = math.sqrt(xx * xx + xy * xy)
+    return dist, pax, pay, pbx, pby, iters, status, count, xx, xy, w1x, w1y, w2x, w2y
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _gjk2d_range(VA, ia0, ia1, VB, ib0, ib1):
+    """GJK distance between the convex hulls of the point sets ``A = VA[ia0:ia1]`` and
+    ``B = VB[ib0:ib1]`` (rows of (., 2) float64 arrays, world frame, finite, non-empty).
+
+    Any point sets work: only support functions are used (seed eqs. F.13-F.14).
+    Taking index ranges instead of array slices lets the batched kernels of
+    :mod:`polyworld.batch` walk packed arrays without making array views (each view
+    costs numba reference counting on every call).
+
+    Returns
+    -------
+    (dist, ax, ay, bx, by, nx, ny, iters, status)
+        ``dist >= 0`` (0 when the hulls meet); ``(ax, ay)`` on A and ``(bx, by)`` on B
+        with ``|b - a| = dist`` (a common point when they meet); ``(nx, ny)`` the unit
+        normal from A towards B, ``(b - a) / dist``, taken from the final simplex so
+        that it stays accurate when ``dist`` is tiny (zero when they meet); ``iters``
+        support evaluations; ``status`` 0 converged, 1 repeated support, 2 overlap,
+        3 cap.
+
+    Notes
+    -----
+    Coordinates are shifted to the local origin ``o = VA[ia0]`` before any difference is
+    formed, so shapes far from the world origin keep their relative precision.  The
+    simplex lives in scalars ``(w_i, a_i, b_i, l_i)``: point of Z, indices of the A
+    and B vertices that made it, barycentric coordinate.  Allocation-free.
+
+    The shapes count as meeting when ``|x_k| <= REL_EPS * s`` with
+    ``s = max(1, |o|, max |w_i|)`` (the length-scale convention of
+    :mod:`polyworld.constants`): at coordinates near 1e6, shapes closer than about
+    1e-6 touch.
+    """
+    dist, pax, pay, pbx, pby, iters, status, count, xx, xy, w1x, w1y, w2x, w2y = _gjk2d_witness(
+        VA, ia0, ia1, VB, ib0, ib1
+    )
+    nx = 0.0
+    ny = 0.0
+    if status != _OVERLAP:
         # Normal from A towards B: -x / |x|; on a segment simplex the segment's unit
         # perpendicular on the side of -x (exact direction even for tiny |x|).
         ex = w2x - w1x

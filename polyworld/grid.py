@@ -44,7 +44,7 @@ from ._numba import kernel
 from .constants import PART_GRID_PAD, length_scale
 from .errors import GeometryError
 
-__all__ = ["part_grid", "grid_query", "grid_capacity", "PARTS_PER_CELL"]
+__all__ = ["part_grid", "grid_query", "grid_capacity", "grid_neighbourhoods", "PARTS_PER_CELL"]
 
 #: Target number of parts per cell (a cost knob only: results do not depend on it).
 #: About one: a query of the environments (half side ~2.3 units at the default
@@ -57,6 +57,12 @@ MAX_CELLS_PER_AXIS = 1024
 # Layout of the grid's float array ``G``.
 G_X0, G_Y0, G_H, G_INV_H, G_NX, G_NY, G_PAD, G_K = range(8)
 G_HEADER = 8
+# The header entries of the neighbourhood lists (grid_neighbourhoods): their half side, their start in C,
+# and their own lattice of cells (lower corner, side and its inverse, counts).
+G_NB_E, G_NB_OFF, G_NB_X0, G_NB_Y0, G_NB_H, G_NB_INV_H, G_NB_NX, G_NB_NY = range(8, 16)
+#: The neighbourhood lists' cells: about a quarter of the query's half side, no larger than the grid's cells and
+#: no smaller than an eighth of them (at most 64 list cells per grid cell).
+NB_CELL_PER_E, NB_MIN_CELL = 0.25, 0.125
 
 
 def part_grid(boxes, cell=None) -> tuple[np.ndarray, np.ndarray]:
@@ -119,24 +125,94 @@ def part_grid(boxes, cell=None) -> tuple[np.ndarray, np.ndarray]:
     nx = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(width / h))))
     ny = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(height / h))))
     inv_h = 1.0 / h
-    a0 = np.clip(np.floor((B[:, 0] - x0) * inv_h), 0, nx - 1).astype(np.int64)
-    a1 = np.clip(np.floor((B[:, 2] - x0) * inv_h), 0, nx - 1).astype(np.int64)
-    b0 = np.clip(np.floor((B[:, 1] - y0) * inv_h), 0, ny - 1).astype(np.int64)
-    b1 = np.clip(np.floor((B[:, 3] - y0) * inv_h), 0, ny - 1).astype(np.int64)
+    G = np.array([x0, y0, h, inv_h, float(nx), float(ny), delta, float(K)])
+    a0, a1, b0, b1 = _cell_ranges(G, B[:, 0], B[:, 2], B[:, 1], B[:, 3])
+    starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
+    first = np.column_stack([a0, b0]).reshape(-1)
+    C = np.concatenate([starts, listed, first])
+    return G, C
+
+
+def _cell_ranges(G, x_lo, x_hi, y_lo, y_hi):
+    """The cell index ranges ``(i0, i1, j0, j1)`` (inclusive, int64 arrays) of boxes, by the grid's
+    index rule ``floor((v - x0) / h)`` clamped (the same operations as :func:`_grid_index`)."""
+    nx, ny, inv_h = int(G[G_NX]), int(G[G_NY]), G[G_INV_H]
+
+    def index(v, v0, n):
+        return np.clip(np.floor((v - v0) * inv_h), 0, n - 1).astype(np.int64)
+
+    return index(x_lo, G[G_X0], nx), index(x_hi, G[G_X0], nx), index(y_lo, G[G_Y0], ny), index(y_hi, G[G_Y0], ny)
+
+
+def _cell_lists(a0, a1, b0, b1, nx, ny):
+    """Item ``k`` listed in each cell of its range ``[a0[k], a1[k]] x [b0[k], b1[k]]``: the cell starts
+    (``nx ny + 1``) and the items, cell by cell (``c = i + nx j``), ascending within a cell."""
     na = a1 - a0 + 1
     nb = b1 - b0 + 1
     counts = na * nb
-    part = np.repeat(np.arange(K, dtype=np.int64), counts)
+    part = np.repeat(np.arange(a0.shape[0], dtype=np.int64), counts)
     # the r-th cell of part k's range: i = a0 + r % na, j = b0 + r // na
     r = np.arange(part.shape[0], dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
     cells = (a0[part] + r % na[part]) + nx * (b0[part] + r // na[part])
     order = np.argsort(cells, kind="stable")  # stable: parts ascending within a cell
     starts = np.zeros(nx * ny + 1, dtype=np.int64)
     np.cumsum(np.bincount(cells, minlength=nx * ny), out=starts[1:])
-    first = np.column_stack([a0, b0]).reshape(-1)
-    C = np.concatenate([starts, part[order], first])
-    G = np.array([x0, y0, h, inv_h, float(nx), float(ny), delta, float(K)])
-    return G, C
+    return starts, part[order]
+
+
+def grid_neighbourhoods(G, C, boxes, e: float) -> tuple[np.ndarray, np.ndarray]:
+    """The grid ``(G, C)`` of :func:`part_grid` over ``boxes``, with lists of the parts near each point, for a half side ``e``.
+
+    A query of :func:`_grid_near` then reads one list, already in ascending order, that
+    holds every part a query of half side up to ``e`` about the point may have to
+    report: no visit of several cells, no de-duplication, no sort.  The lists have a
+    lattice of their own, of cells of side ``h' = max(min(h, e' / 4), h / 8)`` (``h``
+    the grid's, ``e' = e + delta`` the query's padding of :func:`_grid_range`), from
+    the grid's lower corner: the smaller the cells, the fewer parts a list holds
+    beyond those the callers keep.  Part ``k`` is listed in the cells ``i`` from
+    ``floor((x_min - e' - x0) / h')`` to ``floor((x_max + e' - x0) / h')`` (clamped)
+    and ``j`` alike: the cells of the points whose padded square its box meets.  The
+    index rule is monotone in floating point, so a part that a query from ``(x, y)``
+    has to report (its box within ``e`` of the point in both axes, up to the
+    round-off of the callers' test: the module docstring) is listed in the cell of
+    ``(x, y)``, a point outside the lattice taking the clamped cell as the grid does.
+
+    The returned arrays extend ``(G, C)``: ``G[G_NB_E:]`` is ``(e, O, x0, y0, h', 1 /
+    h', nx', ny')`` with ``O`` the start of the section appended to ``C``
+    (``C[O : O + nx' ny' + 1]`` cell starts, then the lists); everything else reads
+    them as the plain grid.  Built once per world and query radius
+    (:meth:`polyworld.world.World.part_grid_near`).
+
+    Examples
+    --------
+    >>> boxes = [[0.0, 0.0, 1.0, 1.0], [3.0, 0.0, 4.0, 1.0]]
+    >>> G, C = grid_neighbourhoods(*part_grid(boxes), boxes, 0.5)
+    >>> q0, q1 = _grid_near(G, C, 1.2, 0.5, 0.5)
+    >>> C[q0:q1].tolist()
+    [0]
+    >>> _grid_near(G, C, 1.2, 0.5, 0.6)  # a wider query than the lists serve: none
+    (-1, -1)
+    """
+    G = np.asarray(G, dtype=np.float64)
+    C = np.asarray(C, dtype=np.int64)
+    B = np.asarray(boxes, dtype=np.float64)
+    if G.shape != (G_HEADER,) or B.ndim != 2 or B.shape != (int(G[G_K]), 4):
+        raise GeometryError(
+            f"G (shape {G.shape}) must be a plain grid's header from part_grid, shape ({G_HEADER},), and boxes "
+            f"(shape {B.shape}) the boxes it was built from, one row (x_min, y_min, x_max, y_max) per part"
+        )
+    if not (isinstance(e, (int, float, np.integer, np.floating)) and math.isfinite(e) and e >= 0):
+        raise GeometryError(f"e (current value: {e!r}) must be a finite distance >= 0")
+    ep = float(e) + G[G_PAD]  # as _grid_range pads a query
+    h = G[G_H]
+    hn = max(min(h, NB_CELL_PER_E * ep), NB_MIN_CELL * h)
+    nx = max(1, int(math.ceil(G[G_NX] * h / hn)))
+    ny = max(1, int(math.ceil(G[G_NY] * h / hn)))
+    L = np.array([G[G_X0], G[G_Y0], hn, 1.0 / hn, float(nx), float(ny), 0.0, 0.0])  # a header for _cell_ranges
+    a0, a1, b0, b1 = _cell_ranges(L, B[:, 0] - ep, B[:, 2] + ep, B[:, 1] - ep, B[:, 3] + ep)
+    starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
+    G2 = np.concatenate([G, [float(e), float(C.shape[0])], L[:6]])
+    return G2, np.concatenate([C, starts, listed])
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -191,6 +267,27 @@ def _grid_query(G, C, x, y, e, out, base, cap):
                     out[base + n] = k
                     n += 1
     return n
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _grid_near(G, C, x, y, e):
+    """The range ``(q0, q1)`` of ``C`` that lists, ascending, a superset of the parts within ``e`` of ``(x, y)``.
+
+    From the neighbourhood lists of :func:`grid_neighbourhoods`, when ``(G, C)`` has
+    them for a half side ``>= e``; ``(-1, -1)`` otherwise (then :func:`_grid_query`).
+    The superset is that of :func:`_grid_query` for the same ``e``: the parts listed in
+    the cell of ``(x, y)``.
+    """
+    if G.shape[0] <= G_NB_NY or not e <= G[G_NB_E]:
+        return -1, -1
+    nx = int(G[G_NB_NX])
+    ny = int(G[G_NB_NY])
+    i = _grid_index(x, G[G_NB_X0], G[G_NB_INV_H], nx)
+    j = _grid_index(y, G[G_NB_Y0], G[G_NB_INV_H], ny)
+    o = int(G[G_NB_OFF])
+    lists = o + nx * ny + 1
+    c = o + i + nx * j
+    return lists + C[c], lists + C[c + 1]
 
 
 def grid_query(G, C, x: float, y: float, e: float, out) -> int:

@@ -67,8 +67,8 @@ from ._numba import kernel
 from .constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from .contact import _intersects_convex  # the contact test of seed F.2
 from .errors import GeometryError
-from .gjk import _gjk2d_range  # GJK distance of seed F.5
-from .grid import _grid_query, grid_capacity, part_grid
+from .gjk import _gjk2d_witness  # GJK distance of seed F.5
+from .grid import _grid_near, _grid_query, grid_capacity, part_grid
 from .polygon import as_polygon, pack_parts
 from .se2 import _transform, _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
 
@@ -148,7 +148,7 @@ def _part_bounds(W, woff, out):
         out[o + 6] = y1
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _far(wb, j, x, y, radius, lim):
     """Whether the broad phase shows world part ``j`` farther than ``lim`` (``>= 0``) from the robot.
 
@@ -172,7 +172,19 @@ def _far(wb, j, x, y, radius, lim):
 @kernel(numpy_errors=True, allocates=False)
 def _pair_gjk(RW, roff, W, woff, i, j, p, cache):
     """GJK distance of robot part ``i`` and world part ``j`` into ``cache[p]`` (see :func:`_pair_distances`)."""
-    d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])
+    _pair_gjk_inline(RW, roff, W, woff, i, j, p, cache)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _pair_gjk_inline(RW, roff, W, woff, i, j, p, cache):
+    """:func:`_pair_gjk` inlined into the caller: the step's pass over the slots
+    (:func:`_pair_distances_near`), where a call passes five arrays, some forty words, per pair.
+
+    GJK is inlined here without its normal (:func:`polyworld.gjk._gjk2d_witness`): the
+    cache's normal is the witness points' difference over the distance.
+    """
+    r = _gjk2d_witness(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])
+    d, ax, ay, bx, by = r[0], r[1], r[2], r[3], r[4]
     cache[p, 0] = d
     if d > 0.0:
         cache[p, 1] = (bx - ax) / d
@@ -205,7 +217,7 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
             _pair_gjk(RW, roff, W, woff, i, j, p, cache)
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``, in slots; the others are not computed.
 
@@ -225,30 +237,41 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     near.shape[0] - 1`` slots (at least :func:`polyworld.grid.grid_capacity` for the
     query's half side ``cutoff + CONTACT_SKIN + radius``; the whole cache is rewritten,
     so nothing of an earlier call remains; ``RuntimeError`` if the grid lists more).
+    Inlined into its callers: a call would pass eleven arrays, some seventy words, once a step.
     """
     nr = roff.shape[0] - 1
     M = near.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
-    m = _grid_query(grid, gcells, x, y, lim + radius, near, np.int64(1), M)  # not a literal 1: one signature
-    if m < 0:
-        raise RuntimeError("the part grid lists more parts near the robot than the cache has slots")
-    # keep the parts the broad phase does not show far, in ascending order (insertion
-    # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
     n = 0
-    for a in range(m):
-        j = near[1 + a]
-        if not _far(wb, j, x, y, radius, lim):
-            b = n
-            while b > 0 and near[b] > j:
-                near[1 + b] = near[b]
-                b -= 1
-            near[1 + b] = j
-            n += 1
+    q0, q1 = _grid_near(grid, gcells, x, y, lim + radius)
+    if q0 >= 0:  # the cell's list (polyworld.grid.grid_neighbourhoods): ascending already
+        for q in range(q0, q1):
+            j = gcells[q]
+            if not _far(wb, j, x, y, radius, lim):
+                if n == M:
+                    raise RuntimeError("more parts near the robot than the cache has slots")
+                near[1 + n] = j
+                n += 1
+    else:
+        m = _grid_query(grid, gcells, x, y, lim + radius, near, np.int64(1), M)  # not a literal 1: one signature
+        if m < 0:
+            raise RuntimeError("the part grid lists more parts near the robot than the cache has slots")
+        # keep the parts the broad phase does not show far, in ascending order (insertion
+        # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
+        for a in range(m):
+            j = near[1 + a]
+            if not _far(wb, j, x, y, radius, lim):
+                b = n
+                while b > 0 and near[b] > j:
+                    near[1 + b] = near[b]
+                    b -= 1
+                near[1 + b] = j
+                n += 1
     near[0] = n
     for a in range(n):
         j = near[1 + a]
         for i in range(nr):
-            _pair_gjk(RW, roff, W, woff, i, j, i * M + a, cache)
+            _pair_gjk_inline(RW, roff, W, woff, i, j, i * M + a, cache)
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)

@@ -227,7 +227,7 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_hash", "_moving")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near", "_hash", "_moving")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -263,6 +263,7 @@ class World:
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
         object.__setattr__(self, "_part_grid", None)
+        object.__setattr__(self, "_part_grid_near", {})
         object.__setattr__(self, "_hash", None)
         object.__setattr__(self, "_moving", _as_moving(moving, b))
 
@@ -339,6 +340,22 @@ class World:
 
             object.__setattr__(self, "_part_grid", part_grid(self.part_boxes))
         return self._part_grid
+
+    def part_grid_near(self, e: float) -> tuple[np.ndarray, np.ndarray]:
+        """:attr:`part_grid` with each cell's list of the parts within reach of queries of half side ``e``
+        (:func:`polyworld.grid.grid_neighbourhoods`; cached per ``e``).
+
+        The environments' step queries (the parts near the robot) read one sorted list
+        from it instead of visiting several cells; the parts found are the same.
+        """
+        key = float(e)
+        got = self._part_grid_near.get(key)
+        if got is None:
+            from .grid import grid_neighbourhoods
+
+            got = grid_neighbourhoods(*self.part_grid, self.part_boxes, key)
+            self._part_grid_near[key] = got
+        return got
 
     @property
     def robot_packed(self) -> PackedWorld:

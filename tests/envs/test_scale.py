@@ -20,7 +20,7 @@ import pytest
 
 import polyworld as pw
 from polyworld.envs._kernels import N_STATE, Buffers
-from polyworld.grid import G_H, G_NX, G_NY, G_X0, G_Y0, grid_query, part_grid
+from polyworld.grid import G_H, G_NX, G_NY, G_X0, G_Y0, _grid_near, grid_neighbourhoods, grid_query, part_grid
 from polyworld.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, slots_for, world_grid
 from polyworld.planning import DEFAULT_RESOLUTION, MAX_NODES, Planner, densify, get_planner, lattice_resolution
 from polyworld.tasks import FIELD_MAX_BYTES, TASK_RESOLUTION, get_task_tables
@@ -66,6 +66,52 @@ def test_grid_reports_every_part_near_a_point_once(world):
     assert grid_query(G, C, 0.0, 0.0, math.inf, out) == K  # everything, once
 
 
+@pytest.mark.parametrize("world", list(_worlds()), ids=lambda w: f"{len(w.obstacles)} obstacles")
+def test_neighbourhood_lists_hold_every_part_near_each_point(world):
+    """A cell's list (grid_neighbourhoods) is ascending, each part once, and a superset of the parts whose box
+    lies within e of any query point that maps to the cell, for queries up to the lists' half side; wider
+    queries and plain grids get (-1, -1)."""
+    boxes = world.part_boxes
+    K = boxes.shape[0]
+    rng = np.random.default_rng(3)
+    xmin, ymin, xmax, ymax = world.bounds
+    for e_lists in (0.0, 0.7, 2.3):
+        G, C = world.part_grid_near(e_lists)
+        assert world.part_grid_near(e_lists) is world.part_grid_near(e_lists)  # cached per half side
+        x0, y0, h = G[G_X0], G[G_Y0], G[G_H]
+        points = [(rng.uniform(xmin - 4, xmax + 4), rng.uniform(ymin - 4, ymax + 4)) for _ in range(300)]
+        points += [(x0 + i * h, y0 + j * h) for i in range(0, int(G[G_NX]) + 1, 2) for j in range(0, int(G[G_NY]) + 1, 2)]
+        points += [(np.nextafter(x0 + h, -np.inf), np.nextafter(y0 + h, np.inf)), (xmin - 1e6, ymax + 1e6)]
+        for x, y in points:
+            for e in (0.0, 0.5 * e_lists, e_lists):
+                q0, q1 = _grid_near(G, C, x, y, e)
+                got = C[q0:q1].tolist()
+                assert q0 >= 0 and got == sorted(set(got)), (x, y, e)
+                want = [k for k in range(K) if _box_gap(boxes[k], x, y) <= e]
+                assert set(want) <= set(got), (x, y, e, sorted(set(want) - set(got)))
+            assert _grid_near(G, C, x, y, e_lists + 1e-9) == (-1, -1)
+            assert _grid_near(*world.part_grid, x, y, 0.0) == (-1, -1)
+        # the plain grid is unchanged inside the extended one
+        G0, C0 = world.part_grid
+        assert np.array_equal(G[: G0.shape[0]], G0) and np.array_equal(C[: C0.shape[0]], C0)
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "2"])
+def test_grid_neighbourhoods_bad_half_side(bad):
+    boxes = [[0.0, 0.0, 1.0, 1.0]]
+    with pytest.raises(pw.GeometryError, match=r"e \(current value"):
+        grid_neighbourhoods(*part_grid(boxes), boxes, bad)
+
+
+def test_grid_neighbourhoods_needs_the_plain_grid_and_its_boxes():
+    boxes = [[0.0, 0.0, 1.0, 1.0], [3.0, 0.0, 4.0, 1.0]]
+    G, C = part_grid(boxes)
+    with pytest.raises(pw.GeometryError, match="boxes"):
+        grid_neighbourhoods(G, C, boxes[:1], 1.0)
+    with pytest.raises(pw.GeometryError, match="plain grid"):
+        grid_neighbourhoods(*grid_neighbourhoods(G, C, boxes, 1.0), boxes, 1.0)
+
+
 def test_grid_boxes_are_the_parts_boxes():
     w = pw.World.generate(40, bounds=(0, 0, 20, 20), seed=2)
     wb = part_bounds(w.packed.vertices, w.packed.offsets).reshape(-1, BOUND_STRIDE)
@@ -76,14 +122,17 @@ def test_grid_boxes_are_the_parts_boxes():
     assert w.part_grid is w.part_grid  # built once per world
 
 
+@pytest.mark.parametrize("lists", [False, True], ids=["cells", "lists"])
 @pytest.mark.parametrize("world", list(_worlds())[:3], ids=lambda w: f"{len(w.obstacles)} obstacles")
-def test_pair_distances_near_equals_the_scan_over_all_parts(world):
-    """The step's broad phase through the grid gives the brute force's pairs and distances, bit for bit."""
+def test_pair_distances_near_equals_the_scan_over_all_parts(world, lists):
+    """The step's broad phase through the grid gives the brute force's pairs and distances, bit for bit: by
+    the cells near the point, or with the neighbourhood lists for cutoff 2 (which serve cutoffs 0, 0.4 and 2;
+    cutoff 6 falls back to the cells)."""
     W, woff, _ = world.packed
     Rp = world.robot_packed
     R, roff = Rp.vertices, Rp.offsets
     wb = part_bounds(W, woff)
-    G, C = world.part_grid
+    G, C = world.part_grid_near(2.0 + pw.constants.CONTACT_SKIN + world.robot.radius) if lists else world.part_grid
     K, nr = woff.shape[0] - 1, roff.shape[0] - 1
     radius = world.robot.radius
     rng = np.random.default_rng(1)
