@@ -168,7 +168,7 @@ def _row(buffers, i):
     )  # fmt: skip
 
 
-@kernel(numpy_errors=True, allocates=False)
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _prefetch_row(buffers, i):
     """Prefetch environment ``i``'s used pair-cache rows (:func:`polyworld._numba._prefetch`; no effect on results).
 
@@ -177,6 +177,7 @@ def _prefetch_row(buffers, i):
     hardware prefetcher does not follow, and the step's first read of it (the
     conservative advancement's) otherwise waits for memory.  Rows ``r M`` to ``r M +
     near[0]`` of each robot part ``r`` (``M`` slots), one element per cache line.
+    Inlined: a call would pass the whole bundle, some seventy words, for a few prefetches.
     """
     if i >= buffers.cache.shape[0]:
         return
@@ -373,10 +374,12 @@ def _observe(env, scene):
         i += 3
     # clearance: exact below max(sensor_range, clearance_margin), capped there
     clear = min(clear, _clearance_cap(params))
-    # the lidar: each ray's range over lidar_range, all the rays in one call
-    _cast_rays_grid_scaled(
-        scene.lidar_grid, scene.lidar_cells, x, y, th, scene.lidar_angles, params[P_LIDAR_R], params[P_LIDAR_R], obs, i,
-    )  # fmt: skip
+    # the lidar: each ray's range over lidar_range, all the rays in one call (none: no call)
+    if scene.lidar_angles.shape[0] > 0:
+        _cast_rays_grid_scaled(
+            scene.lidar_grid, scene.lidar_cells, x, y, th, scene.lidar_angles, params[P_LIDAR_R], params[P_LIDAR_R],
+            obs, i,
+        )  # fmt: skip
     out = env.out
     out[O_CLEARANCE] = clear
     out[O_COST] = max(0.0, params[P_MARGIN] - clear)

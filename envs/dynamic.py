@@ -24,7 +24,7 @@ from ._kernels import (  # fmt: skip
     O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _prefetch_row, _row,
 )
 from .navigate import NavigateEnv
-from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step
+from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step, _info_row
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -340,6 +340,7 @@ def _dyn_step_range(lo, hi, A, buffers, motion, scene, movers, episodes, tasks, 
     """Step (or autoreset) environments ``lo`` to ``hi - 1`` (:func:`_dyn_step_one`, inlined here)."""
     for i in range(lo, hi):
         _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, results)
+        _info_row(i, buffers, episodes, results)
 
 
 @kernel(numpy_errors=True, allocates=False, nogil=True)
@@ -380,6 +381,10 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
     def _set_task_bounds(self):
         super()._set_task_bounds()
         self._dyn_args = self._dyn_args[:-1] + (tuple(self._template._task_source()),)
+
+    def _bind_outputs(self):
+        super()._bind_outputs()
+        self._dyn_args = self._kernel_args[:1] + self._dyn_args[1:]
 
     def _run_reset(self, mask):
         self._launch(_dyn_vector_reset, mask, *self._dyn_args)

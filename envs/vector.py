@@ -37,6 +37,8 @@ RENDER_ENVS = 4
 RENDER_TILE = 300
 #: Keys of the info dict (same as the single environment's, witnesses excepted).
 INFO_KEYS = ("is_success", "collided", "min_clearance", "cost", "shortest_path_length", "path_length")
+#: the fields of Results that the step kernel writes each key of INFO_KEYS into (:func:`_info_row`)
+INFO_COLUMNS = ("info_success", "info_collided", "info_clearance", "info_cost", "info_shortest", "info_path")
 
 
 # ------------------------------------------------------------------------------ bundles
@@ -107,6 +109,23 @@ class Results(NamedTuple):
     final_task: np.ndarray
     #: float64 (N, N_STATE): the final states (the image observation's final frames are drawn from them)
     final_state: np.ndarray
+    #: the infos' columns of the step (:func:`_info_row`; empty arrays when ``full_info=False``): success,
+    #: collided, min clearance, cost, path length, shortest path length (NaN unless known) and known
+    info_success: np.ndarray
+    info_collided: np.ndarray
+    info_clearance: np.ndarray
+    info_cost: np.ndarray
+    info_path: np.ndarray
+    info_shortest: np.ndarray
+    info_known: np.ndarray
+    #: read only: the task set's shortest path lengths (empty without a task set)
+    pool_lengths: np.ndarray
+
+
+# the positions in the plain tuples of the fields that NavigateVectorEnv._bind_outputs renews
+_BUFFERS_OBS = Buffers._fields.index("obs")
+_RESULTS_REWARDS, _RESULTS_TERMINATED, _RESULTS_TRUNCATED = (Results._fields.index(k) for k in ("rewards", "terminated", "truncated"))
+_RESULTS_INFOS = tuple(Results._fields.index(k) for k in INFO_COLUMNS + ("info_known",))
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -224,6 +243,26 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
         _reset_one(i, buffers, scene, episodes, tasks)
 
 
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _info_row(i, buffers, episodes, results):
+    """Environment ``i``'s row of the infos' columns in ``results`` (nothing when they are empty), from its
+    outputs, path length and task after its step or reset: what :meth:`NavigateVectorEnv._info_arrays`
+    computes from the buffers after the call, written while the row is in cache."""
+    res = Results(*results)
+    if res.info_success.shape[0] == 0:
+        return
+    b = Buffers(*buffers)
+    ep = Episodes(*episodes)
+    res.info_success[i] = b.out[i, O_SUCCESS] != 0.0
+    res.info_collided[i] = b.out[i, O_COLLIDED] != 0.0
+    res.info_clearance[i] = b.out[i, O_CLEARANCE]
+    res.info_cost[i] = b.out[i, O_COST]
+    res.info_path[i] = b.state[i, S_PATH]
+    k = ep.task[i]
+    res.info_known[i] = k >= 0
+    res.info_shortest[i] = res.pool_lengths[k] if k >= 0 and res.pool_lengths.shape[0] > 0 else np.nan
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _info_columns(out, path, success, collided, clearance, cost, path_length):
     """The infos' columns of the ``(N, N_OUT)`` outputs ``out`` and the path lengths ``path`` (a strided
@@ -237,6 +276,20 @@ def _info_columns(out, path, success, collided, clearance, cost, path_length):
         path_length[i] = path[i]
 
 
+@kernel(numpy_errors=True, allocates=False)
+def _clip_actions(actions, A):
+    """``A = clip(actions, -1, 1)`` (float64), and whether every entry is finite (if not, ``A`` holds
+    garbage where they are not: the caller raises).  One pass, for float32 or float64 ``(N, d)`` actions;
+    clipping then widening gives what widening then clipping gives, as NavigateEnv's step does."""
+    finite = True
+    for i in range(actions.shape[0]):
+        for j in range(actions.shape[1]):  # no early exit: the loop vectorizes
+            v = float(actions[i, j])
+            finite &= math.isfinite(v)
+            A[i, j] = min(1.0, max(-1.0, v))
+    return finite
+
+
 #: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
 #: Neighbouring runs may go to different threads: in runs of 64 they share few cache lines of the
 #: per-environment arrays (16 bools are a quarter of a line).  A run costs ~80 us, against ~3 ms a step at N = 4096.
@@ -245,9 +298,10 @@ CLAIM_CHUNK = 64
 
 @kernel(numpy_errors=True, allocates=False)
 def _step_range(lo, hi, A, buffers, scene, episodes, tasks, rules, results):
-    """Step (or autoreset) environments ``lo`` to ``hi - 1`` (:func:`_step_one`, inlined here)."""
+    """Step (or autoreset) environments ``lo`` to ``hi - 1`` (:func:`_step_one`, inlined here), and their infos."""
     for i in range(lo, hi):
         _step_one(i, A, buffers, scene, episodes, tasks, rules, results)
+        _info_row(i, buffers, episodes, results)
 
 
 @kernel(numpy_errors=True, allocates=False, nogil=True)
@@ -558,10 +612,15 @@ class NavigateVectorEnv(VectorEnv):
         self._final_out = np.zeros_like(self._outs)
         self._final_path = np.zeros(N)
         self._final_task = np.zeros(N, dtype=np.int64)
+        n_info = N if self.full_info else 0  # the kernels write no infos into empty columns
         self._results = tuple(Results(
             rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
             final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
             final_path=self._final_path, final_task=self._final_task, final_state=self._final_state,
+            info_success=np.zeros(n_info, dtype=np.bool_), info_collided=np.zeros(n_info, dtype=np.bool_),
+            info_clearance=np.zeros(n_info), info_cost=np.zeros(n_info), info_path=np.zeros(n_info),
+            info_shortest=np.zeros(n_info), info_known=np.zeros(n_info, dtype=np.bool_),
+            pool_lengths=np.ascontiguousarray(self._lengths, dtype=np.float64),
         ))  # fmt: skip
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
         self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
@@ -644,15 +703,48 @@ class NavigateVectorEnv(VectorEnv):
         tasks = TaskSource(*tasks)._replace(lo=lo, hi=hi, fallback=self._fallback)
         self._kernel_args = (buffers, scene, episodes, tuple(tasks))
 
-    def _observations(self, obs, goal, image):
+    def _observations(self, obs, goal, image, copy=True):
+        """The observations of the buffers ``obs``, ``goal`` and ``image``, in the observation space's form: copies,
+        but ``obs`` itself with ``copy=False`` (the arrays of :meth:`_renew_outputs`)."""
+        vec = obs.copy() if copy else obs
         if self.observation_mode == "image":
             return image.copy()
         if self.observation_mode == "image+vector":
-            return {"image": image.copy(), "vector": obs.copy()}
+            return {"image": image.copy(), "vector": vec}
         if self.goal_conditioned:
             g = goal.astype(np.float32)
-            return {"observation": obs.copy(), "achieved_goal": g[:, :2].copy(), "desired_goal": g[:, 2:].copy()}
-        return obs.copy()
+            return {"observation": vec, "achieved_goal": g[:, :2].copy(), "desired_goal": g[:, 2:].copy()}
+        return vec
+
+    def _renew_outputs(self, keep: bool):
+        """Point the kernels at new arrays for the observations, rewards, terminated and truncated flags.
+
+        step() and reset() hand these very arrays out, not copies, so that no array handed
+        out before is written again (copying them cost ~5 % of a step at N = 4096).  A
+        step writes every row; ``keep`` copies the current rows first, for a reset of some
+        environments only.
+        """
+        new = np.copy if keep else np.empty_like
+        self._obs = new(self._obs)
+        self._rewards = new(self._rewards)
+        self._terminated = new(self._terminated)
+        self._truncated = new(self._truncated)
+        self._bind_outputs()
+
+    def _bind_outputs(self):
+        """Put the arrays of :meth:`_renew_outputs` into the kernels' bundles, with new info columns
+        (by position in the plain tuples: a step does this, and named tuples' ``_replace`` cost ~10 us)."""
+        buffers = list(self._kernel_args[0])
+        buffers[_BUFFERS_OBS] = self._obs
+        self._kernel_args = (tuple(buffers),) + self._kernel_args[1:]
+        res = list(self._results)
+        res[_RESULTS_REWARDS], res[_RESULTS_TERMINATED], res[_RESULTS_TRUNCATED] = (
+            self._rewards, self._terminated, self._truncated,
+        )  # fmt: skip
+        if self.full_info:  # the step kernel writes every row of them (_info_row)
+            for q in _RESULTS_INFOS:
+                res[q] = np.empty_like(res[q])
+        self._results = tuple(res)
 
     def _info_arrays(self, out, path, task) -> dict:
         """Info arrays, and ``_key`` masks where an environment may lack the key (else None)."""
@@ -687,10 +779,17 @@ class NavigateVectorEnv(VectorEnv):
         d["path_length"] = self._final_path[i].item()
         return d
 
-    def _infos(self) -> dict:
+    def _infos(self, stepped: bool = False) -> dict:
+        """The infos after a reset, or after a step (``stepped``: from the columns the step kernel wrote)."""
         infos = {}
         if self.full_info:
-            for k, (v, m) in self._info_arrays(self._outs, self._states[:, S_PATH], self._task).items():
+            if stepped:
+                res = Results(*self._results)
+                arrays = {key: (getattr(res, col), res.info_known if key == "shortest_path_length" else None)
+                          for key, col in zip(INFO_KEYS, INFO_COLUMNS)}  # fmt: skip
+            else:
+                arrays = self._info_arrays(self._outs, self._states[:, S_PATH], self._task)
+            for k, (v, m) in arrays.items():
                 infos[k] = v
                 infos["_" + k] = self._all if m is None else m
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
@@ -760,21 +859,20 @@ class NavigateVectorEnv(VectorEnv):
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
+        self._renew_outputs(keep=not mask.all())
         self._run_reset(mask)
         self._needs_reset = False
         self._ended[:] = False
         self._draw_images()
-        return self._observations(self._obs, self._goal_out, self._image), self._infos()
+        return self._observations(self._obs, self._goal_out, self._image, copy=False), self._infos()
 
     def _convert_actions(self, actions):
         N = self.num_envs
         if self._table is None and type(actions) is np.ndarray and actions.shape == (N, self._adim) and (
             actions.dtype == np.float32 or actions.dtype == np.float64
         ):
-            # the fast path of float arrays (SB3's, action_space.sample()'s): no float64 copy first;
-            # clipping then widening to float64 gives what widening then clipping gives
-            if np.isfinite(actions).all():
-                np.clip(actions, -1.0, 1.0, out=self._A)
+            # the fast path of float arrays (SB3's, action_space.sample()'s): no float64 copy first
+            if _clip_actions(actions, self._A):
                 return
         if self._table is not None:
             a = np.asarray(actions)
@@ -820,6 +918,7 @@ class NavigateVectorEnv(VectorEnv):
         if self._needs_reset:
             raise gym.error.ResetNeeded("step() called before reset(): call envs.reset() first")
         self._convert_actions(actions)
+        self._renew_outputs(keep=False)
         rules = Rules(
             max_steps=-1 if self.max_episode_steps is None else self.max_episode_steps,
             terminate_on_collision=self._template.terminate_on_collision,
@@ -853,11 +952,11 @@ class NavigateVectorEnv(VectorEnv):
         """Step every environment (autoresetting those that ended: see the class docstring)."""
         self._step_buffers(actions)
         return (
-            self._observations(self._obs, self._goal_out, self._image),
-            self._rewards.copy(),
-            self._terminated.copy(),
-            self._truncated.copy(),
-            self._infos(),
+            self._observations(self._obs, self._goal_out, self._image, copy=False),
+            self._rewards,
+            self._terminated,
+            self._truncated,
+            self._infos(stepped=True),
         )
 
     def compute_reward(self, achieved_goal, desired_goal, info):
@@ -978,7 +1077,7 @@ def _sb3_class():
         def step_wait(self):
             v = self.venv
             v._step_buffers(self._actions)  # the kernel only: the outputs below are built from its buffers
-            obs = v._observations(v._obs, v._goal_out, v._image)
+            obs = v._observations(v._obs, v._goal_out, v._image, copy=False)
             term, trunc = v._terminated, v._truncated
             rew = v._rewards.astype(np.float32)
             dones = term | trunc

@@ -147,11 +147,14 @@ def test_seed_list_and_reset_mask():
     assert np.array_equal(obs[1], o)
     # reset env 2 only: envs 0 and 1 keep their state, env 2 starts its next episode
     before = venv.unwrapped.poses
-    venv.step(venv.action_space.sample())
+    obs1 = venv.step(venv.action_space.sample())[0]
+    kept = obs1.copy()
     mid = venv.unwrapped.poses
     obs2, _ = venv.reset(options={"reset_mask": np.array([False, False, True])})
     after = venv.unwrapped.poses
     assert np.array_equal(after[:2], mid[:2])
+    # the environments not reset keep their observations; the step's array is not written again
+    assert np.array_equal(obs2[:2], kept[:2]) and np.array_equal(obs1, kept) and obs2 is not obs1
     single7 = gym.make("polyworld/Navigate-v0")
     single7.reset(seed=7)
     o7, _ = single7.reset()  # its second episode
@@ -192,10 +195,13 @@ def test_shapes_spaces_and_infos(env_id):
         assert infos[k].shape == (n,) and (infos["_" + k].all() if k != "shortest_path_length" else not infos["_" + k].any())
     assert infos["is_success"].dtype == np.bool_ and infos["min_clearance"].dtype == np.float64
     assert (infos["min_clearance"] > 0).all()
-    # returned arrays are copies: stepping again does not change them
+    # returned arrays are the caller's: stepping (and resetting) again does not change them
     keep = (obs.copy() if not isinstance(obs, dict) else {k: v.copy() for k, v in obs.items()}), rew.copy()
+    flags = term.copy(), trunc.copy()
     venv.step(venv.action_space.sample())
+    venv.reset()
     assert _same_obs(obs, keep[0]) and np.array_equal(rew, keep[1])
+    assert np.array_equal(term, flags[0]) and np.array_equal(trunc, flags[1])
 
 
 def test_minimal_infos_and_same_step_infos():
@@ -323,6 +329,8 @@ def test_bad_actions_name_the_value_and_change_nothing():
     a[1, 2] = np.inf
     with pytest.raises(ValueError, match="finite"):
         venv.step(a)
+    with pytest.raises(ValueError, match=r"finite.*environment 2"):
+        venv.step(np.array([[0, 0, 0], [0, 0, 0], [0, np.nan, 0]], dtype=np.float32))
     with pytest.raises(ValueError, match=r"shape \(3, 3\)"):
         venv.step(np.zeros((2, 3)))
     with pytest.raises(ValueError, match="shape"):
