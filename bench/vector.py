@@ -14,10 +14,12 @@ For N = 1, 64, 1024 and 4096 environments of ``polyworld/Navigate-v0``:
   physics there is, a ceiling for the per-step Python overhead.
 
 Actions are random and drawn before timing; each measurement runs for about
-``SECONDS`` seconds after a warm-up (numba compilation excluded).  Prints env-steps
+``SECONDS`` seconds after a warm-up (numba compilation excluded), in ``REPEATS``
+rounds over all the environments of one N, and each figure is the median of its
+rounds (this host's speed drifts by a third from minute to minute).  Prints env-steps
 per second and the ratios (and the time per env-step and thread, with the load
-average: another process on the machine shows there first); the run takes about a
-minute.  The threads are ``numba.config.NUMBA_NUM_THREADS`` (set ``NUMBA_NUM_THREADS``
+average: another process on the machine shows there first); the run takes about
+three minutes.  The threads are ``numba.config.NUMBA_NUM_THREADS`` (set ``NUMBA_NUM_THREADS``
 to change it).
 
 Run: ``.venv/bin/python bench/vector.py``.  ``--threading-layers workqueue omp`` instead
@@ -48,6 +50,7 @@ ENV_ID = "polyworld/Navigate-v0"
 SIZES = (1, 64, 1024, 4096)
 SYNC_SIZES = (1, 64)
 SECONDS = 2.0
+REPEATS = 3  # rounds of measurements per N, alternated; each figure is the median of its rounds
 N_ACTIONS = 64  # distinct random action batches, cycled
 
 
@@ -82,22 +85,26 @@ def main():
     )
     rows = []
     for n in SIZES:
-        pw_full = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
-        r_vec = _rate(pw_full, n)
-        pw_min = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", full_info=False)
-        r_min = _rate(pw_min, n)
-        r_one = float("nan")
-        if pw_full.unwrapped.num_threads > 1:
-            one = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=False)
-            r_one = _rate(one, n)
-        threads = pw_full.unwrapped.num_threads
-        cp = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
-        r_cp = _rate(cp, n)
-        r_sync = float("nan")
+        envs = {
+            "vec": gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
+            "min": gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", full_info=False),
+        }
+        threads = envs["vec"].unwrapped.num_threads
+        if threads > 1:
+            envs["one"] = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", parallel=False)
+        envs["cp"] = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
         if n in SYNC_SIZES:
-            sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
-            r_sync = _rate(sync, n)
-            sync.close()
+            envs["sync"] = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
+        # REPEATS rounds over all of them, the median of each: the host's speed drifts from minute to minute
+        rates = {k: [] for k in envs}
+        for _ in range(REPEATS):
+            for k, e in envs.items():
+                rates[k].append(_rate(e, n))
+        med = {k: float(np.median(v)) for k, v in rates.items()}
+        r_vec, r_min, r_cp = med["vec"], med["min"], med["cp"]
+        r_one, r_sync = med.get("one", float("nan")), med.get("sync", float("nan"))
+        for e in envs.values():
+            e.close()
         rows.append((n, threads, r_vec, r_min, r_one, r_sync, r_cp))
         print(
             f"N={n:5d}  polyworld vector {r_vec:12,.0f}/s on {threads} thread(s)  (no infos {r_min:12,.0f}/s, "
