@@ -720,7 +720,7 @@ class NavigateVectorEnv(VectorEnv):
         """Point the kernels at new arrays for the observations, rewards, terminated and truncated flags.
 
         step() and reset() hand these very arrays out, not copies, so that no array handed
-        out before is written again (copying them cost ~5 % of a step at N = 4096).  A
+        out before is written again (the copies cost 2-3 % of a step at N = 4096).  A
         step writes every row; ``keep`` copies the current rows first, for a reset of some
         environments only.
         """

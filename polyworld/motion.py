@@ -228,8 +228,10 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     so are some a little farther.
 
     The parts tested are those the world's part grid ``(grid, gcells)``
-    (:func:`polyworld.grid.part_grid` over the parts' boxes) lists near ``(x, y)``: a
-    superset of those :func:`_far` keeps, so the pairs and their distances are the
+    (:func:`polyworld.grid.part_grid` over the parts' boxes) lists near ``(x, y)``, or,
+    when the grid carries neighbourhood lists for the query's half side
+    (:func:`polyworld.grid.grid_neighbourhoods`, the environments'), the one sorted list
+    of the point's cell: a superset of those :func:`_far` keeps, so the pairs and their distances are the
     brute force's over all ``K`` parts bit for bit (:mod:`polyworld.grid`), at a cost
     that does not grow with ``K``.  The kept parts get the slots ``a = 0, 1, ...`` in
     ascending order: ``near[0]`` is their number and ``near[1 + a]`` the part of slot
