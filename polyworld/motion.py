@@ -217,7 +217,7 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
             _pair_gjk(RW, roff, W, woff, i, j, p, cache)
 
 
-@kernel(inline=True, numpy_errors=True, allocates=False)
+@kernel(numpy_errors=True, allocates=False)
 def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``, in slots; the others are not computed.
 
@@ -239,7 +239,9 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     near.shape[0] - 1`` slots (at least :func:`polyworld.grid.grid_capacity` for the
     query's half side ``cutoff + CONTACT_SKIN + radius``; the whole cache is rewritten,
     so nothing of an earlier call remains; ``RuntimeError`` if the grid lists more).
-    Inlined into its callers: a call would pass eleven arrays, some seventy words, once a step.
+    GJK is inlined here (:func:`_pair_gjk_inline`), and this function is not inlined into
+    its callers: the step's kernels would then hold several copies of GJK, which tripled
+    their compile time.
     """
     nr = roff.shape[0] - 1
     M = near.shape[0] - 1
