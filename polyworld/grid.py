@@ -180,8 +180,10 @@ def grid_neighbourhoods(G, C, boxes, e: float) -> tuple[np.ndarray, np.ndarray]:
     The returned arrays extend ``(G, C)``: ``G[G_NB_E:]`` is ``(e, O, x0, y0, h', 1 /
     h', nx', ny')`` with ``O`` the start of the section appended to ``C``
     (``C[O : O + nx' ny' + 1]`` cell starts, then the lists); everything else reads
-    them as the plain grid.  Built once per world and query radius
-    (:meth:`polyworld.world.World.part_grid_near`).
+    them as the plain grid.  At most 64 list cells per grid cell (about one per part),
+    and each part is listed in about ``(2 e' / h' + 1)^2`` of them (some 80 at the
+    environments' defaults): memory linear in the number of parts.  Built once per world
+    and query radius (:meth:`polyworld.world.World.part_grid_near`).
 
     Examples
     --------
@@ -275,8 +277,9 @@ def _grid_near(G, C, x, y, e):
 
     From the neighbourhood lists of :func:`grid_neighbourhoods`, when ``(G, C)`` has
     them for a half side ``>= e``; ``(-1, -1)`` otherwise (then :func:`_grid_query`).
-    The superset is that of :func:`_grid_query` for the same ``e``: the parts listed in
-    the cell of ``(x, y)``.
+    The list of the lattice cell of ``(x, y)`` holds every part that :func:`_grid_query`
+    has to report for ``e`` (those whose box lies within ``e`` in both axes), usually
+    fewer others than the cells that query visits.
     """
     if G.shape[0] <= G_NB_NY or not e <= G[G_NB_E]:
         return -1, -1
