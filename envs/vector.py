@@ -409,8 +409,10 @@ class NavigateVectorEnv(VectorEnv):
     over the environments that for each either autoresets it or calls the single
     environment's own step kernel (``_navigate_step`` of :mod:`polyworld.envs._kernels`)
     — dynamics, continuous collision by conservative advancement, GJK observations and
-    rewards — so no Python loop runs over environments or obstacles.  Buffers are
-    allocated once; ``step`` returns copies.  From :data:`PARALLEL_MIN_ENVS`
+    rewards — so no Python loop runs over environments or obstacles.  The working
+    buffers are allocated once; each step writes its observations, rewards, flags and
+    infos into new arrays, which ``step`` returns as they are (nothing returned earlier
+    is written again).  From :data:`PARALLEL_MIN_ENVS`
     environments on (or with ``parallel=True``) ``num_threads`` threads make that call
     at once, the calling thread among them, and share the environments out in runs
     (:mod:`polyworld._team`); smaller batches run on the calling thread alone.
