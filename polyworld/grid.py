@@ -126,22 +126,22 @@ def part_grid(boxes, cell=None) -> tuple[np.ndarray, np.ndarray]:
     ny = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(height / h))))
     inv_h = 1.0 / h
     G = np.array([x0, y0, h, inv_h, float(nx), float(ny), delta, float(K)])
-    a0, a1, b0, b1 = _cell_ranges(G, B[:, 0], B[:, 2], B[:, 1], B[:, 3])
+    a0, a1, b0, b1 = _cell_ranges(x0, y0, inv_h, nx, ny, B[:, 0], B[:, 2], B[:, 1], B[:, 3])
     starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
     first = np.column_stack([a0, b0]).reshape(-1)
     C = np.concatenate([starts, listed, first])
     return G, C
 
 
-def _cell_ranges(G, x_lo, x_hi, y_lo, y_hi):
-    """The cell index ranges ``(i0, i1, j0, j1)`` (inclusive, int64 arrays) of boxes, by the grid's
-    index rule ``floor((v - x0) / h)`` clamped (the same operations as :func:`_grid_index`)."""
-    nx, ny, inv_h = int(G[G_NX]), int(G[G_NY]), G[G_INV_H]
+def _cell_ranges(x0, y0, inv_h, nx, ny, x_lo, x_hi, y_lo, y_hi):
+    """The cell index ranges ``(i0, i1, j0, j1)`` (inclusive, int64 arrays) of boxes on the lattice of
+    lower corner ``(x0, y0)``, cell side ``1 / inv_h`` and ``nx x ny`` cells, by the grid's index rule
+    ``floor((v - x0) / h)`` clamped (the same operations as :func:`_grid_index`)."""
 
     def index(v, v0, n):
         return np.clip(np.floor((v - v0) * inv_h), 0, n - 1).astype(np.int64)
 
-    return index(x_lo, G[G_X0], nx), index(x_hi, G[G_X0], nx), index(y_lo, G[G_Y0], ny), index(y_hi, G[G_Y0], ny)
+    return index(x_lo, x0, nx), index(x_hi, x0, nx), index(y_lo, y0, ny), index(y_hi, y0, ny)
 
 
 def _cell_lists(a0, a1, b0, b1, nx, ny):
@@ -210,10 +210,10 @@ def grid_neighbourhoods(G, C, boxes, e: float) -> tuple[np.ndarray, np.ndarray]:
     hn = max(min(h, NB_CELL_PER_E * ep), NB_MIN_CELL * h)
     nx = max(1, int(math.ceil(G[G_NX] * h / hn)))
     ny = max(1, int(math.ceil(G[G_NY] * h / hn)))
-    L = np.array([G[G_X0], G[G_Y0], hn, 1.0 / hn, float(nx), float(ny), 0.0, 0.0])  # a header for _cell_ranges
-    a0, a1, b0, b1 = _cell_ranges(L, B[:, 0] - ep, B[:, 2] + ep, B[:, 1] - ep, B[:, 3] + ep)
+    inv = 1.0 / hn
+    a0, a1, b0, b1 = _cell_ranges(G[G_X0], G[G_Y0], inv, nx, ny, B[:, 0] - ep, B[:, 2] + ep, B[:, 1] - ep, B[:, 3] + ep)
     starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
-    G2 = np.concatenate([G, [float(e), float(C.shape[0])], L[:6]])
+    G2 = np.concatenate([G, [float(e), float(C.shape[0]), G[G_X0], G[G_Y0], hn, inv, float(nx), float(ny)]])
     return G2, np.concatenate([C, starts, listed])
 
 
