@@ -92,7 +92,7 @@ test-nojit: $(STAMP)
 # geometry, world, planner and renderer tests do not depend on gymnasium's version), then
 # tests/rllib (cluster, learning, bad input) one at a time: each starts Ray processes of its own.
 RLLIB_ENV_TESTS := tests/envs/test_navigate.py tests/envs/test_vector.py tests/envs/test_vector_seed_stride.py \
-                   tests/envs/test_registry.py tests/envs/test_motion.py
+                   tests/envs/test_registry.py tests/sim/test_motion.py
 test-rllib: $(RSTAMP)
 	$(RBIN)/python -m pytest -q -n 2 $(RLLIB_ENV_TESTS)
 	$(RBIN)/python -m pytest -q -p no:xdist --durations=5 tests/rllib

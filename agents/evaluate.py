@@ -21,11 +21,11 @@ The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize sta
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
 followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
 Tasks: ``--tasks env`` (default) resets episode ``i`` with ``seed + i``; polyworld's
-environments then draw a fresh task from their own distribution (:mod:`polyworld.tasks`;
+environments then draw a fresh task from their own distribution (:mod:`polyworld.sim.tasks`;
 ``--env-kwargs task_set=benchmark`` gives the fixed benchmark set instead). ``--tasks
 fresh`` passes a held-out task drawn by the planner from ``default_rng(seed + i)`` as the
 reset options (:func:`fresh_task`): another generator than the env's (uniform continuous
-poses, :meth:`polyworld.planning.Planner.sample_task`), so a model that fitted the env's
+poses, :meth:`polyworld.sim.planning.Planner.sample_task`), so a model that fitted the env's
 draws would show it. A model is evaluated with its run's task ``env_kwargs`` (not its
 ``train_env_kwargs``). It prints a table and writes JSON (default: ``<run>/eval.json``).
 ``--plot FILE`` also draws the first policy's paths over the world as a PNG grid
@@ -149,8 +149,8 @@ def fresh_task(env, seed: int) -> dict:
     """A held-out task for episode ``seed``: ``{"start", "goal"}`` drawn by the environment's planner.
 
     polyworld's environments draw ``reset(seed)`` tasks with their own in-kernel
-    sampler (:mod:`polyworld.tasks`), the distribution training sees. This draws tasks
-    with another generator, :meth:`polyworld.planning.Planner.sample_task`
+    sampler (:mod:`polyworld.sim.tasks`), the distribution training sees. This draws tasks
+    with another generator, :meth:`polyworld.sim.planning.Planner.sample_task`
     (collision-free, connected, as far apart as the environment asks), from
     ``default_rng(seed)``.  An environment with moving obstacles takes the first task whose
     start is clear of them (its ``start_is_clear``).
@@ -313,7 +313,7 @@ def plot_paths(env_id: str, env_kwargs: dict | None, records: list[dict], traces
         raise ValueError(f"n_panels (current value: {n_panels!r}) must be at least 1")
     if len(records) != len(traces):
         raise ValueError(f"records ({len(records)}) and traces ({len(traces)}) must have the same length")
-    from polyworld.plot import _draw_polygon_2d, _new_figure
+    from polyworld.view.plot import _draw_polygon_2d, _new_figure
 
     env = common.make_env(env_id, env_kwargs=env_kwargs)
     world = env.unwrapped.world

@@ -11,7 +11,7 @@ statistics count real episodes only.
 
 Then it evaluates on the task (robot success rate: the fraction of robots that reach
 their goal before the time limit) three policies: the trained one (deterministic), a
-planner per robot (:class:`polyworld.planning.Planner` in the static world, ignoring
+planner per robot (:class:`polyworld.sim.planning.Planner` in the static world, ignoring
 the other robots, its path followed at full speed) and uniform random actions.  The
 run folder gets ``model.zip``, ``args.json``, ``command.txt``, ``results.json``.
 
@@ -166,7 +166,7 @@ class ParallelVecEnv(VecEnv):
 # ------------------------------------------------------------------------ policies to evaluate
 def planner_policy(env):
     """A per-robot planner: each robot's certified path in the static world (ignoring the others), followed at full speed."""
-    from polyworld.planning import Planner
+    from polyworld.sim.planning import Planner
 
     planner = Planner(env.world, resolution=0.2, n_theta=8)
     paths, nxt = {}, {}
@@ -247,7 +247,7 @@ def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: flo
 
 def save_frame(model, make, step: int, path) -> Path:
     """Run one deterministic episode of ``model`` (seed 0) and save its frame after ``step`` steps (or the last) as a PNG."""
-    from polyworld.render import save_png
+    from polyworld.view.render import save_png
 
     env = make(render_mode="rgb_array")
     obs, _ = env.reset(seed=0)

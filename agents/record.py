@@ -6,7 +6,7 @@ Each frame shows the world, the robot and its trail, the goal, the GJK witness s
 :func:`polyworld.closest_points` when the environment gives neither) and a HUD: episode, step, reward and return, clearance (the GJK
 distance to the nearest obstacle, ``info["min_clearance"]``) and success.
 
-polyworld environments are drawn with :class:`polyworld.render.Renderer` directly, so the
+polyworld environments are drawn with :class:`polyworld.view.render.Renderer` directly, so the
 HUD holds exactly these fields; other Gymnasium IDs are drawn with ``env.render()``
 (``render_mode="rgb_array"``) and get the HUD as text drawn with Pillow.
 
@@ -171,7 +171,7 @@ def record(
     world = getattr(base, "world", None)
     renderer = parts = None
     if world is not None:
-        from polyworld.render import Renderer
+        from polyworld.view.render import Renderer
 
         renderer = Renderer(world, size=(size, size), render_mode="rgb_array")
 

@@ -221,7 +221,7 @@ def worker_env_vars(cache_dir: str | None, threads: int) -> dict[str, str]:
 
 def kernel_cache_dir() -> str | None:
     """Where this process caches polyworld's kernels: the folder of its 2D GJK kernel's cache (None without the JIT)."""
-    from polyworld import gjk
+    from polyworld.geometry import gjk
 
     stats = getattr(gjk._gjk2d_range, "stats", None)
     return None if stats is None else str(stats.cache_path)

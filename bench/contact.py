@@ -1,6 +1,6 @@
 """The contact test's two support searches, scan and walk, side by side in one run.
 
-``polyworld.contact._intersects_convex`` finds each edge's applicable vertex by scanning
+``polyworld.geometry.contact._intersects_convex`` finds each edge's applicable vertex by scanning
 all vertex pairs when ``n * m <= _SCAN_MAX_PAIRS`` and by the O(n + m) monotone walk
 otherwise.  This prints the time per pair of both searches for randomly turned regular
 n-gons, 30-40 % of the pairs overlapping, so the switch point can be checked on any
@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.contact import _SCAN_MAX_PAIRS, _separated_scan, _separated_walk
+from polyworld.geometry.contact import _SCAN_MAX_PAIRS, _separated_scan, _separated_walk
 
 PAIRS = 20_000
 REPEATS = 5

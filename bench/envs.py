@@ -7,7 +7,7 @@ repeats interleaved with the others' (best of each), so the ratio is what to com
 across machines.  Navigate-v0 is the cluttered layout
 (12 obstacles + 4 walls) with k = 8 nearest obstacles; NavigateLidar-v0 adds 32
 exact lidar rays.  NavigateDynamic-v0 is the ``dynamic`` layout (6 static obstacles + 4
-walls + 4 moving obstacles swept jointly with the robot, :mod:`polyworld.sweep`), k = 8
+walls + 4 moving obstacles swept jointly with the robot, :mod:`polyworld.sim.sweep`), k = 8
 with relative velocities.
 
 Image observations (``observation_mode="image"``, 64 x 64 x 3, the default window of

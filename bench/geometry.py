@@ -23,12 +23,12 @@ printed without their peer.  Accuracy lines compare the distances with coal's (r
 with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
 
 Threads: the ``N threads`` rows beside the ``1 thread`` rows are what ``parallel=True``
-gives in polyworld.batch (the calling thread and its team's workers claim runs of
+gives in polyworld.geometry.batch (the calling thread and its team's workers claim runs of
 pairs, :mod:`polyworld._team`).  Earlier, with numba's ``prange`` on the shared 2-core
 machine under load (random 8-gons), the threaded kernels ran 1.2x faster than one
 thread at 100,000 pairs but 6-50x slower at 1,000-16,000 pairs, where the busy second
 core stalled the work-sharing barrier.  Per-pair costs of the kernel presets
-(polyworld.gjk's docstring): numba's reference counting cost about 15 ns of the
+(polyworld.geometry.gjk's docstring): numba's reference counting cost about 15 ns of the
 ~160 ns of a 2D pair before ``_nrt=False``.
 """
 
@@ -45,7 +45,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import polyworld as pw  # noqa: E402
-from polyworld.batch import (  # noqa: E402
+from polyworld.geometry.batch import (  # noqa: E402
     PolygonSet,
     _run,
     _batch_distance,
@@ -54,14 +54,14 @@ from polyworld.batch import (  # noqa: E402
     _batch_intersects_convex,
     _distances_to_set,
 )
-from polyworld.batch import (  # noqa: E402
+from polyworld.geometry.batch import (  # noqa: E402
     PolyhedronSet,
     _batch_distance3d,
     _batch_intersects3d,
 )
 from polyworld._team import default_threads  # noqa: E402
-from polyworld.polygon import Polygon  # noqa: E402
-from polyworld.polyhedron import Polyhedron  # noqa: E402
+from polyworld.geometry.polygon import Polygon  # noqa: E402
+from polyworld.geometry.polyhedron import Polyhedron  # noqa: E402
 
 
 #: Threads of the threaded rows (``pw.batch_distance(..., parallel=True)``: polyworld._team).
@@ -199,7 +199,7 @@ def bench3d(args):
 
 
 C_SOURCE = r"""
-/* The GJK of polyworld/gjk.py (_gjk2d_range) ported line by line to C, for timing
+/* The GJK of polyworld/geometry/gjk.py (_gjk2d_range) ported line by line to C, for timing
    only: same simplex solver, termination tests, witness points and normal. */
 #include <math.h>
 #include <stdint.h>

@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from polyworld.planning import Planner
-from polyworld.world import World
+from polyworld.sim.planning import Planner
+from polyworld.sim.world import World
 
 
 def main() -> None:

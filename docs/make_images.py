@@ -1,7 +1,7 @@
 """Regenerate the README's environment pictures in docs/img/.
 
-For every layout of ``polyworld.world.LAYOUTS`` this draws one frame with
-:class:`polyworld.render.Renderer`: the robot at a collision-free start pose, the goal
+For every layout of ``polyworld.sim.world.LAYOUTS`` this draws one frame with
+:class:`polyworld.view.render.Renderer`: the robot at a collision-free start pose, the goal
 pose, the planner's path from start to goal as the trail, and the GJK witness segments
 (``polyworld.closest_points``) from the robot to its three nearest obstacles.  The
 piano layout shows a fixed task instead (rod along the wall on both sides) with the
@@ -16,7 +16,7 @@ reference-point positions where the robot, at that heading, would collide), and
 world with the robot part way along the scripted expert's path and the image's
 window (a square of the sensor range about the robot, turned with it) outlined, on
 the right the observation itself, heading up, each pixel drawn 7 x 7
-(:func:`polyworld.render.observation_rgb`).  ``--image-only`` draws only this one.
+(:func:`polyworld.view.render.observation_rgb`).  ``--image-only`` draws only this one.
 
 Run from a checkout::
 
@@ -41,13 +41,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import polyworld as pw  # noqa: E402
-from polyworld.render import Renderer, observation_rgb, save_png  # noqa: E402
+from polyworld.view.render import Renderer, observation_rgb, save_png  # noqa: E402
 
 
 def sample_task(world, rng):
     """A collision-free start and goal and the planned path between them (none without a planner)."""
     try:
-        from polyworld.planning import Planner
+        from polyworld.sim.planning import Planner
     except ImportError:  # no planner yet: two collision-free poses, far apart, and no path
         return *free_poses(world, rng), None
     planner = Planner(world)
@@ -63,7 +63,7 @@ def piano_task(world):
     The rod must turn across the wall to pass the gap; the frame shows it in the gap, at
     the planned pose closest to the wall's line x = 5 (the trail is the plan so far).
     """
-    from polyworld.planning import Planner
+    from polyworld.sim.planning import Planner
 
     start, goal = np.array([2.5, 3.0, math.pi / 2]), np.array([7.5, 7.0, math.pi / 2])
     plan = Planner(world).plan(start, goal)
@@ -107,7 +107,7 @@ def nearest_witnesses(world, pose, k=3):
 
 def cobstacles(world, theta):
     """The C-obstacles at heading theta (seed F.3; one per convex part pair, F.2), world frame."""
-    from polyworld.cspace import cobstacle_parts
+    from polyworld.geometry.cspace import cobstacle_parts
 
     return [C for O in world.all_obstacles for C in cobstacle_parts(world.robot, O, theta)]
 
@@ -175,7 +175,7 @@ def render_image_observation(size, seed):
 
 
 def main(argv=None):
-    from polyworld.world import LAYOUTS
+    from polyworld.sim.world import LAYOUTS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img", help="output folder")

@@ -7,12 +7,12 @@ same results bit for bit.  They reuse the layouts of :mod:`polyworld.envs._kerne
 (``S_*``, ``P_*``, ``O_*``, :class:`~polyworld.envs._kernels.Scene`,
 :class:`~polyworld.envs._kernels.Buffers`) and add two bundles:
 
-* :class:`Movers`: the moving obstacles, shared and read only (:class:`polyworld.moving.PackedMoving`);
+* :class:`Movers`: the moving obstacles, shared and read only (:class:`polyworld.sim.moving.PackedMoving`);
 * :class:`Motion`: one environment's moving-obstacle arrays: script clocks, placed
   parts and their bounds, the (robot part, moving part) pair cache, scratch.
 
 The robot's motion is swept jointly with the obstacles' by
-:func:`polyworld.sweep._move_dynamic` (conservative advancement on relative motion).
+:func:`polyworld.sim.sweep._move_dynamic` (conservative advancement on relative motion).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import numpy as np
 from polyworld._numba import kernel
 
 from polyworld.constants import CONTACT_SKIN
-from polyworld.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
-from polyworld.moving import M_VMAX, _mover_velocity, _place_movers
-from polyworld.sweep import _mover_pairs, _move_dynamic
-from polyworld.tasks import _draw_task
+from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
+from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
+from polyworld.sim.sweep import _mover_pairs, _move_dynamic
+from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
     O_CLEARANCE, O_COST, O_GOAL_DIST, P_DT, P_MARGIN, P_RADIUS, P_SENSOR_R, P_VMAX, P_W_PROGRESS,
@@ -48,13 +48,13 @@ SLOT = 5
 
 
 class Movers(NamedTuple):
-    """The moving obstacles of a world (:func:`polyworld.moving.pack_moving`); the kernels only read them."""
+    """The moving obstacles of a world (:func:`polyworld.sim.moving.pack_moving`); the kernels only read them."""
 
     #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
     ML: np.ndarray
     moff: np.ndarray
     mowner: np.ndarray
-    #: trajectories (``polyworld.moving.M_*`` rows) and the patrols' waypoints
+    #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
     MP: np.ndarray
     WP: np.ndarray
     #: obstacle index of moving obstacle 0 in the observation (static obstacles and walls come first)
@@ -129,7 +129,7 @@ def _observe_dynamic(env, mo, scene, mv):
     # each obstacle's nearest pair (code p >= 0: static pair p; code -1 - p: moving pair p), and the clearance
     clear = np.inf
     near = env.near
-    Ms = near.shape[0] - 1  # static pairs in slots (polyworld.motion._pair_distances_near): slot a < near[0] in use
+    Ms = near.shape[0] - 1  # static pairs in slots (polyworld.sim.motion._pair_distances_near): slot a < near[0] in use
     for p in range(cache.shape[0]):
         if p % Ms >= near[0]:
             continue
@@ -294,7 +294,7 @@ def _start_clear(R, roff, x, y, th, RW, mo, mv):
     """Whether the robot at ``(x, y, th)``, at rest, is clear of every moving obstacle's swept volume over ``mv.horizon`` s.
 
     Obstacle ``m`` starts at script time 0; its points move at most ``horizon
-    max_point_speed`` (:attr:`polyworld.moving.MovingObstacle.max_point_speed`), so a
+    max_point_speed`` (:attr:`polyworld.sim.moving.MovingObstacle.max_point_speed`), so a
     GJK distance (seed F.5) above that plus ``2 CONTACT_SKIN`` certifies the robot
     untouched for the horizon.  Uses ``RW``, ``mo.MW``, ``mo.mwb``, ``mo.mcache``, ``mo.clock`` as scratch.
     """
@@ -319,7 +319,7 @@ def _draw_dynamic_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, 
                        out, RW):  # fmt: skip
     """Draw a task from stream ``S`` whose start is clear of the moving obstacles (:func:`_start_clear`).
 
-    :func:`polyworld.tasks._draw_task` up to :data:`DRAW_TRIES` times; a draw that gives
+    :func:`polyworld.sim.tasks._draw_task` up to :data:`DRAW_TRIES` times; a draw that gives
     up, or no clear start in that many, takes the ``fallback`` task (start, goal, row:
     checked clear when the environment was built).  Returns the goal's field row;
     ``out`` gets start and goal.

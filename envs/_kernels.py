@@ -41,10 +41,10 @@ import numpy as np
 from polyworld._numba import _prefetch, kernel
 
 from polyworld.constants import CONTACT_SKIN
-from polyworld.lidar import _cast_rays_grid_scaled
-from polyworld.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
-from polyworld.raster import _fill_convex, _fill_disk, _fill_parts
-from polyworld.tasks import _field_lookup_q, _landmark_bound
+from polyworld.geometry.lidar import _cast_rays_grid_scaled
+from polyworld.sim.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
+from polyworld.geometry.raster import _fill_convex, _fill_disk, _fill_parts
+from polyworld.sim.tasks import _field_lookup_q, _landmark_bound
 
 # ------------------------------------------------------------------------------ layout
 # state[] of one environment (float64)
@@ -66,7 +66,7 @@ P_W_PROGRESS, P_W_CLEAR, P_MARGIN, P_W_COLLIDE, P_BONUS, P_GAMMA, P_W_TIME = 5, 
 P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
 P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
 P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel size, containment tolerance
-P_FLANDMARKS = 22  # 1: the field table holds landmark fields, S_FROW the goal's cell (polyworld.tasks, "Landmarks")
+P_FLANDMARKS = 22  # 1: the field table holds landmark fields, S_FROW the goal's cell (polyworld.sim.tasks, "Landmarks")
 N_PARAMS = 23
 
 # image channels (uint8, channels last) and their values
@@ -87,7 +87,7 @@ class Scene(NamedTuple):
 
     #: float64 (N_PARAMS,): the ``P_*`` settings
     params: np.ndarray
-    #: dynamics model (:data:`polyworld.motion.DYNAMICS` code)
+    #: dynamics model (:data:`polyworld.sim.motion.DYNAMICS` code)
     dynamics: int
     #: obstacles reported in the observation
     k_nearest: int
@@ -100,18 +100,18 @@ class Scene(NamedTuple):
     #: the robot's convex parts (local frame) and their offsets
     R: np.ndarray
     roff: np.ndarray
-    #: the world's convex parts (:attr:`polyworld.world.World.packed`), offsets, owning obstacle
+    #: the world's convex parts (:attr:`polyworld.sim.world.World.packed`), offsets, owning obstacle
     W: np.ndarray
     woff: np.ndarray
     owner: np.ndarray
-    #: broad-phase bounds of the world's parts (:func:`polyworld.motion.part_bounds`)
+    #: broad-phase bounds of the world's parts (:func:`polyworld.sim.motion.part_bounds`)
     part_bounds: np.ndarray
-    #: the uniform grid over the world's parts (:func:`polyworld.motion.world_grid`): header and cell lists
+    #: the uniform grid over the world's parts (:func:`polyworld.sim.motion.world_grid`): header and cell lists
     grid: np.ndarray
     grid_cells: np.ndarray
-    #: goal-cell field table (:attr:`polyworld.tasks.TaskTables.fields`; a placeholder for Euclidean shaping)
+    #: goal-cell field table (:attr:`polyworld.sim.tasks.TaskTables.fields`; a placeholder for Euclidean shaping)
     fields: np.ndarray
-    #: the lidar (:func:`polyworld.lidar.lidar_arrays`): ray angles, culling grid, cell lists
+    #: the lidar (:func:`polyworld.geometry.lidar.lidar_arrays`): ray angles, culling grid, cell lists
     lidar_angles: np.ndarray
     lidar_grid: np.ndarray
     lidar_cells: np.ndarray
@@ -124,12 +124,12 @@ class Buffers(NamedTuple):
     state: np.ndarray
     #: float64 (robot parts x M slots, 7): the pair distances at the current pose of the parts within
     #: :func:`_sense_cutoff` (and some a little farther), pair ``(i, slot a)`` at ``i * M + a``; the parts without a
-    #: slot are farther (:func:`polyworld.motion._pair_distances_near`)
+    #: slot are farther (:func:`polyworld.sim.motion._pair_distances_near`)
     cache: np.ndarray
     #: scratch of ``Scene.R``'s shape (the robot's placed vertices)
     RW: np.ndarray
     #: int64 (M + 1,): how many slots are used, then the part of each slot, ascending
-    #: (:func:`polyworld.motion._pair_distances_near`; ``M`` = :func:`polyworld.motion.slots_for`)
+    #: (:func:`polyworld.sim.motion._pair_distances_near`; ``M`` = :func:`polyworld.sim.motion.slots_for`)
     near: np.ndarray
     #: float32: the observation vector
     obs: np.ndarray
@@ -144,7 +144,7 @@ class Imaging(NamedTuple):
 
     #: float64 (N_PARAMS,): the ``P_*`` settings (``P_IMG_*``, ``P_SUCCESS_R``)
     params: np.ndarray
-    #: half-plane rows (a, b, c) of the world's parts (rows as ``Scene.W``, :func:`polyworld.raster.part_halfplanes`),
+    #: half-plane rows (a, b, c) of the world's parts (rows as ``Scene.W``, :func:`polyworld.geometry.raster.part_halfplanes`),
     #: then four rows: the closed half-planes outside the bounds, x <= x_min, x >= x_max, y <= y_min, y >= y_max
     H: np.ndarray
     #: the world's part offsets and broad-phase bounds (``Scene.woff``, ``Scene.part_bounds``)
@@ -200,9 +200,9 @@ def _goal_distance(state, scene):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
     With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
-    ``S_FROW`` of the goal-cell field table ``scene.fields`` of :class:`polyworld.tasks.TaskTables`
-    (:func:`polyworld.tasks._field_lookup_q`), or on a world too large for those, the
-    landmarks' lower bound on it (:func:`polyworld.tasks._landmark_bound`, ``S_FROW`` the
+    ``S_FROW`` of the goal-cell field table ``scene.fields`` of :class:`polyworld.sim.tasks.TaskTables`
+    (:func:`polyworld.sim.tasks._field_lookup_q`), or on a world too large for those, the
+    landmarks' lower bound on it (:func:`polyworld.sim.tasks._landmark_bound`, ``S_FROW`` the
     goal's cell); where the lattice has no finite value
     about the robot (cells it counts blocked although the exact robot is free), the
     last finite value stands in.  Otherwise the Euclidean distance to the goal.
@@ -392,7 +392,7 @@ def _observe(env, scene):
 
 @kernel(numpy_errors=True, allocates=False)
 def _observe_image(state, image, spans, imaging):
-    """Rasterize the egocentric image of ``state`` (``S_*`` layout) into ``image`` (:mod:`polyworld.raster`).
+    """Rasterize the egocentric image of ``state`` (``S_*`` layout) into ``image`` (:mod:`polyworld.geometry.raster`).
 
     ``image`` is uint8 ``(n, n, N_CHANNELS)``, ``spans`` int64 ``(n, 2)`` scratch and
     ``imaging`` the :class:`Imaging` bundle (named or a plain tuple).  Channels

@@ -11,8 +11,8 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from polyworld.moving import pack_moving
-from polyworld.motion import _wrap_angle
+from polyworld.sim.moving import pack_moving
+from polyworld.sim.motion import _wrap_angle
 from polyworld._numba import kernel
 from polyworld._team import _claim
 
@@ -36,14 +36,14 @@ class NavigateDynamicEnv(NavigateEnv):
 
     :class:`polyworld.envs.navigate.NavigateEnv`'s task (same arguments, actions,
     rewards and episode ends; read its docstring) in a world that also holds moving
-    obstacles (:attr:`polyworld.world.World.moving`, :mod:`polyworld.moving`): rigid
+    obstacles (:attr:`polyworld.sim.world.World.moving`, :mod:`polyworld.sim.moving`): rigid
     polygons on scripted SE(2) trajectories, constant velocity with bounces off the
     walls (``bounce``), patrols around a loop of waypoints (``patrol``) and rotation
     about a point (``rotate``), defined in the World and its JSON/TOML files.
     ``env.unwrapped.moving_obstacles()`` gives their current world-frame polygons.
 
     Every step sweeps the robot's motion and the obstacles' jointly by conservative
-    advancement on their relative motion (:mod:`polyworld.sweep`): neither a fast
+    advancement on their relative motion (:mod:`polyworld.sim.sweep`): neither a fast
     robot nor a fast or spinning obstacle passes through the other within a step.
     At contact the robot stops (a collision), and so does the obstacle: its script
     clock pauses while the robot blocks it.  An obstacle pushing into a robot that does
@@ -95,7 +95,7 @@ class NavigateDynamicEnv(NavigateEnv):
     ## Arguments
 
     NavigateEnv's, with ``world`` a World with moving obstacles, a file, or the layout
-    ``"dynamic"`` (:func:`polyworld.moving.dynamic_layout`).
+    ``"dynamic"`` (:func:`polyworld.sim.world.dynamic_layout`).
 
     ```python
     >>> import gymnasium as gym
@@ -183,10 +183,10 @@ class NavigateDynamicEnv(NavigateEnv):
         """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles, moving ones included.
 
         :meth:`NavigateEnv.witnesses` of the static obstacles merged with
-        :func:`polyworld.gjk.closest_points` to each moving obstacle, nearest first.
+        :func:`polyworld.geometry.gjk.closest_points` to each moving obstacle, nearest first.
         """
-        from polyworld.gjk import closest_points
-        from polyworld.polygon import Polygon
+        from polyworld.geometry.gjk import closest_points
+        from polyworld.geometry.polygon import Polygon
 
         pairs = [(float(np.hypot(*(b - a))), a, b) for a, b in super().witnesses()]
         if self.k_nearest == 0:
@@ -398,7 +398,7 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
         return [mo.polygon_at(float(self._motions.clock[i, m]), w.bounds) for m, mo in enumerate(w.moving)]
 
     def _frames(self) -> list:
-        from polyworld.render import Renderer
+        from polyworld.view.render import Renderer
 
         from .vector import RENDER_TILE
 

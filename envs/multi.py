@@ -2,7 +2,7 @@
 
 :func:`parallel_env` builds :class:`MultiNavigateEnv`; ``polyworld.multi.parallel_env`` is
 the same function.  One step of all K robots is one numba call (:func:`_multi_step`):
-dynamics, the joint continuous-collision sweep of :mod:`polyworld.multisweep`, rewards
+dynamics, the joint continuous-collision sweep of :mod:`polyworld.sim.multisweep`, rewards
 and every robot's observation.
 """
 
@@ -26,13 +26,13 @@ else:
 
 from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
-from polyworld.contact import _intersects_convex
-from polyworld.motion import (  # fmt: skip
+from polyworld.geometry.contact import _intersects_convex
+from polyworld.sim.motion import (  # fmt: skip
     ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds, slots_for, world_grid,
 )
-from polyworld.multisweep import _move_robots, _robot_pairs
-from polyworld.polygon import pack_parts
-from polyworld.world import World, resolve_world
+from polyworld.sim.multisweep import _move_robots, _robot_pairs
+from polyworld.geometry.polygon import pack_parts
+from polyworld.sim.world import World, resolve_world
 
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
 
@@ -60,7 +60,7 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
     """Every robot's observation into ``obs[k]`` (the Observation Space table) and its clearance into ``clear[k]``.
 
     ``caches[k]`` / ``nears[k]`` hold robot k's static pair rows in slots, ``rr`` / ``near`` the robot pairs
-    (:func:`polyworld.multisweep._robot_pairs`), all at the current poses ``X``.
+    (:func:`polyworld.sim.multisweep._robot_pairs`), all at the current poses ``X``.
     ``best`` / ``bestp`` are scratch of ``max(nob, N)`` entries.
     """
     N = X.shape[0]
@@ -317,7 +317,7 @@ class MultiNavigateEnv(ParallelEnv):
     robots of one shape (any polygon, convex or not) in one world, as a PettingZoo
     ``ParallelEnv``: agents ``"robot_0"`` ... ``"robot_{K-1}"`` act at once.  Every
     step sweeps all robots' motions jointly by conservative advancement on their
-    relative motion (:mod:`polyworld.multisweep`): no robot passes through an obstacle
+    relative motion (:mod:`polyworld.sim.multisweep`): no robot passes through an obstacle
     or another robot within a step, however fast; at contact the robots of the pair
     stop there (each reports a collision) and bodies never overlap.  A robot whose
     episode ended (success, or a collision with ``terminate_on_collision``) leaves
@@ -663,7 +663,7 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _fits(self, x, y, th, placed, gap):
         """The robot at (x, y, th) is at least ``gap`` (GJK) from every obstacle and ``gap`` beyond the discs of ``placed``."""
-        from polyworld.gjk import distance
+        from polyworld.geometry.gjk import distance
 
         for p in placed:
             if math.hypot(x - p[0], y - p[1]) < 2.0 * self._radius + gap:
@@ -751,7 +751,7 @@ class MultiNavigateEnv(ParallelEnv):
 
             gymnasium.logger.warn("render() called without a render_mode (use render_mode='rgb_array')")
             return None
-        from polyworld.render import COLORS, Renderer
+        from polyworld.view.render import COLORS, Renderer
 
         if self._renderer is None:
             self._renderer = Renderer(self.world, render_mode="rgb_array")

@@ -20,13 +20,13 @@ from polyworld._checks import count, nonneg, positive
 from polyworld._numba import bound, kernel
 
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
-from polyworld.lidar import lidar_arrays
-from polyworld.motion import (  # fmt: skip
-    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
+from polyworld.geometry.lidar import lidar_arrays
+from polyworld.sim.motion import (  # fmt
+    ACTION_DIM, DISCRETE_ACTIONS, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
 )
-from polyworld.raster import part_halfplanes
-from polyworld.se2 import wrap_angle
-from polyworld.tasks import TASK_SETS, _draw_index, stream_state
+from polyworld.geometry.raster import part_halfplanes
+from polyworld.geometry.se2 import wrap_angle
+from polyworld.sim.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
     N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
@@ -54,31 +54,6 @@ IMAGE_CHANNELS = ("obstacles", "goal", "robot")
 #: footprint; 512: 768 KiB a frame, beyond any CNN observation in use).
 IMAGE_SIZE_RANGE = (8, 512)
 
-#: Discrete actions: index -> normalized continuous action, per dynamics model.
-DISCRETE_ACTIONS = {
-    "holonomic": (
-        ("stop", (0.0, 0.0, 0.0)),
-        ("forward", (1.0, 0.0, 0.0)),
-        ("backward", (-1.0, 0.0, 0.0)),
-        ("strafe left", (0.0, 1.0, 0.0)),
-        ("strafe right", (0.0, -1.0, 0.0)),
-        ("rotate left", (0.0, 0.0, 1.0)),
-        ("rotate right", (0.0, 0.0, -1.0)),
-        ("forward + rotate left", (1.0, 0.0, 1.0)),
-        ("forward + rotate right", (1.0, 0.0, -1.0)),
-    ),
-    "unicycle": (
-        ("stop", (0.0, 0.0)),
-        ("forward", (1.0, 0.0)),
-        ("backward", (-1.0, 0.0)),
-        ("rotate left", (0.0, 1.0)),
-        ("rotate right", (0.0, -1.0)),
-        ("forward + rotate left", (1.0, 1.0)),
-        ("forward + rotate right", (1.0, -1.0)),
-    ),
-}
-
-
 @kernel(allocates=False)
 def _load_action(raw, out):
     """``out[i] = raw[i]`` as float64: exact for every real dtype, as the step kernel's own ``float(raw[i])``."""
@@ -87,7 +62,7 @@ def _load_action(raw, out):
 
 
 def _planner_for(world, resolution, n_theta, dynamics="holonomic"):
-    from polyworld.planning import get_planner
+    from polyworld.sim.planning import get_planner
 
     return get_planner(world, resolution=resolution, n_theta=n_theta, dynamics=dynamics)
 
@@ -125,7 +100,7 @@ class NavigateEnv(gym.Env, EzPickle):
     bring its reference point within ``success_radius`` of a goal position (the goal
     heading does not count).  Collisions are decided by polyworld's own geometry: the
     motion of every step is swept continuously by conservative advancement on GJK
-    distances (:mod:`polyworld.motion`), so the robot stops at first contact, never
+    distances (:mod:`polyworld.sim.motion`), so the robot stops at first contact, never
     tunnels through a wall however thin, and never ends a step overlapping an
     obstacle; the final pose is verified with the contact test (seed F.2).
     Observations and the reward shaping come from GJK distances (seed F.5).
@@ -166,9 +141,9 @@ class NavigateEnv(gym.Env, EzPickle):
     first, nearest first (ties: lower obstacle index first), so the k entries are
     the k nearest obstacles whenever those are within ``sensor_range``.  Sensing
     only what is near lets the step skip the GJK calls of far obstacles (a
-    bounding-circle and bounding-box broad phase, :func:`polyworld.motion.part_bounds`,
+    bounding-circle and bounding-box broad phase, :func:`polyworld.sim.motion.part_bounds`,
     over the parts a uniform grid built once per world lists near the robot,
-    :mod:`polyworld.grid`): a step costs about the same in a world of 12 obstacles
+    :mod:`polyworld.geometry.grid`): a step costs about the same in a world of 12 obstacles
     or of 3,000 (``bench/scale.py``).
 
     ### Image observations
@@ -177,7 +152,7 @@ class NavigateEnv(gym.Env, EzPickle):
     instead: a uint8 ``Box(0, 255, (n, n, 3))``, channels last (stable-baselines3's
     ``VecTransposeImage`` makes it channels-first for ``CnnPolicy``), ``n =
     image_size`` (default 64), rasterized exactly from the world's polygons in numba
-    (:mod:`polyworld.raster`) at every reset and step.  ``observation_mode="image+vector"``
+    (:mod:`polyworld.geometry.raster`) at every reset and step.  ``observation_mode="image+vector"``
     gives a ``Dict`` of both, ``{"image": ..., "vector": the Box above}``, for
     ``MultiInputPolicy``.  :meth:`observe_image` draws the image at any pose.
 
@@ -220,16 +195,16 @@ class NavigateEnv(gym.Env, EzPickle):
     ``d`` is the Euclidean distance to the goal, except with ``shaping="geodesic"``
     (the default of the corridor, maze and piano layouts): then ``d`` is the geodesic
     cost from the robot's pose to the goal's *cell* on the task lattice
-    (:data:`polyworld.tasks.TASK_RESOLUTION` = 0.25 units, 8 headings): the least
+    (:data:`polyworld.sim.tasks.TASK_RESOLUTION` = 0.25 units, 8 headings): the least
     ``(x, y)`` length plus 0.05 per radian turned of certified lattice motions to any
     free node of the ``0.25 x 0.25`` cell holding the goal, interpolated trilinearly
-    between lattice nodes (:func:`polyworld.tasks._field_lookup_q`) and stored to
+    between lattice nodes (:func:`polyworld.sim.tasks._field_lookup_q`) and stored to
     within 0.001 units.  The fields of every cell are computed once per world (30-40 MB
-    of uint16; :class:`polyworld.tasks.TaskTables`), so any goal has
+    of uint16; :class:`polyworld.sim.tasks.TaskTables`), so any goal has
     one and none is capped.  On a world too large for them (beyond
-    :data:`polyworld.tasks.FIELD_MAX_BYTES`, about 15 x 15 units) ``d`` is instead the
+    :data:`polyworld.sim.tasks.FIELD_MAX_BYTES`, about 15 x 15 units) ``d`` is instead the
     landmarks' lower bound on that cost (16 fields, linear in the area:
-    :func:`polyworld.tasks._landmark_bound`).  It differs from the geodesic to the goal point by at most
+    :func:`polyworld.sim.tasks._landmark_bound`).  It differs from the geodesic to the goal point by at most
     about the cell's size (0.25 units); inside cells the lattice counts blocked the
     last finite value stands in.  A goal in a cell with no free node (possible only
     for ``reset`` options or the task set) gets Euclidean shaping for that episode.
@@ -241,10 +216,10 @@ class NavigateEnv(gym.Env, EzPickle):
 
     ## Starting State
 
-    Every reset draws a fresh task (:mod:`polyworld.tasks`, in microseconds): the start
+    Every reset draws a fresh task (:mod:`polyworld.sim.tasks`, in microseconds): the start
     pose is uniform over the free nodes of a coarse lattice of the configuration space
     (0.25 units, 8 headings, coarsened on worlds too large for it,
-    :func:`polyworld.planning.lattice_resolution`; free: clearance above the planner's margin) plus a
+    :func:`polyworld.sim.planning.lattice_resolution`; free: clearance above the planner's margin) plus a
     continuous offset within the node's cell, and the goal pose is drawn the same way
     among the nodes of the start's connected component, at a straight-line distance in
     ``[min_goal_distance, max_goal_distance]`` (rejection sampling).  Both poses pass
@@ -257,8 +232,8 @@ class NavigateEnv(gym.Env, EzPickle):
     itself is fixed per environment (``world_seed``).
 
     ``task_set="benchmark"`` draws instead from a fixed, named set for exact benchmark
-    evaluation (:class:`polyworld.tasks.TaskPool`: 1,024 tasks of
-    :meth:`polyworld.planning.Planner.sample_task` from a fixed seed, each with its
+    evaluation (:class:`polyworld.sim.tasks.TaskPool`: 1,024 tasks of
+    :meth:`polyworld.sim.planning.Planner.sample_task` from a fixed seed, each with its
     planned shortest path length); the stream picks the index.
 
     ``reset(options={"start": (x, y, theta), "goal": (x, y) or (x, y, theta)})`` sets
@@ -307,7 +282,7 @@ class NavigateEnv(gym.Env, EzPickle):
 
     | Parameter | Type | Default | Description |
     |---|---|---|---|
-    | `world` | World, str or path | `"cluttered"` | a :class:`polyworld.world.World`, a layout name (`empty`, `cluttered`, `corridor`, `maze`, `piano`) or a `.json`/`.toml` file |
+    | `world` | World, str or path | `"cluttered"` | a :class:`polyworld.sim.world.World`, a layout name (`empty`, `cluttered`, `corridor`, `maze`, `piano`) or a `.json`/`.toml` file |
     | `robot` | str or polygon | `None` | a preset (`box`, `triangle`, `lshape`, `rod`) or vertices in the robot's frame; `None` keeps the world's |
     | `world_seed` | int | `0` | seed of the random layouts (`cluttered`, `maze`) |
     | `dynamics` | str | `"holonomic"` | `holonomic` or `unicycle` |
@@ -332,7 +307,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `success_bonus` | float | `10.0` | bonus on success |
     | `time_penalty` | float | `0.0` | penalty per step |
     | `terminate_on_collision` | bool | `False` | end the episode at a collision |
-    | `planner_resolution` | float | `None` | lattice step of the planner (world units); `None`: 0.1, coarsened on large worlds to keep the lattice within 4,000,000 nodes (:func:`polyworld.planning.lattice_resolution`) |
+    | `planner_resolution` | float | `None` | lattice step of the planner (world units); `None`: 0.1, coarsened on large worlds to keep the lattice within 4,000,000 nodes (:func:`polyworld.sim.planning.lattice_resolution`) |
     | `planner_n_theta` | int | `16` | headings of the planner's lattice (a multiple of 8 for the unicycle) |
     | `render_mode` | str | `None` | `human` or `rgb_array` |
     | `render_cobstacles` | bool | `False` | draw the C-obstacles at the robot's heading |
@@ -428,7 +403,7 @@ class NavigateEnv(gym.Env, EzPickle):
             )
         given = locals()
         EzPickle.__init__(self, **{name: given[name] for name in ARGUMENTS})
-        from polyworld.world import resolve_world
+        from polyworld.sim.world import resolve_world
 
         # ---- validate every argument before changing anything
         self.dynamics = _choice("dynamics", dynamics, tuple(DYNAMICS))
@@ -540,9 +515,9 @@ class NavigateEnv(gym.Env, EzPickle):
         P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
         self._params = P
         # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
-        # can list near any point, polyworld.motion.slots_for), and the part of each slot (near[0]: how many)
+        # can list near any point, polyworld.sim.motion.slots_for), and the part of each slot (near[0]: how many)
         M = slots_for(self._grid, self._grid_cells, self._radius, float(_sense_cutoff(P)))
-        # and with each cell's list of the parts near it for the step's queries (polyworld.grid.grid_neighbourhoods)
+        # and with each cell's list of the parts near it for the step's queries (polyworld.geometry.grid.grid_neighbourhoods)
         self._grid, self._grid_cells = self.world.part_grid_near(float(_sense_cutoff(P)) + CONTACT_SKIN + self._radius)
         self._cache = np.zeros(((self._roff.shape[0] - 1) * M, 7))
         self._near = np.zeros(M + 1, dtype=np.int64)
@@ -551,7 +526,7 @@ class NavigateEnv(gym.Env, EzPickle):
         outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
         image_H = np.ascontiguousarray(np.vstack([part_halfplanes(self._W, self._woff), outside]))
         image_parts = int(np.searchsorted(self._owner, len(self.world.obstacles)))
-        # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping
+        # the goal-cell field table (polyworld.sim.tasks.TaskTables.fields) of geodesic shaping
         # and its lattice are set on first reset (task_tables); a placeholder of the same
         # dtype and rank until then, and for Euclidean shaping
         self._set_scene(Scene(
@@ -630,7 +605,7 @@ class NavigateEnv(gym.Env, EzPickle):
         self._planner = None
         self._tables = None
         self._pool = None
-        self._stream = None  # MRG32k3a state of the task stream (polyworld.tasks)
+        self._stream = None  # MRG32k3a state of the task stream (polyworld.sim.tasks)
         self._start_pose = np.zeros(3)
 
     # ------------------------------------------------------------------ properties
@@ -639,7 +614,7 @@ class NavigateEnv(gym.Env, EzPickle):
         """The planner of this world and dynamics (built on first use, shared per process).
 
         A unicycle's plans hold only its moves (rotations in place, drives along the
-        heading): :class:`polyworld.planning.Planner` with ``dynamics="unicycle"``.
+        heading): :class:`polyworld.sim.planning.Planner` with ``dynamics="unicycle"``.
         """
         if self._planner is None:
             self._planner = _planner_for(self.world, self.planner_resolution, self.planner_n_theta, self.dynamics)
@@ -770,7 +745,7 @@ class NavigateEnv(gym.Env, EzPickle):
         return float(self.min_goal_distance), math.inf if self.max_goal_distance is None else float(self.max_goal_distance)
 
     def _fallback_for(self, lo: float, hi: float):
-        """The task a draw within ``[lo, hi]`` falls back on (:meth:`polyworld.tasks.TaskTables.fallback`)."""
+        """The task a draw within ``[lo, hi]`` falls back on (:meth:`polyworld.sim.tasks.TaskTables.fallback`)."""
         return self.task_tables.fallback(lo, hi)
 
     # hooks of the step's kernels (NavigateDynamicEnv replaces them)
@@ -797,14 +772,14 @@ class NavigateEnv(gym.Env, EzPickle):
         return self._step_call()
 
     def _draw_extras(self) -> dict:
-        """Extra keyword arguments of :meth:`polyworld.render.Renderer.draw` (none here)."""
+        """Extra keyword arguments of :meth:`polyworld.view.render.Renderer.draw` (none here)."""
         return {}
 
     @property
     def task_tables(self):
-        """The :class:`polyworld.tasks.TaskTables` of this world (tasks and goal-cell fields; built on first use)."""
+        """The :class:`polyworld.sim.tasks.TaskTables` of this world (tasks and goal-cell fields; built on first use)."""
         if self._tables is None:
-            from polyworld.tasks import get_task_tables
+            from polyworld.sim.tasks import get_task_tables
 
             self._tables = get_task_tables(self.world)
             L = self._tables.lattice
@@ -827,11 +802,11 @@ class NavigateEnv(gym.Env, EzPickle):
 
     @property
     def task_pool(self):
-        """The fixed :class:`polyworld.tasks.TaskPool` of ``task_set`` (None without one; built on first use)."""
+        """The fixed :class:`polyworld.sim.tasks.TaskPool` of ``task_set`` (None without one; built on first use)."""
         if self.task_set is None:
             return None
         if self._pool is None:
-            from polyworld.tasks import get_task_pool
+            from polyworld.sim.tasks import get_task_pool
 
             self._pool = get_task_pool(self.planner, self.min_goal_distance, self.max_goal_distance)
         return self._pool
@@ -985,9 +960,9 @@ class NavigateEnv(gym.Env, EzPickle):
     def expert_action(self):
         """An action that follows the planner's path from the current pose (the scripted expert).
 
-        The path (:meth:`polyworld.planning.Planner.plan` to the goal pose, certified
+        The path (:meth:`polyworld.sim.planning.Planner.plan` to the goal pose, certified
         collision-free) is planned on first use in an episode, and again when the
-        robot strays from it, then resampled (:func:`polyworld.planning.densify`) so
+        robot strays from it, then resampled (:func:`polyworld.sim.planning.densify`) so
         that consecutive poses are one step of full speed or full turn apart.
         Holonomic robots move exactly onto the next pose, so they stay on the certified
         path; unicycles (continuous actions) track their plan of rotations in place and
@@ -1063,7 +1038,7 @@ class NavigateEnv(gym.Env, EzPickle):
     def _unicycle_expert(self, q):
         """The unicycle expert's action at pose ``q``: track the plan's moves one by one.
 
-        The plan (:meth:`polyworld.planning.Planner.plan` of the unicycle planner) is a
+        The plan (:meth:`polyworld.sim.planning.Planner.plan` of the unicycle planner) is a
         chain of rotations in place and drives along the heading, each certified to keep
         clearance above the planner's margin.  On a rotation the expert turns in place
         (``v = 0``) towards the move's end heading; on a drive it first turns in place
@@ -1193,7 +1168,7 @@ class NavigateEnv(gym.Env, EzPickle):
 
     def cobstacles(self) -> list:
         """The C-obstacles ``CO(theta) = O (-) R(theta)`` at the robot's current heading (Polygons)."""
-        from polyworld.cspace import cobstacle_parts
+        from polyworld.geometry.cspace import cobstacle_parts
 
         th = float(self._state[S_TH])
         out = []
@@ -1210,7 +1185,7 @@ class NavigateEnv(gym.Env, EzPickle):
             )
             return None
         if self._renderer is None:
-            from polyworld.render import Renderer
+            from polyworld.view.render import Renderer
 
             self._renderer = Renderer(self.world, render_mode=self.render_mode, fps=self.metadata["render_fps"])
         hud = {
@@ -1236,7 +1211,7 @@ class NavigateEnv(gym.Env, EzPickle):
     # ------------------------------------------------------------------ pymunk check
     def _check_pymunk(self):
         """Raise if pymunk disagrees with polyworld about collision outside ``TOUCH_BAND``."""
-        from polyworld.crosscheck import pymunk_intersects
+        from polyworld.geometry.crosscheck import pymunk_intersects
 
         C = self._cache
         M = self._near.shape[0] - 1

@@ -17,8 +17,8 @@ from gymnasium.vector.utils import batch_space
 from polyworld._numba import kernel
 from polyworld._team import _claim, default_threads, launch
 
-from polyworld.motion import _wrap_angle
-from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
+from polyworld.sim.motion import _wrap_angle
+from polyworld.sim.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
     N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
@@ -53,7 +53,7 @@ class Episodes(NamedTuple):
     steps: np.ndarray
     #: bool: ended at the last step, to be reset at the next (NEXT_STEP mode)
     pending: np.ndarray
-    #: int64 (N, STREAM_WORDS): the MRG32k3a task streams (polyworld.tasks)
+    #: int64 (N, STREAM_WORDS): the MRG32k3a task streams (polyworld.sim.tasks)
     rng: np.ndarray
     #: int64: index of the episode's task in the task set (-1: a drawn task)
     task: np.ndarray
@@ -71,7 +71,7 @@ class TaskSource(NamedTuple):
     #: least and largest start-goal distance of drawn tasks
     lo: float
     hi: float
-    #: the arrays of polyworld.tasks.TaskTables that polyworld.tasks._draw_task reads
+    #: the arrays of polyworld.sim.tasks.TaskTables that polyworld.sim.tasks._draw_task reads
     tparams: np.ndarray
     nodes: np.ndarray
     labels: np.ndarray
@@ -135,7 +135,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
 
     Mirrors :meth:`NavigateEnv.reset` without options: with a task set
     (``tasks.pool_starts`` not empty) the pool index is ``_draw_index(rng[i], pool
-    size)``; otherwise :func:`polyworld.tasks._draw_task` draws a fresh task into
+    size)``; otherwise :func:`polyworld.sim.tasks._draw_task` draws a fresh task into
     ``drawn[i]`` (the fallback task if it gives up).  :func:`_navigate_reset` then
     computes distances, potential and observation.  The bundles are named or plain tuples.
     """
@@ -430,8 +430,8 @@ class NavigateVectorEnv(VectorEnv):
     ## Starting State: fresh certified tasks inside the kernel
 
     Every reset, autoresets included, draws a fresh task inside the kernel, exactly as
-    the single environment does (:func:`polyworld.tasks._draw_task` on the world's
-    :class:`polyworld.tasks.TaskTables`, built once per process and shared with the
+    the single environment does (:func:`polyworld.sim.tasks._draw_task` on the world's
+    :class:`polyworld.sim.tasks.TaskTables`, built once per process and shared with the
     single environment; see NavigateEnv's Starting State): microseconds, no planner
     call, no pool.  Each environment keeps an MRG32k3a stream (seeded from its integer
     seed through ``numpy.random.SeedSequence``) that the draw consumes.  With
@@ -465,7 +465,7 @@ class NavigateVectorEnv(VectorEnv):
     reports the key: all of them every step, except ``shortest_path_length``, reported
     only for tasks of the task set); ``full_info=False`` returns ``{}`` for speed.
     ``render()`` (``render_mode="rgb_array"``) draws the first ``render_envs``
-    environments with :class:`polyworld.render.Renderer` and tiles them into one
+    environments with :class:`polyworld.view.render.Renderer` and tiles them into one
     ``(H, W, 3)`` uint8 frame.
 
     ## Arguments
@@ -643,12 +643,12 @@ class NavigateVectorEnv(VectorEnv):
 
     @property
     def task_pool(self):
-        """The fixed :class:`polyworld.tasks.TaskPool` of ``task_set`` (None without one)."""
+        """The fixed :class:`polyworld.sim.tasks.TaskPool` of ``task_set`` (None without one)."""
         return self._pool
 
     @property
     def task_tables(self):
-        """The :class:`polyworld.tasks.TaskTables` fresh tasks are drawn from."""
+        """The :class:`polyworld.sim.tasks.TaskTables` fresh tasks are drawn from."""
         return self._tables
 
     @property
@@ -969,7 +969,7 @@ class NavigateVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ rendering
     def _frames(self) -> list:
-        from polyworld.render import Renderer
+        from polyworld.view.render import Renderer
 
         if self._renderer is None:
             self._renderer = Renderer(self.world, size=(RENDER_TILE, RENDER_TILE), render_mode="rgb_array")

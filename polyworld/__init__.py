@@ -6,17 +6,19 @@ intersection test (:func:`intersects`, :func:`contacts`), configuration-space ob
 by the star algorithm (:func:`cobstacle`, :func:`cobstacle_slices`) and GJK distances in
 2D and 3D (:func:`distance`, :func:`closest_points`, :func:`signed_distance`).
 
-Two layers, dependencies pointing one way:
+Layers as subpackages, dependencies pointing one way (checked on the AST of every
+import by ``tests/test_layers.py``):
 
-* **geometry** — ``errors``, ``constants``, ``results``, ``se2``, ``polygon``,
-  ``decompose``, ``contact``, ``cspace``, ``gjk``, ``polyhedron``, ``batch``,
-  ``grid`` (a uniform grid over convex parts' boxes, the broad phase of queries near
-  a point), ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
-  queries, no notion of a world, a robot's motion or an environment;
-* **simulation** — ``world``, ``motion``, ``moving``, ``sweep``, ``multisweep``, ``planning``, ``tasks``, ``lidar``,
-  ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs`` (with
-  ``multi``, the public name of the multi-robot ParallelEnv of ``polyworld.envs.multi``), built on the
-  geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).
+* :mod:`polyworld.geometry` — the seed's algorithms: shapes and queries, no notion of a
+  world, a robot's motion or an environment;
+* :mod:`polyworld.sim` — the world model built on them: worlds, moving obstacles,
+  conservative motion, the planner and tasks;
+* :mod:`polyworld.view` — drawing: renderer, plots and the keyboard player;
+* base modules here — ``constants``, ``errors``, ``results`` and the private ``_checks``,
+  ``_numba``, ``_team``, ``_registration``: imported by every layer, importing none;
+* the Gymnasium environments live in :mod:`polyworld.envs` (``envs/`` in a checkout),
+  above all of these; :mod:`polyworld.multi` is the public alias of its multi-robot
+  ParallelEnv.
 
 Public names are loaded lazily, so ``import polyworld`` is cheap: it registers the
 environments (string entry points) and compiles nothing until a name is used.
@@ -32,33 +34,33 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "GeometryError": "polyworld.errors",
     "PolyworldError": "polyworld.errors",
-    "Polygon": "polyworld.polygon",
-    "wrap_angle": "polyworld.se2",
-    "transform_points": "polyworld.se2",
-    "intersects": "polyworld.contact",
-    "contacts": "polyworld.contact",
-    "Contact": "polyworld.contact",
-    "cobstacle": "polyworld.cspace",
-    "cobstacle_slices": "polyworld.cspace",
-    "cobstacle_parts": "polyworld.cspace",
-    "distance": "polyworld.gjk",
-    "closest_points": "polyworld.gjk",
-    "signed_distance": "polyworld.gjk",
-    "DistanceResult": "polyworld.gjk",
-    "Polyhedron": "polyworld.polyhedron",
-    "PolygonSet": "polyworld.batch",
-    "PolyhedronSet": "polyworld.batch",
-    "batch_distance": "polyworld.batch",
-    "batch_intersects": "polyworld.batch",
-    "distances_to_set": "polyworld.batch",
-    "World": "polyworld.world",
-    "advance": "polyworld.motion",
-    "MovingObstacle": "polyworld.moving",
-    "advance_moving": "polyworld.sweep",
-    "cast_rays": "polyworld.lidar",
+    "Polygon": "polyworld.geometry.polygon",
+    "wrap_angle": "polyworld.geometry.se2",
+    "transform_points": "polyworld.geometry.se2",
+    "intersects": "polyworld.geometry.contact",
+    "contacts": "polyworld.geometry.contact",
+    "Contact": "polyworld.geometry.contact",
+    "cobstacle": "polyworld.geometry.cspace",
+    "cobstacle_slices": "polyworld.geometry.cspace",
+    "cobstacle_parts": "polyworld.geometry.cspace",
+    "distance": "polyworld.geometry.gjk",
+    "closest_points": "polyworld.geometry.gjk",
+    "signed_distance": "polyworld.geometry.gjk",
+    "DistanceResult": "polyworld.geometry.gjk",
+    "Polyhedron": "polyworld.geometry.polyhedron",
+    "PolygonSet": "polyworld.geometry.batch",
+    "PolyhedronSet": "polyworld.geometry.batch",
+    "batch_distance": "polyworld.geometry.batch",
+    "batch_intersects": "polyworld.geometry.batch",
+    "distances_to_set": "polyworld.geometry.batch",
+    "World": "polyworld.sim.world",
+    "advance": "polyworld.sim.motion",
+    "MovingObstacle": "polyworld.sim.moving",
+    "advance_moving": "polyworld.sim.sweep",
+    "cast_rays": "polyworld.geometry.lidar",
     "InfeasibleError": "polyworld.errors",
-    "Planner": "polyworld.planning",
-    "TaskPool": "polyworld.tasks",
+    "Planner": "polyworld.sim.planning",
+    "TaskPool": "polyworld.sim.tasks",
     "clear_cache": "polyworld._numba",
 }
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .errors import GeometryError
+from polyworld.errors import GeometryError
 
 __all__ = ["finite", "positive", "nonneg", "count", "as_pose", "as_points", "convex"]
 
@@ -121,7 +121,7 @@ def as_points(value, name: str, ncols=(2,), min_rows: int = 0) -> np.ndarray:
 
 
 def convex(P, name: str, hint: str):
-    """``P`` (a :class:`polyworld.polygon.Polygon`) if it is convex; otherwise an error
+    """``P`` (a :class:`polyworld.geometry.polygon.Polygon`) if it is convex; otherwise an error
     listing its reflex vertices and ``hint``, what to do instead."""
     if not P.is_convex:
         raise GeometryError(f"{name} is not convex (reflex vertices {P.reflex_vertices().tolist()}): {hint}")

@@ -19,7 +19,7 @@ Every kernel of the package is compiled through :func:`kernel`; no module calls
     the kernel creates no array, list or other reference-counted object (it only reads
     and writes arrays it is given), so it is compiled without numba's reference
     counting (the private option ``_nrt=False``, tested on the numba versions that
-    ``pyproject.toml`` admits; ``tests/geometry/test_numba.py`` guards it).  A
+    ``pyproject.toml`` admits; ``tests/test_numba.py`` guards it).  A
     batched kernel that passes bundles of arrays to a callee on every iteration
     needs it most: with reference counting each call increments and decrements the
     count of every array of the bundles, atomically, on counts the threads share.

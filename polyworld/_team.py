@@ -36,7 +36,7 @@ import threading
 import numba
 import numpy as np
 
-from ._numba import _fetch_add, kernel
+from polyworld._numba import _fetch_add, kernel
 
 __all__ = ["Team", "team", "launch", "default_threads"]
 

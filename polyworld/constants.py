@@ -74,7 +74,7 @@ EPA_REL_TOL = 1e-10
 #: face plane lies on it (coplanar points do not create sliver faces).
 HULL_REL_EPS = 1e-10
 
-#: Padding of the lidar's culling grid (relative; polyworld.lidar.lidar_grid): each
+#: Padding of the lidar's culling grid (relative; polyworld.geometry.lidar.lidar_grid): each
 #: edge is listed in every cell that its bounding box, grown by ``LIDAR_GRID_PAD * s``
 #: world units, meets, and a ray stops walking cells once the next one starts that far
 #: beyond its nearest hit.  It must exceed the round-off of a computed hit point and of
@@ -83,7 +83,7 @@ HULL_REL_EPS = 1e-10
 #: so small that it adds no measurable work.  Loosening it costs only speed.
 LIDAR_GRID_PAD = 1e-9
 
-#: Padding of the part grid (relative; polyworld.grid): a query for the box of half
+#: Padding of the part grid (relative; polyworld.geometry.grid): a query for the box of half
 #: side ``e`` about a point visits the cells that the box grown by ``PART_GRID_PAD * s``
 #: world units meets, so that a part its caller's exact test keeps (a box gap or a
 #: disc-to-box distance within ``e``, computed with a few ulps of round-off, ~1e-15
@@ -100,7 +100,7 @@ ROTATION_TOL = 1e-9
 #: Width in world units of the band around touching in which polyworld and pymunk
 #: may disagree about collision.  pymunk computes in float64 too but through
 #: different formulas (SAT with its own slop); within 1e-7 of touching either answer
-#: is defensible.  Used by :mod:`polyworld.crosscheck` and its tests.
+#: is defensible.  Used by :mod:`polyworld.geometry.crosscheck` and its tests.
 #: Measured (pymunk 7.4, 12,000 random pairs, most placed within 1e-13..1e-2 of
 #: touching): every disagreement had ``|signed GJK distance| <= 3.5e-12`` at
 #: coordinates below 5, ``<= 6.9e-12`` at 1e5, always polyworld "touching" (it counts
@@ -124,7 +124,7 @@ ADVANCE_MAX_ITERS = 64
 #: at its coordinates.
 CONTACT_SKIN = 1e-6
 
-#: Planner safety margin in world units (polyworld.planning): every lattice node and
+#: Planner safety margin in world units (polyworld.sim.planning): every lattice node and
 #: every certified motion of a plan keeps a clearance above PLAN_MARGIN from every
 #: obstacle, so a follower that deviates from the plan by less than that (round-off,
 #: the env's conservative advancement stopping CONTACT_SKIN short) never touches.

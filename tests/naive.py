@@ -565,7 +565,7 @@ def egocentric_image(world, pose, goal, n, extent, success_radius, band):
     the centre lies within ``band`` of a boundary of that channel (either answer is
     right there).
     """
-    from polyworld.world import WALL_THICKNESS
+    from polyworld.sim.world import WALL_THICKNESS
 
     x, y, th = (float(v) for v in pose)
     gx, gy = (float(v) for v in goal)

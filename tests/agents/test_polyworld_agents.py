@@ -36,7 +36,7 @@ START, GOAL = (2.0, 5.0, 0.0), (8.0, 5.0)
 @pytest.fixture(scope="module")
 def empty_world_file(tmp_path_factory):
     """An obstacle-free 10 x 10 world (walls only), saved as JSON for the command line."""
-    from polyworld.world import World
+    from polyworld.sim.world import World
 
     path = tmp_path_factory.mktemp("world") / "empty.json"
     World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0)).save(path)
@@ -45,7 +45,7 @@ def empty_world_file(tmp_path_factory):
 
 def test_planner_spl_is_one_on_a_straight_line(empty_world_file):
     """Obstacle-free, start and goal on a lattice line: the expert drives the shortest path, SPL = 1."""
-    from polyworld.world import World
+    from polyworld.sim.world import World
 
     world = World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0))
     result = evaluate.evaluate(NAV, ["planner"], n_episodes=3, seed=0, env_kwargs={"world": world},
@@ -61,7 +61,7 @@ def test_planner_spl_is_one_on_a_straight_line(empty_world_file):
 
 def test_spl_is_below_one_for_a_detour():
     """A policy that wanders (random) scores SPL 0 when it fails; SPL never exceeds success."""
-    from polyworld.world import World
+    from polyworld.sim.world import World
 
     world = World(obstacles=[], bounds=(0.0, 0.0, 10.0, 10.0))
     result = evaluate.evaluate(NAV, ["random"], n_episodes=2, seed=0, env_kwargs={"world": world},
@@ -192,7 +192,7 @@ def test_record_draws_witnesses_and_hud(tmp_path):
     import imageio.v3 as iio
     import numpy as np
     import record
-    from polyworld.render import COLORS
+    from polyworld.view.render import COLORS
 
     out = record.record(NAV, "planner", tmp_path / "clip", n_episodes=1, seed=3, formats=("gif",), size=200,
                         max_steps=6, hold=0)

@@ -1,4 +1,4 @@
-"""Tests of moving obstacles (polyworld/moving.py), the relative-motion sweep (polyworld/sweep.py)
+"""Tests of moving obstacles (polyworld/sim/moving.py), the relative-motion sweep (polyworld/sim/sweep.py)
 and NavigateDynamic-v0 (envs/dynamic.py, envs/_dynamic.py).
 
 Every overlap and tunnelling check is judged by tests/naive.py (edge-by-edge tests in
@@ -25,10 +25,10 @@ from polyworld._registration import DYNAMIC_IDS
 from polyworld.envs.dynamic import NavigateDynamicEnv, NavigateDynamicVectorEnv
 from polyworld.envs.navigate import NavigateEnv
 from polyworld.envs.vector import INFO_KEYS
-from polyworld.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
-from polyworld.polygon import Polygon
-from polyworld.sweep import advance_moving
-from polyworld.world import World
+from polyworld.sim.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
+from polyworld.geometry.polygon import Polygon
+from polyworld.sim.sweep import advance_moving
+from polyworld.sim.world import World
 
 ENV_ID = "polyworld/NavigateDynamic-v0"
 ROBOT = Polygon.box(0.5, 0.3)
@@ -471,7 +471,7 @@ def test_parallel_vector_kernel_equals_serial():
 
 
 def test_render_draws_the_moving_obstacles(tmp_path):
-    from polyworld.render import COLORS, save_png
+    from polyworld.view.render import COLORS, save_png
 
     env = gym.make(ENV_ID, render_mode="rgb_array")
     env.reset(seed=0)
@@ -520,7 +520,7 @@ def test_other_dynamics_and_actions_never_overlap(kw):
 def test_time_of_contact_of_two_moving_bodies():
     """Two bodies each on its own SE(2) line (the robot-robot building block), fast and spinning: never overlap before t."""
     from polyworld.errors import GeometryError
-    from polyworld.sweep import time_of_contact
+    from polyworld.sim.sweep import time_of_contact
 
     rng = np.random.default_rng(5)
     rod = Polygon.box(1.6, 0.04)

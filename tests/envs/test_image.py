@@ -1,4 +1,4 @@
-"""Image observations of NavigateEnv (observation_mode="image" / "image+vector"; polyworld/raster.py).
+"""Image observations of NavigateEnv (observation_mode="image" / "image+vector"; polyworld/geometry/raster.py).
 
 The rasterizer is checked against the pixel-by-pixel reference of tests/naive.py
 (``naive.egocentric_image``) on random worlds and poses with fixed seeds, and on
@@ -73,9 +73,9 @@ def test_matches_the_pixel_by_pixel_reference_on_random_poses(world, robot, n, e
 
 
 def test_obstacle_channel_is_polygon_contains_at_the_pixel_centres():
-    """A second reference: Polygon.contains (closed, REL_EPS) at polyworld.raster.pixel_centres, 64 x 64."""
-    from polyworld.raster import pixel_centres
-    from polyworld.world import WALL_THICKNESS
+    """A second reference: Polygon.contains (closed, REL_EPS) at polyworld.geometry.raster.pixel_centres, 64 x 64."""
+    from polyworld.geometry.raster import pixel_centres
+    from polyworld.sim.world import WALL_THICKNESS
 
     env = NavigateEnv(world="cluttered", observation_mode="image")
     xmin, ymin, xmax, ymax = env.world.bounds

@@ -11,7 +11,7 @@ import numpy as np
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld.envs._kernels import N_PARAMS, N_STATE, Buffers, Scene
 from polyworld.envs.navigate import NavigateEnv
-from polyworld.motion import DYNAMICS, part_bounds
+from polyworld.sim.motion import DYNAMICS, part_bounds
 
 
 def test_scene_holds_the_bounds_and_the_integer_settings():

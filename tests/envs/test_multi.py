@@ -10,9 +10,9 @@ import pytest
 pytest.importorskip("pettingzoo")
 
 import polyworld.multi  # noqa: E402
-from polyworld.polygon import Polygon  # noqa: E402
-from polyworld.world import World  # noqa: E402
-from tests import naive  # noqa: E402
+from polyworld.geometry.polygon import Polygon  # noqa: E402
+from polyworld.sim.world import World  # noqa: E402
+import naive  # noqa: E402
 
 
 def _gap_world(gap: float) -> World:
@@ -256,7 +256,7 @@ def test_success_terminates_and_parks():
 
 
 def test_render_draws_every_robot(tmp_path):
-    from polyworld.render import save_png
+    from polyworld.view.render import save_png
 
     env = polyworld.multi.parallel_env(num_robots=4, task="swap", render_mode="rgb_array")
     env.reset(seed=0)

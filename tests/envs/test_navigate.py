@@ -18,9 +18,9 @@ import pytest
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
 from polyworld.envs.navigate import DISCRETE_ACTIONS, ArgumentError, NavigateEnv
-from polyworld.lidar import _cast_rays, cast_rays, ray_angles
-from polyworld.polygon import Polygon
-from polyworld.world import World
+from polyworld.geometry.lidar import _cast_rays, cast_rays, ray_angles
+from polyworld.geometry.polygon import Polygon
+from polyworld.sim.world import World
 
 #: Warnings tolerated from the checkers, each with the reason.
 ALLOWED_WARNINGS = (
@@ -497,7 +497,7 @@ def test_pymunk_check_mode():
     cx, cy = O.centroid
     env._state[:3] = (cx, cy, 0.0)
     from polyworld.envs._kernels import _sense_cutoff
-    from polyworld.motion import _pair_distances_near, _place
+    from polyworld.sim.motion import _pair_distances_near, _place
 
     _place(env._R, cx, cy, 0.0, env._RW)
     # the cache's slots at the new pose (the parts near it), then a small positive distance claimed for all

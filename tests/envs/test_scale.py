@@ -15,15 +15,16 @@ import math
 
 import gymnasium as gym
 import naive
+from rollouts import run_equivalence
 import numpy as np
 import pytest
 
 import polyworld as pw
 from polyworld.envs._kernels import N_STATE, Buffers
-from polyworld.grid import G_H, G_NX, G_NY, G_X0, G_Y0, _grid_near, grid_neighbourhoods, grid_query, part_grid
-from polyworld.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, slots_for, world_grid
-from polyworld.planning import DEFAULT_RESOLUTION, MAX_NODES, Planner, densify, get_planner, lattice_resolution
-from polyworld.tasks import FIELD_MAX_BYTES, TASK_RESOLUTION, get_task_tables
+from polyworld.geometry.grid import G_H, G_NX, G_NY, G_X0, G_Y0, _grid_near, grid_neighbourhoods, grid_query, part_grid
+from polyworld.sim.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, slots_for, world_grid
+from polyworld.sim.planning import DEFAULT_RESOLUTION, MAX_NODES, Planner, densify, get_planner, lattice_resolution
+from polyworld.sim.tasks import FIELD_MAX_BYTES, TASK_RESOLUTION, get_task_tables
 
 
 def _box_gap(box, x, y):
@@ -158,7 +159,7 @@ def test_pair_distances_near_equals_the_scan_over_all_parts(world, lists):
 
 def test_slots_bound_the_parts_any_query_lists():
     """grid_capacity bounds what a query reports anywhere (brute force over many centres), and is K for e = inf."""
-    from polyworld.grid import grid_capacity
+    from polyworld.geometry.grid import grid_capacity
 
     for world in _worlds():
         G, C = world.part_grid
@@ -204,12 +205,6 @@ def test_env_with_the_grid_equals_the_env_scanning_every_part(env_id):
 
 def test_vector_env_equals_single_envs_on_a_large_world():
     """The vector env and the single envs give the same steps on a 192-obstacle world (the grid in both)."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from test_vector import run_equivalence
-
     world = pw.World.generate(192, bounds=(0, 0, 40, 40), seed=3)
     run_equivalence("polyworld/Navigate-v0", n=3, steps=600, world=world)
 
@@ -248,7 +243,7 @@ def test_too_fine_a_lattice_names_the_value_and_the_fix():
 
 def _landmark_tables(monkeypatch, world):
     """TaskTables of ``world`` forced to landmarks: the fields of every cell made not to fit."""
-    import polyworld.tasks as tasks
+    import polyworld.sim.tasks as tasks
 
     nx, ny, nt = get_task_tables(world).lattice.shape
     monkeypatch.setattr(tasks, "FIELD_MAX_BYTES", 2 * tasks.FIELD_LANDMARKS * nx * ny * (nt + 2))  # the landmarks' table
@@ -311,9 +306,6 @@ def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
         assert np.isfinite(r)
         if term or trunc:
             env.reset()
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from test_vector import run_equivalence
-
     run_equivalence("polyworld/Navigate-v0", n=2, steps=300, world=world, shaping="geodesic")
     assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts keep the fields of every cell
 

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import polyworld  # noqa: F401  (registers the IDs)
-from polyworld.planning import DYNAMICS, Planner, _unicycle_edge_mask, densify, get_planner
-from polyworld.world import World
+from polyworld.sim.planning import DYNAMICS, Planner, _unicycle_edge_mask, densify, get_planner
+from polyworld.sim.world import World
 
 #: Round-off allowed in a drive's direction (sine of its angle to the heading): plan
 #: waypoints are sums and products of a few floats of order 10.
@@ -119,7 +119,7 @@ def test_unicycle_plan_in_a_slot_turns_where_there_is_room():
     The slot ends at x = 6: the rod must drive along its heading until it has
     room, and turn only there.
     """
-    from polyworld.polygon import Polygon
+    from polyworld.geometry.polygon import Polygon
 
     floor = Polygon([(0.0, 0.0), (6.0, 0.0), (6.0, 4.7), (0.0, 4.7)])
     roof = Polygon([(0.0, 5.3), (6.0, 5.3), (6.0, 10.0), (0.0, 10.0)])

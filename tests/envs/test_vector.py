@@ -1,4 +1,4 @@
-"""Tests of the native vector environment (envs/vector.py) and the task pools (polyworld/tasks.py).
+"""Tests of the native vector environment (envs/vector.py) and the task pools (polyworld/sim/tasks.py).
 
 The main check is equivalence: environment ``i`` of ``gym.make_vec(id, num_envs=N)``
 reset with ``seed=s`` and N single environments reset with ``seed=s + i``, given the
@@ -19,7 +19,8 @@ from gymnasium.vector import AutoresetMode
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
 from polyworld.envs.vector import CLAIM_CHUNK, INFO_KEYS, PARALLEL_MIN_ENVS, NavigateVectorEnv
-from polyworld.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
+from polyworld.sim.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
+from rollouts import make_vec, obs_row, run_equivalence, same_infos, same_obs  # tests/ is on sys.path (tests/conftest.py)
 
 FAST_IDS = [
     "polyworld/Navigate-v0",
@@ -31,84 +32,6 @@ FAST_IDS = [
 GEODESIC_IDS = ["polyworld/NavigateCorridor-v0", "polyworld/NavigateMaze-v0", "polyworld/NavigatePiano-v0"]
 
 
-def make_vec(env_id, n, **kw):
-    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
-
-
-def _same_obs(a, b):
-    if isinstance(a, dict):
-        return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
-    return np.array_equal(a, b)
-
-
-def _same_infos(a, b):
-    """Equal info dicts of a vector step (nested dicts, arrays of numbers or of objects, the final infos)."""
-    if isinstance(a, dict):
-        return isinstance(b, dict) and set(a) == set(b) and all(_same_infos(a[k], b[k]) for k in a)
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype == object:
-        return a.shape == b.shape and all(_same_infos(x, y) for x, y in zip(a.ravel(), b.ravel()))
-    return np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
-
-
-def _row(obs, i):
-    if isinstance(obs, dict):
-        return {k: v[i] for k, v in obs.items()}
-    return obs[i]
-
-
-def _check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info):
-    where = f"step {t}, env {i}"
-    assert _same_obs(_row(vo, i), o), where
-    assert vr[i] == r, (where, vr[i], r)
-    assert bool(vte[i]) == te and bool(vtr[i]) == tr, where
-    for k in INFO_KEYS:
-        if k not in info:  # shortest_path_length of a drawn task: not computed, masked out
-            assert k == "shortest_path_length" and not vinfo["_" + k][i], (where, k)
-            continue
-        assert vinfo[k][i] == info[k], (where, k, vinfo[k][i], info[k])
-        assert vinfo["_" + k][i]
-
-
-def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STEP, **kw):
-    """Step a vector env and n single envs side by side; return the counts of (terminations, truncations)."""
-    venv = make_vec(env_id, n, autoreset_mode=mode, **kw)
-    singles = [gym.make(env_id, **kw) for _ in range(n)]
-    vo, vinfo = venv.reset(seed=seed)
-    for i, e in enumerate(singles):
-        o, info = e.reset(seed=seed + i)
-        _check_same(-1, i, vo, np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), vinfo, o, 0.0, False, False, info)
-    venv.action_space.seed(seed)
-    done = [False] * n
-    counts = [0, 0]
-    for t in range(steps):
-        actions = venv.action_space.sample()
-        vo, vr, vte, vtr, vinfo = venv.step(actions)
-        for i, e in enumerate(singles):
-            if mode is AutoresetMode.NEXT_STEP and done[i]:
-                o, info = e.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, info = e.step(actions[i])
-                counts[0] += te
-                counts[1] += tr and not te
-                if mode is AutoresetMode.SAME_STEP and (te or tr):
-                    assert vinfo["_final_obs"][i] and vinfo["_final_info"][i]
-                    assert _same_obs(_row(vinfo["final_obs"], i), o), (t, i)
-                    for k in INFO_KEYS:
-                        fi = vinfo["final_info"]
-                        assert fi["_" + k][i] == (k in info), (t, i, k)
-                        assert k not in info or fi[k][i] == info[k], (t, i, k)
-                    o, info = e.reset()
-                elif mode is AutoresetMode.SAME_STEP:
-                    assert not vinfo["_final_obs"][i]
-            _check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info)
-            done[i] = te or tr
-    venv.close()
-    return counts
-
-
-# ----------------------------------------------------------------------------- equivalence
 @pytest.mark.parametrize("env_id", FAST_IDS)
 def test_equivalence_with_single_envs_1000_steps(env_id):
     """Truncations at 250 (300) steps: at least 3 autoresets per environment."""
@@ -200,7 +123,7 @@ def test_shapes_spaces_and_infos(env_id):
     flags = term.copy(), trunc.copy()
     venv.step(venv.action_space.sample())
     venv.reset()
-    assert _same_obs(obs, keep[0]) and np.array_equal(rew, keep[1])
+    assert same_obs(obs, keep[0]) and np.array_equal(rew, keep[1])
     assert np.array_equal(term, flags[0]) and np.array_equal(trunc, flags[1])
 
 
@@ -313,7 +236,7 @@ def test_threaded_and_serial_steps_agree_bit_for_bit(mode):
         t.join()
         for r in (ra, res["c"]):
             assert all(np.array_equal(x, y) for x, y in zip(r[:4], rb[:4]))
-            assert _same_infos(r[4], rb[4])
+            assert same_infos(r[4], rb[4])
 
 
 def test_bad_actions_name_the_value_and_change_nothing():
@@ -404,14 +327,14 @@ def test_sb3_adapter_equals_the_vector_env_in_same_step_mode(env_id, kw):
     venv = SB3VecEnv(make_vec(env_id, n, max_episode_steps=7, **kw))
     ref = make_vec(env_id, n, max_episode_steps=7, autoreset_mode=AutoresetMode.SAME_STEP, **kw)
     venv.seed(3)
-    assert _same_obs(venv.reset(), ref.reset(seed=3)[0])
+    assert same_obs(venv.reset(), ref.reset(seed=3)[0])
     rng = np.random.default_rng(0)
     ended = 0
     for _ in range(30):
         a = rng.uniform(-1.5, 1.5, size=(n, 3)).astype(np.float32)
         obs, rew, dones, infos = venv.step(a)
         robs, rrew, rterm, rtrunc, rinfos = ref.step(a)
-        assert _same_obs(obs, robs) and rew.dtype == np.float32 and np.array_equal(rew, rrew.astype(np.float32))
+        assert same_obs(obs, robs) and rew.dtype == np.float32 and np.array_equal(rew, rrew.astype(np.float32))
         assert np.array_equal(dones, rterm | rtrunc) and len(infos) == n
         fi = rinfos["final_info"]
         for i in range(n):
@@ -423,7 +346,7 @@ def test_sb3_adapter_equals_the_vector_env_in_same_step_mode(env_id, kw):
             got = {k: v for k, v in infos[i].items() if k not in ("terminal_observation", "TimeLimit.truncated")}
             assert got == want and all(type(got[k]) is type(want[k]) for k in want)
             assert infos[i]["TimeLimit.truncated"] is bool(rtrunc[i] and not rterm[i])
-            assert _same_obs(infos[i]["terminal_observation"], _row(rinfos["final_obs"], i))
+            assert same_obs(infos[i]["terminal_observation"], obs_row(rinfos["final_obs"], i))
     assert ended >= n
 
 

@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 import polyworld, polyworld.envs
 from numba.core.dispatcher import Dispatcher
-from polyworld import gjk
+from polyworld.geometry import gjk
 # first of all, the kernel that the test made sure the checkout had cached
 square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 dist = float(gjk._gjk2d(square, square + 2.0)[0])
@@ -86,7 +86,7 @@ def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path
     # to load from its own copy; then every kernel the checkout has cached so far.
     from numba.core.dispatcher import Dispatcher
 
-    from polyworld import gjk
+    from polyworld.geometry import gjk
 
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     gjk._gjk2d(square, square + 2.0)
@@ -112,7 +112,7 @@ def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path
 
 def test_read_only_package_folder_caches_in_the_user_cache(tmp_path, monkeypatch):
     """Where the package's own folder is not writable, the kernels go to the user's cache."""
-    from polyworld import _numba, gjk
+    from polyworld import _numba; from polyworld.geometry import gjk
 
     monkeypatch.delenv("POLYWORLD_CACHE_DIR", raising=False)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)

@@ -10,7 +10,7 @@ import pytest
 
 import naive
 import polyworld as pw
-from polyworld.batch import (
+from polyworld.geometry.batch import (
     PolygonSet,
     PolyhedronSet,
     CLAIM_PAIRS,
@@ -26,7 +26,7 @@ from polyworld.batch import (
     distances_to_set,
 )
 from polyworld.constants import length_scale
-from polyworld.polyhedron import _gjk3d
+from polyworld.geometry.polyhedron import _gjk3d
 
 #: The 3D tests' xdist group, with tests/geometry/test_polyhedron.py's: one worker compiles the 3D
 #: kernels on a cold cache (minutes; make test runs --dist loadgroup).

@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon
-from polyworld.contact import (
+from polyworld.geometry.contact import (
     _SCAN_MAX_PAIRS,
     Contact,
     _intersects_convex,

@@ -1,4 +1,4 @@
-"""Cross-check against pymunk (polyworld.crosscheck): contact test and GJK vs Chipmunk."""
+"""Cross-check against pymunk (polyworld.geometry.crosscheck): contact test and GJK vs Chipmunk."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from polyworld import GeometryError, Polygon, distance, intersects
 from polyworld.constants import TOUCH_BAND
-from polyworld.crosscheck import (
+from polyworld.geometry.crosscheck import (
     CrossCheck,
     check_many,
     compare,

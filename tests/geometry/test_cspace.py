@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon, cobstacle, cobstacle_slices, contacts, intersects
-from polyworld.cspace import _star, _star_slices, cobstacle_parts
+from polyworld.geometry.cspace import _star, _star_slices, cobstacle_parts
 
 
 def rot(V, t):

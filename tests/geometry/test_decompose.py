@@ -1,4 +1,4 @@
-"""Convex decomposition (polyworld.decompose): ear clipping + Hertel-Mehlhorn.
+"""Convex decomposition (polyworld.geometry.decompose): ear clipping + Hertel-Mehlhorn.
 
 Every decomposition is checked for the same properties: the pieces are strictly
 convex CCW arrays that Polygon accepts unchanged, their vertices are vertices of the
@@ -19,7 +19,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon
-from polyworld.decompose import convex_decomposition, triangulate
+from polyworld.geometry.decompose import convex_decomposition, triangulate
 
 
 def _area(V, o) -> float:

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 import naive
 import polyworld as pw
-from polyworld.gjk import _gjk2d, _penetration2d, _support2d
+from polyworld.geometry.gjk import _gjk2d, _penetration2d, _support2d
 from polyworld.results import Status
 
 SEED = 20261213
@@ -390,8 +390,8 @@ def test_bad_shapes_raise():
 
 
 def test_polyhedron_dispatch(monkeypatch):
-    """Two Polyhedra go to polyworld.polyhedron's 3D functions; mixing raises."""
-    fake = types.ModuleType("polyworld.polyhedron")
+    """Two Polyhedra go to polyworld.geometry.polyhedron's 3D functions; mixing raises."""
+    fake = types.ModuleType("polyworld.geometry.polyhedron")
 
     class Polyhedron:
         pass
@@ -401,7 +401,7 @@ def test_polyhedron_dispatch(monkeypatch):
     fake.distance3d = lambda A, B, pose: calls.append(("d", pose)) or 1.5
     fake.closest_points3d = lambda A, B, pose: calls.append(("c", pose)) or "c3"
     fake.signed_distance3d = lambda A, B, pose: calls.append(("s", pose)) or "s3"
-    monkeypatch.setitem(sys.modules, "polyworld.polyhedron", fake)
+    monkeypatch.setitem(sys.modules, "polyworld.geometry.polyhedron", fake)
     P, Q = Polyhedron(), Polyhedron()
     pose3 = (np.eye(3), np.zeros(3))
     assert pw.distance(P, Q, pose3) == 1.5
@@ -417,8 +417,8 @@ def test_polyhedron_dispatch(monkeypatch):
 
 @pytest.mark.xdist_group("kernels3d")  # with test_polyhedron.py: one worker compiles the 3D kernels
 def test_polyhedron_dispatch_real_module():
-    """With the real polyworld.polyhedron: two unit tetrahedra 2 apart along x."""
-    ph = pytest.importorskip("polyworld.polyhedron")
+    """With the real polyworld.geometry.polyhedron: two unit tetrahedra 2 apart along x."""
+    ph = pytest.importorskip("polyworld.geometry.polyhedron")
     T = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
     P, Q = ph.Polyhedron(T), ph.Polyhedron(T + [3.0, 0.0, 0.0])
     assert pw.distance(P, Q) == pytest.approx(2.0, abs=1e-12)
@@ -434,7 +434,7 @@ def test_kernels_callable_from_other_kernels():
     (dist, ax, ay, bx, by, nx, ny, iters, status)."""
     from numba import njit
 
-    from polyworld.gjk import _gjk2d_range
+    from polyworld.geometry.gjk import _gjk2d_range
 
     @njit
     def caller(A, B, V):
@@ -456,7 +456,7 @@ def test_compiled_kernel_matches_its_python_source_bit_for_bit():
     arrays with ranges that do not start at row 0 (the batch layout), and on degenerate
     point sets (repeated and collinear points, where a missing division guard would
     now give inf or nan silently instead of raising)."""
-    from polyworld.gjk import _gjk2d_normal, _gjk2d_range
+    from polyworld.geometry.gjk import _gjk2d_normal, _gjk2d_range
 
     rng = np.random.default_rng(SEED + 11)
     shapes = [C(naive.random_convex(rng)) + rng.uniform(-3, 3, 2) for _ in range(60)]

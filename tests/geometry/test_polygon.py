@@ -1,4 +1,4 @@
-"""Polygons as CCW vertex lists and as half-planes (polyworld.polygon, seed F.1), and SE(2) poses (polyworld.se2)."""
+"""Polygons as CCW vertex lists and as half-planes (polyworld.geometry.polygon, seed F.1), and SE(2) poses (polyworld.geometry.se2)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from polyworld import GeometryError, Polygon
 from polyworld.constants import REL_EPS, length_scale
-from polyworld.polygon import as_polygon
-from polyworld.se2 import (
+from polyworld.geometry.polygon import as_polygon
+from polyworld.geometry.se2 import (
     _transform,
     _wrap_angle,
     as_pose,

@@ -1,4 +1,4 @@
-"""Tests of polyworld.polyhedron: the 3D hull, GJK distance and EPA depth (seed F.5).
+"""Tests of polyworld.geometry.polyhedron: the 3D hull, GJK distance and EPA depth (seed F.5).
 
 References are the brute-force functions of the "3D polyhedra" section of
 tests/naive.py, which never use a hull: all point triples and pairs of the input.
@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 import polyworld as pw
 from polyworld.constants import HULL_REL_EPS, length_scale
 from polyworld.errors import GeometryError
-from polyworld.polyhedron import (
+from polyworld.geometry.polyhedron import (
     Polyhedron,
     _gjk3d,
     _signed3d,

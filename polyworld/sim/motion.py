@@ -1,0 +1,614 @@
+"""Robot motion between steps: dynamics and continuous collision by conservative advancement.
+
+Dynamics
+--------
+Actions are normalized to ``[-1, 1]``.  Two models map them to a body-frame velocity
+held constant over one step of length ``dt``:
+
+* holonomic: ``a = (a_x, a_y, a_w) -> (v_x, v_y, w) = (a_x v_max, a_y v_max, a_w w_max)``;
+* unicycle:  ``a = (a_v, a_w)      -> (v_x, v_y, w) = (a_v v_max, 0, a_w w_max)``.
+
+The step's displacement uses the midpoint heading (a second-order rule):
+``dtheta = w dt`` and ``dp = Rot(theta + dtheta / 2) (v_x, v_y) dt``.  Between the
+two end poses the robot follows the straight line in ``(x, y, theta)``,
+``q(t) = q0 + t (dp, dtheta)`` for ``t`` in ``[0, 1]``, and that path is what is
+checked for collision.
+
+Conservative advancement
+------------------------
+Mirtich, "Impulse-based dynamic simulation of rigid body systems", PhD thesis,
+Berkeley 1996, ch. 2; Tang, Kim & Manocha, "C2A: controlled conservative advancement
+for continuous collision detection of polygonal models", ICRA 2009.
+
+Let ``A(t)`` be a convex part of the robot at ``q(t)`` and ``B`` a convex part of an
+obstacle, at GJK distance ``d`` (seed F.5, eq. F.10) with unit normal ``n`` from the
+robot's witness point towards the obstacle's.  ``n`` separates them:
+``min_{b in B} n.b - max_{a in A(t)} n.a = d``.  Over the rest of the step a point
+``a = p + Rot(theta) l`` of the robot (``|l| <= r``, ``r`` the robot's radius about its
+reference point) moves by ``s dp`` plus a rotation displacement of length at most
+``r |s dtheta|``, so its projection on the fixed ``n`` grows by at most
+``s mu`` with ``mu = n.dp + r |dtheta|``, and
+
+    d(t + s) >= d - s mu.                                            (CA bound)
+
+The robot can therefore advance by ``s = (d - skin) / mu`` (``CONTACT_SKIN``) without
+any pair coming closer than ``skin``; pairs with ``mu <= 0`` cannot close in at all.
+Pairs farther than ``|dp| + r |dtheta| + 2 skin`` at the start cannot be reached in
+the step and are skipped; a broad phase (:func:`part_bounds`: a bounding circle and
+box per world part, the disc of radius ``r`` about the reference point for the
+robot) skips them without a GJK call when its lower bound on the distance already
+exceeds that reach, and the end-of-step distances are computed only for the pairs
+that may lie within the caller's cutoff (``inf`` marks the others).  The parts the
+broad phase tests come from the world's part grid (:mod:`polyworld.geometry.grid`, built once
+per world), a superset of those it keeps, so a step costs the same whatever the
+number of obstacles, with the results of testing every part, bit for bit; the
+kernels keep the pairs of those parts only, in slots (``near`` names the part of
+each slot; :func:`_pair_distances_near`), so an environment's cache is small
+however many parts the world has.  Iterating stops when the whole step is certified, or at
+contact: a pair closing in (``mu > 0``) within ``2 skin``, an advance below
+``ADVANCE_MIN_STEP``, or ``ADVANCE_MAX_ITERS`` iterations.  At contact the robot
+stays at the last certified pose, so it never tunnels through a thin wall and never
+ends a step overlapping an obstacle; the final pose is verified with the contact
+test (seed F.2, :func:`polyworld.geometry.contact._intersects_convex`) as well.
+
+A robot in contact can still move away (``mu <= 0`` for the touching pair), but
+rotating in place against a wall counts as closing in (the ``r |dtheta|`` term):
+back off first.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from polyworld._numba import kernel
+
+from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
+from polyworld.geometry.contact import _intersects_convex  # the contact test of seed F.2
+from polyworld.errors import GeometryError
+from polyworld.geometry.gjk import _gjk2d_witness  # GJK distance of seed F.5
+from polyworld.geometry.grid import _grid_near, _grid_query, grid_capacity, part_grid
+from polyworld.geometry.polygon import as_polygon, pack_parts
+from polyworld.geometry.se2 import _transform, _wrap_angle, as_pose  # noqa: F401  (_wrap_angle: also used by polyworld.envs)
+
+__all__ = ["DYNAMICS", "DISCRETE_ACTIONS", "AdvanceResult", "advance", "integrate", "part_bounds", "world_grid", "slots_for"]
+
+#: Discrete actions: index -> normalized continuous action, per dynamics model.
+DISCRETE_ACTIONS = {
+    "holonomic": (
+        ("stop", (0.0, 0.0, 0.0)),
+        ("forward", (1.0, 0.0, 0.0)),
+        ("backward", (-1.0, 0.0, 0.0)),
+        ("strafe left", (0.0, 1.0, 0.0)),
+        ("strafe right", (0.0, -1.0, 0.0)),
+        ("rotate left", (0.0, 0.0, 1.0)),
+        ("rotate right", (0.0, 0.0, -1.0)),
+        ("forward + rotate left", (1.0, 0.0, 1.0)),
+        ("forward + rotate right", (1.0, 0.0, -1.0)),
+    ),
+    "unicycle": (
+        ("stop", (0.0, 0.0)),
+        ("forward", (1.0, 0.0)),
+        ("backward", (-1.0, 0.0)),
+        ("rotate left", (0.0, 1.0)),
+        ("rotate right", (0.0, -1.0)),
+        ("forward + rotate left", (1.0, 1.0)),
+        ("forward + rotate right", (1.0, -1.0)),
+    ),
+}
+
+
+#: Dynamics model name -> kernel code.
+DYNAMICS = {"holonomic": 0, "unicycle": 1}
+HOLONOMIC = 0
+UNICYCLE = 1
+
+#: Action dimension of each dynamics model.
+ACTION_DIM = {"holonomic": 3, "unicycle": 2}
+
+
+# ---------------------------------------------------------------------------------
+# kernels
+# ---------------------------------------------------------------------------------
+@kernel(numpy_errors=True, allocates=False)
+def _displacement(theta, vx, vy, w, dt):
+    """Step displacement ``(dx, dy, dtheta)`` with the midpoint heading (module doc)."""
+    dth = w * dt
+    hm = theta + 0.5 * dth
+    c = math.cos(hm)
+    s = math.sin(hm)
+    return (c * vx - s * vy) * dt, (s * vx + c * vy) * dt, dth
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _place(R, x, y, th, out):
+    """``out = Rot(th) R + (x, y)`` (the robot's local vertices placed at a pose)."""
+    _transform(R, x, y, math.cos(th), math.sin(th), out)
+
+
+#: Entries per world part in a broad-phase bounds array (:func:`part_bounds`):
+#: ``(c_x, c_y, rho, x_min, y_min, x_max, y_max)``.
+BOUND_STRIDE = 7
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _velocity3(action, dynamics, v_max, w_max):
+    """Body-frame velocity ``(v_x, v_y, w)`` of an action already in ``[-1, 1]`` (allocation-free)."""
+    if dynamics == HOLONOMIC:
+        return action[0] * v_max, action[1] * v_max, action[2] * w_max
+    return action[0] * v_max, 0.0, action[1] * w_max
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _part_bounds(W, woff, out):
+    """Broad-phase bounds of every packed convex part into ``out`` (flat, ``BOUND_STRIDE`` per part).
+
+    Part ``j`` gets its axis-aligned box ``[x_min, x_max] x [y_min, y_max]`` and the
+    circle about the box centre ``c`` through its farthest vertex (radius ``rho``).
+    """
+    K = woff.shape[0] - 1
+    for j in range(K):
+        x0 = np.inf
+        y0 = np.inf
+        x1 = -np.inf
+        y1 = -np.inf
+        for v in range(woff[j], woff[j + 1]):
+            x0 = min(x0, W[v, 0])
+            y0 = min(y0, W[v, 1])
+            x1 = max(x1, W[v, 0])
+            y1 = max(y1, W[v, 1])
+        cx = 0.5 * (x0 + x1)
+        cy = 0.5 * (y0 + y1)
+        rho = 0.0
+        for v in range(woff[j], woff[j + 1]):
+            rho = max(rho, math.sqrt((W[v, 0] - cx) ** 2 + (W[v, 1] - cy) ** 2))
+        o = BOUND_STRIDE * j
+        out[o] = cx
+        out[o + 1] = cy
+        out[o + 2] = rho
+        out[o + 3] = x0
+        out[o + 4] = y0
+        out[o + 5] = x1
+        out[o + 6] = y1
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _far(wb, j, x, y, radius, lim):
+    """Whether the broad phase shows world part ``j`` farther than ``lim`` (``>= 0``) from the robot.
+
+    The robot lies in the disc of ``radius`` about its reference point ``(x, y)``
+    (:attr:`Polygon.radius`) and part ``j`` in its bounding box and circle
+    (``wb[BOUND_STRIDE j:]``, :func:`_part_bounds`), so their distance is at
+    least the larger of the disc-to-box and disc-to-circle distances: a lower
+    bound.  Tests whether that bound exceeds ``lim``, on squared lengths (no square
+    root); callers add ``CONTACT_SKIN`` of slack to ``lim``, far above the round-off.
+    """
+    o = BOUND_STRIDE * j
+    bx = max(max(wb[o + 3] - x, x - wb[o + 5]), 0.0)
+    by = max(max(wb[o + 4] - y, y - wb[o + 6]), 0.0)
+    e = lim + radius
+    ex = x - wb[o]
+    ey = y - wb[o + 1]
+    ec = e + wb[o + 2]
+    return (bx * bx + by * by > e * e) | (ex * ex + ey * ey > ec * ec)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _pair_gjk(RW, roff, W, woff, i, j, p, cache):
+    """GJK distance of robot part ``i`` and world part ``j`` into ``cache[p]`` (see :func:`_pair_distances`)."""
+    _pair_gjk_inline(RW, roff, W, woff, i, j, p, cache)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _pair_gjk_inline(RW, roff, W, woff, i, j, p, cache):
+    """:func:`_pair_gjk` inlined into the caller: the step's pass over the slots
+    (:func:`_pair_distances_near`), where a call passes five arrays, some forty words, per pair.
+
+    GJK is inlined here without its normal (:func:`polyworld.geometry.gjk._gjk2d_witness`): the
+    cache's normal is the witness points' difference over the distance.
+    """
+    r = _gjk2d_witness(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])
+    d, ax, ay, bx, by = r[0], r[1], r[2], r[3], r[4]
+    cache[p, 0] = d
+    if d > 0.0:
+        cache[p, 1] = (bx - ax) / d
+        cache[p, 2] = (by - ay) / d
+    else:
+        cache[p, 1] = 0.0
+        cache[p, 2] = 0.0
+    cache[p, 3] = ax
+    cache[p, 4] = ay
+    cache[p, 5] = bx
+    cache[p, 6] = by
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
+    """GJK distances of every (robot part, world part) pair into ``cache``.
+
+    ``cache[p] = (d, n_x, n_y, a_x, a_y, b_x, b_y)`` for pair ``p = i * K + j``
+    (robot part ``i``, world part ``j``, ``K`` world parts): distance, unit normal
+    from the robot's witness point ``a`` to the obstacle's ``b``, all world frame.
+    With ``use_mask`` only pairs with ``mask[p]`` are computed.
+    """
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    for i in range(nr):
+        for j in range(K):
+            p = i * K + j
+            if use_mask and not mask[p]:
+                continue
+            _pair_gjk(RW, roff, W, woff, i, j, p, cache)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
+    """:func:`_pair_distances` of the pairs that may be within ``cutoff``, in slots; the others are not computed.
+
+    The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
+    part shown (:func:`_far`) farther than ``cutoff + CONTACT_SKIN`` is farther than
+    ``cutoff`` from every robot part: it gets no GJK call and no slot ("not computed,
+    farther than cutoff").  Every pair at distance ``<= cutoff`` is computed exactly;
+    so are some a little farther.
+
+    The parts tested are those the world's part grid ``(grid, gcells)``
+    (:func:`polyworld.geometry.grid.part_grid` over the parts' boxes) lists near ``(x, y)``, or,
+    when the grid carries neighbourhood lists for the query's half side
+    (:func:`polyworld.geometry.grid.grid_neighbourhoods`, the environments'), the one sorted list
+    of the point's cell: a superset of those :func:`_far` keeps, so the pairs and their distances are the
+    brute force's over all ``K`` parts bit for bit (:mod:`polyworld.geometry.grid`), at a cost
+    that does not grow with ``K``.  The kept parts get the slots ``a = 0, 1, ...`` in
+    ascending order: ``near[0]`` is their number and ``near[1 + a]`` the part of slot
+    ``a``; the pair of robot part ``i`` and slot ``a`` is ``cache[i * M + a]``, ``M =
+    near.shape[0] - 1`` slots (at least :func:`polyworld.geometry.grid.grid_capacity` for the
+    query's half side ``cutoff + CONTACT_SKIN + radius``; the whole cache is rewritten,
+    so nothing of an earlier call remains; ``RuntimeError`` if the grid lists more).
+    GJK is inlined here (:func:`_pair_gjk_inline`), and this function is not inlined into
+    its callers: the step's kernels would then hold several copies of GJK, which tripled
+    their compile time.
+    """
+    nr = roff.shape[0] - 1
+    M = near.shape[0] - 1
+    lim = cutoff + CONTACT_SKIN
+    n = 0
+    q0, q1 = _grid_near(grid, gcells, x, y, lim + radius)
+    if q0 >= 0:  # the cell's list (polyworld.geometry.grid.grid_neighbourhoods): ascending already
+        for q in range(q0, q1):
+            j = gcells[q]
+            if not _far(wb, j, x, y, radius, lim):
+                if n == M:
+                    raise RuntimeError("more parts near the robot than the cache has slots")
+                near[1 + n] = j
+                n += 1
+    else:
+        m = _grid_query(grid, gcells, x, y, lim + radius, near, np.int64(1), M)  # not a literal 1: one signature
+        if m < 0:
+            raise RuntimeError("the part grid lists more parts near the robot than the cache has slots")
+        # keep the parts the broad phase does not show far, in ascending order (insertion
+        # sort in place: the kept ones fill near[1:1 + n] while the rest is read from behind)
+        for a in range(m):
+            j = near[1 + a]
+            if not _far(wb, j, x, y, radius, lim):
+                b = n
+                while b > 0 and near[b] > j:
+                    near[1 + b] = near[b]
+                    b -= 1
+                near[1 + b] = j
+                n += 1
+    near[0] = n
+    for a in range(n):
+        j = near[1 + a]
+        for i in range(nr):
+            _pair_gjk_inline(RW, roff, W, woff, i, j, i * M + a, cache)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
+    """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
+
+    ``cache`` and ``near`` hold the pair distances at ``q0`` in slots, as
+    :func:`_pair_distances_near` with ``cutoff`` leaves them (a part without a slot
+    was not computed: its lower bound exceeds ``cutoff + CONTACT_SKIN``); ``RW`` is
+    scratch of R's shape.  Pairs that can be reached in the step (distance at most
+    ``reach = |dp| + r |dtheta| + 2 CONTACT_SKIN``) are the candidates.  When ``reach
+    > cutoff``, a part without a slot whose lower bound is within ``reach`` is
+    computed first, into the next free slot (if none is free the robot does not
+    move: ``(0, True, 0)``; never in the environments, whose cutoff exceeds any
+    step's reach, :func:`polyworld.envs._kernels._sense_cutoff`); the others are
+    farther than ``reach``.  Each iteration recomputes the candidates at the new pose;
+    one found farther than ``reach`` there stays farther than ``CONTACT_SKIN`` over
+    the rest of the step and drops out.  On return ``cache`` holds the candidates'
+    distances at the last pose computed (the other slots are stale).  The results
+    do not depend on the order the slots are visited in.
+
+    Returns ``(t, collided, iterations)``: the robot ends at ``q(t)``; ``collided``
+    when it stopped at contact before ``t = 1``.  The CA bound of the module
+    docstring certifies every pair at least ``CONTACT_SKIN`` apart along the way.
+    """
+    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
+    if L == 0.0:
+        return 1.0, False, 0
+    nr = roff.shape[0] - 1
+    K = woff.shape[0] - 1
+    M = near.shape[0] - 1
+    reach = L + 2.0 * CONTACT_SKIN
+    ncand = 0
+    for a in range(near[0]):
+        for i in range(nr):
+            if cache[i * M + a, 0] <= reach:
+                ncand += 1
+    if reach > cutoff:  # pairs not computed may be within reach (never in the environments: _sense_cutoff)
+        placed = False
+        n0 = near[0]
+        a = 0  # walks the slots' parts (ascending) beside j
+        for j in range(K):
+            while a < n0 and near[1 + a] < j:
+                a += 1
+            if nr == 0 or (a < n0 and near[1 + a] == j) or _far(wb, j, x, y, radius, reach + CONTACT_SKIN):
+                continue  # computed already (in a slot), or out of reach
+            if near[0] >= M:
+                return 0.0, True, 0  # no free slot: do not move (never in the environments)
+            if not placed:
+                _place(R, x, y, th, RW)
+                placed = True
+            q = near[0]
+            for i in range(nr):
+                _pair_gjk(RW, roff, W, woff, i, j, i * M + q, cache)
+                if cache[i * M + q, 0] <= reach:
+                    ncand += 1
+            near[1 + q] = j
+            near[0] = q + 1
+    if ncand == 0:
+        return 1.0, False, 0
+    rot = radius * abs(dth)
+    t = 0.0
+    it = 0
+    collided = False
+    while True:
+        rem = 1.0 - t
+        tau = rem
+        contact = False
+        for a in range(near[0]):
+            for i in range(nr):
+                p = i * M + a
+                d = cache[p, 0]
+                if not d <= reach:
+                    continue  # not a candidate (or dropped out)
+                if d <= 0.0:
+                    contact = True
+                    break
+                mu = cache[p, 1] * dx + cache[p, 2] * dy + rot
+                if mu <= 0.0:
+                    continue  # this pair cannot close in over the rest of the step
+                if d <= 2.0 * CONTACT_SKIN:
+                    contact = True
+                    break
+                s = (d - CONTACT_SKIN) / mu
+                if s < tau:
+                    tau = s
+            if contact:
+                break
+        if contact:
+            collided = True
+            break
+        if tau >= rem:
+            t = 1.0
+            break
+        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+            collided = True
+            break
+        t += tau
+        it += 1
+        _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
+        for a in range(near[0]):
+            j = near[1 + a]
+            for i in range(nr):
+                p = i * M + a
+                if cache[p, 0] <= reach:
+                    _pair_gjk(RW, roff, W, woff, i, j, p, cache)
+    return t, collided, it
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near):
+    """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
+
+    ``cache`` and ``near`` hold the pair distances at the start pose in slots, as
+    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all pairs, part ``j``
+    in slot ``j``); ``(grid, gcells)`` is the world's part grid
+    (:func:`polyworld.geometry.grid.part_grid`); ``RW`` is scratch of R's shape.  Updates
+    ``state[0:3]`` to the final pose and ``cache`` and ``near`` to the pair distances there by
+    :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
+    every pair); ``RW`` holds the robot's placed vertices on return.  Returns
+    ``(t, collided)``.  (The distances are recomputed even when the robot did not
+    move: the cache was computed at the previous step's unwrapped heading, and
+    reusing it would change results in the last bits.)
+    The final pose is verified with the contact test; were it to intersect
+    anything (it cannot, by the CA bound, beyond round-off), the robot is put back
+    at its start pose, which was verified by the previous step.
+    """
+    x = state[0]
+    y = state[1]
+    th = state[2]
+    t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near)
+    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
+    reach = L + 2.0 * CONTACT_SKIN
+    cut = max(cutoff, reach)
+    nx_ = x + t * dx
+    ny_ = y + t * dy
+    nth = th + t * dth
+    _place(R, nx_, ny_, nth, RW)
+    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
+    # verify with the contact test (seed F.2) every pair the motion could reach (the
+    # parts without a slot are farther than cut >= reach)
+    nr = roff.shape[0] - 1
+    M = near.shape[0] - 1
+    bad = False
+    for a in range(near[0]):
+        j = near[1 + a]
+        for i in range(nr):
+            if cache[i * M + a, 0] <= reach:
+                if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
+                    bad = True
+    if bad:
+        t = 0.0
+        collided = True
+        nx_, ny_, nth = x, y, th
+        _place(R, x, y, th, RW)
+        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
+    state[0] = nx_
+    state[1] = ny_
+    state[2] = _wrap_angle(nth)
+    return t, collided
+
+
+# ---------------------------------------------------------------------------------
+# public wrappers
+# ---------------------------------------------------------------------------------
+def part_bounds(W, woff) -> np.ndarray:
+    """Broad-phase bounds of packed convex parts: ``BOUND_STRIDE`` floats per part, flat.
+
+    Part ``j``'s entries ``[7 j : 7 j + 7]`` are ``(c_x, c_y, rho, x_min, y_min, x_max,
+    y_max)``: its axis-aligned bounding box and the circle about the box centre
+    through its farthest vertex.  The motion kernels skip GJK for pairs whose lower
+    bound from these exceeds what the step needs (module docstring).
+
+    Examples
+    --------
+    >>> from polyworld.geometry.polygon import Polygon
+    >>> V, off, _ = pack_parts([Polygon.box(2, 1)])
+    >>> part_bounds(V, off).round(4).tolist()
+    [0.0, 0.0, 1.118, -1.0, -0.5, 1.0, 0.5]
+    """
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    woff = np.ascontiguousarray(woff, dtype=np.int64)
+    out = np.zeros(BOUND_STRIDE * (woff.shape[0] - 1))
+    _part_bounds(W, woff, out)
+    return out
+
+
+def slots_for(grid, gcells, radius, cutoff) -> int:
+    """Slots an environment's cache needs: :func:`polyworld.geometry.grid.grid_capacity` for the broad phase's query.
+
+    The query of :func:`_pair_distances_near` has half side ``cutoff + CONTACT_SKIN +
+    radius``; at least one slot.
+    """
+    return max(1, grid_capacity(grid, gcells, cutoff + CONTACT_SKIN + radius))
+
+
+def world_grid(wb) -> tuple[np.ndarray, np.ndarray]:
+    """The part grid (:func:`polyworld.geometry.grid.part_grid`) over the boxes of broad-phase bounds ``wb`` (:func:`part_bounds`).
+
+    The motion kernels' ``(grid, gcells)`` arguments; built once per world.
+    """
+    B = np.asarray(wb, dtype=np.float64).reshape(-1, BOUND_STRIDE)[:, 3:7]
+    return part_grid(B)
+
+
+def integrate(pose, velocity, dt: float) -> np.ndarray:
+    """Pose reached from ``pose`` with body-frame ``velocity = (v_x, v_y, w)`` held for ``dt``.
+
+    No collision checking: the free-space motion of the module docstring
+    (midpoint heading), angle wrapped to ``(-pi, pi]``.
+
+    Examples
+    --------
+    >>> integrate((0, 0, 0), (1.0, 0.0, 0.0), 0.5).tolist()
+    [0.5, 0.0, 0.0]
+    >>> integrate((0, 0, 0), (0.0, 0.0, 1.0), 0.5).round(12).tolist()
+    [0.0, 0.0, 0.5]
+    """
+    q = as_pose(pose)
+    v = np.asarray(velocity, dtype=np.float64)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise GeometryError(f"velocity (current value: {velocity!r}) must be three finite numbers (v_x, v_y, w)")
+    if not (math.isfinite(dt) and dt > 0):
+        raise GeometryError(f"dt (current value: {dt!r}) must be positive and finite")
+    dx, dy, dth = _displacement(q[2], v[0], v[1], v[2], float(dt))
+    return np.array([q[0] + dx, q[1] + dy, _wrap_angle(q[2] + dth)])
+
+
+class AdvanceResult(NamedTuple):
+    """Result of :func:`advance`.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (3,)
+        Final pose ``q(t)`` (world frame, angle wrapped to ``(-pi, pi]``).
+    t : float
+        Fraction of the requested motion performed, in ``[0, 1]``.
+    collided : bool
+        The robot stopped at contact (clearance about ``CONTACT_SKIN``) before ``t = 1``.
+    clearance : float
+        GJK distance from the robot at ``pose`` to the nearest obstacle.
+    """
+
+    pose: np.ndarray
+    t: float
+    collided: bool
+    clearance: float
+
+
+def advance(robot, obstacles, pose, delta) -> AdvanceResult:
+    """Move ``robot`` from ``pose`` by ``delta = (dx, dy, dtheta)`` and stop at first contact.
+
+    The motion is the straight line in ``(x, y, theta)``; it is swept continuously by
+    conservative advancement on GJK distances (module docstring), so the robot never
+    passes through an obstacle, however thin, and never ends overlapping one.
+
+    Parameters
+    ----------
+    robot : Polygon or array_like (n, 2)
+        The robot in its local frame (convex or not).
+    obstacles : sequence of Polygon or array_like
+        Obstacles in world coordinates (convex or not).
+    pose : array_like (3,)
+        Start pose; the robot must not touch any obstacle there.
+    delta : array_like (3,)
+        Requested displacement ``(dx, dy, dtheta)``.
+
+    Raises
+    ------
+    GeometryError
+        For non-finite input, or a start pose where the robot meets an obstacle.
+
+    Examples
+    --------
+    A unit box driven 3 units towards a wall 0.005 thick at x = 2 stops at it:
+
+    >>> from polyworld.geometry.polygon import Polygon
+    >>> wall = Polygon.box(0.005, 4, center=(2.0, 0.0))
+    >>> r = advance(Polygon.box(1, 1), [wall], (0, 0, 0), (3, 0, 0))
+    >>> r.collided, round(float(r.pose[0]), 5), r.clearance < 1e-5
+    (True, 1.4975, True)
+    """
+
+    R = as_polygon(robot, name="robot")
+    q = as_pose(pose)
+    dq = np.asarray(delta, dtype=np.float64)
+    if dq.shape != (3,) or not np.all(np.isfinite(dq)):
+        raise GeometryError(f"delta (current value: {delta!r}) must be three finite numbers (dx, dy, dtheta)")
+    Rv, roff, _ = pack_parts([R])
+    W, woff, _ = pack_parts(list(obstacles))
+    state = q.copy()
+    npairs = (roff.shape[0] - 1) * (woff.shape[0] - 1)
+    cache = np.zeros((npairs, 7))
+    RW = np.empty_like(Rv)
+    if npairs == 0:
+        return AdvanceResult(as_pose(_integrate_delta(q, dq)), 1.0, False, math.inf)
+    _place(Rv, q[0], q[1], q[2], RW)
+    _pair_distances(RW, roff, W, woff, np.ones(npairs, dtype=np.bool_), False, cache)
+    if np.min(cache[:, 0]) <= 0.0:
+        raise GeometryError(f"pose (current value: {tuple(q.tolist())}) puts the robot in contact with an obstacle")
+    wb = part_bounds(W, woff)
+    grid, gcells = world_grid(wb)
+    K = woff.shape[0] - 1
+    near = np.concatenate([[K], np.arange(K)]).astype(np.int64)  # every pair computed above: part j in slot j
+    t, collided = _move(Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near)
+    return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
+
+
+def _integrate_delta(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """``q + dq`` with the angle wrapped (helper of :func:`advance`)."""
+    return np.array([q[0] + dq[0], q[1] + dq[1], float(_wrap_angle(q[2] + dq[2]))])

@@ -1,0 +1,167 @@
+"""The kernel presets and the package-wide numba cache (polyworld/_numba.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+import pytest
+
+import polyworld
+import polyworld.envs
+from polyworld import _numba
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# One process: a batch GJK over two far-apart 8-gons.  _batch_distance_convex (batch.py)
+# calls _gjk2d_range (gjk.py), whose iteration cap is constants.GJK_MAX_ITERS.
+PROBE = textwrap.dedent(
+    """
+    import json, math
+    import numpy as np
+    import polyworld, polyworld.envs
+    import polyworld as pw
+    from polyworld.geometry import batch
+
+    t = np.linspace(0, 2 * math.pi, 9)[:-1]
+    A = pw.Polygon(np.c_[np.cos(t), np.sin(t)])
+    B = pw.Polygon(np.c_[np.cos(t + 0.2) + 3.7, np.sin(t + 0.2) + 1.3])
+    d = float(pw.batch_distance(pw.PolygonSet([A]), pw.PolygonSet([B]))[0])
+    stats = batch._batch_distance_convex.stats
+    print(json.dumps({
+        "d": d,
+        "hits": sum(stats.cache_hits.values()),
+        "misses": sum(stats.cache_misses.values()),
+        "cache_path": stats.cache_path,
+        "package": polyworld.__file__,
+        "envs": polyworld.envs.__file__,
+    }))
+    """
+)
+
+
+def _run(pkg_root: Path, cache: Path, cwd: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "POLYWORLD_"))}
+    env.update(PYTHONPATH=str(pkg_root), POLYWORLD_CACHE_DIR=str(cache), PYTHONDONTWRITEBYTECODE="1")
+    out = subprocess.run([sys.executable, "-c", PROBE], cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="the cache needs the JIT")
+def test_an_edit_to_a_constant_read_by_another_module_reaches_the_next_process(tmp_path):
+    """numba's own cache checks only the kernel's file; polyworld's stamp covers every
+    source file, so an edit to constants.py recompiles batch.py's kernel (which inlines
+    gjk.py's, which reads the constant) in the next process."""
+    pkg = tmp_path / "site"
+    shutil.copytree(Path(polyworld.__file__).parent, pkg / "polyworld",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    if not (pkg / "polyworld" / "envs").exists():  # a checkout: polyworld.envs lives in envs/
+        shutil.copytree(ROOT / "envs", pkg / "polyworld" / "envs", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    cwd = tmp_path / "elsewhere"
+    cwd.mkdir()
+
+    first = _run(pkg, cache, cwd)
+    assert first["package"].startswith(str(pkg)) and first["envs"].startswith(str(pkg))
+    assert first["cache_path"].startswith(str(cache))
+    assert first["misses"] == 1 and first["hits"] == 0
+    again = _run(pkg, cache, cwd)
+    assert again["hits"] == 1 and again["misses"] == 0 and again["d"] == first["d"]
+
+    constants = pkg / "polyworld" / "constants.py"
+    text = constants.read_text()
+    assert "\nGJK_MAX_ITERS = 64\n" in text
+    constants.write_text(text.replace("\nGJK_MAX_ITERS = 64\n", "\nGJK_MAX_ITERS = 1\n"))
+    edited = _run(pkg, cache, cwd)
+    assert edited["misses"] == 1 and edited["hits"] == 0
+    assert edited["d"] > first["d"]  # one GJK iteration: only an upper bound of the distance
+
+
+def test_source_stamp_covers_both_package_folders():
+    roots = _numba._package_roots()
+    assert Path(polyworld.__file__).resolve().parent in roots
+    envs_dir = Path(polyworld.envs.__file__).resolve().parent
+    assert any(r == envs_dir or r in envs_dir.parents for r in roots)
+    files = {p.name for p in _numba._sources()}
+    assert {"constants.py", "gjk.py", "navigate.py", "vector.py"} <= files
+    assert len(_numba.source_stamp()) == 64
+
+
+def test_kernels_use_the_stamped_locator():
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        pytest.skip("no dispatchers without the JIT")
+    from polyworld.geometry import batch, gjk
+
+    for dispatcher in (gjk._gjk2d_range, batch._batch_distance_convex):
+        assert isinstance(dispatcher._cache._impl.locator, _numba._StampedLocator)
+        assert dispatcher._cache._impl.locator.get_source_stamp() == _numba.source_stamp()
+
+
+def test_batched_kernels_release_the_gil():
+    """The kernels that polyworld._team's threads run together are compiled nogil (else they would take turns)."""
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        pytest.skip("no dispatchers without the JIT")
+    from polyworld.geometry import batch
+    from polyworld.envs import dynamic, vector
+
+    for k in (batch._batch_distance_convex, batch._batch_distance, batch._batch_intersects_convex,
+              batch._batch_intersects, batch._batch_distance3d, batch._batch_intersects3d, vector._vector_step,
+              vector._vector_reset, vector._vector_images, dynamic._dyn_vector_step, dynamic._dyn_vector_reset):  # fmt: skip
+        assert k.targetoptions.get("nogil") is True, k
+        assert not k.targetoptions.get("parallel"), k
+
+
+def test_presets_map_to_numba_flags():
+    assert _numba._flags(False, False, True, False) == {"cache": True}
+    assert _numba._flags(True, True, False, True) == {
+        "cache": True, "inline": "always", "nogil": True, "error_model": "numpy", "_nrt": False
+    }
+
+
+def test_numba_is_within_the_tested_range():
+    """Kernels compiled with allocates=False use numba's private _nrt option, tested on
+    the versions pyproject.toml admits."""
+    lo, hi = _numba.TESTED_NUMBA
+    assert lo <= _numba._numba_version() < hi, numba.__version__
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    assert f'"numba>={lo[0]}.{lo[1]},<{hi[0]}.{hi[1]}"' in pyproject
+
+
+def test_cache_dir_follows_the_environment(tmp_path, monkeypatch):
+    monkeypatch.setenv("POLYWORLD_CACHE_DIR", str(tmp_path / "pw"))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "nb"))
+    assert _numba._explicit_root() == tmp_path / "pw"
+    monkeypatch.delenv("POLYWORLD_CACHE_DIR")
+    assert _numba._explicit_root() == tmp_path / "nb"
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert _numba._explicit_root() is None
+    assert all(d.name == "__pycache__" or "polyworld" in d.parts for d in _numba.cache_dirs())
+
+
+def test_clear_cache_deletes_cache_files_from_every_place(tmp_path, monkeypatch):
+    src = tmp_path / "pkg" / "mod.py"
+    src.parent.mkdir()
+    src.write_text("")
+    monkeypatch.setattr(_numba, "_sources", lambda: [src])
+    monkeypatch.setattr(_numba, "_user_cache_root", lambda: tmp_path / "user")
+    monkeypatch.setenv("POLYWORLD_CACHE_DIR", str(tmp_path / "explicit"))
+    places = [tmp_path / "explicit" / _numba._subdir(src), src.parent / "__pycache__",
+              tmp_path / "user" / _numba._subdir(src)]
+    assert sorted(_numba.cache_dirs()) == sorted(places)
+    for d in places:
+        d.mkdir(parents=True)
+        for name in ("mod._k-3.py311.nbi", "mod._k-3.py311.1.nbc", "mod.cpython-311.pyc"):
+            (d / name).write_text("x")
+    assert _numba.clear_cache() == 6
+    for d in places:
+        assert [p.name for p in d.iterdir()] == ["mod.cpython-311.pyc"]
+    assert _numba.clear_cache() == 0
+    assert polyworld.clear_cache is _numba.clear_cache
