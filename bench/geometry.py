@@ -29,7 +29,10 @@ machine under load (random 8-gons), the threaded kernels ran 1.2x faster than on
 thread at 100,000 pairs but 6-50x slower at 1,000-16,000 pairs, where the busy second
 core stalled the work-sharing barrier.  Per-pair costs of the kernel presets
 (polyworld.geometry.gjk's docstring): numba's reference counting cost about 15 ns of the
-~160 ns of a 2D pair before ``_nrt=False``.
+~160 ns of a 2D pair before ``_nrt=False``.  When every polygon is one convex part,
+``batch_distance`` runs a flat loop with one call site of the GJK
+(``polyworld.geometry.batch._batch_distance_convex``): it measured 1.08x the C port's
+time per pair, against 1.8x for the general part-pair loop on the same pairs.
 """
 
 from __future__ import annotations

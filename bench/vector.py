@@ -26,7 +26,18 @@ Run: ``.venv/bin/python bench/vector.py``.  ``--threading-layers workqueue omp``
 compares, at N = 64 and 4096 with ``parallel=True``, the vector environment's threads
 with numba's ``prange`` over the same per-environment kernel under each numba
 threading layer, one fresh process per layer (the layer is process-wide): the figure
-behind polyworld's own threads.
+behind polyworld's own threads.  On the 2-core machine numba's threads gave 1.0-1.6x the
+serial kernel, omp's spinning threads stalled whenever another process held a core, and
+workqueue's pool (two workers woken per launch while the calling thread sleeps) left
+about a third of the two cores idle.
+
+``PARALLEL_MIN_ENVS`` (512) is the crossover of serial against two threads, measured
+with ``step()`` of Navigate-v0 on random actions, alternated, at load 0.4-0.8 (env-steps/s,
+serial against threaded, two rounds each): 764k/478k against 531k/486k at N = 128,
+728k/822k against 845k/747k at 256, 847k/867k against 980k/988k at 512, 756k/894k against
+1.02M/1.24M at 1024, 858k/902k against 1.31M/1.32M at 2048.  ``CLAIM_CHUNK`` (64): a run
+of 64 environments costs ~80 us of a ~3 ms step at N = 4096; runs of 16 took 1.024x the
+time, runs of 256 0.99-1.00x.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from polyworld.sim.moving import pack_moving
 from polyworld.sim.motion import _wrap_angle
 from polyworld._numba import kernel
-from polyworld._team import _claim
+from polyworld._team import _claim_run
 
 from ._dynamic import (  # fmt: skip
     SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
@@ -327,10 +327,10 @@ def _dyn_vector_reset(counter, mask, buffers, motion, scene, movers, episodes, t
     (:func:`polyworld.envs.vector._vector_reset`)."""
     n = mask.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             if mask[i]:
                 _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
@@ -349,10 +349,10 @@ def _dyn_vector_step(counter, A, buffers, motion, scene, movers, episodes, tasks
     (:func:`polyworld.envs.vector._vector_step`)."""
     n = A.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        _dyn_step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, motion, scene, movers, episodes, tasks, rules, results)
+        _dyn_step_range(lo, hi, A, buffers, motion, scene, movers, episodes, tasks, rules, results)
 
 
 class NavigateDynamicVectorEnv(NavigateVectorEnv):

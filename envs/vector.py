@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from polyworld._numba import kernel
-from polyworld._team import _claim, default_threads, launch
+from polyworld._team import _claim_run, default_threads, launch
 
 from polyworld.sim.motion import _wrap_angle
 from polyworld.sim.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
@@ -290,9 +290,9 @@ def _clip_actions(actions, A):
     return finite
 
 
-#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
+#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim_run`).
 #: Neighbouring runs may go to different threads: in runs of 64 they share few cache lines of the
-#: per-environment arrays (16 bools are a quarter of a line).  A run costs ~80 us, against ~3 ms a step at N = 4096.
+#: per-environment arrays (16 bools are a quarter of a line), and a run is a small part of a step.
 CLAIM_CHUNK = 64
 
 
@@ -309,10 +309,10 @@ def _vector_reset(counter, mask, buffers, scene, episodes, tasks):
     """Reset every environment ``i`` with ``mask[i]``, in the runs this thread claims (:mod:`polyworld._team`)."""
     n = mask.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             if mask[i]:
                 _reset_one(i, buffers, scene, episodes, tasks)
 
@@ -344,10 +344,10 @@ def _vector_step(counter, A, buffers, scene, episodes, tasks, rules, results):
     """
     n = A.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        _step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, scene, episodes, tasks, rules, results)
+        _step_range(lo, hi, A, buffers, scene, episodes, tasks, rules, results)
 
 
 @kernel(numpy_errors=True, allocates=False, nogil=True)
@@ -360,20 +360,17 @@ def _vector_images(counter, states, images, spans, imaging, ended, final_states,
     """
     n = states.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             _observe_image(states[i], images[i], spans[i], imaging)
             if ended[i]:
                 _observe_image(final_states[i], final_images[i], spans[i], imaging)
 
 
 #: Batches smaller than this run on the calling thread alone: below it, waking the team's
-#: workers (:mod:`polyworld._team`) costs more than it saves.  On the 2-core machine (load 0.4-0.8,
-#: ``step()`` of Navigate-v0 with random actions, serial against two threads, alternated): 764k/478k
-#: against 531k/486k env-steps/s at N = 128, 728k/822k against 845k/747k at 256, 847k/867k against
-#: 980k/988k at 512, 756k/894k against 1.02M/1.24M at 1024, 858k/902k against 1.31M/1.32M at 2048.
+#: workers (:mod:`polyworld._team`) costs more than it saves (the crossover: bench/vector.py).
 PARALLEL_MIN_ENVS = 512
 
 

@@ -1,16 +1,23 @@
 """polyworld's own threads for batched kernels: one kernel call run by several Python threads at once.
 
 The vector environments step thousands of independent environments per call.  They
-do not use numba's ``prange``: on this project's 2-core machine numba's threads gave
-1.0-1.6x the serial kernel, omp's spinning threads stalled whenever another process
-held a core, and workqueue's pool (two workers woken per launch while the calling
-thread sleeps) left about a third of the two cores idle (bench/vector.py).  Here the
+do not use numba's ``prange``: omp's spinning threads stall whenever another process
+holds a core, and workqueue's pool wakes its workers while the calling thread sleeps
+(``bench/vector.py --threading-layers`` compares them with this team).  Here the
 calling thread works too, and the threads share the work out as they go:
 
 * the batched kernel is compiled with ``nogil=True`` (:func:`polyworld._numba.kernel`)
   and takes a *counter*, an int64 array of one element that is zero when the call
-  starts; it claims runs of work with :func:`_claim` (an atomic fetch-and-add,
-  :func:`polyworld._numba._fetch_add`) until none is left;
+  starts; it claims runs of work with :func:`_claim_run` (an atomic fetch-and-add,
+  :func:`polyworld._numba._fetch_add`) until none is left, in the one loop every
+  batched kernel has::
+
+      while True:
+          lo, hi = _claim_run(counter, n, CHUNK)
+          if lo >= hi:
+              return
+          for i in range(lo, hi):
+              ...  # item i
 * :meth:`Team.run` has ``threads - 1`` workers and the calling thread make the very
   same call at once, and returns when every one of them has returned.
 
@@ -42,13 +49,15 @@ __all__ = ["Team", "team", "launch", "default_threads"]
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
-def _claim(counter, chunk):
-    """First index of the next unclaimed run of ``chunk`` items (the caller stops once it passes the last item).
+def _claim_run(counter, n, chunk):
+    """The next unclaimed run ``[lo, hi)`` of ``chunk`` of the ``n`` items; empty (``lo >= hi``) once none is left.
 
     ``counter`` (int64, one element, zero when the batched call starts) counts the runs
-    claimed so far by all the threads: each call returns a distinct run.
+    claimed so far by all the threads: each call returns a distinct run, and the runs
+    of all the calls cover ``[0, n)`` once.
     """
-    return _fetch_add(counter, 0, 1) * chunk
+    lo = _fetch_add(counter, 0, 1) * chunk
+    return lo, min(n, lo + chunk)
 
 
 def default_threads() -> int:

@@ -1,8 +1,8 @@
 """The multi-robot environment's public name: ``polyworld.multi.parallel_env`` (a PettingZoo ``ParallelEnv``).
 
 The environment lives in :mod:`polyworld.envs.multi` (with the other environments);
-this module only re-exports it under the name the issue and DESIGN.md give, importing
-it (and pettingzoo) on first use.  It is the one module of ``polyworld`` that reaches
+this module only re-exports it under its public name, importing it (and pettingzoo)
+on first use.  It is the one module of ``polyworld`` that reaches
 into ``polyworld.envs``; nothing else in ``polyworld`` imports it.
 """
 

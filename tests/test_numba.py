@@ -17,7 +17,7 @@ import polyworld
 import polyworld.envs
 from polyworld import _numba
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 
 # One process: a batch GJK over two far-apart 8-gons.  _batch_distance_convex (batch.py)
 # calls _gjk2d_range (gjk.py), whose iteration cap is constants.GJK_MAX_ITERS.

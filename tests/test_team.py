@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from polyworld._numba import _fetch_add
-from polyworld._team import Team, _claim, default_threads, team
+from polyworld._team import Team, _claim_run, default_threads, team
 
 
 @numba.njit(nogil=True)
@@ -21,10 +21,10 @@ def _count_runs(counter, entered, hits, chunk, spin):
     n = hits.shape[0]
     acc = 0.0
     while True:
-        lo = _claim(counter, chunk)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, chunk)
+        if lo >= hi:
             return acc
-        for i in range(lo, min(n, lo + chunk)):
+        for i in range(lo, hi):
             for k in range(spin):
                 acc += np.sqrt(k + i)
             hits[i] += 1
@@ -60,7 +60,8 @@ def test_fetch_add_is_atomic_under_contention():
     t.run(functools.partial(_add_many, counter, 1_000_000), 2)
     assert counter[0] == 2_000_000
     c = np.array([4], dtype=np.int64)
-    assert _claim(c, 16) == 64 and c[0] == 5  # the run before the increment, times the chunk
+    assert _claim_run(c, 70, 16) == (64, 70) and c[0] == 5  # run 4 of 16 items, cut at the 70th item
+    assert _claim_run(c, 70, 16) == (80, 70) and c[0] == 6  # past the last item: an empty run
 
 
 def test_a_busy_team_runs_the_call_on_the_caller_alone():
@@ -137,5 +138,14 @@ def test_a_forked_child_gets_a_team_of_its_own():
     assert os.waitstatus_to_exitcode(status) == 0
 
 
-def test_default_threads_is_numbas_setting():
+def test_default_threads_follows_numba_num_threads():
+    """``NUMBA_NUM_THREADS`` in the environment sizes the team's default, as it sizes numba's own pool."""
+    import subprocess
+    import sys
+
+    code = "from polyworld._team import default_threads; print(default_threads())"
+    for n in ("1", "3"):
+        env = {**os.environ, "NUMBA_NUM_THREADS": n}
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, timeout=120)
+        assert out.stdout.strip() == n
     assert default_threads() == numba.config.NUMBA_NUM_THREADS >= 1

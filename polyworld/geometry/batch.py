@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld._team import _claim, default_threads, launch
+from polyworld._team import _claim_run, default_threads, launch
 
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.errors import GeometryError
@@ -83,7 +83,42 @@ def _shapes(items, name, set_cls, shape_cls, coerce, plural, one, arrays) -> lis
     return out
 
 
-class PolygonSet:
+class _PackedSet:
+    """What PolygonSet and PolyhedronSet share: a tuple of shapes packed into flat arrays,
+    indexed, iterated and pickled as that tuple (``_KEY`` names it in the pickled state)."""
+
+    __slots__ = ("_shapes", "_vertices", "_offsets")
+    _KEY = ""
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """The packed vertices, one item (convex part or polyhedron) after another, read-only."""
+        return self._vertices
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """Item ``k`` is ``vertices[offsets[k]:offsets[k + 1]]``, read-only."""
+        return self._offsets
+
+    def __len__(self) -> int:
+        return len(self._shapes)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return type(self)(self._shapes[i])
+        return self._shapes[i]
+
+    def __iter__(self):
+        return iter(self._shapes)
+
+    def __getstate__(self):
+        return {self._KEY: self._shapes}
+
+    def __setstate__(self, state):
+        self.__init__(state[self._KEY])
+
+
+class PolygonSet(_PackedSet):
     """Polygons packed into flat arrays of convex parts for batched kernels.
 
     Parameters
@@ -126,12 +161,13 @@ class PolygonSet:
     True
     """
 
-    __slots__ = ("_polygons", "_vertices", "_offsets", "_owner", "_part_offsets")
+    __slots__ = ("_owner", "_part_offsets")
+    _KEY = "polygons"
 
     def __init__(self, polygons):
         polys = _shapes(polygons, "polygons", PolygonSet, Polygon, as_polygon, "Polygons", "a polygon",
                         "(n, 2) vertex arrays")
-        self._polygons = tuple(polys)
+        self._shapes = tuple(polys)
         self._vertices, self._offsets, self._owner = pack_parts(polys)
         part_offsets = np.zeros(len(polys) + 1, dtype=np.int64)
         np.cumsum(np.bincount(self._owner, minlength=len(polys)), out=part_offsets[1:])
@@ -141,17 +177,7 @@ class PolygonSet:
     @property
     def polygons(self) -> tuple:
         """The packed polygons, in input order."""
-        return self._polygons
-
-    @property
-    def vertices(self) -> np.ndarray:
-        """Vertices of all convex parts, shape (M, 2), read-only."""
-        return self._vertices
-
-    @property
-    def offsets(self) -> np.ndarray:
-        """Part boundaries into :attr:`vertices`, shape (K + 1,), read-only."""
-        return self._offsets
+        return self._shapes
 
     @property
     def owner(self) -> np.ndarray:
@@ -168,19 +194,8 @@ class PolygonSet:
         """Number of convex parts K."""
         return self._owner.shape[0]
 
-    def __len__(self) -> int:
-        return len(self._polygons)
-
-    def __getitem__(self, i):
-        if isinstance(i, slice):
-            return PolygonSet(self._polygons[i])
-        return self._polygons[i]
-
-    def __iter__(self):
-        return iter(self._polygons)
-
     def __repr__(self) -> str:
-        n = len(self._polygons)
+        n = len(self._shapes)
         k = self.n_parts
         m = self._vertices.shape[0]
         return (
@@ -188,14 +203,8 @@ class PolygonSet:
             f"{m} vertices)"
         )
 
-    def __getstate__(self):
-        return {"polygons": self._polygons}
 
-    def __setstate__(self, state):
-        self.__init__(state["polygons"])
-
-
-class PolyhedronSet:
+class PolyhedronSet(_PackedSet):
     """Convex polyhedra packed into flat arrays for the batched 3D kernels.
 
     Parameters
@@ -237,7 +246,8 @@ class PolyhedronSet:
     [2.146446609407]
     """
 
-    __slots__ = ("_polyhedra", "_vertices", "_offsets", "_scales")
+    __slots__ = ("_scales",)
+    _KEY = "polyhedra"
 
     def __init__(self, polyhedra):
         polys = _shapes(polyhedra, "polyhedra", PolyhedronSet, Polyhedron, as_polyhedron, "Polyhedra", "a polyhedron",
@@ -248,7 +258,7 @@ class PolyhedronSet:
         V = np.ascontiguousarray(np.concatenate([p.vertices for p in polys], axis=0), dtype=np.float64)
         # max(1, max |coordinate|) per polyhedron: the same value the single-pair kernel computes
         scales = np.maximum(1.0, np.maximum.reduceat(np.abs(V).max(axis=1), offsets[:-1]))
-        self._polyhedra = tuple(polys)
+        self._shapes = tuple(polys)
         self._vertices = V
         self._offsets = offsets
         self._scales = np.ascontiguousarray(scales, dtype=np.float64)
@@ -258,43 +268,16 @@ class PolyhedronSet:
     @property
     def polyhedra(self) -> tuple:
         """The packed polyhedra, in input order."""
-        return self._polyhedra
-
-    @property
-    def vertices(self) -> np.ndarray:
-        """Hull vertices of all polyhedra, shape (M, 3), read-only."""
-        return self._vertices
-
-    @property
-    def offsets(self) -> np.ndarray:
-        """Polyhedron boundaries into :attr:`vertices`, shape (N + 1,), read-only."""
-        return self._offsets
+        return self._shapes
 
     @property
     def scales(self) -> np.ndarray:
         """``max(1, max |coordinate|)`` of each polyhedron, shape (N,), read-only."""
         return self._scales
 
-    def __len__(self) -> int:
-        return len(self._polyhedra)
-
-    def __getitem__(self, i):
-        if isinstance(i, slice):
-            return PolyhedronSet(self._polyhedra[i])
-        return self._polyhedra[i]
-
-    def __iter__(self):
-        return iter(self._polyhedra)
-
     def __repr__(self) -> str:
-        n = len(self._polyhedra)
+        n = len(self._shapes)
         return f"PolyhedronSet({n} polyhedr{'a' if n != 1 else 'on'}, {self._vertices.shape[0]} vertices)"
-
-    def __getstate__(self):
-        return {"polyhedra": self._polyhedra}
-
-    def __setstate__(self, state):
-        self.__init__(state["polyhedra"])
 
 
 def _kind(x) -> str | None:
@@ -390,15 +373,15 @@ def _batch_distance_convex(counter, VA, offA, VB, offB, sa, sb, out):
     """:func:`_batch_distance` when every polygon is one convex part (part = polygon).
 
     ``sa`` (``sb``) is 1, or 0 to broadcast polygon 0 of A (B).  A flat loop with one
-    call site of the GJK: measured 1.08x the C port against 1.8x for the part-pair
-    loop of :func:`_batch_distance` (bench/geometry.py).
+    call site of the GJK, which compiles to faster code than the part-pair loop of
+    :func:`_batch_distance` (bench/geometry.py compares both with a C port).
     """
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             i = p * sa
             j = p * sb
             out[p] = _gjk2d_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1])[0]
@@ -412,10 +395,10 @@ def _batch_distance(counter, VA, offA, poA, VB, offB, poB, out):
     sb = 1 if poB.shape[0] > 2 else 0
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             out[p] = _pair_distance(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
@@ -436,10 +419,10 @@ def _batch_intersects_convex(counter, VA, offA, VB, offB, sa, sb, out):
     :func:`_batch_distance_convex`)."""
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             i = p * sa
             j = p * sb
             out[p] = _intersects_convex(VA[offA[i] : offA[i + 1]], VB[offB[j] : offB[j + 1]])
@@ -452,10 +435,10 @@ def _batch_intersects(counter, VA, offA, poA, VB, offB, poB, out):
     sb = 1 if poB.shape[0] > 2 else 0
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             out[p] = _pair_intersects(VA, offA, poA, p * sa, VB, offB, poB, p * sb)
 
 
@@ -466,10 +449,10 @@ def _batch_distance3d(counter, VA, offA, scA, VB, offB, scB, sa, sb, out):
     allocation-free (:func:`polyworld.geometry.polyhedron._gjk3d_distance_range`)."""
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             i = p * sa
             j = p * sb
             out[p] = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))[0]
@@ -482,10 +465,10 @@ def _batch_intersects3d(counter, VA, offA, scA, VB, offB, scB, sa, sb, out):
     origin, exactly when :func:`_batch_distance3d` gives 0."""
     n = out.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_PAIRS)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_PAIRS)
+        if lo >= hi:
             return
-        for p in range(lo, min(n, lo + CLAIM_PAIRS)):
+        for p in range(lo, hi):
             i = p * sa
             j = p * sb
             r = _gjk3d_distance_range(VA, offA[i], offA[i + 1], VB, offB[j], offB[j + 1], max(scA[i], scB[j]))

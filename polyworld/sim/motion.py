@@ -101,8 +101,7 @@ DISCRETE_ACTIONS = {
 
 #: Dynamics model name -> kernel code.
 DYNAMICS = {"holonomic": 0, "unicycle": 1}
-HOLONOMIC = 0
-UNICYCLE = 1
+HOLONOMIC = DYNAMICS["holonomic"]
 
 #: Action dimension of each dynamics model.
 ACTION_DIM = {"holonomic": 3, "unicycle": 2}

@@ -199,10 +199,6 @@ def _clip_segment(a: np.ndarray, b: np.ndarray, lo: float, hi_x: float, hi_y: fl
     return a + t0 * d, a + t1 * d
 
 
-def _blend(c1, c2, t: float) -> tuple[int, int, int]:
-    return tuple(int(round((1.0 - t) * x + t * y)) for x, y in zip(c1, c2))
-
-
 class Renderer:
     """Draw a world, a robot pose and its annotations with pygame.
 

@@ -470,10 +470,14 @@ def test_compiled_kernel_matches_its_python_source_bit_for_bit():
     offs = np.cumsum([0] + [len(V) for V in shapes])
     V = np.ascontiguousarray(np.vstack(shapes))
     V.setflags(write=False)
+    compiled = hasattr(_gjk2d_range, "py_func")  # False under NUMBA_DISABLE_JIT: the source is all there is
     for i in range(len(shapes)):
         for j in rng.choice(len(shapes), 8, replace=False):
             args = (V, offs[i], offs[i + 1], V, offs[j], offs[j + 1])
             r = _gjk2d_range(*args)
-            assert r == getattr(_gjk2d_range, "py_func", _gjk2d_range)(*args)  # NUMBA_DISABLE_JIT: no py_func
+            if compiled:
+                assert r == _gjk2d_range.py_func(*args)
             assert all(math.isfinite(v) for v in r)
             assert r == _gjk2d_normal(C(shapes[i]), C(shapes[j]))
+            ref = naive.polygon_distance(naive.convex_hull(shapes[i]), naive.convex_hull(shapes[j]))
+            assert abs(r[0] - ref) <= 1e-9 * (1.0 + ref), (i, j, r[0], ref)
