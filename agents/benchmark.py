@@ -40,9 +40,8 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 import common
+import numpy as np
 
 AGENTS = Path(__file__).resolve().parent
 ROOT = AGENTS.parent

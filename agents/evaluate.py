@@ -49,9 +49,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 import common
+import numpy as np
 
 POLICIES = ("model", "planner", "random")
 

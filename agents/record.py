@@ -26,10 +26,9 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 import common
 import evaluate
+import numpy as np
 
 
 @dataclass

@@ -58,10 +58,9 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 import common
 import evaluate
+import numpy as np
 
 #: The command that installs what this script needs.
 INSTALL = 'pip install -c constraints-rllib.txt -e ".[rllib]"'
@@ -289,9 +288,9 @@ def build_config(args: Args, prefixed: str, plain: str, hp: dict):
     """The PPOConfig of the run."""
     import gymnasium as gym
     from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
     from polyworld._registration import VECTOR_ENTRY_POINT
-    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
     if __name__ != "__main__":
         # imported (tests, bench/rllib.py): ship this module's functions to the workers by
@@ -374,7 +373,6 @@ def make_act(module, observation_space):
     """``act(obs) -> action`` of the RLModule's deterministic action (the env-to-module flattening applied)."""
     import gymnasium as gym
     import torch
-
     from ray.rllib.core.columns import Columns
     from ray.rllib.utils.numpy import flatten_inputs_to_1d_tensor
     from ray.rllib.utils.spaces.space_utils import get_base_struct_from_space
@@ -470,7 +468,7 @@ def train(args: Args, command: str | None = None) -> dict:
     (run_dir / "config.json").write_text(json.dumps(common.to_jsonable(resolved), indent=2) + "\n")
 
     t0 = time.perf_counter()
-    ctx = connect(address, env_vars, args.num_cpus)
+    connect(address, env_vars, args.num_cpus)
     summary: dict = {"env_id": prefixed, "address": address, "ray_version": ray.__version__, "numba_cache_dir": kernel_cache_dir(),
                      "nodes": len([n for n in ray.nodes() if n.get("Alive")]), **resolved}
     algo = None

@@ -34,9 +34,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import yaml
-
 import common
+import yaml
 
 
 @dataclass

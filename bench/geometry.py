@@ -48,24 +48,21 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import polyworld as pw  # noqa: E402
-from polyworld.geometry.batch import (  # noqa: E402
+from polyworld._team import default_threads  # noqa: E402
+from polyworld.geometry.batch import (  # noqa: E402  # noqa: E402
     PolygonSet,
-    _run,
+    PolyhedronSet,
     _batch_distance,
+    _batch_distance3d,
     _batch_distance_convex,
     _batch_intersects,
+    _batch_intersects3d,
     _batch_intersects_convex,
     _distances_to_set,
+    _run,
 )
-from polyworld.geometry.batch import (  # noqa: E402
-    PolyhedronSet,
-    _batch_distance3d,
-    _batch_intersects3d,
-)
-from polyworld._team import default_threads  # noqa: E402
 from polyworld.geometry.polygon import Polygon  # noqa: E402
 from polyworld.geometry.polyhedron import Polyhedron  # noqa: E402
-
 
 #: Threads of the threaded rows (``pw.batch_distance(..., parallel=True)``: polyworld._team).
 THREADS = default_threads()
@@ -184,7 +181,7 @@ def bench3d(args):
         sep = dist[:k] > 0
         print(f"|polyworld - coal| on {k:,} pairs: max {np.max(np.abs(dist[:k] - dc)):.1e} with coal's "
               f"gjk_tolerance 1e-12, max {np.max(np.abs(dist[:k] - dd)):.1e} with its default "
-              f"{req.gjk_tolerance:g}; (distance == 0) agrees with coal on {np.mean((dc[~sep] <= 0)):.2%} of "
+              f"{req.gjk_tolerance:g}; (distance == 0) agrees with coal on {np.mean(dc[~sep] <= 0):.2%} of "
               f"overlaps, {np.mean(dc[sep] > 0):.2%} of separated pairs")
     else:
         print("coal is not installed (pip install coal, or pip install -e \".[bench]\"): "
@@ -250,10 +247,16 @@ static double gjk2d(const double *A, int64_t n, const double *B, int64_t m, doub
             double t123 = n123 * (w1x * w2y - w1y * w2x);
             if (v12 <= 0 && v13 <= 0) { l1 = 1; count = 1; }
             else if (u12 > 0 && v12 > 0 && t123 <= 0) { double inv = 1.0 / (u12 + v12); l1 = u12 * inv; l2 = v12 * inv; count = 2; }
-            else if (u13 > 0 && v13 > 0 && v123 <= 0) { double inv = 1.0 / (u13 + v13); l1 = u13 * inv; l2 = v13 * inv; w2x = w3x; w2y = w3y; a2 = a3; b2 = b3; count = 2; }
+            else if (u13 > 0 && v13 > 0 && v123 <= 0) {
+                double inv = 1.0 / (u13 + v13); l1 = u13 * inv; l2 = v13 * inv;
+                w2x = w3x; w2y = w3y; a2 = a3; b2 = b3; count = 2;
+            }
             else if (u12 <= 0 && v23 <= 0) { w1x = w2x; w1y = w2y; a1 = a2; b1 = b2; l1 = 1; count = 1; }
             else if (u13 <= 0 && u23 <= 0) { w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; l1 = 1; count = 1; }
-            else if (u23 > 0 && v23 > 0 && u123 <= 0) { double inv = 1.0 / (u23 + v23); l1 = v23 * inv; l2 = u23 * inv; w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; count = 2; }
+            else if (u23 > 0 && v23 > 0 && u123 <= 0) {
+                double inv = 1.0 / (u23 + v23); l1 = v23 * inv; l2 = u23 * inv;
+                w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; count = 2;
+            }
             else {
                 double den = u123 + v123 + t123;
                 if (den > 0) { double inv = 1.0 / den; l1 = u123 * inv; l2 = v123 * inv; l3 = t123 * inv; }

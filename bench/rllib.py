@@ -29,7 +29,6 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
 
 import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
 
 import polyworld  # noqa: E402,F401  (registers the IDs)
 
@@ -117,9 +116,8 @@ def sb3_sampling(n: int) -> tuple[float, float | None]:
 
 def main():
     import ray
-    import torch
-
     import rllib_train
+    import torch
 
     torch.set_num_threads(1)
     cache = rllib_train.kernel_cache_dir()

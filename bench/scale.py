@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -151,7 +150,7 @@ def _plot(rows, path):
         ("step", lambda r: 1.0 / r["steps_per_s"], "single step (incl. resets)"),
         ("vec", lambda r: 1.0 / r["vec_steps_per_s"], f"vector env-step (N = {VEC_ENVS})"),
     )
-    for key, f, label in series:
+    for _key, f, label in series:
         ax.loglog(n, [f(r) for r in rows], "o-", label=label)
     # reference slopes: cost proportional to n (linear) and constant
     ref = rows[0]["make"]

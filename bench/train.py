@@ -153,7 +153,7 @@ def main():
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores: above 2 means others compete)")
     print(f"PPO on {ENV_ID}: net {hp['policy_kwargs']['net_arch']}, {hp['n_epochs']} epochs, batch {hp['batch_size']}, "
           f"rollouts of {ROLLOUT} samples, {ROLLOUTS} timed")
-    print(f"| vec env | N | PPO steps/s | x dummy N=8 | env share of wall time |")
+    print("| vec env | N | PPO steps/s | x dummy N=8 | env share of wall time |")
     print("|---|---|---|---|---|")
     rows = []
     for kind, n in CONFIGS:

@@ -124,7 +124,8 @@ def main():
             flush=True,
         )
     print()
-    print("| N | threads | polyworld vector (env-steps/s) | no infos | one thread | SyncVectorEnv of NavigateEnv | vector / sync | CartPole vector | polyworld / CartPole |")
+    print("| N | threads | polyworld vector (env-steps/s) | no infos | one thread | SyncVectorEnv of NavigateEnv | vector / sync "
+          "| CartPole vector | polyworld / CartPole |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 
     def num(x):

@@ -21,18 +21,43 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
 from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
-from polyworld.sim.sweep import _mover_pairs, _move_dynamic
+from polyworld.sim.sweep import _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    O_CLEARANCE, O_COST, O_GOAL_DIST, P_DT, P_MARGIN, P_RADIUS, P_SENSOR_R, P_VMAX, P_W_PROGRESS,
-    P_WMAX, S_FIELD_LAST, S_GX, S_GY, S_PATH, S_PHI, S_TH, S_VX, S_VY, S_W, S_X, S_Y, Buffers, Scene,
-    _clearance_cap, _goal_distance, _observe_goal, _score, _sense_cutoff,
+    O_CLEARANCE,
+    O_COST,
+    O_GOAL_DIST,
+    P_DT,
+    P_MARGIN,
+    P_RADIUS,
+    P_SENSOR_R,
+    P_VMAX,
+    P_W_PROGRESS,
+    P_WMAX,
+    S_FIELD_LAST,
+    S_GX,
+    S_GY,
+    S_PATH,
+    S_PHI,
+    S_TH,
+    S_VX,
+    S_VY,
+    S_W,
+    S_X,
+    S_Y,
+    Buffers,
+    Scene,
+    _clearance_cap,
+    _goal_distance,
+    _observe_goal,
+    _score,
+    _sense_cutoff,
 )
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
@@ -157,7 +182,7 @@ def _observe_dynamic(env, mo, scene, mv):
     i = 8
     last_d = -np.inf
     last_o = -1
-    for m in range(k):
+    for _m in range(k):
         # the next nearest after (last_d, last_o) in (distance, index) order, within sensor_range
         o_sel = -1
         d_sel = np.inf

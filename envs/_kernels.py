@@ -38,12 +38,12 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from polyworld._numba import _prefetch, kernel
 
+from polyworld._numba import _prefetch, kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.geometry.lidar import _cast_rays_grid_scaled
-from polyworld.sim.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
 from polyworld.geometry.raster import _fill_convex, _fill_disk, _fill_parts
+from polyworld.sim.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
 from polyworld.sim.tasks import _field_lookup_q, _landmark_bound
 
 # ------------------------------------------------------------------------------ layout

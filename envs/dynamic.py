@@ -11,17 +11,36 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from polyworld.sim.moving import pack_moving
-from polyworld.sim.motion import _wrap_angle
 from polyworld._numba import kernel
 from polyworld._team import _claim_run
+from polyworld.sim.motion import _wrap_angle
+from polyworld.sim.moving import pack_moving
 
 from ._dynamic import (  # fmt: skip
-    SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
-    _dynamic_step, _dynamic_step_checked, _motion_row, _start_clear,
+    SLOT,
+    START_CLEAR_STEPS,
+    Motion,
+    Movers,
+    _draw_dynamic_task,
+    _dynamic_reset,
+    _dynamic_reset_plain,
+    _dynamic_step,
+    _dynamic_step_checked,
+    _motion_row,
+    _start_clear,
 )
 from ._kernels import (  # fmt: skip
-    O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _prefetch_row, _row,
+    O_REWARD,
+    S_FROW,
+    S_GX,
+    S_GY,
+    S_TH,
+    S_X,
+    S_Y,
+    Buffers,
+    Scene,
+    _prefetch_row,
+    _row,
 )
 from .navigate import NavigateEnv
 from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step, _info_row

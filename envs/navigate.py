@@ -16,24 +16,75 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
+
 from polyworld._checks import count, nonneg, positive
 from polyworld._numba import bound, kernel
-
 from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
 from polyworld.geometry.lidar import lidar_arrays
-from polyworld.sim.motion import (  # fmt
-    ACTION_DIM, DISCRETE_ACTIONS, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
-)
 from polyworld.geometry.raster import part_halfplanes
 from polyworld.geometry.se2 import wrap_angle
+from polyworld.sim.motion import (  # fmt
+    ACTION_DIM,
+    DISCRETE_ACTIONS,
+    DYNAMICS,
+    _displacement,
+    _move,
+    _pair_distances,
+    _place,
+    _wrap_angle,
+    part_bounds,
+    slots_for,
+)
 from polyworld.sim.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
-    P_BONUS, P_DT, P_FH, P_FLANDMARKS, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
-    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
-    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Imaging, Scene, _navigate_reset_plain, _navigate_step_checked,
-    _observe_image, _sense_cutoff,
+    N_CHANNELS,
+    N_OUT,
+    N_PARAMS,
+    N_STATE,
+    O_CLEARANCE,
+    O_COLLIDED,
+    O_COST,
+    O_GOAL_DIST,
+    O_REWARD,
+    O_SUCCESS,
+    P_BONUS,
+    P_DT,
+    P_FH,
+    P_FLANDMARKS,
+    P_FQ,
+    P_FX0,
+    P_FY0,
+    P_GAMMA,
+    P_GOAL_SCALE,
+    P_IMG_HALF,
+    P_IMG_PIX,
+    P_IMG_TOL,
+    P_LIDAR_R,
+    P_MARGIN,
+    P_RADIUS,
+    P_SENSOR_R,
+    P_SUCCESS_R,
+    P_VMAX,
+    P_W_CLEAR,
+    P_W_COLLIDE,
+    P_W_PROGRESS,
+    P_W_TIME,
+    P_WMAX,
+    S_FROW,
+    S_GX,
+    S_GY,
+    S_PATH,
+    S_TH,
+    S_X,
+    S_Y,
+    Buffers,
+    Imaging,
+    Scene,
+    _navigate_reset_plain,
+    _navigate_step_checked,
+    _observe_image,
+    _sense_cutoff,
 )
 
 __all__ = [

@@ -16,14 +16,33 @@ from gymnasium.vector.utils import batch_space
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
-
 from polyworld.sim.motion import _wrap_angle
 from polyworld.sim.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
-    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _observe_image,
-    _prefetch_row, _row,
+    N_OUT,
+    N_STATE,
+    O_CLEARANCE,
+    O_COLLIDED,
+    O_COST,
+    O_GOAL_DIST,
+    O_REWARD,
+    O_SUCCESS,
+    P_W_COLLIDE,
+    S_FROW,
+    S_GX,
+    S_GY,
+    S_PATH,
+    S_TH,
+    S_X,
+    S_Y,
+    Buffers,
+    Scene,
+    _navigate_reset,
+    _navigate_step,
+    _observe_image,
+    _prefetch_row,
+    _row,
 )
 from .navigate import NavigateEnv
 

@@ -230,7 +230,8 @@ def spiral(turns: float = 2.0, samples_per_turn: int = 24, width: float = 0.1, p
     r = 1.0 + pitch * t / (2 * np.pi)
     outer = np.column_stack([(r + width) * np.cos(t), (r + width) * np.sin(t)])
     inner = np.column_stack([(r - width) * np.cos(t), (r - width) * np.sin(t)])
-    return np.concatenate([inner[::-1], outer])[::-1] if polygon_area(np.concatenate([inner[::-1], outer])) < 0 else np.concatenate([inner[::-1], outer])
+    ring = np.concatenate([inner[::-1], outer])
+    return ring[::-1] if polygon_area(ring) < 0 else ring
 
 
 #: Letter-shaped polygons, CCW.

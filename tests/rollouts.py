@@ -7,6 +7,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import polyworld  # noqa: F401  (registers the IDs)
+from polyworld.envs.vector import INFO_KEYS
 
 
 def make_vec(env_id, n, **kw):

@@ -109,8 +109,8 @@ def test_batched_kernels_release_the_gil():
     """The kernels that polyworld._team's threads run together are compiled nogil (else they would take turns)."""
     if os.environ.get("NUMBA_DISABLE_JIT") == "1":
         pytest.skip("no dispatchers without the JIT")
-    from polyworld.geometry import batch
     from polyworld.envs import dynamic, vector
+    from polyworld.geometry import batch
 
     for k in (batch._batch_distance_convex, batch._batch_distance, batch._batch_intersects_convex,
               batch._batch_intersects, batch._batch_distance3d, batch._batch_intersects3d, vector._vector_step,

@@ -36,9 +36,8 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
-
-from polyworld.geometry.contact import _intersects_convex
 from polyworld.errors import GeometryError
+from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range
 from polyworld.geometry.polygon import Polygon, as_polygon, pack_parts
 from polyworld.geometry.polyhedron import _OVERLAP, Polyhedron, _gjk3d_distance_range, as_polyhedron

@@ -42,9 +42,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from polyworld._numba import kernel
 
 from polyworld._checks import convex, finite
+from polyworld._numba import kernel
 from polyworld.constants import REL_EPS, length_scale
 from polyworld.errors import GeometryError
 from polyworld.geometry.polygon import Polygon, as_polygon  # noqa: F401  (Polygon: used by the doctests)

@@ -28,9 +28,9 @@ from __future__ import annotations
 import math  # noqa: F401  (used by the doctests)
 
 import numpy as np
-from polyworld._numba import kernel
 
 from polyworld._checks import convex, finite
+from polyworld._numba import kernel
 from polyworld.constants import ANGLE_EPS, REL_EPS
 from polyworld.errors import GeometryError
 from polyworld.geometry.polygon import Polygon, as_polygon

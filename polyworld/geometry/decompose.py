@@ -36,8 +36,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import REL_EPS, length_scale
 from polyworld.errors import GeometryError
 

@@ -57,13 +57,13 @@ import math
 import sys
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import GJK_MAX_ITERS, GJK_REL_TOL, REL_EPS
 from polyworld.errors import GeometryError
 from polyworld.geometry.polygon import as_polygon
-from polyworld.results import DistanceResult, Status
 from polyworld.geometry.se2 import _transform, as_pose
+from polyworld.results import DistanceResult, Status
 
 __all__ = ["distance", "closest_points", "signed_distance", "DistanceResult", "Status"]
 

@@ -41,8 +41,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import LIDAR_GRID_PAD, length_scale
 from polyworld.errors import GeometryError
 from polyworld.geometry.polygon import pack_parts

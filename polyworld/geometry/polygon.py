@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import ANGLE_EPS, REL_EPS, length_scale
 from polyworld.errors import GeometryError
 from polyworld.geometry.se2 import as_pose, rotation
@@ -166,7 +166,7 @@ class Polygon:
         self._centroid = None
 
     @classmethod
-    def _from_clean(cls, V: np.ndarray) -> "Polygon":
+    def _from_clean(cls, V: np.ndarray) -> Polygon:
         """Wrap an already valid CCW vertex array without re-checking it."""
         P = cls.__new__(cls)
         P._init_clean(V)
@@ -283,7 +283,7 @@ class Polygon:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_halfplanes(cls, halfplanes) -> "Polygon":
+    def from_halfplanes(cls, halfplanes) -> Polygon:
         """Build the convex polygon ``{p : a_i p_x + b_i p_y - c_i <= 0 for all i}``.
 
         Parameters
@@ -378,7 +378,7 @@ class Polygon:
         return cls(np.roll(V, -start, axis=0))
 
     @classmethod
-    def regular(cls, n: int, radius: float = 1.0, center=(0.0, 0.0), phase: float = 0.0) -> "Polygon":
+    def regular(cls, n: int, radius: float = 1.0, center=(0.0, 0.0), phase: float = 0.0) -> Polygon:
         """A regular ``n``-gon with circumradius ``radius`` and first vertex at angle ``phase``.
 
         Examples
@@ -394,7 +394,7 @@ class Polygon:
         return cls(np.column_stack([np.cos(t), np.sin(t)]) * radius + np.asarray(center, dtype=float))
 
     @classmethod
-    def box(cls, width: float, height: float, center=(0.0, 0.0)) -> "Polygon":
+    def box(cls, width: float, height: float, center=(0.0, 0.0)) -> Polygon:
         """An axis-aligned rectangle of the given size centred at ``center``.
 
         Examples
@@ -459,7 +459,7 @@ class Polygon:
         inside = on_boundary | (crossings % 2 == 1)
         return bool(inside[0]) if single else inside
 
-    def transformed(self, pose) -> "Polygon":
+    def transformed(self, pose) -> Polygon:
         """The polygon placed at ``pose = (x, y, theta)``: ``R(q) v`` for each vertex.
 
         Examples
@@ -475,14 +475,14 @@ class Polygon:
             P._parts = tuple(Polygon._from_clean(part._v @ M + q[:2]) for part in self._parts)
         return P
 
-    def translated(self, offset) -> "Polygon":
+    def translated(self, offset) -> Polygon:
         """The polygon moved by ``offset = (dx, dy)``."""
         d = np.asarray(offset, dtype=np.float64)
         if d.shape != (2,) or not np.all(np.isfinite(d)):
             raise GeometryError(f"offset (current value: {offset!r}) must be two finite numbers")
         return Polygon._from_clean(self._v + d)
 
-    def convex_parts(self) -> list["Polygon"]:
+    def convex_parts(self) -> list[Polygon]:
         """Split into convex CCW polygons with disjoint interiors whose union is this one.
 
         A convex polygon returns ``[self]``.  Non-convex polygons go through ear

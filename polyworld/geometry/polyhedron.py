@@ -60,9 +60,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from polyworld._checks import as_points
 from polyworld._numba import kernel
-
 from polyworld.constants import (
     EPA_MAX_ITERS,
     EPA_REL_TOL,
@@ -1068,7 +1068,7 @@ class Polyhedron:
         self._volume, self._centroid = volume, centroid
 
     @classmethod
-    def _from_clean(cls, V: np.ndarray, F: np.ndarray) -> "Polyhedron":
+    def _from_clean(cls, V: np.ndarray, F: np.ndarray) -> Polyhedron:
         """Wrap hull vertices and outward triangles that are already valid."""
         P = cls.__new__(cls)
         P._init_clean(V, F)
@@ -1140,7 +1140,7 @@ class Polyhedron:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def box(cls, sx: float, sy: float, sz: float, center=(0.0, 0.0, 0.0)) -> "Polyhedron":
+    def box(cls, sx: float, sy: float, sz: float, center=(0.0, 0.0, 0.0)) -> Polyhedron:
         """An axis-aligned box with side lengths ``sx``, ``sy``, ``sz`` centred at ``center``.
 
         Examples
@@ -1158,7 +1158,7 @@ class Polyhedron:
         return cls(pts)
 
     @classmethod
-    def tetrahedron(cls, edge: float = 1.0, center=(0.0, 0.0, 0.0)) -> "Polyhedron":
+    def tetrahedron(cls, edge: float = 1.0, center=(0.0, 0.0, 0.0)) -> Polyhedron:
         """A regular tetrahedron with the given edge length and centroid ``center``.
 
         Its vertices are ``edge / (2 sqrt 2) * (1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)``.
@@ -1196,7 +1196,7 @@ class Polyhedron:
         inside = np.all((Pt - o) @ H[:, :3].T - c <= tol, axis=1)
         return bool(inside[0]) if single else inside
 
-    def transformed(self, rotation=None, translation=None) -> "Polyhedron":
+    def transformed(self, rotation=None, translation=None) -> Polyhedron:
         """The polyhedron moved rigidly: ``R v + t`` for each vertex.
 
         Parameters

@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from polyworld._numba import kernel
 
 from polyworld._checks import as_pose
+from polyworld._numba import kernel
 
 __all__ = ["as_pose", "wrap_angle", "rotation", "transform_points", "inverse_transform_points"]
 

@@ -62,11 +62,11 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
-from polyworld.geometry.contact import _intersects_convex  # the contact test of seed F.2
 from polyworld.errors import GeometryError
+from polyworld.geometry.contact import _intersects_convex  # the contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_witness  # GJK distance of seed F.5
 from polyworld.geometry.grid import _grid_near, _grid_query, grid_capacity, part_grid
 from polyworld.geometry.polygon import as_polygon, pack_parts

@@ -38,9 +38,9 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.errors import GeometryError
-from polyworld.sim.motion import BOUND_STRIDE, _part_bounds
 from polyworld.geometry.polygon import Polygon, pack_parts
 from polyworld.geometry.se2 import _transform
+from polyworld.sim.motion import BOUND_STRIDE, _part_bounds
 
 __all__ = ["MovingObstacle", "PackedMoving", "KINDS", "pack_moving", "moving_from_dict"]
 
@@ -111,14 +111,14 @@ class MovingObstacle:
 
     # ---------------------------------------------------------------- constructors
     @classmethod
-    def bounce(cls, vertices, velocity) -> "MovingObstacle":
+    def bounce(cls, vertices, velocity) -> MovingObstacle:
         """Constant ``velocity`` (units/s) reflected off the world's bounds; no rotation."""
         P = _polygon(vertices)
         v = _vec2(velocity, "velocity")
         return cls("bounce", P, (("velocity", (float(v[0]), float(v[1]))),))
 
     @classmethod
-    def patrol(cls, vertices, waypoints, speed) -> "MovingObstacle":
+    def patrol(cls, vertices, waypoints, speed) -> MovingObstacle:
         """Constant ``speed`` (units/s, > 0) around the closed loop of ``waypoints`` (>= 2, consecutive ones distinct)."""
         P = _polygon(vertices)
         try:
@@ -138,7 +138,7 @@ class MovingObstacle:
         return cls("patrol", P, (("waypoints", tuple(map(tuple, W.tolist()))), ("speed", s)))
 
     @classmethod
-    def rotate(cls, vertices, pivot, rate) -> "MovingObstacle":
+    def rotate(cls, vertices, pivot, rate) -> MovingObstacle:
         """Constant turn ``rate`` (rad/s, any sign) about the fixed ``pivot`` (world frame)."""
         P = _polygon(vertices)
         p = _vec2(pivot, "pivot")

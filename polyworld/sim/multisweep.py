@@ -50,8 +50,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2

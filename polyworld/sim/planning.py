@@ -65,8 +65,8 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from polyworld._numba import kernel
 
+from polyworld._numba import kernel
 from polyworld.constants import PLAN_MARGIN, PLAN_MAX_EVALS
 from polyworld.geometry.contact import _intersects_convex_pose
 from polyworld.geometry.cspace import _star
@@ -549,7 +549,8 @@ def _components(edges, DI, DJ, DK, free, labels):
 
 
 @kernel
-def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, budget, out_ids, out_cost):
+def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells,
+            px, py, pth, cp, budget, out_ids, out_cost):
     """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
 
     Candidates: the two lattice headings around ``pth`` and the cells within ``steps``
@@ -602,7 +603,8 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budge
             dt = Q[b, 2] - Q[a, 2]
             if abs(dt) > max_dth:
                 break
-            if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2], Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
+            if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2],
+                        Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
                 best = b
             else:
                 break
@@ -658,7 +660,8 @@ def _rdr_link(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, ca, bx
 
 
 @kernel
-def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, budget, out_ids, out_cost, out_phi):
+def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells,
+                     px, py, pth, cp, budget, out_ids, out_cost, out_phi):
     """:func:`_attach` for a unicycle: link ``(px, py, pth)`` to nearby free nodes by
     rotate-drive-rotate motions (:func:`_rdr_link`).
 
@@ -799,7 +802,7 @@ def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     are finite; otherwise ``min(grid[node] + |(x, y) - node|)`` over the finite ones (an
     upper estimate that never reads across a C-obstacle thicker than ``h``); ``inf``
     when none is finite.  Poses off the lattice are clamped to its border cells.
-    
+
     The grid's values are ``scale * grid[node]``, ``unreachable`` marking nodes with no
     finite value (``1.0, inf`` for a float grid; the uint16 goal-cell fields of
     :mod:`polyworld.sim.tasks` pass their quantum and 65535).
@@ -949,7 +952,7 @@ class DistanceField:
     ``_field_lookup(grid, x0, y0, h, n_theta, x, y, theta)``.
     """
 
-    def __init__(self, planner: "Planner", goal, grid):
+    def __init__(self, planner: Planner, goal, grid):
         self._planner = planner
         self.goal = goal
         self.grid = grid
@@ -1185,7 +1188,8 @@ class Planner:
         (touching counts as collision).
         """
         q = as_pose(pose)
-        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells, self._bounds, q[0], q[1], q[2], self._buf))
+        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells,
+                               self._bounds, q[0], q[1], q[2], self._buf))
 
     def clearance(self, pose) -> float:
         """Distance between the robot at ``pose`` and the nearest obstacle or wall (GJK, seed F.5)."""
@@ -1602,7 +1606,7 @@ class Planner:
 
 
 # ============================================================================ cache
-_CACHE: "OrderedDict[tuple, Planner]" = OrderedDict()
+_CACHE: OrderedDict[tuple, Planner] = OrderedDict()
 _CACHE_SIZE = 8
 
 

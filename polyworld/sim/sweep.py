@@ -396,7 +396,8 @@ def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool
 
 @kernel(numpy_errors=True, allocates=False)
 def _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
-    """Whether the placed robot ``RW`` meets a static part within ``reach`` (by ``cache``'s slots) or a moving part in ``mcache``'s candidates.
+    """Whether the placed robot ``RW`` meets a static part within ``reach`` (by ``cache``'s slots) or a moving part
+    in ``mcache``'s candidates.
 
     The contact test of seed F.2 (:func:`polyworld.geometry.contact._intersects_convex`).
     """
@@ -485,10 +486,10 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     (True, 1.8625, 2.1375)
     """
     from polyworld.errors import GeometryError
-    from polyworld.sim.moving import pack_moving
-    from polyworld.sim.motion import _pair_distances, part_bounds, world_grid
     from polyworld.geometry.polygon import as_polygon, pack_parts
     from polyworld.geometry.se2 import as_pose
+    from polyworld.sim.motion import _pair_distances, part_bounds, world_grid
+    from polyworld.sim.moving import pack_moving
 
     R = as_polygon(robot, name="robot")
     q = as_pose(pose)

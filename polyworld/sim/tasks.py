@@ -94,8 +94,8 @@ from collections import OrderedDict
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.sim.planning import _cube_node, _field_cube, _field_interp, _pose_free, _search
 from polyworld.geometry.se2 import _wrap_angle as _wrap
+from polyworld.sim.planning import _cube_node, _field_cube, _field_interp, _pose_free, _search
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
@@ -624,7 +624,7 @@ class TaskTables:
                 + (f", landmarks={self.n_landmarks}" if self.n_landmarks else "") + ")")
 
 
-_TABLES: "OrderedDict[object, TaskTables]" = OrderedDict()
+_TABLES: OrderedDict[object, TaskTables] = OrderedDict()
 _TABLES_CACHE_SIZE = 8
 
 
@@ -690,7 +690,7 @@ class TaskPool:
             self._ready[k] = True
         return self._starts[k].copy(), self._goals[k].copy(), float(self._lengths[k])
 
-    def build_all(self) -> "TaskPool":
+    def build_all(self) -> TaskPool:
         """Build every task not built yet (a planner query each)."""
         for k in np.flatnonzero(~self._ready):
             self.task(int(k))
@@ -715,7 +715,7 @@ class TaskPool:
         return f"TaskPool(size={self.size}, built={self.n_built})"
 
 
-_POOLS: "OrderedDict[tuple, TaskPool]" = OrderedDict()
+_POOLS: OrderedDict[tuple, TaskPool] = OrderedDict()
 
 
 def get_task_pool(planner, min_distance: float, max_distance=None, size: int = TASK_POOL_SIZE,

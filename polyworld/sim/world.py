@@ -377,7 +377,7 @@ class World:
         return (b[2] - b[0], b[3] - b[1])
 
     # ------------------------------------------------------------------ derived worlds
-    def with_robot(self, robot) -> "World":
+    def with_robot(self, robot) -> World:
         """The same obstacles and bounds with another robot (preset name or polygon)."""
         return World(self._obstacles, self._bounds, robot, self._name, moving=self._moving)
 
@@ -422,7 +422,7 @@ class World:
         return d
 
     @classmethod
-    def from_dict(cls, data) -> "World":
+    def from_dict(cls, data) -> World:
         """Build a World from the dict of :meth:`to_dict` (or of a JSON / TOML file).
 
         Raises
@@ -492,7 +492,7 @@ class World:
         return p
 
     @classmethod
-    def load(cls, path) -> "World":
+    def load(cls, path) -> World:
         """Read a world written by :meth:`save` or by hand (JSON or TOML, by suffix).
 
         Raises
@@ -530,7 +530,7 @@ class World:
 
     # ------------------------------------------------------------------ layouts
     @classmethod
-    def layout(cls, name: str, seed=None, robot=None) -> "World":
+    def layout(cls, name: str, seed=None, robot=None) -> World:
         """The named layout ``name`` of :data:`LAYOUTS` in a 10 x 10 world.
 
         ==============  ==================================================================
@@ -596,7 +596,7 @@ class World:
         convex_only: bool = False,
         min_gap: float = 1.0,
         max_tries: int = 200,
-    ) -> "World":
+    ) -> World:
         """A random field of obstacles that keeps clear passages between them.
 
         Each obstacle gets a diameter ``D`` uniform in ``size`` and is drawn inside

@@ -34,10 +34,10 @@ class PlotsNotInstalled(DependencyNotInstalled, ImportError):
 def _mpl():
     """Import what the plots need, or raise :class:`PlotsNotInstalled` with the pip command."""
     try:
+        import matplotlib as mpl
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-        import matplotlib as mpl
     except ImportError as exc:
         raise PlotsNotInstalled(_PIP_HINT) from exc
     return mpl, Figure, FigureCanvasAgg, Poly3DCollection

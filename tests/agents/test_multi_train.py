@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "agents"))
 
 import multi_train  # noqa: E402
+
 import polyworld.multi  # noqa: E402
 
 

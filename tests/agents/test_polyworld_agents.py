@@ -192,6 +192,7 @@ def test_record_draws_witnesses_and_hud(tmp_path):
     import imageio.v3 as iio
     import numpy as np
     import record
+
     from polyworld.view.render import COLORS
 
     out = record.record(NAV, "planner", tmp_path / "clip", n_episodes=1, seed=3, formats=("gif",), size=200,

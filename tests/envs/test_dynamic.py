@@ -25,8 +25,8 @@ from polyworld._registration import DYNAMIC_IDS
 from polyworld.envs.dynamic import NavigateDynamicEnv, NavigateDynamicVectorEnv
 from polyworld.envs.navigate import NavigateEnv
 from polyworld.envs.vector import INFO_KEYS
-from polyworld.sim.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
 from polyworld.geometry.polygon import Polygon
+from polyworld.sim.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
 from polyworld.sim.sweep import advance_moving
 from polyworld.sim.world import World
 
@@ -227,7 +227,8 @@ def test_static_walls_still_stop_the_robot():
     [
         (lambda: MovingObstacle.bounce([(0, 0), (1, 0), (0, 1)], (1.0, math.nan)), r"velocity \(current value"),
         (lambda: MovingObstacle.bounce([(0, 0), (1, 0), (0, 1)], 3.0), r"velocity .* two finite numbers"),
-        (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], -0.5), r"speed \(current value: -0.5\) must be a positive"),
+        (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], -0.5),
+         r"speed \(current value: -0.5\) must be a positive"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], 0.0), r"speed \(current value: 0.0\)"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1)], 1.0), r"waypoints .* at least two"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (1, 1), (2, 2)], 1.0), r"waypoint 0 equals waypoint 1"),
@@ -236,7 +237,8 @@ def test_static_walls_still_stop_the_robot():
         (lambda: MovingObstacle.rotate([(0, 0), (1, 0)], (0, 0), 1.0), r"vertices .* is not a polygon"),
         (lambda: moving_from_dict({"kind": "spin", "vertices": []}), r"key 'kind' \(current value: 'spin'\) must be one of"),
         (lambda: moving_from_dict({"kind": "bounce", "vertices": [[0, 0], [1, 0], [0, 1]]}), r"missing: \['velocity'\]"),
-        (lambda: moving_from_dict({"kind": "rotate", "vertices": [[0, 0], [1, 0], [0, 1]], "pivot": [0, 0], "rate": 1, "speed": 2}), r"unknown: \['speed'\]"),
+        (lambda: moving_from_dict({"kind": "rotate", "vertices": [[0, 0], [1, 0], [0, 1]], "pivot": [0, 0], "rate": 1, "speed": 2}),
+         r"unknown: \['speed'\]"),
         (lambda: moving_from_dict([1, 2]), r"must be a table"),
     ],
 )

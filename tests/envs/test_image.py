@@ -14,11 +14,11 @@ import math
 import pickle
 
 import gymnasium as gym
+import naive
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import naive
 import polyworld as pw
 from polyworld.constants import REL_EPS, length_scale
 from polyworld.envs.navigate import IMAGE_SIZE_RANGE, NavigateEnv
@@ -258,7 +258,8 @@ def test_checkers_and_pickle(mode):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"observation_mode": "pixels"}, r"observation_mode \(current value: 'pixels'\) must be one of \['vector', 'image', 'image\+vector'\]"),
+        ({"observation_mode": "pixels"},
+         r"observation_mode \(current value: 'pixels'\) must be one of \['vector', 'image', 'image\+vector'\]"),
         ({"observation_mode": "image", "image_size": 4}, r"image_size \(current value: 4\) must be an integer in \[8, 512\]"),
         ({"image_size": 100000}, r"image_size \(current value: 100000\)"),
         ({"image_size": 16.0}, r"image_size \(current value: 16.0\)"),

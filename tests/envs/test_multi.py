@@ -9,10 +9,11 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
+import naive  # noqa: E402
+
 import polyworld.multi  # noqa: E402
 from polyworld.geometry.polygon import Polygon  # noqa: E402
 from polyworld.sim.world import World  # noqa: E402
-import naive  # noqa: E402
 
 
 def _gap_world(gap: float) -> World:

@@ -297,7 +297,7 @@ def test_shaping_telescopes():
         if not geodesic:  # Phi = -|goal - p|
             assert math.isclose(phi0, -float(np.hypot(*(env.goal - env.pose[:2]))), rel_tol=1e-12)
         total = 0.0
-        for t in range(80):
+        for _ in range(80):
             _, r, te, tr, info = env.step(env.expert_action())
             total += r
             if te:

@@ -56,7 +56,7 @@ def test_make_and_time_limit(env_id):
     assert env.spec.max_episode_steps == CONFIGS[env_id][1]
     env.reset(seed=0)
     zero = env.action_space.sample() * 0
-    for n in range(1, CONFIGS[env_id][1] + 1):
+    for n in range(1, CONFIGS[env_id][1] + 1):  # noqa: B007  (n: the steps taken, read after the loop)
         _, _, term, trunc, _ = env.step(zero)  # standing still: neither success nor collision
         assert not term
         if trunc:

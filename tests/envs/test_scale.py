@@ -15,9 +15,9 @@ import math
 
 import gymnasium as gym
 import naive
-from rollouts import run_equivalence
 import numpy as np
 import pytest
+from rollouts import run_equivalence
 
 import polyworld as pw
 from polyworld.envs._kernels import N_STATE, Buffers
@@ -291,8 +291,6 @@ def test_landmark_bound_is_below_the_geodesic_and_exact_at_a_landmark(monkeypatc
 def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
     """A 40 x 40 world with geodesic shaping: 16 landmark fields instead of the fields of every cell
     (which would take 16 times FIELD_MAX_BYTES); the vector env equals the single envs on it."""
-    import sys
-    from pathlib import Path
 
     world = pw.World.generate(48, bounds=(0, 0, 40, 40), seed=1)
     T = get_task_tables(world)

@@ -9,18 +9,17 @@ from __future__ import annotations
 
 import math
 
-import numba
-
 import gymnasium as gym
+import numba
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from rollouts import make_vec, obs_row, run_equivalence, same_infos, same_obs  # tests/ is on sys.path (tests/conftest.py)
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
 from polyworld.envs.vector import CLAIM_CHUNK, INFO_KEYS, PARALLEL_MIN_ENVS, NavigateVectorEnv
 from polyworld.sim.tasks import _M1, _draw_index, _mrg_next, get_task_pool, stream_state
-from rollouts import make_vec, obs_row, run_equivalence, same_infos, same_obs  # tests/ is on sys.path (tests/conftest.py)
 
 FAST_IDS = [
     "polyworld/Navigate-v0",
@@ -144,7 +143,7 @@ def test_truncation_inside_the_vector_env():
     venv = make_vec("polyworld/Navigate-v0", 3, max_episode_steps=7)
     venv.reset(seed=0)
     zero = np.zeros((3, 3), dtype=np.float32)
-    for t in range(7):
+    for _ in range(7):
         _, r, te, tr, _ = venv.step(zero)
     assert tr.all() and not te.any()
     obs, r, te, tr, info = venv.step(zero)  # NEXT_STEP: the autoreset step
@@ -230,7 +229,7 @@ def test_threaded_and_serial_steps_agree_bit_for_bit(mode):
     for _ in range(70):  # two autoresets each
         act = a.action_space.sample()
         res = {}
-        t = threading.Thread(target=lambda: res.setdefault("c", c.step(act)))
+        t = threading.Thread(target=lambda res=res, act=act: res.setdefault("c", c.step(act)))
         t.start()
         ra, rb = a.step(act), b.step(act)
         t.join()
@@ -296,7 +295,7 @@ def test_sb3_adapter_infos():
     n_obs = venv.observation_space.shape[0]
     assert obs.shape == (4, n_obs)
     zero = np.zeros((4, 3), dtype=np.float32)
-    for t in range(5):
+    for _ in range(5):
         obs, rew, dones, infos = venv.step(zero)
         assert rew.dtype == np.float32 and len(infos) == 4
     assert dones.all()

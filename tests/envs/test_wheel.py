@@ -112,7 +112,8 @@ def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path
 
 def test_read_only_package_folder_caches_in_the_user_cache(tmp_path, monkeypatch):
     """Where the package's own folder is not writable, the kernels go to the user's cache."""
-    from polyworld import _numba; from polyworld.geometry import gjk
+    from polyworld import _numba
+    from polyworld.geometry import gjk
 
     monkeypatch.delenv("POLYWORLD_CACHE_DIR", raising=False)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)

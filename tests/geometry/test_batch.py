@@ -5,15 +5,16 @@ from __future__ import annotations
 import os
 import pickle
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 import polyworld as pw
+from polyworld.constants import length_scale
 from polyworld.geometry.batch import (
+    CLAIM_PAIRS,
     PolygonSet,
     PolyhedronSet,
-    CLAIM_PAIRS,
     _batch_distance,
     _batch_distance3d,
     _batch_distance_convex,
@@ -25,7 +26,6 @@ from polyworld.geometry.batch import (
     batch_intersects,
     distances_to_set,
 )
-from polyworld.constants import length_scale
 from polyworld.geometry.polyhedron import _gjk3d
 
 #: The 3D tests' xdist group, with tests/geometry/test_polyhedron.py's: one worker compiles the 3D

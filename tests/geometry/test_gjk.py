@@ -12,12 +12,12 @@ import math
 import sys
 import types
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import naive
 import polyworld as pw
 from polyworld.geometry.gjk import _gjk2d, _penetration2d, _support2d
 from polyworld.results import Status

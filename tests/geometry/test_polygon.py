@@ -281,7 +281,7 @@ def test_halfplanes_hand_worked():
 
 def test_halfplanes_of_nonconvex_raises_naming_reflex_vertices():
     with pytest.raises(GeometryError, match=r"convex polygons only; this polygon has reflex vertices \[3\]"):
-        Polygon(naive.LETTERS["L"]).halfplanes
+        _ = Polygon(naive.LETTERS["L"]).halfplanes
 
 
 def test_from_halfplanes_seed_figure_f2():

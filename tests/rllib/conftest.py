@@ -112,7 +112,7 @@ def _wait_port(port: int, procs, logs, deadline: float) -> None:
 
 
 def _alive_nodes(address: str, env: dict) -> int:
-    code = "import ray; ray.init(address=%r, log_to_driver=False); print(sum(n['Alive'] for n in ray.nodes()))" % address
+    code = f"import ray; ray.init(address={address!r}, log_to_driver=False); print(sum(n['Alive'] for n in ray.nodes()))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     try:
         return int(r.stdout.strip().splitlines()[-1])

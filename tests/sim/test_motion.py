@@ -15,11 +15,19 @@ import pytest
 from polyworld.constants import CONTACT_SKIN
 from polyworld.errors import GeometryError
 from polyworld.geometry.lidar import (  # fmt: skip
-    G_NE, G_NX, G_NY, _cast_rays, _cast_rays_grid, _cast_rays_grid_scaled, _ray_edge, cast_rays, lidar_grid, ray_angles,
+    G_NE,
+    G_NX,
+    G_NY,
+    _cast_rays,
+    _cast_rays_grid,
+    _cast_rays_grid_scaled,
+    _ray_edge,
+    cast_rays,
+    lidar_grid,
+    ray_angles,
 )
+from polyworld.geometry.polygon import Polygon, pack_parts
 from polyworld.sim.motion import _wrap_angle, advance, integrate
-from polyworld.geometry.polygon import pack_parts
-from polyworld.geometry.polygon import Polygon
 
 BOX = Polygon.box(0.5, 0.3)
 LSHAPE = Polygon([(-0.3, -0.3), (0.3, -0.3), (0.3, -0.1), (-0.1, -0.1), (-0.1, 0.3), (-0.3, 0.3)])

@@ -15,7 +15,6 @@ import pytest
 
 from polyworld.errors import GeometryError
 from polyworld.sim.planning import DistanceField, Planner, _field_lookup, densify, get_planner
-from polyworld.geometry.polygon import Polygon
 from polyworld.sim.world import LAYOUTS, InfeasibleError, World, _extent
 
 
