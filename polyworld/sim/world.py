@@ -233,7 +233,8 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near", "_hash", "_moving")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near",
+                 "_hash", "_moving")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -452,7 +453,9 @@ class World:
             if isinstance(item, dict):
                 extra = sorted(set(item) - {"vertices"})
                 if extra or "vertices" not in item:
-                    raise ValueError(f"key 'obstacles[{i}]' (current value: {item!r}) must be a vertex list or a table with the one key 'vertices'")
+                    raise ValueError(
+                        f"key 'obstacles[{i}]' (current value: {item!r}) must be a vertex list or a table with the one key 'vertices'"
+                    )
                 item = item["vertices"]
             try:
                 polys.append(_as_obstacle(item, i))
@@ -792,7 +795,8 @@ def _maze(seed: int, n: int = 5, cell: float = 2.0, t: float = 0.2) -> list[Poly
     seen[0, 0] = True
     while stack:
         i, j = stack[-1]
-        nbrs = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)) if 0 <= i + di < n and 0 <= j + dj < n and not seen[i + di, j + dj]]
+        nbrs = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                if 0 <= i + di < n and 0 <= j + dj < n and not seen[i + di, j + dj]]
         if not nbrs:
             stack.pop()
             continue
@@ -916,10 +920,10 @@ def resolve_world(world, robot=None, seed=None) -> World:
     --------
     >>> resolve_world("corridor", robot="triangle").name
     'corridor'
-    >>> resolve_world("nowhere")
+    >>> resolve_world("nowhere")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: world (current value: 'nowhere') must be a World, a layout name of ['empty', 'cluttered', 'corridor', 'maze', 'piano'] or a path to a .json or .toml file
+    ValueError: world (current value: 'nowhere') must be a World, a layout name of [...] or a path to a .json or .toml file
     """
     if isinstance(world, str) and world in DYNAMIC_LAYOUTS:
         return dynamic_layout(world, seed=seed, robot=robot)
