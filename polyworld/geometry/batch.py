@@ -510,6 +510,22 @@ def _distances_to_set(Rv, verts, offsets, part_offsets, out_dist, out_pa, out_pb
 
 
 # ============================================================================ wrappers
+def _batched(As, Bs, parallel, dtype, polyhedra_kernel, convex_kernel, parts_kernel) -> np.ndarray:
+    """``out[i]`` of one of the three batched kernels of a query over broadcast pairs: polyhedra,
+    polygons that are all one convex part (the flat kernel), or polygons of several parts."""
+    SA, SB = _as_sets(As, Bs)
+    out = np.empty(_broadcast(SA, SB), dtype=dtype)
+    par = bool(parallel)
+    if isinstance(SA, PolyhedronSet):
+        _run(polyhedra_kernel, par, SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
+             int(len(SA) > 1), int(len(SB) > 1), out)
+    elif SA.n_parts == len(SA) and SB.n_parts == len(SB):
+        _run(convex_kernel, par, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1), int(len(SB) > 1), out)
+    else:
+        _run(parts_kernel, par, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
+    return out
+
+
 def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
     """Return the distances ``d(As[i], Bs[i])`` elementwise (GJK, seed F.5).
 
@@ -553,20 +569,7 @@ def batch_distance(As, Bs, parallel: bool = False) -> np.ndarray:
     >>> batch_distance(C, [C.transformed(translation=(2, 0, 0)), C]).tolist()
     [1.0, 0.0]
     """
-    SA, SB = _as_sets(As, Bs)
-    n = _broadcast(SA, SB)
-    out = np.empty(n, dtype=np.float64)
-    par = bool(parallel)
-    if isinstance(SA, PolyhedronSet):
-        _run(_batch_distance3d, par, SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
-             int(len(SA) > 1), int(len(SB) > 1), out)
-        return out
-    if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
-        _run(_batch_distance_convex, par, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
-             int(len(SB) > 1), out)
-        return out
-    _run(_batch_distance, par, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
-    return out
+    return _batched(As, Bs, parallel, np.float64, _batch_distance3d, _batch_distance_convex, _batch_distance)
 
 
 def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
@@ -600,20 +603,7 @@ def batch_intersects(As, Bs, parallel: bool = False) -> np.ndarray:
     >>> batch_intersects(C, [C.transformed(translation=(1, 0, 0)), C.transformed(translation=(1.5, 0, 0))]).tolist()
     [True, False]
     """
-    SA, SB = _as_sets(As, Bs)
-    n = _broadcast(SA, SB)
-    out = np.empty(n, dtype=np.bool_)
-    par = bool(parallel)
-    if isinstance(SA, PolyhedronSet):
-        _run(_batch_intersects3d, par, SA.vertices, SA.offsets, SA.scales, SB.vertices, SB.offsets, SB.scales,
-             int(len(SA) > 1), int(len(SB) > 1), out)
-        return out
-    if SA.n_parts == len(SA) and SB.n_parts == len(SB):  # all convex: the flat kernel
-        _run(_batch_intersects_convex, par, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
-             int(len(SB) > 1), out)
-        return out
-    _run(_batch_intersects, par, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets, out)
-    return out
+    return _batched(As, Bs, parallel, np.bool_, _batch_intersects3d, _batch_intersects_convex, _batch_intersects)
 
 
 def distances_to_set(polygon, polyset, pose=None, return_points: bool = False):
