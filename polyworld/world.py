@@ -472,15 +472,19 @@ class World:
     def save(self, path) -> Path:
         """Write the world to ``path``: JSON for ``.json``, TOML for ``.toml``.  Returns the path.
 
-        Floats are written with ``repr``, so :meth:`load` gives back an equal World.
+        Floats are written with ``repr``, so :meth:`load` gives back an equal World.  The write
+        is atomic (a temporary file beside ``path``, then a rename): a kill midway leaves the
+        previous file whole.
         """
+        from polyworld._io import atomic_write_text
+
         p = Path(path)
         suffix = p.suffix.lower()
         d = self.to_dict()
         if suffix == ".json":
-            p.write_text(json.dumps(d, indent=2) + "\n")
+            atomic_write_text(p, json.dumps(d, indent=2) + "\n")
         elif suffix == ".toml":
-            p.write_text(_to_toml(d))
+            atomic_write_text(p, _to_toml(d))
         else:
             raise ValueError(f"path (current value: {str(path)!r}) must end in '.json' or '.toml'")
         return p

@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-GEOMETRY = ["errors", "constants", "_checks", "_numba", "_team", "results", "se2", "polygon", "decompose", "contact",
+GEOMETRY = ["errors", "constants", "_checks", "_io", "_numba", "_team", "results", "se2", "polygon", "decompose", "contact",
             "cspace", "gjk", "polyhedron", "batch", "crosscheck", "plot", "grid"]
 SIMULATION = ["world", "motion", "moving", "sweep", "multisweep", "multi", "planning", "tasks", "lidar", "raster", "render", "play", "_warmup", "envs"]
 
