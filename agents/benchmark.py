@@ -8,8 +8,12 @@ evaluates the planner (scripted expert) and a random policy on the same tasks.  
 finished run leaves a folder ``<out>/runs/<ID>/<algo>_s<seed>/`` with the model
 (``model.zip``, ``vecnormalize.pkl``: ``agents/evaluate.py --model FOLDER`` re-scores
 it), its configuration, learning curve data and ``result.json``.  A run whose
-``result.json`` exists is not trained again, so the script resumes where it stopped;
-every invocation rewrites the table from all result files present:
+``result.json`` is complete is not trained again, so the script resumes where it stopped;
+a run killed during training continues from its last checkpoint (``train.py --resume``,
+checkpoints every ``--checkpoint-freq`` steps), and one killed after training is evaluated
+again.  Every file is written atomically (a temporary file, then a rename), and a
+``result.json`` that does not parse or lacks a field is not taken for a finished run.
+Every invocation rewrites the table from all result files present:
 
 * ``docs/benchmark.md``: success rate (mean ± std over seeds), SPL, collision rate, mean
   return, training steps and wall time per (ID, algorithm), a planner and a random row
@@ -33,6 +37,7 @@ import json
 import math
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -70,6 +75,9 @@ CURVE_ROWS = 500
 #: Files of a run folder kept in the repository (the rest is removed when it finishes).
 KEEP = ("model.zip", "vecnormalize.pkl", "config.yml", "args.json", "command.txt", "progress.csv", "train.json",
         "eval.json", "result.json")
+#: The fields of a finished run's result.json (one without them is a half-written or foreign file).
+RESULT_KEYS = ("env_id", "algo", "seed", "success_rate", "spl", "collision_rate", "mean_return", "timesteps",
+               "train_wall_time_s", "n_episodes", "eval_seed", "total_timesteps_override", "commit", "finished")
 
 
 @dataclass
@@ -96,6 +104,8 @@ class Args:
     """learning-curve grid to write"""
     table_only: bool = False
     """only rebuild the table and the picture from the result files present"""
+    checkpoint_freq: int | None = None
+    """train.py's --checkpoint-freq: a killed run continues from its last checkpoint (default: train.py's, a tenth of the run)"""
 
 
 # ----------------------------------------------------------------------------- running
@@ -127,20 +137,44 @@ def _git_commit() -> str:
         return "unknown"
 
 
+def read_result(path: Path) -> dict | None:
+    """A finished run's ``result.json``, or None when it is missing, does not parse or lacks a field."""
+    try:
+        r = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return r if isinstance(r, dict) and all(k in r for k in RESULT_KEYS) else None
+
+
 def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
-    """One run: train, evaluate on the held-out tasks, write ``result.json``; skip a finished one."""
+    """One run: train, evaluate on the held-out tasks, write ``result.json``; skip a finished one.
+
+    A run folder without a complete ``result.json`` is continued: training from its last
+    checkpoint (``train.py --resume``; from the start when it has none), or, when training
+    finished (``train.json``), the evaluation again.
+    """
     run = Path(a.out) / "runs" / _slug(env_id) / f"{algo}_s{seed}"
     done = run / "result.json"
-    if done.exists():
-        return json.loads(done.read_text())
+    result = read_result(done)
+    if result is not None:
+        return result
     log = run.parent / f"{algo}_s{seed}.log"
-    commit = _git_commit()  # the code the run trains with (a commit during a long run must not relabel it)
+    commit_file = run / "commit.txt"  # the code the run started with (a commit during a long run must not relabel it)
+    commit = commit_file.read_text().strip() if commit_file.exists() else _git_commit()
     py = sys.executable
-    cmd = [py, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", algo, "--seed", str(seed),
-           "--run-dir", str(run), "--no-progress-bar"]
-    if a.total_timesteps is not None:
-        cmd += ["--total-timesteps", str(a.total_timesteps)]
-    _run(cmd, log)
+    if not (run / "train.json").exists():
+        if (run / common.ARGS_FILE).exists():  # started and killed: on from its last checkpoint
+            cmd = [py, str(AGENTS / "train.py"), "--resume", str(run), "--no-progress-bar"]
+        else:
+            run.mkdir(parents=True, exist_ok=True)
+            common.atomic_write_text(commit_file, commit + "\n")
+            cmd = [py, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", algo, "--seed", str(seed),
+                   "--run-dir", str(run), "--no-progress-bar"]
+            if a.total_timesteps is not None:
+                cmd += ["--total-timesteps", str(a.total_timesteps)]
+        if a.checkpoint_freq is not None:
+            cmd += ["--checkpoint-freq", str(a.checkpoint_freq)]
+        _run(cmd, log)
     _run([py, str(AGENTS / "evaluate.py"), "--model", str(run), "--policies", "model", "--tasks", "fresh",
           "--n-episodes", str(a.n_episodes), "--seed", str(a.eval_seed), "--output", str(run / "eval.json")], log)
     ev = json.loads((run / "eval.json").read_text())["policies"]["model"]
@@ -154,9 +188,9 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
     }
     for f in run.iterdir():
         if f.name not in KEEP:
-            f.unlink() if f.is_file() else None
+            shutil.rmtree(f) if f.is_dir() else f.unlink()  # the checkpoints too: a finished run needs none
     thin_curve(run / common.CURVE_CSV)
-    done.write_text(json.dumps(result, indent=2) + "\n")
+    common.atomic_write_text(done, json.dumps(result, indent=2) + "\n")  # last: the mark of a finished run
     return result
 
 
@@ -180,7 +214,7 @@ def thin_curve(path: Path, rows: int = CURVE_ROWS) -> None:
         s = s[~np.isnan(s)]
         lines.append(f"{int(c['timesteps'][sl][-1])},{c['return'][sl].mean():.6g},{c['length'][sl].mean():.6g},"
                      + (f"{s.mean():.6g}" if len(s) else ""))
-    path.write_text("\n".join(lines) + "\n")
+    common.atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def reference_policies(env_id: str, a: Args) -> dict:
@@ -203,7 +237,11 @@ def collect(out: Path) -> tuple[list[dict], dict]:
     """Every run's result and every ID's reference policies found under ``out``."""
     runs, refs = [], {}
     for f in sorted((out / "runs").glob("*/*/result.json")):
-        runs.append(json.loads(f.read_text()))
+        r = read_result(f)
+        if r is None:
+            print(f"skipped {f}: not a complete result (a run that did not finish)", file=sys.stderr)
+            continue
+        runs.append(r)
     for f in sorted((out / "runs").glob("*/reference_*.json")):
         data = json.loads(f.read_text())
         refs[data["env_id"]] = {"policies": data["policies"], "n_episodes": data["n_episodes"], "seed": data["seed"]}
@@ -351,7 +389,8 @@ def plot_curves(out: Path, runs: list[dict], png: Path, bins: int = 25) -> None:
         ax.set_visible(False)
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=90)
+    with common.atomic_path(png) as tmp:
+        fig.savefig(tmp, dpi=90)
     plt.close(fig)
 
 
@@ -362,8 +401,8 @@ def write_table(a: Args, command: str) -> list[dict]:
     commit = _git_commit()
     md = Path(a.table)
     md.parent.mkdir(parents=True, exist_ok=True)
-    md.write_text(markdown(table, command, commit))
-    md.with_suffix(".json").write_text(json.dumps({"command": command, "commit": commit, "rows": table, "best": best(table),
+    common.atomic_write_text(md, markdown(table, command, commit))
+    common.atomic_write_text(md.with_suffix(".json"), json.dumps({"command": command, "commit": commit, "rows": table, "best": best(table),
                                                    "runs": runs}, indent=2) + "\n")  # fmt: skip
     plot_curves(out, runs, Path(a.curves))
     return table

@@ -53,6 +53,10 @@ def ensure_repo_on_path() -> None:
         sys.path.insert(1, root)
 
 
+ensure_repo_on_path()
+from polyworld._io import atomic_path, atomic_write_text  # noqa: E402  (every result is written atomically)
+
+
 # --------------------------------------------------------------------------- arguments
 def parse_args(cls, argv=None, description: str | None = None):
     """Parse command-line arguments into the dataclass ``cls`` with tyro (as CleanRL does).
@@ -322,20 +326,25 @@ def _callback_base():
     return BaseCallback
 
 
-def make_curve_callback(csv_path: str | os.PathLike):
+CURVE_HEADER = "timesteps,return,length,success"
+
+
+def make_curve_callback(csv_path: str | os.PathLike, rows: list[tuple] | None = None):
     """Return an SB3 callback that logs ``(timesteps, return, length, success)`` per finished episode.
 
     It reads the ``episode`` entry that :class:`~stable_baselines3.common.monitor.Monitor`
     puts into the info of an episode's last step, and ``is_success`` of that info when the
     environment reports one (else the success column stays empty). The CSV is written
-    when training ends (and on every ``flush``).
+    (atomically) when training ends and on every ``flush``; ``write(path)`` writes it elsewhere
+    (a checkpoint's copy).  ``rows`` are the rows of an earlier part of the run
+    (:func:`read_curve_rows` of a checkpoint's copy): a resumed run's curve goes on from them.
     """
     BaseCallback = _callback_base()
 
     class CurveCallback(BaseCallback):
         def __init__(self):
             super().__init__(verbose=0)
-            self.rows: list[tuple] = []
+            self.rows: list[tuple] = list(rows or [])
             self.csv_path = Path(csv_path)
 
         def _on_step(self) -> bool:
@@ -348,11 +357,11 @@ def make_curve_callback(csv_path: str | os.PathLike):
                     )
             return True
 
+        def write(self, path: str | os.PathLike) -> None:
+            atomic_write_text(path, "".join([CURVE_HEADER + "\n", *(",".join(str(x) for x in r) + "\n" for r in self.rows)]))
+
         def flush(self) -> None:
-            with open(self.csv_path, "w") as fh:
-                fh.write("timesteps,return,length,success\n")
-                for r in self.rows:
-                    fh.write(",".join(str(x) for x in r) + "\n")
+            self.write(self.csv_path)
 
         def _on_training_end(self) -> None:
             self.flush()
@@ -405,12 +414,12 @@ def curriculum_cap(c: dict, timesteps: int, total: int, diagonal: float):
     return c["start"] + (max(end, c["start"]) - c["start"]) * stage / c["stages"]
 
 
-def make_curriculum_callback(c: dict, total: int, env):
+def make_curriculum_callback(c: dict, total: int, env, timesteps: int = 0, stages: list | None = None):
     """Return an SB3 callback that applies curriculum ``c`` (:func:`goal_curriculum`) to the SB3
     vector environment ``env`` (polyworld environments, single or vector, through ``env_method``):
-    ``set_goal_distances`` now, with the first cap (before the first reset draws any task), and
-    whenever the cap of :func:`curriculum_cap` changes.  Its ``stages`` list holds ``(timesteps, cap)``
-    per change."""
+    ``set_goal_distances`` now, with the cap at ``timesteps`` (before the first reset draws any
+    task), and whenever the cap of :func:`curriculum_cap` changes.  Its ``stages`` list holds
+    ``(timesteps, cap)`` per change; a resumed run passes its step count and the ``stages`` it had."""
     BaseCallback = _callback_base()
     try:
         lo = float(env.get_attr("min_goal_distance")[0])
@@ -424,21 +433,36 @@ def make_curriculum_callback(c: dict, total: int, env):
     class CurriculumCallback(BaseCallback):
         def __init__(self):
             super().__init__(verbose=0)
-            self.stages: list[tuple] = []
-            self._apply(0)
+            self.stages: list[tuple] = [tuple(s) for s in stages or []]
+            self._apply(timesteps, force=True)
 
-        def _apply(self, timesteps: int) -> None:
+        def _apply(self, timesteps: int, force: bool = False) -> None:
             cap = curriculum_cap(c, timesteps, total, diagonal)
-            if self.stages and cap == self.stages[-1][1]:
+            same = bool(self.stages) and cap == self.stages[-1][1]
+            if same and not force:
                 return
             env.env_method("set_goal_distances", lo, cap)
-            self.stages.append((int(timesteps), cap))
+            if not same:
+                self.stages.append((int(timesteps), cap))
 
         def _on_step(self) -> bool:
             self._apply(self.num_timesteps)
             return True
 
     return CurriculumCallback()
+
+
+def read_curve_rows(csv_path: str | os.PathLike) -> list[tuple]:
+    """Read a ``progress.csv`` back into the rows of :func:`make_curve_callback`, exactly as written
+    (``(timesteps, return, length, success)``, success ``""`` where the env gave none)."""
+    lines = Path(csv_path).read_text().splitlines()
+    if not lines or lines[0] != CURVE_HEADER:
+        raise ValueError(f"{str(csv_path)!r} is not a learning curve: its first line must be {CURVE_HEADER!r}")
+    out = []
+    for line in lines[1:]:
+        t, r, n, s = line.split(",")
+        out.append((int(t), float(r), int(n), "" if s == "" else float(s)))
+    return out
 
 
 def read_curve(csv_path: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -504,7 +528,8 @@ def plot_curve(csv_path: str | os.PathLike, png_path: str | os.PathLike, title: 
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(png_path, dpi=100)
+    with atomic_path(png_path) as tmp:
+        fig.savefig(tmp, dpi=100)
     plt.close(fig)
 
 

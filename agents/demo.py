@@ -97,12 +97,12 @@ def main(argv=None) -> dict:
     # 1. held-out tasks: 100 distinct tasks drawn by the planner (evaluate.fresh_task)
     result = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,
                                env_kwargs=env_kwargs, tasks="fresh")
-    (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
+    common.atomic_write_text(out / "eval.json", json.dumps(result, indent=2) + "\n")
     print(evaluate.format_table(result), flush=True)
     # 2. the ID's own episodes: reset(seed) draws a fresh task of the env's own distribution
     env_tasks = evaluate.evaluate(args.env_id, policies, args.n_episodes, args.eval_seed, model_path=out,
                                   env_kwargs=env_kwargs, tasks="env")
-    (out / "eval_env_tasks.json").write_text(json.dumps(env_tasks, indent=2) + "\n")
+    common.atomic_write_text(out / "eval_env_tasks.json", json.dumps(env_tasks, indent=2) + "\n")
     n_distinct = len({round(e["shortest_path_length"], 9) for e in env_tasks["episodes"]["planner"]})
     print(f"the ID's own reset(seed) episodes ({n_distinct} distinct tasks drawn by the env):", flush=True)
     print(evaluate.format_table(env_tasks), flush=True)
@@ -155,7 +155,7 @@ def main(argv=None) -> dict:
             **{f"rollout_{k}": v for k, v in rec["files"].items()},
         },
     }
-    (out / "summary.json").write_text(json.dumps(common.to_jsonable(summary), indent=2) + "\n")
+    common.atomic_write_text(out / "summary.json", json.dumps(common.to_jsonable(summary), indent=2) + "\n")
 
     verdict = "meets" if summary["meets_target"] else "MISSES"
     print(f"\nsuccess rate {m['success_rate']:.2f} over {args.n_episodes} held-out episodes, "

@@ -344,7 +344,8 @@ def plot_paths(env_id: str, env_kwargs: dict | None, records: list[dict], traces
     if title:
         fig.suptitle(title, fontsize=9)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    with common.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
     return fig
 
 
@@ -384,7 +385,7 @@ def main(argv=None) -> dict:
     else:
         path = common.RUNS_ROOT / f"eval_{common.slug(env_id)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2) + "\n")
+    common.atomic_write_text(path, json.dumps(result, indent=2) + "\n")
     print(format_table(result))
     print(f"saved: {path}")
     if args.plot:

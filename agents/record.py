@@ -223,16 +223,18 @@ def record(
     files = {}
     for f in formats:
         path = output.with_suffix("." + f)
-        if f == "gif":
-            imageio.mimsave(path, frames, duration=1000.0 / fps, loop=0)
-        else:  # H.264 wants sides divisible by 16: pad with the edge colour
-            h, w = frames[0].shape[:2]
-            pad = ((0, -h % 16), (0, -w % 16), (0, 0))
-            video = [np.pad(f_, pad, mode="edge") for f_ in frames] if any(p[1] for p in pad) else frames
-            imageio.mimsave(path, video, fps=fps, codec="libx264", quality=7, macro_block_size=16)
+        with common.atomic_path(path) as tmp:  # the temporary name keeps the suffix that picks the format
+            if f == "gif":
+                imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+            else:  # H.264 wants sides divisible by 16: pad with the edge colour
+                h, w = frames[0].shape[:2]
+                pad = ((0, -h % 16), (0, -w % 16), (0, 0))
+                video = [np.pad(f_, pad, mode="edge") for f_ in frames] if any(p[1] for p in pad) else frames
+                imageio.mimsave(tmp, video, fps=fps, codec="libx264", quality=7, macro_block_size=16)
         files[f] = str(path)
     first = output.parent / (output.name + "_frame.png")
-    imageio.imwrite(first, frames[len(frames) // 2])
+    with common.atomic_path(first) as tmp:
+        imageio.imwrite(tmp, frames[len(frames) // 2])
     files["png"] = str(first)
     return {"env_id": env_id, "policy": policy, "frames": len(frames), "episodes": episodes, "files": files}
 

@@ -23,11 +23,15 @@ environments in one numba kernel call.
   sources). ``--numba-cache-dir`` gives every worker and the driver
   ``POLYWORLD_CACHE_DIR`` (and ``NUMBA_CACHE_DIR``) instead.
 - Output in ``--run-dir``: a checkpoint (``checkpoint/``, every ``--checkpoint-freq``
-  iterations and at the end; ``--restore`` continues from one), ``progress.csv`` (one
+  iterations, 10 by default, and at the end), ``progress.csv`` (one
   row per iteration, also printed as one line), ``runners.json`` (where each EnvRunner
   ran and what it stepped), ``eval.json`` (the metrics of ``agents/evaluate.py``:
   success rate, SPL, collisions, on held-out tasks drawn by the planner), ``args.json``
-  and ``command.txt``.
+  and ``command.txt``.  Every file is written atomically (a temporary file, then a rename);
+  a new checkpoint is written beside the old one and swapped in when complete.
+- A killed run continues with ``--restore RUN_DIR`` (or ``RUN_DIR/checkpoint``): from the
+  checkpoint's iteration up to ``--iterations`` in all, its progress.csv rows up to that
+  iteration kept and the following ones appended (the same arguments otherwise).
 
 Hyperparameters per ID live in ``agents/hyperparams.yml`` under ``rllib_ppo:`` (a
 ``default:`` and per-ID entries, as for ``train.py``); command-line values win.
@@ -106,7 +110,7 @@ class Args:
     checkpoint_freq: int = 10
     """save a checkpoint every this many iterations (and at the end; 0: only at the end)"""
     restore: str | None = None
-    """a checkpoint folder to continue from"""
+    """continue from this checkpoint folder (or the run folder holding checkpoint/): up to --iterations in all"""
     eval_episodes: int = 100
     """evaluation episodes after training (0: none)"""
     eval_seed: int = 10_000
@@ -438,6 +442,76 @@ def progress_row(it: int, result: dict, t_iter: float, t_total: float, prev_step
     }
 
 
+CHECKPOINT_DIR = "checkpoint"
+#: The script's own record in a checkpoint folder: the iteration and env steps it was saved at.
+CHECKPOINT_STATE = "polyworld_state.json"
+
+
+def save_checkpoint(algo, run_dir: Path, iteration: int, env_steps: int) -> Path:
+    """Save ``algo`` as ``run_dir/checkpoint``, atomically: into a new folder beside it, then swapped in.
+
+    A kill during the save leaves the previous checkpoint whole; one between the two renames
+    of the swap leaves it as ``.checkpoint.old-*``, which :func:`find_checkpoint` takes back.
+    """
+    import secrets
+    import shutil
+
+    final = run_dir / CHECKPOINT_DIR
+    token = secrets.token_hex(4)
+    tmp, old = run_dir / f".{CHECKPOINT_DIR}.new-{token}", run_dir / f".{CHECKPOINT_DIR}.old-{token}"
+    try:
+        algo.save_to_path(str(tmp.resolve()))
+        common.atomic_write_text(tmp / CHECKPOINT_STATE, json.dumps({"iteration": iteration, "env_steps": env_steps}) + "\n")
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if final.exists():
+        os.replace(final, old)
+    os.replace(tmp, final)
+    shutil.rmtree(old, ignore_errors=True)
+    for stale in run_dir.glob(f".{CHECKPOINT_DIR}.new-*"):  # saves that a kill interrupted
+        shutil.rmtree(stale, ignore_errors=True)
+    return final
+
+
+def find_checkpoint(path: str | os.PathLike) -> Path:
+    """The checkpoint folder that ``--restore PATH`` means: PATH itself, or PATH/checkpoint for a run
+    folder (or the previous checkpoint that a kill during a swap left as ``.checkpoint.old-*``)."""
+    p = Path(path)
+    if p.is_dir() and (p / CHECKPOINT_DIR).is_dir():
+        return p / CHECKPOINT_DIR
+    run_dir = p.parent if p.name == CHECKPOINT_DIR else p
+    olds = sorted(run_dir.glob(f".{CHECKPOINT_DIR}.old-*")) if run_dir.is_dir() else []
+    if not p.exists() and olds:
+        os.replace(olds[-1], run_dir / CHECKPOINT_DIR)
+        return run_dir / CHECKPOINT_DIR
+    if not p.is_dir():
+        raise UsageError(f"restore (current value: {str(path)!r}) must be a checkpoint folder or a run folder holding "
+                         f"{CHECKPOINT_DIR}/: no such folder")
+    return p
+
+
+def previous_rows(ckpt: Path, iteration: int) -> list[dict]:
+    """The progress.csv rows (iterations 1 .. ``iteration``) of the run that saved the checkpoint ``ckpt``."""
+    f = ckpt.parent / "progress.csv"
+    if not f.exists():
+        return []
+    with open(f, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r.get("iteration", "").isdigit() and int(r["iteration"]) <= iteration]
+    return rows
+
+
+def write_progress(path: Path, rows: list[dict]) -> None:
+    """Write the progress rows as a CSV, atomically (the whole file each iteration: a few hundred rows)."""
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=PROGRESS_COLUMNS)
+    w.writeheader()
+    w.writerows(rows)
+    common.atomic_write_text(path, buf.getvalue())
+
+
 def format_progress(row: dict, iterations: int) -> str:
     return (f"iter {row['iteration']:>3}/{iterations}  steps {row['env_steps']:>9,}  return {row['return_mean']:7.2f}  "
             f"length {row['length_mean']:6.1f}  success {row['success']:.2f}  {row['steps_per_s']:8,.0f} steps/s  "
@@ -461,13 +535,14 @@ def train(args: Args, command: str | None = None) -> dict:
     hp = load_hyperparams(plain)
     run_dir = Path(args.run_dir or common.RUNS_ROOT / f"rllib_{common.slug(plain)}_{args.seed}")
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / common.ARGS_FILE).write_text(json.dumps(asdict(args), indent=2) + "\n")
-    (run_dir / common.COMMAND_FILE).write_text((command or shlex.join([sys.executable, *sys.argv])) + "\n")
+    restore = find_checkpoint(args.restore) if args.restore else None
+    common.atomic_write_text(run_dir / common.ARGS_FILE, json.dumps(asdict(args), indent=2) + "\n")
+    common.atomic_write_text(run_dir / common.COMMAND_FILE, (command or shlex.join([sys.executable, *sys.argv])) + "\n")
 
     env_vars = worker_env_vars(cache_dir, args.num_cpus_per_env_runner)
     config, resolved = build_config(args, prefixed, plain, hp)
     iterations = resolved["iterations"]
-    (run_dir / "config.json").write_text(json.dumps(common.to_jsonable(resolved), indent=2) + "\n")
+    common.atomic_write_text(run_dir / "config.json", json.dumps(common.to_jsonable(resolved), indent=2) + "\n")
 
     t0 = time.perf_counter()
     ctx = connect(address, env_vars, args.num_cpus)
@@ -476,41 +551,45 @@ def train(args: Args, command: str | None = None) -> dict:
     algo = None
     try:
         algo = config.build_algo()
-        if args.restore:
-            algo.restore_from_path(str(Path(args.restore).resolve()))
+        start, rows, prev, t_before = 0, [], 0, 0.0
+        if restore is not None:
+            algo.restore_from_path(str(restore.resolve()))
+            state_file = restore / CHECKPOINT_STATE
+            state = json.loads(state_file.read_text()) if state_file.exists() else {}
+            start = int(state.get("iteration", algo.iteration))
+            rows = previous_rows(restore, start)
+            prev = int(rows[-1]["env_steps"]) if rows else int(state.get("env_steps", 0))
+            t_before = float(rows[-1]["time_s"]) if rows else 0.0
+            summary["restored_from"] = {"checkpoint": str(restore), "iteration": start, "env_steps": prev}
+            print(f"restored {restore} at iteration {start} ({prev:,} env steps)", flush=True)
         summary["build_s"] = round(time.perf_counter() - t0, 2)
-        rows = []
-        prev = 0
+        steps0 = prev
         t_train = time.perf_counter()
-        ckpt = run_dir / "checkpoint"
-        with open(run_dir / "progress.csv", "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=PROGRESS_COLUMNS)
-            w.writeheader()
-            for it in range(1, iterations + 1):
-                ti = time.perf_counter()
-                result = algo.train()
-                row = progress_row(it, result, time.perf_counter() - ti, time.perf_counter() - t_train, prev)
-                prev = row["env_steps"]
-                rows.append(row)
-                w.writerow(row)
-                fh.flush()
-                print(format_progress(row, iterations), flush=True)
-                if args.checkpoint_freq and it % args.checkpoint_freq == 0 and it < iterations:
-                    algo.save_to_path(str(ckpt.resolve()))
+        ckpt = run_dir / CHECKPOINT_DIR
+        for it in range(start + 1, iterations + 1):
+            ti = time.perf_counter()
+            result = algo.train()
+            row = progress_row(it, result, time.perf_counter() - ti, t_before + time.perf_counter() - t_train, prev)
+            prev = row["env_steps"]
+            rows.append(row)
+            write_progress(run_dir / "progress.csv", rows)
+            print(format_progress(row, iterations), flush=True)
+            if args.checkpoint_freq and it % args.checkpoint_freq == 0 and it < iterations:
+                save_checkpoint(algo, run_dir, it, prev)
         summary["train_s"] = round(time.perf_counter() - t_train, 2)
         summary["env_steps"] = prev
-        summary["steps_per_s"] = round(prev / summary["train_s"], 1) if summary["train_s"] > 0 else None
+        summary["steps_per_s"] = round((prev - steps0) / summary["train_s"], 1) if summary["train_s"] > 0 else None
         # runners.json: after training, with the steps each runner sampled
         reports = runner_reports(algo, remote=args.num_env_runners > 0)
-        (run_dir / "runners.json").write_text(json.dumps(common.to_jsonable(reports), indent=2) + "\n")
+        common.atomic_write_text(run_dir / "runners.json", json.dumps(common.to_jsonable(reports), indent=2) + "\n")
         summary["runners"] = reports
-        algo.save_to_path(str(ckpt.resolve()))
+        save_checkpoint(algo, run_dir, max(start, iterations), prev)
         summary["checkpoint"] = str(ckpt)
         print(f"checkpoint: {ckpt}", flush=True)
         if args.eval_episodes:
             result = evaluate_module(algo.get_module(), plain, resolved["env_kwargs"], args.eval_episodes, args.eval_seed,
                                      args.eval_tasks)
-            (run_dir / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
+            common.atomic_write_text(run_dir / "eval.json", json.dumps(result, indent=2) + "\n")
             print(evaluate.format_table(result), flush=True)
             summary["eval"] = result["policies"]["rllib_ppo"]
     finally:
@@ -518,7 +597,7 @@ def train(args: Args, command: str | None = None) -> dict:
             algo.stop()
         ray.shutdown()
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
-    (run_dir / "summary.json").write_text(json.dumps(common.to_jsonable(summary), indent=2) + "\n")
+    common.atomic_write_text(run_dir / "summary.json", json.dumps(common.to_jsonable(summary), indent=2) + "\n")
     print(f"saved: {run_dir}", flush=True)
     return summary
 

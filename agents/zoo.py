@@ -97,10 +97,12 @@ def render(algo: str, entries: dict) -> str:
 
 
 def main(argv=None) -> None:
+    import common  # (atomic writes; imported here, as the zoo's own process imports this module too)
+
     OUT.mkdir(exist_ok=True)
     for algo, entries in generate().items():
         path = OUT / f"{algo}.yml"
-        path.write_text(render(algo, entries))
+        common.atomic_write_text(path, render(algo, entries))
         print(f"wrote {path.relative_to(AGENTS.parent)} ({len(entries)} entries)")
 
 

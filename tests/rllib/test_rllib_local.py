@@ -40,10 +40,15 @@ def test_goal_conditioned_dict_observations_are_flattened_then_restored(tmp_path
     (runner,) = summary["runners"]
     assert runner["env_class"] == "polyworld.envs.vector.NavigateVectorEnv" and runner["num_envs"] == 4
     assert summary["eval"]["n_episodes"] == 2 and summary["eval"]["success_rate"] is not None
-    # continue from the checkpoint for one more iteration
+    # continue from the checkpoint (iteration 1) to 2 iterations in all
     run2 = tmp_path / "goal2"
-    run("--env-id", "polyworld:polyworld/NavigateGoal-v0", "--num-env-runners", "0", "--num-envs-per-env-runner", "4",
-        "--iterations", "1", "--eval-episodes", "0", "--run-dir", str(run2), "--num-cpus", "1",
-        "--restore", str(run_dir / "checkpoint"), *SMALL)  # fmt: skip
+    r2 = run("--env-id", "polyworld:polyworld/NavigateGoal-v0", "--num-env-runners", "0", "--num-envs-per-env-runner", "4",
+             "--iterations", "2", "--eval-episodes", "0", "--run-dir", str(run2), "--num-cpus", "1",
+             "--restore", str(run_dir), *SMALL)  # fmt: skip
+    assert "iter   2/2" in r2.stdout and "iter   1/2" not in r2.stdout
     s2 = json.loads((run2 / "summary.json").read_text())
     assert s2["env_steps"] > summary["env_steps"]  # the restored counters go on
+    assert s2["restored_from"]["iteration"] == 1
+    rows = (run2 / "progress.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows] == ["iteration", "1", "2"]  # the first run's row, then the new one
+    assert rows[1] == (run_dir / "progress.csv").read_text().splitlines()[1]

@@ -1,0 +1,362 @@
+"""Checkpoints of a stable-baselines3 training run, and the continuation of a killed one.
+
+A checkpoint is a folder ``<run_dir>/checkpoints/step_<timesteps>/`` holding what a
+continuation needs, each part through SB3's own mechanism:
+
+===================  ======================================================================
+``model.zip``        ``model.save``: the weights, the optimizers' states, ``num_timesteps``
+                     (so the learning-rate and clip-range schedules go on where they stopped)
+``vecnormalize.pkl`` ``VecNormalize.save``: the running statistics (when the env normalizes)
+``replay_buffer.pkl````save_replay_buffer`` (off-policy algorithms, when asked: its size is in
+                     ``state.json`` and printed at each save)
+``rng.pkl``          the states of Python's, numpy's and torch's global generators
+``state.json``       the step count, the time trained so far, and the caller's ``extra``
+                     (train.py: the goal curriculum's stages); written last
+any other file       the caller's ``files`` (train.py: ``progress.csv``, ``evaluations.npz``)
+===================  ======================================================================
+
+The folder is written as ``checkpoints/.step_<timesteps>.tmp-<random>/`` and renamed into
+place when complete, so a kill during a save leaves the previous checkpoints as they were
+and :func:`latest_checkpoint` never returns half of one.  After each save all but the last
+``keep`` checkpoints are removed.
+
+API
+---
+:class:`CheckpointCallback`
+    an SB3 callback: ``CheckpointCallback(run_dir, freq, keep=2, replay_buffer=False,
+    extra=lambda: {...}, files=lambda: {name: writer})`` saves at the first rollout start
+    at or after every multiple of ``freq`` environment steps (after the previous update,
+    before the next collection: nothing collected is lost); ``saves`` lists
+    ``(timesteps, seconds)`` per save.
+:func:`save_checkpoint`
+    the same save, called by hand.
+:func:`latest_checkpoint`, :func:`list_checkpoints`
+    the complete checkpoints of a run, as :class:`Checkpoint` records.
+:func:`load_checkpoint`
+    the model back (``env`` attached, replay buffer and RNG states restored), ready for
+    :func:`continue_learning`.
+:func:`load_vecnormalize`
+    a new vector environment wrapped in the checkpoint's VecNormalize statistics.
+:func:`continue_learning`
+    ``model.learn`` up to ``total_timesteps`` in all, counting on from the checkpoint
+    (SB3's ``reset_num_timesteps=False``).
+:func:`differences`, :class:`ResumeError`
+    which settings of a resumed run differ from those it was started with.
+
+A resume, in full (what ``agents/train.py --resume`` does)::
+
+    ckpt = checkpoint.latest_checkpoint(run_dir)
+    env = checkpoint.load_vecnormalize(ckpt, make_vec(...))   # or the plain env
+    model = checkpoint.load_checkpoint(ckpt, PPO, env)
+    cb = checkpoint.CheckpointCallback(run_dir, freq)
+    checkpoint.continue_learning(model, total_timesteps, callback=[cb, ...])
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import random
+import re
+import secrets
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+import common
+
+common.ensure_repo_on_path()
+from polyworld._io import atomic_path, atomic_write_text  # noqa: E402
+
+#: The folder of a run's checkpoints.
+CHECKPOINTS_DIR = "checkpoints"
+MODEL_FILE = "model.zip"
+VECNORM_FILE = "vecnormalize.pkl"
+REPLAY_FILE = "replay_buffer.pkl"
+RNG_FILE = "rng.pkl"
+STATE_FILE = "state.json"
+#: Checkpoints kept by default (the newest ones).
+DEFAULT_KEEP = 2
+#: Version of the checkpoint layout (state.json's ``format``).
+FORMAT = 1
+
+_NAME = re.compile(r"^step_(\d+)$")
+
+
+class ResumeError(ValueError):
+    """A run cannot be resumed as asked: the message names what differs or what is missing."""
+
+
+@dataclass
+class Checkpoint:
+    """One complete checkpoint folder."""
+
+    path: Path
+    """the folder, ``<run_dir>/checkpoints/step_<timesteps>``"""
+    timesteps: int
+    """environment steps trained when it was saved"""
+    state: dict = field(default_factory=dict)
+    """the contents of ``state.json`` (``extra`` holds the caller's)"""
+
+    def file(self, name: str) -> Path | None:
+        """The path of ``name`` in the checkpoint, or None when it holds no such file."""
+        p = self.path / name
+        return p if p.exists() else None
+
+    @property
+    def extra(self) -> dict:
+        return self.state.get("extra", {})
+
+
+# --------------------------------------------------------------------------- saving
+def _rng_states() -> dict:
+    import torch
+
+    return {"random": random.getstate(), "numpy": np.random.get_state(), "torch": torch.random.get_rng_state()}
+
+
+def replay_buffer_size(model) -> dict:
+    """``{"transitions", "capacity", "bytes"}`` of an off-policy model's replay buffer (bytes: its arrays, as pickled)."""
+    buf = model.replay_buffer
+    n_envs = getattr(buf, "n_envs", 1)
+    nbytes = 0
+    for v in vars(buf).values():
+        if isinstance(v, np.ndarray):
+            nbytes += v.nbytes
+        elif isinstance(v, dict):
+            nbytes += sum(a.nbytes for a in v.values() if isinstance(a, np.ndarray))
+    return {"transitions": int(buf.size()) * n_envs, "capacity": int(buf.buffer_size) * n_envs, "bytes": int(nbytes)}
+
+
+def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = False, extra: dict | None = None,
+                    files: dict[str, Callable[[Path], Any]] | None = None, keep: int = DEFAULT_KEEP,
+                    learn_time_s: float = 0.0, durable: bool = True) -> Checkpoint:
+    """Save a checkpoint of ``model`` (at its ``num_timesteps``) into ``run_dir/checkpoints``; return it.
+
+    Parameters
+    ----------
+    run_dir
+        The run's folder.
+    model
+        An SB3 algorithm; its VecNormalize wrapper (``model.get_vec_normalize_env()``), if any,
+        is saved too.
+    replay_buffer
+        Save an off-policy model's replay buffer (ignored for on-policy ones).
+    extra
+        JSON-serialisable state of the caller, given back as :attr:`Checkpoint.extra`.
+    files
+        More files: ``{name: writer}``, each ``writer(path)`` writing the file ``name`` at ``path``.
+    keep
+        Keep this many newest checkpoints (at least 1), removing older ones after the save.
+    learn_time_s
+        Seconds trained so far (kept in ``state.json``: a resumed run adds to it).
+    durable
+        Flush the files to disk before the folder is renamed into place (a power cut as well as a kill).
+    """
+    if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
+        raise ValueError(f"keep (current value: {keep!r}) must be an integer >= 1 (the newest checkpoints kept)")
+    root = Path(run_dir) / CHECKPOINTS_DIR
+    root.mkdir(parents=True, exist_ok=True)
+    steps = int(model.num_timesteps)
+    final = root / f"step_{steps:012d}"
+    tmp = root / f".step_{steps:012d}.tmp-{secrets.token_hex(4)}"
+    tmp.mkdir()
+    try:
+        model.save(tmp / MODEL_FILE)
+        vecnorm = model.get_vec_normalize_env()
+        if vecnorm is not None:
+            vecnorm.save(str(tmp / VECNORM_FILE))
+        state: dict = {"format": FORMAT, "timesteps": steps, "saved": time.strftime("%Y-%m-%d %H:%M:%S"),
+                       "learn_time_s": round(float(learn_time_s), 3), "algo": type(model).__name__,
+                       "vecnormalize": vecnorm is not None, "replay_buffer": None, "extra": extra or {}}
+        if replay_buffer and getattr(model, "replay_buffer", None) is not None:
+            model.save_replay_buffer(tmp / REPLAY_FILE)
+            state["replay_buffer"] = {**replay_buffer_size(model), "file_bytes": (tmp / REPLAY_FILE).stat().st_size}
+        with open(tmp / RNG_FILE, "wb") as fh:
+            pickle.dump(_rng_states(), fh)
+        for name, writer in (files or {}).items():
+            writer(tmp / name)
+        (tmp / STATE_FILE).write_text(json.dumps(common.to_jsonable(state), indent=2) + "\n")
+        if durable:
+            for p in tmp.iterdir():
+                with open(p, "rb") as fh:
+                    os.fsync(fh.fileno())
+        if final.exists():  # the same step saved before (a resume that saves again at once): the new one wins
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if durable and os.name == "posix":
+        fd = os.open(root, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    for old in list_checkpoints(run_dir)[:-keep]:
+        shutil.rmtree(old.path, ignore_errors=True)
+    remove_partial(run_dir)
+    return Checkpoint(final, steps, state)
+
+
+def remove_partial(run_dir: str | os.PathLike) -> list[Path]:
+    """Remove the half-written checkpoint folders that a kill during a save left; return them."""
+    root = Path(run_dir) / CHECKPOINTS_DIR
+    gone = [p for p in root.glob(".step_*.tmp-*") if p.is_dir()] if root.is_dir() else []
+    for p in gone:
+        shutil.rmtree(p, ignore_errors=True)
+    return gone
+
+
+class CheckpointCallback(BaseCallback):
+    """Save a checkpoint every ``freq`` environment steps (see :func:`save_checkpoint` for the other arguments).
+
+    The save happens at the first rollout start at or after each multiple of ``freq``: after
+    the previous update and before the next collection, so a continuation from it loses no
+    collected step and counts on from the same step grid as an uninterrupted run.
+    ``extra`` and ``files`` are callables, evaluated at each save.  ``learn_time_s`` is the
+    time trained before this callback's training started (a resumed run's).  ``saves`` holds
+    ``(timesteps, seconds)`` per save and ``seconds`` their sum; each save prints one line
+    when ``verbose`` (with the replay buffer's size).
+    """
+
+    def __init__(self, run_dir: str | os.PathLike, freq: int, keep: int = DEFAULT_KEEP, replay_buffer: bool = False,
+                 extra: Callable[[], dict] | None = None, files: Callable[[], dict] | None = None,
+                 learn_time_s: float = 0.0, durable: bool = True, verbose: int = 1):
+        super().__init__(verbose=verbose)
+        if isinstance(freq, bool) or not isinstance(freq, int) or freq < 1:
+            raise ValueError(f"freq (current value: {freq!r}) must be an integer >= 1 (environment steps)")
+        if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
+            raise ValueError(f"keep (current value: {keep!r}) must be an integer >= 1 (the newest checkpoints kept)")
+        self.run_dir = Path(run_dir)
+        self.freq, self.keep, self.replay_buffer, self.durable = freq, keep, replay_buffer, durable
+        self._extra, self._files = extra, files
+        self.learn_time_s = learn_time_s
+        self.saves: list[tuple[int, float]] = []
+        self._last = 0
+        self._t0 = time.perf_counter()
+
+    @property
+    def seconds(self) -> float:
+        """Wall time spent saving, in all."""
+        return sum(s for _, s in self.saves)
+
+    def _on_training_start(self) -> None:
+        self._last = self.num_timesteps
+        self._t0 = time.perf_counter()
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps // self.freq > self._last // self.freq:
+            self.save()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def save(self) -> Checkpoint:
+        """Save a checkpoint now."""
+        t = time.perf_counter()
+        learned = self.learn_time_s + (t - self._t0) - self.seconds
+        ckpt = save_checkpoint(self.run_dir, self.model, replay_buffer=self.replay_buffer,
+                               extra=self._extra() if self._extra else None, files=self._files() if self._files else None,
+                               keep=self.keep, learn_time_s=learned, durable=self.durable)
+        dt = time.perf_counter() - t
+        self.saves.append((ckpt.timesteps, dt))
+        self._last = self.num_timesteps
+        if self.verbose:
+            rb = ckpt.state.get("replay_buffer")
+            size = (f", replay buffer {rb['transitions']:,} of {rb['capacity']:,} transitions, "
+                    f"{rb['file_bytes'] / 2**20:.1f} MB") if rb else ""
+            print(f"checkpoint: {ckpt.timesteps} steps in {ckpt.path} ({dt:.2f} s{size})", flush=True)
+        return ckpt
+
+
+# --------------------------------------------------------------------------- loading
+def list_checkpoints(run_dir: str | os.PathLike) -> list[Checkpoint]:
+    """The complete checkpoints of ``run_dir``, oldest first (a folder without ``state.json`` is not one)."""
+    root = Path(run_dir) / CHECKPOINTS_DIR
+    out = []
+    if root.is_dir():
+        for p in root.iterdir():
+            m = _NAME.match(p.name)
+            if m and (p / STATE_FILE).is_file() and (p / MODEL_FILE).is_file():
+                try:
+                    state = json.loads((p / STATE_FILE).read_text())
+                except (OSError, ValueError):
+                    continue
+                out.append(Checkpoint(p, int(m.group(1)), state))
+    return sorted(out, key=lambda c: c.timesteps)
+
+
+def latest_checkpoint(run_dir: str | os.PathLike) -> Checkpoint | None:
+    """The newest complete checkpoint of ``run_dir``, or None."""
+    cks = list_checkpoints(run_dir)
+    return cks[-1] if cks else None
+
+
+def load_vecnormalize(ckpt: Checkpoint, venv):
+    """Wrap the new vector environment ``venv`` in the checkpoint's VecNormalize statistics (training mode);
+    return ``venv`` itself when the run did not normalize."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    f = ckpt.file(VECNORM_FILE)
+    if f is None:
+        return venv
+    env = VecNormalize.load(str(f), venv)
+    env.training = True
+    return env
+
+
+def load_checkpoint(ckpt: Checkpoint, algo_class, env, device: str = "cpu", replay_buffer: bool = True,
+                    restore_rng: bool = True, **kwargs):
+    """Load the checkpoint's model onto ``env`` (from :func:`load_vecnormalize`), with its optimizer state.
+
+    Also loads the replay buffer when the checkpoint holds one and ``replay_buffer``, and puts
+    back the global random generators' states (``restore_rng``).  ``kwargs`` go to
+    ``algo_class.load`` (``custom_objects``, ``tensorboard_log``).  Continue with
+    :func:`continue_learning`.
+    """
+    model = algo_class.load(str(ckpt.path / MODEL_FILE), env=env, device=device, **kwargs)
+    rb = ckpt.file(REPLAY_FILE)
+    if replay_buffer and rb is not None and hasattr(model, "load_replay_buffer"):
+        model.load_replay_buffer(rb)
+    if restore_rng and ckpt.file(RNG_FILE) is not None:
+        import torch
+
+        with open(ckpt.path / RNG_FILE, "rb") as fh:
+            s = pickle.load(fh)
+        random.setstate(s["random"])
+        np.random.set_state(s["numpy"])
+        torch.random.set_rng_state(s["torch"])
+    return model
+
+
+def continue_learning(model, total_timesteps: int, **learn_kwargs):
+    """Train ``model`` on until ``total_timesteps`` environment steps in all (none if it is there already).
+
+    ``model.learn(total_timesteps - model.num_timesteps, reset_num_timesteps=False)``: SB3 then
+    counts on from the model's steps and sets the schedules' horizon to ``total_timesteps``, so
+    the learning rate follows the curve of an uninterrupted run.
+    """
+    remaining = int(total_timesteps) - int(model.num_timesteps)
+    if remaining <= 0:
+        return model
+    return model.learn(total_timesteps=remaining, reset_num_timesteps=False, **learn_kwargs)
+
+
+def differences(saved: dict, now: dict, prefix: str = "") -> list[str]:
+    """The dotted keys whose values differ between two nested dicts, each as ``key: saved -> now``."""
+    out = []
+    for k in sorted(set(saved) | set(now), key=str):
+        a, b = saved.get(k, "<unset>"), now.get(k, "<unset>")
+        key = f"{prefix}{k}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += differences(a, b, key + ".")
+        elif a != b:
+            out.append(f"{key}: {a!r} -> {b!r}")
+    return out
