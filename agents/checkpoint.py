@@ -7,8 +7,9 @@ continuation needs, each part through SB3's own mechanism:
 ``model.zip``        ``model.save``: the weights, the optimizers' states, ``num_timesteps``
                      (so the learning-rate and clip-range schedules go on where they stopped)
 ``vecnormalize.pkl`` ``VecNormalize.save``: the running statistics (when the env normalizes)
-``replay_buffer.pkl````save_replay_buffer`` (off-policy algorithms, when asked: its size is in
-                     ``state.json`` and printed at each save)
+``replay_buffer.pkl`` SB3's pickled replay buffer (off-policy algorithms, when asked), cut to
+                     its filled part (a buffer filled to a fifth pickles a fifth of its
+                     capacity); its size is in ``state.json`` and printed at each save
 ``rng.pkl``          the states of Python's, numpy's and torch's global generators
 ``state.json``       the step count, the time trained so far, and the caller's ``extra``
                      (train.py: the goal curriculum's stages); written last
@@ -122,16 +123,79 @@ def _rng_states() -> dict:
 
 
 def replay_buffer_size(model) -> dict:
-    """``{"transitions", "capacity", "bytes"}`` of an off-policy model's replay buffer (bytes: its arrays, as pickled)."""
+    """``{"transitions", "capacity", "bytes"}`` of an off-policy model's replay buffer (bytes: its arrays at full capacity)."""
     buf = model.replay_buffer
     n_envs = getattr(buf, "n_envs", 1)
-    nbytes = 0
-    for v in vars(buf).values():
-        if isinstance(v, np.ndarray):
-            nbytes += v.nbytes
-        elif isinstance(v, dict):
-            nbytes += sum(a.nbytes for a in v.values() if isinstance(a, np.ndarray))
+    nbytes = sum(a.nbytes for _, a in _buffer_arrays(buf))
     return {"transitions": int(buf.size()) * n_envs, "capacity": int(buf.buffer_size) * n_envs, "bytes": int(nbytes)}
+
+
+def _buffer_arrays(buf):
+    """``(path, array)`` of the replay buffer's per-slot arrays, those of shape ``(buffer_size, n_envs, ...)``;
+    ``path`` is ``(attribute,)`` or ``(attribute, key)`` for a Dict observation's arrays."""
+    for name, v in vars(buf).items():
+        if isinstance(v, np.ndarray) and v.ndim >= 2 and v.shape[0] == buf.buffer_size:
+            yield (name,), v
+        elif isinstance(v, dict):
+            for k, a in v.items():
+                if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[0] == buf.buffer_size:
+                    yield (name, k), a
+
+
+def _set(buf, path: tuple, value) -> None:
+    if len(path) == 1:
+        setattr(buf, path[0], value)
+    else:
+        getattr(buf, path[0])[path[1]] = value
+
+
+#: The attribute that marks a replay buffer pickled cut to its filled slots (the capacity and the cut arrays).
+_CUT = "_checkpoint_cut"
+
+
+def save_replay_buffer(model, path: Path) -> None:
+    """Pickle the model's replay buffer as SB3's ``save_replay_buffer`` does, but only its filled slots.
+
+    A buffer that is not full holds its data in slots ``0 .. pos - 1``: the pickled copy holds
+    those, and :func:`load_replay_buffer` makes the empty rest again.  A full one is pickled whole.
+    """
+    import copy
+
+    from stable_baselines3.common.save_util import save_to_pkl
+
+    buf = model.replay_buffer
+    if buf.full:
+        save_to_pkl(path, buf, 0)
+        return
+    clone = copy.copy(buf)
+    for k, v in vars(buf).items():
+        if isinstance(v, dict):  # the Dict observations' arrays: a dict of the clone's own
+            setattr(clone, k, dict(v))
+    cut = list(_buffer_arrays(buf))
+    for p, a in cut:
+        _set(clone, p, a[: buf.pos])
+    setattr(clone, _CUT, {"capacity": buf.buffer_size, "paths": [p for p, _ in cut]})
+    save_to_pkl(path, clone, 0)
+
+
+def load_replay_buffer(model, path: Path) -> None:
+    """Load a replay buffer written by :func:`save_replay_buffer` into ``model``: a cut buffer's empty slots
+    made again, then SB3's ``load_replay_buffer`` (which also attaches a HER buffer to the env)."""
+    import io
+
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    buf = load_from_pkl(path, 0)
+    cut = vars(buf).pop(_CUT, None)
+    if cut is None:
+        model.load_replay_buffer(path)
+        return
+    for p in cut["paths"]:
+        a = getattr(buf, p[0]) if len(p) == 1 else getattr(buf, p[0])[p[1]]
+        full = np.zeros((cut["capacity"], *a.shape[1:]), dtype=a.dtype)
+        full[: len(a)] = a
+        _set(buf, p, full)
+    model.load_replay_buffer(io.BytesIO(pickle.dumps(buf, protocol=pickle.HIGHEST_PROTOCOL)))
 
 
 def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = False, extra: dict | None = None,
@@ -176,7 +240,7 @@ def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = 
                        "learn_time_s": round(float(learn_time_s), 3), "algo": type(model).__name__,
                        "vecnormalize": vecnorm is not None, "replay_buffer": None, "extra": extra or {}}
         if replay_buffer and getattr(model, "replay_buffer", None) is not None:
-            model.save_replay_buffer(tmp / REPLAY_FILE)
+            save_replay_buffer(model, tmp / REPLAY_FILE)
             state["replay_buffer"] = {**replay_buffer_size(model), "file_bytes": (tmp / REPLAY_FILE).stat().st_size}
         with open(tmp / RNG_FILE, "wb") as fh:
             pickle.dump(_rng_states(), fh)
@@ -324,7 +388,7 @@ def load_checkpoint(ckpt: Checkpoint, algo_class, env, device: str = "cpu", repl
     model = algo_class.load(str(ckpt.path / MODEL_FILE), env=env, device=device, **kwargs)
     rb = ckpt.file(REPLAY_FILE)
     if replay_buffer and rb is not None and hasattr(model, "load_replay_buffer"):
-        model.load_replay_buffer(rb)
+        load_replay_buffer(model, rb)
     if restore_rng and ckpt.file(RNG_FILE) is not None:
         import torch
 

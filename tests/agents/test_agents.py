@@ -152,6 +152,57 @@ def test_bad_arguments_fail_with_a_clear_message(tmp_path):
     assert not (tmp_path / "x").exists()  # nothing half-written
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--total-timesteps", 0], r"total_timesteps \(current value: 0\) must be an integer >= 1"),
+        (["--n-envs", 0], r"n_envs \(current value: 0\) must be an integer >= 1"),
+        (["--seed", -1], r"seed \(current value: -1\) must be an integer >= 0"),
+        (["--eval-freq", -5], r"eval_freq \(current value: -5\) must be an integer >= 0"),
+        (["--eval-freq", 100, "--eval-episodes", 0], r"eval_episodes \(current value: 0\) must be an integer >= 1"),
+        (["--torch-threads", 0], r"torch_threads \(current value: 0\) must be an integer >= 1"),
+        (["--verbose", 3], r"verbose \(current value: 3\) must be 0, 1 or 2"),
+        (["--checkpoint-freq", -1], r"checkpoint_freq \(current value: -1\) must be an integer >= 0"),
+        (["--checkpoint-keep", 0], r"checkpoint_keep \(current value: 0\) must be an integer >= 1"),
+        (["--vec-env", "threads"], r"vec_env \(current value: 'threads'\) must be one of \['native', 'dummy', 'subproc'\]"),
+        (["--hyperparams", "missing.yml"], r"hyperparams \(current value: 'missing.yml'\) must be a YAML file"),
+        (["--env-id", "Nowhere-v9"], r"env_id \(current value: 'Nowhere-v9'\) must be a registered Gymnasium ID"),
+        (["--device", "gpu9"], r"device \(current value: 'gpu9'\) must be a torch device"),
+        (["--hp", "n_stepz=64"], r"hyperparameters \['n_stepz'\] are not arguments of PPO \(ppo\)"),
+        (["--hp", "n_steps"], r"--hp \(current value: 'n_steps'\) must look like key=value"),
+    ],
+)
+def test_train_refuses_bad_edge_values_naming_them(tmp_path, run_main, args, message):
+    """Every argument's out-of-range value is refused before anything is written, naming the value and what is allowed."""
+    run = tmp_path / "run"
+    with pytest.raises(ValueError, match=message):
+        run_main("train.py", "--env-id", "CartPole-v1", "--run-dir", run, "--no-progress-bar", *args)
+    assert not run.exists()
+
+
+def test_train_takes_its_edge_values(tmp_path, run_main):
+    """One step, one environment (the native vector env too), a checkpoint at every rollout with one kept,
+    no checkpoints, a periodic evaluation of one episode."""
+    run = tmp_path / "one"
+    run_main("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 1, "--n-envs", 1, "--run-dir", run,
+             "--no-progress-bar", "--hp", "n_steps=16", "batch_size=16", "--checkpoint-freq", 0, "--eval-freq", 1,
+             "--eval-episodes", 1, "--seed", 0, "--torch-threads", 1, "--verbose", 0)
+    stats = json.loads((run / "train.json").read_text())
+    assert stats["timesteps"] == 16 and stats["checkpoints"]["saved"] == 0 and not (run / "checkpoints").exists()
+    assert len(np.load(run / "evaluations.npz")["timesteps"]) == 16  # every step, one episode each
+    run = tmp_path / "native"
+    run_main("train.py", "--env-id", "polyworld/Navigate-v0", "--total-timesteps", 1, "--n-envs", 1, "--run-dir", run,
+             "--no-progress-bar", "--hp", "n_steps=8", "batch_size=8", "--checkpoint-freq", 1, "--checkpoint-keep", 1)
+    stats = json.loads((run / "train.json").read_text())
+    assert stats["timesteps"] == 8 and stats["checkpoints"]["saved"] == 0  # one rollout: no rollout starts after it
+    run = tmp_path / "every"
+    ran = run_main("train.py", "--env-id", "CartPole-v1", "--total-timesteps", 64, "--n-envs", 1, "--run-dir", run,
+                   "--no-progress-bar", "--hp", "n_steps=16", "batch_size=16", "--checkpoint-freq", 1,
+                   "--checkpoint-keep", 1)
+    assert ran.stdout.count("checkpoint: ") == 3  # at 16, 32 and 48 steps
+    assert [p.name for p in (run / "checkpoints").iterdir()] == ["step_000000000048"]
+
+
 # ---------------------------------------------------------------------------- helpers
 def test_hyperparams_fall_back_to_default(tmp_path):
     f = tmp_path / "hp.yml"

@@ -239,3 +239,28 @@ def test_checkpoint_round_trip_keeps_the_optimizer_and_prunes(tmp_path):
         checkpoint.CheckpointCallback(tmp_path, 0)
     assert checkpoint.differences({"a": 1, "b": {"c": 2}}, {"a": 1, "b": {"c": 3}, "d": 0}) == [
         "b.c: 2 -> 3", "d: '<unset>' -> 0"]
+
+
+def test_a_replay_buffer_is_saved_cut_to_its_filled_slots(tmp_path):
+    """A buffer filled to a tenth pickles about a tenth of its capacity, and loads back slot for slot."""
+    from stable_baselines3 import SAC
+
+    model = SAC("MlpPolicy", "Pendulum-v1", buffer_size=2000, learning_starts=10_000, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16]})  # no gradient step: only the buffer matters here
+    model.learn(200)
+    buf = model.replay_buffer
+    ck = checkpoint.save_checkpoint(tmp_path, model, replay_buffer=True, durable=False)
+    rb = ck.state["replay_buffer"]
+    assert rb["transitions"] == 200 and rb["capacity"] == 2000
+    assert rb["file_bytes"] < 0.2 * rb["bytes"]  # 200 of 2,000 slots (and the pickle's header)
+    back = checkpoint.load_checkpoint(ck, SAC, model.get_env())
+    got = back.replay_buffer
+    assert got.pos == buf.pos == 200 and not got.full and got.buffer_size == 2000
+    for name in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
+        a, b = getattr(buf, name), getattr(got, name)
+        assert a.shape == b.shape and np.array_equal(a, b), name
+    model.learn(2000, reset_num_timesteps=False)  # full: pickled whole
+    ck = checkpoint.save_checkpoint(tmp_path, model, replay_buffer=True, durable=False)
+    assert model.replay_buffer.full and ck.state["replay_buffer"]["file_bytes"] >= ck.state["replay_buffer"]["bytes"]
+    back = checkpoint.load_checkpoint(ck, SAC, model.get_env())
+    assert np.array_equal(back.replay_buffer.observations, model.replay_buffer.observations)
