@@ -170,8 +170,8 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
             common.atomic_write_text(commit_file, commit + "\n")
             cmd = [py, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", algo, "--seed", str(seed),
                    "--run-dir", str(run), "--no-progress-bar"]
-            if a.total_timesteps is not None:
-                cmd += ["--total-timesteps", str(a.total_timesteps)]
+        if a.total_timesteps is not None:  # a resumed run refuses another budget than its own, naming it
+            cmd += ["--total-timesteps", str(a.total_timesteps)]
         if a.checkpoint_freq is not None:
             cmd += ["--checkpoint-freq", str(a.checkpoint_freq)]
         _run(cmd, log)

@@ -3,18 +3,16 @@
 A checkpoint is a folder ``<run_dir>/checkpoints/step_<timesteps>/`` holding what a
 continuation needs, each part through SB3's own mechanism:
 
-===================  ======================================================================
-``model.zip``        ``model.save``: the weights, the optimizers' states, ``num_timesteps``
-                     (so the learning-rate and clip-range schedules go on where they stopped)
-``vecnormalize.pkl`` ``VecNormalize.save``: the running statistics (when the env normalizes)
-``replay_buffer.pkl`` SB3's pickled replay buffer (off-policy algorithms, when asked), cut to
-                     its filled part (a buffer filled to a fifth pickles a fifth of its
-                     capacity); its size is in ``state.json`` and printed at each save
-``rng.pkl``          the states of Python's, numpy's and torch's global generators
-``state.json``       the step count, the time trained so far, and the caller's ``extra``
-                     (train.py: the goal curriculum's stages); written last
-any other file       the caller's ``files`` (train.py: ``progress.csv``, ``evaluations.npz``)
-===================  ======================================================================
+* ``model.zip``: ``model.save``, the weights, the optimizers' states and ``num_timesteps`` (so
+  the learning-rate and clip-range schedules go on where they stopped);
+* ``vecnormalize.pkl``: ``VecNormalize.save``, the running statistics (when the env normalizes);
+* ``replay_buffer.pkl``: SB3's pickled replay buffer (off-policy algorithms, when asked), cut to
+  its filled slots (a buffer filled to a fifth pickles a fifth of its capacity); its size is
+  in ``state.json`` and printed at each save;
+* ``rng.pkl``: the states of Python's, numpy's and torch's global generators;
+* ``state.json``: the step count, the time trained so far and the caller's ``extra``
+  (train.py: the goal curriculum's stages), written last;
+* the caller's ``files`` (train.py: ``progress.csv``, ``evaluations.npz``).
 
 The folder is written as ``checkpoints/.step_<timesteps>.tmp-<random>/`` and renamed into
 place when complete, so a kill during a save leaves the previous checkpoints as they were
@@ -41,6 +39,8 @@ API
 :func:`continue_learning`
     ``model.learn`` up to ``total_timesteps`` in all, counting on from the checkpoint
     (SB3's ``reset_num_timesteps=False``).
+:func:`save_replay_buffer`, :func:`load_replay_buffer`
+    SB3's pickled replay buffer, cut to its filled slots and made whole again.
 :func:`differences`, :class:`ResumeError`
     which settings of a resumed run differ from those it was started with.
 

@@ -478,17 +478,17 @@ def find_checkpoint(path: str | os.PathLike) -> Path:
     """The checkpoint folder that ``--restore PATH`` means: PATH itself, or PATH/checkpoint for a run
     folder (or the previous checkpoint that a kill during a swap left as ``.checkpoint.old-*``)."""
     p = Path(path)
-    if p.is_dir() and (p / CHECKPOINT_DIR).is_dir():
+    if (p / CHECKPOINT_DIR).is_dir():  # a run folder
         return p / CHECKPOINT_DIR
     run_dir = p.parent if p.name == CHECKPOINT_DIR else p
     olds = sorted(run_dir.glob(f".{CHECKPOINT_DIR}.old-*")) if run_dir.is_dir() else []
-    if not p.exists() and olds:
+    if olds and not (run_dir / CHECKPOINT_DIR).exists():  # a kill between the two renames of a swap
         os.replace(olds[-1], run_dir / CHECKPOINT_DIR)
         return run_dir / CHECKPOINT_DIR
-    if not p.is_dir():
-        raise UsageError(f"restore (current value: {str(path)!r}) must be a checkpoint folder or a run folder holding "
-                         f"{CHECKPOINT_DIR}/: no such folder")
-    return p
+    if p.is_dir():  # a checkpoint folder itself
+        return p
+    raise UsageError(f"restore (current value: {str(path)!r}) must be a checkpoint folder or a run folder holding "
+                     f"{CHECKPOINT_DIR}/: no such folder")
 
 
 def previous_rows(ckpt: Path, iteration: int) -> list[dict]:

@@ -13,8 +13,9 @@ its own folder (``runs/<algo>_<env>_s<seed>_<time>/`` unless ``--run-dir`` is gi
                         goal_curriculum: on the curriculum's tasks, not the env's own distribution)
     evaluations.npz     periodic deterministic evaluations (with --eval-freq; SB3's EvalCallback)
     learning_curve.png  return and success rate against environment steps
-    train.json          wall time, steps per second, versions (and the goal curriculum's stages); written
-                        last: a run folder with train.json is a finished run
+    train.json          wall time (of a resumed run: its own process's plus the training time up to its
+                        checkpoint), steps per second, the checkpoints' count and time, versions (and the
+                        goal curriculum's stages); written last: a folder with train.json is a finished run
     checkpoints/        with --checkpoint-freq: the last --checkpoint-keep checkpoints (agents/checkpoint.py),
                         each all that --resume needs to continue the run
 
@@ -193,6 +194,8 @@ def check_args(args: Args) -> None:
         torch.device(args.device)
     except (RuntimeError, ValueError) as exc:
         raise ValueError(f"device (current value: {args.device!r}) must be a torch device, e.g. 'cpu' or 'cuda': {exc}") from None
+    if ":" in args.env_id:  # module:ID: gym.make imports the module that registers the ID
+        return
     common.import_env_module(args.env_id)
     import gymnasium as gym
 

@@ -52,3 +52,40 @@ def test_goal_conditioned_dict_observations_are_flattened_then_restored(tmp_path
     rows = (run2 / "progress.csv").read_text().splitlines()
     assert [r.split(",")[0] for r in rows] == ["iteration", "1", "2"]  # the first run's row, then the new one
     assert rows[1] == (run_dir / "progress.csv").read_text().splitlines()[1]
+
+
+def test_a_killed_run_continues_from_its_last_checkpoint(tmp_path):
+    """SIGKILL after iteration 3 (checkpoints every 2 iterations): --restore RUN_DIR goes on from
+    iteration 2's checkpoint to the 4 iterations asked for, progress.csv without a gap or a duplicate."""
+    import signal
+
+    run_dir = tmp_path / "nav"
+    args = ["--env-id", "polyworld/Navigate-v0", "--num-env-runners", "0", "--num-envs-per-env-runner", "4",
+            "--iterations", "4", "--checkpoint-freq", "2", "--eval-episodes", "0", "--run-dir", str(run_dir),
+            "--num-cpus", "1", *SMALL]  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    proc = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=env, cwd=REPO, start_new_session=True)  # fmt: skip
+    out = []
+    try:
+        for line in proc.stdout:
+            out.append(line)
+            if line.startswith("iter   3/4"):
+                os.killpg(proc.pid, signal.SIGKILL)  # the driver and the Ray processes it started
+                break
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "".join(out)
+    state = json.loads((run_dir / "checkpoint" / "polyworld_state.json").read_text())
+    assert state["iteration"] == 2
+    r = run(*args, "--restore", str(run_dir))
+    assert "restored" in r.stdout and "iter   3/4" in r.stdout and "iter   2/4" not in r.stdout
+    rows = (run_dir / "progress.csv").read_text().splitlines()
+    assert [x.split(",")[0] for x in rows] == ["iteration", "1", "2", "3", "4"]
+    steps = [int(x.split(",")[1]) for x in rows[1:]]
+    assert steps == sorted(steps) and len(set(steps)) == 4
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["restored_from"]["iteration"] == 2 and summary["env_steps"] == steps[-1]
+    assert json.loads((run_dir / "checkpoint" / "polyworld_state.json").read_text())["iteration"] == 4
