@@ -346,6 +346,7 @@ def make_curve_callback(csv_path: str | os.PathLike, rows: list[tuple] | None = 
             super().__init__(verbose=0)
             self.rows: list[tuple] = list(rows or [])
             self.csv_path = Path(csv_path)
+            self._lines: list[str] = []  # the CSV lines of rows[:len(_lines)]
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", ()):
@@ -357,8 +358,14 @@ def make_curve_callback(csv_path: str | os.PathLike, rows: list[tuple] | None = 
                     )
             return True
 
-        def write(self, path: str | os.PathLike) -> None:
-            atomic_write_text(path, "".join([CURVE_HEADER + "\n", *(",".join(str(x) for x in r) + "\n" for r in self.rows)]))
+        def text(self) -> str:
+            # each row formatted once (a checkpoint writes the whole curve: thousands of rows)
+            for r in self.rows[len(self._lines):]:
+                self._lines.append(",".join(str(x) for x in r) + "\n")
+            return CURVE_HEADER + "\n" + "".join(self._lines)
+
+        def write(self, path: str | os.PathLike, text: str | None = None) -> None:
+            atomic_write_text(path, self.text() if text is None else text)
 
         def flush(self) -> None:
             self.write(self.csv_path)

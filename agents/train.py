@@ -274,7 +274,7 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
         if (run_dir / STATS_FILE).exists():
             print(f"run {run_dir} is finished ({STATS_FILE}): nothing to resume")
             return run_dir
-        saved = yaml.safe_load((run_dir / common.CONFIG_FILE).read_text()) if (run_dir / common.CONFIG_FILE).exists() else {}
+        saved = yaml.safe_load((run_dir / common.CONFIG_FILE).read_text())
         diff = checkpoint.differences(saved, config)
         if diff:
             raise ResumeError(f"resume ({str(run_dir)!r}): the hyperparameters differ from those the run was started with "
@@ -295,9 +295,10 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
         argd = asdict(args)
         argd["env_kwargs_resolved"] = env_kwargs
         argd["train_env_kwargs_resolved"] = train_only
-        common.atomic_write_text(run_dir / common.ARGS_FILE, json.dumps(common.to_jsonable(argd), indent=2) + "\n")
-        common.atomic_write_text(run_dir / common.COMMAND_FILE, command)
+        # args.json last: a folder that holds it holds the config a resume compares with
         common.atomic_write_text(run_dir / common.CONFIG_FILE, yaml.safe_dump(config, sort_keys=False))
+        common.atomic_write_text(run_dir / common.COMMAND_FILE, command)
+        common.atomic_write_text(run_dir / common.ARGS_FILE, json.dumps(common.to_jsonable(argd), indent=2) + "\n")
 
     set_random_seed(args.seed)
     start = ckpt.timesteps if ckpt else 0
@@ -365,8 +366,9 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
         return {"resumed_from": resumes, **({"curriculum_stages": [list(x) for x in schedule.stages]} if schedule else {})}
 
     def write_curve(path: Path) -> None:  # the checkpoint's copy, and the run's own progress.csv up to date
-        curve.write(path)
-        curve.flush()
+        text = curve.text()
+        curve.write(path, text)
+        curve.write(curve.csv_path, text)
 
     def files() -> dict:
         out = {common.CURVE_CSV: write_curve}
