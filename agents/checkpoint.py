@@ -62,6 +62,7 @@ import random
 import re
 import secrets
 import shutil
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,9 +72,6 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 import common
-
-common.ensure_repo_on_path()
-from polyworld._io import atomic_path, atomic_write_text  # noqa: E402
 
 #: The folder of a run's checkpoints.
 CHECKPOINTS_DIR = "checkpoints"
@@ -215,7 +213,8 @@ def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = 
     extra
         JSON-serialisable state of the caller, given back as :attr:`Checkpoint.extra`.
     files
-        More files: ``{name: writer}``, each ``writer(path)`` writing the file ``name`` at ``path``.
+        More files: ``{name: writer}``, each ``writer(path)`` writing the file ``name`` at ``path``
+        (a plain write: the folder is renamed into place only when complete).
     keep
         Keep this many newest checkpoints (at least 1), removing older ones after the save.
     learn_time_s
@@ -223,12 +222,22 @@ def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = 
     durable
         Flush the files to disk before the folder is renamed into place (a power cut as well as a kill).
     """
+    ckpt, tmp = write_checkpoint(run_dir, model, replay_buffer=replay_buffer, extra=extra, files=files,
+                                 learn_time_s=learn_time_s, keep=keep)
+    finish_checkpoint(tmp, ckpt, keep=keep, durable=durable)
+    return ckpt
+
+
+def write_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = False, extra: dict | None = None,
+                     files: dict[str, Callable[[Path], Any]] | None = None, learn_time_s: float = 0.0,
+                     keep: int = DEFAULT_KEEP) -> tuple[Checkpoint, Path]:
+    """The first half of :func:`save_checkpoint`: write every file into a temporary folder beside the
+    checkpoints; return the checkpoint it will be and that folder, for :func:`finish_checkpoint`."""
     if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
         raise ValueError(f"keep (current value: {keep!r}) must be an integer >= 1 (the newest checkpoints kept)")
     root = Path(run_dir) / CHECKPOINTS_DIR
     root.mkdir(parents=True, exist_ok=True)
     steps = int(model.num_timesteps)
-    final = root / f"step_{steps:012d}"
     tmp = root / f".step_{steps:012d}.tmp-{secrets.token_hex(4)}"
     tmp.mkdir()
     try:
@@ -247,26 +256,37 @@ def save_checkpoint(run_dir: str | os.PathLike, model, *, replay_buffer: bool = 
         for name, writer in (files or {}).items():
             writer(tmp / name)
         (tmp / STATE_FILE).write_text(json.dumps(common.to_jsonable(state), indent=2) + "\n")
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return Checkpoint(root / f"step_{steps:012d}", steps, state), tmp
+
+
+def finish_checkpoint(tmp: Path, ckpt: Checkpoint, keep: int = DEFAULT_KEEP, durable: bool = True) -> None:
+    """The second half of :func:`save_checkpoint`: flush the folder ``tmp`` to disk (``durable``), rename
+    it to ``ckpt.path``, and remove all but the newest ``keep`` checkpoints and any half-written folder.
+    It touches no model: :class:`CheckpointCallback` runs it in a thread while training goes on."""
+    try:
         if durable:
             for p in tmp.iterdir():
                 with open(p, "rb") as fh:
                     os.fsync(fh.fileno())
-        if final.exists():  # the same step saved before (a resume that saves again at once): the new one wins
-            shutil.rmtree(final)
-        os.replace(tmp, final)
+        if ckpt.path.exists():  # the same step saved before (a resume that saves again at once): the new one wins
+            shutil.rmtree(ckpt.path)
+        os.replace(tmp, ckpt.path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    root = ckpt.path.parent
     if durable and os.name == "posix":
         fd = os.open(root, os.O_RDONLY)
         try:
             os.fsync(fd)
         finally:
             os.close(fd)
-    for old in list_checkpoints(run_dir)[:-keep]:
+    for old in list_checkpoints(root.parent)[:-keep]:
         shutil.rmtree(old.path, ignore_errors=True)
-    remove_partial(run_dir)
-    return Checkpoint(final, steps, state)
+    remove_partial(root.parent)
 
 
 def remove_partial(run_dir: str | os.PathLike) -> list[Path]:
@@ -286,13 +306,16 @@ class CheckpointCallback(BaseCallback):
     collected step and counts on from the same step grid as an uninterrupted run.
     ``extra`` and ``files`` are callables, evaluated at each save.  ``learn_time_s`` is the
     time trained before this callback's training started (a resumed run's).  ``saves`` holds
-    ``(timesteps, seconds)`` per save and ``seconds`` their sum; each save prints one line
-    when ``verbose`` (with the replay buffer's size).
+    ``(timesteps, seconds)`` per save and ``seconds`` their sum: the time training waited for
+    them.  Training waits while the files are written; with ``background`` (the default) the
+    flush to disk, the rename into place and the pruning (:func:`finish_checkpoint`) run in a
+    thread meanwhile, and the next save, the end of training and :meth:`wait` wait for it.
+    Each save prints one line when ``verbose`` (with the replay buffer's size).
     """
 
     def __init__(self, run_dir: str | os.PathLike, freq: int, keep: int = DEFAULT_KEEP, replay_buffer: bool = False,
                  extra: Callable[[], dict] | None = None, files: Callable[[], dict] | None = None,
-                 learn_time_s: float = 0.0, durable: bool = True, verbose: int = 1):
+                 learn_time_s: float = 0.0, durable: bool = True, background: bool = True, verbose: int = 1):
         super().__init__(verbose=verbose)
         if isinstance(freq, bool) or not isinstance(freq, int) or freq < 1:
             raise ValueError(f"freq (current value: {freq!r}) must be an integer >= 1 (environment steps)")
@@ -302,7 +325,10 @@ class CheckpointCallback(BaseCallback):
         self.freq, self.keep, self.replay_buffer, self.durable = freq, keep, replay_buffer, durable
         self._extra, self._files = extra, files
         self.learn_time_s = learn_time_s
+        self.background = background
         self.saves: list[tuple[int, float]] = []
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
         self._last = 0
         self._t0 = time.perf_counter()
 
@@ -322,21 +348,46 @@ class CheckpointCallback(BaseCallback):
     def _on_step(self) -> bool:
         return True
 
-    def save(self) -> Checkpoint:
-        """Save a checkpoint now."""
-        t = time.perf_counter()
-        learned = self.learn_time_s + (t - self._t0) - self.seconds
-        ckpt = save_checkpoint(self.run_dir, self.model, replay_buffer=self.replay_buffer,
-                               extra=self._extra() if self._extra else None, files=self._files() if self._files else None,
-                               keep=self.keep, learn_time_s=learned, durable=self.durable)
-        dt = time.perf_counter() - t
-        self.saves.append((ckpt.timesteps, dt))
-        self._last = self.num_timesteps
-        if self.verbose:
+    def _on_training_end(self) -> None:
+        self.wait()
+
+    def wait(self) -> None:
+        """Wait until the last save is in place (re-raising an error of its thread)."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def _finish(self, tmp: Path, ckpt: Checkpoint) -> None:
+        try:
+            finish_checkpoint(tmp, ckpt, keep=self.keep, durable=self.durable)
+        except BaseException as exc:  # raised in the training thread by wait()
+            self._error = exc
+            return
+        if self.verbose:  # the line says the checkpoint is in place
             rb = ckpt.state.get("replay_buffer")
-            size = (f", replay buffer {rb['transitions']:,} of {rb['capacity']:,} transitions, "
-                    f"{rb['file_bytes'] / 2**20:.1f} MB") if rb else ""
-            print(f"checkpoint: {ckpt.timesteps} steps in {ckpt.path} ({dt:.2f} s{size})", flush=True)
+            size = (f" (replay buffer {rb['transitions']:,} of {rb['capacity']:,} transitions, "
+                    f"{rb['file_bytes'] / 2**20:.1f} MB)") if rb else ""
+            print(f"checkpoint: {ckpt.timesteps} steps in {ckpt.path}{size}", flush=True)
+
+    def save(self) -> Checkpoint:
+        """Save a checkpoint now (in place when this returns, unless ``background``: then after :meth:`wait`)."""
+        t = time.perf_counter()
+        self.wait()
+        learned = self.learn_time_s + (t - self._t0) - self.seconds
+        ckpt, tmp = write_checkpoint(self.run_dir, self.model, replay_buffer=self.replay_buffer,
+                                     extra=self._extra() if self._extra else None,
+                                     files=self._files() if self._files else None, learn_time_s=learned, keep=self.keep)
+        if self.background:
+            self._thread = threading.Thread(target=self._finish, args=(tmp, ckpt), name="checkpoint-finish")
+            self._thread.start()
+        else:
+            self._finish(tmp, ckpt)
+            self.wait()
+        self.saves.append((ckpt.timesteps, time.perf_counter() - t))
+        self._last = self.num_timesteps
         return ckpt
 
 

@@ -364,8 +364,8 @@ def make_curve_callback(csv_path: str | os.PathLike, rows: list[tuple] | None = 
                 self._lines.append(",".join(str(x) for x in r) + "\n")
             return CURVE_HEADER + "\n" + "".join(self._lines)
 
-        def write(self, path: str | os.PathLike, text: str | None = None) -> None:
-            atomic_write_text(path, self.text() if text is None else text)
+        def write(self, path: str | os.PathLike, text: str | None = None, durable: bool = True) -> None:
+            atomic_write_text(path, self.text() if text is None else text, durable=durable)
 
         def flush(self) -> None:
             self.write(self.csv_path)

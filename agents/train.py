@@ -367,8 +367,8 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
 
     def write_curve(path: Path) -> None:  # the checkpoint's copy, and the run's own progress.csv up to date
         text = curve.text()
-        curve.write(path, text)
-        curve.write(curve.csv_path, text)
+        path.write_text(text)  # inside the checkpoint's folder, which is flushed and renamed as a whole
+        curve.write(curve.csv_path, text, durable=False)  # a view of the run so far (the checkpoint's is the copy that counts)
 
     def files() -> dict:
         out = {common.CURVE_CSV: write_curve}

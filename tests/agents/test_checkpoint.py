@@ -31,7 +31,8 @@ NAV = "polyworld/Navigate-v0"
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy", PYTHONHASHSEED="0")
 # PPO on Navigate-v0, tiny: 4 envs x 32 steps = 128 steps per rollout, a checkpoint every 256 steps
 PPO_ARGS = ["--env-id", NAV, "--algo", "ppo", "--seed", "5", "--n-envs", "4", "--total-timesteps", "2560",
-            "--checkpoint-freq", "256", "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64", "n_epochs=2"]
+            "--checkpoint-freq", "256", "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64", "n_epochs=2",
+            "--eval-freq", "512", "--eval-episodes", "1"]
 # SAC: 2 envs, a gradient step per vector step, a small replay buffer
 SAC_ARGS = ["--env-id", NAV, "--algo", "sac", "--seed", "2", "--n-envs", "2", "--total-timesteps", "640",
             "--checkpoint-freq", "64", "--no-progress-bar", "--hp", "learning_starts=32", "batch_size=32",
@@ -83,12 +84,15 @@ def test_ppo_killed_after_its_second_checkpoint_resumes_to_the_end(tmp_path, run
     assert 2 <= len(cks) and len(cks) <= 2  # keep=2 by default
     last = cks[-1]
     assert last.timesteps >= 512 and last.timesteps % 128 == 0  # a rollout boundary
-    assert {"model.zip", "vecnormalize.pkl", "rng.pkl", "progress.csv", "state.json"} <= {p.name for p in last.path.iterdir()}
+    assert {"model.zip", "vecnormalize.pkl", "rng.pkl", "progress.csv", "state.json", "evaluations.npz"} <= {
+        p.name for p in last.path.iterdir()}
     ckpt_rows = common.read_curve_rows(last.path / "progress.csv")
 
     ran = run_main("train.py", "--resume", run, "--no-progress-bar")
     stats = check_continued(run, ckpt_rows, last.timesteps, 2560, ran)
     assert stats["checkpoints"]["saved"] >= 1 and stats["checkpoints"]["keep"] == 2
+    # the periodic evaluations before the checkpoint are kept, and the later ones keep to their step grid
+    assert list(np.load(run / "evaluations.npz")["timesteps"]) == [512, 1024, 1536, 2048, 2560]
     # the schedules' horizon is the run's total, not what the resumed part trained
     model, _, _ = common.load_model(run)
     assert model._total_timesteps == 2560 and model.num_timesteps == 2560
@@ -264,3 +268,25 @@ def test_a_replay_buffer_is_saved_cut_to_its_filled_slots(tmp_path):
     assert model.replay_buffer.full and ck.state["replay_buffer"]["file_bytes"] >= ck.state["replay_buffer"]["bytes"]
     back = checkpoint.load_checkpoint(ck, SAC, model.get_env())
     assert np.array_equal(back.replay_buffer.observations, model.replay_buffer.observations)
+
+
+def test_the_goal_curriculum_goes_on_from_its_stage(tmp_path, run_main):
+    """Resumed from a checkpoint in the middle of the curriculum, the run changes the cap at the same
+    steps to the same values as the uninterrupted run, and ends with the same list of stages."""
+    run = tmp_path / "run"
+    run_main("train.py", "--env-id", "polyworld/NavigateMaze-v0", "--total-timesteps", 1024, "--n-envs", 4,
+             "--run-dir", run, "--no-progress-bar", "--hp", "n_steps=32", "batch_size=64",
+             "goal_curriculum={start: 3.0, stages: 4}", "--checkpoint-freq", 128, "--checkpoint-keep", 10)
+    full = json.loads((run / "train.json").read_text())["goal_curriculum"]
+    assert len(full) == 5 and full[-1][1] is None  # four growing caps over the first 512 steps, then none
+    for ck in checkpoint.list_checkpoints(run):  # as if killed right after the checkpoint at 256 steps
+        if ck.timesteps > 256:
+            import shutil
+
+            shutil.rmtree(ck.path)
+    (run / "train.json").unlink()
+    ck = checkpoint.latest_checkpoint(run)
+    assert ck.timesteps == 256 and ck.extra["curriculum_stages"] == [s for s in full if s[0] <= 256]
+    run_main("train.py", "--resume", run, "--no-progress-bar")
+    stats = json.loads((run / "train.json").read_text())
+    assert stats["goal_curriculum"] == full and stats["resumed_from"] == [256]
