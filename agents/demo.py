@@ -11,7 +11,8 @@ Steps, all into ``runs/demo/`` (``--out``):
    episodes (fresh tasks of the env's own distribution, the one training draws from;
    ``eval_env_tasks.json``): the two success rates agree when the policy learned the
    distribution rather than a set of tasks;
-3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``);
+3. record a rollout of the model (``rollout.gif``, ``rollout.mp4``, ``rollout_frame.png``;
+   skipped with ``--record-episodes 0``);
 4. write ``summary.json``: the model's ``success_rate`` over the held-out episodes, its
    other metrics, the planner's and the random policy's, the time of each step and the
    demo's wall time, and print where everything is.
@@ -19,7 +20,8 @@ Steps, all into ``runs/demo/`` (``--out``):
 The targets: success rate at least 0.95 on the held-out tasks, within 0.03 of the
 success on the env's own episodes; training within a minute on 2 cores (polyworld's native
 vector env, ``vec_env: native``), the whole demo within 3 minutes including the install.
-``--total-timesteps`` and ``--n-episodes`` shrink it for smoke tests.
+``--total-timesteps`` and ``--n-episodes`` shrink it for smoke tests.  Values it cannot run
+with (0 evaluation episodes, a negative seed, ...) are refused before anything trains.
 """
 
 from __future__ import annotations
@@ -61,15 +63,28 @@ class Args:
     eval_freq: int = 150_000
     """during training, evaluate the deterministic policy every this many steps (drawn on the learning curve; 0: never)"""
     record_episodes: int = 2
-    """episodes in the rollout GIF"""
+    """episodes in the rollout GIF (0: no recording)"""
     progress_bar: bool = True
     """show the training progress bar"""
     torch_threads: int = 1
     """torch CPU threads"""
 
 
+def check_args(args: Args) -> None:
+    """Refuse, before anything trains, the values the demo cannot run with (naming the value and what is allowed)."""
+    for name, low in (("seed", 0), ("n_episodes", 1), ("eval_seed", 0), ("eval_freq", 0), ("record_episodes", 0),
+                      ("torch_threads", 1)):
+        value = getattr(args, name)
+        if value < low:
+            raise ValueError(f"{name} (current value: {value!r}) must be at least {low}")
+    if args.total_timesteps is not None and args.total_timesteps < 1:
+        raise ValueError(f"total_timesteps (current value: {args.total_timesteps!r}) must be at least 1 (or left out: "
+                         "the tuned n_timesteps of hyperparams.yml)")
+
+
 def main(argv=None) -> dict:
     args = common.parse_args(Args, argv)
+    check_args(args)
     t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -108,12 +123,16 @@ def main(argv=None) -> dict:
     print(evaluate.format_table(env_tasks), flush=True)
     times["evaluate_s"] = round(time.perf_counter() - t, 2)
 
-    print(f"[3/3] recording {args.record_episodes} held-out episode(s) of the model", flush=True)
-    t = time.perf_counter()
-    rec = record.record(args.env_id, "model", out / "rollout", model_path=out, n_episodes=args.record_episodes,
-                        seed=args.eval_seed, env_kwargs=env_kwargs, size=400, fps=20, frame_skip=1,
-                        tasks="fresh")
-    times["record_s"] = round(time.perf_counter() - t, 2)
+    rec = {"files": {}}
+    if args.record_episodes > 0:
+        print(f"[3/3] recording {args.record_episodes} held-out episode(s) of the model", flush=True)
+        t = time.perf_counter()
+        rec = record.record(args.env_id, "model", out / "rollout", model_path=out, n_episodes=args.record_episodes,
+                            seed=args.eval_seed, env_kwargs=env_kwargs, size=400, fps=20, frame_skip=1,
+                            tasks="fresh")
+        times["record_s"] = round(time.perf_counter() - t, 2)
+    else:
+        print("[3/3] recording skipped (--record-episodes 0)", flush=True)
 
     m = result["policies"]["model"]
     summary = {

@@ -267,6 +267,10 @@ def evaluate(
         raise ValueError(f"tasks (current value: {tasks!r}) must be one of {list(TASKS)}")
     if n_episodes < 1:
         raise ValueError(f"n_episodes (current value: {n_episodes!r}) must be at least 1")
+    if seed < 0:
+        raise ValueError(f"seed (current value: {seed!r}) must be at least 0 (episode i is reset with seed + i)")
+    if not policies:
+        raise ValueError(f"policies (current value: {list(policies)!r}) must name at least one of {list(POLICIES)}")
     for p in policies:
         if p not in POLICIES:
             raise ValueError(f"policy (current value: {p!r}) must be one of {list(POLICIES)}")
@@ -365,6 +369,12 @@ def format_table(result: dict) -> str:
 
 def main(argv=None) -> dict:
     args = common.parse_args(Args, argv)
+    # checked before a model loads or an env is made
+    for name, low in (("n_episodes", 1), ("seed", 0), ("plot_episodes", 1)):
+        if getattr(args, name) < low:
+            raise ValueError(f"{name} (current value: {getattr(args, name)!r}) must be at least {low}")
+    if args.tasks not in TASKS:
+        raise ValueError(f"tasks (current value: {args.tasks!r}) must be one of {list(TASKS)}")
     run_args = {}
     if args.model is not None:
         _, run_args = common.resolve_run(args.model)
@@ -372,8 +382,6 @@ def main(argv=None) -> dict:
     env_kwargs = dict(run_args.get("env_kwargs_resolved") or {})
     env_kwargs.update(common.parse_kv(args.env_kwargs, "--env-kwargs"))
     policies = args.policies or ((["model"] if args.model else []) + ["planner", "random"])
-    if args.plot_episodes < 1:
-        raise ValueError(f"plot_episodes (current value: {args.plot_episodes!r}) must be at least 1")
     traces = {} if args.plot else None
     result = evaluate(env_id, policies, args.n_episodes, args.seed, args.model, args.algo, env_kwargs,
                       common.parse_kv(args.reset_options, "--reset-options"), args.deterministic, args.tasks, traces)

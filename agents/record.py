@@ -43,7 +43,7 @@ class Args:
     env_id: str | None = None
     """the environment ID (default: the model's, else polyworld/Navigate-v0)"""
     n_episodes: int = 1
-    """episodes to record, one after the other in the same files"""
+    """episodes to record, one after the other in the same files (at least 1)"""
     seed: int = 10_000
     """episode i is reset with seed + i (evaluate.py's seeds: the same tasks)"""
     deterministic: bool = True
@@ -57,7 +57,7 @@ class Args:
     formats: list[str] = field(default_factory=lambda: ["gif", "mp4"])
     """file formats to write: gif, mp4"""
     size: int = 400
-    """frame width and height in pixels (a multiple of 16 keeps H.264 happy)"""
+    """frame width and height in pixels (at least 16; a multiple of 16 keeps H.264 happy)"""
     fps: int = 20
     """frames per second of the files"""
     frame_skip: int = 1
@@ -70,6 +70,10 @@ class Args:
     """env: the tasks reset(seed) draws; fresh: held-out planner tasks (as evaluate.py --tasks fresh)"""
     max_steps: int | None = None
     """stop an episode after this many steps (default: the environment's time limit)"""
+
+
+#: Smallest frame side of a recording, in pixels (one H.264 macroblock).
+MIN_SIZE = 16
 
 
 def _placed_parts(world):
@@ -160,8 +164,13 @@ def record(
     for f in formats:
         if f not in ("gif", "mp4"):
             raise ValueError(f"format (current value: {f!r}) must be 'gif' or 'mp4'")
-    if frame_skip < 1:
-        raise ValueError(f"frame_skip (current value: {frame_skip!r}) must be at least 1")
+    for name, value, low in (("n_episodes", n_episodes, 1), ("seed", seed, 0), ("size", size, MIN_SIZE),
+                             ("fps", fps, 1), ("frame_skip", frame_skip, 1), ("hold", hold, 0),
+                             ("n_witnesses", n_witnesses, 0)):
+        if value < low:
+            raise ValueError(f"{name} (current value: {value!r}) must be at least {low}")
+    if max_steps is not None and max_steps < 1:
+        raise ValueError(f"max_steps (current value: {max_steps!r}) must be at least 1 (or left out: the environment's time limit)")
     model = vecnorm = None
     if policy == "model":
         model, vecnorm, _ = common.load_model(model_path, env_id)
