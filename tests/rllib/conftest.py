@@ -11,6 +11,14 @@ is started in a session of its own; teardown signals exactly the processes of th
 sessions (found by their session id in ``/proc``: the raylets, GCS, workers ...), never
 by name, SIGTERM then SIGKILL, and removes the temporary directories, whatever the test
 did.
+
+Ray (2.61) authenticates every connection with a token, which it reads from
+``RAY_AUTH_TOKEN``, else from the file ``RAY_AUTH_TOKEN_PATH`` names, else from
+``~/.ray/auth_token`` (and a local ``ray.init`` writes one there when none is found).  The
+tests never read or write the user's ``~/.ray``: the cluster gets a token of its own in its
+temporary directory (``RAY_AUTH_TOKEN_PATH``) and a home directory of its own there, and
+every other test of this folder runs with a session token in a temporary directory
+(:func:`ray_auth_token`), so the tests pass on a machine that never ran Ray.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ import signal
 import socket
 import subprocess
 import sys
+import secrets
 import tempfile
 import time
 from pathlib import Path
@@ -32,6 +41,33 @@ REPO = Path(__file__).resolve().parents[2]
 START_TIMEOUT_S = 90.0
 #: Seconds between SIGTERM and SIGKILL at teardown.
 GRACE_S = 10.0
+
+
+#: Environment variables by which Ray finds its auth token: the token itself, or the path of its file.
+RAY_TOKEN_VARS = ("RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH")
+
+
+def write_token(folder: str) -> str:
+    """Write a fresh Ray auth token (64 hex digits, as ``ray get-auth-token --generate`` makes) into ``folder``; return its path."""
+    path = os.path.join(folder, "auth_token")
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(secrets.token_hex(32))
+    return path
+
+
+@pytest.fixture(scope="session", autouse=True)
+def ray_auth_token(tmp_path_factory):
+    """Every test here (and the Ray processes it starts) reads a session token from a temporary folder, not ``~/.ray``."""
+    saved = {k: os.environ.get(k) for k in RAY_TOKEN_VARS}
+    os.environ.pop("RAY_AUTH_TOKEN", None)
+    os.environ["RAY_AUTH_TOKEN_PATH"] = write_token(str(tmp_path_factory.mktemp("ray-token")))
+    yield os.environ["RAY_AUTH_TOKEN_PATH"]
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
 
 
 def free_port() -> int:
@@ -131,6 +167,11 @@ def ray_cluster():
     head_dir, worker_dir = os.path.join(base, "h"), os.path.join(base, "w")
     env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
     env["RAY_USAGE_STATS_ENABLED"] = "0"
+    # the cluster's own token and home: the nodes and the drivers that join them find the token
+    # through RAY_AUTH_TOKEN_PATH, and nothing falls back on (or writes) the user's ~/.ray
+    env["RAY_AUTH_TOKEN_PATH"] = write_token(base)
+    env["HOME"] = os.path.join(base, "home")
+    os.mkdir(env["HOME"])
     port = free_port()
     address = f"127.0.0.1:{port}"
     procs: list[subprocess.Popen] = []
@@ -154,7 +195,8 @@ def ray_cluster():
                 raise RuntimeError(f"the worker node did not join {address} within {START_TIMEOUT_S} s")
             _check_alive(procs, [logs["head"], logs["worker"]])
             time.sleep(1.0)
-        yield {"address": address, "env": env, "logs": logs, "temp_dirs": [head_dir, worker_dir]}
+        yield {"address": address, "env": env, "logs": logs, "temp_dirs": [head_dir, worker_dir],
+               "token_path": env["RAY_AUTH_TOKEN_PATH"], "home": env["HOME"]}
     finally:
         for p in reversed(procs):  # the worker node first, then the head
             stop_session(p)

@@ -2,7 +2,8 @@
 
 The driver is ``agents/rllib_train.py`` in a subprocess that joins the cluster through
 ``RAY_ADDRESS`` (the ``ray_cluster`` fixture of ``conftest.py`` starts and tears down
-the cluster); it trains 2 iterations and writes ``runners.json``, what each runner ran.
+the cluster, with an auth token of its own in its temporary folder); it trains 2
+iterations and writes ``runners.json``, what each runner ran.
 """
 
 from __future__ import annotations
@@ -49,6 +50,11 @@ def test_two_nodes_each_run_a_runner_stepping_the_native_vector_env(ray_cluster,
     assert len(set(seeds)) == len(seeds) == 2 * N_ENVS
     # the workers of this machine share polyworld's own cache (here: beside the checkout's sources)
     assert cache.is_relative_to(REPO) and any(cache.glob("*.nbi"))
+
+    # the cluster and its driver authenticated with the cluster's own token, in its temporary folder
+    token = Path(ray_cluster["token_path"])
+    assert token.parent != Path.home() / ".ray" and len(token.read_text().strip()) == 64
+    assert not (Path(ray_cluster["home"]) / ".ray" / "auth_token").exists()  # no fallback on a home token
 
     rows = list(csv.DictReader(open(run_dir / "progress.csv")))
     assert [int(row["iteration"]) for row in rows] == [1, 2]
