@@ -6,7 +6,8 @@ entry of ``agents/hyperparams.yml`` and evaluates the deterministic policy with
 seeds ``--eval-seed`` on, the same tasks for every algorithm and seed); once per ID it
 evaluates the planner (scripted expert) and a random policy on the same tasks.  Each
 finished run leaves a folder ``<out>/runs/<ID>/<algo>_s<seed>/`` with the model
-(``model.zip``, ``vecnormalize.pkl``: ``agents/evaluate.py --model FOLDER`` re-scores
+(``model.zip``, slim: the weights that act, without optimizer state or critics, see
+``agents/slim.py``; ``vecnormalize.pkl``: ``agents/evaluate.py --model FOLDER`` re-scores
 it), its configuration, learning curve data and ``result.json``.  A run whose
 ``result.json`` exists is not trained again, so the script resumes where it stopped;
 every invocation rewrites the table from all result files present:
@@ -43,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 import common
+import slim
 
 AGENTS = Path(__file__).resolve().parent
 ROOT = AGENTS.parent
@@ -155,8 +157,10 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
     for f in run.iterdir():
         if f.name not in KEEP:
             f.unlink() if f.is_file() else None
+    slim.slim_model(run / common.MODEL_FILE)  # the weights that act: no optimizer state, no critics
     thin_curve(run / common.CURVE_CSV)
     done.write_text(json.dumps(result, indent=2) + "\n")
+    log.unlink()  # the run's output: kept only where a run failed
     return result
 
 
@@ -190,6 +194,7 @@ def reference_policies(env_id: str, a: Args) -> dict:
         _run([sys.executable, str(AGENTS / "evaluate.py"), "--env-id", env_id, "--policies", "planner", "random",
               "--tasks", "fresh", "--n-episodes", str(a.n_episodes), "--seed", str(a.eval_seed), "--output", str(path)],
              path.with_suffix(".log"))
+        path.with_suffix(".log").unlink()
     return json.loads(path.read_text())["policies"]
 
 

@@ -290,6 +290,7 @@ def resolve_run(path: str | os.PathLike) -> tuple[Path, dict]:
 def load_model(path: str | os.PathLike, env_id: str | None = None, algo: str | None = None, device: str = "cpu"):
     """Load a trained model and its VecNormalize statistics (or ``None``) from a run.
 
+    A slim ``model.zip`` (``agents/slim.py``: no optimizer state, no critics) loads too.
     Returns ``(model, obs_rms_normalizer, args)`` where the normalizer is a
     :class:`~stable_baselines3.common.vec_env.VecNormalize` in evaluation mode (its
     ``normalize_obs`` is applied to single observations), or ``None``.
@@ -311,7 +312,11 @@ def load_model(path: str | os.PathLike, env_id: str | None = None, algo: str | N
         vecnorm = VecNormalize.load(str(run_dir / VECNORM_FILE), env)
         vecnorm.training = False
         vecnorm.norm_reward = False
-    model = algo_class(algo).load(str(model_file), env=env if algo == "her" else None, device=device)
+    import slim  # agents/slim.py: models without optimizer state or training-only networks
+
+    cls = algo_class(algo)
+    load = (lambda path, **kw: slim.load(cls, path, **kw)) if slim.is_slim(model_file) else cls.load
+    model = load(str(model_file), env=env if algo == "her" else None, device=device)
     return model, vecnorm, args
 
 

@@ -13,6 +13,7 @@ sys.path.insert(0, str(ROOT / "agents"))
 
 import benchmark  # noqa: E402
 import evaluate  # noqa: E402
+import slim  # noqa: E402
 
 NAV = "polyworld/Navigate-v0"
 
@@ -28,6 +29,8 @@ def test_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path, run_main):
         files = {p.name for p in (runs / f"ppo_s{seed}").iterdir()}
         assert {"model.zip", "vecnormalize.pkl", "result.json", "eval.json", "progress.csv"} <= files
         assert files <= set(benchmark.KEEP)
+        assert slim.is_slim(runs / f"ppo_s{seed}" / "model.zip")  # no optimizer state, no value network
+    assert not list(runs.glob("*.log"))  # the runs' output goes once they have finished
     data = json.loads(md.with_suffix(".json").read_text())
     algos = [r["algo"] for r in data["rows"]]
     assert algos == ["ppo", "planner", "random"]
