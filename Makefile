@@ -12,7 +12,7 @@ UV_LINKS := $(if $(PIP_FIND_LINKS),--find-links $(PIP_FIND_LINKS))
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: help demo test test-nojit lint test-rllib bench bench-rllib clean clean-numba
+.PHONY: help demo demo-seeds test test-nojit lint test-rllib bench bench-rllib clean clean-numba
 
 help:  ## list the targets
 	@awk -F':.*## ' '/^[a-z-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -36,6 +36,9 @@ $(RVENV)/.stamp: pyproject.toml constraints-rllib.txt
 
 demo: $(VENV)/.demo-stamp  ## train PPO on polyworld/Navigate-v0, evaluate it, record a GIF (agents/demo.py)
 	$(BIN)/python agents/demo.py
+
+demo-seeds: $(VENV)/.demo-stamp  ## the demo on training seeds 0-4, one after the other, and their table (agents/demo_seeds.py)
+	$(BIN)/python agents/demo_seeds.py
 
 lint: $(VENV)/.all-stamp  ## ruff (its rules are in pyproject.toml)
 	$(BIN)/ruff check .

@@ -42,16 +42,21 @@ ppo:
     learning_rate: lin_1e-3
     clip_range: lin_0.2
   polyworld/Navigate-v0: &ppo_navigate
-    # Tuned for `make demo` (agents/demo.py): about a minute of training on 2 cores, on
+    # Tuned for `make demo` (agents/demo.py): under a minute of training on 2 cores, on
     # polyworld's native vector env (vec_env: native, the default for polyworld IDs).
     # Every reset draws a fresh task, so the policy learns the task distribution, not a
     # set of tasks. Training ends an episode at a collision and charges a little time, so
     # the policy learns to keep clear and not dawdle; evaluation runs the ID as registered.
-    n_timesteps: 600000
-    n_envs: 64
+    # 128 environments of 64-step rollouts (the same 8,192 steps per update as 64 of 128)
+    # step about 1.3x faster than 64 environments, which buys 900k steps in the time of
+    # 700k.  Seed 2, held-out / own-task success: 0.95 / 0.89 with 64 x 128 steps and 600k
+    # steps, 0.97 / 0.97 with this entry.  The entries below that take this one keep 64
+    # environments of 128 steps, as their rows were trained.
+    n_timesteps: 900000
+    n_envs: 128
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
-    n_steps: 128
+    n_steps: 64
     batch_size: 2048
     n_epochs: 4
     learning_rate: lin_1.0e-3
@@ -64,14 +69,20 @@ ppo:
     # Navigate-v0's entry, longer: turning before driving takes more samples to learn
     # (0.92 held-out at 1.6M steps, 0.98-1.00 from 2M on; seed 0).
     <<: *ppo_navigate
+    n_envs: 64
+    n_steps: 128
     n_timesteps: 4000000
   polyworld/NavigateDiscrete-v0:
     # Navigate-v0's entry (0.98 held-out at 500k steps, 1.00 at 1M; seed 0)
     <<: *ppo_navigate
+    n_envs: 64
+    n_steps: 128
     n_timesteps: 1000000
   polyworld/NavigateLidar-v0:
     # Navigate-v0's entry (0.96 held-out at 500k steps, 1.00 from 1M on; seed 0)
     <<: *ppo_navigate
+    n_envs: 64
+    n_steps: 128
     n_timesteps: 1500000
   polyworld/NavigateGoal-v0:
     # Navigate-v0's entry on the Dict observation (MultiInputPolicy) and the ID's sparse
@@ -80,11 +91,15 @@ ppo:
     # held-out at 500k steps, 0.10-0.17 over 1-3M (5.5 minutes): PPO explores this sparse
     # reward poorly; SAC + HER (below) is the ID's algorithm.
     <<: *ppo_navigate
+    n_envs: 64
+    n_steps: 128
     n_timesteps: 3000000
     train_env_kwargs: {}
   polyworld/NavigateDynamic-v0:
     # Navigate-v0's entry, longer: four moving obstacles among the static ones.
     <<: *ppo_navigate
+    n_envs: 64
+    n_steps: 128
     n_timesteps: 2000000
   polyworld/NavigateCorridor-v0: &ppo_geodesic
     # Walls between start and goal: paths of 10-30 units, episodes of up to 400 steps.
@@ -98,6 +113,7 @@ ppo:
     # 0.06 over 3 seeds (0.95, 0.80, 0.89; at 12M 0.87 +- 0.06), 21-27 minutes per seed on
     # a slow day beside a second training.
     <<: *ppo_navigate
+    n_envs: 64
     n_timesteps: 20000000
     train_env_kwargs: {terminate_on_collision: true, time_penalty: 0.01, gamma: 0.999}
     normalize: {norm_obs: true, norm_reward: true, gamma: 0.999}

@@ -29,10 +29,10 @@ CartPole-v1:
   policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh)
   policy: MlpPolicy
 polyworld/Navigate-v0:
-  n_timesteps: 600000
-  n_envs: 64
+  n_timesteps: 900000
+  n_envs: 128
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
-  n_steps: 128
+  n_steps: 64
   batch_size: 2048
   n_epochs: 4
   learning_rate: lin_1.0e-3

@@ -8,6 +8,7 @@ no recording, no held frames, no witness segments) runs.
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -104,3 +105,30 @@ def test_record_at_the_smallest_allowed_values(tmp_path, run_main):
     gif = iio.imread(out.with_suffix(".gif"))
     assert gif.shape[:3] == (2, 16, 16)
     assert out.with_suffix(".mp4").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_demo_seeds_tabulates_and_reports_a_missed_margin(tmp_path, run_main):
+    """demo_seeds.py on one seed with a smoke budget: the table and figures are written, and the missed
+    margin (an untrained policy) is the exit status 1."""
+    out = tmp_path / "seeds"
+    with pytest.raises(SystemExit) as e:
+        run_main("demo_seeds.py", "--seeds", 3, "--out", out, "--total-timesteps", 512, "--n-episodes", 1)
+    assert e.value.code == 1
+    data = json.loads((out / "seeds.json").read_text())
+    (row,) = data["rows"]
+    assert row["seed"] == 3 and not row["meets_margin"] and data["total_timesteps_override"] == 512
+    table = (out / "seeds.md").read_text()
+    assert "| 3 |" in table and "cores" in table and "smoke budget" in table
+    assert (out / "s3" / "summary.json").exists() and not list((out / "s3").glob("rollout*"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--seeds"], "seeds (current value: []) must name at least one training seed"),
+    (["--seeds", "-1"], "seeds (current value: [-1]) must be at least 0"),
+    (["--n-episodes", "0"], "n_episodes (current value: 0) must be at least 1"),
+])  # fmt: skip
+def test_demo_seeds_refuses(tmp_path, run_main, args, message):
+    with pytest.raises(SystemExit, match=re.escape(message)):
+        run_main("demo_seeds.py", "--out", tmp_path / "x", *args)
+    assert not (tmp_path / "x").exists()
