@@ -3,8 +3,9 @@
 Runs ``agents/demo.py --seed k`` for each seed, one after the other, each as ``make demo``
 runs it (a fresh process) into ``<out>/s<k>/``, without the recording
 (``--record-episodes 0``), and prints one table: per seed the held-out success (100
-planner tasks), the success on the env's own ``reset(seed)`` episodes, the held-out SPL and
-the training time, with the host (CPU, cores, load average) and the date stated once.
+planner tasks), the success on the env's own ``reset(seed)`` episodes, the held-out SPL,
+the training time and the load average at the run's end, with the host (CPU, cores, load
+average at the start) and the date stated once.
 It writes the table to ``<out>/seeds.md`` and the figures to ``<out>/seeds.json``, and exits
 with status 1 when a seed misses the margin: held-out success at least
 :data:`MARGIN_SUCCESS`, the env's own at least :data:`MARGIN_ENV_TASKS`, training at most
@@ -70,11 +71,11 @@ def host() -> str:
 
 def markdown(rows: list[dict], where: str, date: str, override: int | None) -> str:
     lines = [f"Demo seeds on {where}, {date}" + (f" (smoke budget: {override} steps)" if override else "") + ":", "",
-             "| training seed | held-out success | own-task success | held-out SPL | training (s) |",
-             "|---:|---:|---:|---:|---:|"]
+             "| training seed | held-out success | own-task success | held-out SPL | training (s) | load average |",
+             "|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r['seed']} | {r['success_rate']:.2f} | {r['env_tasks_success_rate']:.2f} | {r['spl']:.2f} | "
-                     f"{r['train_s']:.0f} |")
+                     f"{r['train_s']:.0f} | {r['load']:.1f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -107,8 +108,11 @@ def main(argv=None) -> list[dict]:
         s = json.loads((run / "summary.json").read_text())
         row = {k: s[k] for k in ("success_rate", "env_tasks_success_rate", "spl", "train_s", "timesteps")}
         row["seed"] = seed
-        row["meets_margin"] = (row["success_rate"] >= MARGIN_SUCCESS and row["env_tasks_success_rate"] >= MARGIN_ENV_TASKS
-                               and row["train_s"] <= MAX_TRAIN_S)  # fmt: skip
+        row["load"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")  # 1-minute, at the run's end
+        row["meets_success_margin"] = (row["success_rate"] >= MARGIN_SUCCESS
+                                       and row["env_tasks_success_rate"] >= MARGIN_ENV_TASKS)  # fmt: skip
+        row["within_time"] = row["train_s"] <= MAX_TRAIN_S
+        row["meets_margin"] = row["meets_success_margin"] and row["within_time"]
         rows.append(row)
         print(f"seed {seed}: held-out {row['success_rate']:.2f}, own tasks {row['env_tasks_success_rate']:.2f}, "
               f"training {row['train_s']:.0f} s", flush=True)
@@ -119,8 +123,9 @@ def main(argv=None) -> list[dict]:
         "success_rate": MARGIN_SUCCESS, "env_tasks_success_rate": MARGIN_ENV_TASKS, "train_s": MAX_TRAIN_S},
         "meets_margin": met, "total_timesteps_override": args.total_timesteps}, indent=2) + "\n")  # fmt: skip
     print(table)
-    print(f"{sum(r['meets_margin'] for r in rows)} of {len(rows)} seeds meet the margin (held-out >= {MARGIN_SUCCESS}, "
-          f"own tasks >= {MARGIN_ENV_TASKS}, training <= {MAX_TRAIN_S:.0f} s)")
+    print(f"{sum(r['meets_success_margin'] for r in rows)} of {len(rows)} seeds meet the success margin (held-out >= "
+          f"{MARGIN_SUCCESS}, own tasks >= {MARGIN_ENV_TASKS}); {sum(r['within_time'] for r in rows)} of {len(rows)} "
+          f"train within {MAX_TRAIN_S:.0f} s (the training time grows with the machine's load: see the last column)")
     if not met:
         sys.exit(1)
     return rows
