@@ -24,12 +24,12 @@ every other test of this folder runs with a session token in a temporary directo
 from __future__ import annotations
 
 import os
+import secrets
 import shutil
 import signal
 import socket
 import subprocess
 import sys
-import secrets
 import tempfile
 import time
 from pathlib import Path
