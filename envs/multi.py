@@ -27,6 +27,7 @@ else:
 from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.contact import _intersects_convex
+from polyworld.gjk import _gjk2d_range
 from polyworld.motion import (  # fmt: skip
     ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds, slots_for, world_grid,
 )
@@ -307,6 +308,125 @@ def _start_conflicts(R, roff, radius, W, woff, X, RWs):
     return -1, -1
 
 
+@kernel(numpy_errors=True, allocates=False)
+def _fits(R, roff, W, woff, wb, radius, x, y, th, gap, RW):
+    """The robot at ``(x, y, th)`` is at least ``gap`` from every obstacle part (GJK, seed F.5); ``RW`` is scratch.
+
+    A part whose bounding box is farther than ``radius + gap`` from ``(x, y)`` along an
+    axis is farther than ``gap`` from the robot (it lies in the disc of ``radius``).
+    """
+    _place(R, x, y, th, RW)
+    nr = roff.shape[0] - 1
+    for j in range(woff.shape[0] - 1):
+        b = 7 * j
+        if x + radius + gap < wb[b + 3] or x - radius - gap > wb[b + 5] or y + radius + gap < wb[b + 4] or y - radius - gap > wb[b + 6]:
+            continue
+        for i in range(nr):
+            d = _gjk2d_range(RW, roff[i], roff[i + 1], W, woff[j], woff[j + 1])[0]
+            if d < gap:
+                return False
+    return True
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _draw_tasks(u, draw_starts, draw_goals, bounds, radius, gap, min_goal, goal_sep, R, roff, W, woff, wb, RW, Q, G):
+    """Rejection sampling of the starts ``Q`` (K, 3) and goals ``G`` (K, 2) from uniform doubles ``u`` in [0, 1).
+
+    The draws of :meth:`MultiNavigateEnv._tasks` (Starting State), each value
+    ``lo + (hi - lo) u[j]``: exactly what ``Generator.uniform(lo, hi)`` gives for the
+    double ``u[j]`` its stream yields next.  For each robot in turn, at most
+    :data:`DRAW_TRIES` starts ``(x, y, theta)`` until one fits (:func:`_fits` with
+    ``gap``) beyond the discs of the starts placed before by ``gap``; then for each
+    robot at most :data:`DRAW_TRIES` goals ``(x, y)`` until one is at least
+    ``min_goal`` from its start and ``goal_sep`` from the goals placed before, and fits
+    at heading 0.  Without ``draw_starts`` (``draw_goals``) ``Q`` (``G``) is given and
+    not drawn.  Returns the doubles used (>= 0), ``-1`` when ``u`` ran out first,
+    ``-2 - k`` when robot k found no start, ``-2 - K - k`` when it found no goal.
+    """
+    K = Q.shape[0]
+    n = u.shape[0]
+    x0 = bounds[0] + radius
+    x1 = bounds[2] - radius
+    y0 = bounds[1] + radius
+    y1 = bounds[3] - radius
+    j = 0
+    for k in range(K if draw_starts else 0):
+        found = False
+        for _ in range(DRAW_TRIES):
+            if j + 3 > n:
+                return -1
+            x = x0 + (x1 - x0) * u[j]
+            y = y0 + (y1 - y0) * u[j + 1]
+            th = -math.pi + (math.pi - -math.pi) * u[j + 2]
+            j += 3
+            ok = True
+            for p in range(k):
+                if math.hypot(x - Q[p, 0], y - Q[p, 1]) < 2.0 * radius + gap:
+                    ok = False
+                    break
+            if ok and _fits(R, roff, W, woff, wb, radius, x, y, th, gap, RW):
+                Q[k, 0] = x
+                Q[k, 1] = y
+                Q[k, 2] = th
+                found = True
+                break
+        if not found:
+            return -2 - k
+    for k in range(K if draw_goals else 0):
+        found = False
+        for _ in range(DRAW_TRIES):
+            if j + 2 > n:
+                return -1
+            x = x0 + (x1 - x0) * u[j]
+            y = y0 + (y1 - y0) * u[j + 1]
+            j += 2
+            if math.hypot(x - Q[k, 0], y - Q[k, 1]) < min_goal:
+                continue
+            ok = True
+            for p in range(k):
+                if math.hypot(x - G[p, 0], y - G[p, 1]) < goal_sep:
+                    ok = False
+                    break
+            if ok and _fits(R, roff, W, woff, wb, radius, x, y, 0.0, gap, RW):
+                G[k, 0] = x
+                G[k, 1] = y
+                found = True
+                break
+        if not found:
+            return -2 - K - k
+    return j
+
+
+def draw_tasks(rng, env, Q, G, draw_starts=True, draw_goals=True) -> None:
+    """Draw ``env``'s random starts into ``Q`` (K, 3) and goals into ``G`` (K, 2) from ``rng`` (a numpy Generator, advanced).
+
+    ``draw_starts=False`` (``draw_goals=False``): ``Q`` (``G``) holds given ones.
+    :func:`_draw_tasks` on a block of the stream's next doubles; the stream is then set
+    back and advanced by exactly the doubles the draw used, so that it stands where
+    drawing them one by one with ``rng.uniform`` would have left it.  Raises
+    ``RuntimeError`` when a robot finds no start or goal in :data:`DRAW_TRIES` draws.
+    """
+    bg = rng.bit_generator
+    K = Q.shape[0]
+    need = 40 * K
+    gap = max(env.clearance_margin, 4.0 * CONTACT_SKIN)
+    while True:
+        state = bg.state
+        u = rng.random(need)
+        used = _draw_tasks(u, draw_starts, draw_goals, env._bounds, env._radius, gap, env.min_goal_distance, 2.0 * (env._radius + env.success_radius),
+                           env._R, env._roff, env._W, env._woff, env._wb, env._RW1, Q, G)  # fmt: skip
+        bg.state = state
+        if used >= 0:
+            bg.advance(used)
+            return
+        if used == -1:
+            need *= 4
+            continue
+        k = -2 - used
+        what = "start" if k < K else "goal"
+        raise RuntimeError(f"world {env.world.name!r}: found no clear {what} for robot {k % K} of {K} in {DRAW_TRIES} draws")
+
+
 # ------------------------------------------------------------------------------ the environment
 class MultiNavigateEnv(ParallelEnv):
     r"""K polygon robots, each driving to its own goal among polygon obstacles and each other.
@@ -474,6 +594,8 @@ class MultiNavigateEnv(ParallelEnv):
         self._radius = float(Rp.radius)
         self._W, self._woff, self._owner = pack_parts(list(w.all_obstacles))
         self._wb = part_bounds(self._W, self._woff)
+        self._bounds = np.array(w.bounds, dtype=np.float64)
+        self._RW1 = np.zeros_like(self._R)  # scratch of the task draw
         self._grid, self._gcells = world_grid(self._wb)
         self._nob = int(self._owner.max()) + 1 if self._owner.shape[0] else 0
         nr = self._roff.shape[0] - 1
@@ -661,61 +783,17 @@ class MultiNavigateEnv(ParallelEnv):
         goals = np.stack([cx - SWAP_RADIUS * np.cos(a), cy - SWAP_RADIUS * np.sin(a)], axis=1)
         return starts, goals
 
-    def _fits(self, x, y, th, placed, gap):
-        """The robot at (x, y, th) is at least ``gap`` (GJK) from every obstacle and ``gap`` beyond the discs of ``placed``."""
-        from polyworld.gjk import distance
-
-        for p in placed:
-            if math.hypot(x - p[0], y - p[1]) < 2.0 * self._radius + gap:
-                return False
-        Rw = self._Rpoly
-        for O in self.world.all_obstacles:
-            x0, y0, x1, y1 = O.bounds
-            if x + self._radius + gap < x0 or x - self._radius - gap > x1 or y + self._radius + gap < y0 or y - self._radius - gap > y1:
-                continue
-            if distance(Rw, O, pose=(x, y, th)) < gap:
-                return False
-        return True
-
     def _tasks(self, starts, goals):
         if self.task == "swap":
             s0, g0 = self.swap_task()
             starts = s0 if starts is None else starts
             goals = g0 if goals is None else goals
-        N = self.num_robots
-        b = self.world.bounds
-        r = self._radius
-        rng = self.np_random
-        gap = max(self.clearance_margin, 4.0 * CONTACT_SKIN)
+        Q = np.zeros((self.num_robots, 3)) if starts is None else self._check_starts(starts)
+        G = np.zeros((self.num_robots, 2)) if goals is None else self._check_goals(goals)
+        if starts is None or goals is None:
+            draw_tasks(self.np_random, self, Q, G, draw_starts=starts is None, draw_goals=goals is None)
         if starts is None:
-            placed = []
-            for k in range(N):
-                for _ in range(DRAW_TRIES):
-                    x, y = rng.uniform(b[0] + r, b[2] - r), rng.uniform(b[1] + r, b[3] - r)
-                    th = rng.uniform(-math.pi, math.pi)
-                    if self._fits(x, y, th, placed, gap):
-                        placed.append((x, y, th))
-                        break
-                else:
-                    raise RuntimeError(f"world {self.world.name!r}: found no clear start for robot {k} of {N} in {DRAW_TRIES} draws")
-            starts = np.array(placed)
-        Q = self._check_starts(starts)
-        if goals is None:
-            placed = []
-            for k in range(N):
-                for _ in range(DRAW_TRIES):
-                    x, y = rng.uniform(b[0] + r, b[2] - r), rng.uniform(b[1] + r, b[3] - r)
-                    if math.hypot(x - Q[k, 0], y - Q[k, 1]) < self.min_goal_distance:
-                        continue
-                    if any(math.hypot(x - p[0], y - p[1]) < 2.0 * (r + self.success_radius) for p in placed):
-                        continue
-                    if self._fits(x, y, 0.0, [], gap):
-                        placed.append((x, y))
-                        break
-                else:
-                    raise RuntimeError(f"world {self.world.name!r}: found no goal for robot {k} of {N} in {DRAW_TRIES} draws")
-            goals = np.array(placed)
-        G = self._check_goals(goals)
+            Q = self._check_starts(Q)
         return Q, G
 
     # ------------------------------------------------------------------ accessors
