@@ -1,26 +1,31 @@
-"""Shared-parameter PPO on the multi-robot ParallelEnv (polyworld.multi), with a per-robot planner and a random baseline.
+"""Shared-parameter PPO on N multi-robot worlds of K robots (polyworld.multi.vector_env), against a per-robot planner and random actions.
 
-Every robot of every copy of the environment is one slot of an SB3 ``VecEnv``
-(:class:`ParallelVecEnv`): one policy drives all robots (parameter sharing), each from
-its own observation.  A robot whose episode ended (success, or a truncation) while the
-others go on is a *ghost* slot until its copy resets: it reports the episode's end
-once (with ``terminal_observation`` and SB3's ``info["episode"]``), then the zero
-observation, reward 0 and ``done`` at every step, so that no transition links the ghost
-to a real episode (each ghost step is a one-step episode of value 0) and the episode
-statistics count real episodes only.
+Every robot of every environment is one slot of an SB3 ``VecEnv``
+(:class:`polyworld.envs.multi_vector.SB3MultiVecEnv` over ``polyworld.multi.vector_env``:
+N K slots, one kernel call per step for all robots): one policy drives all robots
+(parameter sharing), each from its own observation.  A robot whose episode ended while
+the others of its environment go on is parked and its slot masked
+(``stepped`` False): :class:`polyworld.envs.multi_vector.MaskedPPO`, SB3's PPO with a
+rollout buffer that leaves those steps out of the loss, trains on real transitions only
+(no ghost episodes).  Training is a plain ``model.learn(total_timesteps, callback=...)``,
+so any SB3 callback (a checkpoint, an evaluation) plugs in through :func:`train`.
 
 Then it evaluates on the task (robot success rate: the fraction of robots that reach
-their goal before the time limit) three policies: the trained one (deterministic), a
-planner per robot (:class:`polyworld.planning.Planner` in the static world, ignoring
-the other robots, its path followed at full speed) and uniform random actions.  The
-run folder gets ``model.zip``, ``args.json``, ``command.txt``, ``results.json``.
+their goal before the time limit) three policies on ``polyworld.multi.parallel_env``:
+the trained one (deterministic), a planner per robot (:class:`polyworld.planning.Planner`
+in the static world, ignoring the other robots, its path followed at full speed) and
+uniform random actions.  With drawn tasks (``--task None``) every evaluation task is
+checked first: each robot's goal must be reachable by the planner from its start, else
+the task is skipped and the next seed drawn (``results.json`` counts both).  The run
+folder gets ``model.zip``, ``args.json``, ``command.txt``, ``results.json``.
 
 Examples
 --------
 ::
 
-    python agents/multi_train.py                                # 4-robot swap, a few minutes
-    python agents/multi_train.py --total-timesteps 2000 --eval-episodes 2   # smoke run
+    python agents/multi_train.py                                # 4-robot swap, about 10 s of training
+    python agents/multi_train.py --num-robots 8 --task None --world cluttered --total-timesteps 3000000
+    python agents/multi_train.py --total-timesteps 4096 --num-envs 4 --eval-episodes 2   # smoke run
 """
 
 from __future__ import annotations
@@ -35,7 +40,6 @@ from pathlib import Path
 
 import numpy as np
 import tyro
-from stable_baselines3.common.vec_env import VecEnv
 
 import polyworld.multi
 
@@ -50,18 +54,18 @@ class Args:
     """the preset task (swap: robots on a circle, goals diametrically opposite), or None for drawn tasks"""
     world: str = "empty"
     """the world layout (the swap preset uses the empty world)"""
-    copies: int = 4
-    """environment copies; the VecEnv has copies * num_robots slots"""
-    total_timesteps: int = 200_000
-    """robot-steps to train for (over all slots)"""
+    num_envs: int = 32
+    """N, environments of the vector env; the VecEnv has num_envs * num_robots slots"""
+    total_timesteps: int = 300_000
+    """slot-steps to train for (N K per step, parked slots included)"""
     max_steps: int = 200
     """steps per episode before truncation"""
     seed: int = 0
-    """seed of PPO and of the environments (copy i is seeded seed + i)"""
-    n_steps: int = 128
+    """seed of PPO and of the environments (environment i is seeded seed + i)"""
+    n_steps: int = 64
     """PPO rollout length per slot"""
-    batch_size: int = 256
-    learning_rate: float = 3e-4
+    batch_size: int = 1024
+    learning_rate: float = 1e-3
     n_epochs: int = 10
     gamma: float = 0.99
     ent_coef: float = 0.0
@@ -77,108 +81,70 @@ class Args:
     """save the frame (render_mode="rgb_array") of this step of one deterministic episode as frame_step<N>.png (0: none)"""
 
 
-class ParallelVecEnv(VecEnv):
-    """An SB3 VecEnv over ``copies`` ParallelEnvs: slot ``c * K + k`` is robot k of copy c (module docstring)."""
+def make_vec_env(args: Args):
+    """The SB3 VecEnv of ``args``: :class:`polyworld.envs.multi_vector.SB3MultiVecEnv` over ``vector_env`` (N K slots)."""
+    from polyworld.envs.multi_vector import SB3MultiVecEnv
 
-    def __init__(self, make, copies: int, seed: int):
-        self.envs = [make() for _ in range(copies)]
-        e0 = self.envs[0]
-        self.K = e0.num_robots
-        self.names = list(e0.possible_agents)
-        super().__init__(copies * self.K, e0.observation_space(self.names[0]), e0.action_space(self.names[0]))
-        self._seed = seed
-        self._actions = None
-        self._obs = np.zeros((self.num_envs,) + self.observation_space.shape, dtype=np.float32)
-        self._ret = np.zeros(self.num_envs)
-        self._len = np.zeros(self.num_envs, dtype=np.int64)
-        self._ghost = np.zeros(self.num_envs, dtype=bool)
+    venv = polyworld.multi.vector_env(num_envs=args.num_envs, num_robots=args.num_robots, world=args.world, task=args.task,
+                                      max_steps=args.max_steps)  # fmt: skip
+    vec = SB3MultiVecEnv(venv)
+    vec.seed(args.seed)
+    return vec
 
-    def _reset_copy(self, c, seed=None):
-        obs, _ = self.envs[c].reset(seed=seed)
-        for k, a in enumerate(self.names):
-            i = c * self.K + k
-            self._obs[i] = obs[a]
-            self._ret[i] = 0.0
-            self._len[i] = 0
-            self._ghost[i] = False
 
-    def reset(self):
-        for c in range(len(self.envs)):
-            self._reset_copy(c, seed=self._seed + c)
-        self._seed += len(self.envs)  # the next reset() draws new seeds
-        return self._obs.copy()
+def make_model(args: Args, vec):
+    """MaskedPPO (SB3's PPO that trains on real transitions only) on ``vec`` with the arguments' hyperparameters."""
+    from polyworld.envs.multi_vector import MaskedPPO
 
-    def step_async(self, actions):
-        self._actions = np.asarray(actions)
+    return MaskedPPO("MlpPolicy", vec, n_steps=args.n_steps, batch_size=args.batch_size, learning_rate=args.learning_rate,
+                     n_epochs=args.n_epochs, gamma=args.gamma, ent_coef=args.ent_coef, seed=args.seed, device="cpu",
+                     verbose=0)  # fmt: skip
 
-    def step_wait(self):
-        n = self.num_envs
-        rew = np.zeros(n, dtype=np.float32)
-        done = np.zeros(n, dtype=bool)
-        infos = [{} for _ in range(n)]
-        for c, env in enumerate(self.envs):
-            base = c * self.K
-            acts = {a: self._actions[base + k] for k, a in enumerate(self.names) if a in env.agents}
-            obs, r, term, trunc, inf = env.step(acts)
-            for k, a in enumerate(self.names):
-                i = base + k
-                if a in obs:
-                    self._ret[i] += r[a]
-                    self._len[i] += 1
-                    rew[i] = r[a]
-                    self._obs[i] = obs[a]
-                    if term[a] or trunc[a]:
-                        done[i] = True
-                        infos[i] = dict(inf[a], terminal_observation=obs[a].copy(), episode={"r": self._ret[i], "l": int(self._len[i])})
-                        infos[i]["TimeLimit.truncated"] = bool(trunc[a] and not term[a])
-                        self._ghost[i] = True
-                        self._obs[i] = 0.0
-                else:  # a ghost: one-step episodes of reward 0 on the zero observation
-                    done[i] = True
-                    infos[i] = {"terminal_observation": np.zeros_like(self._obs[i]), "TimeLimit.truncated": False}
-            if not env.agents:
-                self._reset_copy(c)
-        return self._obs.copy(), rew, done, infos
 
-    def close(self):
-        for e in self.envs:
-            e.close()
-
-    def get_attr(self, attr_name, indices=None):
-        return [getattr(self.envs[i // self.K], attr_name) for i in self._idx(indices)]
-
-    def set_attr(self, attr_name, value, indices=None):
-        for i in self._idx(indices):
-            setattr(self.envs[i // self.K], attr_name, value)
-
-    def env_method(self, method_name, *args, indices=None, **kwargs):
-        return [getattr(self.envs[i // self.K], method_name)(*args, **kwargs) for i in self._idx(indices)]
-
-    def env_is_wrapped(self, wrapper_class, indices=None):
-        return [False for _ in self._idx(indices)]
-
-    def _idx(self, indices):
-        if indices is None:
-            return range(self.num_envs)
-        return [indices] if isinstance(indices, int) else list(indices)
+def train(args: Args, callback=None):
+    """Make the VecEnv and the model and run ``model.learn(total_timesteps, callback=callback)``: (model, seconds)."""
+    vec = make_vec_env(args)
+    model = make_model(args, vec)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=args.total_timesteps, callback=callback)
+    return model, time.perf_counter() - t0
 
 
 # ------------------------------------------------------------------------ policies to evaluate
-def planner_policy(env):
-    """A per-robot planner: each robot's certified path in the static world (ignoring the others), followed at full speed."""
-    from polyworld.planning import Planner
+#: Goal headings the reachability check tries, after the start's own heading (the task's goals are points).
+GOAL_HEADINGS = (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi)
 
-    planner = Planner(env.world, resolution=0.2, n_theta=8)
+
+def plan_robots(env, planner) -> list:
+    """Each robot's planned path from its start to its goal in the static world (the others ignored), or None.
+
+    The goal pose takes the start's heading, else the first of :data:`GOAL_HEADINGS` that
+    the planner reaches: a robot's goal is reachable when one of these plans succeeds.
+    """
+    paths = []
+    for k in range(env.num_robots):
+        q, g = env.poses[k], env.goals[k]
+        path = None
+        for th in (q[2], *GOAL_HEADINGS):
+            res = planner.plan(q, (g[0], g[1], th))
+            if res.success:
+                path = res.poses
+                break
+        paths.append(path)
+    return paths
+
+
+def planner_policy(env, planner):
+    """A per-robot planner: each robot's certified path in the static world (ignoring the others), followed at full speed."""
     paths, nxt = {}, {}
 
-    def begin():
+    def begin(planned):
         paths.clear()
         nxt.clear()
         for k, a in enumerate(env.possible_agents):
-            q = env.poses[k]
             g = env.goals[k]
-            res = planner.plan(q, (g[0], g[1], q[2]))
-            paths[a] = res.poses if res.success else np.array([[g[0], g[1], q[2]]])
+            P = planned[k]
+            paths[a] = P if P is not None else np.array([[g[0], g[1], env.poses[k, 2]]])
             nxt[a] = 0
 
     def act(obs):
@@ -201,26 +167,42 @@ def planner_policy(env):
     return begin, act
 
 
-def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: float = 0.0) -> dict:
+def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: float = 0.0, planner=None,
+             reachable: bool = False) -> dict:  # fmt: skip
     """Robot success rate, collision rate (robots that collided at least once) and mean return of ``policy``.
 
     ``jitter`` > 0 (the swap task): each episode's starts are the preset's plus uniform
     noise of up to ``jitter`` in x and y and ``1.5 jitter`` in heading (goals unchanged).
+    ``reachable``: a task (reset with the next seed) is used only when every robot's goal
+    is reachable by ``planner`` (:func:`plan_robots`); ``tasks_drawn`` counts all drawn.
+    Episode ``e`` of every policy meets the same task (the same seeds are drawn in turn).
     """
+    from polyworld.planning import Planner
+
+    if planner is None and (policy == "planner" or reachable):
+        planner = Planner(env.world, resolution=0.2, n_theta=8)
     rng = np.random.default_rng(seed)
     jrng = np.random.default_rng(seed + 1)
-    begin, plan_act = planner_policy(env) if policy == "planner" else (None, None)
+    begin, plan_act = planner_policy(env, planner) if policy == "planner" else (None, None)
     succ = coll = n = 0
     ret = 0.0
+    drawn = 0
+    s = seed
     for e in range(episodes):
         options = None
         if jitter > 0.0:
             starts, goals = env.swap_task()
             starts = starts + jrng.uniform(-1.0, 1.0, starts.shape) * np.array([jitter, jitter, 1.5 * jitter])
             options = {"starts": starts, "goals": goals}
-        obs, _ = env.reset(seed=seed + e, options=options)
+        while True:
+            obs, _ = env.reset(seed=s, options=options)
+            s += 1
+            drawn += 1
+            planned = plan_robots(env, planner) if (reachable or begin) else None
+            if not reachable or all(P is not None for P in planned):
+                break
         if begin:
-            begin()
+            begin(planned)
         done_ok = {a: False for a in env.possible_agents}
         hit = {a: False for a in env.possible_agents}
         while env.agents:
@@ -241,8 +223,12 @@ def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: flo
         succ += sum(done_ok.values())
         coll += sum(hit.values())
         n += len(done_ok)
-    return {"robot_success_rate": succ / n, "robot_collision_rate": coll / n, "mean_return_per_robot": ret / n,
-            "robots": n, "episodes": episodes}  # fmt: skip
+    out = {"robot_success_rate": succ / n, "robot_collision_rate": coll / n, "mean_return_per_robot": ret / n,
+           "robots": n, "episodes": episodes}  # fmt: skip
+    if reachable:
+        out["tasks_drawn"] = drawn
+        out["tasks_unreachable"] = drawn - episodes
+    return out
 
 
 def save_frame(model, make, step: int, path) -> Path:
@@ -261,9 +247,10 @@ def save_frame(model, make, step: int, path) -> Path:
     return save_png(env.render(), path)
 
 
-def main(args: Args) -> dict:
+def main(args: Args, callback=None) -> dict:
     import torch
-    from stable_baselines3 import PPO
+
+    from polyworld.planning import Planner
 
     torch.set_num_threads(args.torch_threads)
     name = f"multi_ppo_{args.task or args.world}_k{args.num_robots}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
@@ -276,27 +263,26 @@ def main(args: Args) -> dict:
         return polyworld.multi.parallel_env(num_robots=args.num_robots, world=args.world, task=args.task,
                                             max_steps=args.max_steps, **kw)  # fmt: skip
 
-    venv = ParallelVecEnv(make, args.copies, args.seed)  # it writes info['episode'] itself (no VecMonitor: ghosts)
-    model = PPO("MlpPolicy", venv, n_steps=args.n_steps, batch_size=args.batch_size, learning_rate=args.learning_rate,
-                n_epochs=args.n_epochs, gamma=args.gamma, ent_coef=args.ent_coef, seed=args.seed, device="cpu",
-                verbose=0)  # fmt: skip
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=args.total_timesteps)
-    wall = time.perf_counter() - t0
+    model, wall = train(args, callback=callback)
     model.save(run / "model.zip")
     env = make()
+    planner = Planner(env.world, resolution=0.2, n_theta=8)
+    reach = args.task is None  # drawn tasks: evaluate on those whose goals the planner reaches
+    ev = dict(planner=planner, reachable=reach)
     results = {
-        "task": args.task, "num_robots": args.num_robots, "total_timesteps": args.total_timesteps, "train_seconds": wall,
-        "ppo": evaluate(env, "ppo", args.eval_episodes, 10_000, model),
-        "planner": evaluate(env, "planner", args.eval_episodes, 10_000),
-        "random": evaluate(env, "random", args.eval_episodes, 10_000),
+        "task": args.task, "world": args.world, "num_robots": args.num_robots, "num_envs": args.num_envs,
+        "total_timesteps": args.total_timesteps, "train_seconds": wall,
+        "train_robot_steps_per_second": args.total_timesteps / wall,
+        "ppo": evaluate(env, "ppo", args.eval_episodes, 10_000, model, **ev),
+        "planner": evaluate(env, "planner", args.eval_episodes, 10_000, **ev),
+        "random": evaluate(env, "random", args.eval_episodes, 10_000, **ev),
     }  # fmt: skip
     if args.task == "swap" and args.eval_jitter > 0.0:
         j = args.eval_jitter
         results["eval_jitter"] = j
-        results["ppo_jittered"] = evaluate(env, "ppo", args.eval_episodes, 20_000, model, jitter=j)
-        results["planner_jittered"] = evaluate(env, "planner", args.eval_episodes, 20_000, jitter=j)
-        results["random_jittered"] = evaluate(env, "random", args.eval_episodes, 20_000, jitter=j)
+        results["ppo_jittered"] = evaluate(env, "ppo", args.eval_episodes, 20_000, model, jitter=j, planner=planner)
+        results["planner_jittered"] = evaluate(env, "planner", args.eval_episodes, 20_000, jitter=j, planner=planner)
+        results["random_jittered"] = evaluate(env, "random", args.eval_episodes, 20_000, jitter=j, planner=planner)
     (run / "results.json").write_text(json.dumps(results, indent=2))
     if args.frame_step > 0:
         save_frame(model, make, args.frame_step, run / f"frame_step{args.frame_step}.png")
