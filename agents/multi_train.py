@@ -54,7 +54,7 @@ class Args:
     """the preset task (swap: robots on a circle, goals diametrically opposite), or None for drawn tasks"""
     world: str = "empty"
     """the world layout (the swap preset uses the empty world)"""
-    num_envs: int = 32
+    num_envs: int = 128
     """N, environments of the vector env; the VecEnv has num_envs * num_robots slots"""
     total_timesteps: int = 300_000
     """slot-steps to train for (N K per step, parked slots included)"""
@@ -62,11 +62,11 @@ class Args:
     """steps per episode before truncation"""
     seed: int = 0
     """seed of PPO and of the environments (environment i is seeded seed + i)"""
-    n_steps: int = 64
+    n_steps: int = 32
     """PPO rollout length per slot"""
-    batch_size: int = 1024
+    batch_size: int = 4096
     learning_rate: float = 1e-3
-    n_epochs: int = 10
+    n_epochs: int = 3
     gamma: float = 0.99
     ent_coef: float = 0.0
     eval_episodes: int = 20
@@ -102,12 +102,16 @@ def make_model(args: Args, vec):
 
 
 def train(args: Args, callback=None):
-    """Make the VecEnv and the model and run ``model.learn(total_timesteps, callback=callback)``: (model, seconds)."""
+    """Make the VecEnv and the model and run ``model.learn(total_timesteps, callback=callback)``.
+
+    Returns ``(model, wall seconds, CPU seconds of the process)`` of the ``learn`` call
+    (the CPU time is the figure to compare on a shared machine).
+    """
     vec = make_vec_env(args)
     model = make_model(args, vec)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=args.total_timesteps, callback=callback)
-    return model, time.perf_counter() - t0
+    return model, time.perf_counter() - t0, time.process_time() - c0
 
 
 # ------------------------------------------------------------------------ policies to evaluate
@@ -263,7 +267,7 @@ def main(args: Args, callback=None) -> dict:
         return polyworld.multi.parallel_env(num_robots=args.num_robots, world=args.world, task=args.task,
                                             max_steps=args.max_steps, **kw)  # fmt: skip
 
-    model, wall = train(args, callback=callback)
+    model, wall, cpu = train(args, callback=callback)
     model.save(run / "model.zip")
     env = make()
     planner = Planner(env.world, resolution=0.2, n_theta=8)
@@ -271,7 +275,7 @@ def main(args: Args, callback=None) -> dict:
     ev = dict(planner=planner, reachable=reach)
     results = {
         "task": args.task, "world": args.world, "num_robots": args.num_robots, "num_envs": args.num_envs,
-        "total_timesteps": args.total_timesteps, "train_seconds": wall,
+        "total_timesteps": args.total_timesteps, "train_seconds": wall, "train_cpu_seconds": cpu,
         "train_robot_steps_per_second": args.total_timesteps / wall,
         "ppo": evaluate(env, "ppo", args.eval_episodes, 10_000, model, **ev),
         "planner": evaluate(env, "planner", args.eval_episodes, 10_000, **ev),
