@@ -108,6 +108,7 @@ bench: $(STAMP)
 	test ! -f bench/vector.py || $(BIN)/python bench/vector.py
 	test ! -f bench/train.py || $(BIN)/python bench/train.py
 	test ! -f bench/scale.py || $(BIN)/python bench/scale.py
+	test ! -f bench/multi.py || $(BIN)/python bench/multi.py
 
 # Drop every compiled kernel (never needed for correctness: the cache is stamped with a
 # hash of all sources, so an edit anywhere recompiles; this frees disk or forces a cold start).
