@@ -60,7 +60,7 @@ test-rllib: $(RVENV)/.stamp  ## Ray RLlib: env tests on its gymnasium, a two-nod
 bench: $(VENV)/.all-stamp  ## every bench/*.py: figures as ratios to peers measured in the same run
 	$(BIN)/uv pip install -q --python $(BIN)/python $(UV_LINKS) -c constraints.txt -e ".[bench]" \
 	  || echo "coal (the 3D peer) could not be installed: bench/geometry.py runs without it"
-	for b in geometry contact envs vector train scale; do $(BIN)/python bench/$$b.py || exit 1; done
+	for b in geometry contact envs vector train scale multi; do $(BIN)/python bench/$$b.py || exit 1; done
 
 bench-rllib: $(RVENV)/.stamp  ## RLlib's sampled env-steps/s beside SB3 PPO on the native vector env
 	$(RBIN)/python bench/rllib.py
