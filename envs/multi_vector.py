@@ -21,7 +21,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from polyworld._numba import kernel
-from polyworld._team import _claim, default_threads, launch
+from polyworld._team import _claim_run, default_threads, launch
 from polyworld.envs.multi import N_ST, X_GX, X_GY, MultiNavigateEnv, _multi_reset, _multi_step, parallel_env
 from polyworld.envs.vector import _clip_actions
 from polyworld.sim.motion import ACTION_DIM
@@ -31,7 +31,7 @@ __all__ = ["MultiNavigateVectorEnv", "vector_env", "AUTORESET_MODES", "INFO_KEYS
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 #: The per-robot info arrays of every step, each of shape (N, K) (the class docstring's Infos).
 INFO_KEYS = ("stepped", "is_success", "collided", "goal_distance", "clearance", "t")
-#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
+#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim_run`).
 #: A run of 16 environments of 4 robots costs ~60 us (a step of N = 1024, K = 4 takes ~3-4 ms).
 CLAIM_CHUNK = 16
 #: Batches of fewer robots (N K) than this run on the calling thread alone: below it,
@@ -60,10 +60,10 @@ def _vector_multi_step(counter, skip, A, run, dyn, prm, R, roff, W, woff, wb, gr
     n = A.shape[0]
     K = A.shape[1]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             ended[i] = False
             if skip[i]:
                 for k in range(K):
@@ -102,10 +102,10 @@ def _vector_multi_reset(counter, mask, prm, R, roff, W, woff, wb, grid, gcells, 
     n = mask.shape[0]
     K = X.shape[1]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             if not mask[i]:
                 continue
             _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X[i], S[i], alive[i], RWs[i],
