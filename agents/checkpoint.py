@@ -64,14 +64,14 @@ import secrets
 import shutil
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
-
-import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from typing import Any
 
 import common
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
 #: The folder of a run's checkpoints.
 CHECKPOINTS_DIR = "checkpoints"

@@ -78,7 +78,8 @@ class Args:
     reset_options: list[str] = field(default_factory=list)
     """options of env.reset as key=value, e.g. 'start=[1, 5, 0]' 'goal=[9, 5, 0]'"""
     tasks: str = "env"
-    """env: the tasks reset(seed) draws (polyworld: a fresh task from the env's own distribution); fresh: held-out tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
+    """env: the tasks reset(seed) draws (polyworld: a fresh task from the env's own distribution); fresh: held-out
+    tasks drawn by the planner (planner.sample_task with seed + i) and passed as reset options"""
     output: str | None = None
     """JSON file to write (default: <run>/eval.json, else runs/eval_<env>.json)"""
     plot: str | None = None

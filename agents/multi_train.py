@@ -72,7 +72,8 @@ class Args:
     eval_episodes: int = 20
     """episodes of each evaluated policy"""
     eval_jitter: float = 0.2
-    """the swap preset is deterministic: it is also evaluated with its starts perturbed by up to this much in x and y (and 1.5 times it in heading, radians)"""
+    """the swap preset is deterministic: it is also evaluated with its starts perturbed by up to this much in x and y
+    (and 1.5 times it in heading, radians)"""
     run_dir: str | None = None
     """folder of this run (default: runs/multi_ppo_<task>_k<K>_s<seed>_<time>)"""
     torch_threads: int = 1
@@ -192,7 +193,7 @@ def evaluate(env, policy: str, episodes: int, seed: int, model=None, jitter: flo
     ret = 0.0
     drawn = 0
     s = seed
-    for e in range(episodes):
+    for _ in range(episodes):
         options = None
         if jitter > 0.0:
             starts, goals = env.swap_task()

@@ -87,7 +87,8 @@ class Args:
     env_id: str = "polyworld:polyworld/Navigate-v0"
     """the environment ID with its module prefix (module:ID), so that remote workers register it"""
     address: str | None = None
-    """Ray cluster to join: auto (the cluster of this machine's `ray start`), HOST:PORT of a head node, or none (default: $RAY_ADDRESS, else a Ray instance started for this run)"""
+    """Ray cluster to join: auto (the cluster of this machine's `ray start`), HOST:PORT of a head node, or none
+    (default: $RAY_ADDRESS, else a Ray instance started for this run)"""
     num_env_runners: int = 1
     """remote EnvRunners (0: sample in the driver process)"""
     num_envs_per_env_runner: int | None = None
@@ -159,7 +160,9 @@ def resolve_env_id(env_id: str) -> tuple[str, str]:
         try:
             importlib.import_module(module)
         except ImportError:
-            raise UsageError(f"env_id (current value: {env_id!r}) names module {module!r}, which does not import; valid IDs: {', '.join(valid)}") from None
+            raise UsageError(
+                f"env_id (current value: {env_id!r}) names module {module!r}, which does not import; valid IDs: {', '.join(valid)}"
+            ) from None
     if plain not in gym.registry:
         raise UsageError(f"env_id (current value: {env_id!r}) is not a registered ID; valid IDs: {', '.join(valid)}")
     return (f"{module}:{plain}" if module else plain), plain

@@ -68,7 +68,8 @@ class Args:
     n_envs: int | None = None
     """number of parallel environments (default: n_envs of the hyperparameter entry)"""
     vec_env: str | None = None
-    """vector environment: native (polyworld's batched env, one numba kernel), dummy (one process) or subproc (default: the entry's, else native for polyworld IDs, dummy for others)"""
+    """vector environment: native (polyworld's batched env, one numba kernel), dummy (one process) or subproc
+    (default: the entry's, else native for polyworld IDs, dummy for others)"""
     hyperparams: str = str(common.HYPERPARAMS)
     """the YAML file of hyperparameters keyed by algorithm, then environment ID (with a default)"""
     hp: list[str] = field(default_factory=list)
@@ -92,13 +93,16 @@ class Args:
     verbose: int = 0
     """SB3 verbosity (0 silent, 1 training logs)"""
     tensorboard_log: str | None = None
-    """folder for TensorBoard logs (SB3's logger: losses, episode return, length and rollout/success_rate); view with tensorboard --logdir DIR"""
+    """folder for TensorBoard logs (SB3's logger: losses, episode return, length and rollout/success_rate); view with
+    tensorboard --logdir DIR"""
     checkpoint_freq: int | None = None
-    """save a checkpoint every this many environment steps (default: a tenth of total_timesteps, and no fewer than MIN_CHECKPOINT_FREQ = 10000; 0: none)"""
+    """save a checkpoint every this many environment steps (default: a tenth of total_timesteps, and no fewer than
+    MIN_CHECKPOINT_FREQ = 10000; 0: none)"""
     checkpoint_keep: int = 2
     """keep this many newest checkpoints (at least 1)"""
     checkpoint_replay_buffer: bool = True
-    """off-policy algorithms: put the replay buffer into each checkpoint (its size is printed at each save; without it a resumed run refills an empty buffer)"""
+    """off-policy algorithms: put the replay buffer into each checkpoint (its size is printed at each save; without it
+    a resumed run refills an empty buffer)"""
     resume: str | None = None
     """continue the killed run in this folder from its last checkpoint, with the hyperparameters it was started with"""
 
@@ -222,12 +226,11 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
     With ``args.resume``, continue that run from its last checkpoint (``given``: the fields the
     command line set, see :func:`resume_args`); a finished run is returned as it is.
     """
+    import checkpoint
     import torch
+    from checkpoint import ResumeError
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
-
-    import checkpoint
-    from checkpoint import ResumeError
 
     t0 = time.perf_counter()
     resuming = args.resume is not None

@@ -90,9 +90,8 @@ def _heldout(run: Path) -> float:
 
 
 def _same_weights(a: Path, b: Path) -> bool:
-    import torch
-
     import common
+    import torch
 
     ma, _, _ = common.load_model(a)
     mb, _, _ = common.load_model(b)
@@ -125,11 +124,9 @@ def part1(seeds: list[int], kill_after: int, kill_delay: float, tmp: Path) -> No
 
 
 def part2(tmp: Path, filled: int = 200_000, steps: int = 1600) -> None:
-    import numpy as np
-
     import checkpoint
     import common
-
+    import numpy as np
     import torch
 
     torch.set_num_threads(1)  # as agents/train.py (--torch-threads 1)

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
+
 try:
     from pettingzoo import ParallelEnv
 except ModuleNotFoundError as _e:  # the optional "multi" extra: the module still imports (the root conftest loads every env module)
@@ -28,11 +29,19 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range
+from polyworld.geometry.polygon import pack_parts
 from polyworld.sim.motion import (  # fmt: skip
-    ACTION_DIM, DYNAMICS, _displacement, _pair_distances_near, _place, _velocity3, part_bounds, slots_for, world_grid,
+    ACTION_DIM,
+    DYNAMICS,
+    _displacement,
+    _pair_distances_near,
+    _place,
+    _velocity3,
+    part_bounds,
+    slots_for,
+    world_grid,
 )
 from polyworld.sim.multisweep import _move_robots, _robot_pairs
-from polyworld.geometry.polygon import pack_parts
 from polyworld.sim.world import World, resolve_world
 
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
@@ -115,7 +124,7 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
         i = 8
         last_d = -np.inf
         last_q = -1
-        for m in range(k_obs):
+        for _m in range(k_obs):
             q_sel = -1
             d_sel = np.inf
             for q in range(nob):
@@ -163,7 +172,7 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
         clear[k] = cl
         last_d = -np.inf
         last_q = -1
-        for m in range(k_rob):
+        for _m in range(k_rob):
             q_sel = -1
             d_sel = np.inf
             for b in range(N):
@@ -413,7 +422,8 @@ def draw_tasks(rng, env, Q, G, draw_starts=True, draw_goals=True) -> None:
     while True:
         state = bg.state
         u = rng.random(need)
-        used = _draw_tasks(u, draw_starts, draw_goals, env._bounds, env._radius, gap, env.min_goal_distance, 2.0 * (env._radius + env.success_radius),
+        used = _draw_tasks(u, draw_starts, draw_goals, env._bounds, env._radius, gap, env.min_goal_distance,
+                           2.0 * (env._radius + env.success_radius),
                            env._R, env._roff, env._W, env._woff, env._wb, env._RW1, Q, G)  # fmt: skip
         bg.state = state
         if used >= 0:
@@ -649,11 +659,11 @@ class MultiNavigateEnv(ParallelEnv):
         self._renderer = None
 
     # ------------------------------------------------------------------ PettingZoo API
-    @functools.lru_cache(maxsize=None)  # noqa: B019  (PettingZoo's idiom: one space object per agent)
+    @functools.cache  # noqa: B019  (PettingZoo's idiom: one space object per agent)
     def observation_space(self, agent):
         return self._obs_space
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def action_space(self, agent):
         return self._act_space
 

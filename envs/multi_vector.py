@@ -602,7 +602,9 @@ def _sb3_classes():
         def __init__(self, vector_env):
             venv = getattr(vector_env, "unwrapped", vector_env)
             if not isinstance(venv, MultiNavigateVectorEnv):
-                raise ValueError(f"vector_env (current value: {vector_env!r}) must be a MultiNavigateVectorEnv (polyworld.multi.vector_env)")
+                raise ValueError(
+                    f"vector_env (current value: {vector_env!r}) must be a MultiNavigateVectorEnv (polyworld.multi.vector_env)"
+                )
             self.venv = venv
             venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
             venv._needs_reset = True

@@ -39,8 +39,9 @@ from __future__ import annotations
 import contextlib
 import os
 import secrets
+from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Iterator
+from typing import IO
 
 __all__ = ["atomic_write_text", "atomic_write_bytes", "atomic_open", "atomic_path", "remove_stale_temporaries",
            "temporary_name"]

@@ -201,8 +201,10 @@ def test_spinning_rods_never_sweep_through_each_other():
 @pytest.mark.parametrize(
     "options, match",
     [
-        ({"starts": [(5.0, 5.0, 0.0), (5.2, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts\[1\] \(current value: \(5.2, 5.0, 0.0\)\).*robot 0"),
-        ({"starts": [(0.1, 5.0, 0.0), (5.0, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts\[0\] \(current value: \(0.1, 5.0, 0.0\)\).*obstacle"),
+        ({"starts": [(5.0, 5.0, 0.0), (5.2, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]},
+         r"starts\[1\] \(current value: \(5.2, 5.0, 0.0\)\).*robot 0"),
+        ({"starts": [(0.1, 5.0, 0.0), (5.0, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]},
+         r"starts\[0\] \(current value: \(0.1, 5.0, 0.0\)\).*obstacle"),
         ({"starts": [(2.0, 5.0, 0.0)], "goals": [(1, 1), (9, 9)]}, r"starts \(current value: \[\(2.0, 5.0, 0.0\)\]\) must be 2"),
         ({"starts": [(2.0, 5.0, 0.0), (7.0, 5.0, float("nan"))]}, r"starts \(current value"),
         ({"starts": [(2.0, 5.0, 0.0), (7.0, 5.0, 0.0)], "goals": [(1, 1), (19, 9)]}, r"goals\[1\] \(current value: \(19.0, 9.0\)\)"),

@@ -1,4 +1,5 @@
-"""polyworld.multi.vector_env: bit-for-bit equal to parallel_env, exact sweeps judged by tests/naive.py, autoreset and masking, input errors."""
+"""polyworld.multi.vector_env: bit-for-bit equal to parallel_env, exact sweeps judged by tests/naive.py, autoreset
+and masking, input errors."""
 
 from __future__ import annotations
 
