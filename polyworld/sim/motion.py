@@ -54,6 +54,15 @@ test (seed F.2, :func:`polyworld.geometry.contact._intersects_convex`) as well.
 A robot in contact can still move away (``mu <= 0`` for the touching pair), but
 rotating in place against a wall counts as closing in (the ``r |dtheta|`` term):
 back off first.
+
+One core serves every sweep: :func:`_reach` (``L``), :func:`_closing` (``mu``),
+:func:`_advance_bound` (the advance a pair allows, or a contact), :func:`_scan_static`
+(that bound over a robot's static candidates), :func:`_update_static` (their distances
+at the next iterate) and :func:`_meets_static` (the final contact test, before a roll
+back).  :func:`_advance` is one robot among static parts; :mod:`polyworld.sim.sweep`
+adds moving obstacles and :mod:`polyworld.sim.multisweep` K robots, each with the
+relative bound ``mu = mu_A + mu_B`` for the pairs of two moving bodies, and both call
+this core for their static pairs.
 """
 
 from __future__ import annotations
@@ -302,6 +311,91 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
             _pair_gjk_inline(RW, roff, W, woff, i, j, i * M + a, cache)
 
 
+# ---------------------------------------------------------------------------------
+# the conservative-advancement core: one robot among static parts (here), against
+# moving obstacles (polyworld.sim.sweep) and K robots (polyworld.sim.multisweep)
+# ---------------------------------------------------------------------------------
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _reach(dx, dy, dth, radius):
+    """``L = |dp| + r |dtheta|``: the farthest any point of a body of radius ``r`` on ``q0 + t (dp, dtheta)`` travels in the step."""
+    return math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _closing(nx, ny, dx, dy, radius, dth):
+    """``mu = n . dp + r |dtheta|``: how far (per step) a point of that body moves along the unit normal ``n`` (CA bound)."""
+    return nx * dx + ny * dy + radius * abs(dth)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _advance_bound(d, mu):
+    """The advance a pair at distance ``d`` closing at ``mu`` allows (CA bound): ``(d - skin) / mu``.
+
+    ``-1`` at a contact: the pair touches (``d <= 0``) or closes in (``mu > 0``) within ``2
+    skin``; ``inf`` when it cannot close in (``mu <= 0``).  ``skin = CONTACT_SKIN``.
+    """
+    if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
+        return -1.0
+    if mu <= 0.0:
+        return np.inf
+    return (d - CONTACT_SKIN) / mu
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau):
+    """The CA bound over a robot's static candidates: the pairs in ``near``'s slots with ``cache`` distance ``<= reach``.
+
+    Returns ``(tau', p)``: ``tau' = min(tau, bounds)`` and ``p`` the first pair that set it
+    (``-1``: none did), or ``(-1, p)`` at the first contact (:func:`_advance_bound`).  The
+    robot moves by ``(dx, dy, dth)`` per step; pair ``(i, a)`` is ``cache[i * M + a]``.
+    """
+    M = near.shape[0] - 1
+    lim_p = -1
+    for i in range(nr):
+        for a in range(near[0]):
+            p = i * M + a
+            d = cache[p, 0]
+            if not d <= reach:
+                continue  # not a candidate (or dropped out)
+            s = _advance_bound(d, _closing(cache[p, 1], cache[p, 2], dx, dy, radius, dth))
+            if s < 0.0:
+                return -1.0, p
+            if s < tau:
+                tau = s
+                lim_p = p
+    return tau, lim_p
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _update_static(RW, roff, W, woff, cache, near, reach):
+    """GJK again, at the robot's new placement ``RW``, of its static candidates (``cache <= reach``)."""
+    nr = roff.shape[0] - 1
+    M = near.shape[0] - 1
+    for i in range(nr):
+        for a in range(near[0]):
+            p = i * M + a
+            if cache[p, 0] <= reach:
+                _pair_gjk(RW, roff, W, woff, i, near[1 + a], p, cache)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _meets_static(RW, roff, W, woff, cache, near, reach):
+    """Whether the placed robot ``RW`` meets a static part of its pairs within ``reach`` (contact test, seed F.2).
+
+    The final check of a step: the CA bound rules it out beyond round-off, and a caller
+    that finds a contact puts the bodies back at their start of the step.
+    """
+    nr = roff.shape[0] - 1
+    M = near.shape[0] - 1
+    for i in range(nr):
+        for a in range(near[0]):
+            if cache[i * M + a, 0] <= reach:
+                j = near[1 + a]
+                if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
+                    return True
+    return False
+
+
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
@@ -325,7 +419,7 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
     when it stopped at contact before ``t = 1``.  The CA bound of the module
     docstring certifies every pair at least ``CONTACT_SKIN`` apart along the way.
     """
-    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
+    L = _reach(dx, dy, dth, radius)
     if L == 0.0:
         return 1.0, False, 0
     nr = roff.shape[0] - 1
@@ -360,35 +454,13 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
             near[0] = q + 1
     if ncand == 0:
         return 1.0, False, 0
-    rot = radius * abs(dth)
     t = 0.0
     it = 0
     collided = False
     while True:
         rem = 1.0 - t
-        tau = rem
-        contact = False
-        for a in range(near[0]):
-            for i in range(nr):
-                p = i * M + a
-                d = cache[p, 0]
-                if not d <= reach:
-                    continue  # not a candidate (or dropped out)
-                if d <= 0.0:
-                    contact = True
-                    break
-                mu = cache[p, 1] * dx + cache[p, 2] * dy + rot
-                if mu <= 0.0:
-                    continue  # this pair cannot close in over the rest of the step
-                if d <= 2.0 * CONTACT_SKIN:
-                    contact = True
-                    break
-                s = (d - CONTACT_SKIN) / mu
-                if s < tau:
-                    tau = s
-            if contact:
-                break
-        if contact:
+        tau, _p = _scan_static(cache, near, nr, reach, dx, dy, radius, dth, rem)
+        if tau < 0.0:  # a contact
             collided = True
             break
         if tau >= rem:
@@ -400,12 +472,7 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
         t += tau
         it += 1
         _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
-        for a in range(near[0]):
-            j = near[1 + a]
-            for i in range(nr):
-                p = i * M + a
-                if cache[p, 0] <= reach:
-                    _pair_gjk(RW, roff, W, woff, i, j, p, cache)
+        _update_static(RW, roff, W, woff, cache, near, reach)
     return t, collided, it
 
 
@@ -431,8 +498,7 @@ def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth
     y = state[1]
     th = state[2]
     t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near)
-    L = math.sqrt(dx * dx + dy * dy) + radius * abs(dth)
-    reach = L + 2.0 * CONTACT_SKIN
+    reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
     nx_ = x + t * dx
     ny_ = y + t * dy
@@ -441,16 +507,7 @@ def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth
     _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
     # verify with the contact test (seed F.2) every pair the motion could reach (the
     # parts without a slot are farther than cut >= reach)
-    nr = roff.shape[0] - 1
-    M = near.shape[0] - 1
-    bad = False
-    for a in range(near[0]):
-        j = near[1 + a]
-        for i in range(nr):
-            if cache[i * M + a, 0] <= reach:
-                if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
-                    bad = True
-    if bad:
+    if _meets_static(RW, roff, W, woff, cache, near, reach):
         t = 0.0
         collided = True
         nx_, ny_, nth = x, y, th

@@ -11,7 +11,7 @@ Bounds
 For a (robot part, static part) pair at GJK distance ``d`` with unit normal ``n``
 from the robot's witness point towards the obstacle's, the robot's points move along
 ``n`` by at most ``s mu`` over a time ``s``, ``mu = n.dp_k + r |dtheta_k|``
-(:func:`polyworld.sim.sweep._body_closing`), so ``d(t + s) >= d(t) - s mu``.
+(:func:`polyworld.sim.motion._closing`), so ``d(t + s) >= d(t) - s mu``.
 
 For a (part of robot a, part of robot b) pair with normal ``n`` from a's witness point
 towards b's, every point of a moves along ``n`` by at most ``s mu_a`` and every point
@@ -54,8 +54,17 @@ from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import _pair_distances_near, _pair_gjk, _place, _wrap_angle
-from polyworld.sim.sweep import _body_closing
+from polyworld.sim.motion import (  # the conservative-advancement core
+    _advance_bound,
+    _closing,
+    _meets_static,
+    _pair_distances_near,
+    _place,
+    _reach,
+    _scan_static,
+    _update_static,
+    _wrap_angle,
+)
 
 __all__ = []
 
@@ -119,7 +128,6 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
     """
     N = X.shape[0]
     nr = roff.shape[0] - 1
-    Ms = nears.shape[1] - 1  # static slots per robot
     npp = nr * nr
     # L_k = |dp_k| + r |dth_k|: the farthest any point of robot k travels in the step; Lmax over the robots
     Lmax = 0.0
@@ -128,8 +136,7 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
         coll[k] = False
     for k in range(N):
         if alive[k]:
-            L = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2])
-            Lmax = max(Lmax, L)
+            Lmax = max(Lmax, _reach(D[k, 0], D[k, 1], D[k, 2], radius))
     if Lmax == 0.0:
         return 0
     # candidates of the robot pairs: discs within L_a + L_b + 3 skin (the static ones: cache <= reach)
@@ -137,16 +144,15 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
     for a in range(N):
         for b in range(a + 1, N):
             if near[a, b]:
-                La = math.sqrt(D[a, 0] ** 2 + D[a, 1] ** 2) + radius * abs(D[a, 2])
-                Lb = math.sqrt(D[b, 0] ** 2 + D[b, 1] ** 2) + radius * abs(D[b, 2])
+                La = _reach(D[a, 0], D[a, 1], D[a, 2], radius)
+                Lb = _reach(D[b, 0], D[b, 1], D[b, 2], radius)
                 ex = X[a, 0] - X[b, 0]
                 ey = X[a, 1] - X[b, 1]
                 if math.sqrt(ex * ex + ey * ey) - 2.0 * radius > La + Lb + 3.0 * CONTACT_SKIN:
                     near[a, b] = False
     # tr[k] < 0 encodes "still moving" during the loop (set to the fraction when it halts)
     for k in range(N):
-        L = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2])
-        if alive[k] and L > 0.0:
+        if alive[k] and _reach(D[k, 0], D[k, 1], D[k, 2], radius) > 0.0:
             tr[k] = -1.0
     t = 0.0
     it = 0
@@ -161,30 +167,17 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
             if tr[k] >= 0.0:
                 continue
             nmov += 1
-            reach = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2]) + 2.0 * CONTACT_SKIN
-            cache = caches[k]
-            ns = nears[k, 0]
-            for p in range(nr * Ms):
-                if p % Ms >= ns:
-                    continue
-                d = cache[p, 0]
-                if not d <= reach:
-                    continue
-                mu = _body_closing(cache[p, 1], cache[p, 2], D[k, 0], D[k, 1], radius, D[k, 2])
-                if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
-                    event = True
-                    break
-                if mu <= 0.0:
-                    continue
-                s = (d - CONTACT_SKIN) / mu
-                if s < tau:
-                    tau = s
-                    lim_a = k
-                    lim_b = -1
-            if event:
+            reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+            s, p = _scan_static(caches[k], nears[k], nr, reach, D[k, 0], D[k, 1], radius, D[k, 2], tau)
+            if s < 0.0:  # a contact
+                event = True
                 tr[k] = t
                 coll[k] = True
                 break
+            if p >= 0:
+                tau = s
+                lim_a = k
+                lim_b = -1
         if nmov == 0:
             break
         if event:
@@ -204,15 +197,13 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
                     d = row[0]
                     mu = 0.0
                     if ma:
-                        mu += _body_closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
+                        mu += _closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
                     if mb:
-                        mu += _body_closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
-                    if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
+                        mu += _closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
+                    s = _advance_bound(d, mu)
+                    if s < 0.0:  # a contact
                         event = True
                         break
-                    if mu <= 0.0:
-                        continue
-                    s = (d - CONTACT_SKIN) / mu
                     if s < tau:
                         tau = s
                         lim_a = a
@@ -253,12 +244,8 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
                 _place(R, X[k, 0] + t * D[k, 0], X[k, 1] + t * D[k, 1], X[k, 2] + t * D[k, 2], RWs[k])
         for k in range(N):
             if tr[k] < 0.0:
-                reach = math.sqrt(D[k, 0] ** 2 + D[k, 1] ** 2) + radius * abs(D[k, 2]) + 2.0 * CONTACT_SKIN
-                cache = caches[k]
-                ns = nears[k, 0]
-                for p in range(nr * Ms):
-                    if p % Ms < ns and cache[p, 0] <= reach:
-                        _pair_gjk(RWs[k], roff, W, woff, p // Ms, nears[k, 1 + p % Ms], p, cache)
+                reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+                _update_static(RWs[k], roff, W, woff, caches[k], nears[k], reach)
         for a in range(N):
             for b in range(a + 1, N):
                 if near[a, b] and (tr[a] < 0.0 or tr[b] < 0.0):
@@ -286,7 +273,6 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
     """
     N = X.shape[0]
     nr = roff.shape[0] - 1
-    Ms = nears.shape[1] - 1
     for k in range(N):
         for c in range(3):
             X0[k, c] = X[k, c]
@@ -303,14 +289,8 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
     _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     bad = False
     for k in range(N):
-        if not alive[k]:
-            continue
-        for a in range(nears[k, 0]):
-            j = nears[k, 1 + a]
-            for i in range(nr):
-                if caches[k][i * Ms + a, 0] <= cutoff:
-                    if _intersects_convex(RWs[k][roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
-                        bad = True
+        if alive[k] and _meets_static(RWs[k], roff, W, woff, caches[k], nears[k], cutoff):
+            bad = True
     for a in range(N):
         for b in range(a + 1, N):
             if near[a, b]:

@@ -20,7 +20,7 @@ lower bound on the distance, stays at least ``d - s (mu_A + mu_B)``:
 with, per body and per unit of step fraction,
 
 * a body moving along ``q(t) = q0 + t (dp, dtheta)`` (the robot; radius ``r`` about its
-  reference point): ``mu_A = n.dp + r |dtheta|`` (:func:`_body_closing`; the rotation
+  reference point): ``mu_A = n.dp + r |dtheta|`` (:func:`polyworld.sim.motion._closing`; the rotation
   moves a point by at most ``r |dtheta|``, in any direction);
 * a body on a script (:mod:`polyworld.sim.moving`), clock running at ``dtau`` seconds per
   step fraction: ``mu_B = dtau * _mover_closing(-n)``, the largest speed of its
@@ -66,16 +66,22 @@ from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import _far, _pair_distances_near, _pair_gjk, _place, _wrap_angle
+from polyworld.sim.motion import (  # the conservative-advancement core
+    _advance_bound,
+    _closing,
+    _far,
+    _meets_static,
+    _pair_distances_near,
+    _pair_gjk,
+    _place,
+    _reach,
+    _scan_static,
+    _update_static,
+    _wrap_angle,
+)
 from polyworld.sim.moving import M_VMAX, _mover_closing, _place_mover
 
 __all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
-
-
-@kernel(numpy_errors=True, allocates=False)
-def _body_closing(nx, ny, dx, dy, r, dth):
-    """``mu = n . dp + r |dtheta|``: how far (per step) a point of a body on ``q0 + t (dp, dtheta)`` moves along ``n``."""
-    return nx * dx + ny * dy + r * abs(dth)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -120,8 +126,7 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
     Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
     ns = near[0]
     KM = moff.shape[0] - 1
-    rot = radius * abs(dth)
-    Lr = math.sqrt(dx * dx + dy * dy) + rot
+    Lr = _reach(dx, dy, dth, radius)
     reach = Lr + 2.0 * CONTACT_SKIN
     for m in range(M):
         halt[m] = 1.0
@@ -158,26 +163,16 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
         lim_p = -1
         event = False
         if robot_moves:
-            for p in range(nr * Ms):
-                d = cache[p, 0]
-                if p % Ms >= ns or not d <= reach:
-                    continue
-                mu = _body_closing(cache[p, 1], cache[p, 2], dx, dy, radius, dth)
-                if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
-                    event = True
-                    break
-                if mu <= 0.0:
-                    continue
-                s = (d - CONTACT_SKIN) / mu
-                if s < tau:
-                    tau = s
-                    lim_kind = 0
-                    lim_p = p
-            if event:
+            s, p = _scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau)
+            if s < 0.0:  # a contact
                 robot_moves = False
                 tr = t
                 collided = True
                 continue
+            if p >= 0:
+                tau = s
+                lim_kind = 0
+                lim_p = p
         for p in range(nr * KM):
             d = mcache[p, 0]
             if not d < np.inf:
@@ -190,7 +185,7 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
             ny = mcache[p, 2]
             mu = 0.0
             if robot_moves:
-                mu += _body_closing(nx, ny, dx, dy, radius, dth)
+                mu += _closing(nx, ny, dx, dy, radius, dth)
             if on_m:
                 mu += dtau * _mover_closing(MP, WP, m, clock[m] + t * dtau, clock[m] + dtau, nx, ny)
             if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
@@ -245,9 +240,7 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
             if halt[m] == 1.0:
                 _place_mover(ML, moff, MP, WP, m, clock[m] + t * dtau, MW, mwb)
         if robot_moves:
-            for p in range(nr * Ms):
-                if p % Ms < ns and cache[p, 0] <= reach:
-                    _pair_gjk(RW, roff, W, woff, p // Ms, near[1 + p % Ms], p, cache)
+            _update_static(RW, roff, W, woff, cache, near, reach)
         for p in range(nr * KM):
             if mcache[p, 0] < np.inf:
                 m = mowner[p % KM]
@@ -285,7 +278,7 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
         R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
         x, y, th, dx, dy, dth, halt, lim,
     )  # fmt: skip
-    reach = math.sqrt(dx * dx + dy * dy) + radius * abs(dth) + 2.0 * CONTACT_SKIN
+    reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
     nx_ = x + tr * dx
     ny_ = y + tr * dy
@@ -321,8 +314,8 @@ def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dy
     ``A`` and ``B`` are convex CCW vertex arrays in their local frames (radii ``rA``,
     ``rB`` about their reference points), placed at ``q_A(t) = q_A + t dq_A`` and
     ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1]; ``AW``, ``BW`` are scratch of their shapes.
-    The relative CA bound of the module docstring with ``mu = _body_closing(n, A) +
-    _body_closing(-n, B)``: the building block of robot-robot sweeps.  Returns ``(t,
+    The relative CA bound of the module docstring with ``mu = _closing(n, A) +
+    _closing(-n, B)`` (:func:`polyworld.sim.motion._closing`): the building block of robot-robot sweeps.  Returns ``(t,
     contact)``: the first ``t`` at which they come within ``2 CONTACT_SKIN`` closing in
     (``contact`` True), never closer than ``CONTACT_SKIN`` before; ``t = 1`` when they
     never meet in the step.  An advance below ``ADVANCE_MIN_STEP`` or
@@ -338,13 +331,10 @@ def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dy
             return t, True
         nx = (bx - ax) / d
         ny = (by - ay) / d
-        mu = _body_closing(nx, ny, dxA, dyA, rA, dthA) + _body_closing(-nx, -ny, dxB, dyB, rB, dthB)
-        if mu <= 0.0:
-            return 1.0, False
-        if d <= 2.0 * CONTACT_SKIN:
+        s = _advance_bound(d, _closing(nx, ny, dxA, dyA, rA, dthA) + _closing(-nx, -ny, dxB, dyB, rB, dthB))
+        if s < 0.0:  # a contact
             return t, True
-        s = (d - CONTACT_SKIN) / mu
-        if s >= 1.0 - t:
+        if s >= 1.0 - t:  # inf: the pair cannot close in
             return 1.0, False
         if s < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
             return t, True
@@ -401,15 +391,11 @@ def _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
 
     The contact test of seed F.2 (:func:`polyworld.geometry.contact._intersects_convex`).
     """
+    if _meets_static(RW, roff, W, woff, cache, near, reach):
+        return True
     nr = roff.shape[0] - 1
-    Ms = near.shape[0] - 1
     KM = moff.shape[0] - 1
     for i in range(nr):
-        for a in range(near[0]):
-            if cache[i * Ms + a, 0] <= reach:
-                j = near[1 + a]
-                if _intersects_convex(RW[roff[i] : roff[i + 1]], W[woff[j] : woff[j + 1]]):
-                    return True
         for j in range(KM):
             if mcache[i * KM + j, 0] < np.inf:
                 if _intersects_convex(RW[roff[i] : roff[i + 1]], MW[moff[j] : moff[j + 1]]):
