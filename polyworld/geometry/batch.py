@@ -310,32 +310,22 @@ def _as_sets(As, Bs):
             "both sides must be 2D polygons or both 3D polyhedra"
         )
     if "3D" in (ka, kb):
-        return _as_set3d(As, "As"), _as_set3d(Bs, "Bs")
-    return _as_set(As, "As"), _as_set(Bs, "Bs")
+        kinds = (PolyhedronSet, Polyhedron, as_polyhedron)
+    else:
+        kinds = (PolygonSet, Polygon, as_polygon)
+    return _as_set(As, "As", *kinds), _as_set(Bs, "Bs", *kinds)
 
 
-def _as_set3d(x, name: str) -> PolyhedronSet:
-    if isinstance(x, PolyhedronSet):
+def _as_set(x, name: str, set_cls, shape_cls, as_shape):
+    """``x`` as a ``set_cls``: a set passes through, one shape (or one vertex array) is a set of one."""
+    if isinstance(x, set_cls):
         return x
-    if isinstance(x, Polyhedron):
-        return PolyhedronSet((x,))
+    if isinstance(x, shape_cls):
+        return set_cls((x,))
     if isinstance(x, np.ndarray) and x.ndim == 2:
-        return PolyhedronSet((as_polyhedron(x, name),))
+        return set_cls((as_shape(x, name),))
     try:
-        return PolyhedronSet(x)
-    except GeometryError as exc:
-        raise GeometryError(f"{name}: {exc}") from None
-
-
-def _as_set(x, name: str) -> PolygonSet:
-    if isinstance(x, PolygonSet):
-        return x
-    if isinstance(x, Polygon):
-        return PolygonSet((x,))
-    if isinstance(x, np.ndarray) and x.ndim == 2:
-        return PolygonSet((as_polygon(x, name),))
-    try:
-        return PolygonSet(x)
+        return set_cls(x)
     except GeometryError as exc:
         raise GeometryError(f"{name}: {exc}") from None
 
@@ -637,7 +627,7 @@ def distances_to_set(polygon, polyset, pose=None, return_points: bool = False):
     [1.5, 3.0]
     """
     P = as_polygon(polygon, "polygon")
-    S = _as_set(polyset, "polyset")
+    S = _as_set(polyset, "polyset", PolygonSet, Polygon, as_polygon)
     n = len(S)
     q = None if pose is None else as_pose(pose)
     dist = np.full(n, np.inf)
