@@ -91,12 +91,15 @@ def main(argv=None) -> dict:
     times = {}
 
     print(f"[1/3] training PPO on {args.env_id} -> {out}", flush=True)
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     targs = train.Args(env_id=args.env_id, algo="ppo", seed=args.seed, total_timesteps=args.total_timesteps,
                        run_dir=str(out), progress_bar=args.progress_bar, torch_threads=args.torch_threads,
                        eval_freq=args.eval_freq, eval_episodes=20)
     train.train(targs, command=shlex.join([sys.executable, *sys.argv]))
     times["train_s"] = round(time.perf_counter() - t, 2)
+    # CPU seconds of this process (torch on torch_threads threads, the env's kernels serial): about the
+    # wall time on a core of its own, whatever else loads the machine
+    times["train_cpu_s"] = round(time.process_time() - cpu, 2)
     tstats = json.loads((out / "train.json").read_text())
     print(f"      {tstats['timesteps']} steps in {tstats['learn_time_s']} s ({tstats['steps_per_s']} steps/s)", flush=True)
 

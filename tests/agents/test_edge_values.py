@@ -118,6 +118,7 @@ def test_demo_seeds_tabulates_and_reports_a_missed_margin(tmp_path, run_main):
     data = json.loads((out / "seeds.json").read_text())
     (row,) = data["rows"]
     assert row["seed"] == 3 and not row["meets_margin"] and data["total_timesteps_override"] == 512
+    assert 0 < row["train_cpu_s"] and row["train_s"] > 0
     table = (out / "seeds.md").read_text()
     assert "| 3 |" in table and "cores" in table and "smoke budget" in table
     assert (out / "s3" / "summary.json").exists() and not list((out / "s3").glob("rollout*"))
