@@ -23,6 +23,15 @@ run's), against the time SAC takes to train the 20k steps between two default ch
 
 Absolute figures depend on the machine's load (printed).  Takes 10-15 minutes with two
 seeds.  Run: ``.venv/bin/python bench/resume.py [--seeds 0 1]``.
+
+One run on this project's shared 2-core machine (load average 7-9): the 9 default
+checkpoints of PPO took 0.26 s and 0.31 s of 48-51 s of learning (0.54 %, 0.61 %; the
+wall times with and without them, 62-67 s against 68-70 s, differ by the load, not by
+them); ``off`` and ``on`` trained the same weights; killed after checkpoint 5 (303,104
+steps) and resumed, both seeds ended at 606,208 steps like the uninterrupted runs, with
+held-out success 1.00 and 0.98 against 0.97 and 0.96 (seeds 0 and 1; binomial s.e.
+0.017 and 0.020).  SAC: 205 env-steps/s; a checkpoint with 200,000 of 1,000,000
+transitions is 53 MB (267 MB uncut), saved in 0.21 s, 0.22 % of the 98 s between two.
 """
 
 from __future__ import annotations
