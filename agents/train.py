@@ -286,7 +286,16 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
                                  else command)
         print(f"resuming {run_dir} from " + (f"its checkpoint at {ckpt.timesteps} steps" if ckpt else
                                              "the start (no checkpoint was saved)"), flush=True)
-    else:
+
+    set_random_seed(args.seed)
+    start = ckpt.timesteps if ckpt else 0
+    # a resumed run's environments start afresh: seeded past the first ones, so they do not replay the run's first tasks
+    try:
+        env = common.make_vec(args.env_id, n_envs, args.seed + start, {**env_kwargs, **train_only}, vec_env)
+    except TypeError as exc:  # an unknown keyword argument of the environment
+        raise ValueError(f"env_kwargs and train_env_kwargs (current value: {env_kwargs}, {train_only}) must be keyword "
+                         f"arguments of {args.env_id} (see its docstring's Arguments): {exc}") from None
+    if not resuming:  # the env is made (its keyword arguments are good): the run's files
         run_dir.mkdir(parents=True, exist_ok=True)
         if (run_dir / checkpoint.CHECKPOINTS_DIR).exists():  # a new run in an old run's folder: the old one's go
             shutil.rmtree(run_dir / checkpoint.CHECKPOINTS_DIR)
@@ -299,11 +308,6 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
         common.atomic_write_text(run_dir / common.CONFIG_FILE, yaml.safe_dump(config, sort_keys=False))
         common.atomic_write_text(run_dir / common.COMMAND_FILE, command)
         common.atomic_write_text(run_dir / common.ARGS_FILE, json.dumps(common.to_jsonable(argd), indent=2) + "\n")
-
-    set_random_seed(args.seed)
-    start = ckpt.timesteps if ckpt else 0
-    # a resumed run's environments start afresh: seeded past the first ones, so they do not replay the run's first tasks
-    env = common.make_vec(args.env_id, n_envs, args.seed + start, {**env_kwargs, **train_only}, vec_env)
     images = _image_keys(env.observation_space)
     normalize = hp.get("normalize", False)
     if ckpt is not None:

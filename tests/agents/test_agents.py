@@ -170,6 +170,8 @@ def test_bad_arguments_fail_with_a_clear_message(tmp_path):
         (["--device", "gpu9"], r"device \(current value: 'gpu9'\) must be a torch device"),
         (["--hp", "n_stepz=64"], r"hyperparameters \['n_stepz'\] are not arguments of PPO \(ppo\)"),
         (["--hp", "n_steps"], r"--hp \(current value: 'n_steps'\) must look like key=value"),
+        (["--env-kwargs", "gravity=1"], r"env_kwargs and train_env_kwargs \(current value: \{'gravity': 1\}, \{\}\) "
+                                        r"must be keyword arguments of CartPole-v1.*'gravity'"),
     ],
 )
 def test_train_refuses_bad_edge_values_naming_them(tmp_path, run_main, args, message):
