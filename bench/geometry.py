@@ -23,13 +23,16 @@ printed without their peer.  Accuracy lines compare the distances with coal's (r
 with a tight GJK tolerance) and with the brute-force reference of ``tests/naive.py``.
 
 Threads: the ``N threads`` rows beside the ``1 thread`` rows are what ``parallel=True``
-gives in polyworld.batch (the calling thread and its team's workers claim runs of
+gives in polyworld.geometry.batch (the calling thread and its team's workers claim runs of
 pairs, :mod:`polyworld._team`).  Earlier, with numba's ``prange`` on the shared 2-core
 machine under load (random 8-gons), the threaded kernels ran 1.2x faster than one
 thread at 100,000 pairs but 6-50x slower at 1,000-16,000 pairs, where the busy second
 core stalled the work-sharing barrier.  Per-pair costs of the kernel presets
-(polyworld.gjk's docstring): numba's reference counting cost about 15 ns of the
-~160 ns of a 2D pair before ``_nrt=False``.
+(polyworld.geometry.gjk's docstring): numba's reference counting cost about 15 ns of the
+~160 ns of a 2D pair before ``_nrt=False``.  When every polygon is one convex part,
+``batch_distance`` runs a flat loop with one call site of the GJK
+(``polyworld.geometry.batch._batch_distance_convex``): it measured 1.08x the C port's
+time per pair, against 1.8x for the general part-pair loop on the same pairs.
 """
 
 from __future__ import annotations
@@ -45,24 +48,21 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import polyworld as pw  # noqa: E402
-from polyworld.batch import (  # noqa: E402
+from polyworld._team import default_threads  # noqa: E402
+from polyworld.geometry.batch import (  # noqa: E402  # noqa: E402
     PolygonSet,
-    _run,
+    PolyhedronSet,
     _batch_distance,
+    _batch_distance3d,
     _batch_distance_convex,
     _batch_intersects,
+    _batch_intersects3d,
     _batch_intersects_convex,
     _distances_to_set,
+    _run,
 )
-from polyworld.batch import (  # noqa: E402
-    PolyhedronSet,
-    _batch_distance3d,
-    _batch_intersects3d,
-)
-from polyworld._team import default_threads  # noqa: E402
-from polyworld.polygon import Polygon  # noqa: E402
-from polyworld.polyhedron import Polyhedron  # noqa: E402
-
+from polyworld.geometry.polygon import Polygon  # noqa: E402
+from polyworld.geometry.polyhedron import Polyhedron  # noqa: E402
 
 #: Threads of the threaded rows (``pw.batch_distance(..., parallel=True)``: polyworld._team).
 THREADS = default_threads()
@@ -181,7 +181,7 @@ def bench3d(args):
         sep = dist[:k] > 0
         print(f"|polyworld - coal| on {k:,} pairs: max {np.max(np.abs(dist[:k] - dc)):.1e} with coal's "
               f"gjk_tolerance 1e-12, max {np.max(np.abs(dist[:k] - dd)):.1e} with its default "
-              f"{req.gjk_tolerance:g}; (distance == 0) agrees with coal on {np.mean((dc[~sep] <= 0)):.2%} of "
+              f"{req.gjk_tolerance:g}; (distance == 0) agrees with coal on {np.mean(dc[~sep] <= 0):.2%} of "
               f"overlaps, {np.mean(dc[sep] > 0):.2%} of separated pairs")
     else:
         print("coal is not installed (pip install coal, or pip install -e \".[bench]\"): "
@@ -199,7 +199,7 @@ def bench3d(args):
 
 
 C_SOURCE = r"""
-/* The GJK of polyworld/gjk.py (_gjk2d_range) ported line by line to C, for timing
+/* The GJK of polyworld/geometry/gjk.py (_gjk2d_range) ported line by line to C, for timing
    only: same simplex solver, termination tests, witness points and normal. */
 #include <math.h>
 #include <stdint.h>
@@ -247,10 +247,16 @@ static double gjk2d(const double *A, int64_t n, const double *B, int64_t m, doub
             double t123 = n123 * (w1x * w2y - w1y * w2x);
             if (v12 <= 0 && v13 <= 0) { l1 = 1; count = 1; }
             else if (u12 > 0 && v12 > 0 && t123 <= 0) { double inv = 1.0 / (u12 + v12); l1 = u12 * inv; l2 = v12 * inv; count = 2; }
-            else if (u13 > 0 && v13 > 0 && v123 <= 0) { double inv = 1.0 / (u13 + v13); l1 = u13 * inv; l2 = v13 * inv; w2x = w3x; w2y = w3y; a2 = a3; b2 = b3; count = 2; }
+            else if (u13 > 0 && v13 > 0 && v123 <= 0) {
+                double inv = 1.0 / (u13 + v13); l1 = u13 * inv; l2 = v13 * inv;
+                w2x = w3x; w2y = w3y; a2 = a3; b2 = b3; count = 2;
+            }
             else if (u12 <= 0 && v23 <= 0) { w1x = w2x; w1y = w2y; a1 = a2; b1 = b2; l1 = 1; count = 1; }
             else if (u13 <= 0 && u23 <= 0) { w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; l1 = 1; count = 1; }
-            else if (u23 > 0 && v23 > 0 && u123 <= 0) { double inv = 1.0 / (u23 + v23); l1 = v23 * inv; l2 = u23 * inv; w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; count = 2; }
+            else if (u23 > 0 && v23 > 0 && u123 <= 0) {
+                double inv = 1.0 / (u23 + v23); l1 = v23 * inv; l2 = u23 * inv;
+                w1x = w3x; w1y = w3y; a1 = a3; b1 = b3; count = 2;
+            }
             else {
                 double den = u123 + v123 + t123;
                 if (den > 0) { double inv = 1.0 / den; l1 = u123 * inv; l2 = v123 * inv; l3 = t123 * inv; }

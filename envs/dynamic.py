@@ -11,17 +11,36 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from polyworld.moving import pack_moving
-from polyworld.motion import _wrap_angle
 from polyworld._numba import kernel
-from polyworld._team import _claim
+from polyworld._team import _claim_run
+from polyworld.sim.motion import _wrap_angle
+from polyworld.sim.moving import pack_moving
 
 from ._dynamic import (  # fmt: skip
-    SLOT, START_CLEAR_STEPS, Motion, Movers, _draw_dynamic_task, _dynamic_reset, _dynamic_reset_plain,
-    _dynamic_step, _dynamic_step_checked, _motion_row, _start_clear,
+    SLOT,
+    START_CLEAR_STEPS,
+    Motion,
+    Movers,
+    _draw_dynamic_task,
+    _dynamic_reset,
+    _dynamic_reset_plain,
+    _dynamic_step,
+    _dynamic_step_checked,
+    _motion_row,
+    _start_clear,
 )
 from ._kernels import (  # fmt: skip
-    O_REWARD, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, Scene, _prefetch_row, _row,
+    O_REWARD,
+    S_FROW,
+    S_GX,
+    S_GY,
+    S_TH,
+    S_X,
+    S_Y,
+    Buffers,
+    Scene,
+    _prefetch_row,
+    _row,
 )
 from .navigate import NavigateEnv
 from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step, _info_row
@@ -36,14 +55,14 @@ class NavigateDynamicEnv(NavigateEnv):
 
     :class:`polyworld.envs.navigate.NavigateEnv`'s task (same arguments, actions,
     rewards and episode ends; read its docstring) in a world that also holds moving
-    obstacles (:attr:`polyworld.world.World.moving`, :mod:`polyworld.moving`): rigid
+    obstacles (:attr:`polyworld.sim.world.World.moving`, :mod:`polyworld.sim.moving`): rigid
     polygons on scripted SE(2) trajectories, constant velocity with bounces off the
     walls (``bounce``), patrols around a loop of waypoints (``patrol``) and rotation
     about a point (``rotate``), defined in the World and its JSON/TOML files.
     ``env.unwrapped.moving_obstacles()`` gives their current world-frame polygons.
 
     Every step sweeps the robot's motion and the obstacles' jointly by conservative
-    advancement on their relative motion (:mod:`polyworld.sweep`): neither a fast
+    advancement on their relative motion (:mod:`polyworld.sim.sweep`): neither a fast
     robot nor a fast or spinning obstacle passes through the other within a step.
     At contact the robot stops (a collision), and so does the obstacle: its script
     clock pauses while the robot blocks it.  An obstacle pushing into a robot that does
@@ -95,7 +114,7 @@ class NavigateDynamicEnv(NavigateEnv):
     ## Arguments
 
     NavigateEnv's, with ``world`` a World with moving obstacles, a file, or the layout
-    ``"dynamic"`` (:func:`polyworld.moving.dynamic_layout`).
+    ``"dynamic"`` (:func:`polyworld.sim.world.dynamic_layout`).
 
     ```python
     >>> import gymnasium as gym
@@ -183,10 +202,10 @@ class NavigateDynamicEnv(NavigateEnv):
         """GJK closest-point pairs ``(on robot, on obstacle)`` (world frame) to the k nearest obstacles, moving ones included.
 
         :meth:`NavigateEnv.witnesses` of the static obstacles merged with
-        :func:`polyworld.gjk.closest_points` to each moving obstacle, nearest first.
+        :func:`polyworld.geometry.gjk.closest_points` to each moving obstacle, nearest first.
         """
-        from polyworld.gjk import closest_points
-        from polyworld.polygon import Polygon
+        from polyworld.geometry.gjk import closest_points
+        from polyworld.geometry.polygon import Polygon
 
         pairs = [(float(np.hypot(*(b - a))), a, b) for a, b in super().witnesses()]
         if self.k_nearest == 0:
@@ -327,10 +346,10 @@ def _dyn_vector_reset(counter, mask, buffers, motion, scene, movers, episodes, t
     (:func:`polyworld.envs.vector._vector_reset`)."""
     n = mask.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             if mask[i]:
                 _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
 
@@ -349,10 +368,10 @@ def _dyn_vector_step(counter, A, buffers, motion, scene, movers, episodes, tasks
     (:func:`polyworld.envs.vector._vector_step`)."""
     n = A.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        _dyn_step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, motion, scene, movers, episodes, tasks, rules, results)
+        _dyn_step_range(lo, hi, A, buffers, motion, scene, movers, episodes, tasks, rules, results)
 
 
 class NavigateDynamicVectorEnv(NavigateVectorEnv):
@@ -398,7 +417,7 @@ class NavigateDynamicVectorEnv(NavigateVectorEnv):
         return [mo.polygon_at(float(self._motions.clock[i, m]), w.bounds) for m, mo in enumerate(w.moving)]
 
     def _frames(self) -> list:
-        from polyworld.render import Renderer
+        from polyworld.view.render import Renderer
 
         from .vector import RENDER_TILE
 

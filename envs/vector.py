@@ -15,15 +15,34 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from polyworld._numba import kernel
-from polyworld._team import _claim, default_threads, launch
-
-from polyworld.motion import _wrap_angle
-from polyworld.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
+from polyworld._team import _claim_run, default_threads, launch
+from polyworld.sim.motion import _wrap_angle
+from polyworld.sim.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX,
-    S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Scene, _navigate_reset, _navigate_step, _observe_image,
-    _prefetch_row, _row,
+    N_OUT,
+    N_STATE,
+    O_CLEARANCE,
+    O_COLLIDED,
+    O_COST,
+    O_GOAL_DIST,
+    O_REWARD,
+    O_SUCCESS,
+    P_W_COLLIDE,
+    S_FROW,
+    S_GX,
+    S_GY,
+    S_PATH,
+    S_TH,
+    S_X,
+    S_Y,
+    Buffers,
+    Scene,
+    _navigate_reset,
+    _navigate_step,
+    _observe_image,
+    _prefetch_row,
+    _row,
 )
 from .navigate import NavigateEnv
 
@@ -53,7 +72,7 @@ class Episodes(NamedTuple):
     steps: np.ndarray
     #: bool: ended at the last step, to be reset at the next (NEXT_STEP mode)
     pending: np.ndarray
-    #: int64 (N, STREAM_WORDS): the MRG32k3a task streams (polyworld.tasks)
+    #: int64 (N, STREAM_WORDS): the MRG32k3a task streams (polyworld.sim.tasks)
     rng: np.ndarray
     #: int64: index of the episode's task in the task set (-1: a drawn task)
     task: np.ndarray
@@ -71,7 +90,7 @@ class TaskSource(NamedTuple):
     #: least and largest start-goal distance of drawn tasks
     lo: float
     hi: float
-    #: the arrays of polyworld.tasks.TaskTables that polyworld.tasks._draw_task reads
+    #: the arrays of polyworld.sim.tasks.TaskTables that polyworld.sim.tasks._draw_task reads
     tparams: np.ndarray
     nodes: np.ndarray
     labels: np.ndarray
@@ -135,7 +154,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
 
     Mirrors :meth:`NavigateEnv.reset` without options: with a task set
     (``tasks.pool_starts`` not empty) the pool index is ``_draw_index(rng[i], pool
-    size)``; otherwise :func:`polyworld.tasks._draw_task` draws a fresh task into
+    size)``; otherwise :func:`polyworld.sim.tasks._draw_task` draws a fresh task into
     ``drawn[i]`` (the fallback task if it gives up).  :func:`_navigate_reset` then
     computes distances, potential and observation.  The bundles are named or plain tuples.
     """
@@ -290,9 +309,9 @@ def _clip_actions(actions, A):
     return finite
 
 
-#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim`).
+#: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim_run`).
 #: Neighbouring runs may go to different threads: in runs of 64 they share few cache lines of the
-#: per-environment arrays (16 bools are a quarter of a line).  A run costs ~80 us, against ~3 ms a step at N = 4096.
+#: per-environment arrays (16 bools are a quarter of a line), and a run is a small part of a step.
 CLAIM_CHUNK = 64
 
 
@@ -309,10 +328,10 @@ def _vector_reset(counter, mask, buffers, scene, episodes, tasks):
     """Reset every environment ``i`` with ``mask[i]``, in the runs this thread claims (:mod:`polyworld._team`)."""
     n = mask.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             if mask[i]:
                 _reset_one(i, buffers, scene, episodes, tasks)
 
@@ -344,10 +363,10 @@ def _vector_step(counter, A, buffers, scene, episodes, tasks, rules, results):
     """
     n = A.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        _step_range(lo, min(n, lo + CLAIM_CHUNK), A, buffers, scene, episodes, tasks, rules, results)
+        _step_range(lo, hi, A, buffers, scene, episodes, tasks, rules, results)
 
 
 @kernel(numpy_errors=True, allocates=False, nogil=True)
@@ -360,20 +379,17 @@ def _vector_images(counter, states, images, spans, imaging, ended, final_states,
     """
     n = states.shape[0]
     while True:
-        lo = _claim(counter, CLAIM_CHUNK)
-        if lo >= n:
+        lo, hi = _claim_run(counter, n, CLAIM_CHUNK)
+        if lo >= hi:
             return
-        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+        for i in range(lo, hi):
             _observe_image(states[i], images[i], spans[i], imaging)
             if ended[i]:
                 _observe_image(final_states[i], final_images[i], spans[i], imaging)
 
 
 #: Batches smaller than this run on the calling thread alone: below it, waking the team's
-#: workers (:mod:`polyworld._team`) costs more than it saves.  On the 2-core machine (load 0.4-0.8,
-#: ``step()`` of Navigate-v0 with random actions, serial against two threads, alternated): 764k/478k
-#: against 531k/486k env-steps/s at N = 128, 728k/822k against 845k/747k at 256, 847k/867k against
-#: 980k/988k at 512, 756k/894k against 1.02M/1.24M at 1024, 858k/902k against 1.31M/1.32M at 2048.
+#: workers (:mod:`polyworld._team`) costs more than it saves (the crossover: bench/vector.py).
 PARALLEL_MIN_ENVS = 512
 
 
@@ -430,8 +446,8 @@ class NavigateVectorEnv(VectorEnv):
     ## Starting State: fresh certified tasks inside the kernel
 
     Every reset, autoresets included, draws a fresh task inside the kernel, exactly as
-    the single environment does (:func:`polyworld.tasks._draw_task` on the world's
-    :class:`polyworld.tasks.TaskTables`, built once per process and shared with the
+    the single environment does (:func:`polyworld.sim.tasks._draw_task` on the world's
+    :class:`polyworld.sim.tasks.TaskTables`, built once per process and shared with the
     single environment; see NavigateEnv's Starting State): microseconds, no planner
     call, no pool.  Each environment keeps an MRG32k3a stream (seeded from its integer
     seed through ``numpy.random.SeedSequence``) that the draw consumes.  With
@@ -465,7 +481,7 @@ class NavigateVectorEnv(VectorEnv):
     reports the key: all of them every step, except ``shortest_path_length``, reported
     only for tasks of the task set); ``full_info=False`` returns ``{}`` for speed.
     ``render()`` (``render_mode="rgb_array"``) draws the first ``render_envs``
-    environments with :class:`polyworld.render.Renderer` and tiles them into one
+    environments with :class:`polyworld.view.render.Renderer` and tiles them into one
     ``(H, W, 3)`` uint8 frame.
 
     ## Arguments
@@ -643,12 +659,12 @@ class NavigateVectorEnv(VectorEnv):
 
     @property
     def task_pool(self):
-        """The fixed :class:`polyworld.tasks.TaskPool` of ``task_set`` (None without one)."""
+        """The fixed :class:`polyworld.sim.tasks.TaskPool` of ``task_set`` (None without one)."""
         return self._pool
 
     @property
     def task_tables(self):
-        """The :class:`polyworld.tasks.TaskTables` fresh tasks are drawn from."""
+        """The :class:`polyworld.sim.tasks.TaskTables` fresh tasks are drawn from."""
         return self._tables
 
     @property
@@ -969,7 +985,7 @@ class NavigateVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ rendering
     def _frames(self) -> list:
-        from polyworld.render import Renderer
+        from polyworld.view.render import Renderer
 
         if self._renderer is None:
             self._renderer = Renderer(self.world, size=(RENDER_TILE, RENDER_TILE), render_mode="rgb_array")

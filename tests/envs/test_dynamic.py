@@ -1,4 +1,4 @@
-"""Tests of moving obstacles (polyworld/moving.py), the relative-motion sweep (polyworld/sweep.py)
+"""Tests of moving obstacles (polyworld/sim/moving.py), the relative-motion sweep (polyworld/sim/sweep.py)
 and NavigateDynamic-v0 (envs/dynamic.py, envs/_dynamic.py).
 
 Every overlap and tunnelling check is judged by tests/naive.py (edge-by-edge tests in
@@ -25,10 +25,10 @@ from polyworld._registration import DYNAMIC_IDS
 from polyworld.envs.dynamic import NavigateDynamicEnv, NavigateDynamicVectorEnv
 from polyworld.envs.navigate import NavigateEnv
 from polyworld.envs.vector import INFO_KEYS
-from polyworld.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
-from polyworld.polygon import Polygon
-from polyworld.sweep import advance_moving
-from polyworld.world import World
+from polyworld.geometry.polygon import Polygon
+from polyworld.sim.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
+from polyworld.sim.sweep import advance_moving
+from polyworld.sim.world import World
 
 ENV_ID = "polyworld/NavigateDynamic-v0"
 ROBOT = Polygon.box(0.5, 0.3)
@@ -227,7 +227,8 @@ def test_static_walls_still_stop_the_robot():
     [
         (lambda: MovingObstacle.bounce([(0, 0), (1, 0), (0, 1)], (1.0, math.nan)), r"velocity \(current value"),
         (lambda: MovingObstacle.bounce([(0, 0), (1, 0), (0, 1)], 3.0), r"velocity .* two finite numbers"),
-        (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], -0.5), r"speed \(current value: -0.5\) must be a positive"),
+        (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], -0.5),
+         r"speed \(current value: -0.5\) must be a positive"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (2, 2)], 0.0), r"speed \(current value: 0.0\)"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1)], 1.0), r"waypoints .* at least two"),
         (lambda: MovingObstacle.patrol([(0, 0), (1, 0), (0, 1)], [(1, 1), (1, 1), (2, 2)], 1.0), r"waypoint 0 equals waypoint 1"),
@@ -236,7 +237,8 @@ def test_static_walls_still_stop_the_robot():
         (lambda: MovingObstacle.rotate([(0, 0), (1, 0)], (0, 0), 1.0), r"vertices .* is not a polygon"),
         (lambda: moving_from_dict({"kind": "spin", "vertices": []}), r"key 'kind' \(current value: 'spin'\) must be one of"),
         (lambda: moving_from_dict({"kind": "bounce", "vertices": [[0, 0], [1, 0], [0, 1]]}), r"missing: \['velocity'\]"),
-        (lambda: moving_from_dict({"kind": "rotate", "vertices": [[0, 0], [1, 0], [0, 1]], "pivot": [0, 0], "rate": 1, "speed": 2}), r"unknown: \['speed'\]"),
+        (lambda: moving_from_dict({"kind": "rotate", "vertices": [[0, 0], [1, 0], [0, 1]], "pivot": [0, 0], "rate": 1, "speed": 2}),
+         r"unknown: \['speed'\]"),
         (lambda: moving_from_dict([1, 2]), r"must be a table"),
     ],
 )
@@ -471,7 +473,7 @@ def test_parallel_vector_kernel_equals_serial():
 
 
 def test_render_draws_the_moving_obstacles(tmp_path):
-    from polyworld.render import COLORS, save_png
+    from polyworld.view.render import COLORS, save_png
 
     env = gym.make(ENV_ID, render_mode="rgb_array")
     env.reset(seed=0)
@@ -520,7 +522,7 @@ def test_other_dynamics_and_actions_never_overlap(kw):
 def test_time_of_contact_of_two_moving_bodies():
     """Two bodies each on its own SE(2) line (the robot-robot building block), fast and spinning: never overlap before t."""
     from polyworld.errors import GeometryError
-    from polyworld.sweep import time_of_contact
+    from polyworld.sim.sweep import time_of_contact
 
     rng = np.random.default_rng(5)
     rod = Polygon.box(1.6, 0.04)

@@ -1,4 +1,4 @@
-"""Image observations of NavigateEnv (observation_mode="image" / "image+vector"; polyworld/raster.py).
+"""Image observations of NavigateEnv (observation_mode="image" / "image+vector"; polyworld/geometry/raster.py).
 
 The rasterizer is checked against the pixel-by-pixel reference of tests/naive.py
 (``naive.egocentric_image``) on random worlds and poses with fixed seeds, and on
@@ -14,11 +14,11 @@ import math
 import pickle
 
 import gymnasium as gym
+import naive
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import naive
 import polyworld as pw
 from polyworld.constants import REL_EPS, length_scale
 from polyworld.envs.navigate import IMAGE_SIZE_RANGE, NavigateEnv
@@ -73,9 +73,9 @@ def test_matches_the_pixel_by_pixel_reference_on_random_poses(world, robot, n, e
 
 
 def test_obstacle_channel_is_polygon_contains_at_the_pixel_centres():
-    """A second reference: Polygon.contains (closed, REL_EPS) at polyworld.raster.pixel_centres, 64 x 64."""
-    from polyworld.raster import pixel_centres
-    from polyworld.world import WALL_THICKNESS
+    """A second reference: Polygon.contains (closed, REL_EPS) at polyworld.geometry.raster.pixel_centres, 64 x 64."""
+    from polyworld.geometry.raster import pixel_centres
+    from polyworld.sim.world import WALL_THICKNESS
 
     env = NavigateEnv(world="cluttered", observation_mode="image")
     xmin, ymin, xmax, ymax = env.world.bounds
@@ -258,7 +258,8 @@ def test_checkers_and_pickle(mode):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"observation_mode": "pixels"}, r"observation_mode \(current value: 'pixels'\) must be one of \['vector', 'image', 'image\+vector'\]"),
+        ({"observation_mode": "pixels"},
+         r"observation_mode \(current value: 'pixels'\) must be one of \['vector', 'image', 'image\+vector'\]"),
         ({"observation_mode": "image", "image_size": 4}, r"image_size \(current value: 4\) must be an integer in \[8, 512\]"),
         ({"image_size": 100000}, r"image_size \(current value: 100000\)"),
         ({"image_size": 16.0}, r"image_size \(current value: 16.0\)"),

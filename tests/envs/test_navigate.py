@@ -18,9 +18,9 @@ import pytest
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import ENV_IDS
 from polyworld.envs.navigate import DISCRETE_ACTIONS, ArgumentError, NavigateEnv
-from polyworld.lidar import _cast_rays, cast_rays, ray_angles
-from polyworld.polygon import Polygon
-from polyworld.world import World
+from polyworld.geometry.lidar import _cast_rays, cast_rays, ray_angles
+from polyworld.geometry.polygon import Polygon
+from polyworld.sim.world import World
 
 #: Warnings tolerated from the checkers, each with the reason.
 ALLOWED_WARNINGS = (
@@ -297,7 +297,7 @@ def test_shaping_telescopes():
         if not geodesic:  # Phi = -|goal - p|
             assert math.isclose(phi0, -float(np.hypot(*(env.goal - env.pose[:2]))), rel_tol=1e-12)
         total = 0.0
-        for t in range(80):
+        for _ in range(80):
             _, r, te, tr, info = env.step(env.expert_action())
             total += r
             if te:
@@ -497,7 +497,7 @@ def test_pymunk_check_mode():
     cx, cy = O.centroid
     env._state[:3] = (cx, cy, 0.0)
     from polyworld.envs._kernels import _sense_cutoff
-    from polyworld.motion import _pair_distances_near, _place
+    from polyworld.sim.motion import _pair_distances_near, _place
 
     _place(env._R, cx, cy, 0.0, env._RW)
     # the cache's slots at the new pose (the parts near it), then a small positive distance claimed for all
