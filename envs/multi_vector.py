@@ -637,7 +637,9 @@ def _sb3_classes():
             v = self.venv
             n = self.num_envs
             a = np.asarray(self._actions)
-            v.step_buffers(a.reshape(v.num_envs, self.K, -1))
+            if a.ndim != 2 or a.shape[0] != n:
+                raise ValueError(f"actions (current value: {_brief(self._actions)}) must have one row per slot: shape ({n}, A)")
+            v.step_buffers(a.reshape(v.num_envs, self.K, a.shape[1]))
             stepped = v._stepped.reshape(n)
             term, trunc = v._term.reshape(n), v._trunc.reshape(n)
             rew = v._rew.reshape(n).astype(np.float32)

@@ -134,3 +134,15 @@ def test_masked_buffer_leaves_out_parked_steps():
     buf.compute_returns_and_advantage(th.zeros(2), np.zeros(2))
     got = sorted(tuple(o.tolist()) for b in buf.get(batch_size=2) for o in b.observations.numpy())
     assert got == [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (2.0, 1.0)]
+
+
+def test_vecenv_bad_actions_raise_naming_the_value():
+    venv, vec = _parked_vec()
+    P = venv.poses
+    with pytest.raises(ValueError, match=r"actions \(current value: .*\) must have one row per slot: shape \(4, A\)"):
+        vec.step(np.zeros((2, 3)))
+    bad = np.zeros((4, 3))
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match=r"must be finite .*environment 1, robot 1"):
+        vec.step(bad)
+    assert np.array_equal(venv.poses, P)
