@@ -6,7 +6,7 @@
 # make bench-rllib - bench/rllib.py: RLlib's sampled env-steps/s beside SB3 PPO on the native vector env
 # Each target makes .venv (or .venv-rllib) on first use and installs the package with the tested versions.
 # .venv comes in two steps: make demo installs what the demo needs (the demo extra: train + video) and
-# compiles the everyday numba kernels into the cache once (polyworld/_warmup.py) while pip installs
+# compiles the everyday numba kernels into the cache once (polyworld/warmup.py) while pip installs
 # that extra on the other core; make test and make bench add the rest (the all extra) and compile
 # every module of site-packages to .pyc (PYC_ALL).
 
@@ -60,7 +60,7 @@ $(DSTAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(PIP) -e . pyyaml
-	$(BIN)/python -m polyworld._warmup & warm=$$!; \
+	$(BIN)/python -m polyworld.warmup & warm=$$!; \
 	  $(PIP) --no-compile "polyworld[demo]" && $(PYC_DEMO); pip=$$?; wait $$warm; warm=$$?; test $$pip = 0 && test $$warm = 0
 	touch $(DSTAMP)
 

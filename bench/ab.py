@@ -9,10 +9,12 @@ same states; they take turns, ``STEPS`` steps each per round (the other one idle
 checks that both trees' observations sum to the same float (same trajectories).
 
 Run: ``.venv/bin/python bench/ab.py TREE_A TREE_B [--rounds 24] [--steps 40] [--envs 4096]
-[--threads 2] [--env-id ID]``, e.g. a ``git worktree`` of the commit before a change as
+[--threads 2] [--env-id ID] [--env-b NAME=VALUE ...]``, e.g. a ``git worktree`` of the commit before a change as
 TREE_A and the checkout as TREE_B (a worktree needs ``polyworld/envs`` linked to its
 ``envs``, as the package layout maps it: ``ln -s ../envs TREE/polyworld/envs``).
-Prints each round and the median and total ratios B/A (below 1: B is faster).
+``--env-b`` sets environment variables in B's worker only: the same tree twice with
+``--env-b NUMBA_CPU_NAME=generic`` prices the portable kernels a wheel ships against
+native ones.  Prints each round and the median and total ratios B/A (below 1: B is faster).
 ``--threads 1`` measures the calling thread's CPU time of a serial step; more threads,
 wall time.
 """
@@ -63,6 +65,7 @@ def main() -> None:
     ap.add_argument("--envs", type=int, default=4096)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--env-id", default="polyworld/Navigate-v0")
+    ap.add_argument("--env-b", nargs="*", default=[], metavar="NAME=VALUE", help="environment variables of B's worker")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
@@ -70,15 +73,17 @@ def main() -> None:
         return
     args = ["--envs", str(a.envs), "--threads", str(a.threads), "--env-id", a.env_id, "--worker", "-", "-"]
 
-    def start(tree):
-        env = dict(os.environ, PYTHONPATH=os.path.abspath(tree))
+    extra_b = dict(item.split("=", 1) for item in a.env_b)
+
+    def start(tree, extra=None):
+        env = dict(os.environ, PYTHONPATH=os.path.abspath(tree), **(extra or {}))
         p = subprocess.Popen([sys.executable, os.path.abspath(__file__), *args], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, text=True, env=env)  # fmt: skip
         if p.stdout.readline().strip() != "ready":
             raise SystemExit(f"the worker of {tree} did not start")
         return p
 
-    procs = {"A": start(a.tree_a), "B": start(a.tree_b)}
+    procs = {"A": start(a.tree_a), "B": start(a.tree_b, extra_b)}
 
     def run(p):
         p.stdin.write(f"{a.steps}\n")

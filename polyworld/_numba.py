@@ -47,6 +47,23 @@ Where the cache lives, first match wins:
    for a wheel installed into a read-only site-packages.
 
 :func:`clear_cache` deletes every cached kernel of the package from all of them.
+
+**The shipped cache.** A wheel carries the kernels of everyday use already compiled,
+in ``polyworld/_cache/`` (``python -m polyworld.warmup --portable DIR`` writes them; the
+wheel's build runs it, see ``setup.py``).  They are compiled for numba's ``generic`` CPU
+(``NUMBA_CPU_NAME=generic``: the x86-64 baseline, no AVX), so they run on any machine
+of the wheel's platform.  numba's index keys every entry by the CPU's name and features
+(``CPUCodegen.magic_tuple``), so a process that compiles for its own CPU never finds a
+generic entry by itself: when a kernel is in none of the places above, the cache of
+each polyworld kernel (:class:`_ShippedFallbackCache`) looks it up in the shipped
+folder under the generic CPU's key, stamped and versioned like the others (the same
+sources, the same numba, the same Python).  Compiled code in the places above always
+comes first: ``python -m polyworld.warmup`` compiles native code there, and from then on
+the shipped kernels are not read.  ``POLYWORLD_SHIPPED_CACHE=0`` ignores them.
+
+**First use.** The first compilation in a process prints one line on stderr (what
+compiles, about how long it takes, that it happens once, where the cache lives), so that
+a cold start is never a silent minute; :func:`quiet_compiles` turns it off.
 """
 
 from __future__ import annotations
@@ -54,19 +71,23 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.util
+import inspect
 import os
 import tempfile
 import threading
 from pathlib import Path
 
+import sys
+
 import numba
 from llvmlite import ir
 from numba.core import caching
+from numba.core import event as nbevent
 from numba.core import types as nbtypes
 from numba.core.dispatcher import Dispatcher
 from numba.extending import intrinsic
 
-__all__ = ["kernel", "bound", "clear_cache", "cache_dirs", "source_stamp"]
+__all__ = ["kernel", "bound", "clear_cache", "cache_dirs", "source_stamp", "shipped_dir", "cache_location", "quiet_compiles"]
 
 #: numba versions whose private ``_nrt`` option polyworld was tested with; the bound in
 #: ``pyproject.toml`` is the same.
@@ -108,8 +129,17 @@ def kernel(func=None, /, *, inline: bool = False, numpy_errors: bool = False, al
     _install_locator()
     flags = _flags(inline, numpy_errors, allocates, nogil)
     if func is None:
-        return numba.njit(**flags)
-    return numba.njit(**flags)(func)
+        return functools.partial(_jit, flags)
+    return _jit(flags, func)
+
+
+def _jit(flags: dict, func):
+    """``numba.njit(**flags)(func)``, its cache replaced by one that also reads the shipped kernels."""
+    dispatcher = numba.njit(**flags)(func)
+    cache = getattr(dispatcher, "_cache", None)
+    if isinstance(cache, caching.FunctionCache) and isinstance(cache._impl.locator, _StampedLocator):
+        dispatcher._cache = _ShippedFallbackCache(func)
+    return dispatcher
 
 
 def bound(dispatcher, args: tuple):
@@ -304,11 +334,14 @@ class _StampedLocator(caching._CacheLocator):
         path = Path(py_file).resolve()
         if not path.exists() or not _within_package(path):
             return None  # not polyworld's: numba's own locators handle it
+        portable = os.environ.get(_PORTABLE_OUT)
         explicit = _explicit_root()
-        candidates = (
-            [explicit / _subdir(path)] if explicit is not None
-            else [path.parent / "__pycache__", _user_cache_root() / _subdir(path)]
-        )
+        if portable:  # python -m polyworld.warmup --portable DIR: the shipped layout, under DIR
+            candidates = [Path(portable) / _installed_folder(path)]
+        elif explicit is not None:
+            candidates = [explicit / _subdir(path)]
+        else:
+            candidates = [path.parent / "__pycache__", _user_cache_root() / _subdir(path)]
         for candidate in candidates:
             if _writable(candidate):
                 return cls(py_func, candidate)
@@ -319,6 +352,124 @@ class _StampedLocator(caching._CacheLocator):
 def _install_locator() -> None:
     if _StampedLocator not in caching.CacheImpl._locator_classes:
         caching.CacheImpl._locator_classes.insert(0, _StampedLocator)
+    nbevent.register("numba:compile", _CompileNotice())
+
+
+# ------------------------------------------------------------------------------ the shipped cache
+#: the CPU the shipped kernels are compiled for (numba's NUMBA_CPU_NAME), with no extra features
+PORTABLE_CPU = "generic"
+#: set by ``python -m polyworld.warmup --portable DIR`` in the process that compiles the shipped kernels
+_PORTABLE_OUT = "_POLYWORLD_PORTABLE_OUT"
+
+
+def shipped_dir() -> Path:
+    """The folder of the kernels a wheel ships (``polyworld/_cache``; absent in a checkout)."""
+    return Path(__file__).resolve().parent / "_cache"
+
+
+def _installed_folder(py_file: Path) -> str:
+    """The folder of a source file in the installed package: ``polyworld``, ``polyworld/geometry``,
+    ``polyworld/envs`` (a checkout's ``envs/`` too): where its shipped kernels lie under :func:`shipped_dir`
+    (or under the folder given to ``--portable``)."""
+    for root, place in _named_roots():
+        if root == py_file.parent or root in py_file.parents:
+            rel = py_file.parent.relative_to(root).as_posix()
+            return "/".join(p for p in ("polyworld", place.rstrip("/"), "" if rel == "." else rel) if p)
+    raise ValueError(f"{py_file} is not a source file of polyworld")
+
+
+def _shipped_enabled() -> bool:
+    return os.environ.get("POLYWORLD_SHIPPED_CACHE", "1") != "0" and not _SHIPPED_OFF
+
+
+#: set by :func:`ignore_shipped` (the native warm-up compiles what the shipped cache holds)
+_SHIPPED_OFF = False
+
+
+def ignore_shipped() -> None:
+    """Never read the shipped kernels in this process from now on (the native warm-up compiles them)."""
+    global _SHIPPED_OFF
+    _SHIPPED_OFF = True
+
+
+class _ShippedFallbackCache(caching.FunctionCache):
+    """numba's per-function cache (under :class:`_StampedLocator`), which on a miss also reads the
+    shipped kernel compiled for :data:`PORTABLE_CPU` (see the module docstring).
+
+    numba keys an entry by ``(signature, codegen.magic_tuple(), bytecode hashes)``, the magic
+    tuple being ``(target triple, CPU name, CPU features)``; the shipped entries were saved
+    under ``(triple, "generic", "")``, so the lookup swaps the middle of the key for that.
+    The shipped file is read only: whatever this process compiles is saved in the usual place.
+    """
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._shipped = None
+        if not os.environ.get(_PORTABLE_OUT):
+            folder = shipped_dir() / _installed_folder(Path(inspect.getfile(py_func)).resolve())
+            self._shipped = caching.IndexDataCacheFile(
+                cache_path=str(folder), filename_base=self._impl.filename_base, source_stamp=source_stamp()
+            )
+
+    def _load_overload(self, sig, target_context):
+        data = super()._load_overload(sig, target_context)
+        if data is not None or not self._enabled or self._shipped is None or not _shipped_enabled():
+            return data
+        triple, _, _ = target_context.codegen().magic_tuple()
+        key = self._index_key(sig, target_context.codegen())
+        key = (key[0], (triple, PORTABLE_CPU, ""), key[2])
+        data = self._shipped.load(key)
+        if data is not None:
+            data = self._impl.rebuild(target_context, data)
+        return data
+
+
+# ------------------------------------------------------------------------------ the first-use notice
+#: what a cold first use costs, for the notice: CPU seconds on a 2-core AMD EPYC (bench/coldstart.py)
+_COLD_CPU = "about 45 s of CPU for an environment's first reset and step, 1-2 minutes for make_vec's"
+_NOTICE = {"quiet": False, "shown": False}
+
+
+def quiet_compiles(quiet: bool = True) -> None:
+    """Do not print the first-use notice in this process (``python -m polyworld.warmup`` shows its own progress)."""
+    _NOTICE["quiet"] = quiet
+
+
+def cache_location() -> str:
+    """Where this process caches polyworld's kernels, in words (see the module docstring's list)."""
+    portable = os.environ.get(_PORTABLE_OUT)
+    if portable:
+        return portable
+    explicit = _explicit_root()
+    if explicit is not None:
+        return str(explicit)
+    if all(_writable(root / "__pycache__") for root in _package_roots()):
+        return "__pycache__ beside polyworld's sources (" + ", ".join(str(r) for r in _package_roots()) + ")"
+    return str(_user_cache_root())
+
+
+class _CompileNotice(nbevent.Listener):
+    """Prints one line on stderr when the first polyworld kernel of the process starts compiling."""
+
+    def on_start(self, event):
+        if _NOTICE["shown"] or _NOTICE["quiet"]:
+            return
+        dispatcher = event.data.get("dispatcher")
+        func = getattr(dispatcher, "py_func", None)
+        if func is None or not isinstance(getattr(dispatcher, "_cache", None), _ShippedFallbackCache):
+            return
+        _NOTICE["shown"] = True
+        name = f"{func.__module__}.{func.__qualname__}"
+        print(
+            f"polyworld: compiling numba kernels ({name} and what it calls; {_COLD_CPU}). "
+            f"This happens once: they are cached in {cache_location()}. "
+            "`python -m polyworld.warmup` compiles them all ahead of time.",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    def on_end(self, event):
+        pass
 
 
 def cache_dirs() -> list[Path]:

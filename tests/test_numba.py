@@ -17,7 +17,7 @@ import polyworld
 import polyworld.envs
 from polyworld import _numba
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 
 # One process: a batch GJK over two far-apart 8-gons.  _batch_distance_convex (batch.py)
 # calls _gjk2d_range (gjk.py), whose iteration cap is constants.GJK_MAX_ITERS.
@@ -165,3 +165,84 @@ def test_clear_cache_deletes_cache_files_from_every_place(tmp_path, monkeypatch)
         assert [p.name for p in d.iterdir()] == ["mod.cpython-311.pyc"]
     assert _numba.clear_cache() == 0
     assert polyworld.clear_cache is _numba.clear_cache
+
+
+NOTICE = "polyworld: compiling numba kernels"
+# One small kernel: the shape test behind pw.Polygon
+SHAPE = "import polyworld as pw\nprint(pw.Polygon([(0, 0), (2, 0), (1, 1)]).is_convex)\n"
+
+
+def _python(code: str, env_update: dict, pkg_root: Path | None = None) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh interpreter outside the checkout (polyworld from ``pkg_root`` when given)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "POLYWORLD_", "_POLYWORLD"))}
+    if pkg_root is not None:
+        env["PYTHONPATH"] = str(pkg_root)
+    env.update(env_update)
+    cwd = (pkg_root or Path(env_update.get("POLYWORLD_CACHE_DIR", ROOT))).parent
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return out
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing compiles without the JIT")
+def test_a_cold_start_says_what_compiles_once_and_a_warm_one_nothing(tmp_path):
+    """The first compilation of a process prints one line on stderr: what compiles, how long, that it is
+    once, where the cache lives; the next process loads the kernel from that cache and prints nothing."""
+    cache = tmp_path / "cache"
+    cold = _python(SHAPE, {"POLYWORLD_CACHE_DIR": str(cache), "POLYWORLD_SHIPPED_CACHE": "0"})
+    lines = [line for line in cold.stderr.splitlines() if NOTICE in line]
+    assert len(lines) == 1, cold.stderr
+    assert "_shape_kernel" in lines[0] and "once" in lines[0] and str(cache) in lines[0] and " s " in lines[0]
+    assert any(cache.rglob("*.nbi"))
+    warm = _python(SHAPE, {"POLYWORLD_CACHE_DIR": str(cache), "POLYWORLD_SHIPPED_CACHE": "0"})
+    assert NOTICE not in warm.stderr and warm.stdout == cold.stdout
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing compiles without the JIT")
+def test_quiet_compiles_silences_the_notice(tmp_path):
+    code = "from polyworld import _numba\n_numba.quiet_compiles()\n" + SHAPE
+    out = _python(code, {"POLYWORLD_CACHE_DIR": str(tmp_path), "POLYWORLD_SHIPPED_CACHE": "0"})
+    assert NOTICE not in out.stderr and any(tmp_path.rglob("*.nbi"))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="the cache needs the JIT")
+def test_the_shipped_kernels_serve_an_empty_cache_and_native_code_comes_first(tmp_path):
+    """Kernels compiled for the generic CPU into the package's _cache folder (as ``--portable`` does for
+    a wheel) load in a process of the native CPU whose own cache is empty: no compilation, no notice.
+    POLYWORLD_SHIPPED_CACHE=0 ignores them; once the native kernel is cached, it is the one loaded."""
+    pkg = tmp_path / "site"
+    shutil.copytree(Path(polyworld.__file__).parent, pkg / "polyworld", ignore=shutil.ignore_patterns("__pycache__", "_cache"))
+    if not (pkg / "polyworld" / "envs").exists():
+        shutil.copytree(ROOT / "envs", pkg / "polyworld" / "envs", ignore=shutil.ignore_patterns("__pycache__"))
+    shipped = pkg / "polyworld" / "_cache"
+    build = {"NUMBA_CPU_NAME": "generic", _numba._PORTABLE_OUT: str(shipped), "POLYWORLD_CACHE_DIR": str(tmp_path / "x")}
+    _python(PROBE, build, pkg)
+    assert {p.parent.relative_to(shipped).as_posix() for p in shipped.rglob("*.nbi")} >= {"polyworld/geometry"}
+    assert not (tmp_path / "x").exists()  # the portable build writes into its own folder only
+
+    user = tmp_path / "user"
+    first = _python(PROBE, {"POLYWORLD_CACHE_DIR": str(user)}, pkg)
+    got = json.loads(first.stdout.strip().splitlines()[-1])
+    assert got["hits"] == 1 and got["misses"] == 0 and NOTICE not in first.stderr
+    assert not any(user.rglob("*.nbc"))  # nothing compiled, nothing saved
+
+    off = _python(PROBE, {"POLYWORLD_CACHE_DIR": str(user), "POLYWORLD_SHIPPED_CACHE": "0"}, pkg)
+    native = json.loads(off.stdout.strip().splitlines()[-1])
+    assert native["misses"] == 1 and NOTICE in off.stderr and native["d"] == got["d"]
+    # the native entry is cached now, beside nothing else: the next process loads it, not the shipped one
+    for f in shipped.rglob("*.nbc"):
+        f.write_bytes(b"not a kernel")  # would fail to load if it were read
+    again = json.loads(_python(PROBE, {"POLYWORLD_CACHE_DIR": str(user)}, pkg).stdout.strip().splitlines()[-1])
+    assert again["hits"] == 1 and again["misses"] == 0 and again["d"] == got["d"]
+
+
+def test_shipped_folders_follow_the_installed_layout():
+    from polyworld.envs import _kernels
+    from polyworld.geometry import gjk
+
+    assert _numba._installed_folder(Path(_numba.__file__).resolve()) == "polyworld"
+    assert _numba._installed_folder(Path(gjk.__file__).resolve()) == "polyworld/geometry"
+    assert _numba._installed_folder(Path(_kernels.__file__).resolve()) == "polyworld/envs"
+    with pytest.raises(ValueError):
+        _numba._installed_folder(ROOT / "bench" / "ab.py")
