@@ -426,7 +426,7 @@ class _ShippedFallbackCache(caching.FunctionCache):
 
 # ------------------------------------------------------------------------------ the first-use notice
 #: what a cold first use costs, for the notice: CPU seconds on a 2-core AMD EPYC (bench/coldstart.py)
-_COLD_CPU = "about 45 s of CPU for an environment's first reset and step, 1-2 minutes for make_vec's"
+_COLD_CPU = "about 45 s of CPU before an environment's first step, more for make_vec's"
 _NOTICE = {"quiet": False, "shown": False}
 
 
