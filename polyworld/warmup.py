@@ -35,9 +35,9 @@ import subprocess
 import sys
 import time
 
-#: the groups a wheel ships compiled for any CPU (``--portable``): what the README's first lines,
-#: ``gym.make_vec`` and the demo's evaluation use
-EVERYDAY = ("navigate", "navigate-vector", "planner")
+#: the groups a wheel ships compiled for any CPU (``--portable``): what the README's first lines
+#: (the geometry calls and Navigate-v0), ``gym.make_vec`` and the demo's evaluation use
+EVERYDAY = ("geometry", "navigate", "navigate-vector", "planner")
 
 
 def _env_ids() -> list[str]:

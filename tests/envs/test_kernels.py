@@ -46,14 +46,14 @@ def test_the_vector_env_shares_the_scene_with_its_own_params():
 
 
 def test_the_warm_up_compiles_each_kernel_once():
-    """Every kernel the warm-up's everyday groups reach (vector and single env, task tables, planner) has one
+    """Every kernel the warm-up's environment groups reach (vector and single env, task tables, planner) has one
     compiled signature: call sites pass no literal constants (``0``, ``True``) and no mix of
     read-only and writable arrays, and the bundles come either named or plain, not both; each
     extra signature is a compilation of its own on a cold start.  In a fresh process, so that
     only the warm-up's calls count (loading from the cache lists the same signatures)."""
     code = (
         "import sys, polyworld.warmup as w\n"
-        "assert not w._run_here(list(w.EVERYDAY), None)\n"
+        "assert not w._run_here(['navigate', 'navigate-vector', 'planner'], None)\n"
         "from numba.core.registry import CPUDispatcher\n"
         "many = {f'{m.__name__}.{k}': [str(s) for s in v.signatures] for n, m in list(sys.modules.items())\n"
         "        if n.startswith('polyworld') for k, v in vars(m).items()\n"
