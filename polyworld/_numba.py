@@ -50,14 +50,15 @@ Where the cache lives, first match wins:
 
 **The shipped cache.** A wheel carries the kernels of everyday use already compiled,
 in ``polyworld/_cache/`` (``python -m polyworld.warmup --portable DIR`` writes them; the
-wheel's build runs it, see ``setup.py``).  They are compiled for numba's ``generic`` CPU
-(``NUMBA_CPU_NAME=generic``: the x86-64 baseline, no AVX), so they run on any machine
-of the wheel's platform.  numba's index keys every entry by the CPU's name and features
-(``CPUCodegen.magic_tuple``), so a process that compiles for its own CPU never finds a
-generic entry by itself: when a kernel is in none of the places above, the cache of
-each polyworld kernel (:class:`_ShippedFallbackCache`) looks it up in the shipped
-folder under the generic CPU's key, stamped and versioned like the others (the same
-sources, the same numba, the same Python).  Compiled code in the places above always
+wheel's build runs it, see ``setup.py``).  They are compiled for CPU levels rather than
+for one CPU (numba's ``NUMBA_CPU_NAME``, :data:`PORTABLE_CPUS`): on x86-64 for
+``x86-64-v3`` (AVX2, FMA) and for ``generic`` (the baseline, no AVX), so they run on
+any machine of the wheel's platform.  numba's index keys every entry by the CPU's name
+and features (``CPUCodegen.magic_tuple``), so a process that compiles for its own CPU
+never finds a shipped entry by itself: when a kernel is in none of the places above,
+the cache of each polyworld kernel (:class:`_ShippedFallbackCache`) looks it up in the
+shipped folder under the key of the best level this CPU runs, stamped and versioned
+like the others (the same sources, the same numba, the same Python).  Compiled code in the places above always
 comes first: ``python -m polyworld.warmup`` compiles native code there, and from then on
 the shipped kernels are not read.  ``POLYWORLD_SHIPPED_CACHE=0`` ignores them.
 
@@ -356,8 +357,35 @@ def _install_locator() -> None:
 
 
 # ------------------------------------------------------------------------------ the shipped cache
-#: the CPU the shipped kernels are compiled for (numba's NUMBA_CPU_NAME), with no extra features
-PORTABLE_CPU = "generic"
+#: the CPUs the shipped kernels are compiled for (numba's NUMBA_CPU_NAME, no extra features), best first:
+#: on x86-64, the x86-64-v3 level (AVX2, FMA, BMI1/2: Intel since 2013, AMD since 2015) and the baseline
+PORTABLE_CPUS = {"x86_64": ("x86-64-v3", "generic")}
+#: the features a CPU needs to run code compiled for each portable CPU level (LLVM's names)
+_LEVEL_FEATURES = {
+    "x86-64-v3": ("cx16", "popcnt", "sahf", "sse3", "sse4.1", "sse4.2", "ssse3",
+                  "avx", "avx2", "bmi", "bmi2", "f16c", "fma", "lzcnt", "movbe", "xsave"),  # fmt: skip
+    "generic": (),
+}
+
+
+def portable_cpus(arch: str | None = None) -> tuple[str, ...]:
+    """The CPU levels the shipped kernels are compiled for on ``arch`` (this machine's by default)."""
+    import platform
+
+    arch = arch or platform.machine()
+    return PORTABLE_CPUS.get({"AMD64": "x86_64", "amd64": "x86_64"}.get(arch, arch), ("generic",))
+
+
+@functools.lru_cache(maxsize=1)
+def _host_levels() -> tuple[str, ...]:
+    """The shipped CPU levels this machine runs, best first."""
+    from llvmlite import binding as ll
+
+    try:
+        have = {k for k, v in ll.get_host_cpu_features().items() if v}
+    except RuntimeError:  # LLVM cannot tell: the baseline only
+        have = set()
+    return tuple(cpu for cpu in portable_cpus() if set(_LEVEL_FEATURES.get(cpu, ("?",))) <= have)
 #: set by ``python -m polyworld.warmup --portable DIR`` in the process that compiles the shipped kernels
 _PORTABLE_OUT = "_POLYWORLD_PORTABLE_OUT"
 
@@ -394,11 +422,12 @@ def ignore_shipped() -> None:
 
 class _ShippedFallbackCache(caching.FunctionCache):
     """numba's per-function cache (under :class:`_StampedLocator`), which on a miss also reads the
-    shipped kernel compiled for :data:`PORTABLE_CPU` (see the module docstring).
+    shipped kernel compiled for the best of :func:`portable_cpus` that this CPU runs (see the
+    module docstring).
 
     numba keys an entry by ``(signature, codegen.magic_tuple(), bytecode hashes)``, the magic
     tuple being ``(target triple, CPU name, CPU features)``; the shipped entries were saved
-    under ``(triple, "generic", "")``, so the lookup swaps the middle of the key for that.
+    under ``(triple, level, "")``, so the lookup swaps the middle of the key for that.
     The shipped file is read only: whatever this process compiles is saved in the usual place.
     """
 
@@ -417,11 +446,11 @@ class _ShippedFallbackCache(caching.FunctionCache):
             return data
         triple, _, _ = target_context.codegen().magic_tuple()
         key = self._index_key(sig, target_context.codegen())
-        key = (key[0], (triple, PORTABLE_CPU, ""), key[2])
-        data = self._shipped.load(key)
-        if data is not None:
-            data = self._impl.rebuild(target_context, data)
-        return data
+        for level in _host_levels():
+            data = self._shipped.load((key[0], (triple, level, ""), key[2]))
+            if data is not None:
+                return self._impl.rebuild(target_context, data)
+        return None
 
 
 # ------------------------------------------------------------------------------ the first-use notice

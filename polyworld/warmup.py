@@ -19,9 +19,10 @@ the multi-robot environments; and the geometry functions of the public API, in 2
 3D.
 
 Kernels compiled here are native code for this machine's CPU.  A wheel also ships the
-everyday groups compiled for any CPU of its platform (``--portable DIR`` writes them,
-for numba's ``generic`` CPU; the wheel's build runs it): those serve a first use that
-finds nothing here, and this command replaces them with native code.
+everyday groups compiled for any CPU of its platform (``--portable DIR`` writes them for
+CPU levels, ``x86-64-v3`` and ``generic`` on x86-64; the wheel's build runs it): those
+serve a first use that finds nothing here, and this command replaces them with native
+code.
 
 Returns (as a process) 0 when every group compiled, 1 otherwise.
 """
@@ -236,14 +237,35 @@ def _run_jobs(names: list[str], jobs: int, bar: _Bar | None, env: dict | None = 
     return failed
 
 
+def _run_levels(names: list[str], out: str, bar: _Bar | None) -> list[str]:
+    """Compile the groups for every portable CPU level into ``out``: one process per level, all at once
+    (they share no work); returns the levels that failed."""
+    from polyworld import _numba
+
+    cmd = [sys.executable, "-m", "polyworld.warmup", "--quiet", "--only", *names]
+    running = {}
+    for cpu in _numba.portable_cpus():
+        env = dict(os.environ, NUMBA_CPU_NAME=cpu, NUMBA_CPU_FEATURES="", **{_numba._PORTABLE_OUT: out})
+        running[cpu] = subprocess.Popen(cmd, env=env)
+    if bar is not None:
+        bar.show(f"compiling {', '.join(names)} for CPU levels {', '.join(running)}")
+    failed = []
+    for cpu, p in running.items():
+        if p.wait() != 0:
+            failed.append(cpu)
+        if bar is not None:
+            bar.step(f"CPU level {cpu} done")
+    return failed
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m polyworld.warmup", description=__doc__.split("\n")[0])
     ap.add_argument("--only", nargs="+", metavar="GROUP", help="these groups only (see --list)")
     ap.add_argument("--list", action="store_true", help="list the groups and exit")
     ap.add_argument("--jobs", type=int, default=1, help="groups compiled in this many processes at once (default 1)")
     ap.add_argument("--portable", metavar="DIR",
-                    help="compile the everyday groups (or --only's) for numba's generic CPU into DIR, in the layout "
-                         "of a wheel's polyworld/_cache (the wheel's build uses it)")  # fmt: skip
+                    help="compile the everyday groups (or --only's) for each portable CPU level into DIR, in the "
+                         "layout of a wheel's polyworld/_cache, one process per level (the wheel's build uses it)")  # fmt: skip
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     table = groups()
@@ -261,11 +283,8 @@ def main(argv: list[str] | None = None) -> int:
     from polyworld import _numba
 
     if a.portable:
-        out = os.path.abspath(a.portable)
-        env = dict(os.environ, NUMBA_CPU_NAME=_numba.PORTABLE_CPU, NUMBA_CPU_FEATURES="", **{_numba._PORTABLE_OUT: out})
-        bar = _Bar(len(names))
-        failed = _run_jobs(names, a.jobs, bar, env)
-        where = out
+        failed = _run_levels(names, os.path.abspath(a.portable), None if a.quiet else _Bar(len(_numba.portable_cpus())))
+        where = os.path.abspath(a.portable)
     else:
         bar = None if a.quiet else _Bar(len(names))
         failed = _run_jobs(names, a.jobs, bar) if a.jobs > 1 else _run_here(names, bar)

@@ -246,3 +246,11 @@ def test_shipped_folders_follow_the_installed_layout():
     assert _numba._installed_folder(Path(_kernels.__file__).resolve()) == "polyworld/envs"
     with pytest.raises(ValueError):
         _numba._installed_folder(ROOT / "bench" / "ab.py")
+
+
+def test_the_shipped_levels_this_cpu_runs_end_with_the_baseline():
+    levels = _numba._host_levels()
+    assert levels and levels[-1] == "generic" and set(levels) <= set(_numba.portable_cpus())
+    assert _numba.portable_cpus("x86_64") == ("x86-64-v3", "generic")
+    assert _numba.portable_cpus("aarch64") == ("generic",)
+    assert all(cpu in _numba._LEVEL_FEATURES for cpu in _numba.portable_cpus("x86_64"))

@@ -73,11 +73,16 @@ def copy_kernel_cache(site: Path) -> int:
 @pytest.mark.slow
 def test_wheel_installs_and_serves_every_id_from_outside_the_repository(tmp_path):
     wheels = tmp_path / "wheels"
+    # a pure wheel, without the shipped kernels (setup.py; their loading is tested in tests/test_numba.py):
+    # compiling them for every CPU level would take minutes; this test copies the checkout's cache instead
+    build_env = dict(os.environ, POLYWORLD_SHIP_KERNELS="0")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels),
-                    str(ROOT)], check=True, capture_output=True, timeout=600)
+                    str(ROOT)], check=True, capture_output=True, timeout=600, env=build_env)  # fmt: skip
     (whl,) = wheels.glob("polyworld-*.whl")
+    assert whl.name.endswith("-py3-none-any.whl"), whl.name
     names = zipfile.ZipFile(whl).namelist()
     assert "polyworld/py.typed" in names and "polyworld/envs/navigate.py" in names
+    assert not any(n.startswith("polyworld/_cache/") for n in names)
     assert not any(n.startswith(("envs/", "tests/", "agents/")) for n in names)
     site = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
