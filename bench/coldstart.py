@@ -75,9 +75,13 @@ CASES = {
 }
 
 
+#: the children run outside the checkout, so that ``python -c`` imports the interpreter's polyworld, not ./polyworld
+OUTSIDE = tempfile.gettempdir()
+
+
 def _has_shipped(python: str) -> bool:
     code = "from polyworld import _numba; print(any(_numba.shipped_dir().rglob('*.nbi')))"
-    out = subprocess.run([python, "-c", code], capture_output=True, text=True)
+    out = subprocess.run([python, "-c", code], capture_output=True, text=True, cwd=OUTSIDE)
     return out.returncode == 0 and out.stdout.strip() == "True"
 
 
@@ -97,7 +101,7 @@ def run_case(name: str, python: str, caches: dict) -> dict:
             env["POLYWORLD_SHIPPED_CACHE"] = "0"
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = subprocess.run([python, "-c", CHILD, stmt, env_id, kind], env=env, capture_output=True, text=True)
+    out = subprocess.run([python, "-c", CHILD, stmt, env_id, kind], env=env, capture_output=True, text=True, cwd=OUTSIDE)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
