@@ -58,9 +58,10 @@ and features (``CPUCodegen.magic_tuple``), so a process that compiles for its ow
 never finds a shipped entry by itself: when a kernel is in none of the places above,
 the cache of each polyworld kernel (:class:`_ShippedFallbackCache`) looks it up in the
 shipped folder under the key of the best level this CPU runs, stamped and versioned
-like the others (the same sources, the same numba, the same Python).  Compiled code in the places above always
-comes first: ``python -m polyworld.warmup`` compiles native code there, and from then on
-the shipped kernels are not read.  ``POLYWORLD_SHIPPED_CACHE=0`` ignores them.
+like the others (the same sources, the same numba, the same Python).  Compiled code in
+the places above always comes first: ``python -m polyworld.warmup`` compiles native
+code there, and from then on the shipped kernels are not read.
+``POLYWORLD_SHIPPED_CACHE=0`` ignores them.
 
 **First use.** The first compilation in a process prints one line on stderr (what
 compiles, about how long it takes, that it happens once, where the cache lives), so that
@@ -74,11 +75,10 @@ import hashlib
 import importlib.util
 import inspect
 import os
+import sys
 import tempfile
 import threading
 from pathlib import Path
-
-import sys
 
 import numba
 from llvmlite import ir
@@ -88,7 +88,8 @@ from numba.core import types as nbtypes
 from numba.core.dispatcher import Dispatcher
 from numba.extending import intrinsic
 
-__all__ = ["kernel", "bound", "clear_cache", "cache_dirs", "source_stamp", "shipped_dir", "cache_location", "quiet_compiles"]
+__all__ = ["kernel", "bound", "clear_cache", "cache_dirs", "source_stamp", "shipped_dir", "cache_location",
+           "quiet_compiles"]  # fmt: skip
 
 #: numba versions whose private ``_nrt`` option polyworld was tested with; the bound in
 #: ``pyproject.toml`` is the same.
@@ -386,6 +387,8 @@ def _host_levels() -> tuple[str, ...]:
     except RuntimeError:  # LLVM cannot tell: the baseline only
         have = set()
     return tuple(cpu for cpu in portable_cpus() if set(_LEVEL_FEATURES.get(cpu, ("?",))) <= have)
+
+
 #: set by ``python -m polyworld.warmup --portable DIR`` in the process that compiles the shipped kernels
 _PORTABLE_OUT = "_POLYWORLD_PORTABLE_OUT"
 
@@ -454,7 +457,7 @@ class _ShippedFallbackCache(caching.FunctionCache):
 
 
 # ------------------------------------------------------------------------------ the first-use notice
-#: what a cold first use costs, for the notice: CPU seconds on a 2-core AMD EPYC (bench/coldstart.py)
+#: what a cold first use costs, for the notice (bench/coldstart.py's compile cases on a 2-core AMD EPYC)
 _COLD_CPU = "about 45 s of CPU before an environment's first step, more for make_vec's"
 _NOTICE = {"quiet": False, "shown": False}
 
@@ -497,7 +500,7 @@ class _CompileNotice(nbevent.Listener):
             flush=True,
         )
 
-    def on_end(self, event):
+    def on_end(self, event):  # the line is printed at the start; nothing to add at the end
         pass
 
 
