@@ -14,6 +14,7 @@ wheel's build installs, for this step alone.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -33,10 +34,12 @@ class BuildWithKernels(build_py):
         if not _ship_kernels() or getattr(self, "editable_mode", False):
             return
         lib = Path(self.build_lib).resolve()
+        cache = lib / "polyworld" / "_cache"
+        shutil.rmtree(cache, ignore_errors=True)  # a previous build's kernels, for other sources
         env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "POLYWORLD_"))}
         env["PYTHONPATH"] = str(lib)
-        subprocess.run([sys.executable, "-m", "polyworld.warmup", "--portable", str(lib / "polyworld" / "_cache")],
-                       env=env, cwd=lib, check=True)  # fmt: skip
+        subprocess.run([sys.executable, "-m", "polyworld.warmup", "--portable", str(cache)], env=env, cwd=lib,
+                       check=True)  # fmt: skip
 
 
 class KernelDistribution(Distribution):
