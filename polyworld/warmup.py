@@ -9,7 +9,7 @@ progress bar on stderr::
     python -m polyworld.warmup              # every group below, native code for this CPU
     python -m polyworld.warmup --list       # the groups
     python -m polyworld.warmup --only navigate navigate-vector planner
-    python -m polyworld.warmup --jobs 2     # groups in 2 processes at once (more CPU, less wall time)
+    python -m polyworld.warmup --jobs 2     # groups in 2 processes at once (see below)
 
 The groups: each registered environment ID made with ``gym.make`` and with
 ``gym.make_vec``, reset and stepped (float32 actions, as ``action_space.sample()`` and
@@ -17,6 +17,12 @@ stable-baselines3 give them); the planner behind ``expert_action``,
 ``shortest_path_length`` and resets on a task of the caller's; the image observation;
 the multi-robot environments; and the geometry functions of the public API, in 2D and
 3D.
+
+Groups share kernels (the task tables, the pair distances), and processes do not share
+what they compile, so ``--jobs`` pays for the shared ones once per process: on the 2
+shared cores of the project's machine, ``--only navigate navigate-vector planner`` took
+110 s of CPU and 389 s with ``--jobs 2`` against 79 s of CPU and 281 s with one job (load
+5-11).  It shortens the wait only on idle cores.
 
 Kernels compiled here are native code for this machine's CPU.  A wheel also ships the
 everyday groups compiled for any CPU of its platform (``--portable DIR`` writes them for
