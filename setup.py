@@ -4,8 +4,9 @@ After setuptools copies the sources into the build folder, ``python -m polyworld
 --portable`` compiles the everyday kernels there for portable CPU levels (on x86-64,
 ``x86-64-v3`` and numba's ``generic``), so that a first use of the installed wheel loads
 them instead of compiling for a minute (:mod:`polyworld._numba`, "The shipped cache").
-The wheel is then specific to the platform and the Python version that compiled them.  Editable installs skip it (a checkout compiles into its
-``__pycache__``, or ``make`` runs the native warm-up); so does a build with
+The wheel is then specific to the platform and the Python version that compiled them.
+Editable installs skip it (a checkout compiles into its ``__pycache__``, or
+``python -m polyworld.warmup`` compiles native code); so does a build with
 ``POLYWORLD_SHIP_KERNELS=0``, which gives a pure wheel without ``_cache``.
 The build backend (``build_backend.py``) adds numba, numpy and gymnasium to what a
 wheel's build installs, for this step alone.

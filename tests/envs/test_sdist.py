@@ -8,6 +8,7 @@ sources as a checkout that ran has them.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -48,7 +49,10 @@ def test_sdist_and_wheel_carry_no_models(tmp_path):
     (src / "polyworld" / "__pycache__" / "gjk._gjk2d-1.py311.nbi").write_bytes(b"planted")
     out = tmp_path / "dist"
     out.mkdir()
-    r = subprocess.run([sys.executable, "-c", BUILD, str(out)], cwd=src, capture_output=True, text=True, timeout=600)
+    # a pure wheel (POLYWORLD_SHIP_KERNELS=0, setup.py): the kernels a release ships are compiled on purpose,
+    # and what this test looks for is the checkout's own cache files leaking into a distribution
+    env = dict(os.environ, POLYWORLD_SHIP_KERNELS="0")
+    r = subprocess.run([sys.executable, "-c", BUILD, str(out)], cwd=src, env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     (sdist,) = out.glob("*.tar.gz")
     (wheel,) = out.glob("*.whl")
