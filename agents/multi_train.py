@@ -42,6 +42,7 @@ import numpy as np
 import tyro
 
 import polyworld.multi
+from polyworld._io import atomic_path, atomic_write_text
 
 
 @dataclass
@@ -80,6 +81,14 @@ class Args:
     """torch CPU threads (1: the machine is shared)"""
     frame_step: int = 35
     """save the frame (render_mode="rgb_array") of this step of one deterministic episode as frame_step<N>.png (0: none)"""
+    checkpoint_freq: int | None = None
+    """save a checkpoint (agents/checkpoint.py) every this many slot-steps (default: a tenth of total_timesteps; 0: none)"""
+    resume: str | None = None
+    """continue the killed run in this folder from its last checkpoint, with the arguments it was started with"""
+
+
+#: Arguments that a resumed run may change: where it runs and what it prints, not what it trains.
+RESUME_FREE = ("resume", "run_dir", "torch_threads")
 
 
 def make_vec_env(args: Args):
@@ -102,16 +111,40 @@ def make_model(args: Args, vec):
                      verbose=0)  # fmt: skip
 
 
-def train(args: Args, callback=None):
-    """Make the VecEnv and the model and run ``model.learn(total_timesteps, callback=callback)``.
+def checkpoint_freq(args: Args) -> int:
+    """Slot-steps between checkpoints: ``args.checkpoint_freq``, by default a tenth of the run (0: none)."""
+    if args.checkpoint_freq is None:
+        return max(1, args.total_timesteps // 10)
+    return args.checkpoint_freq
 
-    Returns ``(model, wall seconds, CPU seconds of the process)`` of the ``learn`` call
-    (the CPU time is the figure to compare on a shared machine).
+
+def train(args: Args, callback=None, run: Path | None = None):
+    """Make the VecEnv and the model and train to ``args.total_timesteps`` (``model.learn`` with ``callback``).
+
+    With ``run``, checkpoints go to ``run/checkpoints`` every :func:`checkpoint_freq` slot-steps,
+    and ``args.resume`` continues from the last one there (the VecEnv reseeded with ``seed +
+    steps``, so that it does not replay the first episodes).  Returns ``(model, wall seconds, CPU
+    seconds of the process)`` of the training (the CPU time is the figure to compare on a
+    shared machine).
     """
+    import checkpoint
+
+    from polyworld.envs.multi_vector import MaskedPPO
+
     vec = make_vec_env(args)
-    model = make_model(args, vec)
+    ckpt = checkpoint.latest_checkpoint(run) if run is not None and args.resume else None
+    if ckpt is not None:
+        vec.seed(args.seed + ckpt.timesteps)
+        model = checkpoint.load_checkpoint(ckpt, MaskedPPO, vec)
+        print(f"resuming {run} from its checkpoint at {ckpt.timesteps} steps", flush=True)
+    else:
+        model = make_model(args, vec)
+    callbacks = [] if callback is None else [callback]
+    freq = checkpoint_freq(args)
+    if run is not None and freq > 0:
+        callbacks.append(checkpoint.CheckpointCallback(run, freq))
     t0, c0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=args.total_timesteps, callback=callback)
+    checkpoint.continue_learning(model, args.total_timesteps, callback=callbacks)
     return model, time.perf_counter() - t0, time.process_time() - c0
 
 
@@ -253,23 +286,41 @@ def save_frame(model, make, step: int, path) -> Path:
 
 
 def main(args: Args, callback=None) -> dict:
+    import checkpoint
     import torch
 
     from polyworld.sim.planning import Planner
 
+    if args.checkpoint_freq is not None and (isinstance(args.checkpoint_freq, bool) or args.checkpoint_freq < 0):
+        raise SystemExit(f"checkpoint_freq (current value: {args.checkpoint_freq!r}) must be an integer >= 0 (0: no checkpoints)")
     torch.set_num_threads(args.torch_threads)
-    name = f"multi_ppo_{args.task or args.world}_k{args.num_robots}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
-    run = Path(args.run_dir or Path("runs") / name)
-    run.mkdir(parents=True, exist_ok=True)
-    (run / "args.json").write_text(json.dumps(asdict(args), indent=2))
-    (run / "command.txt").write_text(shlex.join([sys.executable, *sys.argv]) + "\n")
+    if args.resume:
+        run = Path(args.resume)
+        saved_file = run / "args.json"
+        if not saved_file.is_file():
+            raise SystemExit(f"resume (current value: {args.resume!r}) must be the folder of a multi_train run (no args.json there)")
+        if checkpoint.latest_checkpoint(run) is None:
+            raise SystemExit(f"resume (current value: {args.resume!r}): the run has no complete checkpoint to continue from")
+        saved = {k: v for k, v in json.loads(saved_file.read_text()).items() if k not in RESUME_FREE}
+        now = {k: v for k, v in asdict(args).items() if k not in RESUME_FREE}
+        diff = checkpoint.differences(saved, now)
+        if diff:
+            raise SystemExit(f"resume: the run was started with other arguments ({'; '.join(diff)}); "
+                             "resume with the same ones, or start a new run")
+    else:
+        name = f"multi_ppo_{args.task or args.world}_k{args.num_robots}_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
+        run = Path(args.run_dir or Path("runs") / name)
+        run.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(run / "args.json", json.dumps(asdict(args), indent=2))
+        atomic_write_text(run / "command.txt", shlex.join([sys.executable, *sys.argv]) + "\n")
 
     def make(**kw):
         return polyworld.multi.parallel_env(num_robots=args.num_robots, world=args.world, task=args.task,
                                             max_steps=args.max_steps, **kw)  # fmt: skip
 
-    model, wall, cpu = train(args, callback=callback)
-    model.save(run / "model.zip")
+    model, wall, cpu = train(args, callback=callback, run=run)
+    with atomic_path(run / "model.zip") as tmp:
+        model.save(tmp)
     env = make()
     planner = Planner(env.world, resolution=0.2, n_theta=8)
     reach = args.task is None  # drawn tasks: evaluate on those whose goals the planner reaches
@@ -288,7 +339,7 @@ def main(args: Args, callback=None) -> dict:
         results["ppo_jittered"] = evaluate(env, "ppo", args.eval_episodes, 20_000, model, jitter=j, planner=planner)
         results["planner_jittered"] = evaluate(env, "planner", args.eval_episodes, 20_000, jitter=j, planner=planner)
         results["random_jittered"] = evaluate(env, "random", args.eval_episodes, 20_000, jitter=j, planner=planner)
-    (run / "results.json").write_text(json.dumps(results, indent=2))
+    atomic_write_text(run / "results.json", json.dumps(results, indent=2))
     if args.frame_step > 0:
         save_frame(model, make, args.frame_step, run / f"frame_step{args.frame_step}.png")
     print(json.dumps(results, indent=2))

@@ -26,6 +26,7 @@ sys.path.insert(0, str(AGENTS))
 
 import checkpoint  # noqa: E402
 import common  # noqa: E402
+from processes import kill_after_checkpoints  # noqa: E402  (tests/ is on sys.path: tests/conftest.py)
 
 NAV = "polyworld/Navigate-v0"
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy", PYTHONHASHSEED="0")
@@ -37,27 +38,6 @@ PPO_ARGS = ["--env-id", NAV, "--algo", "ppo", "--seed", "5", "--n-envs", "4", "-
 SAC_ARGS = ["--env-id", NAV, "--algo", "sac", "--seed", "2", "--n-envs", "2", "--total-timesteps", "640",
             "--checkpoint-freq", "64", "--no-progress-bar", "--hp", "learning_starts=32", "batch_size=32",
             "buffer_size=4000", "policy_kwargs={net_arch: [32, 32]}"]
-
-
-def kill_after_checkpoints(cmd: list[str], n: int = 2, timeout: float = 240) -> subprocess.CompletedProcess:
-    """Run ``cmd``, SIGKILL it as soon as it has printed ``n`` checkpoint lines; return it (killed)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=ENV, cwd=ROOT)
-    out, seen, t0 = [], 0, time.monotonic()
-    try:
-        for line in proc.stdout:
-            out.append(line)
-            if line.startswith("checkpoint: "):
-                seen += 1
-                if seen == n:
-                    proc.send_signal(signal.SIGKILL)
-                    break
-            assert time.monotonic() - t0 < timeout, "".join(out)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait(timeout=60)
-    assert proc.returncode == -signal.SIGKILL, f"not killed ({proc.returncode}):\n" + "".join(out)
-    return subprocess.CompletedProcess(cmd, proc.returncode, "".join(out))
 
 
 def check_continued(run: Path, ckpt_rows: list[tuple], ckpt_steps: int, total: int, ran) -> dict:
@@ -77,7 +57,7 @@ def check_continued(run: Path, ckpt_rows: list[tuple], ckpt_steps: int, total: i
 @pytest.mark.slow
 def test_ppo_killed_after_its_second_checkpoint_resumes_to_the_end(tmp_path, run_main):
     run = tmp_path / "ppo"
-    killed = kill_after_checkpoints([sys.executable, str(AGENTS / "train.py"), *PPO_ARGS, "--run-dir", str(run)])
+    killed = kill_after_checkpoints([sys.executable, str(AGENTS / "train.py"), *PPO_ARGS, "--run-dir", str(run)], ENV)
     assert "checkpoint: 256 steps" in killed.stdout and "checkpoint: 512 steps" in killed.stdout
     assert not (run / "train.json").exists() and not (run / "model.zip").exists()  # killed indeed
     cks = checkpoint.list_checkpoints(run)
@@ -105,7 +85,7 @@ def test_ppo_killed_after_its_second_checkpoint_resumes_to_the_end(tmp_path, run
 @pytest.mark.slow
 def test_sac_resumes_with_its_replay_buffer(tmp_path, run_main):
     run = tmp_path / "sac"
-    killed = kill_after_checkpoints([sys.executable, str(AGENTS / "train.py"), *SAC_ARGS, "--run-dir", str(run)])
+    killed = kill_after_checkpoints([sys.executable, str(AGENTS / "train.py"), *SAC_ARGS, "--run-dir", str(run)], ENV)
     assert "replay buffer 64 of 4,000 transitions" in killed.stdout  # the size, at each save
     last = checkpoint.latest_checkpoint(run)
     rb = last.state["replay_buffer"]

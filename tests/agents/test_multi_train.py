@@ -4,7 +4,10 @@ robots' masks, and MaskedPPO training on real transitions only."""
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +19,9 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "agents"))
 
+import checkpoint  # noqa: E402
 import multi_train  # noqa: E402
+from processes import kill_after_checkpoints  # noqa: E402  (tests/ is on sys.path: tests/conftest.py)
 
 import polyworld.multi  # noqa: E402
 from polyworld.envs.multi_vector import MaskedPPO, MaskedRolloutBuffer, SB3MultiVecEnv  # noqa: E402
@@ -147,3 +152,38 @@ def test_vecenv_bad_actions_raise_naming_the_value():
     with pytest.raises(ValueError, match=r"must be finite .*environment 1, robot 1"):
         vec.step(bad)
     assert np.array_equal(venv.poses, P)
+
+
+#: 4 environments x 2 robots = 8 slots, rollouts of 16 steps: 128 slot-steps a rollout, a checkpoint every 256
+KILL_ARGS = ["--num-envs", "4", "--num-robots", "2", "--total-timesteps", "2048", "--n-steps", "16", "--batch-size", "64",
+             "--checkpoint-freq", "256", "--eval-episodes", "1", "--max-steps", "30", "--frame-step", "0",
+             "--eval-jitter", "0"]
+
+
+@pytest.mark.slow
+def test_a_killed_multi_train_resumes_from_its_checkpoint(tmp_path):
+    """SIGKILLed after its second checkpoint, ``--resume`` continues from the last one to total_timesteps."""
+    env = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")
+    script = str(ROOT / "agents" / "multi_train.py")
+    run = tmp_path / "run"
+    kill_after_checkpoints([sys.executable, script, *KILL_ARGS, "--run-dir", str(run)], env)
+    assert not (run / "results.json").exists()
+    last = checkpoint.latest_checkpoint(run)
+    assert last is not None and last.timesteps == 512
+    bad = subprocess.run([sys.executable, script, *KILL_ARGS, "--seed", "3", "--resume", str(run)], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert bad.returncode != 0 and "seed: 0 -> 3" in bad.stderr
+    ran = subprocess.run([sys.executable, script, *KILL_ARGS, "--resume", str(run)], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert ran.returncode == 0, ran.stdout[-2000:] + ran.stderr[-2000:]
+    assert f"from its checkpoint at {last.timesteps} steps" in ran.stdout
+    with zipfile.ZipFile(run / "model.zip") as z:
+        assert json.loads(z.read("data"))["num_timesteps"] == 2048
+    assert json.loads((run / "results.json").read_text())["total_timesteps"] == 2048
+
+
+def test_resume_of_a_folder_without_a_run_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="must be the folder of a multi_train run"):
+        multi_train.main(multi_train.Args(resume=str(tmp_path)))
+    with pytest.raises(SystemExit, match=r"checkpoint_freq \(current value: -1\)"):
+        multi_train.main(multi_train.Args(checkpoint_freq=-1, run_dir=str(tmp_path / "x")))
