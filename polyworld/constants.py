@@ -32,6 +32,7 @@ __all__ = [
     "ADVANCE_MAX_ITERS",
     "CONTACT_SKIN",
     "PLAN_MARGIN",
+    "LEVEL_CLEARANCE",
     "PLAN_MAX_EVALS",
     "EXPERT_HEADING_TOL",
     "EXPERT_POSITION_TOL",
@@ -131,6 +132,14 @@ CONTACT_SKIN = 1e-6
 #: 0.01 is 1e-3 of a default world and a tenth of the default lattice step; passages
 #: narrower than the robot plus 2 * PLAN_MARGIN are treated as closed.
 PLAN_MARGIN = 0.01
+
+#: Clearance in world units that the level families' certificates keep
+#: (polyworld.families): a site point's disk of radius ``robot radius +
+#: LEVEL_CLEARANCE`` touches nothing, and a door is wider than the robot's width plus
+#: twice it.  Twice PLAN_MARGIN, so that the lattice planner, which treats passages
+#: narrower than the robot plus 2 * PLAN_MARGIN as closed, finds every certified
+#: passage open too.
+LEVEL_CLEARANCE = 0.02
 
 #: Budget of clearance evaluations (GJK, seed F.5) for certifying one straight motion
 #: of the planner by bisection (conservative advancement).  A motion still uncertified

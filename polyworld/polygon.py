@@ -172,6 +172,15 @@ class Polygon:
         P._init_clean(V)
         return P
 
+    @classmethod
+    def _from_clean_parts(cls, V: np.ndarray, parts) -> "Polygon":
+        """Wrap an already valid CCW vertex array and a convex decomposition of it (valid CCW convex vertex
+        arrays with disjoint interiors whose union is the polygon), neither re-checked: :meth:`convex_parts`
+        returns those parts (generators that place a decomposed template shape)."""
+        P = cls._from_clean(V)
+        P._parts = (P,) if P._convex else tuple(cls._from_clean(Q) for Q in parts)
+        return P
+
     def __getstate__(self):
         return {"vertices": np.array(self._v)}
 

@@ -249,12 +249,14 @@ class World:
             raise ValueError(f"name (current value: {name!r}) must be a string")
         W = WALL_THICKNESS
         xmin, ymin, xmax, ymax = b
-        walls = (
-            Polygon([(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)]),  # bottom
-            Polygon([(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)]),  # right
-            Polygon([(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)]),  # top
-            Polygon([(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)]),  # left
-        )
+        # four boxes, CCW from their lower left corner, of positive area (xmin < xmax, ymin < ymax): valid as
+        # they are (what Polygon's checks would return, without their cost on every world of a level family)
+        walls = tuple(Polygon._from_clean(np.array(V, dtype=np.float64)) for V in (
+            [(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)],  # bottom
+            [(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)],  # right
+            [(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)],  # top
+            [(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)],  # left
+        ))  # fmt: skip
         object.__setattr__(self, "_obstacles", obs)
         object.__setattr__(self, "_bounds", b)
         object.__setattr__(self, "_robot", R)

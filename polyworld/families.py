@@ -1,0 +1,774 @@
+"""Level families: seeded generators of certified worlds, one world per level index.
+
+A family is a pure function of (its parameters, the robot, a level index ``k >= 0``)
+to a :class:`Level`: a :class:`polyworld.world.World` and its *sites*, the regions
+where the robot's reference point may stand at any heading.  The numpy Generator of
+level ``k`` is seeded by ``numpy.random.SeedSequence`` from integers only: the
+family's code, ``k`` and the parameters' IEEE-754 bit patterns (:func:`level_entropy`),
+so a level is the same world bit for bit in every process and, with the same
+versions of numpy and polyworld, on every machine.  Nothing depends on ``hash()`` or
+on set order.  The robot sizes what must fit it (passages, doors) but not the draws:
+level ``k`` of a family has one layout for every robot.
+
+========== =================================================================================
+``clutter`` convex and non-convex obstacles (:meth:`World.generate`'s shapes) at an area
+            density, every passage at least ``min_gap`` wide
+``mazes``   a random perfect maze (randomized depth-first search) of ``cells`` x ``cells``
+            cells, corridors ``corridor`` wide between walls ``wall`` thick
+``rooms``   a grid of ``rooms`` x ``rooms`` rooms joined by doors along a random spanning
+            tree (and extra doors with probability ``loops``); a door is narrow with
+            probability ``narrow``: narrower than the robot's length and wider than its
+            width, so that the robot passes only turned across it (the piano's gap)
+========== =================================================================================
+
+Certification by construction
+-----------------------------
+Every level comes with its sites: axis-aligned rectangles ``sites`` (rows ``x0, y0,
+x1, y1``) minus closed disks ``holes`` (rows ``cx, cy, rho``), such that the closed
+disk of radius ``r + LEVEL_CLEARANCE`` about any site point (``r`` the robot's radius
+about its reference point, :attr:`Polygon.radius`) touches no obstacle and no wall.
+The robot lies inside the disk of radius ``r`` about its reference point at every
+heading, so at a site point it is collision-free at every heading and may turn in
+place.  Each family's docstring proves that its sites are *connected for the robot*:
+between any two site points there is a collision-free motion.  A task whose start and
+goal both lie on sites (:func:`draw_task`, which also runs the exact contact test of
+seed F.2 on both poses, :func:`polyworld.planning._pose_free`) is therefore feasible:
+turn in place at the start, follow the connecting motion, turn at the goal.  The
+lattice planner (:class:`polyworld.planning.Planner`) finds such paths too; the tests
+plan a sample of the levels with it.
+
+Examples
+--------
+>>> fam = family("mazes", cells=5)
+>>> lvl = fam.level("box", 3)
+>>> lvl.world == family("mazes", cells=5).level("box", 3).world
+True
+>>> lvl.sites.shape
+(25, 4)
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections import namedtuple
+
+import numpy as np
+
+from polyworld._numba import kernel
+from polyworld.constants import LEVEL_CLEARANCE
+from polyworld.planning import _pose_free
+from polyworld.polygon import Polygon
+from polyworld.tasks import GOAL_TRIES, START_TRIES, _draw_index, _draw_uniform
+from polyworld.world import World, _extent, _shape
+from polyworld.world import _as_robot as _as_robot_polygon
+
+__all__ = ["FAMILIES", "Level", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
+           "draw_task", "draw_level_index", "SITE_TRIES"]  # fmt: skip
+
+#: The family names of :func:`family`.
+FAMILIES = ("clutter", "mazes", "rooms")
+#: The first word of every level's seed entropy, per family (never reorder: it would change every level).
+_FAMILY_CODES = {"clutter": 1, "mazes": 2, "rooms": 3}
+#: Point draws per site point before a task draw starts over (rejection from the holes).
+SITE_TRIES = 64
+#: Levels per draw of an unbounded level range (``num_levels = 0``): 2**62, two 31-bit draws of the stream.
+UNBOUNDED_LEVELS = 2**62
+
+#: A level: its world, its sites (rectangles, minus holes; see the module docstring), its index and family.
+Level = namedtuple("Level", ["world", "sites", "holes", "index", "family"])
+
+
+# ------------------------------------------------------------------------------ seeds
+def _float_word(x: float) -> int:
+    """The IEEE-754 bit pattern of ``x`` as an unsigned 64-bit integer (exact, machine independent)."""
+    return struct.unpack("<Q", struct.pack("<d", float(x)))[0]
+
+
+def level_entropy(name: str, words, level: int) -> list:
+    """The integers that seed level ``level`` of family ``name`` with parameter words ``words``.
+
+    ``[family code, level, *words]``: floats as their IEEE-754 bit patterns, integers
+    as themselves (:meth:`Family.words`).  ``numpy.random.SeedSequence`` of this list
+    seeds the level's Generator; it is arithmetic on integers, so the same in every process.
+    """
+    return [_FAMILY_CODES[name], int(level)] + [int(w) for w in words]
+
+
+def _int_param(name, value, lo, hi=None) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo or (hi is not None and value > hi):
+        allowed = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+        raise ValueError(f"{name} (current value: {value!r}) must be {allowed}")
+    return int(value)
+
+
+def _float_param(name, value, lo, hi, lo_open=False, hi_open=False) -> float:
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    v = float(value) if ok else math.nan
+    if not (math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)):
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name} (current value: {value!r}) must be a number in {lb}{lo}, {hi}{rb}")
+    return v
+
+
+def robot_strip(robot) -> tuple:
+    """``(length, width, nx, ny, s0)`` of a robot polygon (local frame).
+
+    ``length`` is its diameter and ``width`` its smallest width (:func:`polyworld.world._extent`);
+    the robot lies in the strip ``|n . p - s0| <= width / 2`` of unit normal ``n = (nx,
+    ny)`` (an edge normal of its convex hull: rotating calipers, Toussaint 1983) and
+    offset ``s0`` from its reference point.
+    """
+    R = _as_robot(robot)
+    key = R.vertices.tobytes()
+    got = _STRIPS.get(key)
+    if got is not None:
+        return got
+    length, width = _extent(R)
+    V = R.vertices
+    best = (math.inf, 0.0, 0.0, 0.0)
+    n = V.shape[0]
+    for i in range(n):
+        e = V[(i + 1) % n] - V[i]
+        L = math.hypot(e[0], e[1])
+        nx, ny = e[1] / L, -e[0] / L
+        proj = V @ np.array([nx, ny])
+        w = float(proj.max() - proj.min())
+        if w < best[0]:
+            best = (w, nx, ny, 0.5 * float(proj.max() + proj.min()))
+    got = _STRIPS[key] = (length, width, best[1], best[2], best[3])
+    return got
+
+
+#: :func:`robot_strip` by robot vertices (bytes), computed once per process.
+_STRIPS: dict = {}
+
+
+# ------------------------------------------------------------------------------ families
+class Family:
+    """A level family: validated parameters and :meth:`level` (subclasses: :class:`Clutter`, :class:`Mazes`, :class:`Rooms`)."""
+
+    name = ""
+    #: the parameter names, in the order of :meth:`words`
+    params: tuple = ()
+
+    def words(self) -> list:
+        """The parameters as integers (floats by bit pattern) for :func:`level_entropy`."""
+        out = []
+        for p in self.params:
+            v = getattr(self, p)
+            out.append(_float_word(v) if isinstance(v, float) else int(v))
+        return out
+
+    def rng(self, level: int) -> np.random.Generator:
+        """The numpy Generator of level ``level`` (see :func:`level_entropy`)."""
+        return np.random.default_rng(np.random.SeedSequence(level_entropy(self.name, self.words(), level)))
+
+    def check(self, robot) -> None:
+        """Raise ValueError when the robot cannot be certified on this family's levels (its size)."""
+
+    def level(self, robot, level: int) -> Level:
+        """Level ``level`` (an integer >= 0) of this family for ``robot`` (a preset name or polygon)."""
+        raise NotImplementedError
+
+    def world(self, robot, level: int) -> World:
+        """The world of :meth:`level`."""
+        return self.level(robot, level).world
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{p}={getattr(self, p)!r}" for p in self.params)
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other):
+        return type(self) is type(other) and self.words() == other.words()
+
+    def __hash__(self):
+        return hash((self.name, tuple(self.words())))
+
+
+#: Robot presets by name, built once per process (a preset is an immutable Polygon).
+_PRESETS: dict = {}
+
+
+def _as_robot(robot) -> Polygon:
+    """:func:`polyworld.world._as_robot`, with the presets built once."""
+    if isinstance(robot, str):
+        got = _PRESETS.get(robot)
+        if got is None:
+            got = _PRESETS[robot] = _as_robot_polygon(robot)
+        return got
+    return _as_robot_polygon(robot)
+
+
+def _check_level(level) -> int:
+    if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or level < 0:
+        raise ValueError(f"level (current value: {level!r}) must be an integer >= 0")
+    return int(level)
+
+
+def _bar(x0, y0, x1, y1) -> Polygon:
+    return Polygon._from_clean(np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], dtype=np.float64))
+
+
+def _perfect_tree(rng, nx: int, ny: int):
+    """A random spanning tree of the ``nx`` x ``ny`` grid graph by randomized depth-first search.
+
+    Returns ``(right, up)``: ``right[i, j]`` True where cells ``(i, j)`` and ``(i + 1, j)``
+    are NOT joined, ``up[i, j]`` likewise for ``(i, j)`` and ``(i, j + 1)``.  A tree:
+    every cell is reached from ``(0, 0)`` along exactly one path (a perfect maze).  The
+    ``nx ny - 1`` choices of an unvisited neighbour take one uniform draw each, drawn
+    up front (``floor(u * count)``).
+    """
+    right = np.ones((nx - 1, ny), dtype=bool)
+    up = np.ones((nx, ny - 1), dtype=bool)
+    _tree_kernel(rng.random(nx * ny), right, up)
+    return right, up
+
+
+@kernel
+def _tree_kernel(u, right, up):
+    """The depth-first search of :func:`_perfect_tree` on the uniforms ``u`` (one per cell)."""
+    nx = up.shape[0]
+    ny = right.shape[1]
+    seen = np.zeros((nx, ny), dtype=np.bool_)
+    stack = np.empty((nx * ny, 2), dtype=np.int64)
+    top = 0
+    stack[0, 0] = 0
+    stack[0, 1] = 0
+    seen[0, 0] = True
+    step = 0
+    cand = np.empty((4, 2), dtype=np.int64)
+    while top >= 0:
+        i = stack[top, 0]
+        j = stack[top, 1]
+        m = 0
+        for d in range(4):
+            a = i + (1 if d == 0 else -1 if d == 1 else 0)
+            b = j + (1 if d == 2 else -1 if d == 3 else 0)
+            if 0 <= a < nx and 0 <= b < ny and not seen[a, b]:
+                cand[m, 0] = a
+                cand[m, 1] = b
+                m += 1
+        if m == 0:
+            top -= 1
+            continue
+        c = min(m - 1, int(u[step] * m))
+        step += 1
+        a = cand[c, 0]
+        b = cand[c, 1]
+        if a != i:
+            right[min(a, i), j] = False
+        else:
+            up[i, min(b, j)] = False
+        seen[a, b] = True
+        top += 1
+        stack[top, 0] = a
+        stack[top, 1] = b
+
+
+class Mazes(Family):
+    """Random perfect mazes: ``cells`` x ``cells`` square cells, corridors ``corridor`` wide, walls ``wall`` thick.
+
+    The cell pitch is ``p = corridor + wall`` and the world ``cells * p`` square (the
+    defaults: 5 cells of 2 units, a 10 x 10 world); the walls are bars ``wall`` thick
+    centred on the inner grid lines ``x = i p``, ``y = j p``, covering the junction
+    squares, and the cells' tree comes from :func:`_perfect_tree`.
+
+    Certification: cell ``(i, j)``'s free square is ``[i p + w/2, i p + w/2 +
+    corridor]`` in x (likewise y; the outer cells have ``w/2`` more up to the bounds).
+    Its site is that square shrunk by ``rho = r + LEVEL_CLEARANCE``, non-empty because
+    ``corridor > 2 rho`` (checked).  Two joined cells share an opening the full
+    corridor wide, so the disk of radius ``rho`` moving on the straight segment between
+    their centres stays inside the union of the two free squares and the opening (the
+    segment runs at distance ``corridor / 2 > rho`` from the walls on both sides): the
+    robot, inside that disk at every heading, moves from any site point to its cell's
+    centre (a convex site), along the tree's cell path, and to any other site point,
+    touching nothing.  The tree joins all cells, so all sites are connected.
+    """
+
+    name = "mazes"
+    params = ("cells", "corridor", "wall")
+
+    def __init__(self, cells: int = 5, corridor: float = 1.8, wall: float = 0.2):
+        self.cells = _int_param("cells", cells, 2, 64)
+        self.corridor = _float_param("corridor", corridor, 0.0, 100.0, lo_open=True)
+        self.wall = _float_param("wall", wall, 0.0, 100.0, lo_open=True)
+
+    def check(self, robot):
+        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
+        if not self.corridor > 2.0 * rho:
+            raise ValueError(
+                f"corridor (current value: {self.corridor!r}) must exceed the robot's diameter plus clearance "
+                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that it can turn in every cell"
+            )
+
+    def level(self, robot, level):
+        k = _check_level(level)
+        R = _as_robot(robot)
+        self.check(R)
+        n, c, t = self.cells, self.corridor, self.wall
+        p = c + t
+        h = 0.5 * t
+        size = n * p
+        right, up = _perfect_tree(self.rng(k), n, n)
+        bars = []
+        for i in range(n - 1):  # vertical lines x = (i + 1) p: runs of walls between (i, j) and (i + 1, j)
+            x = (i + 1) * p
+            j = 0
+            while j < n:
+                if right[i, j]:
+                    m = j
+                    while m + 1 < n and right[i, m + 1]:
+                        m += 1
+                    bars.append(_bar(x - h, max(0.0, j * p - h), x + h, min(size, (m + 1) * p + h)))
+                    j = m + 1
+                else:
+                    j += 1
+        for j in range(n - 1):  # horizontal lines y = (j + 1) p
+            y = (j + 1) * p
+            i = 0
+            while i < n:
+                if up[i, j]:
+                    m = i
+                    while m + 1 < n and up[m + 1, j]:
+                        m += 1
+                    bars.append(_bar(max(0.0, i * p - h), y - h, min(size, (m + 1) * p + h), y + h))
+                    i = m + 1
+                else:
+                    i += 1
+        rho = R.radius + LEVEL_CLEARANCE
+        lo = np.arange(n) * p + h + rho
+        hi = np.arange(n) * p + h + c - rho
+        ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
+        world = World(bars, (0.0, 0.0, size, size), R, name=f"mazes[{k}]")
+        return Level(world, sites, np.zeros((0, 3)), k, self)
+
+
+class Rooms(Family):
+    """``rooms`` x ``rooms`` rooms joined by doors, some narrow: passing one needs a turn.
+
+    The world is ``rooms * pitch`` square (the defaults: 3 rooms of 10/3 units, a 10 x 10
+    world); walls ``wall`` thick are centred on the inner grid lines.  The doors join
+    the rooms along a random spanning tree (:func:`_perfect_tree`) plus, on every other
+    inner wall, one more door with probability ``loops``.  A door is narrow with
+    probability ``narrow``: ``width + narrow_gap (length - width)`` wide, with the
+    robot's length (diameter) and smallest width of :func:`robot_strip`: a robot
+    turned along the wall cannot pass it; else ``door`` wide.
+
+    Certification: room ``(i, j)``'s site is its free square shrunk by ``rho = r +
+    LEVEL_CLEARANCE``.  Take a door in the wall between rooms A and B (say at ``x =
+    x_w``, crossed along x; the other case swaps the axes), its centre ``y_c``.  The
+    robot lies in the strip ``|n . p - s0| <= width / 2`` (:func:`robot_strip`); turned
+    so that ``n`` points along +y, its reference point on the line ``y = y_c - s0``
+    puts the whole robot within ``width / 2`` of ``y = y_c``, inside the door (the door
+    is wider than ``width + 2 LEVEL_CLEARANCE``, checked).  The door centre is drawn so
+    that this line crosses both sites (``y_c - s0`` at least ``rho`` from both rooms'
+    y-walls).  The motion: from a site point of A translate inside A's site (convex)
+    to the line, turn there, translate along the line into B's site.  While the
+    reference point lies on a site the disk of radius ``rho`` is free; between the
+    sites the robot lies within ``rho`` of the line in y, so it misses the y-walls
+    bounding A and B (``rho`` away), and within the strip, so it misses the door's wall
+    pieces; its x-extent stays ``rho`` inside the far walls of A and B.  Rooms joined
+    along the tree are all joined, so all sites are connected.
+    """
+
+    name = "rooms"
+    params = ("rooms", "size", "wall", "door", "narrow", "narrow_gap", "loops")
+
+    def __init__(self, rooms: int = 3, size: float = 10.0, wall: float = 0.2, door: float = 1.2, narrow: float = 0.5,
+                 narrow_gap: float = 0.5, loops: float = 0.25):  # fmt: skip
+        self.rooms = _int_param("rooms", rooms, 2, 32)
+        self.size = _float_param("size", size, 0.0, 1000.0, lo_open=True)
+        self.wall = _float_param("wall", wall, 0.0, 100.0, lo_open=True)
+        self.door = _float_param("door", door, 0.0, 100.0, lo_open=True)
+        self.narrow = _float_param("narrow", narrow, 0.0, 1.0)
+        self.narrow_gap = _float_param("narrow_gap", narrow_gap, 0.0, 1.0, lo_open=True, hi_open=True)
+        self.loops = _float_param("loops", loops, 0.0, 1.0)
+        if self.size / self.rooms <= self.wall:
+            raise ValueError(
+                f"wall (current value: {wall!r}) must be thinner than the room pitch size / rooms = {self.size / self.rooms!r}"
+            )
+
+    def _doors(self, R):
+        """``(narrow door width, wide door width, rho, |s0|)`` for robot ``R``; raises when a door cannot be passed."""
+        length, width, _nx, _ny, s0 = robot_strip(R)
+        rho = R.radius + LEVEL_CLEARANCE
+        dn = width + self.narrow_gap * (length - width)
+        if not dn > width + 2.0 * LEVEL_CLEARANCE:
+            raise ValueError(
+                f"narrow_gap (current value: {self.narrow_gap!r}) makes narrow doors {dn!r} wide: no wider than the robot's "
+                f"width {width!r} plus 2 LEVEL_CLEARANCE, so no robot pose can pass them; use a larger narrow_gap"
+            )
+        if not self.door > width + 2.0 * LEVEL_CLEARANCE:
+            raise ValueError(
+                f"door (current value: {self.door!r}) must exceed the robot's width plus 2 LEVEL_CLEARANCE = "
+                f"{width + 2.0 * LEVEL_CLEARANCE!r}: no robot pose could pass the door"
+            )
+        inner = self.size / self.rooms - self.wall
+        for name, dw in (("door", self.door), ("narrow door", dn)):
+            need = 2.0 * max(rho + abs(s0), 0.5 * dw)
+            if not inner > need:
+                raise ValueError(
+                    f"rooms (current value: {self.rooms!r}) leaves rooms {inner!r} wide inside, no wider than the "
+                    f"{need!r} that a {name} {dw!r} wide and the robot (radius + LEVEL_CLEARANCE = {rho!r}) need: "
+                    f"fewer rooms or a larger size"
+                )
+        return dn, self.door, rho, abs(s0)
+
+    def check(self, robot):
+        self._doors(_as_robot(robot))
+
+    def level(self, robot, level):
+        k = _check_level(level)
+        R = _as_robot(robot)
+        dn, dw, rho, s0 = self._doors(R)
+        n, t = self.rooms, self.wall
+        p = self.size / n
+        h = 0.5 * t
+        rng = self.rng(k)
+        right, up = _perfect_tree(rng, n, n)
+        # doors: the tree's walls (False in right/up), and the others with probability loops
+        extra_r = rng.uniform(size=right.shape) < self.loops
+        extra_u = rng.uniform(size=up.shape) < self.loops
+        u_narrow_r = rng.uniform(size=right.shape)
+        u_narrow_u = rng.uniform(size=up.shape)
+        u_pos_r = rng.uniform(size=right.shape)
+        u_pos_u = rng.uniform(size=up.shape)
+        bars = []
+
+        def wall_with_door(lo, hi, has_door, narrow_u, pos_u):
+            """The bar pieces (along the wall's own axis) of the inner wall over [lo, hi], minus its door."""
+            if not has_door:
+                return [(lo, hi)]
+            width = dn if narrow_u < self.narrow else dw
+            # the door centre: the crossing line y_c - s0 at least rho from both rooms' walls, the door inside the wall
+            a = lo + h + max(rho + s0, 0.5 * width)
+            b = hi - h - max(rho + s0, 0.5 * width)
+            c = a + pos_u * (b - a)
+            return [(lo, c - 0.5 * width), (c + 0.5 * width, hi)]
+
+        for i in range(n - 1):  # vertical walls x = (i + 1) p, one per room row j
+            x = (i + 1) * p
+            for j in range(n):
+                has = (not right[i, j]) or bool(extra_r[i, j])
+                for y0, y1 in wall_with_door(j * p, (j + 1) * p, has, u_narrow_r[i, j], u_pos_r[i, j]):
+                    bars.append(_bar(x - h, max(0.0, y0 - h) if y0 == j * p else y0, x + h,
+                                     min(self.size, y1 + h) if y1 == (j + 1) * p else y1))  # fmt: skip
+        for j in range(n - 1):  # horizontal walls y = (j + 1) p, one per room column i
+            y = (j + 1) * p
+            for i in range(n):
+                has = (not up[i, j]) or bool(extra_u[i, j])
+                for x0, x1 in wall_with_door(i * p, (i + 1) * p, has, u_narrow_u[i, j], u_pos_u[i, j]):
+                    bars.append(_bar(max(0.0, x0 - h) if x0 == i * p else x0, y - h,
+                                     min(self.size, x1 + h) if x1 == (i + 1) * p else x1, y + h))  # fmt: skip
+        lo = np.arange(n) * p + h + rho
+        hi = np.arange(1, n + 1) * p - h - rho
+        lo[0] = rho  # the outer rooms reach the bounds
+        hi[-1] = self.size - rho
+        ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
+        world = World(bars, (0.0, 0.0, self.size, self.size), R, name=f"rooms[{k}]")
+        return Level(world, sites, np.zeros((0, 3)), k, self)
+
+
+class Clutter(Family):
+    """Convex and non-convex obstacles at an area ``density``, every passage at least ``min_gap`` wide.
+
+    :meth:`World.generate` generalized: ``n = round(density * area / (pi E[r^2]))``
+    obstacle circles (``2 r`` uniform in ``[size_min, size_max]``, so ``E[r^2] = (hi^3 - lo^3) /
+    (12 (hi - lo))``, ``lo^2 / 4`` when ``lo = hi``) are placed in turn by rejection at
+    least ``min_gap`` apart and from the bounds (:func:`_place_kernel`, the rule of
+    :func:`polyworld.world._place_circles`, ``max_tries`` candidates each; the placing
+    stops at the first circle that finds no place, so ``density`` is a target, about
+    two thirds of it met at the default 0.1).  Each circle holds a random convex polygon
+    (the hull of 5-8 points spread round it) or, with probability ``nonconvex``, an L, T
+    or V shape (:func:`polyworld.world._shape`; its convex parts are the template's,
+    placed), rotated at random.  In a world of side ``size``.
+
+    Certification: the site is the bounds shrunk by ``rho = r + LEVEL_CLEARANCE`` minus
+    the holes, the circles grown by ``rho``.  ``min_gap > 2 rho`` (checked), so the holes
+    are pairwise disjoint (centres ``r_a + r_b + min_gap`` apart) and strictly inside
+    the site's rectangle (``min_gap - rho > rho`` from it).  A rectangle minus finitely
+    many pairwise disjoint closed disks strictly inside it is path-connected (go
+    straight and go round each disk in the way along a circle slightly larger than
+    it), and the disk of radius ``rho`` about every point of that region misses every
+    obstacle: all site points are connected for the robot at any heading.
+    """
+
+    name = "clutter"
+    params = ("density", "size_min", "size_max", "min_gap", "nonconvex", "size", "max_tries")
+
+    def __init__(self, density: float = 0.1, size_min: float = 0.5, size_max: float = 1.5, min_gap: float = 1.1,
+                 nonconvex: float = 1 / 3, size: float = 10.0, max_tries: int = 64):  # fmt: skip
+        self.density = _float_param("density", density, 0.0, 0.5)
+        self.size_min = _float_param("size_min", size_min, 0.0, 100.0, lo_open=True)
+        self.size_max = _float_param("size_max", size_max, self.size_min, 100.0)
+        self.min_gap = _float_param("min_gap", min_gap, 0.0, 100.0)
+        self.nonconvex = _float_param("nonconvex", nonconvex, 0.0, 1.0)
+        self.size = _float_param("size", size, 0.0, 1000.0, lo_open=True)
+        self.max_tries = _int_param("max_tries", max_tries, 1, 100_000)
+        if self.size <= 2.0 * self.min_gap + self.size_max:
+            raise ValueError(
+                f"size (current value: {size!r}) must exceed 2 min_gap + size_max = {2.0 * self.min_gap + self.size_max!r}"
+            )
+
+    @property
+    def n_obstacles(self) -> int:
+        """The obstacles asked for: ``round(density * size^2 / (pi E[r^2]))``."""
+        lo, hi = self.size_min, self.size_max
+        er2 = lo * lo / 4.0 if hi == lo else (hi**3 - lo**3) / (12.0 * (hi - lo))
+        return int(round(self.density * self.size * self.size / (math.pi * er2)))
+
+    def check(self, robot):
+        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
+        if not self.min_gap > 2.0 * rho:
+            raise ValueError(
+                f"min_gap (current value: {self.min_gap!r}) must exceed the robot's diameter plus clearance "
+                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that every passage lets it through at any heading"
+            )
+
+    def level(self, robot, level):
+        k = _check_level(level)
+        R = _as_robot(robot)
+        self.check(R)
+        rng = self.rng(k)
+        n, T = self.n_obstacles, self.max_tries
+        b = np.array([0.0, 0.0, self.size, self.size])
+        # every draw up front, in a fixed order: radii, centre candidates, shape kinds, turns, convex polygons
+        radii = 0.5 * rng.uniform(self.size_min, self.size_max, n)
+        U = rng.random((n, T, 2))
+        nonconvex = rng.random(n) < self.nonconvex
+        kinds = rng.integers(0, 3, n)
+        turns = rng.uniform(-math.pi, math.pi, n)
+        nverts = rng.integers(5, 9, n)
+        jitter = rng.uniform(-0.3, 0.3, (n, 8))
+        spread = rng.uniform(0.75, 1.0, (n, 8))
+        centres = np.zeros((n, 3))
+        placed = _place_kernel(radii, U, b, self.min_gap, centres)
+        centres = centres[:placed]
+        polys = []
+        hull = np.empty((8, 2))
+        for q in range(placed):
+            cx, cy, r = centres[q]
+            c, s_ = math.cos(turns[q]), math.sin(turns[q])
+            rot = np.array([[c, s_], [-s_, c]])
+            if nonconvex[q]:
+                V, parts = _template(int(kinds[q]))
+                polys.append(Polygon._from_clean_parts((V * r) @ rot + (cx, cy), [(Q * r) @ rot + (cx, cy) for Q in parts]))
+            else:
+                m = int(nverts[q])
+                t = (np.arange(m) + jitter[q, :m]) * (2.0 * math.pi / m)
+                P = np.column_stack([r * spread[q, :m] * np.cos(t), r * spread[q, :m] * np.sin(t)])
+                h = _star_hull(P, hull)
+                polys.append(Polygon._from_clean(hull[:h] @ rot + (cx, cy)))
+        rho = R.radius + LEVEL_CLEARANCE
+        sites = np.array([[rho, rho, self.size - rho, self.size - rho]])
+        holes = np.column_stack([centres[:, 0], centres[:, 1], centres[:, 2] + rho])
+        world = World(polys, tuple(b.tolist()), R, name=f"clutter[{k}]")
+        return Level(world, sites, holes, k, self)
+
+
+#: The L, T and V shapes of :func:`polyworld.world._shape` at unit radius and their convex parts (built on first use).
+_TEMPLATES: dict = {}
+
+
+def _template(kind: int):
+    """``(vertices, convex parts)`` of shape ``("L", "T", "V")[kind]`` at radius 1 (CCW, :meth:`Polygon.convex_parts`)."""
+    got = _TEMPLATES.get(kind)
+    if got is None:
+        P = Polygon(_shape(("L", "T", "V")[kind], 1.0))
+        got = (P.vertices, [Q.vertices for Q in P.convex_parts()])
+        _TEMPLATES[kind] = got
+    return got
+
+
+@kernel
+def _place_kernel(radii, U, b, gap, out):
+    """Place circles of ``radii`` in order, each at its first candidate ``U[k, t]`` (uniforms, mapped into the bounds
+    ``b`` shrunk by ``r + gap``) at least ``gap`` from every placed circle; stop at the first that finds no place.
+
+    :func:`polyworld.world._place_circles` on pre-drawn uniforms.  Writes ``(cx, cy, r)`` rows and returns how many.
+    """
+    n = radii.shape[0]
+    for k in range(n):
+        r = radii[k]
+        m = r + gap
+        if b[2] - b[0] < 2.0 * m or b[3] - b[1] < 2.0 * m:
+            return k
+        found = False
+        for t in range(U.shape[1]):
+            cx = b[0] + m + U[k, t, 0] * (b[2] - b[0] - 2.0 * m)
+            cy = b[1] + m + U[k, t, 1] * (b[3] - b[1] - 2.0 * m)
+            ok = True
+            for j in range(k):
+                if math.hypot(cx - out[j, 0], cy - out[j, 1]) < r + out[j, 2] + gap:
+                    ok = False
+                    break
+            if ok:
+                out[k, 0] = cx
+                out[k, 1] = cy
+                out[k, 2] = r
+                found = True
+                break
+        if not found:
+            return k
+    return n
+
+
+@kernel
+def _star_hull(P, out):
+    """The convex hull (CCW, collinear points dropped) of points ``P`` sorted by angle about an interior point.
+
+    Graham's scan (Graham 1972) from the point farthest from the origin, which is a hull
+    vertex; writes the hull into ``out`` and returns its size.
+    """
+    n = P.shape[0]
+    s = 0
+    best = -1.0
+    for i in range(n):
+        d = P[i, 0] * P[i, 0] + P[i, 1] * P[i, 1]
+        if d > best:
+            best = d
+            s = i
+    m = 0
+    for q in range(n + 1):
+        x = P[(s + q) % n, 0]
+        y = P[(s + q) % n, 1]
+        while m >= 2 and (out[m - 1, 0] - out[m - 2, 0]) * (y - out[m - 2, 1]) - (out[m - 1, 1] - out[m - 2, 1]) * (
+            x - out[m - 2, 0]
+        ) <= 0.0:
+            m -= 1
+        if q < n:
+            out[m, 0] = x
+            out[m, 1] = y
+            m += 1
+    return m
+
+
+_CLASSES = {"clutter": Clutter, "mazes": Mazes, "rooms": Rooms}
+
+
+def family(name: str, **params) -> Family:
+    """The family ``name`` of :data:`FAMILIES` with ``params`` (its constructor's; unknown ones raise ValueError)."""
+    if name not in _CLASSES:
+        raise ValueError(f"family (current value: {name!r}) must be one of {list(FAMILIES)}")
+    cls = _CLASSES[name]
+    extra = sorted(set(params) - set(cls.params))
+    if extra:
+        raise ValueError(f"family parameters {extra} (current values: {[params[e] for e in extra]!r}) are unknown to "
+                         f"{name!r}: the choices are {list(cls.params)}")  # fmt: skip
+    return cls(**params)
+
+
+# ------------------------------------------------------------------------------ tasks
+@kernel(numpy_errors=True)
+def _draw_site_point(S, sites, cum, holes, out):
+    """A point of the sites (area-weighted rectangle, uniform in it) outside every hole into ``out[0:2]``.
+
+    ``cum`` holds the rectangles' cumulative areas.  False after :data:`SITE_TRIES` draws in holes.
+    """
+    m = sites.shape[0]
+    for _ in range(SITE_TRIES):
+        u = _draw_uniform(S) * cum[m - 1]
+        k = 0
+        while k < m - 1 and cum[k] < u:
+            k += 1
+        x = sites[k, 0] + _draw_uniform(S) * (sites[k, 2] - sites[k, 0])
+        y = sites[k, 1] + _draw_uniform(S) * (sites[k, 3] - sites[k, 1])
+        free = True
+        for q in range(holes.shape[0]):
+            dx = x - holes[q, 0]
+            dy = y - holes[q, 1]
+            if dx * dx + dy * dy <= holes[q, 2] * holes[q, 2]:
+                free = False
+                break
+        if free:
+            out[0] = x
+            out[1] = y
+            return True
+    return False
+
+
+@kernel(numpy_errors=True)
+def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out, buf):
+    """Draw a task on a level's sites from stream ``S``: start ``out[0:3]``, goal ``out[3:6]``.
+
+    Start and goal are site points (:func:`_draw_site_point`) with headings uniform in
+    ``(-pi, pi)``, ``lo <= |goal - start| <= hi``, and both pass the exact contact test
+    (:func:`polyworld.planning._pose_free`).  Returns 0, or -2 when :data:`polyworld.tasks.START_TRIES`
+    starts found no goal.  Returns -1 if a site pose failed the contact test (a broken
+    certificate: never, the tests check).
+    """
+    for _ in range(START_TRIES):
+        if not _draw_site_point(S, sites, cum, holes, out[0:2]):
+            continue
+        out[2] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
+        if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[0], out[1], out[2], buf):
+            return -1
+        for _g in range(GOAL_TRIES):
+            if not _draw_site_point(S, sites, cum, holes, out[3:5]):
+                continue
+            d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
+            if d < lo or d > hi:
+                continue
+            out[5] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
+            if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[3], out[4], out[5], buf):
+                return -1
+            return 0
+    return -2
+
+
+class SiteTables:
+    """A level's arrays for :func:`draw_task`: sites, cumulative areas, holes, and the world's contact-test arrays."""
+
+    __slots__ = ("sites", "cum", "holes", "R", "roff", "rrad", "W", "woff", "wbox", "grid", "gcells", "bounds", "buf")
+
+    def __init__(self, level: Level):
+        w = level.world
+        self.sites = np.ascontiguousarray(level.sites, dtype=np.float64)
+        areas = (self.sites[:, 2] - self.sites[:, 0]) * (self.sites[:, 3] - self.sites[:, 1])
+        if self.sites.shape[0] == 0 or not np.all(areas > 0.0):
+            raise AssertionError(f"level {level.index} of {level.family!r} has an empty site")
+        self.cum = np.cumsum(areas)
+        self.holes = np.ascontiguousarray(level.holes, dtype=np.float64).reshape(-1, 3)
+        Rp = w.robot_packed
+        Wp = w.packed
+        self.R = np.ascontiguousarray(Rp.vertices)
+        self.roff = np.ascontiguousarray(Rp.offsets)
+        self.rrad = float(w.robot.radius)
+        self.W = np.ascontiguousarray(Wp.vertices)
+        self.woff = np.ascontiguousarray(Wp.offsets)
+        self.wbox = np.ascontiguousarray(w.part_boxes)
+        self.grid, self.gcells = w.part_grid
+        self.bounds = np.asarray(w.bounds, dtype=np.float64)
+        self.buf = np.empty_like(self.R)
+
+
+def draw_task(tables: SiteTables, stream, lo: float, hi: float) -> np.ndarray:
+    """A certified task ``(start pose, goal pose)`` (6 floats) on a level from MRG32k3a ``stream`` (advanced).
+
+    Within ``[lo, hi]`` straight-line distance when :data:`polyworld.tasks.START_TRIES`
+    starts find one; otherwise a second draw at any distance (deterministic: the same
+    stream).  Raises AssertionError on a broken certificate (a site pose in contact).
+    """
+    t = tables
+    out = np.empty(6)
+    for a, b in ((lo, hi), (0.0, math.inf)):
+        code = _draw_level_task(stream, a, b, t.sites, t.cum, t.holes, t.R, t.roff, t.rrad, t.W, t.woff, t.wbox,
+                                t.grid, t.gcells, t.bounds, out, t.buf)  # fmt: skip
+        if code == 0:
+            return out
+        if code == -1:
+            raise AssertionError(f"a site pose {out.tolist()} touches an obstacle: the level's certificate is broken")
+    raise AssertionError("no task on the level's sites")
+
+
+def draw_level_index(stream, start_level: int, num_levels: int) -> int:
+    """Level ``start_level + u``, ``u`` uniform in ``[0, num_levels)`` from ``stream`` (``0``: in ``[0, 2**62)``)."""
+    if num_levels > 0:
+        return int(start_level) + int(_draw_index(stream, num_levels))
+    a = int(_draw_index(stream, 2**31))
+    b = int(_draw_index(stream, 2**31))
+    return int(start_level) + (a << 31 | b)
