@@ -19,22 +19,18 @@ from gymnasium.utils import EzPickle
 from polyworld._checks import count, nonneg, positive
 from polyworld._numba import bound, kernel
 
-from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, REL_EPS, TOUCH_BAND, length_scale
-from polyworld.lidar import lidar_arrays
-from polyworld.motion import (  # fmt: skip
-    ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle, part_bounds, slots_for,
-)
-from polyworld.raster import part_halfplanes
+from polyworld.constants import CONTACT_SKIN, EXPERT_HEADING_TOL, EXPERT_POSITION_TOL, TOUCH_BAND
+from polyworld.motion import ACTION_DIM, DYNAMICS, _displacement, _move, _pair_distances, _place, _wrap_angle
 from polyworld.se2 import wrap_angle
 from polyworld.tasks import TASK_SETS, _draw_index, stream_state
 
 from ._kernels import (  # fmt: skip
-    N_CHANNELS, N_OUT, N_PARAMS, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
-    P_BONUS, P_DT, P_FH, P_FLANDMARKS, P_FQ, P_FX0, P_FY0, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R,
-    P_MARGIN, P_RADIUS, P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX,
-    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, Imaging, Scene, _navigate_reset_plain, _navigate_step_checked,
+    N_CHANNELS, N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_COST, O_GOAL_DIST, O_REWARD, O_SUCCESS,
+    P_FH, P_FLANDMARKS, P_FQ, P_FX0, P_FY0, P_GOAL_SCALE,
+    S_FROW, S_GX, S_GY, S_PATH, S_TH, S_X, S_Y, Buffers, _navigate_reset_plain, _navigate_step_checked,
     _observe_image, _sense_cutoff,
 )
+from ._scene import SceneSettings, build_scene
 
 __all__ = [
     "NavigateEnv", "NavigateGoalEnv", "ArgumentError", "ARGUMENTS", "DISCRETE_ACTIONS", "SHAPING", "ACTION_TYPES",
@@ -497,76 +493,11 @@ class NavigateEnv(gym.Env, EzPickle):
         else:
             self._geodesic = self.shaping == "geodesic"
 
-        # ---- packed geometry
-        W = self.world.packed
-        Rp = self.world.robot_packed
-        self._R = np.ascontiguousarray(Rp.vertices)
-        self._roff = np.ascontiguousarray(Rp.offsets)
-        self._W = np.ascontiguousarray(W.vertices)
-        self._woff = np.ascontiguousarray(W.offsets)
-        self._owner = np.ascontiguousarray(W.owner)
-        # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
-        assert np.all(np.diff(self._owner) >= 0), "packed world parts must be grouped by obstacle"
-        self._wb = part_bounds(self._W, self._woff)
-        self._radius = float(self.world.robot.radius)
-        self._npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)  # all (robot part, world part) pairs
-        self._RW = np.empty_like(self._R)
-        # the uniform grid over the world's parts (built once per world, shared through the world's cache)
-        self._grid, self._grid_cells = self.world.part_grid
-        angles, grid, cells = lidar_arrays(self.lidar_rays, self._W, self._woff)  # ray angles and the culling grid
-        b = self.world.bounds
-        self._goal_scale = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
-
-        P = np.zeros(N_PARAMS)
-        P[P_DT] = self.dt
-        P[P_VMAX] = self.max_speed
-        P[P_WMAX] = self.max_turn_rate
-        P[P_RADIUS] = self._radius
-        P[P_SUCCESS_R] = self.success_radius
-        P[P_W_PROGRESS] = weights["progress_weight"]
-        P[P_W_CLEAR] = weights["clearance_weight"]
-        P[P_MARGIN] = weights["clearance_margin"]
-        P[P_W_COLLIDE] = weights["collision_penalty"]
-        P[P_BONUS] = weights["success_bonus"]
-        P[P_GAMMA] = self.gamma
-        P[P_W_TIME] = weights["time_penalty"]
-        P[P_SENSOR_R] = self.sensor_range
-        P[P_LIDAR_R] = self.lidar_range
-        P[P_GOAL_SCALE] = self._goal_scale
+        # ---- the per-world arrays and the step's bundles (one build: polyworld.envs._scene)
         self._images = self.observation_mode != "vector"
         n_img = self.image_size if self._images else 0
-        P[P_IMG_HALF] = 0.5 * self.image_extent
-        P[P_IMG_PIX] = self.image_extent / self.image_size
-        P[P_IMG_TOL] = REL_EPS * length_scale(self._W, self._R, np.asarray(b, dtype=np.float64).reshape(2, 2))
-        self._params = P
-        # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
-        # can list near any point, polyworld.motion.slots_for), and the part of each slot (near[0]: how many)
-        M = slots_for(self._grid, self._grid_cells, self._radius, float(_sense_cutoff(P)))
-        # and with each cell's list of the parts near it for the step's queries (polyworld.grid.grid_neighbourhoods)
-        self._grid, self._grid_cells = self.world.part_grid_near(float(_sense_cutoff(P)) + CONTACT_SKIN + self._radius)
-        self._cache = np.zeros(((self._roff.shape[0] - 1) * M, 7))
-        self._near = np.zeros(M + 1, dtype=np.int64)
-        # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
-        # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
-        outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
-        image_H = np.ascontiguousarray(np.vstack([part_halfplanes(self._W, self._woff), outside]))
-        image_parts = int(np.searchsorted(self._owner, len(self.world.obstacles)))
-        # the goal-cell field table (polyworld.tasks.TaskTables.fields) of geodesic shaping
-        # and its lattice are set on first reset (task_tables); a placeholder of the same
-        # dtype and rank until then, and for Euclidean shaping
-        self._set_scene(Scene(
-            params=P, dynamics=int(DYNAMICS[self.dynamics]), k_nearest=int(self.k_nearest),
-            goal_conditioned=self.goal_conditioned, geodesic=bool(self._geodesic), field_n_theta=0,
-            R=self._R, roff=self._roff, W=self._W, woff=self._woff, owner=self._owner, part_bounds=self._wb,
-            grid=self._grid, grid_cells=self._grid_cells,
-            fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
-            lidar_angles=angles, lidar_grid=grid, lidar_cells=cells,
-        ))  # fmt: skip
-        self._imaging = Imaging(
-            params=P, H=image_H, woff=self._woff, part_bounds=self._wb, parts=image_parts,
-            RH=part_halfplanes(self._R, self._roff), roff=self._roff, rbounds=part_bounds(self._R, self._roff),
-        )  # fmt: skip
-        self._imaging_args = tuple(self._imaging)
+        self._use_scene(build_scene(self.world, self._scene_settings()))
+        b = self.world.bounds
 
         # ---- spaces
         adim = ACTION_DIM[self.dynamics]
@@ -613,10 +544,7 @@ class NavigateEnv(gym.Env, EzPickle):
         self._out = np.zeros(N_OUT)
         self._image = np.zeros((n_img, n_img, N_CHANNELS), dtype=np.uint8)
         self._spans = np.zeros((n_img, 2), dtype=np.int64)
-        self._buffers = tuple(Buffers(
-            state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
-            out=self._out,
-        ))  # fmt: skip
+        self._bind_buffers()
         self._action = np.zeros(adim)
         self._raw = np.zeros(adim)  # the raw action, as float64 (_kernel_step)
         self._needs_reset = True
@@ -632,6 +560,45 @@ class NavigateEnv(gym.Env, EzPickle):
         self._pool = None
         self._stream = None  # MRG32k3a state of the task stream (polyworld.tasks)
         self._start_pose = np.zeros(3)
+
+    def _scene_settings(self) -> SceneSettings:
+        """The settings that the per-world arrays depend on (:func:`polyworld.envs._scene.build_scene`)."""
+        w = self.weights
+        return SceneSettings(
+            dynamics=self.dynamics, k_nearest=self.k_nearest, lidar_rays=self.lidar_rays,
+            goal_conditioned=self.goal_conditioned, geodesic=bool(self._geodesic), dt=self.dt, max_speed=self.max_speed,
+            max_turn_rate=self.max_turn_rate, success_radius=self.success_radius, sensor_range=self.sensor_range,
+            lidar_range=self.lidar_range, gamma=self.gamma, progress_weight=w["progress_weight"],
+            clearance_weight=w["clearance_weight"], clearance_margin=w["clearance_margin"],
+            collision_penalty=w["collision_penalty"], success_bonus=w["success_bonus"], time_penalty=w["time_penalty"],
+            image_size=self.image_size, image_extent=self.image_extent,
+        )  # fmt: skip
+
+    def _use_scene(self, build):
+        """Step on the world of ``build`` (:func:`polyworld.envs._scene.build_scene`): its arrays, bundles and a pair cache
+        of its slots.  :meth:`_bind_buffers` must follow once the episode's buffers exist."""
+        self._R, self._roff, self._W, self._woff = build.R, build.roff, build.W, build.woff
+        self._owner, self._wb, self._radius = build.owner, build.part_bounds, build.radius
+        self._npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)  # all (robot part, world part) pairs
+        self._RW = np.empty_like(self._R)
+        self._grid, self._grid_cells = build.scene.grid, build.scene.grid_cells
+        self._goal_scale = float(build.params[P_GOAL_SCALE])
+        self._params = build.params
+        # the step's pair cache: the pairs of the parts near the robot only, in slots, and the part of each
+        # slot (near[0]: how many)
+        self._cache = np.zeros(((self._roff.shape[0] - 1) * build.slots, 7))
+        self._near = np.zeros(build.slots + 1, dtype=np.int64)
+        self._set_scene(build.scene)
+        self._imaging = build.imaging
+        self._imaging_args = tuple(self._imaging)
+
+    def _bind_buffers(self):
+        """The step's :class:`polyworld.envs._kernels.Buffers` of the current arrays, as the kernels' plain tuple."""
+        self._buffers = tuple(Buffers(
+            state=self._state, cache=self._cache, RW=self._RW, near=self._near, obs=self._obs, goal_out=self._goal_out,
+            out=self._out,
+        ))  # fmt: skip
+        self._step_call = self._reset_call = None
 
     # ------------------------------------------------------------------ properties
     @property

@@ -67,13 +67,16 @@ def part_halfplanes(V, off) -> np.ndarray:
     V = np.asarray(V, dtype=np.float64)
     off = np.asarray(off, dtype=np.int64)
     H = np.zeros((V.shape[0], 3))
-    for i in range(off.shape[0] - 1):
-        P = V[off[i] : off[i + 1]]
-        E = np.roll(P, -1, axis=0) - P
-        N = np.stack([E[:, 1], -E[:, 0]], axis=1)
-        N = N / np.hypot(N[:, 0], N[:, 1])[:, None] + 0.0  # + 0.0 turns -0.0 into 0.0
-        H[off[i] : off[i + 1], :2] = N
-        H[off[i] : off[i + 1], 2] = np.einsum("ij,ij->i", N, P)
+    if off.shape[0] < 2:
+        return H
+    # every part's edges at once: vertex j's successor within its part (the last one's is the part's first)
+    nxt = np.arange(1, V.shape[0] + 1, dtype=np.int64)
+    nxt[off[1:] - 1] = off[:-1]
+    E = V[nxt] - V
+    N = np.stack([E[:, 1], -E[:, 0]], axis=1)
+    N = N / np.hypot(N[:, 0], N[:, 1])[:, None] + 0.0  # + 0.0 turns -0.0 into 0.0
+    H[:, :2] = N
+    H[:, 2] = N[:, 0] * V[:, 0] + N[:, 1] * V[:, 1]
     return H
 
 

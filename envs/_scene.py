@@ -1,0 +1,155 @@
+"""The one world-to-scene build: every per-world array the Navigate kernels read, from (world, settings).
+
+:func:`build_scene` derives, from a :class:`polyworld.world.World` (its robot
+included) and the environment's :class:`SceneSettings`, the packed parts, their
+broad-phase bounds, the part grid with its neighbourhood lists, the lidar's tables,
+the image's half-planes and the two bundles of :mod:`polyworld.envs._kernels`
+(:class:`Scene`, :class:`Imaging`).  :class:`polyworld.envs.navigate.NavigateEnv`
+builds its world with it, and the level environments (:mod:`polyworld.envs.levels`)
+build each new level with it, single and vector alike, and keep the builds in their
+level cache.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from polyworld.constants import CONTACT_SKIN, REL_EPS, length_scale
+from polyworld.lidar import lidar_arrays
+from polyworld.motion import DYNAMICS, part_bounds, slots_for
+from polyworld.raster import part_halfplanes
+
+from ._kernels import (  # fmt: skip
+    N_PARAMS, P_BONUS, P_DT, P_GAMMA, P_GOAL_SCALE, P_IMG_HALF, P_IMG_PIX, P_IMG_TOL, P_LIDAR_R, P_MARGIN, P_RADIUS,
+    P_SENSOR_R, P_SUCCESS_R, P_VMAX, P_W_CLEAR, P_W_COLLIDE, P_W_PROGRESS, P_W_TIME, P_WMAX, Imaging, Scene, _sense_cutoff,
+)
+
+__all__ = ["SceneSettings", "SceneBuild", "build_scene"]
+
+
+class SceneSettings(NamedTuple):
+    """The environment's settings that the per-world arrays depend on (validated by NavigateEnv)."""
+
+    dynamics: str
+    k_nearest: int
+    lidar_rays: int
+    goal_conditioned: bool
+    geodesic: bool
+    dt: float
+    max_speed: float
+    max_turn_rate: float
+    success_radius: float
+    sensor_range: float
+    lidar_range: float
+    gamma: float
+    #: the six reward weights by name: progress, clearance, margin, collision, bonus, time
+    progress_weight: float
+    clearance_weight: float
+    clearance_margin: float
+    collision_penalty: float
+    success_bonus: float
+    time_penalty: float
+    image_size: int
+    image_extent: float
+
+
+class SceneBuild(NamedTuple):
+    """What :func:`build_scene` derives from one world (arrays are the kernels' own, C-contiguous)."""
+
+    #: the robot's convex parts (local frame) and offsets; the world's parts, offsets and owning obstacle
+    R: np.ndarray
+    roff: np.ndarray
+    W: np.ndarray
+    woff: np.ndarray
+    owner: np.ndarray
+    #: broad-phase bounds of the world's parts (:func:`polyworld.motion.part_bounds`)
+    part_bounds: np.ndarray
+    #: the robot's radius about its reference point
+    radius: float
+    #: the ``P_*`` settings (the field lattice's entries zero until the task tables set them)
+    params: np.ndarray
+    #: pair-cache slots per robot part (:func:`polyworld.motion.slots_for`)
+    slots: int
+    #: the step's bundles
+    scene: Scene
+    imaging: Imaging
+
+    def nbytes(self) -> int:
+        """Bytes of the arrays of this build (those it shares with the world's caches included)."""
+        seen, total = set(), 0
+        for a in tuple(self.scene) + tuple(self.imaging) + (self.R, self.roff):
+            if isinstance(a, np.ndarray) and id(a) not in seen:
+                seen.add(id(a))
+                total += a.nbytes
+        return total
+
+
+def build_scene(world, settings: SceneSettings) -> SceneBuild:
+    """Every per-world array of the Navigate kernels, for ``world`` (and its robot) under ``settings``.
+
+    The field table of geodesic shaping is a placeholder here (a ``(1, 1, 1, 1)``
+    uint16 table, ``field_n_theta = 0``): it comes from the task tables on first
+    reset (:attr:`NavigateEnv.task_tables`).
+    """
+    s = settings
+    W_ = world.packed
+    Rp = world.robot_packed
+    R = np.ascontiguousarray(Rp.vertices)
+    roff = np.ascontiguousarray(Rp.offsets)
+    W = np.ascontiguousarray(W_.vertices)
+    woff = np.ascontiguousarray(W_.offsets)
+    owner = np.ascontiguousarray(W_.owner)
+    # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
+    assert np.all(np.diff(owner) >= 0), "packed world parts must be grouped by obstacle"
+    wb = part_bounds(W, woff)
+    radius = float(world.robot.radius)
+    # the uniform grid over the world's parts (built once per world, shared through the world's cache)
+    grid, grid_cells = world.part_grid
+    angles, lgrid, lcells = lidar_arrays(s.lidar_rays, W, woff)  # ray angles and the culling grid
+    b = world.bounds
+    P = np.zeros(N_PARAMS)
+    P[P_DT] = s.dt
+    P[P_VMAX] = s.max_speed
+    P[P_WMAX] = s.max_turn_rate
+    P[P_RADIUS] = radius
+    P[P_SUCCESS_R] = s.success_radius
+    P[P_W_PROGRESS] = s.progress_weight
+    P[P_W_CLEAR] = s.clearance_weight
+    P[P_MARGIN] = s.clearance_margin
+    P[P_W_COLLIDE] = s.collision_penalty
+    P[P_BONUS] = s.success_bonus
+    P[P_GAMMA] = s.gamma
+    P[P_W_TIME] = s.time_penalty
+    P[P_SENSOR_R] = s.sensor_range
+    P[P_LIDAR_R] = s.lidar_range
+    P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
+    P[P_IMG_HALF] = 0.5 * s.image_extent
+    P[P_IMG_PIX] = s.image_extent / s.image_size
+    P[P_IMG_TOL] = REL_EPS * length_scale(W, R, np.asarray(b, dtype=np.float64).reshape(2, 2))
+    # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
+    # can list near any point, polyworld.motion.slots_for)
+    M = slots_for(grid, grid_cells, radius, float(_sense_cutoff(P)))
+    # and with each cell's list of the parts near it for the step's queries (polyworld.grid.grid_neighbourhoods)
+    grid, grid_cells = world.part_grid_near(float(_sense_cutoff(P)) + CONTACT_SKIN + radius)
+    # the image's half-planes: the world's parts, then the outside of the bounds (x <= x_min, x >= x_max,
+    # y <= y_min, y >= y_max: the walls and beyond); the obstacles' parts come before the walls'
+    outside = np.array([[1.0, 0.0, b[0]], [-1.0, 0.0, -b[2]], [0.0, 1.0, b[1]], [0.0, -1.0, -b[3]]])
+    image_H = np.ascontiguousarray(np.vstack([part_halfplanes(W, woff), outside]))
+    image_parts = int(np.searchsorted(owner, len(world.obstacles)))
+    scene = Scene(
+        params=P, dynamics=int(DYNAMICS[s.dynamics]), k_nearest=int(s.k_nearest),
+        goal_conditioned=bool(s.goal_conditioned), geodesic=bool(s.geodesic), field_n_theta=0,
+        R=R, roff=roff, W=W, woff=woff, owner=owner, part_bounds=wb,
+        grid=grid, grid_cells=grid_cells,
+        fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
+        lidar_angles=angles, lidar_grid=lgrid, lidar_cells=lcells,
+    )  # fmt: skip
+    imaging = Imaging(
+        params=P, H=image_H, woff=woff, part_bounds=wb, parts=image_parts,
+        RH=part_halfplanes(R, roff), roff=roff, rbounds=part_bounds(R, roff),
+    )  # fmt: skip
+    return SceneBuild(R=R, roff=roff, W=W, woff=woff, owner=owner, part_bounds=wb, radius=radius, params=P, slots=M,
+                      scene=scene, imaging=imaging)  # fmt: skip
