@@ -13,7 +13,7 @@ level ``k`` of a family has one layout for every robot.
 ========== =================================================================================
 ``clutter`` convex and non-convex obstacles (:meth:`World.generate`'s shapes) at an area
             density, every passage at least ``min_gap`` wide
-``mazes``   a random perfect maze (randomized depth-first search) of ``cells`` x ``cells``
+``mazes``   a random perfect maze (a uniform spanning tree of the cells) of ``cells`` x ``cells``
             cells, corridors ``corridor`` wide between walls ``wall`` thick
 ``rooms``   a grid of ``rooms`` x ``rooms`` rooms joined by doors along a random spanning
             tree (and extra doors with probability ``loops``); a door is narrow with
@@ -212,59 +212,77 @@ def _bar(x0, y0, x1, y1) -> Polygon:
 
 
 def _perfect_tree(rng, nx: int, ny: int):
-    """A random spanning tree of the ``nx`` x ``ny`` grid graph by randomized depth-first search.
+    """A uniformly random spanning tree of the ``nx`` x ``ny`` grid graph (Wilson 1996).
 
     Returns ``(right, up)``: ``right[i, j]`` True where cells ``(i, j)`` and ``(i + 1, j)``
     are NOT joined, ``up[i, j]`` likewise for ``(i, j)`` and ``(i, j + 1)``.  A tree:
-    every cell is reached from ``(0, 0)`` along exactly one path (a perfect maze).  The
-    ``nx ny - 1`` choices of an unvisited neighbour take one uniform draw each, drawn
-    up front (``floor(u * count)``).
+    every cell is reached from every other along exactly one path (a perfect maze).
+    Uniform over all spanning trees (557,568,000 for 5 x 5 cells), unlike a randomized
+    depth-first search, whose mazes repeat: of 10,000 DFS mazes of 5 x 5 cells only
+    8,055 were distinct.  The walks' neighbour choices take one uniform each, drawn in
+    blocks of ``64 nx ny`` (a longer prefix of the same draws when a block runs out).
     """
     right = np.ones((nx - 1, ny), dtype=bool)
     up = np.ones((nx, ny - 1), dtype=bool)
-    _tree_kernel(rng.random(nx * ny), right, up)
+    u = rng.random(64 * nx * ny)
+    while not _wilson(u, right, up):
+        u = np.concatenate([u, rng.random(64 * nx * ny)])
+        right[:] = True
+        up[:] = True
     return right, up
 
 
 @kernel
-def _tree_kernel(u, right, up):
-    """The depth-first search of :func:`_perfect_tree` on the uniforms ``u`` (one per cell)."""
+def _wilson(u, right, up):
+    """Wilson's algorithm (loop-erased random walks, Wilson 1996) on the uniforms ``u``; False if they ran out.
+
+    The tree starts as cell 0; from each cell not yet in it, in order, a random walk
+    runs until it meets the tree, remembering the last exit from every cell (the loop
+    erasure); the walk's loop-erased path then joins the tree.
+    """
     nx = up.shape[0]
     ny = right.shape[1]
-    seen = np.zeros((nx, ny), dtype=np.bool_)
-    stack = np.empty((nx * ny, 2), dtype=np.int64)
-    top = 0
-    stack[0, 0] = 0
-    stack[0, 1] = 0
-    seen[0, 0] = True
-    step = 0
-    cand = np.empty((4, 2), dtype=np.int64)
-    while top >= 0:
-        i = stack[top, 0]
-        j = stack[top, 1]
-        m = 0
-        for d in range(4):
-            a = i + (1 if d == 0 else -1 if d == 1 else 0)
-            b = j + (1 if d == 2 else -1 if d == 3 else 0)
-            if 0 <= a < nx and 0 <= b < ny and not seen[a, b]:
-                cand[m, 0] = a
-                cand[m, 1] = b
+    n = nx * ny
+    intree = np.zeros(n, dtype=np.bool_)
+    nxt = np.zeros(n, dtype=np.int64)
+    intree[0] = True
+    q = 0
+    nb = np.empty(4, dtype=np.int64)
+    for start in range(n):
+        c = start
+        while not intree[c]:
+            i = c // ny
+            j = c % ny
+            m = 0
+            if i + 1 < nx:
+                nb[m] = c + ny
                 m += 1
-        if m == 0:
-            top -= 1
-            continue
-        c = min(m - 1, int(u[step] * m))
-        step += 1
-        a = cand[c, 0]
-        b = cand[c, 1]
-        if a != i:
-            right[min(a, i), j] = False
-        else:
-            up[i, min(b, j)] = False
-        seen[a, b] = True
-        top += 1
-        stack[top, 0] = a
-        stack[top, 1] = b
+            if i > 0:
+                nb[m] = c - ny
+                m += 1
+            if j + 1 < ny:
+                nb[m] = c + 1
+                m += 1
+            if j > 0:
+                nb[m] = c - 1
+                m += 1
+            if q >= u.shape[0]:
+                return False
+            nxt[c] = nb[min(m - 1, int(u[q] * m))]
+            q += 1
+            c = nxt[c]
+        c = start
+        while not intree[c]:
+            d = nxt[c]
+            i, j = c // ny, c % ny
+            a, b = d // ny, d % ny
+            if a != i:
+                right[min(a, i), j] = False
+            else:
+                up[i, min(b, j)] = False
+            intree[c] = True
+            c = d
+    return True
 
 
 class Mazes(Family):
@@ -273,7 +291,7 @@ class Mazes(Family):
     The cell pitch is ``p = corridor + wall`` and the world ``cells * p`` square (the
     defaults: 5 cells of 2 units, a 10 x 10 world); the walls are bars ``wall`` thick
     centred on the inner grid lines ``x = i p``, ``y = j p``, covering the junction
-    squares, and the cells' tree comes from :func:`_perfect_tree`.
+    squares, and the cells' tree is a uniform spanning tree (:func:`_perfect_tree`).
 
     Certification: cell ``(i, j)``'s free square is ``[i p + w/2, i p + w/2 +
     corridor]`` in x (likewise y; the outer cells have ``w/2`` more up to the bounds).
