@@ -9,7 +9,10 @@ too (it only needs the import).
 
 from __future__ import annotations
 
-__all__ = ["register_all", "ENV_IDS", "CONFIGS", "ENTRY_POINT", "NAMESPACE", "DYNAMIC_IDS", "DYNAMIC_CONFIGS"]
+__all__ = [
+    "register_all", "ENV_IDS", "CONFIGS", "ENTRY_POINT", "NAMESPACE", "DYNAMIC_IDS", "DYNAMIC_CONFIGS", "LEVEL_IDS",
+    "LEVEL_CONFIGS",
+]  # fmt: skip
 
 NAMESPACE = "polyworld"
 
@@ -45,6 +48,17 @@ DYNAMIC_VECTOR_ENTRY_POINT = "polyworld.envs.dynamic:NavigateDynamicVectorEnv"
 #: The IDs of DYNAMIC_CONFIGS.
 DYNAMIC_IDS: list[str] = list(DYNAMIC_CONFIGS)
 
+#: Level families (polyworld.families): a new certified world every episode, Procgen's num_levels / start_level.
+LEVEL_CONFIGS: dict[str, tuple[dict, int]] = {
+    "polyworld/NavigateLevels-v0": ({"family": "clutter"}, 250),
+    "polyworld/NavigateMazes-v0": ({"family": "mazes"}, 500),
+    "polyworld/NavigateRooms-v0": ({"family": "rooms"}, 400),
+}
+LEVEL_ENTRY_POINT = "polyworld.envs.levels:NavigateLevelsEnv"
+LEVEL_VECTOR_ENTRY_POINT = "polyworld.envs.levels:NavigateLevelsVectorEnv"
+#: The IDs of LEVEL_CONFIGS.
+LEVEL_IDS: list[str] = list(LEVEL_CONFIGS)
+
 
 def register_all() -> None:
     """Register every polyworld environment ID (idempotent)."""
@@ -60,5 +74,12 @@ def register_all() -> None:
             continue
         register(
             id=env_id, entry_point=DYNAMIC_ENTRY_POINT, vector_entry_point=DYNAMIC_VECTOR_ENTRY_POINT,
+            max_episode_steps=steps, kwargs=dict(kwargs),
+        )
+    for env_id, (kwargs, steps) in LEVEL_CONFIGS.items():
+        if env_id in registry:
+            continue
+        register(
+            id=env_id, entry_point=LEVEL_ENTRY_POINT, vector_entry_point=LEVEL_VECTOR_ENTRY_POINT,
             max_episode_steps=steps, kwargs=dict(kwargs),
         )

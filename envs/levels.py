@@ -1,0 +1,815 @@
+"""Navigate on level families: a new certified world every episode, with Procgen's level splits.
+
+:class:`NavigateLevelsEnv` is :class:`polyworld.envs.navigate.NavigateEnv` on the
+levels of a family of :mod:`polyworld.families`; :class:`NavigateLevelsVectorEnv`
+serves ``gym.make_vec`` for it and equals ``num_envs`` single environments seeded
+``seed + i`` bit for bit, level switches included.  :class:`LevelCache` keeps built
+levels.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict, namedtuple
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import EzPickle
+
+from polyworld.families import FAMILIES, SiteTables, draw_level_index, draw_task, family as make_family
+from polyworld.motion import _wrap_angle
+from polyworld.tasks import stream_state
+
+from ._kernels import S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, _observe_image
+from ._scene import build_scene
+from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
+from .navigate import NavigateEnv
+
+__all__ = ["NavigateLevelsEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
+
+#: The level environment's own arguments (beside NavigateEnv's, less ``world``, ``world_seed``, ``task_set``).
+LEVEL_ARGUMENTS = ("family", "num_levels", "start_level", "family_params", "cache_levels")
+#: Levels a cache keeps unless told (``cache_levels=None``): all of a bounded ``num_levels`` up to this many,
+#: else this many (a built default level is 40-90 KiB: :meth:`LevelCache.nbytes`).
+DEFAULT_CACHE_LEVELS = 1024
+#: NavigateEnv arguments the level environments refuse (the family makes the world; tasks are drawn on sites).
+_REFUSED = ("world", "world_seed", "task_set")
+
+#: A built level: the family's Level, its task-draw tables and its scene build.
+LevelEntry = namedtuple("LevelEntry", ["level", "tables", "build"])
+
+
+class LevelCache:
+    """Built levels of one family, robot and settings, least recently used first out.
+
+    ``get(k)`` returns level ``k``'s :data:`LevelEntry`: the world and sites
+    (:meth:`polyworld.families.Family.level`), the task-draw tables
+    (:class:`polyworld.families.SiteTables`) and the scene build
+    (:func:`polyworld.envs._scene.build_scene`), building it on a miss.  With
+    ``capacity`` at least ``num_levels`` a bounded split builds each level once per
+    process; an unbounded one (``num_levels = 0``) rarely meets a level twice, and the
+    cache only bounds the memory.
+    """
+
+    def __init__(self, fam, robot, settings, capacity: int):
+        self.family = fam
+        self.robot = robot
+        self.settings = settings
+        self.capacity = int(capacity)
+        self._entries: OrderedDict = OrderedDict()
+        self.builds = 0
+
+    def build(self, k: int) -> LevelEntry:
+        """Level ``k`` built afresh (not cached)."""
+        lvl = self.family.level(self.robot, k)
+        return LevelEntry(lvl, SiteTables(lvl), build_scene(lvl.world, self.settings))
+
+    def get(self, k: int) -> LevelEntry:
+        e = self._entries.get(k)
+        if e is not None:
+            self._entries.move_to_end(k)
+            return e
+        e = self.build(k)
+        self.builds += 1
+        if self.capacity > 0:
+            self._entries[k] = e
+            if len(self._entries) > self.capacity:
+                self._entries.popitem(last=False)
+        return e
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def nbytes(self) -> int:
+        """Bytes of the cached levels' arrays: scene builds, task tables, the worlds' packed parts and grids."""
+        total = 0
+        for e in self._entries.values():
+            total += _entry_nbytes(e)
+        return total
+
+
+def _entry_nbytes(e: LevelEntry) -> int:
+    """Bytes of one built level's arrays (each array once)."""
+    seen, total = set(), 0
+    t = e.tables
+    w = e.level.world
+    arrays = list(e.build.scene) + list(e.build.imaging) + [t.sites, t.cum, t.holes, t.wbox, t.grid, t.gcells, t.buf]
+    arrays += list(w.packed) + [v for P in w.all_obstacles for v in (P.vertices,)]
+    for a in arrays:
+        if isinstance(a, np.ndarray) and id(a) not in seen:
+            seen.add(id(a))
+            total += a.nbytes
+    return total
+
+
+def _check_levels(num_levels, start_level):
+    if isinstance(num_levels, bool) or not isinstance(num_levels, (int, np.integer)) or num_levels < 0:
+        raise ValueError(f"num_levels (current value: {num_levels!r}) must be an integer >= 0 (0: unbounded)")
+    if isinstance(start_level, bool) or not isinstance(start_level, (int, np.integer)) or start_level < 0:
+        raise ValueError(f"start_level (current value: {start_level!r}) must be an integer >= 0")
+    return int(num_levels), int(start_level)
+
+
+class NavigateLevelsEnv(NavigateEnv):
+    r"""Navigate on the levels of a family: a new certified world every episode (Procgen's semantics).
+
+    ## Description
+
+    :class:`polyworld.envs.navigate.NavigateEnv` (same actions, observations, rewards,
+    episode end) on the worlds of a family of :mod:`polyworld.families`: ``clutter``,
+    ``mazes`` or ``rooms``.  Every reset draws a level ``k`` uniformly from
+    ``[start_level, start_level + num_levels)`` (``num_levels = 0``: from
+    ``[start_level, start_level + 2**62)``, unbounded), builds or fetches it
+    (:class:`LevelCache`) and draws a task on it.  ``reset(options={"level": k})`` plays
+    level ``k``; ``info["level"]`` names the level (at reset and every step) and
+    ``env.unwrapped.world`` is its :class:`polyworld.world.World`.  Training on
+    ``start_level=0, num_levels=N`` and testing on ``start_level=10**6`` keeps the two
+    splits apart: their levels' seeds differ (:func:`polyworld.families.level_entropy`).
+
+    ## Starting State
+
+    The level index, then the task, are drawn from the environment's MRG32k3a stream
+    (:mod:`polyworld.tasks`; ``reset(seed=s)`` seeds it), so the same seed gives the
+    same levels and tasks, here and in environment ``i`` of the vector environment
+    reset with ``seed=s - i``.  The task: start and goal uniform over the level's
+    sites (area-weighted), headings uniform, at a straight-line distance in
+    ``[min_goal_distance, max_goal_distance]`` (:func:`polyworld.families.draw_task`):
+    collision-free by the exact contact test and reachable by the family's
+    construction (:mod:`polyworld.families`).  ``shortest_path_length()`` and
+    ``expert_action()`` plan on the level with the lattice planner on first call
+    (tens of milliseconds a level; never on the training path).
+
+    ## Rewards
+
+    NavigateEnv's, with Euclidean shaping: the geodesic tables cost 30-40 MB and tens of
+    milliseconds a world (``shaping="geodesic"`` is refused).
+
+    ## Arguments
+
+    NavigateEnv's (``world``, ``world_seed`` and ``task_set`` excepted), and
+
+    | Parameter | Default | Description |
+    |---|---|---|
+    | `family` | `"clutter"` | `clutter`, `mazes` or `rooms` |
+    | `num_levels` | `0` | levels of the split (0: unbounded) |
+    | `start_level` | `0` | first level of the split |
+    | `family_params` | `None` | the family's parameters (:mod:`polyworld.families`), a dict |
+    | `cache_levels` | `None` | built levels kept (`None`: `min(num_levels, 1024)`, 1024 when unbounded; 0: none) |
+
+    ```python
+    >>> import gymnasium as gym, polyworld
+    >>> env = gym.make("polyworld/NavigateMazes-v0", num_levels=8, start_level=0)
+    >>> obs, info = env.reset(seed=0)
+    >>> 0 <= info["level"] < 8, env.unwrapped.world.name == f"mazes[{info['level']}]"
+    (True, True)
+    >>> _, info = env.reset(options={"level": 5})
+    >>> info["level"]
+    5
+
+    ```
+    """
+
+    def __init__(self, family: str = "clutter", num_levels: int = 0, start_level: int = 0, family_params=None,
+                 cache_levels=None, **kwargs):  # fmt: skip
+        for name in _REFUSED:
+            if name in kwargs:
+                raise ValueError(
+                    f"{name} (current value: {kwargs[name]!r}) is not an argument of the level environments: "
+                    f"the family makes each level's world"
+                )
+        if family not in FAMILIES:
+            raise ValueError(f"family (current value: {family!r}) must be one of {list(FAMILIES)}")
+        if family_params is not None and not isinstance(family_params, dict):
+            raise ValueError(f"family_params (current value: {family_params!r}) must be a dict or None")
+        self.num_levels, self.start_level = _check_levels(num_levels, start_level)
+        if kwargs.get("shaping", "euclidean") not in ("euclidean", "auto"):
+            raise ValueError(
+                f"shaping (current value: {kwargs['shaping']!r}) must be 'euclidean' on level families "
+                "(the geodesic tables cost tens of milliseconds a world)"
+            )
+        kwargs["shaping"] = "euclidean"
+        robot = kwargs.pop("robot", None) or "box"
+        fam = make_family(family, **(family_params or {}))
+        from polyworld.world import _as_robot
+
+        R = _as_robot(robot)
+        fam.check(R)  # the robot's size against the family's passages: ValueError naming the value
+        if cache_levels is None:
+            cap = min(self.num_levels, DEFAULT_CACHE_LEVELS) if self.num_levels else DEFAULT_CACHE_LEVELS
+        elif isinstance(cache_levels, bool) or not isinstance(cache_levels, (int, np.integer)) or cache_levels < 0:
+            raise ValueError(f"cache_levels (current value: {cache_levels!r}) must be an integer >= 0 or None")
+        else:
+            cap = int(cache_levels)
+        first = fam.level(R, self.start_level)
+        super().__init__(world=first.world, **kwargs)
+        EzPickle.__init__(self, family=family, num_levels=num_levels, start_level=start_level,
+                          family_params=family_params, cache_levels=cache_levels, robot=robot, **kwargs)  # fmt: skip
+        self.family = fam
+        self._levels = LevelCache(fam, R, self._scene_settings(), cap)
+        self.level = -1
+
+    # ------------------------------------------------------------------ levels
+    def _load_level(self, k: int):
+        """Make level ``k`` the current world: its scene build and task tables (:class:`LevelCache`)."""
+        e = self._levels.get(k)
+        self._entry = e
+        self.level = k
+        if e.level.world is not self.world:
+            self.world = e.level.world
+            self._use_scene(e.build)
+            self._bind_buffers()
+            self._planner = None
+            self._path = None
+            if self._renderer is not None:
+                self._renderer.close()
+                self._renderer = None
+
+    def _check_level_option(self, k):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+            raise ValueError(f"level (current value: {k!r}) must be an integer >= 0")
+        return int(k)
+
+    @property
+    def task_tables(self):
+        raise AttributeError("level environments draw tasks on the level's sites: they have no task tables")
+
+    def _fallback_for(self, lo, hi):
+        return None  # every level draws at any distance when none fits (polyworld.families.draw_task)
+
+    def reset(self, *, seed=None, options=None):
+        """Start an episode on a drawn level (or ``options["level"]``), on a drawn task (or ``"start"`` / ``"goal"``)."""
+        start = goal = level = None
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"options (current value: {options!r}) must be a dict or None")
+            extra = sorted(set(options) - {"start", "goal", "level"})
+            if extra:
+                raise ValueError(f"reset options {extra} are unknown: the choices are ['goal', 'level', 'start']")
+            if options.get("level") is not None:
+                level = self._check_level_option(options["level"])
+            start = None if options.get("start") is None else self._check_start(options["start"])
+            goal = None if options.get("goal") is None else self._check_goal(options["goal"])
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0 or None")
+        gym.Env.reset(self, seed=seed)
+        if seed is not None:
+            self._stream = stream_state(int(seed))
+        elif self._stream is None:
+            self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
+        if level is None:
+            level = draw_level_index(self._stream, self.start_level, self.num_levels)
+        self._load_level(level)
+        lo, hi = self._distance_bounds()
+        task = draw_task(self._entry.tables, self._stream, lo, hi)
+        length = math.nan
+        if start is not None or goal is not None:  # a task of the caller's (or half of one) on this level: plan it
+            if start is not None and self._touches(start):
+                raise ValueError(
+                    f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
+                )
+            start = task[:3] if start is None else start
+            goal = self._goal_heading(task[3:] if goal is None else goal, start)
+            length = self._plan_length(start, goal)
+        else:
+            start, goal = task[:3], task[3:]
+        self._goal_pose = np.array(goal, dtype=np.float64)
+        self._start_pose = np.array(start, dtype=np.float64)
+        st = self._state
+        st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
+        st[S_GX], st[S_GY] = goal[0], goal[1]
+        st[S_FROW] = -1.0
+        self._kernel_reset()
+        if self._images:
+            _observe_image(self._state, self._image, self._spans, self._imaging_args)
+        self._shortest = float(length)
+        self._needs_reset = False
+        self._path = None
+        self._trail = [st[S_X : S_Y + 1].copy()] if self.render_mode is not None else []
+        info = self._info()
+        if self.check_pymunk:
+            self._check_pymunk()
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), info
+
+    def _info(self) -> dict:
+        info = super()._info()
+        info["level"] = self.level
+        return info
+
+
+#: The level environment's argument names: its own, then NavigateEnv's that it accepts.
+ARGUMENTS = LEVEL_ARGUMENTS + tuple(n for n in _NAVIGATE_ARGUMENTS if n not in _REFUSED)
+
+
+# ------------------------------------------------------------------------------ the vector environment
+from typing import NamedTuple  # noqa: E402
+
+from gymnasium.vector import AutoresetMode  # noqa: E402
+from gymnasium.vector.utils import batch_space  # noqa: E402
+
+from polyworld._numba import kernel  # noqa: E402
+from polyworld._team import _claim, default_threads  # noqa: E402
+from polyworld.tasks import STREAM_WORDS  # noqa: E402
+
+from ._kernels import (  # noqa: E402  # fmt: skip
+    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_REWARD, O_SUCCESS, P_W_COLLIDE, Imaging, Scene,
+    _navigate_reset, _navigate_step, _prefetch_row, _row,
+)
+from .vector import (  # noqa: E402  # fmt: skip
+    CLAIM_CHUNK, PARALLEL_MIN_ENVS, RENDER_ENVS, Episodes, NavigateVectorEnv, Results, Rules, _as_mode, _end_step,
+    _info_row,
+)
+
+
+class LevelBase(NamedTuple):
+    """What the environments of a level vector environment share (the robot, the settings' integers)."""
+
+    dynamics: int
+    k_nearest: int
+    goal_conditioned: bool
+    geodesic: bool
+    field_n_theta: int
+    R: np.ndarray
+    roff: np.ndarray
+    fields: np.ndarray
+    lidar_angles: np.ndarray
+    #: the robot's half-planes and bounds of the image (:class:`polyworld.envs._kernels.Imaging`)
+    RH: np.ndarray
+    rbounds: np.ndarray
+
+
+class LevelBank(NamedTuple):
+    """Each environment's world arrays, one row per environment at a common capacity (the rows' tails unused).
+
+    Row ``i`` of a field holds environment ``i``'s :class:`polyworld.envs._kernels.Scene`
+    (or :class:`Imaging`) array of that name, from its start; ``nwoff[i]`` is the length
+    of its part offsets, the only array whose length the kernels read.
+    """
+
+    params: np.ndarray
+    W: np.ndarray
+    woff: np.ndarray
+    nwoff: np.ndarray
+    owner: np.ndarray
+    part_bounds: np.ndarray
+    grid: np.ndarray
+    grid_cells: np.ndarray
+    lidar_grid: np.ndarray
+    lidar_cells: np.ndarray
+    H: np.ndarray
+    parts: np.ndarray
+
+
+#: The bank's fields and where a scene build keeps each: (field, bundle, name in it).
+_BANK_SOURCES = (
+    ("params", "scene", "params"), ("W", "scene", "W"), ("woff", "scene", "woff"), ("owner", "scene", "owner"),
+    ("part_bounds", "scene", "part_bounds"), ("grid", "scene", "grid"), ("grid_cells", "scene", "grid_cells"),
+    ("lidar_grid", "scene", "lidar_grid"), ("lidar_cells", "scene", "lidar_cells"), ("H", "imaging", "H"),
+)  # fmt: skip
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _scene_of(base, bank, i):
+    """Environment ``i``'s :class:`Scene`: views of its bank rows and the shared arrays (no copy)."""
+    return Scene(
+        params=bank.params[i], dynamics=base.dynamics, k_nearest=base.k_nearest, goal_conditioned=base.goal_conditioned,
+        geodesic=base.geodesic, field_n_theta=base.field_n_theta, R=base.R, roff=base.roff, W=bank.W[i],
+        woff=bank.woff[i, : bank.nwoff[i]], owner=bank.owner[i], part_bounds=bank.part_bounds[i], grid=bank.grid[i],
+        grid_cells=bank.grid_cells[i], fields=base.fields, lidar_angles=base.lidar_angles,
+        lidar_grid=bank.lidar_grid[i], lidar_cells=bank.lidar_cells[i],
+    )  # fmt: skip
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _levels_step_one(i, A, buffers, base, bank, episodes, rules, results):
+    """Step environment ``i`` on its own world (:func:`polyworld.envs.vector._step_one` without the reset).
+
+    ``pending[i]`` (NEXT_STEP: Python reset it on its new level before this call):
+    reward 0, no flags, and it is no longer pending.  Otherwise the single environment's
+    step kernel on the environment's scene (:func:`_scene_of`); an episode that ends is
+    marked pending (SAME_STEP: its final rows kept, and Python resets it after the call).
+    """
+    bufs = Buffers(*buffers)
+    ep = Episodes(*episodes)
+    rl = Rules(*rules)
+    res = Results(*results)
+    _prefetch_row(bufs, i + 1)
+    res.ended[i] = False
+    if ep.pending[i]:
+        ep.pending[i] = False
+        res.rewards[i] = 0.0
+        res.terminated[i] = False
+        res.truncated[i] = False
+        return
+    env = _row(bufs, i)
+    b = LevelBase(*base)
+    scn = _scene_of(b, LevelBank(*bank), i)
+    out = env.out
+    _navigate_step(A[i], env, scn)
+    if scn.goal_conditioned:
+        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
+        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
+    else:
+        r = out[O_REWARD]
+    if _end_step(i, env, r, ep, rl, res):
+        ep.pending[i] = True
+
+
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _levels_step(counter, A, buffers, base, bank, episodes, rules, results):
+    """Step every environment on its own world, in the runs this thread claims (:mod:`polyworld._team`)."""
+    n = A.shape[0]
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+            _levels_step_one(i, A, buffers, base, bank, episodes, rules, results)
+            _info_row(i, buffers, episodes, results)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _levels_reset(idx, buffers, base, bank, episodes, results):
+    """Start the episodes of environments ``idx`` on the tasks in ``drawn`` (their levels already in the bank).
+
+    :func:`polyworld.envs.vector._reset_one` with the task drawn by Python
+    (:func:`polyworld.families.draw_task`), then their infos' rows.
+    """
+    bufs = Buffers(*buffers)
+    ep = Episodes(*episodes)
+    b = LevelBase(*base)
+    bk = LevelBank(*bank)
+    for q in range(idx.shape[0]):
+        i = idx[q]
+        env = _row(bufs, i)
+        st = env.state
+        d = ep.drawn[i]
+        st[S_X] = d[0]
+        st[S_Y] = d[1]
+        st[S_TH] = _wrap_angle(d[2])
+        st[S_GX] = d[3]
+        st[S_GY] = d[4]
+        st[S_FROW] = -1.0
+        _navigate_reset(env, _scene_of(b, bk, i))
+        ep.steps[i] = 0
+        _info_row(i, buffers, episodes, results)
+
+
+@kernel(numpy_errors=True, allocates=False, nogil=True)
+def _levels_images(counter, states, images, spans, base, bank, only):
+    """The image of ``states[i]`` into ``images[i]`` for every environment (``only`` empty) or those where ``only[i]``,
+    each on its own world (:func:`polyworld.envs._kernels._observe_image`)."""
+    n = states.shape[0]
+    b = LevelBase(*base)
+    bk = LevelBank(*bank)
+    while True:
+        lo = _claim(counter, CLAIM_CHUNK)
+        if lo >= n:
+            return
+        for i in range(lo, min(n, lo + CLAIM_CHUNK)):
+            if only.shape[0] > 0 and not only[i]:
+                continue
+            im = Imaging(params=bk.params[i], H=bk.H[i], woff=bk.woff[i, : bk.nwoff[i]], part_bounds=bk.part_bounds[i],
+                         parts=bk.parts[i], RH=b.RH, roff=b.roff, rbounds=b.rbounds)  # fmt: skip
+            _observe_image(states[i], images[i], spans[i], im)
+
+
+class NavigateLevelsVectorEnv(NavigateVectorEnv):
+    r"""``num_envs`` :class:`NavigateLevelsEnv` stepped together, each on its own level.
+
+    ``gym.make_vec(id, num_envs=N, num_levels=..., start_level=..., ...)`` of a level
+    family ID.  Each environment draws its own levels; an episode that ends switches
+    its environment to a newly drawn level: Python fetches the level from the shared
+    :class:`LevelCache` (building it on a miss), writes its arrays into the
+    environment's row of the bank (:class:`LevelBank`, one row of every per-world
+    array per environment; grown when a level needs more room) and draws the task; the
+    step kernel then steps every environment on its own row, with the single
+    environment's kernels.  Environment ``i`` of a reset with ``seed=s`` follows
+    ``NavigateLevelsEnv`` reset with ``seed=s + i`` bit for bit, level switches
+    included, in both autoreset modes.
+
+    Infos are those of :class:`polyworld.envs.vector.NavigateVectorEnv` plus
+    ``"level"`` (each environment's current level; in ``final_info`` the level that
+    ended).  ``worlds`` lists the current worlds, ``levels`` their indices; ``world``
+    is environment 0's.  The arguments are NavigateVectorEnv's and NavigateLevelsEnv's
+    (``seed_stride`` included).
+    """
+
+    _template_class = NavigateLevelsEnv
+
+    def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
+                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
+                 parallel=None, num_threads=None, **kwargs):  # fmt: skip
+        # the base class validates its arguments and builds the template; its task tables are not built
+        self._init_checks(num_envs, max_episode_steps, autoreset_mode, render_mode, parallel, num_threads, render_envs,
+                          seed_stride, kwargs)  # fmt: skip
+        tpl = self._template_class(**kwargs)
+        self._template = tpl
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.render_envs = int(render_envs)
+        self.full_info = bool(full_info)
+        self.seed_stride = None if seed_stride is None else int(seed_stride)
+        self.metadata = dict(self.metadata, autoreset_mode=_as_mode(autoreset_mode))
+        self.goal_conditioned = tpl.goal_conditioned
+        self.single_observation_space = tpl.observation_space
+        self.single_action_space = tpl.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._cache_levels = tpl._levels
+        self._pool = None
+        self._tables = None
+        self._lengths = np.zeros(0)
+        N = self.num_envs
+        first = self._cache_levels.get(tpl.start_level)
+        bld = first.build
+        sc, im = bld.scene, bld.imaging
+        self._base = tuple(LevelBase(
+            dynamics=sc.dynamics, k_nearest=sc.k_nearest, goal_conditioned=sc.goal_conditioned, geodesic=sc.geodesic,
+            field_n_theta=sc.field_n_theta, R=sc.R, roff=sc.roff, fields=sc.fields, lidar_angles=sc.lidar_angles,
+            RH=im.RH, rbounds=im.rbounds,
+        ))  # fmt: skip
+        self._bank = {}
+        for field, bundle, name in _BANK_SOURCES:
+            a = getattr(bld.scene if bundle == "scene" else bld.imaging, name)
+            self._bank[field] = np.zeros((N,) + a.shape, dtype=a.dtype)
+        self._bank["nwoff"] = np.zeros(N, dtype=np.int64)
+        self._bank["parts"] = np.zeros(N, dtype=np.int64)
+        self._entries = [first] * N
+        self._level_of = np.full(N, tpl.start_level, dtype=np.int64)
+        self._final_level = np.zeros(N, dtype=np.int64)
+
+        # ---- buffers (NavigateVectorEnv's, the pair cache at the largest slots of any level so far)
+        self._table = tpl._table
+        self._adim = tpl._action.shape[0]
+        self._nr = tpl._roff.shape[0] - 1
+        self._slots = bld.slots
+        self._states = np.zeros((N, N_STATE))
+        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
+        self._goal_out = np.zeros((N, 4))
+        self._outs = np.zeros((N, N_OUT))
+        self.observation_mode = tpl.observation_mode
+        self._images = tpl._images
+        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
+        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        self._pair_cache = np.zeros((N, self._nr * self._slots, 7))
+        self._near = np.zeros((N, self._slots + 1), dtype=np.int64)
+        self._RWs = np.zeros((N,) + tpl._RW.shape)
+        self._A = np.zeros((N, self._adim))
+        self._steps = np.zeros(N, dtype=np.int64)
+        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
+        self._task = np.full(N, -1, dtype=np.int64)
+        self._drawn = np.zeros((N, 6))
+        self._pending = np.zeros(N, dtype=np.bool_)
+        self._episodes = tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
+                                        drawn=self._drawn))  # fmt: skip
+        self._rewards = np.zeros(N)
+        self._terminated = np.zeros(N, dtype=np.bool_)
+        self._truncated = np.zeros(N, dtype=np.bool_)
+        self._ended = np.zeros(N, dtype=np.bool_)
+        self._final_obs = np.zeros_like(self._obs)
+        self._final_image = np.zeros_like(self._image)
+        self._final_state = np.zeros_like(self._states)
+        self._final_goal = np.zeros_like(self._goal_out)
+        self._final_out = np.zeros_like(self._outs)
+        self._final_path = np.zeros(N)
+        self._final_task = np.full(N, -1, dtype=np.int64)
+        n_info = N if self.full_info else 0
+        self._results = tuple(Results(
+            rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
+            final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
+            final_path=self._final_path, final_task=self._final_task, final_state=self._final_state,
+            info_success=np.zeros(n_info, dtype=np.bool_), info_collided=np.zeros(n_info, dtype=np.bool_),
+            info_clearance=np.zeros(n_info), info_cost=np.zeros(n_info), info_path=np.zeros(n_info),
+            info_shortest=np.zeros(n_info), info_known=np.zeros(n_info, dtype=np.bool_),
+            pool_lengths=np.zeros(0),
+        ))  # fmt: skip
+        for i in range(N):
+            self._write_row(i, first)
+        self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)
+        self._all = np.ones(N, dtype=np.bool_)
+        self._all.setflags(write=False)
+        self._none = np.zeros(0, dtype=np.bool_)
+        self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
+        self.num_threads = (default_threads() if num_threads is None else int(num_threads)) if self._parallel else 1
+        self._seeded = False
+        self._needs_reset = True
+        self._renderer = None
+        self.closed = False
+
+    def _init_checks(self, num_envs, max_episode_steps, autoreset_mode, render_mode, parallel, num_threads, render_envs,
+                     seed_stride, kwargs):  # fmt: skip
+        """NavigateVectorEnv's checks of its own arguments (the same messages)."""
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
+        if seed_stride is not None and (
+            isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
+        ):
+            raise ValueError(f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})")
+        _as_mode(autoreset_mode)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
+        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+            raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
+        if num_threads is not None and (
+            isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1
+        ):
+            raise ValueError(f"num_threads (current value: {num_threads!r}) must be an integer >= 1 or None")
+        if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
+            raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
+        for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
+            if kwargs.get(name):
+                raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+
+    # ------------------------------------------------------------------ the bank
+    def _buffers_tuple(self):
+        return tuple(Buffers(state=self._states, cache=self._pair_cache, RW=self._RWs, near=self._near, obs=self._obs,
+                             goal_out=self._goal_out, out=self._outs))  # fmt: skip
+
+    def _bank_tuple(self):
+        return tuple(LevelBank(**self._bank))
+
+    def _write_row(self, i: int, e: LevelEntry) -> bool:
+        """Put level entry ``e``'s arrays into row ``i`` of the bank; True when a field or the pair cache grew."""
+        grew = False
+        b = e.build
+        for field, bundle, name in _BANK_SOURCES:
+            a = getattr(b.scene if bundle == "scene" else b.imaging, name)
+            dst = self._bank[field]
+            if a.shape[0] > dst.shape[1]:  # grow every row of this field (half again, or to fit)
+                cap = max(a.shape[0], dst.shape[1] + dst.shape[1] // 2)
+                new = np.zeros((dst.shape[0], cap) + dst.shape[2:], dtype=dst.dtype)
+                new[:, : dst.shape[1]] = dst
+                self._bank[field] = dst = new
+                grew = True
+            dst[i, : a.shape[0]] = a
+        self._bank["nwoff"][i] = b.woff.shape[0]
+        self._bank["parts"][i] = b.imaging.parts
+        if b.slots > self._slots:  # more slots: the same pairs at their slots in a larger cache
+            N, M0, M1 = self.num_envs, self._slots, b.slots
+            cache = np.zeros((N, self._nr * M1, 7))
+            cache.reshape(N, self._nr, M1, 7)[:, :, :M0] = self._pair_cache.reshape(N, self._nr, M0, 7)
+            near = np.zeros((N, M1 + 1), dtype=np.int64)
+            near[:, : M0 + 1] = self._near
+            self._pair_cache, self._near, self._slots = cache, near, M1
+            grew = True
+        self._entries[i] = e
+        return grew
+
+    def _switch(self, idx, levels=None) -> None:
+        """Draw (or take from ``levels``) each environment of ``idx`` a level and a task: bank rows and ``drawn``."""
+        tpl = self._template
+        lo, hi = tpl._distance_bounds()
+        grew = False
+        for q, i in enumerate(idx.tolist()):
+            S = self._rng[i]
+            k = draw_level_index(S, tpl.start_level, tpl.num_levels) if levels is None else int(levels[q])
+            e = self._cache_levels.get(k)
+            if e is not self._entries[i] or self._level_of[i] != k:
+                grew |= self._write_row(i, e)
+            self._level_of[i] = k
+            self._drawn[i] = draw_task(e.tables, S, lo, hi)
+        if grew:
+            self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)
+
+    def _reset_rows(self, idx) -> None:
+        """Run the reset kernel on environments ``idx`` (their levels and tasks already set)."""
+        b, bank, ep, _ = self._kernel_args
+        _levels_reset(np.ascontiguousarray(idx, dtype=np.int64), b, self._base, bank, ep, self._results)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def worlds(self) -> list:
+        """Each environment's current :class:`polyworld.world.World`."""
+        return [e.level.world for e in self._entries]
+
+    @property
+    def world(self):
+        """Environment 0's current world (:attr:`worlds` has them all)."""
+        return self._entries[0].level.world
+
+    @property
+    def levels(self) -> np.ndarray:
+        """Each environment's current level index, a copy."""
+        return self._level_of.copy()
+
+    @property
+    def level_cache(self) -> LevelCache:
+        """The :class:`LevelCache` the environments share."""
+        return self._cache_levels
+
+    @property
+    def task_tables(self):
+        raise AttributeError("level environments draw tasks on the level's sites: they have no task tables")
+
+    def _set_task_bounds(self):
+        pass  # the bounds are read from the template at every draw
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed=None, options=None):
+        """Reset the environments: a drawn level and task each, first observations.
+
+        ``seed`` as for NavigateVectorEnv; ``options``: None, or a dict with ``"reset_mask"``
+        (bool array) and / or ``"level"`` (an int, or ``num_envs`` ints: the levels to play).
+        """
+        mask = self._all
+        levels = None
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"options (current value: {options!r}) must be a dict or None")
+            extra = sorted(set(options) - {"reset_mask", "level"})
+            if extra:
+                raise ValueError(f"reset options {extra} are unknown: the choices are ['level', 'reset_mask']")
+            if "reset_mask" in options:
+                m = np.asarray(options["reset_mask"])
+                if m.shape != (self.num_envs,) or m.dtype != np.bool_:
+                    raise ValueError(
+                        f"reset_mask (current value: {options['reset_mask']!r}) must be a bool array of shape ({self.num_envs},)"
+                    )
+                if self._needs_reset and not m.all():
+                    raise ValueError("reset_mask must select every environment at the first reset")
+                mask = m
+            if options.get("level") is not None:
+                lv = np.broadcast_to(np.asarray(options["level"]), (self.num_envs,))
+                if not np.issubdtype(lv.dtype, np.integer) or (lv < 0).any():
+                    raise ValueError(f"level (current value: {options['level']!r}) must be an integer >= 0 or {self.num_envs} of them")
+                levels = lv[mask]
+        seeds = self._check_seed(seed)
+        if seeds is not None or not self._seeded:
+            gym.vector.VectorEnv.reset(self, seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
+        if seeds is None and not self._seeded:
+            seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=self.num_envs, dtype=np.int64)]
+        if seeds is not None:
+            for i in np.flatnonzero(mask):
+                self._rng[i] = stream_state(seeds[i])
+            self._seeded = True
+        self._renew_outputs(keep=not mask.all())
+        idx = np.flatnonzero(mask)
+        self._switch(idx, levels)
+        self._reset_rows(idx)
+        self._pending[idx] = False
+        self._needs_reset = False
+        self._ended[:] = False
+        self._draw_images()
+        return self._observations(self._obs, self._goal_out, self._image, copy=False), self._infos()
+
+    def _run_step(self, rules):
+        """Step every environment on its own world, switching the levels of the episodes that end."""
+        same = self.autoreset_mode is AutoresetMode.SAME_STEP
+        if not same:
+            idx = np.flatnonzero(self._pending)
+            if idx.size:  # NEXT_STEP: they ended at the previous step; the step kernel reports their reset
+                self._switch(idx)
+                self._reset_rows(idx)
+        self._launch(_levels_step, self._A, self._kernel_args[0], self._base, self._kernel_args[1], self._episodes,
+                     rules, self._results)  # fmt: skip
+        if same:
+            idx = np.flatnonzero(self._ended)
+            if idx.size:
+                self._final_level[idx] = self._level_of[idx]
+                if self._images:  # the final frames on the worlds they ended in
+                    self._launch(_levels_images, self._final_state, self._final_image, self._spans, self._base,
+                                 self._kernel_args[1], self._ended)  # fmt: skip
+                self._switch(idx)
+                self._reset_rows(idx)
+                self._pending[idx] = False
+        else:
+            self._final_level[:] = self._level_of
+
+    def _draw_images(self):
+        if self._images:
+            self._launch(_levels_images, self._states, self._image, self._spans, self._base, self._kernel_args[1],
+                         self._none)  # fmt: skip
+
+    def _infos(self, stepped: bool = False) -> dict:
+        infos = super()._infos(stepped)
+        if self.full_info:
+            infos["level"] = self._level_of.copy()
+            infos["_level"] = self._all
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            infos["final_info"]["level"] = self._final_level.copy()
+            infos["final_info"]["_level"] = infos["_final_obs"]
+        return infos
+
+    def _final_info_row(self, i: int, d: dict) -> dict:
+        d = super()._final_info_row(i, d)
+        d["level"] = int(self._final_level[i])
+        return d
+
+    def _frames(self) -> list:
+        from polyworld.render import Renderer
+
+        frames = []
+        for i in range(min(self.render_envs, self.num_envs)):  # drawing only: a handful of environments
+            st = self._states[i]
+            r = Renderer(self._entries[i].level.world, size=(300, 300), render_mode="rgb_array")
+            hud = {"env": i, "level": int(self._level_of[i]), "clearance": float(self._outs[i, O_CLEARANCE])}
+            frames.append(r.draw(st[S_X : S_TH + 1].copy(), goal=st[S_GX : S_GY + 1].copy(), hud=hud))
+            r.close()
+        return frames
