@@ -87,6 +87,31 @@ class SceneBuild(NamedTuple):
         return total
 
 
+#: :func:`polyworld.lidar.lidar_arrays` of no rays (the same arrays for every world: an empty grid), made once.
+_NO_LIDAR: list = []
+#: The robot's image arrays (half-planes, part bounds) by its packed parts' bytes, made once per robot.
+_ROBOTS: dict = {}
+
+
+def _lidar(n_rays, W, woff):
+    if n_rays:
+        return lidar_arrays(n_rays, W, woff)
+    if not _NO_LIDAR:
+        arrays = lidar_arrays(0, W, woff)
+        for a in arrays:
+            a.setflags(write=False)
+        _NO_LIDAR.append(arrays)
+    return _NO_LIDAR[0]
+
+
+def _robot_arrays(R, roff):
+    key = (R.tobytes(), roff.tobytes())
+    got = _ROBOTS.get(key)
+    if got is None:
+        got = _ROBOTS[key] = (part_halfplanes(R, roff), part_bounds(R, roff))
+    return got
+
+
 def build_scene(world, settings: SceneSettings) -> SceneBuild:
     """Every per-world array of the Navigate kernels, for ``world`` (and its robot) under ``settings``.
 
@@ -108,7 +133,7 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     radius = float(world.robot.radius)
     # the uniform grid over the world's parts (built once per world, shared through the world's cache)
     grid, grid_cells = world.part_grid
-    angles, lgrid, lcells = lidar_arrays(s.lidar_rays, W, woff)  # ray angles and the culling grid
+    angles, lgrid, lcells = _lidar(s.lidar_rays, W, woff)  # ray angles and the culling grid
     b = world.bounds
     P = np.zeros(N_PARAMS)
     P[P_DT] = s.dt
@@ -147,9 +172,9 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
         fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
         lidar_angles=angles, lidar_grid=lgrid, lidar_cells=lcells,
     )  # fmt: skip
+    RH, rbounds = _robot_arrays(R, roff)
     imaging = Imaging(
-        params=P, H=image_H, woff=woff, part_bounds=wb, parts=image_parts,
-        RH=part_halfplanes(R, roff), roff=roff, rbounds=part_bounds(R, roff),
+        params=P, H=image_H, woff=woff, part_bounds=wb, parts=image_parts, RH=RH, roff=roff, rbounds=rbounds,
     )  # fmt: skip
     return SceneBuild(R=R, roff=roff, W=W, woff=woff, owner=owner, part_bounds=wb, radius=radius, params=P, slots=M,
                       scene=scene, imaging=imaging)  # fmt: skip

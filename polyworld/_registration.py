@@ -53,6 +53,14 @@ LEVEL_CONFIGS: dict[str, tuple[dict, int]] = {
     "polyworld/NavigateLevels-v0": ({"family": "clutter"}, 250),
     "polyworld/NavigateMazes-v0": ({"family": "mazes"}, 500),
     "polyworld/NavigateRooms-v0": ({"family": "rooms"}, 400),
+    # the egocentric image over a window twice the default's side (8 x 8 units: two maze cells or a room and its
+    # doors on every side) beside the vector: what a memoryless policy needs to see the way round a wall
+    "polyworld/NavigateMazesImage-v0": (
+        {"family": "mazes", "observation_mode": "image+vector", "image_size": 64, "image_extent": 8.0}, 500,
+    ),
+    "polyworld/NavigateRoomsImage-v0": (
+        {"family": "rooms", "observation_mode": "image+vector", "image_size": 64, "image_extent": 8.0}, 400,
+    ),
 }
 LEVEL_ENTRY_POINT = "polyworld.envs.levels:NavigateLevelsEnv"
 LEVEL_VECTOR_ENTRY_POINT = "polyworld.envs.levels:NavigateLevelsVectorEnv"

@@ -498,9 +498,11 @@ class Clutter(Family):
     obstacle circles (``2 r`` uniform in ``[size_min, size_max]``, so ``E[r^2] = (hi^3 - lo^3) /
     (12 (hi - lo))``, ``lo^2 / 4`` when ``lo = hi``) are placed in turn by rejection at
     least ``min_gap`` apart and from the bounds (:func:`_place_kernel`, the rule of
-    :func:`polyworld.world._place_circles`, ``max_tries`` candidates each; the placing
-    stops at the first circle that finds no place, so ``density`` is a target, about
-    two thirds of it met at the default 0.1).  Each circle holds a random convex polygon
+    :func:`polyworld.world._place_circles`, ``max_tries`` candidates each; a circle that
+    finds no place is left out, so ``density`` is a target: at the defaults 9.4 of the
+    12 obstacles asked for are placed on average, an area density of the circles of
+    0.074, over 500 levels; passages of ``min_gap`` leave room for about 12 obstacles of
+    the default sizes in 10 x 10, so densities above 0.15 place about as many).  Each circle holds a random convex polygon
     (the hull of 5-8 points spread round it) or, with probability ``nonconvex``, an L, T
     or V shape (:func:`polyworld.world._shape`; its convex parts are the template's,
     placed), rotated at random.  In a world of side ``size``.
@@ -564,12 +566,13 @@ class Clutter(Family):
         jitter = rng.uniform(-0.3, 0.3, (n, 8))
         spread = rng.uniform(0.75, 1.0, (n, 8))
         centres = np.zeros((n, 3))
-        placed = _place_kernel(radii, U, b, self.min_gap, centres)
+        which = np.zeros(n, dtype=np.int64)
+        placed = _place_kernel(radii, U, b, self.min_gap, centres, which)
         centres = centres[:placed]
         polys = []
         hull = np.empty((8, 2))
-        for q in range(placed):
-            cx, cy, r = centres[q]
+        for p_, q in enumerate(which[:placed].tolist()):
+            cx, cy, r = centres[p_]
             c, s_ = math.cos(turns[q]), math.sin(turns[q])
             rot = np.array([[c, s_], [-s_, c]])
             if nonconvex[q]:
@@ -603,36 +606,37 @@ def _template(kind: int):
 
 
 @kernel
-def _place_kernel(radii, U, b, gap, out):
+def _place_kernel(radii, U, b, gap, out, which):
     """Place circles of ``radii`` in order, each at its first candidate ``U[k, t]`` (uniforms, mapped into the bounds
-    ``b`` shrunk by ``r + gap``) at least ``gap`` from every placed circle; stop at the first that finds no place.
+    ``b`` shrunk by ``r + gap``) at least ``gap`` from every circle placed before; a circle with no such candidate
+    is left out and the next one tried.
 
-    :func:`polyworld.world._place_circles` on pre-drawn uniforms.  Writes ``(cx, cy, r)`` rows and returns how many.
+    :func:`polyworld.world._place_circles`'s rule on pre-drawn uniforms.  Writes the placed circles' ``(cx, cy,
+    r)`` rows into ``out`` and their indices into ``which``; returns how many.
     """
     n = radii.shape[0]
+    placed = 0
     for k in range(n):
         r = radii[k]
         m = r + gap
         if b[2] - b[0] < 2.0 * m or b[3] - b[1] < 2.0 * m:
-            return k
-        found = False
+            continue
         for t in range(U.shape[1]):
             cx = b[0] + m + U[k, t, 0] * (b[2] - b[0] - 2.0 * m)
             cy = b[1] + m + U[k, t, 1] * (b[3] - b[1] - 2.0 * m)
             ok = True
-            for j in range(k):
+            for j in range(placed):
                 if math.hypot(cx - out[j, 0], cy - out[j, 1]) < r + out[j, 2] + gap:
                     ok = False
                     break
             if ok:
-                out[k, 0] = cx
-                out[k, 1] = cy
-                out[k, 2] = r
-                found = True
+                out[placed, 0] = cx
+                out[placed, 1] = cy
+                out[placed, 2] = r
+                which[placed] = k
+                placed += 1
                 break
-        if not found:
-            return k
-    return n
+    return placed
 
 
 @kernel

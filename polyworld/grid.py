@@ -147,17 +147,34 @@ def _cell_ranges(x0, y0, inv_h, nx, ny, x_lo, x_hi, y_lo, y_hi):
 def _cell_lists(a0, a1, b0, b1, nx, ny):
     """Item ``k`` listed in each cell of its range ``[a0[k], a1[k]] x [b0[k], b1[k]]``: the cell starts
     (``nx ny + 1``) and the items, cell by cell (``c = i + nx j``), ascending within a cell."""
-    na = a1 - a0 + 1
-    nb = b1 - b0 + 1
-    counts = na * nb
-    part = np.repeat(np.arange(a0.shape[0], dtype=np.int64), counts)
-    # the r-th cell of part k's range: i = a0 + r % na, j = b0 + r // na
-    r = np.arange(part.shape[0], dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
-    cells = (a0[part] + r % na[part]) + nx * (b0[part] + r // na[part])
-    order = np.argsort(cells, kind="stable")  # stable: parts ascending within a cell
+    a0, a1, b0, b1 = (np.ascontiguousarray(v, dtype=np.int64) for v in (a0, a1, b0, b1))
     starts = np.zeros(nx * ny + 1, dtype=np.int64)
-    np.cumsum(np.bincount(cells, minlength=nx * ny), out=starts[1:])
-    return starts, part[order]
+    listed = np.empty(int(np.sum((a1 - a0 + 1) * (b1 - b0 + 1))), dtype=np.int64)
+    _fill_cell_lists(a0, a1, b0, b1, nx, starts, listed)
+    return starts, listed
+
+
+@kernel(allocates=False)
+def _fill_cell_lists(a0, a1, b0, b1, nx, starts, listed):
+    """:func:`_cell_lists` by a counting sort: count each cell's items, then place the items in ascending
+    order (so each cell's list is ascending, as a stable sort by cell gives)."""
+    nc = starts.shape[0] - 1
+    for k in range(a0.shape[0]):
+        for j in range(b0[k], b1[k] + 1):
+            for i in range(a0[k], a1[k] + 1):
+                starts[i + nx * j + 1] += 1
+    for c in range(nc):
+        starts[c + 1] += starts[c]
+    for k in range(a0.shape[0]):
+        for j in range(b0[k], b1[k] + 1):
+            for i in range(a0[k], a1[k] + 1):
+                c = i + nx * j
+                # starts[c] is the next free place of cell c while filling; restored below
+                listed[starts[c]] = k
+                starts[c] += 1
+    for c in range(nc, 0, -1):
+        starts[c] = starts[c - 1]
+    starts[0] = 0
 
 
 def grid_neighbourhoods(G, C, boxes, e: float) -> tuple[np.ndarray, np.ndarray]:
