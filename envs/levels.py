@@ -30,7 +30,8 @@ __all__ = ["NavigateLevelsEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_
 #: The level environment's own arguments (beside NavigateEnv's, less ``world``, ``world_seed``, ``task_set``).
 LEVEL_ARGUMENTS = ("family", "num_levels", "start_level", "family_params", "cache_levels")
 #: Levels a cache keeps unless told (``cache_levels=None``): all of a bounded ``num_levels`` up to this many,
-#: else this many (a built default level is 40-90 KiB: :meth:`LevelCache.nbytes`).
+#: else this many (the arrays of a built default level take 28-36 KiB, :meth:`LevelCache.nbytes`: about 36 MiB
+#: for a full cache; bench/levels.py measures them).
 DEFAULT_CACHE_LEVELS = 1024
 #: NavigateEnv arguments the level environments refuse (the family makes the world; tasks are drawn on sites).
 _REFUSED = ("world", "world_seed", "task_set")

@@ -579,11 +579,9 @@ class Clutter(Family):
                 V, parts = _template(int(kinds[q]))
                 polys.append(Polygon._from_clean_parts((V * r) @ rot + (cx, cy), [(Q * r) @ rot + (cx, cy) for Q in parts]))
             else:
-                m = int(nverts[q])
-                t = (np.arange(m) + jitter[q, :m]) * (2.0 * math.pi / m)
-                P = np.column_stack([r * spread[q, :m] * np.cos(t), r * spread[q, :m] * np.sin(t)])
-                h = _star_hull(P, hull)
-                polys.append(Polygon._from_clean(hull[:h] @ rot + (cx, cy)))
+                out = np.empty((8, 2))
+                h = _convex_obstacle(r, int(nverts[q]), jitter[q], spread[q], c, s_, cx, cy, hull, out)
+                polys.append(Polygon._from_clean(out[:h]))
         rho = R.radius + LEVEL_CLEARANCE
         sites = np.array([[rho, rho, self.size - rho, self.size - rho]])
         holes = np.column_stack([centres[:, 0], centres[:, 1], centres[:, 2] + rho])
@@ -637,6 +635,28 @@ def _place_kernel(radii, U, b, gap, out, which):
                 placed += 1
                 break
     return placed
+
+
+@kernel
+def _convex_obstacle(r, m, jitter, spread, c, s, cx, cy, hull, out):
+    """A random convex obstacle in the circle of radius ``r`` about ``(cx, cy)`` into ``out``; returns its size.
+
+    ``m`` points at angles ``(j + jitter[j]) 2 pi / m`` (jitter in ``(-0.3, 0.3)``: in
+    angular order) and radii ``r spread[j]`` (``spread`` in ``[0.75, 1]``), their convex
+    hull (:func:`_star_hull`; :func:`polyworld.world._random_convex`'s shape), turned by
+    the angle of cosine ``c`` and sine ``s`` and moved to ``(cx, cy)``.
+    """
+    for j in range(m):  # the points, in out (the hull goes to hull, then back to out, placed)
+        t = (j + jitter[j]) * (2.0 * math.pi / m)
+        out[j, 0] = r * spread[j] * math.cos(t)
+        out[j, 1] = r * spread[j] * math.sin(t)
+    h = _star_hull(out[:m], hull)
+    for j in range(h):
+        x = hull[j, 0]
+        y = hull[j, 1]
+        out[j, 0] = x * c - y * s + cx
+        out[j, 1] = x * s + y * c + cy
+    return h
 
 
 @kernel

@@ -227,7 +227,7 @@ class World:
     True
     """
 
-    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near", "_hash", "_moving")
+    __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near", "_hash", "_moving", "_part_boxes")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -265,6 +265,7 @@ class World:
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
         object.__setattr__(self, "_part_grid", None)
+        object.__setattr__(self, "_part_boxes", None)
         object.__setattr__(self, "_part_grid_near", {})
         object.__setattr__(self, "_hash", None)
         object.__setattr__(self, "_moving", _as_moving(moving, b))
@@ -321,7 +322,14 @@ class World:
 
     @property
     def part_boxes(self) -> np.ndarray:
-        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)``."""
+        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)`` (cached, read-only)."""
+        if self._part_boxes is None:
+            B = self._boxes()
+            B.setflags(write=False)
+            object.__setattr__(self, "_part_boxes", B)
+        return self._part_boxes
+
+    def _boxes(self) -> np.ndarray:
         W, off, _ = self.packed
         if off.shape[0] < 2:
             return np.zeros((0, 4))
