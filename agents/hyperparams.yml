@@ -86,6 +86,18 @@ ppo:
     # Navigate-v0's entry, longer: four moving obstacles among the static ones.
     <<: *ppo_navigate
     n_timesteps: 2000000
+  polyworld/NavigateLevels-v0:
+    # Navigate-v0's entry, longer: a new clutter world every episode (agents/levels_benchmark.py), untuned.
+    <<: *ppo_navigate
+    n_timesteps: 2000000
+  polyworld/NavigateMazes-v0:
+    # Navigate-v0's entry on maze levels (Euclidean shaping: the geodesic tables cost too much per world), untuned.
+    <<: *ppo_navigate
+    n_timesteps: 4000000
+  polyworld/NavigateRooms-v0:
+    # Navigate-v0's entry on room levels, untuned.
+    <<: *ppo_navigate
+    n_timesteps: 4000000
   polyworld/NavigateCorridor-v0: &ppo_geodesic
     # Walls between start and goal: paths of 10-30 units, episodes of up to 400 steps.
     # A far-sighted discount (0.999, for the learner, the return normalization and the

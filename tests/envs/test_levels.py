@@ -23,6 +23,7 @@ from gymnasium.vector import AutoresetMode
 
 import polyworld  # noqa: F401
 from polyworld.constants import LEVEL_CLEARANCE
+from polyworld._registration import LEVEL_IDS
 from polyworld.families import FAMILIES, SiteTables, draw_task, family
 from polyworld.tasks import stream_state
 from polyworld.world import ROBOT_PRESETS
@@ -299,6 +300,31 @@ def test_vector_equals_single_envs_with_level_switches(name, extra, mode):
                     assert _eq(v, info["final_info"][k][i]), (i, t, k)
     assert len(levels) >= 3  # the rollouts switched levels
     envs.close()
+
+
+@pytest.mark.parametrize("env_id", LEVEL_IDS)
+def test_check_env_pickle_and_same_seed(env_id):
+    """Every level ID: gymnasium's env checker without warnings, a pickle round trip, same-seed rollouts equal."""
+    import pickle
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id, num_levels=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+    clone = pickle.loads(pickle.dumps(env.unwrapped))
+    rows = []
+    for e in (env.unwrapped, clone, gym.make(env_id, num_levels=10).unwrapped):
+        e.action_space.seed(5)
+        obs, info = e.reset(seed=5)
+        out = [obs, info["level"]]
+        for _ in range(30):
+            o, r, term, trunc, inf = e.step(e.action_space.sample())
+            out += [o, r, term, inf["level"]]
+        rows.append(out)
+    assert all(_eq(a, b) for a, b in zip(rows[0], rows[1])) and all(_eq(a, b) for a, b in zip(rows[0], rows[2]))
 
 
 def test_vector_levels_and_worlds():

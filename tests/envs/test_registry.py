@@ -10,7 +10,7 @@ import gymnasium as gym
 import pytest
 
 import polyworld
-from polyworld._registration import CONFIGS, DYNAMIC_IDS, ENTRY_POINT, ENV_IDS, VECTOR_ENTRY_POINT, register_all
+from polyworld._registration import CONFIGS, DYNAMIC_IDS, ENTRY_POINT, ENV_IDS, LEVEL_IDS, VECTOR_ENTRY_POINT, register_all
 
 
 def test_every_id_is_registered_lazily_and_versioned():
@@ -41,7 +41,7 @@ def test_register_envs_and_idempotence():
         warnings.simplefilter("error")  # re-registering would warn "Overriding environment"
         register_all()
         register_all()
-    assert sum(1 for k in gym.registry if k.startswith("polyworld/")) == len(ENV_IDS) + len(DYNAMIC_IDS)
+    assert sum(1 for k in gym.registry if k.startswith("polyworld/")) == len(ENV_IDS) + len(DYNAMIC_IDS) + len(LEVEL_IDS)
 
 
 def test_every_id_has_the_native_vector_entry_point():
