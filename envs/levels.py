@@ -11,21 +11,34 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict, namedtuple
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
 
+from polyworld._numba import kernel
+from polyworld._team import _claim, default_threads
 from polyworld.families import FAMILIES, SiteTables, draw_level_index, draw_task, family as make_family
 from polyworld.motion import _wrap_angle
-from polyworld.tasks import stream_state
+from polyworld.tasks import STREAM_WORDS, stream_state
+from polyworld.world import _as_robot
 
-from ._kernels import S_FROW, S_GX, S_GY, S_TH, S_X, S_Y, Buffers, _observe_image
+from ._kernels import (  # fmt: skip
+    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_REWARD, O_SUCCESS, P_W_COLLIDE, S_FROW, S_GX, S_GY, S_TH, S_X, S_Y,
+    Buffers, Imaging, Scene, _navigate_reset, _navigate_step, _observe_image, _prefetch_row, _row,
+)
 from ._scene import build_scene
 from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
 from .navigate import NavigateEnv
+from .vector import (  # fmt: skip
+    CLAIM_CHUNK, PARALLEL_MIN_ENVS, RENDER_ENVS, Episodes, NavigateVectorEnv, Results, Rules, _as_mode, _end_step,
+    _info_row,
+)
 
-__all__ = ["NavigateLevelsEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
+__all__ = ["NavigateLevelsEnv", "NavigateLevelsVectorEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
 
 #: The level environment's own arguments (beside NavigateEnv's, less ``world``, ``world_seed``, ``task_set``).
 LEVEL_ARGUMENTS = ("family", "num_levels", "start_level", "family_params", "cache_levels")
@@ -191,8 +204,6 @@ class NavigateLevelsEnv(NavigateEnv):
         kwargs["shaping"] = "euclidean"
         robot = kwargs.pop("robot", None) or "box"
         fam = make_family(family, **(family_params or {}))
-        from polyworld.world import _as_robot
-
         R = _as_robot(robot)
         fam.check(R)  # the robot's size against the family's passages: ValueError naming the value
         if cache_levels is None:
@@ -304,25 +315,6 @@ ARGUMENTS = LEVEL_ARGUMENTS + tuple(n for n in _NAVIGATE_ARGUMENTS if n not in _
 
 
 # ------------------------------------------------------------------------------ the vector environment
-from typing import NamedTuple  # noqa: E402
-
-from gymnasium.vector import AutoresetMode  # noqa: E402
-from gymnasium.vector.utils import batch_space  # noqa: E402
-
-from polyworld._numba import kernel  # noqa: E402
-from polyworld._team import _claim, default_threads  # noqa: E402
-from polyworld.tasks import STREAM_WORDS  # noqa: E402
-
-from ._kernels import (  # noqa: E402  # fmt: skip
-    N_OUT, N_STATE, O_CLEARANCE, O_COLLIDED, O_REWARD, O_SUCCESS, P_W_COLLIDE, Imaging, Scene,
-    _navigate_reset, _navigate_step, _prefetch_row, _row,
-)
-from .vector import (  # noqa: E402  # fmt: skip
-    CLAIM_CHUNK, PARALLEL_MIN_ENVS, RENDER_ENVS, Episodes, NavigateVectorEnv, Results, Rules, _as_mode, _end_step,
-    _info_row,
-)
-
-
 class LevelBase(NamedTuple):
     """What the environments of a level vector environment share (the robot, the settings' integers)."""
 
@@ -737,10 +729,10 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
                     raise ValueError("reset_mask must select every environment at the first reset")
                 mask = m
             if options.get("level") is not None:
-                lv = np.broadcast_to(np.asarray(options["level"]), (self.num_envs,))
-                if not np.issubdtype(lv.dtype, np.integer) or (lv < 0).any():
+                lv = np.asarray(options["level"])
+                if lv.shape not in ((), (self.num_envs,)) or not np.issubdtype(lv.dtype, np.integer) or (lv < 0).any():
                     raise ValueError(f"level (current value: {options['level']!r}) must be an integer >= 0 or {self.num_envs} of them")
-                levels = lv[mask]
+                levels = np.broadcast_to(lv, (self.num_envs,))[mask]
         seeds = self._check_seed(seed)
         if seeds is not None or not self._seeded:
             gym.vector.VectorEnv.reset(self, seed=int(seed) if isinstance(seed, (int, np.integer)) else None)

@@ -13,7 +13,7 @@ Two layers, dependencies pointing one way:
   ``grid`` (a uniform grid over convex parts' boxes, the broad phase of queries near
   a point), ``crosscheck``, ``plot`` (and the private ``_checks``, ``_numba``): shapes and
   queries, no notion of a world, a robot's motion or an environment;
-* **simulation** — ``world``, ``motion``, ``moving``, ``sweep``, ``multisweep``, ``planning``, ``tasks``, ``lidar``,
+* **simulation** — ``world``, ``families`` (seeded level generators), ``motion``, ``moving``, ``sweep``, ``multisweep``, ``planning``, ``tasks``, ``lidar``,
   ``raster``, ``render`` and the Gymnasium environments of ``polyworld.envs`` (with
   ``multi``, the public name of the multi-robot ParallelEnv of ``polyworld.envs.multi``), built on the
   geometry.  Geometry modules never import them (``tests/geometry/test_layers.py``).

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import math
 import struct
+from abc import ABC, abstractmethod
 from collections import namedtuple
 
 import numpy as np
@@ -146,7 +147,7 @@ _STRIPS: dict = {}
 
 
 # ------------------------------------------------------------------------------ families
-class Family:
+class Family(ABC):
     """A level family: validated parameters and :meth:`level` (subclasses: :class:`Clutter`, :class:`Mazes`, :class:`Rooms`)."""
 
     name = ""
@@ -168,9 +169,9 @@ class Family:
     def check(self, robot) -> None:
         """Raise ValueError when the robot cannot be certified on this family's levels (its size)."""
 
+    @abstractmethod
     def level(self, robot, level: int) -> Level:
         """Level ``level`` (an integer >= 0) of this family for ``robot`` (a preset name or polygon)."""
-        raise NotImplementedError
 
     def world(self, robot, level: int) -> World:
         """The world of :meth:`level`."""

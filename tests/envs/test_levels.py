@@ -335,3 +335,10 @@ def test_vector_levels_and_worlds():
     assert np.all(info["level"] >= TEST_START)
     _, info = envs.reset(options={"level": [3, 4, 5, 6]})
     assert info["level"].tolist() == [3, 4, 5, 6] and u.world.name == "rooms[3]"
+    for bad in ([1, 2], -1, 2.5):
+        with pytest.raises(ValueError, match="level"):
+            envs.reset(options={"level": bad})
+    env = gym.make("polyworld/NavigateRooms-v0")
+    for bad in (-1, 2.5, "3"):
+        with pytest.raises(ValueError, match="level"):
+            env.reset(options={"level": bad})

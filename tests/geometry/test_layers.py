@@ -8,7 +8,7 @@ import sys
 
 GEOMETRY = ["errors", "constants", "_checks", "_numba", "_team", "results", "se2", "polygon", "decompose", "contact",
             "cspace", "gjk", "polyhedron", "batch", "crosscheck", "plot", "grid"]
-SIMULATION = ["world", "motion", "moving", "sweep", "multisweep", "multi", "planning", "tasks", "lidar", "raster", "render", "play", "_warmup", "envs"]
+SIMULATION = ["world", "families", "motion", "moving", "sweep", "multisweep", "multi", "planning", "tasks", "lidar", "raster", "render", "play", "_warmup", "envs"]
 
 
 def test_geometry_modules_import_no_simulation_module():
