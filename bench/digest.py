@@ -1,104 +1,116 @@
-"""A digest of every registered ID's rollouts: equal digests mean bit-for-bit equal trajectories.
+"""A digest of every registered ID's rollouts: one SHA-256 per (ID, env kind, autoreset mode).
 
-For a change that must not alter what users see (a refactor, a speed-up), run it before
-and after and compare the printed hashes.  Each ID is rolled out
+Runs each registered ID for a fixed number of steps with fixed seeds and fixed
+pseudo-random actions, as a single environment (``gym.make``, reset on termination or
+truncation) and as the native vector environment (``gym.make_vec``, 4 environments)
+in both autoreset modes, and hashes the bytes of every observation, reward, flag and
+info (nested dicts by sorted key).  Two checkouts that print the same digests step
+their environments bit for bit alike: run it before and after a refactor.
 
-* as a single env (``gym.make``), reset with seed 0, on seeded random actions, with a
-  reset whenever an episode ends, and
-* as the native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")``)
-  in each autoreset mode (``NEXT_STEP``, ``SAME_STEP``),
-
-and every observation, reward, termination, truncation and numeric info entry (the final
-observations and infos of ``SAME_STEP`` too) is fed to one SHA-256 per rollout, as raw bytes.
-
-Run: ``.venv/bin/python bench/digest.py [--steps 600] [--envs 64] [--ids ID ...]``; prints a
-line per rollout and a last line with the hash of them all.
+    python bench/digest.py                 # print the table
+    python bench/digest.py --out a.json    # and save it; --check a.json compares with a saved one
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
-import os
+import json
+import sys
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
-os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+import polyworld  # noqa: F401  (registers the IDs)
+from polyworld._registration import DYNAMIC_IDS, ENV_IDS
+
+#: extra configurations beside the registered ones: the image observation, whose arrays the scene build makes too
+EXTRA = {"polyworld/Navigate-v0+image": ("polyworld/Navigate-v0", {"observation_mode": "image+vector", "image_size": 16})}
 
 
-def _feed(h, value) -> None:
-    """Feed a value's bytes to a hash: arrays by dtype, shape and bytes, dicts by sorted key."""
-    if isinstance(value, dict):
-        for key in sorted(value):
-            h.update(str(key).encode())
-            _feed(h, value[key])
-    elif isinstance(value, (list, tuple)):
-        for v in value:
+def _feed(h, x) -> None:
+    """Hash ``x``: arrays by dtype, shape and bytes; dicts by sorted key; scalars by repr of their array."""
+    if isinstance(x, dict):
+        for k in sorted(x):
+            h.update(str(k).encode())
+            _feed(h, x[k])
+    elif isinstance(x, (list, tuple)):
+        for v in x:
             _feed(h, v)
-    elif value is None:
-        h.update(b"None")
     else:
-        a = np.asarray(value)
-        if a.dtype == object:
-            for v in a.ravel():
-                _feed(h, v)
-            return
+        a = np.asarray(x)
         h.update(str(a.dtype).encode() + str(a.shape).encode())
         h.update(np.ascontiguousarray(a).tobytes())
 
 
-def single(env_id: str, steps: int) -> str:
-    import gymnasium as gym
+def _actions(space, rng, n=None):
+    if isinstance(space, gym.spaces.Discrete):
+        return rng.integers(0, space.n, size=n) if n else int(rng.integers(0, space.n))
+    shape = space.shape if n is None else (n,) + space.shape
+    return rng.uniform(-1.0, 1.0, size=shape).astype(np.float32)
 
-    env = gym.make(env_id)
+
+def single_digest(env_id, kwargs, steps, seed=0) -> str:
+    env = gym.make(env_id, **kwargs)
+    rng = np.random.default_rng(seed)
     h = hashlib.sha256()
-    obs, info = env.reset(seed=0)
-    env.action_space.seed(0)
+    obs, info = env.reset(seed=seed)
     _feed(h, (obs, info))
     for _ in range(steps):
-        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        obs, r, term, trunc, info = env.step(_actions(env.action_space, rng))
         _feed(h, (obs, r, term, trunc, info))
         if term or trunc:
-            _feed(h, env.reset())
+            obs, info = env.reset()
+            _feed(h, (obs, info))
     env.close()
     return h.hexdigest()
 
 
-def vector(env_id: str, steps: int, n_envs: int, mode) -> str:
-    import gymnasium as gym
-
-    envs = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", autoreset_mode=mode)
+def vector_digest(env_id, kwargs, steps, mode, num_envs=4, seed=0) -> str:
+    envs = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs)
+    rng = np.random.default_rng(seed)
     h = hashlib.sha256()
-    _feed(h, envs.reset(seed=0))
-    envs.action_space.seed(0)
+    obs, info = envs.reset(seed=seed)
+    _feed(h, (obs, info))
     for _ in range(steps):
-        _feed(h, envs.step(envs.action_space.sample()))
+        out = envs.step(_actions(envs.single_action_space, rng, num_envs))
+        _feed(h, out)
     envs.close()
     return h.hexdigest()
 
 
-def main() -> None:
-    import gymnasium as gym
-    from gymnasium.vector import AutoresetMode
-
-    import polyworld  # noqa: F401  (registers the IDs)
-
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--steps", type=int, default=600)
-    ap.add_argument("--envs", type=int, default=64)
-    ap.add_argument("--ids", nargs="*", default=None)
-    args = ap.parse_args()
-    ids = args.ids or sorted(k for k in gym.registry if k.startswith("polyworld/"))
-    total = hashlib.sha256()
-    for env_id in ids:
-        rows = [("single", single(env_id, args.steps))]
+def digests(steps: int) -> dict:
+    table = {}
+    configs = {i: (i, {}) for i in ENV_IDS + DYNAMIC_IDS}
+    configs.update(EXTRA)
+    for name, (env_id, kwargs) in configs.items():
+        table[f"{name} single"] = single_digest(env_id, kwargs, steps)
         for mode in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            rows.append((f"vector {mode.name}", vector(env_id, args.steps, args.envs, mode)))
-        for kind, digest in rows:
-            print(f"{env_id:34s} {kind:20s} {digest}", flush=True)
-            total.update(digest.encode())
-    print(f"all {total.hexdigest()}")
+            table[f"{name} vector {mode.name}"] = vector_digest(env_id, kwargs, steps, mode)
+        print(f"{name:40s} {table[name + ' single'][:16]} {table[name + ' vector NEXT_STEP'][:16]} "
+              f"{table[name + ' vector SAME_STEP'][:16]}", flush=True)  # fmt: skip
+    return table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=600, help="steps per rollout")
+    ap.add_argument("--out", help="save the digests to this JSON file")
+    ap.add_argument("--check", help="compare with the digests of this JSON file; exit 1 on any difference")
+    a = ap.parse_args(argv)
+    table = digests(a.steps)
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump(table, f, indent=1, sort_keys=True)
+    if a.check:
+        with open(a.check) as f:
+            ref = json.load(f)
+        bad = sorted(k for k in set(ref) | set(table) if ref.get(k) != table.get(k))
+        print(f"{len(table) - len(bad)} of {len(table)} digests equal" + (f"; differ: {bad}" if bad else ""))
+        return 1 if bad else 0
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -11,8 +11,8 @@ import by ``tests/test_layers.py``):
 
 * :mod:`polyworld.geometry` — the seed's algorithms: shapes and queries, no notion of a
   world, a robot's motion or an environment;
-* :mod:`polyworld.sim` — the world model built on them: worlds, moving obstacles,
-  conservative motion, the planner and tasks;
+* :mod:`polyworld.sim` — the world model built on them: worlds, seeded level families,
+  moving obstacles, conservative motion, the planner and tasks;
 * :mod:`polyworld.view` — drawing: renderer, plots and the keyboard player;
 * base modules here — ``constants``, ``errors``, ``results`` and the private ``_checks``,
   ``_numba``, ``_team``, ``_registration``: imported by every layer, importing none;

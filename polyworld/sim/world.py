@@ -234,7 +234,7 @@ class World:
     """
 
     __slots__ = ("_obstacles", "_bounds", "_robot", "_name", "_walls", "_packed", "_robot_packed", "_part_grid", "_part_grid_near",
-                 "_hash", "_moving")
+                 "_hash", "_moving", "_part_boxes")
 
     def __init__(self, obstacles=(), bounds=(0.0, 0.0, 10.0, 10.0), robot="box", name: str = "custom", moving=()):
         if isinstance(obstacles, (Polygon, str, bytes)):
@@ -256,12 +256,14 @@ class World:
             raise ValueError(f"name (current value: {name!r}) must be a string")
         W = WALL_THICKNESS
         xmin, ymin, xmax, ymax = b
-        walls = (
-            Polygon([(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)]),  # bottom
-            Polygon([(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)]),  # right
-            Polygon([(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)]),  # top
-            Polygon([(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)]),  # left
-        )
+        # four boxes, CCW from their lower left corner, of positive area (xmin < xmax, ymin < ymax): valid as
+        # they are (what Polygon's checks would return, without their cost on every world of a level family)
+        walls = tuple(Polygon._from_clean(np.array(V, dtype=np.float64)) for V in (
+            [(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)],  # bottom
+            [(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)],  # right
+            [(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)],  # top
+            [(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)],  # left
+        ))  # fmt: skip
         object.__setattr__(self, "_obstacles", obs)
         object.__setattr__(self, "_bounds", b)
         object.__setattr__(self, "_robot", R)
@@ -270,6 +272,7 @@ class World:
         object.__setattr__(self, "_packed", None)
         object.__setattr__(self, "_robot_packed", None)
         object.__setattr__(self, "_part_grid", None)
+        object.__setattr__(self, "_part_boxes", None)
         object.__setattr__(self, "_part_grid_near", {})
         object.__setattr__(self, "_hash", None)
         object.__setattr__(self, "_moving", _as_moving(moving, b))
@@ -326,7 +329,14 @@ class World:
 
     @property
     def part_boxes(self) -> np.ndarray:
-        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)``."""
+        """Axis-aligned boxes ``(x_min, y_min, x_max, y_max)`` of the parts of :attr:`packed`, shape ``(K, 4)`` (cached, read-only)."""
+        if self._part_boxes is None:
+            B = self._boxes()
+            B.setflags(write=False)
+            object.__setattr__(self, "_part_boxes", B)
+        return self._part_boxes
+
+    def _boxes(self) -> np.ndarray:
         W, off, _ = self.packed
         if off.shape[0] < 2:
             return np.zeros((0, 4))
