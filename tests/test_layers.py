@@ -29,7 +29,7 @@ ALLOWED = {
     "envs": {"envs", "view", "sim", "geometry", "base"},
 }
 #: Modules of polyworld that may import polyworld.envs: documented aliases of an environment's module.
-ALIASES = {"polyworld.multi": {"polyworld.envs.multi"}}
+ALIASES = {"polyworld.multi": {"polyworld.envs.multi", "polyworld.envs.multi_vector"}}
 #: Third-party packages that only the view layer and the environments may import.
 HEAVY = ("torch", "stable_baselines3", "pygame", "matplotlib")
 
