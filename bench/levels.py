@@ -107,8 +107,8 @@ def main(argv=None) -> int:
     print(f"\nvector env, N = {N}, random actions, env-steps/s (episodes ended per s), alternated twice:")
     base = lambda: gym.make_vec("polyworld/Navigate-v0", num_envs=N, vectorization_mode="vector_entry_point")  # noqa: E731
     for name in a.families:
-        fixed = lambda: gym.make_vec(IDS[name], num_envs=N, num_levels=1, vectorization_mode="vector_entry_point")  # noqa: E731
-        new = lambda: gym.make_vec(IDS[name], num_envs=N, num_levels=0, cache_levels=0,  # noqa: E731
+        fixed = lambda name=name: gym.make_vec(IDS[name], num_envs=N, num_levels=1, vectorization_mode="vector_entry_point")  # noqa: E731
+        new = lambda name=name: gym.make_vec(IDS[name], num_envs=N, num_levels=0, cache_levels=0,  # noqa: E731
                                    vectorization_mode="vector_entry_point")  # fmt: skip
         r = {"native": [], "fixed": [], "new": []}
         for _ in range(2):
@@ -122,8 +122,8 @@ def main(argv=None) -> int:
     for name in ("mazes", "rooms"):
         if name not in a.families:
             continue
-        vec = lambda: gym.make_vec(IDS[name], num_envs=N, vectorization_mode="vector_entry_point")  # noqa: E731
-        img = lambda: gym.make_vec(IDS[name], num_envs=N, observation_mode="image+vector", image_size=64,  # noqa: E731
+        vec = lambda name=name: gym.make_vec(IDS[name], num_envs=N, vectorization_mode="vector_entry_point")  # noqa: E731
+        img = lambda name=name: gym.make_vec(IDS[name], num_envs=N, observation_mode="image+vector", image_size=64,  # noqa: E731
                                    image_extent=8.0, vectorization_mode="vector_entry_point")  # fmt: skip
         rv, ri = rate(vec, a.seconds)[0], rate(img, a.seconds)[0]
         print(f"{name:8s} vector {rv:10,.0f}   image+vector 64 x 64 over 8 x 8 units {ri:10,.0f} ({ri / rv:.2f})", flush=True)

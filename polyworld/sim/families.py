@@ -166,7 +166,7 @@ class Family(ABC):
         """The numpy Generator of level ``level`` (see :func:`level_entropy`)."""
         return np.random.default_rng(np.random.SeedSequence(level_entropy(self.name, self.words(), level)))
 
-    def check(self, robot) -> None:
+    def check(self, robot) -> None:  # noqa: B027  (a hook: families whose certificate needs no more accept any robot)
         """Raise ValueError when the robot cannot be certified on this family's levels (its size)."""
 
     @abstractmethod

@@ -283,7 +283,7 @@ def test_vector_equals_single_envs_with_level_switches(name, extra, mode):
     levels = set()
     for i in range(N):
         rows = _single_rollout(IDS[name], kwargs, seed + i, acts[:, i], mode)
-        pick = (lambda o: {k: v[i] for k, v in o.items()}) if isinstance(vobs, dict) else (lambda o: o[i])
+        pick = (lambda o, i=i: {k: v[i] for k, v in o.items()}) if isinstance(vobs, dict) else (lambda o, i=i: o[i])
         assert _eq(rows[0][1], pick(vobs)) and rows[0][2]["level"] == vinfo["level"][i]
         for t, (obs, r, term, trunc, info) in enumerate(steps):
             row = rows[t + 1]
