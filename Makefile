@@ -31,8 +31,10 @@ $(VENV)/.demo-stamp: pyproject.toml constraints.txt
 $(VENV)/.all-stamp: $(VENV)/.demo-stamp
 	$(call install,$(VENV),constraints.txt,-e ".[all]")
 
+# (a comma would split $(call)'s arguments: the extras go through a variable)
+RLLIB_EXTRAS := -e ".[rllib,train,test]"
 $(RVENV)/.stamp: pyproject.toml constraints-rllib.txt
-	$(call install,$(RVENV),constraints-rllib.txt,-e ".[rllib,train,test]")
+	$(call install,$(RVENV),constraints-rllib.txt,$(RLLIB_EXTRAS))
 
 demo: $(VENV)/.demo-stamp  ## train PPO on polyworld/Navigate-v0, evaluate it, record a GIF (agents/demo.py)
 	$(BIN)/python agents/demo.py
