@@ -47,7 +47,7 @@ lint: $(VENV)/.all-stamp  ## ruff (its rules are in pyproject.toml)
 
 # --dist loadgroup: the tests of one xdist_group (the 3D kernels) share a worker, which compiles them once
 test: lint $(VENV)/.all-stamp  ## ruff, the test suite, then the geometry kernels once more as plain Python
-	$(BIN)/python -m pytest -q -n auto --dist loadgroup
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup --durations=15
 	$(MAKE) test-nojit
 
 test-nojit: $(VENV)/.all-stamp  ## the geometry tests with NUMBA_DISABLE_JIT=1, so coverage and tracebacks see the kernels

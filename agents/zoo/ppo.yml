@@ -127,6 +127,57 @@ polyworld/NavigateDynamic-v0:
   env_kwargs:
     terminate_on_collision: true
     time_penalty: 0.01
+polyworld/NavigateLevels-v0:
+  n_timesteps: 2000000
+  n_envs: 128
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 64
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+polyworld/NavigateMazes-v0:
+  n_timesteps: 4000000
+  n_envs: 128
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 64
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+polyworld/NavigateRooms-v0:
+  n_timesteps: 4000000
+  n_envs: 128
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.99)
+  n_steps: 64
+  batch_size: 2048
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
 polyworld/NavigateCorridor-v0:
   n_timesteps: 20000000
   n_envs: 64

@@ -125,8 +125,7 @@ def test_a_killed_benchmark_row_resumes_from_its_checkpoint(tmp_path, run_main):
     ckpt_rows = common.read_curve_rows(last.path / "progress.csv")
 
     run_main("benchmark.py", *argv)
-    log = (run.parent / "ppo_s0.log").read_text()
-    assert "--resume" in log and f"from its checkpoint at {last.timesteps} steps" in log
+    assert not (run.parent / "ppo_s0.log").exists()  # a finished row drops its output (kept where a run failed)
     result = json.loads((run / "result.json").read_text())
     train = json.loads((run / "train.json").read_text())
     assert result["timesteps"] == train["timesteps"] == 40960 and train["resumed_from"] == [last.timesteps]
