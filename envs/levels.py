@@ -62,6 +62,7 @@ from .vector import (  # fmt: skip
     Results,
     Rules,
     _as_mode,
+    _check_vector_args,
     _end_step,
     _info_row,
 )
@@ -634,19 +635,7 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
         ):
             raise ValueError(f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})")
         _as_mode(autoreset_mode)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
-        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
-            raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
-        if num_threads is not None and (
-            isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1
-        ):
-            raise ValueError(f"num_threads (current value: {num_threads!r}) must be an integer >= 1 or None")
-        if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
-            raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
-        for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
-            if kwargs.get(name):
-                raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+        _check_vector_args(self.metadata, render_mode, parallel, num_threads, render_envs, kwargs)
 
     # ------------------------------------------------------------------ the bank
     def _buffers_tuple(self):

@@ -414,6 +414,24 @@ def _as_mode(value):
     )
 
 
+def _check_vector_args(metadata, render_mode, parallel, num_threads, render_envs, kwargs) -> None:
+    """The vector environments' own arguments, each refused with its value and what is allowed
+    (NavigateVectorEnv and the level families' vector env share them)."""
+    if render_mode is not None and render_mode not in metadata["render_modes"]:
+        raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {metadata['render_modes']} or None")
+    if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
+        raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
+    if num_threads is not None and (
+        isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1
+    ):
+        raise ValueError(f"num_threads (current value: {num_threads!r}) must be an integer >= 1 or None")
+    if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
+        raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
+    for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
+        if kwargs.get(name):
+            raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+
+
 class NavigateVectorEnv(VectorEnv):
     r"""``num_envs`` Navigate environments stepped together in compiled code.
 
@@ -538,19 +556,7 @@ class NavigateVectorEnv(VectorEnv):
                 f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
             )
         mode = _as_mode(autoreset_mode)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {self.metadata['render_modes']} or None")
-        if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
-            raise ValueError(f"parallel (current value: {parallel!r}) must be True, False or None")
-        if num_threads is not None and (
-            isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1
-        ):
-            raise ValueError(f"num_threads (current value: {num_threads!r}) must be an integer >= 1 or None")
-        if isinstance(render_envs, bool) or not isinstance(render_envs, (int, np.integer)) or render_envs < 1:
-            raise ValueError(f"render_envs (current value: {render_envs!r}) must be an integer >= 1")
-        for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
-            if kwargs.get(name):
-                raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+        _check_vector_args(self.metadata, render_mode, parallel, num_threads, render_envs, kwargs)
         # the template validates every other argument and builds the packed tables
         tpl = self._template_class(**kwargs)
         self._template = tpl
