@@ -67,7 +67,11 @@ P_SENSOR_R, P_LIDAR_R, P_GOAL_SCALE = 12, 13, 14
 P_FX0, P_FY0, P_FH, P_FQ = 15, 16, 17, 18  # the task lattice of the fields: origin, spacing, quantum
 P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel size, containment tolerance
 P_FLANDMARKS = 22  # 1: the field table holds landmark fields, S_FROW the goal's cell (polyworld.sim.tasks, "Landmarks")
-N_PARAMS = 23
+P_POSE = 23  # 1: the observation ends with the pose (observe_pose=True, _observe_pose)
+P_POSE_CX, P_POSE_CY, P_POSE_HX, P_POSE_HY = 24, 25, 26, 27  # the world bounds' centre and half sides
+N_PARAMS = 28
+#: entries of the pose observation (observe_pose=True): x, y normalized in the world bounds, cos and sin of the heading
+N_POSE = 4
 
 # image channels (uint8, channels last) and their values
 C_OBSTACLES, C_GOAL, C_ROBOT = 0, 1, 2
@@ -272,6 +276,19 @@ def _observe_goal(obs, state, params, x, y, c, s):
     obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
 
 
+@kernel(numpy_errors=True, allocates=False)
+def _observe_pose(obs, i, params, x, y, c, s):
+    """Observation entries ``i`` to ``i + 3`` (``observe_pose=True``): the reference point's ``x, y`` mapped from the
+    world's bounds onto [-1, 1] (clipped there: only a reference point outside its robot's footprint can leave the
+    bounds), then the heading's cosine and sine ``(c, s)``."""
+    u = (x - params[P_POSE_CX]) / params[P_POSE_HX]
+    v = (y - params[P_POSE_CY]) / params[P_POSE_HY]
+    obs[i] = min(1.0, max(-1.0, u))
+    obs[i + 1] = min(1.0, max(-1.0, v))
+    obs[i + 2] = c
+    obs[i + 3] = s
+
+
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _observe(env, scene):
     """Write the observation of ``env.state`` into ``env.obs``.
@@ -380,6 +397,8 @@ def _observe(env, scene):
             scene.lidar_grid, scene.lidar_cells, x, y, th, scene.lidar_angles, params[P_LIDAR_R], params[P_LIDAR_R],
             obs, i,
         )  # fmt: skip
+    if params[P_POSE] > 0.0:
+        _observe_pose(obs, i + scene.lidar_angles.shape[0], params, x, y, c, s)
     out = env.out
     out[O_CLEARANCE] = clear
     out[O_COST] = max(0.0, params[P_MARGIN] - clear)

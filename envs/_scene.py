@@ -33,6 +33,11 @@ from ._kernels import (  # fmt: skip
     P_IMG_TOL,
     P_LIDAR_R,
     P_MARGIN,
+    P_POSE,
+    P_POSE_CX,
+    P_POSE_CY,
+    P_POSE_HX,
+    P_POSE_HY,
     P_RADIUS,
     P_SENSOR_R,
     P_SUCCESS_R,
@@ -74,6 +79,8 @@ class SceneSettings(NamedTuple):
     time_penalty: float
     image_size: int
     image_extent: float
+    #: the observation ends with the pose (NavigateEnv's ``observe_pose``)
+    observe_pose: bool = False
 
 
 class SceneBuild(NamedTuple):
@@ -173,6 +180,9 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
     P[P_IMG_HALF] = 0.5 * s.image_extent
     P[P_IMG_PIX] = s.image_extent / s.image_size
+    P[P_POSE] = float(bool(s.observe_pose))
+    P[P_POSE_CX], P[P_POSE_CY] = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
+    P[P_POSE_HX], P[P_POSE_HY] = 0.5 * (b[2] - b[0]), 0.5 * (b[3] - b[1])
     P[P_IMG_TOL] = REL_EPS * length_scale(W, R, np.asarray(b, dtype=np.float64).reshape(2, 2))
     # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
     # can list near any point, polyworld.sim.motion.slots_for)

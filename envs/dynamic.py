@@ -153,6 +153,9 @@ class NavigateDynamicEnv(NavigateEnv):
                     f"{name} (current value: {value!r}) must be {allowed!r} in NavigateDynamicEnv "
                     f"(it does not see the moving obstacles)"
                 )
+        if self.observe_pose:
+            raise ValueError("observe_pose (current value: True) must be False in NavigateDynamicEnv (its observation "
+                             "kernel writes no pose)")
         w = self.world
         pm = pack_moving(w.moving, w.bounds)
         self._packed_moving = pm

@@ -27,6 +27,7 @@ from polyworld.sim.tasks import TASK_SETS, _draw_index, stream_state
 from ._kernels import (  # fmt: skip
     N_CHANNELS,
     N_OUT,
+    N_POSE,
     N_STATE,
     O_CLEARANCE,
     O_COLLIDED,
@@ -143,7 +144,7 @@ class NavigateEnv(gym.Env, EzPickle):
     ## Observation Space
 
     A float32 ``Box`` of ``5 + 3 + 3 k + n`` entries (``k = k_nearest``,
-    ``n = lidar_rays``), all inside finite bounds:
+    ``n = lidar_rays``; 4 more with ``observe_pose=True``), all inside finite bounds:
 
     | Num           | Observation                                                     | Min | Max |
     |---------------|-----------------------------------------------------------------|-----|-----|
@@ -154,6 +155,15 @@ class NavigateEnv(gym.Env, EzPickle):
     | 8 + 3 i       | GJK distance to the i-th nearest obstacle (walls count) within ``sensor_range``, divided by ``sensor_range`` (1 when fewer than k obstacles are within ``sensor_range``: "not sensed") | 0 | 1 |
     | 9 + 3 i, 10 + 3 i | unit direction, robot frame, from the robot's closest point to that obstacle's closest point (0, 0 when not sensed) | -1 | 1 |
     | 8 + 3 k + j   | exact lidar: range of ray j (angle ``2 pi j / n`` from the heading, from the reference point) divided by ``lidar_range``, capped at 1 | 0 | 1 |
+    | 8 + 3 k + n, + 1 | ``observe_pose=True`` only: the reference point's ``x, y`` in the world's bounds ``(x_min, y_min, x_max, y_max)`` mapped onto [-1, 1], ``(x - (x_min + x_max) / 2) / ((x_max - x_min) / 2)`` and likewise ``y`` (clipped to [-1, 1]) | -1 | 1 |
+    | 8 + 3 k + n + 2, + 3 | ``observe_pose=True`` only: ``cos theta, sin theta`` of the heading in the world frame | -1 | 1 |
+
+    The pose (``observe_pose=True``, the ``-v1`` corridor and maze) is what the
+    fixed-maze benchmarks observe (Gymnasium-Robotics' PointMaze and AntMaze): on a
+    fixed world it tells a memoryless policy which way leads round a wall, which the
+    local entries above cannot.  The heading comes as its cosine and sine, not as a
+    normalized angle: an angle in [-1, 1] jumps from one end to the other as the robot
+    turns through ``pi``, the pair is continuous in the pose.
 
     Obstacles farther than ``sensor_range`` (exact GJK distance) are not sensed: they
     fill the slots after the sensed ones as ``(1, 0, 0)``.  The sensed ones come
@@ -336,6 +346,7 @@ class NavigateEnv(gym.Env, EzPickle):
     | `observation_mode` | str | `"vector"` | `vector` (the Box), `image` (the egocentric uint8 image) or `image+vector` (a Dict of both): see Observation Space |
     | `image_size` | int | `64` | side of the image in pixels, in [8, 512] |
     | `image_extent` | float | `None` | side of the image's square window in world units (`None`: `2 * sensor_range`) |
+    | `observe_pose` | bool | `False` | end the observation vector with the pose: x, y normalized in the world's bounds, cos and sin of the heading |
 
     Unknown arguments, layouts, robots or choices raise an error naming the value and
     the choices.
@@ -354,9 +365,13 @@ class NavigateEnv(gym.Env, EzPickle):
     | `polyworld/NavigateCorridor-v0` | corridor | box | holonomic | continuous | Box, k = 8, geodesic shaping | 400 |
     | `polyworld/NavigateMaze-v0` | maze | box | holonomic | continuous | Box, k = 8, geodesic shaping | 500 |
     | `polyworld/NavigatePiano-v0` | piano | rod | holonomic | continuous | Box, k = 8, geodesic shaping | 400 |
+    | `polyworld/NavigateCorridor-v1` | corridor | box | holonomic | continuous | Box, k = 8 + pose, geodesic shaping | 400 |
+    | `polyworld/NavigateMaze-v1` | maze | box | holonomic | continuous | Box, k = 8 + pose, geodesic shaping | 500 |
 
     ## Version History
 
+    * v1 (corridor and maze): the observation ends with the pose (``observe_pose=True``); v0 stays the harder
+      benchmark, whose local observation needs memory to tell which way leads round a wall.
     * v0: Initial version.
     """
 
@@ -411,6 +426,7 @@ class NavigateEnv(gym.Env, EzPickle):
         observation_mode: str = "vector",
         image_size: int = 64,
         image_extent: float | None = None,
+        observe_pose: bool = False,
         **unknown,
     ):
         if unknown:
@@ -474,6 +490,9 @@ class NavigateEnv(gym.Env, EzPickle):
             raise ValueError(f"planner_n_theta (current value: {planner_n_theta!r}) must be an integer >= 1")
         self.planner_n_theta = int(planner_n_theta)
         self.goal_conditioned = bool(goal_conditioned)
+        if not isinstance(observe_pose, (bool, np.bool_)):
+            raise ValueError(f"observe_pose (current value: {observe_pose!r}) must be True or False")
+        self.observe_pose = bool(observe_pose)
         self.terminate_on_collision = bool(terminate_on_collision)
         self.render_cobstacles = bool(render_cobstacles)
         self.info_witnesses = bool(info_witnesses)
@@ -507,14 +526,15 @@ class NavigateEnv(gym.Env, EzPickle):
             self.action_space = spaces.Discrete(len(table))
             self._table = np.array([a for _, a in table], dtype=np.float64)
         head = 2 if self.goal_conditioned else 5
-        n_obs = head + 3 + 3 * self.k_nearest + self.lidar_rays
+        n_sensed = head + 3 + 3 * self.k_nearest + self.lidar_rays
+        n_obs = n_sensed + (N_POSE if self.observe_pose else 0)
         lo = np.full(n_obs, -1.0, dtype=np.float32)
         hi = np.ones(n_obs, dtype=np.float32)
         i0 = head + 3
         if not self.goal_conditioned:
             lo[4] = 0.0
         lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
-        lo[i0 + 3 * self.k_nearest :] = 0.0
+        lo[i0 + 3 * self.k_nearest : n_sensed] = 0.0  # the pose entries, if any, keep [-1, 1]
         vec_space = spaces.Box(lo, hi, dtype=np.float32)
         image_space = spaces.Box(0, 255, shape=(self.image_size, self.image_size, N_CHANNELS), dtype=np.uint8)
         if self.observation_mode == "image":
@@ -569,7 +589,7 @@ class NavigateEnv(gym.Env, EzPickle):
             lidar_range=self.lidar_range, gamma=self.gamma, progress_weight=w["progress_weight"],
             clearance_weight=w["clearance_weight"], clearance_margin=w["clearance_margin"],
             collision_penalty=w["collision_penalty"], success_bonus=w["success_bonus"], time_penalty=w["time_penalty"],
-            image_size=self.image_size, image_extent=self.image_extent,
+            image_size=self.image_size, image_extent=self.image_extent, observe_pose=self.observe_pose,
         )  # fmt: skip
 
     def _use_scene(self, build):

@@ -527,7 +527,7 @@ class NavigateVectorEnv(VectorEnv):
     | `parallel` | `None` | run the kernels on `num_threads` threads (`None`: when `num_envs >= PARALLEL_MIN_ENVS`) |
     | `num_threads` | `None` | threads of a parallel step, the calling one included (an integer >= 1; `None`: `$NUMBA_NUM_THREADS`, else the number of CPUs) |
     | `seed_stride` | `None` | `reset(seed=s)` seeds environment `i` with `s * seed_stride + i` instead of `s + i` (an integer >= `num_envs`): vector environments reset with seeds `s`, `s + 1`, ... (RLlib's env runners) then share no seed |
-    | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
+    | any other | | the arguments of NavigateEnv (`world`, `dynamics`, `action_type`, `observe_pose`, ...), validated by it; `info_witnesses`, `check_pymunk`, `render_cobstacles` are single-environment only |
 
     Errors name the value: ``num_envs`` not a positive integer, actions of the wrong
     shape, NaN or infinite, discrete actions out of range.
@@ -569,6 +569,7 @@ class NavigateVectorEnv(VectorEnv):
         self.metadata = dict(self.metadata, autoreset_mode=mode)
         self.world = tpl.world
         self.goal_conditioned = tpl.goal_conditioned
+        self.observe_pose = tpl.observe_pose
         self.single_observation_space = tpl.observation_space
         self.single_action_space = tpl.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

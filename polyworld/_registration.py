@@ -34,6 +34,10 @@ CONFIGS: dict[str, tuple[dict, int]] = {
     "polyworld/NavigateCorridor-v0": ({"world": "corridor"}, 400),
     "polyworld/NavigateMaze-v0": ({"world": "maze"}, 500),
     "polyworld/NavigatePiano-v0": ({"world": "piano", "robot": "rod"}, 400),
+    # v1: the observation ends with the pose (x, y in the world's bounds, cos and sin of the heading), as the fixed
+    # mazes of Gymnasium-Robotics observe it; v0 stays the harder benchmark, whose local observation needs memory
+    "polyworld/NavigateCorridor-v1": ({"world": "corridor", "observe_pose": True}, 400),
+    "polyworld/NavigateMaze-v1": ({"world": "maze", "observe_pose": True}, 500),
 }
 
 #: Every registered environment ID of the static worlds, in the order of the README's table.
