@@ -62,6 +62,8 @@ DEFAULT_ALGOS = {
     "polyworld/NavigateGoal-v0": ("ppo", "her"),
     "polyworld/NavigateCorridor-v0": ("ppo", "sac"),
     "polyworld/NavigateMaze-v0": ("ppo", "sac"),
+    "polyworld/NavigateCorridor-v1": ("ppo",),
+    "polyworld/NavigateMaze-v1": ("ppo",),
     "polyworld/NavigatePiano-v0": ("ppo", "sac"),
     "polyworld/NavigateDynamic-v0": ("ppo", "sac"),
 }

@@ -142,6 +142,16 @@ ppo:
     # decaying over 20M) 0.35 held-out, the training success flat at 0.38 from 5M on.
     <<: *ppo_geodesic
     n_timesteps: 12000000
+  polyworld/NavigateCorridor-v1:
+    # The corridor's entry on the ID that observes the pose (x, y in the world's bounds, cos and
+    # sin of the heading), which tells a memoryless policy which way leads round a wall: a
+    # quarter of v0's steps, its learning rate decaying over them.
+    <<: *ppo_geodesic
+    n_timesteps: 5000000
+  polyworld/NavigateMaze-v1:
+    # The corridor-v1 entry on the maze.
+    <<: *ppo_geodesic
+    n_timesteps: 4000000
   polyworld/NavigatePiano-v0:
     # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
     # success flat at about 0.42 from the first million steps on.  In seed 0's trial every
