@@ -2,6 +2,10 @@
 
 Steps, all into ``runs/demo/`` (``--out``):
 
+0. compile polyworld's kernels that the demo runs (``python -m polyworld.warmup``'s groups
+   :data:`WARMUP_GROUPS`, in this process; on a filled cache it only loads them), so that
+   the training's time counts no compilation (``compile_s`` in the summary; skipped with
+   ``--no-warmup``);
 1. train PPO with the tuned defaults of ``agents/hyperparams.yml`` (``train.py``'s run
    files: model.zip, vecnormalize.pkl, config.yml, args.json, command.txt, progress.csv,
    learning_curve.png);
@@ -42,6 +46,9 @@ import train
 TARGET_SUCCESS = 0.95
 #: Largest gap between the held-out success rate and the success on the env's own episodes.
 TARGET_GAP = 0.03
+#: The warm-up groups (:func:`polyworld.warmup.groups`) of the demo's kernels: the training's vector env, the
+#: evaluation's single env and its planner.
+WARMUP_GROUPS = ("navigate-vector", "navigate", "planner")
 
 
 @dataclass
@@ -68,6 +75,8 @@ class Args:
     """show the training progress bar"""
     torch_threads: int = 1
     """torch CPU threads"""
+    warmup: bool = True
+    """compile (or load from the cache) the demo's kernels before training, so that its time counts no compilation"""
 
 
 def check_args(args: Args) -> None:
@@ -90,6 +99,16 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     times = {}
 
+    if args.warmup:
+        from polyworld import warmup
+
+        print(f"[0/3] compiling polyworld's kernels ({', '.join(WARMUP_GROUPS)}): once per install, then cached",
+              flush=True)
+        t, cpu = time.perf_counter(), time.process_time()
+        if warmup.main(["--only", *WARMUP_GROUPS]) != 0:
+            raise RuntimeError(f"python -m polyworld.warmup --only {' '.join(WARMUP_GROUPS)} failed (its message above)")
+        times["compile_s"] = round(time.perf_counter() - t, 2)
+        times["compile_cpu_s"] = round(time.process_time() - cpu, 2)
     print(f"[1/3] training PPO on {args.env_id} -> {out}", flush=True)
     t, cpu = time.perf_counter(), time.process_time()
     targs = train.Args(env_id=args.env_id, algo="ppo", seed=args.seed, total_timesteps=args.total_timesteps,

@@ -42,10 +42,10 @@ def test_demo_without_recording(tmp_path, run_main):
     """``--record-episodes 0`` trains and evaluates, then skips the recording (no rollout files, none listed)."""
     out = tmp_path / "demo"
     ran = run_main("demo.py", "--out", out, "--total-timesteps", 512, "--n-episodes", 1, "--record-episodes", 0,
-                   "--eval-freq", 0, "--no-progress-bar")  # fmt: skip
-    assert "recording skipped" in ran.stdout
+                   "--eval-freq", 0, "--no-progress-bar", "--no-warmup")  # fmt: skip
+    assert "recording skipped" in ran.stdout and "[0/3]" not in ran.stdout
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["n_episodes"] == 1 and "record_s" not in summary
+    assert summary["n_episodes"] == 1 and "record_s" not in summary and "compile_s" not in summary
     assert not any(k.startswith("rollout") for k in summary["files"])
     assert not list(out.glob("rollout*"))
     for path in summary["files"].values():

@@ -270,14 +270,14 @@ def test_off_policy_variants(tmp_path, run_main, algo, env_id):
 @pytest.mark.slow
 def test_demo_smoke(tmp_path):
     """The demo's whole pipeline on a tiny budget, as ``make demo`` runs it (``python agents/demo.py``,
-    a subprocess: some 5-7 s of imports): every file, summary keys."""
+    a subprocess: some 5-7 s of imports): the warm-up before training, every file, summary keys."""
     out = tmp_path / "demo"
     proc = run_script("demo.py", "--out", out, "--total-timesteps", 512, "--n-episodes", 2, "--record-episodes", 1,
                       "--no-progress-bar", timeout=600)
-    assert "summary.json" in proc.stdout
+    assert "summary.json" in proc.stdout and "[0/3] compiling" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
     for key in ("success_rate", "spl", "mean_return", "collision_rate", "wall_time_s", "planner", "random", "files",
-                "env_tasks", "meets_target"):
+                "env_tasks", "meets_target", "compile_s", "train_s"):
         assert key in summary, key
     assert summary["n_episodes"] == 2
     for path in summary["files"].values():
