@@ -186,6 +186,7 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
         "env_id": env_id, "algo": algo, "seed": seed,
         "success_rate": ev["success_rate"], "spl": ev["spl"], "collision_rate": ev["collision_rate"],
         "mean_return": ev["mean_return"], "timesteps": tr["timesteps"], "train_wall_time_s": tr["wall_time_s"],
+        "train_cpu_time_s": tr.get("cpu_time_s"),
         "n_episodes": a.n_episodes, "eval_seed": a.eval_seed, "total_timesteps_override": a.total_timesteps,
         "commit": commit, "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
     }

@@ -14,7 +14,7 @@ its own folder (``runs/<algo>_<env>_s<seed>_<time>/`` unless ``--run-dir`` is gi
     evaluations.npz     periodic deterministic evaluations (with --eval-freq; SB3's EvalCallback)
     learning_curve.png  return and success rate against environment steps
     train.json          wall time (of a resumed run: its own process's plus the training time up to its
-                        checkpoint), steps per second, the checkpoints' count and time, versions (and the
+                        checkpoint), the process's CPU seconds, steps per second, the checkpoints' count and time, versions (and the
                         goal curriculum's stages); written last: a folder with train.json is a finished run
     checkpoints/        with --checkpoint-freq: the last --checkpoint-keep checkpoints (agents/checkpoint.py),
                         each all that --resume needs to continue the run
@@ -230,7 +230,7 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     resuming = args.resume is not None
     if resuming:
         args = resume_args(args, given)
@@ -411,6 +411,8 @@ def train(args: Args, command: str | None = None, given: set[str] | None = None)
     stats = {
         "wall_time_s": round(wall + (learned_before if ckpt else 0.0), 2),
         "learn_time_s": round(learn_s + learned_before, 2),
+        # this process's CPU seconds (a resumed run's: since the resume), about its wall time on a core of its own
+        "cpu_time_s": round(time.process_time() - cpu0, 2),
         "timesteps": int(model.num_timesteps),
         "steps_per_s": round((model.num_timesteps - start) / max(learn_s, 1e-9), 1),
         "episodes": len(curve.rows),
