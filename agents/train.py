@@ -14,8 +14,9 @@ its own folder (``runs/<algo>_<env>_s<seed>_<time>/`` unless ``--run-dir`` is gi
     evaluations.npz     periodic deterministic evaluations (with --eval-freq; SB3's EvalCallback)
     learning_curve.png  return and success rate against environment steps
     train.json          wall time (of a resumed run: its own process's plus the training time up to its
-                        checkpoint), the process's CPU seconds, steps per second, the checkpoints' count and time, versions (and the
-                        goal curriculum's stages); written last: a folder with train.json is a finished run
+                        checkpoint), the process's CPU seconds, steps per second, the checkpoints' count and
+                        time, versions (and the goal curriculum's stages); written last: a folder with
+                        train.json is a finished run
     checkpoints/        with --checkpoint-freq: the last --checkpoint-keep checkpoints (agents/checkpoint.py),
                         each all that --resume needs to continue the run
 
