@@ -151,7 +151,7 @@ ppo:
   polyworld/NavigateMaze-v1:
     # The corridor-v1 entry on the maze.
     <<: *ppo_geodesic
-    n_timesteps: 4000000
+    n_timesteps: 5000000
   polyworld/NavigatePiano-v0:
     # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
     # success flat at about 0.42 from the first million steps on.  In seed 0's trial every
