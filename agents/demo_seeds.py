@@ -4,9 +4,10 @@ Runs ``agents/demo.py --seed k`` for each seed, one after the other, each as ``m
 runs it (a fresh process) into ``<out>/s<k>/``, without the recording
 (``--record-episodes 0``), and prints one table: per seed the held-out success (100
 planner tasks), the success on the env's own ``reset(seed)`` episodes, the held-out SPL,
-the training time (wall and CPU seconds: the CPU time is about the wall time the training
-takes on a core of its own) and the load average at the run's end, with the host (CPU, cores, load
-average at the start) and the date stated once.
+the kernel warm-up before training (demo.py's step 0: the first compile of a fresh clone, a
+cache load after it), the training time (wall and CPU seconds: the CPU time is about the wall
+time the training takes on a core of its own) and the load average at the run's end, with the
+host (CPU, cores, load average at the start) and the date stated once.
 It writes the table to ``<out>/seeds.md`` and the figures to ``<out>/seeds.json``, and exits
 with status 1 when a seed misses the margin: held-out success at least
 :data:`MARGIN_SUCCESS`, the env's own at least :data:`MARGIN_ENV_TASKS`, training at most
@@ -72,12 +73,13 @@ def host() -> str:
 
 def markdown(rows: list[dict], where: str, date: str, override: int | None) -> str:
     lines = [f"Demo seeds on {where}, {date}" + (f" (smoke budget: {override} steps)" if override else "") + ":", "",
-             "| training seed | held-out success | own-task success | held-out SPL | training (s) | its CPU time (s) "
-             "| load average |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             "| training seed | held-out success | own-task success | held-out SPL | kernel warm-up (s) | training (s) "
+             "| its CPU time (s) | load average |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
+        warm = "-" if r["compile_s"] is None else f"{r['compile_s']:.0f}"
         lines.append(f"| {r['seed']} | {r['success_rate']:.2f} | {r['env_tasks_success_rate']:.2f} | {r['spl']:.2f} | "
-                     f"{r['train_s']:.0f} | {r['train_cpu_s']:.0f} | {r['load']:.1f} |")
+                     f"{warm} | {r['train_s']:.0f} | {r['train_cpu_s']:.0f} | {r['load']:.1f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -110,6 +112,7 @@ def main(argv=None) -> list[dict]:
         s = json.loads((run / "summary.json").read_text())
         row = {k: s[k] for k in ("success_rate", "env_tasks_success_rate", "spl", "train_s", "train_cpu_s", "timesteps")}
         row["seed"] = seed
+        row["compile_s"] = s.get("compile_s")  # demo.py's kernel warm-up before training (not in train_s)
         row["load"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")  # 1-minute, at the run's end
         row["meets_success_margin"] = (row["success_rate"] >= MARGIN_SUCCESS
                                        and row["env_tasks_success_rate"] >= MARGIN_ENV_TASKS)  # fmt: skip
