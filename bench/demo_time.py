@@ -22,11 +22,21 @@ torch runs on one thread, as in the demo.
     .venv/bin/python bench/demo_time.py --rounds 1 --only demo
 
 Measured on the project's machine (AMD EPYC, 2 cores shared with other jobs, load average
-9-11), 23 December 2026, 3 rounds of 4 rollouts (32,768 steps) per configuration (the median):
+11), 23 December 2026, 3 rounds of 4 rollouts (32,768 steps) per configuration (the median):
 
-| configuration | collect us/step | of it env | update us/step | steps per CPU s | CPU s for n_timesteps |
+| configuration | collect us/step | of it env | update us/step | steps per CPU s | CPU s for 900,000 steps |
 |---|---:|---:|---:|---:|---:|
-FIGURES
+| demo (128 envs x 64 steps, 4 epochs, batch 2048) | 15.1 | 2.5 | 22.8 | 26,413 | 34.1 |
+| 256 envs x 32 steps | 12.3 | 2.3 | 25.8 | 26,204 | 34.3 |
+| 64 envs x 128 steps | 25.5 | 3.8 | 22.4 | 20,910 | 43.0 |
+| n_epochs 3 | 17.2 | 3.1 | 17.1 | 29,177 | 30.8 |
+| batch 4096 | 15.0 | 2.5 | 19.0 | 29,361 | 30.7 |
+
+The update takes 60% of the demo's CPU time, the policy's forward passes and SB3's
+collection most of the rest, the env 7%: the demo's 900,000 steps are about 34 s of CPU,
+what they take on a quiet core.  A fresh clone's first ``make demo`` spent some 60 s more
+compiling kernels, most of it inside ``learn`` (the vector env's step kernels compile at
+SB3's first step); ``agents/demo.py`` now compiles them before it starts the training clock.
 """
 
 from __future__ import annotations
