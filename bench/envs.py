@@ -18,6 +18,11 @@ second of the image kernel alone (``_observe_image``, single-threaded), called i
 compiled loop over the poses and goals of a recorded random rollout (no Python per
 frame).  All in the same run, interleaved, so the ratios compare.
 
+Navigation peers, in the same run when they are installed (``make bench`` installs the
+``bench`` extra): PointMaze_UMaze-v3 (gymnasium-robotics, a point mass on mujoco) and
+MiniGrid-FourRooms-v0 (a grid world), through ``gym.make`` with the same random-action
+loop.
+
 Multi-robot rows (``polyworld.multi.parallel_env``, the cluttered layout, k = 4 obstacles
 and 3 robots sensed): robot-steps per second (K robots each stepped once per env step,
 the whole joint sweep in one kernel call), K = 4 and 16, random actions sampled up
@@ -41,6 +46,23 @@ import polyworld  # noqa: F401  (registers the IDs)
 from polyworld.envs._kernels import _observe_image
 
 IMAGE_KW = {"observation_mode": "image", "image_size": 64}
+#: Navigation peers: ID -> the module whose import registers it.
+PEERS = {"PointMaze_UMaze-v3": "gymnasium_robotics", "MiniGrid-FourRooms-v0": "minigrid"}
+
+
+def available_peers() -> list[str]:
+    """The peers of PEERS whose package is installed, registered with Gymnasium."""
+    import importlib
+
+    found = []
+    for env_id, module in PEERS.items():
+        try:
+            gym.register_envs(importlib.import_module(module))
+        except ImportError:
+            print(f"{env_id}: {module} is not installed (the bench extra), its row is left out")
+            continue
+        found.append(env_id)
+    return found
 
 
 @numba.njit(cache=False)
@@ -154,7 +176,8 @@ def main() -> None:
     args = ap.parse_args()
     ids = ("CartPole-v1",) if args.multi_only else (
         "CartPole-v1", "polyworld/Navigate-v0", "polyworld/NavigateLidar-v0", "polyworld/NavigateDynamic-v0")
-    runners = {i: make_runner(i, args.steps) for i in ids}
+    peers = [] if args.multi_only else available_peers()
+    runners = {i: make_runner(i, args.steps) for i in (*ids, *peers)}
     if not args.multi_only:
         runners["Navigate-v0 image"] = make_runner("polyworld/Navigate-v0", args.steps, **IMAGE_KW)
         runners["rasterizer only"] = make_raster_runner(args.steps)
@@ -184,6 +207,8 @@ def main() -> None:
           f"{lidar:.2f} x CartPole-v1's rate (goal: >= 1.0).")
     print(f"NavigateDynamic-v0 (4 moving obstacles) runs at {dyn:.2f} x CartPole-v1's rate (goal: >= 0.5), "
           f"{dyn / nav:.2f} x Navigate-v0's.")
+    for p in peers:
+        print(f"Navigate-v0 runs at {vec / best[p]:.1f} x {p}'s rate.")
     print(f"Image observations (64 x 64 x 3): Navigate-v0 steps at {img / vec:.2f} x its rate with the vector "
           f"observation ({img:.0f} vs {vec:.0f} steps/s); the rasterizer alone makes {ras:.0f} frames/s "
           f"({1e6 / ras:.1f} us a frame, goal: >= 20,000 frames/s single-threaded).")
