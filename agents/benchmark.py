@@ -302,17 +302,27 @@ def best(table: list[dict]) -> list[dict]:
             for i, r in out.items()]
 
 
-def markdown(table: list[dict], command: str, commit: str) -> str:
+def _trained_when(runs: list[dict]) -> str:
+    """The days the runs finished on, as a phrase: "on 2026-12-15" or "from 2026-12-10 to 2026-12-22"."""
+    days = sorted({str(r["finished"])[:10] for r in runs if r.get("finished")})
+    if not days:
+        return ""
+    return f" on {days[0]}" if len(days) == 1 else f" from {days[0]} to {days[-1]}"
+
+
+def markdown(table: list[dict], command: str, when: str = "") -> str:
+    """The baselines table in Markdown; ``when`` (:func:`_trained_when`) says when the runs were trained."""
     lines = [
         "# Baselines",
         "",
-        f"Made by `{command}` at commit `{commit}` (a run keeps the commit it was trained at: column *commit*).",
+        f"Made by `{command}`; trained{when} on the project's 2-core host (2 cores of an AMD EPYC), "
+        "which other jobs shared, so the wall times are upper bounds.",
         "Success, SPL, collisions and return over held-out planner tasks (`agents/evaluate.py --tasks fresh`, deterministic",
         "policy), mean ± std over the seeds; training steps and wall time per seed. Models: "
         "`docs/benchmark/runs/<ID>/<algo>_s<seed>/` (`agents/evaluate.py --model FOLDER` re-scores one).",
         "",
-        "| env_id | algo | success | SPL | collisions | mean return | training steps | training time (s) | seeds | episodes | commit |",
-        "|---|---|---|---:|---:|---:|---:|---:|---|---:|---|",
+        "| env_id | algo | success | SPL | collisions | mean return | training steps | training time (s) | seeds | episodes |",
+        "|---|---|---|---:|---:|---:|---:|---:|---|---:|",
     ]
     for r in table:
         ref = r["algo"] in ("planner", "random")
@@ -321,12 +331,12 @@ def markdown(table: list[dict], command: str, commit: str) -> str:
         wall = "-" if ref else f"{r['train_wall_time_s']:.0f}"
         seeds = "-" if ref else " ".join(map(str, r["seeds"]))
         lines.append(f"| `{r['env_id']}` | {r['algo']} | {success} | {r['spl']:.2f} | {r['collision_rate']:.2f} | "
-                     f"{r['mean_return']:.1f} | {steps} | {wall} | {seeds} | {r['n_episodes']} | {' '.join(r['commits']) or '-'} |")
+                     f"{r['mean_return']:.1f} | {steps} | {wall} | {seeds} | {r['n_episodes']} |")
     tops = best(table)
     lines += [
         "",
         f"Each ID's best algorithm against the goal: held-out success of at least {GOAL_SUCCESS} within "
-        f"{GOAL_MINUTES} minutes of training per seed (mean wall time of the seeds on this shared 2-core machine).",
+        f"{GOAL_MINUTES} minutes of training per seed (mean wall time of the seeds).",
         "",
         "| env_id | best algo | success | training time (min) | seeds | goal met |",
         "|---|---|---|---:|---|---|",
@@ -405,7 +415,7 @@ def write_table(a: Args, command: str) -> list[dict]:
     commit = _git_commit()
     md = Path(a.table)
     md.parent.mkdir(parents=True, exist_ok=True)
-    common.atomic_write_text(md, markdown(table, command, commit))
+    common.atomic_write_text(md, markdown(table, command, _trained_when(runs)))
     common.atomic_write_text(md.with_suffix(".json"), json.dumps({"command": command, "commit": commit, "rows": table, "best": best(table),
                                                    "runs": runs}, indent=2) + "\n")  # fmt: skip
     plot_curves(out, runs, Path(a.curves))

@@ -115,7 +115,9 @@ def test_best_row_per_id_against_the_goal():
     got = {r["env_id"]: r for r in benchmark.best(table)}
     assert [got[i]["algo"] for i in "ABC"] == ["ppo", "ppo", "ppo"]
     assert [got[i]["meets_goal"] for i in "ABC"] == [True, False, False]
-    text = benchmark.markdown(table, "python agents/benchmark.py", "abc")
+    text = benchmark.markdown(table, "python agents/benchmark.py", benchmark._trained_when(
+        [{"finished": "2026-12-10 10:00:00"}, {"finished": "2026-12-22 09:00:00"}, {}]))
+    assert "trained from 2026-12-10 to 2026-12-22 on" in text
     assert "| `A` | ppo | 0.90 ± 0.01 | 20.0 | 0 1 2 | yes |" in text
     assert "| `C` | ppo | 0.89 ± 0.01 | 1.0 | 0 1 2 | no |" in text
     assert "1 of 3 IDs meet the goal." in text
