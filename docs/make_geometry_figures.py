@@ -49,6 +49,14 @@ def _square(ax, lo, hi):
     ax.grid(alpha=0.25)
 
 
+def _save(fig, path: Path, title: str | None = None) -> None:
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def halfplanes(path: Path) -> None:
     """F.1: the seed's convex region h1- n h2- n h3- with h1 = -x + y - 3, h2 = -y, h3 = x."""
     H = np.array([[-1.0, 1.0, 3.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])  # rows (a, b, c): a x + b y - c <= 0
@@ -66,9 +74,7 @@ def halfplanes(path: Path) -> None:
     ax.set_title("F.1: a convex polygon is an intersection of half-planes", fontsize=9)
     ax.legend(loc="lower left", fontsize=8)
     _square(ax, (-4.5, -1.5), (1.5, 4.5))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def contact_panels(path: Path) -> None:
@@ -94,10 +100,7 @@ def contact_panels(path: Path) -> None:
         ax.set_title(f"{title}: {verdict}", fontsize=9)
         _square(ax, (-2.0, -2.5), (5.0, 4.0))
     axes[0].legend(loc="lower right", fontsize=7)
-    fig.suptitle("F.2: the 7 contact half-spaces (green: the reference point satisfies it; red: it does not)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, "F.2: the 7 contact half-spaces (green: the reference point satisfies it; red: it does not)")
 
 
 def star(path: Path) -> None:
@@ -124,10 +127,7 @@ def star(path: Path) -> None:
                   f"{len(ROBOT.vertices)},\nthe robot drawn touching W at each", fontsize=9)
     ax1.legend(loc="lower right", fontsize=7)
     _square(ax1, (-2.0, -2.0), (5.0, 4.5))
-    fig.suptitle("F.3: the star algorithm merges the two normal sequences in O(n + m)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, "F.3: the star algorithm merges the two normal sequences in O(n + m)")
 
 
 def slices(path: Path) -> None:
@@ -160,10 +160,7 @@ def gjk(path: Path) -> None:
     ax1.set_title(f"the same distance, from the origin to Z: |z*| = {np.hypot(*z):.3f}", fontsize=9)
     ax1.legend(loc="lower left", fontsize=8)
     _square(ax1, (-5.7, -3.8), (0.8, 1.0))
-    fig.suptitle("F.5: GJK needs only Z's support points $s_Z(x) = s_A(x) - s_B(-x)$ (F.14), never Z itself", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, "F.5: GJK needs only Z's support points $s_Z(x) = s_A(x) - s_B(-x)$ (F.14), never Z itself")
 
 
 def _cross(u, v) -> float:
