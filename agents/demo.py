@@ -3,9 +3,10 @@
 Steps, all into ``runs/demo/`` (``--out``):
 
 0. compile polyworld's kernels that the demo runs (``python -m polyworld.warmup``'s groups
-   :data:`WARMUP_GROUPS`, in this process; on a filled cache it only loads them), so that
-   the training's time counts no compilation (``compile_s`` in the summary; skipped with
-   ``--no-warmup``);
+   :data:`WARMUP_GROUPS`, in this process; on a filled cache it only loads them) and import
+   the libraries the training imports on first use (torch, stable-baselines3, matplotlib),
+   so that the training's time counts no compilation and no imports (``compile_s`` in the
+   summary; skipped with ``--no-warmup``);
 1. train PPO with the tuned defaults of ``agents/hyperparams.yml`` (``train.py``'s run
    files: model.zip, vecnormalize.pkl, config.yml, args.json, command.txt, progress.csv,
    learning_curve.png);
@@ -67,7 +68,7 @@ class Args:
     """evaluation episodes per policy"""
     eval_seed: int = 10_000
     """evaluation episode i is reset with eval_seed + i"""
-    eval_freq: int = 150_000
+    eval_freq: int = 300_000
     """during training, evaluate the deterministic policy every this many steps (drawn on the learning curve; 0: never)"""
     record_episodes: int = 2
     """episodes in the rollout GIF (0: no recording)"""
@@ -107,6 +108,11 @@ def main(argv=None) -> dict:
         t, cpu = time.perf_counter(), time.process_time()
         if warmup.main(["--only", *WARMUP_GROUPS]) != 0:
             raise RuntimeError(f"python -m polyworld.warmup --only {' '.join(WARMUP_GROUPS)} failed (its message above)")
+        import matplotlib
+
+        matplotlib.use("Agg")  # as common.plot_curve sets it
+        import matplotlib.pyplot  # noqa: F401
+        import stable_baselines3.common.callbacks  # noqa: F401  (train.py's EvalCallback; it imports torch and PPO)
         times["compile_s"] = round(time.perf_counter() - t, 2)
         times["compile_cpu_s"] = round(time.process_time() - cpu, 2)
     print(f"[1/3] training PPO on {args.env_id} -> {out}", flush=True)

@@ -122,3 +122,29 @@ def test_v1_ids_observe_the_pose_and_v0_does_not(env_id):
 def test_vector_equals_single_on_the_v1_ids(env_id):
     term, trunc = run_equivalence(env_id, n=3, steps=600, success_radius=1.5)
     assert term + trunc >= 3
+
+
+def test_level_families_observe_each_level_in_its_bounds():
+    """The level environments take the flag too: each level's pose in its own bounds, vector == single bit for bit."""
+    from polyworld.envs.levels import NavigateLevelsEnv
+
+    env = NavigateLevelsEnv(family="clutter", observe_pose=True)
+    obs, _ = env.reset(seed=0)
+    x, y, th = env.pose
+    b = env.world.bounds
+    want = [(x - 0.5 * (b[0] + b[2])) / (0.5 * (b[2] - b[0])), (y - 0.5 * (b[1] + b[3])) / (0.5 * (b[3] - b[1])),
+            math.cos(th), math.sin(th)]
+    np.testing.assert_allclose(obs[-4:], want, rtol=0, atol=1e-6)
+    venv = gym.make_vec("polyworld/NavigateLevels-v0", num_envs=2, vectorization_mode="vector_entry_point", observe_pose=True)
+    single = gym.make("polyworld/NavigateLevels-v0", observe_pose=True)
+    vo, _ = venv.reset(seed=0)
+    so, _ = single.reset(seed=0)
+    assert vo.shape == (2, so.shape[0]) and np.array_equal(vo[0], so)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        a = rng.uniform(-1.0, 1.0, (2, 3)).astype(np.float32)
+        vo, vr, vte, vtr, _ = venv.step(a)
+        so, sr, ste, st, _ = single.step(a[0])
+        assert np.array_equal(vo[0], so) and vr[0] == sr and (vte[0], vtr[0]) == (ste, st)
+        if ste or st:
+            break
