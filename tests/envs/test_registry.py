@@ -18,7 +18,8 @@ def test_every_id_is_registered_lazily_and_versioned():
     assert "polyworld/Navigate-v0" == ENV_IDS[0]
     for env_id in ENV_IDS:
         spec = gym.spec(env_id)
-        assert spec.namespace == "polyworld" and spec.version == 0
+        # v1: the corridor and the maze observing the pose; every other ID (and their v0) is v0
+        assert spec.namespace == "polyworld" and spec.version == (1 if spec.kwargs.get("observe_pose") else 0)
         assert isinstance(spec.entry_point, str) and spec.entry_point == ENTRY_POINT
         assert spec.max_episode_steps == CONFIGS[env_id][1] > 0
         assert spec.kwargs == CONFIGS[env_id][0]
