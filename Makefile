@@ -12,7 +12,7 @@ UV_LINKS := $(if $(PIP_FIND_LINKS),--find-links $(PIP_FIND_LINKS))
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: help demo demo-seeds test test-nojit lint test-rllib bench bench-rllib clean clean-numba
+.PHONY: help demo demo-seeds test test-nojit lint docs test-rllib bench bench-rllib clean clean-numba
 
 help:  ## list the targets
 	@awk -F':.*## ' '/^[a-z-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -27,6 +27,9 @@ endef
 
 $(VENV)/.demo-stamp: pyproject.toml constraints.txt
 	$(call install,$(VENV),constraints.txt,-e ".[demo]")
+
+$(VENV)/.docs-stamp: pyproject.toml constraints.txt
+	$(call install,$(VENV),constraints.txt,-e ".[docs]")
 
 $(VENV)/.all-stamp: $(VENV)/.demo-stamp
 	$(call install,$(VENV),constraints.txt,-e ".[all]")
@@ -46,12 +49,18 @@ lint: $(VENV)/.all-stamp  ## ruff (its rules are in pyproject.toml)
 	$(BIN)/ruff check .
 
 # --dist loadgroup: the tests of one xdist_group (the 3D kernels) share a worker, which compiles them once
-test: lint $(VENV)/.all-stamp  ## ruff, the test suite, then the geometry kernels once more as plain Python
+test: lint $(VENV)/.all-stamp  ## ruff, the test suite, the geometry kernels once more as plain Python, then the docs
 	$(BIN)/python -m pytest -q -n auto --dist loadgroup --durations=15
 	$(MAKE) test-nojit
+	$(MAKE) docs
 
 test-nojit: $(VENV)/.all-stamp  ## the geometry tests with NUMBA_DISABLE_JIT=1, so coverage and tracebacks see the kernels
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -n auto -m "not slow" tests/geometry
+
+# -E: a fresh environment every time, so that a warning of an unchanged page is not hidden by the last build
+docs: $(VENV)/.docs-stamp  ## the docs site into docs/_build/html (warnings are errors), then a check of its local links and images
+	$(BIN)/python -m sphinx -E -W --keep-going -q -b html docs docs/_build/html
+	$(BIN)/python docs/check_links.py docs/_build/html
 
 # the gymnasium-facing env tests on RLlib's gymnasium, then tests/rllib one at a time (each starts Ray processes)
 test-rllib: $(RVENV)/.stamp  ## Ray RLlib: env tests on its gymnasium, a two-node cluster on 127.0.0.1, a learning test
@@ -72,4 +81,4 @@ clean-numba:  ## drop every compiled kernel (the cache is stamped by the sources
 	find polyworld envs -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-numba  ## remove the virtual environments and build files
-	rm -rf $(VENV) $(RVENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) $(RVENV) build dist *.egg-info .pytest_cache docs/_build docs/environments

@@ -169,6 +169,18 @@ class NavigateLevelsEnv(NavigateEnv):
     ``start_level=0, num_levels=N`` and testing on ``start_level=10**6`` keeps the two
     splits apart: their levels' seeds differ (:func:`polyworld.sim.families.level_entropy`).
 
+    ## Action Space
+
+    NavigateEnv's (continuous ``Box(-1, 1, (3,))`` holonomic / ``(2,)`` unicycle, or
+    discrete).
+
+    ## Observation Space
+
+    NavigateEnv's vector ``Box`` (the k nearest obstacles by GJK distance and direction,
+    lidar rays if any), or with ``observation_mode="image+vector"`` its ``Dict`` of the
+    egocentric image and that vector: ``NavigateMazesImage-v0`` and ``NavigateRoomsImage-v0``
+    draw a 64 x 64 image of an 8 x 8 unit window, wide enough to show the way round a wall.
+
     ## Starting State
 
     The level index, then the task, are drawn from the environment's MRG32k3a stream
@@ -186,6 +198,12 @@ class NavigateLevelsEnv(NavigateEnv):
 
     NavigateEnv's, with Euclidean shaping: the geodesic tables cost 30-40 MB and tens of
     milliseconds a world (``shaping="geodesic"`` is refused).
+
+    ## Episode End
+
+    NavigateEnv's: termination at the goal (or at a collision with
+    ``terminate_on_collision=True``), truncation at the registration's
+    ``max_episode_steps``; ``info`` adds ``level``.
 
     ## Arguments
 
@@ -210,6 +228,10 @@ class NavigateLevelsEnv(NavigateEnv):
     5
 
     ```
+
+    ## Version History
+
+    * v0: Initial version.
     """
 
     def __init__(self, family: str = "clutter", num_levels: int = 0, start_level: int = 0, family_params=None,
