@@ -28,23 +28,29 @@ extensions = [
     "myst_parser",
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
+    "sphinx.ext.napoleon",
     "markdown_docstrings",
     "polyworld_envs",
 ]
 
 source_suffix = {".md": "markdown"}
 root_doc = "index"
-# the trained models and run logs beside the benchmark tables, build output and the scripts' folders
+# the build, the extensions, the trained models and run logs, and the tables that agents/ writes (benchmark.md,
+# levels_benchmark/table.md: the environment pages and the benchmarks page show their rows)
 exclude_patterns = ["_build", "_ext", "benchmark/**", "levels_benchmark/runs/**", "levels_benchmark/table.md", "benchmark.md"]
 
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist", "attrs_inline", "attrs_block"]
 myst_heading_anchors = 3
 myst_dmath_double_inline = True
 
-autodoc_default_options = {"members": True, "show-inheritance": False}
+autodoc_default_options = {"members": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
-autodoc_class_signature = "separated"
+# a method without a docstring of its own is not listed with its base class's text (PettingZoo's, Gymnasium's)
+autodoc_inherit_docstrings = False
+# the docstrings' sections are NumPy's; a class's "Attributes" become fields (its properties are members already)
+napoleon_google_docstring = False
+napoleon_use_ivar = True
 add_module_names = False
 
 html_theme = "furo"

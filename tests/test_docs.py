@@ -28,7 +28,7 @@ import polyworld_envs  # noqa: E402
 
 #: Largest GIF of an environment page, in bytes.
 MAX_GIF_BYTES = 300_000
-DIRECTIVE = re.compile(r"^```\{(?:auto(?:class|function|exception|data|module)|py:data)\} +(\S+)", re.M)
+DIRECTIVE = re.compile(r"^\.\. (?:auto(?:class|function|exception|data)|py:data):: +(\S+)", re.M)
 
 
 def documented_names() -> list[str]:

@@ -71,7 +71,7 @@ def describe_space(space) -> str:
     from gymnasium import spaces
 
     if isinstance(space, spaces.Box):
-        low, high = space.low.min().item(), space.high.max().item()
+        low, high = (float(f"{v:.4g}") for v in (space.low.min().item(), space.high.max().item()))
         return f"Box({low}, {high}, {space.shape}, {space.dtype})"
     if isinstance(space, spaces.Dict):
         return "Dict(" + ", ".join(f"{k}: {describe_space(v)}" for k, v in space.spaces.items()) + ")"
@@ -222,14 +222,14 @@ def index_page(ids: list[str], specs: dict, meta: dict) -> str:
         "and observation spaces, the registered arguments, the baselines and the full specification.  Every ID also "
         "has a batched vector environment (`gym.make_vec(..., vectorization_mode=\"vector_entry_point\")`).",
         "",
-        "| ID | | action space | observation space | max steps |",
+        "| ID | registered arguments | action space | observation space | max steps |",
         "|---|---|---|---|---:|",
     ]
     for env_id in ids:
-        summary = split_docstring(entry_class(specs[env_id]))[0]
         info = meta.get(env_id, {})
-        lines.append(f"| [{env_id[len(NAMESPACE):]}]({slug(env_id)}.md) | {summary} | `{info.get('action_space', '?')}` | "
-                     f"`{info.get('observation_space', '?')}` | {specs[env_id].max_episode_steps} |")  # fmt: skip
+        lines.append(f"| [{env_id[len(NAMESPACE):]}]({slug(env_id)}.md) | {_fmt_kwargs(specs[env_id].kwargs)} | "
+                     f"`{info.get('action_space', '?')}` | `{info.get('observation_space', '?')}` | "
+                     f"{specs[env_id].max_episode_steps} |")  # fmt: skip
     lines += ["", "```{toctree}", ":hidden:", "", *(slug(i) for i in ids), "```", ""]
     return "\n".join(lines)
 
