@@ -187,14 +187,23 @@ def train_and_evaluate(env_id: str, algo: str, seed: int, a: Args) -> dict:
         "n_episodes": a.n_episodes, "eval_seed": a.eval_seed, "total_timesteps_override": a.total_timesteps,
         "commit": commit, "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-    for f in run.iterdir():
-        if f.name not in KEEP:
-            shutil.rmtree(f) if f.is_dir() else f.unlink()  # the checkpoints too: a finished run needs none
-    slim.slim_model(run / common.MODEL_FILE)  # the weights that act: no optimizer state, no critics
-    thin_curve(run / common.CURVE_CSV)
+    finish_run(run)
     common.atomic_write_text(done, json.dumps(result, indent=2) + "\n")  # last: the mark of a finished run
     log.unlink(missing_ok=True)  # the run's output: kept only where a run failed
     return result
+
+
+def finish_run(run: Path, keep=KEEP) -> None:
+    """Leave in a finished training folder what the repository keeps: the files of ``keep``, the model slim.
+
+    Everything else goes, the checkpoints too (a finished run needs none); the model keeps the weights that
+    act, without optimizer state or critics (``agents/slim.py``), and the learning curve is thinned.
+    """
+    for f in run.iterdir():
+        if f.name not in keep:
+            shutil.rmtree(f) if f.is_dir() else f.unlink()
+    slim.slim_model(run / common.MODEL_FILE)
+    thin_curve(run / common.CURVE_CSV)
 
 
 def thin_curve(path: Path, rows: int = CURVE_ROWS) -> None:

@@ -11,8 +11,10 @@ seeds ``0 .. n_eval - 1``.  Procgen's protocol: train success, test success, the
 and SPL (Anderson et al. 2018) on both.
 
 Each run leaves ``<out>/runs/<family>_n<N>_s<seed>/`` with the training folder
-(``train/``: model, configuration, learning curve) and ``result.json``; a run whose
-``result.json`` exists is skipped, so the command resumes where it stopped.  Every
+(``train/``: the slim model, VecNormalize statistics, configuration, the thinned learning
+curve; no checkpoints) and ``result.json``; a run whose ``result.json`` exists is
+skipped, and a killed training continues from its last checkpoint, so the command
+resumes where it stopped.  Every
 invocation rewrites ``<out>/table.md`` (mean +- std over the seeds present) from all
 result files.
 
@@ -36,6 +38,7 @@ from pathlib import Path
 
 import common
 import numpy as np
+from benchmark import KEEP, finish_run
 
 AGENTS = Path(__file__).resolve().parent
 ROOT = AGENTS.parent
@@ -80,7 +83,12 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
     if a.n_envs is not None:
         cmd += ["--n-envs", str(a.n_envs)]
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True)
+    if not (train_dir / "train.json").exists():
+        if (train_dir / common.ARGS_FILE).exists():  # started and killed: on from its last checkpoint
+            subprocess.run([sys.executable, str(AGENTS / "train.py"), "--resume", str(train_dir), "--no-progress-bar"],
+                           check=True)  # fmt: skip
+        else:
+            subprocess.run(cmd, check=True)
     wall = time.perf_counter() - t0
     splits = {"train": {"num_levels": n, "start_level": 0}, "test": {"num_levels": 0, "start_level": TEST_START}}
     res = {"family": family, "env_id": env_id, "num_levels": n, "seed": seed, "train_wall_s": round(wall, 1),
@@ -95,6 +103,7 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
         res[split] = {"success": m["success_rate"], "spl": m["spl"], "collision_rate": m["collision_rate"],
                       "mean_return": m["mean_return"], "episodes": len(levels), "env_kwargs": kw}  # fmt: skip
     res["gap"] = res["train"]["success"] - res["test"]["success"]
+    finish_run(train_dir, keep=KEEP + ("learning_curve.png",))
     run.mkdir(parents=True, exist_ok=True)
     (run / "result.json").write_text(json.dumps(res, indent=1))
     return res

@@ -19,6 +19,9 @@ def test_levels_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path, run_m
     assert res["test"]["env_kwargs"] == {"num_levels": 0, "start_level": 10**6}
     assert res["gap"] == pytest.approx(res["train"]["success"] - res["test"]["success"])
     assert (run / "train" / "model.zip").exists()
+    import slim
+
+    assert slim.is_slim(run / "train" / "model.zip") and not (run / "train" / "checkpoints").exists()
     text = (out / "table.md").read_text()
     assert "| clutter | 8 | 1 |" in text
     stamp = (run / "result.json").stat().st_mtime_ns
