@@ -202,9 +202,9 @@ def env_page(env_id: str, spec, meta: dict, bench: dict, levels_table: str, firs
         f"| Class | `{cls.__module__}.{cls.__qualname__}` |",
         "",
     ]
-    shared = next((first_page_of[b] for b in cls.__mro__[1:] if b in first_page_of), None)
-    if shared is not None:
-        base = next(b for b in cls.__mro__[1:] if b in first_page_of)
+    base = next((b for b in cls.__mro__[1:] if b in first_page_of), None)  # a class with a page of its own
+    if base is not None:
+        shared = first_page_of[base]
         lines += [f"`{cls.__qualname__}` is a `{base.__qualname__}`: where the specification below says "
                   f"*{base.__qualname__}'s*, it is on the page of [{shared[len(NAMESPACE):]}]({slug(shared)}.md).", ""]  # fmt: skip
     baseline = _benchmark_rows(env_id, bench) or _levels_rows(spec.kwargs, levels_table)
