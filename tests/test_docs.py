@@ -83,7 +83,7 @@ def test_the_baselines_reach_the_pages():
     assert not [r for r in rows if re.search(r"\b[0-9a-f]{7}\b", r)], "a commit hash on a page"
     table = "| family | seeds | test success |\n|---|---|---|\n| clutter | 3 | 1.00 +- 0.00 |\n| mazes | 3 | 0.50 +- 0.10 |"
     levels = polyworld_envs._levels_rows({"family": "mazes"}, table)
-    assert levels[-1] == "| 3 | 0.50 ± 0.10 |"
+    assert levels[-1] == f"| 3 | 0.50{polyworld_envs.PM}0.10 |"
     assert polyworld_envs._levels_rows({"family": "mazes", "observation_mode": "image+vector"}, table) == []
 
 

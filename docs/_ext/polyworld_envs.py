@@ -34,6 +34,8 @@ OUT = "environments"
 SECTIONS = ("Description", "Action Space", "Observation Space", "Rewards", "Starting State", "Episode End", "Arguments",
             "Version History")  # fmt: skip
 GIF_COMMAND = "python docs/make_env_gifs.py --missing"
+#: "mean ± std" between no-break spaces, so that a table cell never breaks it over two lines.
+PM = "\u00a0±\u00a0"
 
 
 def registered_ids() -> list[str]:
@@ -118,7 +120,7 @@ def _benchmark_rows(env_id: str, bench: dict) -> list[str]:
     ]
     for r in rows:
         trained = bool(r.get("seeds"))
-        success = f"{r['success_mean']:.2f} ± {r['success_std']:.2f}" if trained else f"{r['success_mean']:.2f}"
+        success = f"{r['success_mean']:.2f}{PM}{r['success_std']:.2f}" if trained else f"{r['success_mean']:.2f}"
         algo = f"**{r['algo']}**" if (env_id, r["algo"]) in best else r["algo"]
         steps = f"{r['timesteps']:,}" if r.get("timesteps") else "-"
         wall = f"{r['train_wall_time_s']:.0f}" if r.get("train_wall_time_s") else "-"
@@ -151,7 +153,7 @@ def _levels_rows(kwargs: dict, table: str) -> list[str]:
         return []
     keep = range(1, len(header))
     out = ["| " + " | ".join(header[i] for i in keep) + " |", "|" + "---|" * len(keep)]
-    out += ["| " + " | ".join(r[i].replace("+-", "±") for i in keep) + " |" for r in rows]
+    out += ["| " + " | ".join(r[i].replace(" +- ", PM) for i in keep) + " |" for r in rows]
     return [
         "PPO trained on `start_level=0, num_levels=N` and evaluated deterministically on 100 tasks of the training "
         "split and 100 of unseen levels (`start_level=1000000`); mean ± std over the seeds.  Made by "
