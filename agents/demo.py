@@ -77,7 +77,8 @@ class Args:
     torch_threads: int = 1
     """torch CPU threads"""
     warmup: bool = True
-    """compile (or load from the cache) the demo's kernels before training, so that its time counts no compilation"""
+    """compile (or load from the cache) the demo's kernels and import torch and stable-baselines3 before training, so
+    that its time counts neither"""
 
 
 def check_args(args: Args) -> None:
