@@ -72,9 +72,21 @@ LEVEL_VECTOR_ENTRY_POINT = "polyworld.envs.levels:NavigateLevelsVectorEnv"
 LEVEL_IDS: list[str] = list(LEVEL_CONFIGS)
 
 
+#: IDs whose v0 stays a benchmark of its own beside a v1 (v0 observes no pose, so it needs memory): Gymnasium's
+#: "out of date, consider upgrading" warning on ``gym.make`` of their v0 is silenced.
+KEPT_V0 = ("polyworld/NavigateCorridor-v0", "polyworld/NavigateMaze-v0")
+
+
 def register_all() -> None:
     """Register every polyworld environment ID (idempotent)."""
+    import re
+    import warnings
+
     from gymnasium.envs.registration import register, registry
+
+    for env_id in KEPT_V0:
+        warnings.filterwarnings("ignore", message=f".*The environment {re.escape(env_id)} is out of date",
+                                category=DeprecationWarning)  # fmt: skip
 
     for env_id, (kwargs, steps) in CONFIGS.items():
         if env_id in registry:

@@ -82,3 +82,15 @@ def test_doctests_of_envs_import_the_installed_modules():
     copies = [m for m in sys.modules if m.split(".")[0] == "envs" and sys.modules[m] is not sys.modules.get("polyworld." + m)]
     assert copies == []
     assert polyworld.envs._kernels._navigate_step.py_func.__module__ == "polyworld.envs._kernels"
+
+
+def test_a_kept_v0_makes_without_the_out_of_date_warning():
+    """Corridor-v0 and Maze-v0 stay benchmarks beside their v1: gym.make warns of no newer version."""
+    from polyworld._registration import KEPT_V0
+
+    for env_id in KEPT_V0:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            register_all()  # its filters come before "default" again
+            gym.make(env_id).close()
+        assert not [w for w in caught if "out of date" in str(w.message)], env_id
