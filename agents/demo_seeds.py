@@ -6,8 +6,8 @@ runs it (a fresh process) into ``<out>/s<k>/``, without the recording
 planner tasks), the success on the env's own ``reset(seed)`` episodes, the held-out SPL,
 the kernel warm-up before training (demo.py's step 0: the first compile of a fresh clone, a
 cache load after it), the training time (wall and CPU seconds: the CPU time is about the wall
-time the training takes on a core of its own) and the load average at the run's end, with the
-host (CPU, cores, load average at the start) and the date stated once.
+time the training takes on a core of its own), with the host (CPU, cores) and the date stated
+once; the JSON keeps the load average at the start and at each run's end beside them.
 It writes the table to ``<out>/seeds.md`` and the figures to ``<out>/seeds.json``, and exits
 with status 1 when a seed misses the margin: held-out success at least
 :data:`MARGIN_SUCCESS`, the env's own at least :data:`MARGIN_ENV_TASKS`, training at most
@@ -58,7 +58,7 @@ class Args:
 
 
 def host() -> str:
-    """This machine in one phrase: CPU model, cores, load average now."""
+    """This machine in one phrase: CPU model and cores."""
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -67,19 +67,20 @@ def host() -> str:
                 break
     except OSError:
         pass
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
-    return f"{cpu}, {os.cpu_count()} cores, load average {load}"
+    return f"{cpu}, {os.cpu_count()} cores"
 
 
 def markdown(rows: list[dict], where: str, date: str, override: int | None) -> str:
-    lines = [f"Demo seeds on {where}, {date}" + (f" (smoke budget: {override} steps)" if override else "") + ":", "",
+    lines = [f"Demo seeds on {where}, {date}" + (f" (smoke budget: {override} steps)" if override else "") + ". "
+             "The CPU time is what the training takes on a core of its own; the wall time grows when other jobs "
+             "share the cores.", "",
              "| training seed | held-out success | own-task success | held-out SPL | kernel warm-up (s) | training (s) "
-             "| its CPU time (s) | load average |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| its CPU time (s) |",
+             "|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         warm = "-" if r["compile_s"] is None else f"{r['compile_s']:.0f}"
         lines.append(f"| {r['seed']} | {r['success_rate']:.2f} | {r['env_tasks_success_rate']:.2f} | {r['spl']:.2f} | "
-                     f"{warm} | {r['train_s']:.0f} | {r['train_cpu_s']:.0f} | {r['load']:.1f} |")
+                     f"{warm} | {r['train_s']:.0f} | {r['train_cpu_s']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -96,6 +97,7 @@ def main(argv=None) -> list[dict]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     where, date = host(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    load0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     rows = []
     for seed in args.seeds:
         run = out / f"s{seed}"
@@ -124,13 +126,13 @@ def main(argv=None) -> list[dict]:
     table = markdown(rows, where, date, args.total_timesteps)
     (out / "seeds.md").write_text(table)
     met = all(r["meets_margin"] for r in rows)
-    (out / "seeds.json").write_text(json.dumps({"host": where, "date": date, "rows": rows, "margin": {
+    (out / "seeds.json").write_text(json.dumps({"host": where, "date": date, "load_average_at_start": load0, "rows": rows, "margin": {
         "success_rate": MARGIN_SUCCESS, "env_tasks_success_rate": MARGIN_ENV_TASKS, "train_s": MAX_TRAIN_S},
         "meets_margin": met, "total_timesteps_override": args.total_timesteps}, indent=2) + "\n")  # fmt: skip
     print(table)
     print(f"{sum(r['meets_success_margin'] for r in rows)} of {len(rows)} seeds meet the success margin (held-out >= "
           f"{MARGIN_SUCCESS}, own tasks >= {MARGIN_ENV_TASKS}); {sum(r['within_time'] for r in rows)} of {len(rows)} "
-          f"train within {MAX_TRAIN_S:.0f} s (the training time grows with the machine's load: see the last column)")
+          f"train within {MAX_TRAIN_S:.0f} s (the wall time grows with the machine's load; the CPU time much less)")
     if not met:
         sys.exit(1)
     return rows
