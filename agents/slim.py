@@ -32,6 +32,8 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from polyworld._io import atomic_path
+
 #: The entry of a slim model.zip that says what was dropped (stable-baselines3 ignores it).
 MARKER = "slim.json"
 #: State-dict prefixes of the policy's training-only networks: the critics (SAC's and TD3's Q-networks,
@@ -86,13 +88,11 @@ def slim_model(path: str | os.PathLike) -> dict:
         "note": "slim model (agents/slim.py): the weights that act, no optimizer state, no critics or target "
                 "networks; evaluate it with agents/evaluate.py, it cannot resume training",
     }  # fmt: skip
-    tmp = path.with_name(path.name + ".tmp")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=9) as z:
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=9) as z:
         for n in names:
             if n not in dropped_entries:
                 z.writestr(n, entries[n])
         z.writestr(MARKER, json.dumps(marker, indent=2) + "\n")
-    os.replace(tmp, path)
     return {"path": str(path), "bytes_before": before, "bytes_after": path.stat().st_size,
             "dropped_entries": dropped_entries, "dropped_keys": dropped_keys}  # fmt: skip
 

@@ -26,7 +26,7 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
 from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
-from polyworld.sim.sweep import _move_dynamic, _mover_pairs
+from polyworld.sim.sweep import MovingParts, MovingState, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
@@ -56,8 +56,11 @@ from ._kernels import (  # fmt: skip
     _clearance_cap,
     _goal_distance,
     _observe_goal,
+    _pair_cache,
+    _robot_parts,
     _score,
     _sense_cutoff,
+    _world_parts,
 )
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
@@ -245,10 +248,7 @@ def _dynamic_reset(env, mo, scene, mv):
     state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
     cut = _sense_cutoff(params)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
-    _pair_distances_near(
-        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells, state[S_X], state[S_Y],
-        params[P_RADIUS], cut, env.cache, env.near,
-    )  # fmt: skip
+    _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], cut, _pair_cache(env))
     for m in range(mo.clock.shape[0]):
         mo.clock[m] = 0.0
         mo.lim[m] = cut
@@ -279,9 +279,9 @@ def _dynamic_step(action, env, mo, scene, mv):
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
     t, collided = _move_dynamic(
-        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
-        _sense_cutoff(params), state, dx, dy, dth, env.cache, env.RW, env.near,
-        mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mo.MW, mo.mwb, mo.mcache, mo.clock, mv.dtau, mo.halt, mo.lim,
+        _robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env),
+        MovingParts(mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP), MovingState(mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim),
+        mv.dtau,
     )  # fmt: skip
     if collided:
         state[S_VX] = 0.0

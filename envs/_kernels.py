@@ -43,7 +43,16 @@ from polyworld._numba import _prefetch, kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.geometry.lidar import _cast_rays_grid_scaled
 from polyworld.geometry.raster import _fill_convex, _fill_disk, _fill_parts
-from polyworld.sim.motion import _displacement, _move, _pair_distances_near, _place, _velocity3
+from polyworld.sim.motion import (
+    PairCache,
+    RobotParts,
+    WorldParts,
+    _displacement,
+    _move,
+    _pair_distances_near,
+    _place,
+    _velocity3,
+)
 from polyworld.sim.tasks import _field_lookup_q, _landmark_bound
 
 # ------------------------------------------------------------------------------ layout
@@ -166,6 +175,24 @@ def _row(buffers, i):
         state=buffers.state[i], cache=buffers.cache[i], RW=buffers.RW[i], near=buffers.near[i], obs=buffers.obs[i],
         goal_out=buffers.goal_out[i], out=buffers.out[i],
     )  # fmt: skip
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _robot_parts(scene):
+    """The robot of a :class:`Scene` as the motion kernels take it (:class:`polyworld.sim.motion.RobotParts`)."""
+    return RobotParts(scene.R, scene.roff, scene.params[P_RADIUS])
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _world_parts(scene):
+    """The static world of a :class:`Scene` as the motion kernels take it (:class:`polyworld.sim.motion.WorldParts`)."""
+    return WorldParts(scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _pair_cache(env):
+    """The pair cache of a :class:`Buffers` as the motion kernels take it (:class:`polyworld.sim.motion.PairCache`)."""
+    return PairCache(env.cache, env.near, env.RW)
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -458,10 +485,7 @@ def _navigate_reset(env, scene):
     state[S_PATH] = 0.0
     state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
-    _pair_distances_near(
-        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
-        state[S_X], state[S_Y], params[P_RADIUS], _sense_cutoff(params), env.cache, env.near,
-    )  # fmt: skip
+    _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], _sense_cutoff(params), _pair_cache(env))
     state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
     out = env.out
     for q in range(out.shape[0]):
@@ -541,10 +565,7 @@ def _navigate_step(action, env, scene):
     x0 = state[S_X]
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
-    t, collided = _move(
-        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
-        _sense_cutoff(params), state, dx, dy, dth, env.cache, env.RW, env.near,
-    )  # fmt: skip
+    t, collided = _move(_robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env))
     if collided:
         state[S_VX] = 0.0
         state[S_VY] = 0.0

@@ -4,12 +4,17 @@
 the same function.  One step of all K robots is one numba call (:func:`_multi_step`):
 dynamics, the joint continuous-collision sweep of :mod:`polyworld.sim.multisweep`, rewards
 and every robot's observation.
+
+The kernels take two named bundles, as :mod:`polyworld.envs._kernels` does (its docstring
+says why Python hands them over as plain tuples): :class:`MultiScene`, what the robots of
+one configuration share, and :class:`Robots`, one environment's arrays of its K robots.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -33,6 +38,9 @@ from polyworld.geometry.polygon import pack_parts
 from polyworld.sim.motion import (  # fmt: skip
     ACTION_DIM,
     DYNAMICS,
+    PairCache,
+    RobotParts,
+    WorldParts,
     _displacement,
     _pair_distances_near,
     _place,
@@ -41,7 +49,7 @@ from polyworld.sim.motion import (  # fmt: skip
     slots_for,
     world_grid,
 )
-from polyworld.sim.multisweep import _move_robots, _robot_pairs
+from polyworld.sim.multisweep import Fleet, _move_robots, _robot_pairs
 from polyworld.sim.world import World, resolve_world
 
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
@@ -64,15 +72,96 @@ SWAP_RADIUS = 3.5
 DRAW_TRIES = 1000
 
 
-# ------------------------------------------------------------------------------ kernels
-@kernel(numpy_errors=True, allocates=False)
-def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear):
-    """Every robot's observation into ``obs[k]`` (the Observation Space table) and its clearance into ``clear[k]``.
+# ------------------------------------------------------------------------------ bundles
+class MultiScene(NamedTuple):
+    """What the robots of one configuration share; the kernels only read it."""
 
-    ``caches[k]`` / ``nears[k]`` hold robot k's static pair rows in slots, ``rr`` / ``near`` the robot pairs
-    (:func:`polyworld.sim.multisweep._robot_pairs`), all at the current poses ``X``.
-    ``best`` / ``bestp`` are scratch of ``max(nob, N)`` entries.
+    #: float64 (N_Q,): the ``Q_*`` settings
+    params: np.ndarray
+    #: dynamics model (:data:`polyworld.sim.motion.DYNAMICS` code)
+    dynamics: int
+    #: the robot's convex parts (local frame) and their offsets
+    R: np.ndarray
+    roff: np.ndarray
+    #: the world's convex parts, offsets, broad-phase bounds, part grid (:class:`polyworld.sim.motion.WorldParts`)
+    W: np.ndarray
+    woff: np.ndarray
+    wb: np.ndarray
+    grid: np.ndarray
+    gcells: np.ndarray
+    #: each world part's obstacle, and the number of obstacles
+    owner: np.ndarray
+    nob: int
+    #: obstacles and robots reported in each observation
+    k_obs: int
+    k_rob: int
+
+
+class Robots(NamedTuple):
+    """One environment's arrays of its K robots (the vector environment's: the same with a leading axis)."""
+
+    #: float64 (K, 3): poses; (K, N_ST): the ``X_*`` state; (K, 3): the step's displacements
+    X: np.ndarray
+    S: np.ndarray
+    D: np.ndarray
+    #: bool (K,): which robots are bodies
+    alive: np.ndarray
+    #: the sweep's arrays (:class:`polyworld.sim.multisweep.Fleet`)
+    RWs: np.ndarray
+    caches: np.ndarray
+    nears: np.ndarray
+    rr: np.ndarray
+    near: np.ndarray
+    tr: np.ndarray
+    coll: np.ndarray
+    X0: np.ndarray
+    #: float32 (K, D): the observations
+    obs: np.ndarray
+    #: scratch of the observation: ``max(nob, K)`` distances and pair codes
+    best: np.ndarray
+    bestp: np.ndarray
+    #: float64 (K,): clearances; rewards; bool (K,): successes
+    clear: np.ndarray
+    rew: np.ndarray
+    succ: np.ndarray
+
+
+# ------------------------------------------------------------------------------ kernels
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _robots_row(robots, i):
+    """Environment ``i``'s :class:`Robots` of the vector environment's batched ones."""
+    r = robots
+    return Robots(
+        X=r.X[i], S=r.S[i], D=r.D[i], alive=r.alive[i], RWs=r.RWs[i], caches=r.caches[i], nears=r.nears[i], rr=r.rr[i],
+        near=r.near[i], tr=r.tr[i], coll=r.coll[i], X0=r.X0[i], obs=r.obs[i], best=r.best[i], bestp=r.bestp[i],
+        clear=r.clear[i], rew=r.rew[i], succ=r.succ[i],
+    )  # fmt: skip
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _robot_parts(scene):
+    """The robot of a :class:`MultiScene` as the motion kernels take it (:class:`polyworld.sim.motion.RobotParts`)."""
+    return RobotParts(scene.R, scene.roff, scene.params[Q_RADIUS])
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _world_parts(scene):
+    """The static world of a :class:`MultiScene` (:class:`polyworld.sim.motion.WorldParts`)."""
+    return WorldParts(scene.W, scene.woff, scene.wb, scene.grid, scene.gcells)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_observe(scene, env):
+    """Every robot's observation into ``env.obs[k]`` (the Observation Space table) and its clearance into ``env.clear[k]``.
+
+    ``env.caches[k]`` / ``env.nears[k]`` hold robot k's static pair rows in slots, ``env.rr`` /
+    ``env.near`` the robot pairs (:func:`polyworld.sim.multisweep._robot_pairs`), all at the
+    current poses ``env.X``.  ``env.best`` / ``env.bestp`` are scratch of ``max(nob, N)`` entries.
     """
+    X, S, caches, nears, rr, near, obs, best, bestp, clear = (
+        env.X, env.S, env.caches, env.nears, env.rr, env.near, env.obs, env.best, env.bestp, env.clear,
+    )  # fmt: skip
+    prm, owner, nob, k_obs, k_rob = scene.params, scene.owner, scene.nob, scene.k_obs, scene.k_rob
     N = X.shape[0]
     Ms = nears.shape[1] - 1
     nrr = rr.shape[2]
@@ -215,13 +304,16 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, D, alive,
-                RWs, caches, nears, rr, near, tr, coll, X0, obs, best, bestp, clear, rew, succ):  # fmt: skip
+def _multi_step(A, active, scene, env):
     """One step of every robot: dynamics, the joint sweep, rewards (NavigateEnv's terms), observations.
 
     ``A[k]`` is robot k's action, already in [-1, 1]; a robot not ``active`` (its episode
-    ended) stays where it is, a body at rest, with reward 0.
+    ended) stays where it is, a body at rest, with reward 0.  ``scene`` and ``env`` are
+    :class:`MultiScene` and :class:`Robots` (named tuples, as the kernels pass them; Python
+    calls :func:`_multi_step_plain`).
     """
+    prm = scene.params
+    X, S, D, alive, coll, clear, rew, succ = env.X, env.S, env.D, env.alive, env.coll, env.clear, env.rew, env.succ
     N = X.shape[0]
     dt = prm[Q_DT]
     for k in range(N):
@@ -229,7 +321,7 @@ def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, ow
         D[k, 1] = 0.0
         D[k, 2] = 0.0
         if active[k]:
-            vx, vy, w = _velocity3(A[k], dynamics, prm[Q_VMAX], prm[Q_WMAX])
+            vx, vy, w = _velocity3(A[k], scene.dynamics, prm[Q_VMAX], prm[Q_WMAX])
             S[k, X_VX] = vx
             S[k, X_VY] = vy
             S[k, X_W] = w
@@ -241,14 +333,14 @@ def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, ow
             S[k, X_VX] = 0.0
             S[k, X_VY] = 0.0
             S[k, X_W] = 0.0
-    _move_robots(R, roff, prm[Q_RADIUS], W, woff, wb, grid, gcells, prm[Q_CUTOFF], X, D, alive, RWs, caches, nears, rr,
-                 near, tr, coll, X0)  # fmt: skip
+    fleet = Fleet(env.RWs, env.caches, env.nears, env.rr, env.near, env.tr, coll, env.X0)
+    _move_robots(_robot_parts(scene), _world_parts(scene), prm[Q_CUTOFF], X, D, alive, fleet)
     for k in range(N):
         if coll[k]:
             S[k, X_VX] = 0.0
             S[k, X_VY] = 0.0
             S[k, X_W] = 0.0
-    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+    _multi_observe(scene, env)
     for k in range(N):
         rew[k] = 0.0
         succ[k] = False
@@ -274,20 +366,42 @@ def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, ow
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, alive, RWs, caches, nears, rr,
-                 near, obs, best, bestp, clear):  # fmt: skip
-    """Distances, potentials and observations of a new episode whose poses are in ``X`` and goals in ``S``."""
+def _multi_reset(scene, env):
+    """Distances, potentials and observations of a new episode whose poses are in ``env.X`` and goals in ``env.S``.
+
+    ``scene`` and ``env`` are :class:`MultiScene` and :class:`Robots` (named; Python calls
+    :func:`_multi_reset_plain`).
+    """
+    prm = scene.params
+    X, S, RWs = env.X, env.S, env.RWs
+    robot = _robot_parts(scene)
+    world = _world_parts(scene)
     N = X.shape[0]
     for k in range(N):
         S[k, X_VX] = 0.0
         S[k, X_VY] = 0.0
         S[k, X_W] = 0.0
         S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
-        _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-        _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], prm[Q_RADIUS], prm[Q_CUTOFF],
-                             caches[k], nears[k])  # fmt: skip
-    _robot_pairs(RWs, roff, prm[Q_RADIUS], X, alive, prm[Q_CUTOFF], rr, near)
-    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+        _place(scene.R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[Q_CUTOFF], PairCache(env.caches[k], env.nears[k], RWs[k]))
+    _robot_pairs(RWs, scene.roff, prm[Q_RADIUS], X, env.alive, prm[Q_CUTOFF], env.rr, env.near)
+    _multi_observe(scene, env)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_step_plain(A, active, scene, env):
+    """:func:`_multi_step` called from Python, the bundles as plain tuples.
+
+    The bundles are named here, so :func:`_multi_step` is compiled once, for the named
+    bundles the vector environment's kernel passes too.
+    """
+    _multi_step(A, active, MultiScene(*scene), Robots(*env))
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_reset_plain(scene, env):
+    """:func:`_multi_reset` called from Python, the bundles as plain tuples (named here, as :func:`_multi_step_plain`)."""
+    _multi_reset(MultiScene(*scene), Robots(*env))
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -667,9 +781,16 @@ class MultiNavigateEnv(ParallelEnv):
     def action_space(self, agent):
         return self._act_space
 
-    def _kernel_args(self):
-        return (self._prm, self._R, self._roff, self._W, self._woff, self._wb, self._grid, self._gcells, self._owner,
-                self._nob, self.k_obstacles, self.k_robots)  # fmt: skip
+    def _scene(self):
+        """The :class:`MultiScene` bundle, a plain tuple (:mod:`polyworld.envs._kernels` says why)."""
+        return (self._prm, self._dyn, self._R, self._roff, self._W, self._woff, self._wb, self._grid, self._gcells,
+                self._owner, self._nob, self.k_obstacles, self.k_robots)  # fmt: skip
+
+    def _robots(self):
+        """The :class:`Robots` bundle of this environment's arrays, a plain tuple."""
+        return (self._X, self._S, self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near,
+                self._tr, self._coll, self._X0, self._obs, self._best, self._bestp, self._clear, self._rew,
+                self._succ)  # fmt: skip
 
     def reset(self, seed=None, options=None):
         """Start an episode of every robot: ``options={"starts": (K, 3), "goals": (K, 2)}`` or drawn ones (Starting State).
@@ -693,9 +814,7 @@ class MultiNavigateEnv(ParallelEnv):
         self._S[:, X_GY] = goals[:, 1]
         self._active[:] = True
         self._steps = 0
-        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
-        _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S, self._alive, self._RWs,
-                     self._caches, self._nears, self._rr, self._near, self._obs, self._best, self._bestp, self._clear)  # fmt: skip
+        _multi_reset_plain(self._scene(), self._robots())
         self.agents = list(self.possible_agents)
         obs = {a: self._obs[k].copy() for k, a in enumerate(self.possible_agents)}
         infos = {a: self._info(k, False) for k, a in enumerate(self.possible_agents)}
@@ -720,10 +839,7 @@ class MultiNavigateEnv(ParallelEnv):
         for k, a in enumerate(self.possible_agents):
             if act[k] and a not in actions:
                 self._A[k] = 0.0  # an agent without an action stands still
-        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
-        _multi_step(self._A, act, self._dyn, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S,
-                    self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll,
-                    self._X0, self._obs, self._best, self._bestp, self._clear, self._rew, self._succ)  # fmt: skip
+        _multi_step_plain(self._A, act, self._scene(), self._robots())
         self._steps += 1
         trunc_all = self._steps >= self.max_steps
         obs, rew, term, trunc, infos = {}, {}, {}, {}, {}

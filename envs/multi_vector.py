@@ -13,6 +13,7 @@ PPO over the N K robot slots without ghost transitions.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -22,7 +23,18 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
-from polyworld.envs.multi import N_ST, X_GX, X_GY, MultiNavigateEnv, _multi_reset, _multi_step, parallel_env
+from polyworld.envs.multi import (
+    N_ST,
+    X_GX,
+    X_GY,
+    MultiNavigateEnv,
+    MultiScene,
+    Robots,
+    _multi_reset,
+    _multi_step,
+    _robots_row,
+    parallel_env,
+)
 from polyworld.envs.vector import _clip_actions
 from polyworld.sim.motion import ACTION_DIM
 
@@ -39,14 +51,28 @@ CLAIM_CHUNK = 16
 PARALLEL_MIN_ROBOTS = 512
 
 
+class Ends(NamedTuple):
+    """How each robot's episode stands after a batched step (arrays of N environments)."""
+
+    #: bool (N, K): terminated, truncated, ran in this step
+    term: np.ndarray
+    trunc: np.ndarray
+    stepped: np.ndarray
+    #: float64 (N, K): the distance to its goal
+    gdist: np.ndarray
+    #: bool (N,): no robot of the environment runs any more
+    ended: np.ndarray
+
+
 # ------------------------------------------------------------------------------ kernels
 @kernel(numpy_errors=True, allocates=False, nogil=True)
-def _vector_multi_step(counter, skip, A, run, dyn, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, toc,
-                       max_steps, steps, X, S, D, alive, RWs, caches, nears, rr, near, X0, best, bestp,
-                       obs, rew, term, trunc, stepped, succ, coll, clear, tr, gdist, ended):  # fmt: skip
+def _vector_multi_step(counter, skip, A, run, toc, max_steps, steps, scene, robots, ends):
     """Step every environment ``i`` not in ``skip``, in the runs this thread claims (:mod:`polyworld._team`).
 
-    Environment ``i`` is :func:`polyworld.envs.multi._multi_step` on its rows (``A[i]``
+    ``scene`` and ``robots`` are the :class:`polyworld.envs.multi.MultiScene` and the
+    batched :class:`polyworld.envs.multi.Robots` (leading axis: the environment), ``ends``
+    the :class:`Ends`, all plain tuples.  Environment ``i`` is
+    :func:`polyworld.envs.multi._multi_step` on its rows (``A[i]``
     its robots' actions, already clipped; ``run[i]`` which of them still run); then, as
     :meth:`polyworld.envs.multi.MultiNavigateEnv.step` decides it: a running robot
     terminates at success (or at a collision with ``toc``), is truncated when the episode
@@ -57,6 +83,10 @@ def _vector_multi_step(counter, skip, A, run, dyn, prm, R, roff, W, woff, wb, gr
     gets reward 0 and every flag False.  Environments are independent: the results do not
     depend on which thread steps which run of :data:`CLAIM_CHUNK`.
     """
+    scene = MultiScene(*scene)
+    robots = Robots(*robots)
+    term, trunc, stepped, gdist, ended = ends
+    X, S, rew, succ, coll = robots.X, robots.S, robots.rew, robots.succ, robots.coll
     n = A.shape[0]
     K = A.shape[1]
     while True:
@@ -74,9 +104,7 @@ def _vector_multi_step(counter, skip, A, run, dyn, prm, R, roff, W, woff, wb, gr
                     succ[i, k] = False
                     coll[i, k] = False
                 continue
-            _multi_step(A[i], run[i], dyn, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X[i], S[i],
-                        D[i], alive[i], RWs[i], caches[i], nears[i], rr[i], near[i], tr[i], coll[i], X0[i], obs[i], best[i],
-                        bestp[i], clear[i], rew[i], succ[i])  # fmt: skip
+            _multi_step(A[i], run[i], scene, _robots_row(robots, i))
             steps[i] += 1
             any_run = False
             for k in range(K):
@@ -95,10 +123,14 @@ def _vector_multi_step(counter, skip, A, run, dyn, prm, R, roff, W, woff, wb, gr
 
 
 @kernel(numpy_errors=True, allocates=False, nogil=True)
-def _vector_multi_reset(counter, mask, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, alive, RWs,
-                        caches, nears, rr, near, best, bestp, obs, clear, tr, gdist):  # fmt: skip
+def _vector_multi_reset(counter, mask, scene, robots, gdist):
     """Start the episodes of every environment ``i`` with ``mask[i]`` (poses in ``X[i]``, goals in ``S[i]``): the
-    ParallelEnv's :func:`polyworld.envs.multi._multi_reset` on its rows, in the runs this thread claims."""
+    ParallelEnv's :func:`polyworld.envs.multi._multi_reset` on its rows, in the runs this thread claims.
+
+    The bundles as :func:`_vector_multi_step` takes them; ``gdist`` gets the goal distances."""
+    scene = MultiScene(*scene)
+    robots = Robots(*robots)
+    X, S, tr = robots.X, robots.S, robots.tr
     n = mask.shape[0]
     K = X.shape[1]
     while True:
@@ -108,8 +140,7 @@ def _vector_multi_reset(counter, mask, prm, R, roff, W, woff, wb, grid, gcells, 
         for i in range(lo, hi):
             if not mask[i]:
                 continue
-            _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X[i], S[i], alive[i], RWs[i],
-                         caches[i], nears[i], rr[i], near[i], obs[i], best[i], bestp[i], clear[i])  # fmt: skip
+            _multi_reset(scene, _robots_row(robots, i))
             for k in range(K):
                 tr[i, k] = 0.0
                 gdist[i, k] = math.hypot(S[i, k, X_GX] - X[i, k, 0], S[i, k, X_GY] - X[i, k, 1])
@@ -352,9 +383,11 @@ class MultiNavigateVectorEnv(VectorEnv):
         return tpl
 
     # ------------------------------------------------------------------ internals
-    def _kernel_geometry(self):
-        t = self._template
-        return (t._prm, t._R, t._roff, t._W, t._woff, t._wb, t._grid, t._gcells, t._owner, t._nob, t.k_obstacles, t.k_robots)
+    def _robots(self):
+        """The batched :class:`polyworld.envs.multi.Robots` bundle of the current arrays, a plain tuple."""
+        return (self._X, self._S, self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near,
+                self._tr, self._coll, self._X0, self._obs, self._best, self._bestp, self._clear, self._rew,
+                self._succ)  # fmt: skip
 
     def _renew_outputs(self):
         N, K = self.num_envs, self.num_robots
@@ -405,9 +438,7 @@ class MultiNavigateVectorEnv(VectorEnv):
                 tpl.np_random = saved
         self._run[idx] = True
         self._steps[idx] = 0
-        geo = self._kernel_geometry()
-        self._launch(_vector_multi_reset, mask, *geo, self._X, self._S, self._alive, self._RWs, self._caches, self._nears,
-                     self._rr, self._near, self._best, self._bestp, self._obs, self._clear, self._tr, self._gdist)  # fmt: skip
+        self._launch(_vector_multi_reset, mask, tpl._scene(), self._robots(), self._gdist)
 
     def _check_seed(self, seed):
         N = self.num_envs
@@ -518,11 +549,9 @@ class MultiNavigateVectorEnv(VectorEnv):
         self._renew_outputs()
         t = self._template
         skip = self._pending if self._pending.any() else self._no_skip
-        geo = self._kernel_geometry()
-        self._launch(_vector_multi_step, skip, self._A, self._run, t._dyn, *geo, t.terminate_on_collision, t.max_steps,
-                     self._steps, self._X, self._S, self._D, self._alive, self._RWs, self._caches, self._nears, self._rr,
-                     self._near, self._X0, self._best, self._bestp, self._obs, self._rew, self._term, self._trunc,
-                     self._stepped, self._succ, self._coll, self._clear, self._tr, self._gdist, self._ended)  # fmt: skip
+        ends = (self._term, self._trunc, self._stepped, self._gdist, self._ended)
+        self._launch(_vector_multi_step, skip, self._A, self._run, t.terminate_on_collision, t.max_steps, self._steps,
+                     t._scene(), self._robots(), ends)  # fmt: skip
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             if skip is self._pending:
                 self._start(self._pending)

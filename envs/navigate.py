@@ -996,6 +996,8 @@ class NavigateEnv(gym.Env, EzPickle):
             cache = np.empty_like(self._cache)
             RW = np.empty_like(self._RW)
             near = np.empty_like(self._near)
+            robot = (self._R, self._roff, self._radius)
+            world = (self._W, self._woff, self._wb, self._grid, self._grid_cells)
             for k, a in enumerate(self._table):
                 vel = (a[0] * self.max_speed, a[1] * self.max_speed if self.dynamics == "holonomic" else 0.0,
                        a[-1] * self.max_turn_rate)  # fmt: skip
@@ -1003,10 +1005,7 @@ class NavigateEnv(gym.Env, EzPickle):
                 st[:] = self._state
                 cache[:] = self._cache
                 near[:] = self._near
-                _t, hit = _move(
-                    self._R, self._roff, self._radius, self._W, self._woff, self._wb, self._grid, self._grid_cells,
-                    _sense_cutoff(self._params), st, dx, dy, dd, cache, RW, near,
-                )  # fmt: skip
+                _t, hit = _move(robot, world, _sense_cutoff(self._params), st, dx, dy, dd, (cache, near, RW))
                 e = math.hypot(target[0] - st[0], target[1] - st[1]) + rho * abs(wrap_angle(target[2] - st[2]))
                 e += 10.0 * hit
                 if e < bestd - 1e-12:

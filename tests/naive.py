@@ -600,3 +600,23 @@ def egocentric_image(world, pose, goal, n, extent, success_radius, band):
             img[r, k, 2] = 255 if val <= 0.0 else 0
             doubt[r, k, 2] = abs(val) <= band
     return img, doubt
+
+
+# --------------------------------------------------------------------- world generation
+def place_circles(rng, n, lo, hi, gap, b, tries):
+    """``polyworld.sim.world._place_circles`` by its definition: each new circle tested against every placed one."""
+    out = []
+    for _k in range(n):
+        r = 0.5 * rng.uniform(lo, hi)
+        m = r + gap
+        if b[2] - b[0] < 2 * m or b[3] - b[1] < 2 * m:
+            return out
+        for _ in range(tries):
+            cx = rng.uniform(b[0] + m, b[2] - m)
+            cy = rng.uniform(b[1] + m, b[3] - m)
+            if all(math.hypot(cx - x, cy - y) >= r + q + gap for x, y, q in out):
+                out.append((cx, cy, r))
+                break
+        else:
+            return out
+    return out

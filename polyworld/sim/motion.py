@@ -63,6 +63,15 @@ back).  :func:`_advance` is one robot among static parts; :mod:`polyworld.sim.sw
 adds moving obstacles and :mod:`polyworld.sim.multisweep` K robots, each with the
 relative bound ``mu = mu_A + mu_B`` for the pairs of two moving bodies, and both call
 this core for their static pairs.
+
+Bundles
+-------
+The kernels take the robot, the static world and a robot's pair cache as three named
+bundles (``typing.NamedTuple``; numba reads their fields by name, at no cost in compiled
+code): :class:`RobotParts`, :class:`WorldParts` and :class:`PairCache`.  The kernels that
+Python calls rebuild them first (``RobotParts(*robot)``; a bundle that is already named
+passes through unchanged), so Python may hand them plain tuples, which numba's dispatcher
+types in its compiled fast path.
 """
 
 from __future__ import annotations
@@ -114,6 +123,44 @@ HOLONOMIC = DYNAMICS["holonomic"]
 
 #: Action dimension of each dynamics model.
 ACTION_DIM = {"holonomic": 3, "unicycle": 2}
+
+
+# ---------------------------------------------------------------------------------
+# bundles
+# ---------------------------------------------------------------------------------
+class RobotParts(NamedTuple):
+    """A robot's shape as the motion kernels read it."""
+
+    #: float64 (n, 2): its convex parts' vertices in its local frame (:func:`polyworld.geometry.polygon.pack_parts`)
+    R: np.ndarray
+    #: int64 (parts + 1,): the parts' offsets into ``R``
+    roff: np.ndarray
+    #: its radius about its reference point
+    radius: float
+
+
+class WorldParts(NamedTuple):
+    """The static world as the motion kernels read it."""
+
+    #: float64 (m, 2): the obstacles' convex parts, world frame (:attr:`polyworld.sim.world.World.packed`), and offsets
+    W: np.ndarray
+    woff: np.ndarray
+    #: float64: the parts' broad-phase bounds (:func:`part_bounds`)
+    wb: np.ndarray
+    #: the uniform grid over the parts (:func:`world_grid`): header and cell lists
+    grid: np.ndarray
+    gcells: np.ndarray
+
+
+class PairCache(NamedTuple):
+    """One robot's working arrays: its pair distances to the world's parts, in slots, and its placed vertices."""
+
+    #: float64 (robot parts x M slots, 7): pair ``(i, slot a)`` at ``i * M + a`` (:func:`_pair_distances_near`)
+    cache: np.ndarray
+    #: int64 (M + 1,): how many slots are used, then the part of each slot, ascending
+    near: np.ndarray
+    #: scratch of ``RobotParts.R``'s shape: the robot's placed vertices
+    RW: np.ndarray
 
 
 # ---------------------------------------------------------------------------------
@@ -251,10 +298,12 @@ def _pair_distances(RW, roff, W, woff, mask, use_mask, cache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cutoff, cache, near):
+def _pair_distances_near(robot, world, x, y, cutoff, pc):
     """:func:`_pair_distances` of the pairs that may be within ``cutoff``, in slots; the others are not computed.
 
-    The robot is at reference point ``(x, y)`` (``RW`` its placed vertices).  A world
+    ``robot``, ``world`` and ``pc`` are :class:`RobotParts`, :class:`WorldParts` and
+    :class:`PairCache` (named or plain tuples); the robot is at reference point ``(x, y)``
+    (``pc.RW`` its placed vertices).  A world
     part shown (:func:`_far`) farther than ``cutoff + CONTACT_SKIN`` is farther than
     ``cutoff`` from every robot part: it gets no GJK call and no slot ("not computed,
     farther than cutoff").  Every pair at distance ``<= cutoff`` is computed exactly;
@@ -276,6 +325,9 @@ def _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cuto
     its callers: the step's kernels would then hold several copies of GJK, which tripled
     their compile time.
     """
+    _R, roff, radius = RobotParts(*robot)
+    W, woff, wb, grid, gcells = WorldParts(*world)
+    cache, near, RW = PairCache(*pc)
     nr = roff.shape[0] - 1
     M = near.shape[0] - 1
     lim = cutoff + CONTACT_SKIN
@@ -397,13 +449,14 @@ def _meets_static(RW, roff, W, woff, cache, near, reach):
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
-def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near):
+def _advance(robot, world, cutoff, x, y, th, dx, dy, dth, pc):
     """Conservative advancement along ``q(t) = q0 + t (dx, dy, dth)``, ``t`` in [0, 1].
 
-    ``cache`` and ``near`` hold the pair distances at ``q0`` in slots, as
+    ``robot``, ``world`` and ``pc`` are the bundles :class:`RobotParts`, :class:`WorldParts`
+    and :class:`PairCache`.  ``pc.cache`` and ``pc.near`` hold the pair distances at ``q0`` in slots, as
     :func:`_pair_distances_near` with ``cutoff`` leaves them (a part without a slot
-    was not computed: its lower bound exceeds ``cutoff + CONTACT_SKIN``); ``RW`` is
-    scratch of R's shape.  Pairs that can be reached in the step (distance at most
+    was not computed: its lower bound exceeds ``cutoff + CONTACT_SKIN``); ``pc.RW`` is
+    scratch.  Pairs that can be reached in the step (distance at most
     ``reach = |dp| + r |dtheta| + 2 CONTACT_SKIN``) are the candidates.  When ``reach
     > cutoff``, a part without a slot whose lower bound is within ``reach`` is
     computed first, into the next free slot (if none is free the robot does not
@@ -419,6 +472,9 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
     when it stopped at contact before ``t = 1``.  The CA bound of the module
     docstring certifies every pair at least ``CONTACT_SKIN`` apart along the way.
     """
+    R, roff, radius = robot
+    W, woff, wb = world.W, world.woff, world.wb
+    cache, near, RW = pc
     L = _reach(dx, dy, dth, radius)
     if L == 0.0:
         return 1.0, False, 0
@@ -477,13 +533,13 @@ def _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache,
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
-def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near):
+def _move(robot, world, cutoff, state, dx, dy, dth, pc):
     """Move the robot at ``state[0:3]`` by ``(dx, dy, dth)`` with continuous collision.
 
-    ``cache`` and ``near`` hold the pair distances at the start pose in slots, as
-    :func:`_pair_distances_near` leaves them for ``cutoff`` (or all pairs, part ``j``
-    in slot ``j``); ``(grid, gcells)`` is the world's part grid
-    (:func:`polyworld.geometry.grid.part_grid`); ``RW`` is scratch of R's shape.  Updates
+    ``robot``, ``world`` and ``pc`` are :class:`RobotParts`, :class:`WorldParts` and
+    :class:`PairCache`, named or plain tuples.  ``pc.cache`` and ``pc.near`` hold the pair
+    distances at the start pose in slots, as :func:`_pair_distances_near` leaves them for
+    ``cutoff`` (or all pairs, part ``j`` in slot ``j``); ``pc.RW`` is scratch.  Updates
     ``state[0:3]`` to the final pose and ``cache`` and ``near`` to the pair distances there by
     :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)`` (``cutoff = inf``:
     every pair); ``RW`` holds the robot's placed vertices on return.  Returns
@@ -494,25 +550,30 @@ def _move(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth
     anything (it cannot, by the CA bound, beyond round-off), the robot is put back
     at its start pose, which was verified by the previous step.
     """
+    robot = RobotParts(*robot)
+    world = WorldParts(*world)
+    pc = PairCache(*pc)
+    R, roff, radius = robot
+    cache, near, RW = pc
     x = state[0]
     y = state[1]
     th = state[2]
-    t, collided, _it = _advance(R, roff, radius, W, woff, wb, cutoff, x, y, th, dx, dy, dth, cache, RW, near)
+    t, collided, _it = _advance(robot, world, cutoff, x, y, th, dx, dy, dth, pc)
     reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
     nx_ = x + t * dx
     ny_ = y + t * dy
     nth = th + t * dth
     _place(R, nx_, ny_, nth, RW)
-    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
+    _pair_distances_near(robot, world, nx_, ny_, cut, pc)
     # verify with the contact test (seed F.2) every pair the motion could reach (the
     # parts without a slot are farther than cut >= reach)
-    if _meets_static(RW, roff, W, woff, cache, near, reach):
+    if _meets_static(RW, roff, world.W, world.woff, cache, near, reach):
         t = 0.0
         collided = True
         nx_, ny_, nth = x, y, th
         _place(R, x, y, th, RW)
-        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
+        _pair_distances_near(robot, world, x, y, cut, pc)
     state[0] = nx_
     state[1] = ny_
     state[2] = _wrap_angle(nth)
@@ -661,7 +722,8 @@ def advance(robot, obstacles, pose, delta) -> AdvanceResult:
     grid, gcells = world_grid(wb)
     K = woff.shape[0] - 1
     near = np.concatenate([[K], np.arange(K)]).astype(np.int64)  # every pair computed above: part j in slot j
-    t, collided = _move(Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near)
+    robot, world, pc = RobotParts(Rv, roff, R.radius), WorldParts(W, woff, wb, grid, gcells), PairCache(cache, near, RW)
+    t, collided = _move(robot, world, math.inf, state, dq[0], dq[1], dq[2], pc)
     return AdvanceResult(state, float(t), bool(collided), float(np.min(cache[:, 0])))
 
 

@@ -44,17 +44,28 @@ however thin or fast the bodies, since each advance is bounded by every pair tha
 meet.  The final configuration is verified with the contact test (seed F.2); were it
 to fail (it cannot, by the bounds, beyond round-off), every robot goes back to its
 start of the step.
+
+The kernels take the robots' shape and the static world as the bundles of
+:mod:`polyworld.sim.motion` (:class:`~polyworld.sim.motion.RobotParts`,
+:class:`~polyworld.sim.motion.WorldParts`) and the K robots' working arrays as one more,
+:class:`Fleet`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
 from polyworld.sim.motion import (  # the conservative-advancement core
+    PairCache,
+    RobotParts,
+    WorldParts,
     _advance_bound,
     _closing,
     _meets_static,
@@ -67,6 +78,24 @@ from polyworld.sim.motion import (  # the conservative-advancement core
 )
 
 __all__ = []
+
+
+class Fleet(NamedTuple):
+    """The K robots' working arrays (leading axis: the robot)."""
+
+    #: float64 (K, n, 2): each robot's placed vertices
+    RWs: np.ndarray
+    #: each robot's static pair distances in slots (:class:`polyworld.sim.motion.PairCache`'s ``cache`` and ``near``)
+    caches: np.ndarray
+    nears: np.ndarray
+    #: float64 (K, K, parts^2, 7) and bool (K, K): the robot pairs (:func:`_robot_pairs`)
+    rr: np.ndarray
+    near: np.ndarray
+    #: float64 (K,), bool (K,): the fraction each robot performed, whether it stopped at a contact
+    tr: np.ndarray
+    coll: np.ndarray
+    #: float64 (K, 3): the start poses of the step (scratch of the roll back)
+    X0: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -116,16 +145,20 @@ def _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll):
+def _sweep_robots(robot, world, X, D, alive, fleet):
     """Advance every alive robot ``k`` along ``X[k] + t D[k]`` jointly, to the first contacts (module docstring).
 
-    On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
+    ``robot``, ``world`` and ``fleet`` are the bundles of the module docstring (names below
+    are :class:`Fleet`'s fields).  On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
     static pair distances there in slots, as :func:`polyworld.sim.motion._pair_distances_near`
     leaves them (exact within its reach; pair (part i, slot a) at ``i * Ms + a``).
     ``rr`` / ``near`` are scratch (:func:`_robot_pairs`).  On return ``tr[k]`` is the fraction robot k performed,
     ``coll[k]`` whether it stopped at a contact; ``RWs`` holds the robots at their last
     placement.  Returns the number of advances.  A robot not ``alive`` is not a body.
     """
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    RWs, caches, nears, rr, near, tr, coll, _X0 = fleet
     N = X.shape[0]
     nr = roff.shape[0] - 1
     npp = nr * nr
@@ -259,9 +292,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive, RWs, caches, nears, rr, near, tr, coll, X0):
+def _move_robots(robot, world, cutoff, X, D, alive, fleet):
     """Move every alive robot ``X[k]`` by ``D[k]`` with joint continuous collision (:func:`_sweep_robots`).
 
+    ``robot``, ``world`` and ``fleet`` as :func:`_sweep_robots` takes them (named or plain tuples).
     ``caches[k]`` / ``nears[k]`` must hold robot k's static pair distances at ``X[k]`` as
     :func:`polyworld.sim.motion._pair_distances_near` leaves them with ``cutoff`` (at least
     every robot's reach) and the world's part grid ``(grid, gcells)``.  On return ``X``
@@ -271,6 +305,10 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
     final configuration is verified with the contact test (seed F.2); were any pair to
     meet, every robot goes back to ``X0`` (its start, copied here) with a collision.
     """
+    robot, world, fleet = RobotParts(*robot), WorldParts(*world), Fleet(*fleet)
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    RWs, caches, nears, rr, near, tr, coll, X0 = fleet
     N = X.shape[0]
     nr = roff.shape[0] - 1
     for k in range(N):
@@ -278,14 +316,13 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
             X0[k, c] = X[k, c]
         if alive[k]:
             _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-    _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll)
+    _sweep_robots(robot, world, X, D, alive, fleet)
     for k in range(N):
         if alive[k]:
             for c in range(3):
                 X[k, c] = X0[k, c] + tr[k] * D[k, c]
             _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-            _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
-                                 nears[k])
+            _pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, PairCache(caches[k], nears[k], RWs[k]))
     _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     bad = False
     for k in range(N):
@@ -307,8 +344,7 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
                 for c in range(3):
                     X[k, c] = X0[k, c]
                 _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-                _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
-                                 nears[k])
+                _pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, PairCache(caches[k], nears[k], RWs[k]))
         _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     for k in range(N):
         X[k, 2] = _wrap_angle(X[k, 2])

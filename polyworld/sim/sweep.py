@@ -53,6 +53,12 @@ advance below ``ADVANCE_MIN_STEP`` halts the bodies of the pair that limits it;
 the robot, because every pair involves it.  The final configuration is verified by
 the contact test (seed F.2); were it to fail (it cannot, by the bound, beyond
 round-off), the caller puts every body back at the start of the step.
+
+The kernels take the robot, the static world and its pair cache as the bundles of
+:mod:`polyworld.sim.motion` (:class:`~polyworld.sim.motion.RobotParts`,
+:class:`~polyworld.sim.motion.WorldParts`, :class:`~polyworld.sim.motion.PairCache`) and the
+moving obstacles as two more: :class:`MovingParts` (shared, read only) and
+:class:`MovingState` (one environment's clocks, placements, pair cache and scratch).
 """
 
 from __future__ import annotations
@@ -67,6 +73,9 @@ from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKI
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
 from polyworld.sim.motion import (  # the conservative-advancement core
+    PairCache,
+    RobotParts,
+    WorldParts,
     _advance_bound,
     _closing,
     _far,
@@ -82,6 +91,33 @@ from polyworld.sim.motion import (  # the conservative-advancement core
 from polyworld.sim.moving import M_VMAX, _mover_closing, _place_mover
 
 __all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
+
+
+class MovingParts(NamedTuple):
+    """The moving obstacles as the sweep reads them (:func:`polyworld.sim.moving.pack_moving`); shared, read only."""
+
+    #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
+    ML: np.ndarray
+    moff: np.ndarray
+    mowner: np.ndarray
+    #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
+    MP: np.ndarray
+    WP: np.ndarray
+
+
+class MovingState(NamedTuple):
+    """One environment's moving-obstacle arrays, updated by the sweep."""
+
+    #: float64 (M,): each obstacle's script time
+    clock: np.ndarray
+    #: float64 like ``MovingParts.ML``: the parts placed at ``clock``; their broad-phase bounds (7 per part)
+    MW: np.ndarray
+    mwb: np.ndarray
+    #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
+    mcache: np.ndarray
+    #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
+    halt: np.ndarray
+    lim: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -104,23 +140,28 @@ def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
-           x, y, th, dx, dy, dth, halt, lim):  # fmt: skip
+def _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth):
     """Advance the robot along ``q0 + t (dx, dy, dth)`` and the moving obstacles along their scripts, jointly.
 
-    ``t`` in [0, 1] is the fraction of the step; moving obstacle ``m``'s script time is
-    ``clock[m] + t dtau`` while it moves.  On entry ``RW`` holds the robot placed at
-    ``q0``, ``cache`` / ``near`` the static pair distances there in slots, as
-    :func:`polyworld.sim.motion._pair_distances_near` leaves them (exact for every pair within
-    the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` / ``mwb`` the moving
-    parts placed at ``clock`` and their bounds; ``mcache`` (robot parts x moving parts,
-    7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
+    ``robot``, ``world``, ``pc``, ``mp`` and ``ms`` are the bundles of the module docstring
+    (names below are their fields).  ``t`` in [0, 1] is the fraction of the step; moving
+    obstacle ``m``'s script time is ``clock[m] + t dtau`` while it moves.  On entry ``RW``
+    holds the robot placed at ``q0``, ``cache`` / ``near`` the static pair distances there
+    in slots, as :func:`polyworld.sim.motion._pair_distances_near` leaves them (exact for
+    every pair within the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` /
+    ``mwb`` the moving parts placed at ``clock`` and their bounds; ``mcache`` (robot parts
+    x moving parts, 7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
 
     Returns ``(t_robot, collided, iterations)``; ``halt[m]`` is the fraction at which
     obstacle ``m`` stopped (1: it ran the whole step).  On return ``RW``, ``MW`` and
     ``mwb`` hold the final placements; ``cache`` / ``mcache`` the candidates'
     distances at the last iterate (others stale).  See the module docstring.
     """
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    cache, near, RW = pc
+    ML, moff, mowner, MP, WP = mp
+    clock, MW, mwb, mcache, halt, lim = ms
     M = MP.shape[0]
     nr = roff.shape[0] - 1
     Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
@@ -254,13 +295,13 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near,
-                  ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau, halt, lim):  # fmt: skip
+def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mp, ms, dtau):
     """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``dtau`` seconds of script.
 
-    :func:`_sweep`, then every body placed at its final configuration: the robot at
-    ``q(t)`` (``state[0:3]`` updated, angle wrapped), obstacle ``m`` at ``clock[m] +
-    halt[m] dtau`` (``clock`` updated).  ``cache`` must hold the static pair distances
+    The bundles as :func:`_sweep` takes them, named or plain tuples.  :func:`_sweep`, then
+    every body placed at its final configuration: the robot at ``q(t)`` (``state[0:3]``
+    updated, angle wrapped), obstacle ``m`` at ``clock[m] + halt[m] dtau`` (``clock``
+    updated).  ``cache`` must hold the static pair distances
     at the start pose in the slots of ``near`` (exact within the robot's reach; ``(grid,
     gcells)`` the world's part grid) and ``MW`` / ``mwb`` the moving parts at ``clock``;
     on return ``cache`` / ``near`` hold :func:`polyworld.sim.motion._pair_distances_near`
@@ -269,15 +310,19 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
     contact test (seed F.2); were it to fail, every body goes back to its start (verified by
     the previous step).  Returns ``(t, collided)``.
     """
+    robot, world, pc = RobotParts(*robot), WorldParts(*world), PairCache(*pc)
+    mp, ms = MovingParts(*mp), MovingState(*ms)
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    cache, near, RW = pc
+    ML, moff, mowner, MP, WP = mp
+    clock, MW, mwb, mcache, halt, lim = ms
     x = state[0]
     y = state[1]
     th = state[2]
     M = MP.shape[0]
     _place(R, x, y, th, RW)
-    tr, collided, _it = _sweep(
-        R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
-        x, y, th, dx, dy, dth, halt, lim,
-    )  # fmt: skip
+    tr, collided, _it = _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth)
     reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
     nx_ = x + tr * dx
@@ -287,7 +332,7 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
     for m in range(M):
         _place_mover(ML, moff, MP, WP, m, clock[m] + halt[m] * dtau, MW, mwb)
         lim[m] = cut
-    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
+    _pair_distances_near(robot, world, nx_, ny_, cut, pc)
     _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
     if _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
         tr = 0.0
@@ -297,7 +342,7 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
         for m in range(M):
             halt[m] = 0.0
             _place_mover(ML, moff, MP, WP, m, clock[m], MW, mwb)
-        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
+        _pair_distances_near(robot, world, x, y, cut, pc)
         _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
     for m in range(M):
         clock[m] += halt[m] * dtau
@@ -308,12 +353,13 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dyB, dthB, AW, BW):
+def _advance_two(A, rA, qA, dqA, B, rB, qB, dqB, AW, BW):
     """Conservative advancement of two convex bodies, each on its own line in SE(2), to first contact.
 
     ``A`` and ``B`` are convex CCW vertex arrays in their local frames (radii ``rA``,
     ``rB`` about their reference points), placed at ``q_A(t) = q_A + t dq_A`` and
-    ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1]; ``AW``, ``BW`` are scratch of their shapes.
+    ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1] (each of ``qA``, ``dqA``, ``qB``, ``dqB`` a
+    tuple ``(x, y, theta)``); ``AW``, ``BW`` are scratch of their shapes.
     The relative CA bound of the module docstring with ``mu = _closing(n, A) +
     _closing(-n, B)`` (:func:`polyworld.sim.motion._closing`): the building block of robot-robot sweeps.  Returns ``(t,
     contact)``: the first ``t`` at which they come within ``2 CONTACT_SKIN`` closing in
@@ -321,6 +367,10 @@ def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dy
     never meet in the step.  An advance below ``ADVANCE_MIN_STEP`` or
     ``ADVANCE_MAX_ITERS`` iterations count as contact (conservative).
     """
+    xA, yA, thA = qA
+    dxA, dyA, dthA = dqA
+    xB, yB, thB = qB
+    dxB, dyB, dthB = dqB
     t = 0.0
     it = 0
     while True:
@@ -374,8 +424,8 @@ def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool
             raise GeometryError(f"{name} (current value: {raw!r}) must be three finite numbers (dx, dy, dtheta)")
     VA, VB = np.ascontiguousarray(PA.vertices), np.ascontiguousarray(PB.vertices)
     AW, BW = np.empty_like(VA), np.empty_like(VB)
-    t, hit = _advance_two(VA, PA.radius, qa[0], qa[1], qa[2], da[0], da[1], da[2],
-                          VB, PB.radius, qb[0], qb[1], qb[2], db[0], db[1], db[2], AW, BW)  # fmt: skip
+    t, hit = _advance_two(VA, PA.radius, tuple(qa.tolist()), tuple(da.tolist()), VB, PB.radius, tuple(qb.tolist()),
+                          tuple(db.tolist()), AW, BW)  # fmt: skip
     if hit and t == 0.0:
         _place(VA, qa[0], qa[1], qa[2], AW)
         _place(VB, qb[0], qb[1], qb[2], BW)
@@ -520,8 +570,9 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     state = q.copy()
     halt = np.zeros(M)
     t, collided = _move_dynamic(
-        Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near,
-        pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, MW, mwb, mcache, clk, float(dtau), halt, lim,
+        RobotParts(Rv, roff, R.radius), WorldParts(W, woff, wb, grid, gcells), math.inf, state, dq[0], dq[1], dq[2],
+        PairCache(cache, near, RW), MovingParts(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints),
+        MovingState(clk, MW, mwb, mcache, halt, lim), float(dtau),
     )  # fmt: skip
     d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)
     return MovingAdvanceResult(state, float(t), bool(collided), clk, float(d))

@@ -501,8 +501,8 @@ def test_pymunk_check_mode():
 
     _place(env._R, cx, cy, 0.0, env._RW)
     # the cache's slots at the new pose (the parts near it), then a small positive distance claimed for all
-    _pair_distances_near(env._RW, env._roff, env._W, env._woff, env._wb, env._grid, env._grid_cells, cx, cy,
-                         env._radius, _sense_cutoff(env._params), env._cache, env._near)  # fmt: skip
+    _pair_distances_near((env._R, env._roff, env._radius), (env._W, env._woff, env._wb, env._grid, env._grid_cells), cx, cy,
+                         _sense_cutoff(env._params), (env._cache, env._near, env._RW))  # fmt: skip
     assert env._near[0] > 0
     env._cache[:, 0] = 1e-3
     with pytest.raises(AssertionError, match="pymunk"):

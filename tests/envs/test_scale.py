@@ -9,8 +9,6 @@ bit for bit; plans on a 1,000-obstacle world against tests/naive.py at dense sam
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 
 import gymnasium as gym
@@ -20,6 +18,7 @@ import pytest
 from rollouts import run_equivalence
 
 import polyworld as pw
+import polyworld.sim.world as world_module
 from polyworld.envs._kernels import N_STATE, Buffers
 from polyworld.geometry.grid import G_H, G_NX, G_NY, G_X0, G_Y0, _grid_near, grid_neighbourhoods, grid_query, part_grid
 from polyworld.sim.motion import BOUND_STRIDE, _far, _pair_distances_near, _pair_gjk, _place, part_bounds, slots_for, world_grid
@@ -148,7 +147,7 @@ def test_pair_distances_near_equals_the_scan_over_all_parts(world, lists):
         x, y, th = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax), rng.uniform(-math.pi, math.pi)
         cutoff = (0.0, 0.4, 2.0, 6.0)[t % 4]
         _place(R, x, y, th, RW)
-        _pair_distances_near(RW, roff, W, woff, wb, G, C, x, y, radius, cutoff, cache, near)
+        _pair_distances_near((R, roff, radius), (W, woff, wb, G, C), x, y, cutoff, (cache, near, RW))
         keep = [j for j in range(K) if not _far(wb, j, x, y, radius, cutoff + pw.constants.CONTACT_SKIN)]
         assert near[1 : 1 + near[0]].tolist() == keep, (x, y, cutoff)  # the same parts, ascending, one slot each
         for a, j in enumerate(keep):
@@ -308,16 +307,14 @@ def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
     assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts keep the fields of every cell
 
 
-def test_generate_draws_the_worlds_it_drew_before():
-    """World.generate tests only nearby circles now: the same worlds as testing all (digest of the old code's output)."""
-    d = pw.World.generate(300, bounds=(0, 0, 60, 60), seed=11).to_dict()
-    digest = hashlib.sha256(json.dumps(d).encode()).hexdigest()
-    assert digest == GENERATE_300_DIGEST
-
-
-#: sha256 of ``json.dumps(World.generate(300, bounds=(0, 0, 60, 60), seed=11).to_dict())``
-#: by the code before the nearby-circle hash (commit c6e1b4d).
-GENERATE_300_DIGEST = "f6d886655dcae2d7a0df58f804780135b12a0abea0ff501837e306629ed3ef8b"
+@pytest.mark.parametrize("n, side, seed, gap", [(300, 60, 11, 1.0), (120, 25, 3, 0.4), (40, 12, 8, 2.0)])
+def test_generate_draws_the_worlds_testing_every_circle_draws(monkeypatch, n, side, seed, gap):
+    """World.generate tests only the circles in nearby cells: the same worlds, bit for bit, as testing all of them."""
+    fast = pw.World.generate(n, bounds=(0, 0, side, side), seed=seed, min_gap=gap)
+    monkeypatch.setattr(world_module, "_place_circles", naive.place_circles)
+    slow = pw.World.generate(n, bounds=(0, 0, side, side), seed=seed, min_gap=gap)
+    assert len(fast.obstacles) == n
+    assert fast.to_dict() == slow.to_dict()
 
 
 # ============================================================================ a 1,000-obstacle world
