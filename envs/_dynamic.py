@@ -5,11 +5,13 @@
 environment per call (the vector environment in one loop over them), so both give the
 same results bit for bit.  They reuse the layouts of :mod:`polyworld.envs._kernels`
 (``S_*``, ``P_*``, ``O_*``, :class:`~polyworld.envs._kernels.Scene`,
-:class:`~polyworld.envs._kernels.Buffers`) and add two bundles:
+:class:`~polyworld.envs._kernels.Buffers`) and add the two bundles of
+:mod:`polyworld.sim.sweep`:
 
-* :class:`Movers`: the moving obstacles, shared and read only (:class:`polyworld.sim.moving.PackedMoving`);
-* :class:`Motion`: one environment's moving-obstacle arrays: script clocks, placed
-  parts and their bounds, the (robot part, moving part) pair cache, scratch.
+* :class:`~polyworld.sim.sweep.Movers`: the moving obstacles, shared and read only
+  (:class:`polyworld.sim.moving.PackedMoving`);
+* :class:`~polyworld.sim.sweep.Motion`: one environment's moving-obstacle arrays: script
+  clocks, placed parts and their bounds, the (robot part, moving part) pair cache, scratch.
 
 The robot's motion is swept jointly with the obstacles' by
 :func:`polyworld.sim.sweep._move_dynamic` (conservative advancement on relative motion).
@@ -18,7 +20,6 @@ The robot's motion is swept jointly with the obstacles' by
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -26,7 +27,7 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
 from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
-from polyworld.sim.sweep import MovingParts, MovingState, _move_dynamic, _mover_pairs
+from polyworld.sim.sweep import Motion, Movers, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
@@ -73,43 +74,6 @@ START_CLEAR_STEPS = 10
 DRAW_TRIES = 64
 #: Entries per sensed obstacle in the observation: distance, direction (2), relative velocity (2).
 SLOT = 5
-
-
-class Movers(NamedTuple):
-    """The moving obstacles of a world (:func:`polyworld.sim.moving.pack_moving`); the kernels only read them."""
-
-    #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
-    ML: np.ndarray
-    moff: np.ndarray
-    mowner: np.ndarray
-    #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
-    MP: np.ndarray
-    WP: np.ndarray
-    #: obstacle index of moving obstacle 0 in the observation (static obstacles and walls come first)
-    first_id: int
-    #: relative speeds are divided by this (an upper bound: robot point speed plus the fastest obstacle's)
-    vel_scale: float
-    #: seconds of script per step (dt) and the start's clearance horizon in seconds
-    dtau: float
-    horizon: float
-
-
-class Motion(NamedTuple):
-    """One environment's moving-obstacle arrays (the vector environment's: a leading axis of environments)."""
-
-    #: float64 (M,): each obstacle's script time
-    clock: np.ndarray
-    #: float64 like Movers.ML: the parts placed at ``clock``; their broad-phase bounds (7 per part)
-    MW: np.ndarray
-    mwb: np.ndarray
-    #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
-    mcache: np.ndarray
-    #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
-    halt: np.ndarray
-    lim: np.ndarray
-    #: scratch of the observation: each obstacle's nearest pair (float distance, int pair code)
-    best: np.ndarray
-    bestp: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -279,9 +243,7 @@ def _dynamic_step(action, env, mo, scene, mv):
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
     t, collided = _move_dynamic(
-        _robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env),
-        MovingParts(mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP), MovingState(mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim),
-        mv.dtau,
+        _robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env), mv, mo,
     )  # fmt: skip
     if collided:
         state[S_VX] = 0.0

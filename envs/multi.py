@@ -106,15 +106,8 @@ class Robots(NamedTuple):
     D: np.ndarray
     #: bool (K,): which robots are bodies
     alive: np.ndarray
-    #: the sweep's arrays (:class:`polyworld.sim.multisweep.Fleet`)
-    RWs: np.ndarray
-    caches: np.ndarray
-    nears: np.ndarray
-    rr: np.ndarray
-    near: np.ndarray
-    tr: np.ndarray
-    coll: np.ndarray
-    X0: np.ndarray
+    #: the sweep's arrays: placements, pair caches, fractions performed, collisions
+    fleet: Fleet
     #: float32 (K, D): the observations
     obs: np.ndarray
     #: scratch of the observation: ``max(nob, K)`` distances and pair codes
@@ -128,12 +121,20 @@ class Robots(NamedTuple):
 
 # ------------------------------------------------------------------------------ kernels
 @kernel(inline=True, numpy_errors=True, allocates=False)
+def _named_robots(robots):
+    """A :class:`Robots` bundle handed over as plain nested tuples, named (its :class:`~polyworld.sim.multisweep.Fleet` too)."""
+    X, S, D, alive, fleet, obs, best, bestp, clear, rew, succ = robots
+    return Robots(X, S, D, alive, Fleet(*fleet), obs, best, bestp, clear, rew, succ)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _robots_row(robots, i):
     """Environment ``i``'s :class:`Robots` of the vector environment's batched ones."""
     r = robots
+    f = r.fleet
+    fleet = Fleet(f.RWs[i], f.caches[i], f.nears[i], f.rr[i], f.near[i], f.tr[i], f.coll[i], f.X0[i])
     return Robots(
-        X=r.X[i], S=r.S[i], D=r.D[i], alive=r.alive[i], RWs=r.RWs[i], caches=r.caches[i], nears=r.nears[i], rr=r.rr[i],
-        near=r.near[i], tr=r.tr[i], coll=r.coll[i], X0=r.X0[i], obs=r.obs[i], best=r.best[i], bestp=r.bestp[i],
+        X=r.X[i], S=r.S[i], D=r.D[i], alive=r.alive[i], fleet=fleet, obs=r.obs[i], best=r.best[i], bestp=r.bestp[i],
         clear=r.clear[i], rew=r.rew[i], succ=r.succ[i],
     )  # fmt: skip
 
@@ -158,9 +159,8 @@ def _multi_observe(scene, env):
     ``env.near`` the robot pairs (:func:`polyworld.sim.multisweep._robot_pairs`), all at the
     current poses ``env.X``.  ``env.best`` / ``env.bestp`` are scratch of ``max(nob, N)`` entries.
     """
-    X, S, caches, nears, rr, near, obs, best, bestp, clear = (
-        env.X, env.S, env.caches, env.nears, env.rr, env.near, env.obs, env.best, env.bestp, env.clear,
-    )  # fmt: skip
+    X, S, obs, best, bestp, clear = env.X, env.S, env.obs, env.best, env.bestp, env.clear
+    caches, nears, rr, near = env.fleet.caches, env.fleet.nears, env.fleet.rr, env.fleet.near
     prm, owner, nob, k_obs, k_rob = scene.params, scene.owner, scene.nob, scene.k_obs, scene.k_rob
     N = X.shape[0]
     Ms = nears.shape[1] - 1
@@ -313,7 +313,7 @@ def _multi_step(A, active, scene, env):
     calls :func:`_multi_step_plain`).
     """
     prm = scene.params
-    X, S, D, alive, coll, clear, rew, succ = env.X, env.S, env.D, env.alive, env.coll, env.clear, env.rew, env.succ
+    X, S, D, alive, coll, clear, rew, succ = env.X, env.S, env.D, env.alive, env.fleet.coll, env.clear, env.rew, env.succ
     N = X.shape[0]
     dt = prm[Q_DT]
     for k in range(N):
@@ -333,8 +333,7 @@ def _multi_step(A, active, scene, env):
             S[k, X_VX] = 0.0
             S[k, X_VY] = 0.0
             S[k, X_W] = 0.0
-    fleet = Fleet(env.RWs, env.caches, env.nears, env.rr, env.near, env.tr, coll, env.X0)
-    _move_robots(_robot_parts(scene), _world_parts(scene), prm[Q_CUTOFF], X, D, alive, fleet)
+    _move_robots(_robot_parts(scene), _world_parts(scene), prm[Q_CUTOFF], X, D, alive, env.fleet)
     for k in range(N):
         if coll[k]:
             S[k, X_VX] = 0.0
@@ -373,7 +372,8 @@ def _multi_reset(scene, env):
     :func:`_multi_reset_plain`).
     """
     prm = scene.params
-    X, S, RWs = env.X, env.S, env.RWs
+    X, S, fleet = env.X, env.S, env.fleet
+    RWs = fleet.RWs
     robot = _robot_parts(scene)
     world = _world_parts(scene)
     N = X.shape[0]
@@ -383,8 +383,8 @@ def _multi_reset(scene, env):
         S[k, X_W] = 0.0
         S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
         _place(scene.R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[Q_CUTOFF], PairCache(env.caches[k], env.nears[k], RWs[k]))
-    _robot_pairs(RWs, scene.roff, prm[Q_RADIUS], X, env.alive, prm[Q_CUTOFF], env.rr, env.near)
+        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[Q_CUTOFF], PairCache(fleet.caches[k], fleet.nears[k], RWs[k]))
+    _robot_pairs(RWs, scene.roff, prm[Q_RADIUS], X, env.alive, prm[Q_CUTOFF], fleet.rr, fleet.near)
     _multi_observe(scene, env)
 
 
@@ -395,13 +395,13 @@ def _multi_step_plain(A, active, scene, env):
     The bundles are named here, so :func:`_multi_step` is compiled once, for the named
     bundles the vector environment's kernel passes too.
     """
-    _multi_step(A, active, MultiScene(*scene), Robots(*env))
+    _multi_step(A, active, MultiScene(*scene), _named_robots(env))
 
 
 @kernel(numpy_errors=True, allocates=False)
 def _multi_reset_plain(scene, env):
     """:func:`_multi_reset` called from Python, the bundles as plain tuples (named here, as :func:`_multi_step_plain`)."""
-    _multi_reset(MultiScene(*scene), Robots(*env))
+    _multi_reset(MultiScene(*scene), _named_robots(env))
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -788,8 +788,8 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _robots(self):
         """The :class:`Robots` bundle of this environment's arrays, a plain tuple."""
-        return (self._X, self._S, self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near,
-                self._tr, self._coll, self._X0, self._obs, self._best, self._bestp, self._clear, self._rew,
+        fleet = (self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll, self._X0)
+        return (self._X, self._S, self._D, self._alive, fleet, self._obs, self._best, self._bestp, self._clear, self._rew,
                 self._succ)  # fmt: skip
 
     def reset(self, seed=None, options=None):

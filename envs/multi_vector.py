@@ -13,7 +13,6 @@ PPO over the N K robot slots without ghost transitions.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -29,9 +28,9 @@ from polyworld.envs.multi import (
     X_GY,
     MultiNavigateEnv,
     MultiScene,
-    Robots,
     _multi_reset,
     _multi_step,
+    _named_robots,
     _robots_row,
     parallel_env,
 )
@@ -51,27 +50,16 @@ CLAIM_CHUNK = 16
 PARALLEL_MIN_ROBOTS = 512
 
 
-class Ends(NamedTuple):
-    """How each robot's episode stands after a batched step (arrays of N environments)."""
-
-    #: bool (N, K): terminated, truncated, ran in this step
-    term: np.ndarray
-    trunc: np.ndarray
-    stepped: np.ndarray
-    #: float64 (N, K): the distance to its goal
-    gdist: np.ndarray
-    #: bool (N,): no robot of the environment runs any more
-    ended: np.ndarray
-
-
 # ------------------------------------------------------------------------------ kernels
 @kernel(numpy_errors=True, allocates=False, nogil=True)
 def _vector_multi_step(counter, skip, A, run, toc, max_steps, steps, scene, robots, ends):
     """Step every environment ``i`` not in ``skip``, in the runs this thread claims (:mod:`polyworld._team`).
 
     ``scene`` and ``robots`` are the :class:`polyworld.envs.multi.MultiScene` and the
-    batched :class:`polyworld.envs.multi.Robots` (leading axis: the environment), ``ends``
-    the :class:`Ends`, all plain tuples.  Environment ``i`` is
+    batched :class:`polyworld.envs.multi.Robots` (leading axis: the environment), plain
+    tuples; ``ends`` is ``(term, trunc, stepped, gdist, ended)``: bool (N, K) terminated,
+    truncated and ran in this step, float64 (N, K) the goal distance, bool (N,) no robot of
+    the environment runs any more.  Environment ``i`` is
     :func:`polyworld.envs.multi._multi_step` on its rows (``A[i]``
     its robots' actions, already clipped; ``run[i]`` which of them still run); then, as
     :meth:`polyworld.envs.multi.MultiNavigateEnv.step` decides it: a running robot
@@ -84,9 +72,9 @@ def _vector_multi_step(counter, skip, A, run, toc, max_steps, steps, scene, robo
     depend on which thread steps which run of :data:`CLAIM_CHUNK`.
     """
     scene = MultiScene(*scene)
-    robots = Robots(*robots)
+    robots = _named_robots(robots)
     term, trunc, stepped, gdist, ended = ends
-    X, S, rew, succ, coll = robots.X, robots.S, robots.rew, robots.succ, robots.coll
+    X, S, rew, succ, coll = robots.X, robots.S, robots.rew, robots.succ, robots.fleet.coll
     n = A.shape[0]
     K = A.shape[1]
     while True:
@@ -129,8 +117,8 @@ def _vector_multi_reset(counter, mask, scene, robots, gdist):
 
     The bundles as :func:`_vector_multi_step` takes them; ``gdist`` gets the goal distances."""
     scene = MultiScene(*scene)
-    robots = Robots(*robots)
-    X, S, tr = robots.X, robots.S, robots.tr
+    robots = _named_robots(robots)
+    X, S, tr = robots.X, robots.S, robots.fleet.tr
     n = mask.shape[0]
     K = X.shape[1]
     while True:
@@ -385,8 +373,8 @@ class MultiNavigateVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ internals
     def _robots(self):
         """The batched :class:`polyworld.envs.multi.Robots` bundle of the current arrays, a plain tuple."""
-        return (self._X, self._S, self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near,
-                self._tr, self._coll, self._X0, self._obs, self._best, self._bestp, self._clear, self._rew,
+        fleet = (self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll, self._X0)
+        return (self._X, self._S, self._D, self._alive, fleet, self._obs, self._best, self._bestp, self._clear, self._rew,
                 self._succ)  # fmt: skip
 
     def _renew_outputs(self):

@@ -57,8 +57,10 @@ round-off), the caller puts every body back at the start of the step.
 The kernels take the robot, the static world and its pair cache as the bundles of
 :mod:`polyworld.sim.motion` (:class:`~polyworld.sim.motion.RobotParts`,
 :class:`~polyworld.sim.motion.WorldParts`, :class:`~polyworld.sim.motion.PairCache`) and the
-moving obstacles as two more: :class:`MovingParts` (shared, read only) and
-:class:`MovingState` (one environment's clocks, placements, pair cache and scratch).
+moving obstacles as two more: :class:`Movers` (shared, read only) and :class:`Motion`
+(one environment's clocks, placements, pair cache and scratch).  Their fields ``first_id``,
+``vel_scale``, ``horizon``, ``best`` and ``bestp`` serve the observation of
+:mod:`polyworld.envs._dynamic`; the sweep reads the others.
 """
 
 from __future__ import annotations
@@ -93,8 +95,8 @@ from polyworld.sim.moving import M_VMAX, _mover_closing, _place_mover
 __all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
 
 
-class MovingParts(NamedTuple):
-    """The moving obstacles as the sweep reads them (:func:`polyworld.sim.moving.pack_moving`); shared, read only."""
+class Movers(NamedTuple):
+    """The moving obstacles of a world (:func:`polyworld.sim.moving.pack_moving`); the kernels only read them."""
 
     #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
     ML: np.ndarray
@@ -103,14 +105,21 @@ class MovingParts(NamedTuple):
     #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
     MP: np.ndarray
     WP: np.ndarray
+    #: obstacle index of moving obstacle 0 in an observation (static obstacles and walls come first)
+    first_id: int
+    #: relative speeds in an observation are divided by this (robot point speed plus the fastest obstacle's)
+    vel_scale: float
+    #: seconds of script per step (dt) and a start's clearance horizon in seconds
+    dtau: float
+    horizon: float
 
 
-class MovingState(NamedTuple):
-    """One environment's moving-obstacle arrays, updated by the sweep."""
+class Motion(NamedTuple):
+    """One environment's moving-obstacle arrays (a vector environment's: a leading axis of environments)."""
 
     #: float64 (M,): each obstacle's script time
     clock: np.ndarray
-    #: float64 like ``MovingParts.ML``: the parts placed at ``clock``; their broad-phase bounds (7 per part)
+    #: float64 like Movers.ML: the parts placed at ``clock``; their broad-phase bounds (7 per part)
     MW: np.ndarray
     mwb: np.ndarray
     #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
@@ -118,6 +127,9 @@ class MovingState(NamedTuple):
     #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
     halt: np.ndarray
     lim: np.ndarray
+    #: scratch of an observation: each obstacle's nearest pair (float distance, int pair code)
+    best: np.ndarray
+    bestp: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -140,12 +152,12 @@ def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth):
+def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
     """Advance the robot along ``q0 + t (dx, dy, dth)`` and the moving obstacles along their scripts, jointly.
 
-    ``robot``, ``world``, ``pc``, ``mp`` and ``ms`` are the bundles of the module docstring
+    ``robot``, ``world``, ``pc``, ``mv`` and ``mo`` are the bundles of the module docstring
     (names below are their fields).  ``t`` in [0, 1] is the fraction of the step; moving
-    obstacle ``m``'s script time is ``clock[m] + t dtau`` while it moves.  On entry ``RW``
+    obstacle ``m``'s script time is ``clock[m] + t dtau`` while it moves (``dtau = mv.dtau``).  On entry ``RW``
     holds the robot placed at ``q0``, ``cache`` / ``near`` the static pair distances there
     in slots, as :func:`polyworld.sim.motion._pair_distances_near` leaves them (exact for
     every pair within the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` /
@@ -160,8 +172,8 @@ def _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth):
     R, roff, radius = robot
     W, woff = world.W, world.woff
     cache, near, RW = pc
-    ML, moff, mowner, MP, WP = mp
-    clock, MW, mwb, mcache, halt, lim = ms
+    ML, moff, mowner, MP, WP, dtau = mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mv.dtau
+    clock, MW, mwb, mcache, halt, lim = mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim
     M = MP.shape[0]
     nr = roff.shape[0] - 1
     Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
@@ -295,8 +307,8 @@ def _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mp, ms, dtau):
-    """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``dtau`` seconds of script.
+def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mv, mo):
+    """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``mv.dtau`` seconds of script.
 
     The bundles as :func:`_sweep` takes them, named or plain tuples.  :func:`_sweep`, then
     every body placed at its final configuration: the robot at ``q(t)`` (``state[0:3]``
@@ -311,18 +323,17 @@ def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mp, ms, dtau):
     the previous step).  Returns ``(t, collided)``.
     """
     robot, world, pc = RobotParts(*robot), WorldParts(*world), PairCache(*pc)
-    mp, ms = MovingParts(*mp), MovingState(*ms)
+    mv, mo = Movers(*mv), Motion(*mo)
     R, roff, radius = robot
-    W, woff = world.W, world.woff
     cache, near, RW = pc
-    ML, moff, mowner, MP, WP = mp
-    clock, MW, mwb, mcache, halt, lim = ms
+    ML, moff, mowner, MP, WP, dtau = mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mv.dtau
+    clock, MW, mwb, mcache, halt, lim = mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim
     x = state[0]
     y = state[1]
     th = state[2]
     M = MP.shape[0]
     _place(R, x, y, th, RW)
-    tr, collided, _it = _sweep(robot, world, pc, mp, ms, dtau, x, y, th, dx, dy, dth)
+    tr, collided, _it = _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth)
     reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
     cut = max(cutoff, reach)
     nx_ = x + tr * dx
@@ -334,7 +345,7 @@ def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mp, ms, dtau):
         lim[m] = cut
     _pair_distances_near(robot, world, nx_, ny_, cut, pc)
     _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
-    if _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
+    if _overlaps(RW, roff, world.W, world.woff, cache, near, reach, MW, moff, mcache):
         tr = 0.0
         collided = True
         nx_, ny_, nth = x, y, th
@@ -571,8 +582,8 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     halt = np.zeros(M)
     t, collided = _move_dynamic(
         RobotParts(Rv, roff, R.radius), WorldParts(W, woff, wb, grid, gcells), math.inf, state, dq[0], dq[1], dq[2],
-        PairCache(cache, near, RW), MovingParts(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints),
-        MovingState(clk, MW, mwb, mcache, halt, lim), float(dtau),
+        PairCache(cache, near, RW), Movers(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, 0, 1.0, float(dtau), 0.0),
+        Motion(clk, MW, mwb, mcache, halt, lim, np.zeros(0), np.zeros(0, dtype=np.int64)),
     )  # fmt: skip
     d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)
     return MovingAdvanceResult(state, float(t), bool(collided), clk, float(d))
