@@ -20,6 +20,7 @@ import numpy as np
 from polyworld._numba import kernel
 from polyworld.constants import ANGLE_EPS, REL_EPS, length_scale
 from polyworld.errors import GeometryError
+from polyworld.geometry._shape import VertexShape, coerce
 from polyworld.geometry.se2 import as_pose, rotation
 
 __all__ = ["Polygon", "as_polygon", "pack_parts"]
@@ -89,7 +90,7 @@ def _segments_intersect(p1, p2, q1, q2, tol: float) -> bool:
     return on_seg(q1, q2, p1, lq) or on_seg(q1, q2, p2, lq) or on_seg(p1, p2, q1, lp) or on_seg(p1, p2, q2, lp)
 
 
-class Polygon:
+class Polygon(VertexShape):
     """A simple polygon in the plane, convex or not, stored counter-clockwise.
 
     Parameters
@@ -514,26 +515,10 @@ class Polygon:
         more = ", ..." if self.n > 6 else ""
         return f"Polygon([{pts}{more}])"
 
-    def __eq__(self, other) -> bool:
-        if not isinstance(other, Polygon):
-            return NotImplemented
-        return self._v.shape == other._v.shape and bool(np.array_equal(self._v, other._v))
-
-    def __hash__(self) -> int:
-        return hash(self._v.tobytes())
-
-    def __array__(self, dtype=None, copy=None):
-        return np.asarray(self._v, dtype=dtype)
-
 
 def as_polygon(shape, name: str = "shape") -> Polygon:
     """Return ``shape`` as a :class:`Polygon` (a Polygon passes through; arrays are wrapped)."""
-    if isinstance(shape, Polygon):
-        return shape
-    try:
-        return Polygon(shape)
-    except GeometryError as exc:
-        raise GeometryError(f"{name}: {exc}") from None
+    return coerce(Polygon, shape, name)
 
 
 def pack_parts(polygons, name: str = "polygons") -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -74,6 +74,7 @@ from polyworld.constants import (
     length_scale,
 )
 from polyworld.errors import GeometryError
+from polyworld.geometry._shape import VertexShape, coerce
 from polyworld.results import DistanceResult, Status
 
 __all__ = ["Polyhedron", "as_polyhedron", "distance3d", "closest_points3d", "signed_distance3d"]
@@ -978,7 +979,7 @@ def _merge_planes(V: np.ndarray, F: np.ndarray, tol: float) -> tuple[np.ndarray,
     return np.column_stack([Nm, csum / cnt]), label.astype(np.int64)
 
 
-class Polyhedron:
+class Polyhedron(VertexShape):
     """A convex polyhedron in 3D: the convex hull of the given points.
 
     Parameters
@@ -1221,26 +1222,11 @@ class Polyhedron:
     def __repr__(self) -> str:
         return f"Polyhedron(<{len(self._v)} vertices, {len(self._h)} faces, volume {self._volume:.6g}>)"
 
-    def __eq__(self, other) -> bool:
-        if not isinstance(other, Polyhedron):
-            return NotImplemented
-        return self._v.shape == other._v.shape and bool(np.array_equal(self._v, other._v))
-
-    def __hash__(self) -> int:
-        return hash(self._v.tobytes())
-
-    def __array__(self, dtype=None, copy=None):
-        return np.asarray(self._v, dtype=dtype)
 
 
 def as_polyhedron(shape, name: str = "shape") -> Polyhedron:
     """Return ``shape`` as a :class:`Polyhedron` (a Polyhedron passes through; point arrays are hulled)."""
-    if isinstance(shape, Polyhedron):
-        return shape
-    try:
-        return Polyhedron(shape)
-    except GeometryError as exc:
-        raise GeometryError(f"{name}: {exc}") from None
+    return coerce(Polyhedron, shape, name)
 
 
 def _as_vector(v, name: str) -> np.ndarray:

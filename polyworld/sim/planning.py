@@ -396,6 +396,17 @@ def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, grid, g
     return hard
 
 
+@kernel(inline=True)
+def _heap_swap(hk, hv, a, b):
+    """Swap entries ``a`` and ``b`` of the binary heap of keys ``hk`` and values ``hv``."""
+    tk = hk[a]
+    hk[a] = hk[b]
+    hk[b] = tk
+    tv = hv[a]
+    hv[a] = hv[b]
+    hv[b] = tv
+
+
 @kernel
 def _heap_push(hk, hv, n, key, val):
     i = n
@@ -405,12 +416,7 @@ def _heap_push(hk, hv, n, key, val):
         p = (i - 1) >> 1
         if hk[p] <= hk[i]:
             break
-        tk = hk[p]
-        hk[p] = hk[i]
-        hk[i] = tk
-        tv = hv[p]
-        hv[p] = hv[i]
-        hv[i] = tv
+        _heap_swap(hk, hv, p, i)
         i = p
     return n + 1
 
@@ -432,12 +438,7 @@ def _heap_pop(hk, hv, n):
             c = r if r < n and hk[r] < hk[l] else l
             if hk[i] <= hk[c]:
                 break
-            tk = hk[c]
-            hk[c] = hk[i]
-            hk[i] = tk
-            tv = hv[c]
-            hv[c] = hv[i]
-            hv[i] = tv
+            _heap_swap(hk, hv, c, i)
             i = c
     return key, val, n
 
