@@ -31,17 +31,15 @@ from polyworld.sim.sweep import Motion, Movers, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    O_CLEARANCE,
-    O_COST,
+    N_OBS_GOAL,
+    N_OBS_VEL,
     O_GOAL_DIST,
     P_DT,
-    P_MARGIN,
     P_RADIUS,
     P_SENSOR_R,
     P_VMAX,
     P_W_PROGRESS,
     P_WMAX,
-    S_FIELD_LAST,
     S_GX,
     S_GY,
     S_PATH,
@@ -52,15 +50,22 @@ from ._kernels import (  # fmt: skip
     S_W,
     S_X,
     S_Y,
+    SLOT,
     Buffers,
     Scene,
     _clearance_cap,
     _goal_distance,
+    _next_nearest,
+    _observe_end,
     _observe_goal,
+    _observe_slot,
+    _observe_unsensed,
+    _observe_velocity,
     _pair_cache,
     _robot_parts,
     _score,
     _sense_cutoff,
+    _start_state,
     _world_parts,
 )
 
@@ -72,8 +77,6 @@ START_CLEAR_STEPS = 10
 #: Task draws a reset tries for a start clear of the moving obstacles before it takes the
 #: fallback task (checked clear when the environment is built).
 DRAW_TRIES = 64
-#: Entries per sensed obstacle in the observation: distance, direction (2), relative velocity (2).
-SLOT = 5
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -89,7 +92,7 @@ def _motion_row(motion, i):
 def _observe_dynamic(env, mo, scene, mv):
     """Write the observation of ``env.state`` into ``env.obs`` (NavigateDynamicEnv's Observation Space).
 
-    Entries 0-7 as Navigate's; then ``k`` slots of :data:`SLOT` entries for the ``k``
+    Entries 0-7 as Navigate's; then ``k`` slots of :data:`~polyworld.envs._kernels.SLOT` entries for the ``k``
     nearest obstacles within ``sensor_range`` (static, walls and moving alike; ties:
     lower obstacle index first): GJK distance / sensor_range, unit direction robot ->
     obstacle (robot frame), and the velocity of the obstacle's witness point relative
@@ -108,9 +111,7 @@ def _observe_dynamic(env, mo, scene, mv):
     c = math.cos(th)
     s = math.sin(th)
     _observe_goal(obs, state, params, x, y, c, s)
-    obs[5] = state[S_VX] / params[P_VMAX]
-    obs[6] = state[S_VY] / params[P_VMAX]
-    obs[7] = state[S_W] / params[P_WMAX]
+    _observe_velocity(obs, N_OBS_GOAL, state, params)
     sr = params[P_SENSOR_R]
     best = mo.best
     bestp = mo.bestp
@@ -146,26 +147,13 @@ def _observe_dynamic(env, mo, scene, mv):
     vyw = s * state[S_VX] + c * state[S_VY]
     w = state[S_W]
     k = scene.k_nearest
-    i = 8
+    i = N_OBS_GOAL + N_OBS_VEL
     last_d = -np.inf
     last_o = -1
     for _m in range(k):
-        # the next nearest after (last_d, last_o) in (distance, index) order, within sensor_range
-        o_sel = -1
-        d_sel = np.inf
-        for o in range(nob):
-            d = best[o]
-            if not d <= sr:
-                continue
-            if d < last_d or (d == last_d and o <= last_o):
-                continue
-            if d < d_sel:
-                d_sel = d
-                o_sel = o
+        o_sel, d_sel = _next_nearest(best, nob, sr, last_d, last_o)
         if o_sel < 0:
-            for q in range(SLOT):
-                obs[i + q] = 0.0
-            obs[i] = 1.0
+            _observe_unsensed(obs, i)
             i += SLOT
             continue
         last_d = d_sel
@@ -182,22 +170,10 @@ def _observe_dynamic(env, mo, scene, mv):
         # minus the robot's witness point velocity v_ref + w x (a - p)
         ux -= vxw - w * (row[4] - y)
         uy -= vyw + w * (row[3] - x)
-        obs[i] = row[0] / sr
-        obs[i + 1] = c * row[1] + s * row[2]
-        obs[i + 2] = -s * row[1] + c * row[2]
-        vs = mv.vel_scale
-        obs[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-        obs[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+        _observe_slot(obs, i, row[0], row[1], row[2], ux, uy, c, s, sr, mv.vel_scale)
         i += SLOT
     clear = min(clear, _clearance_cap(params))
-    out = env.out
-    out[O_CLEARANCE] = clear
-    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
-    goal_out = env.goal_out
-    goal_out[0] = x
-    goal_out[1] = y
-    goal_out[2] = state[S_GX]
-    goal_out[3] = state[S_GY]
+    _observe_end(env, params, clear)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -205,11 +181,7 @@ def _dynamic_reset(env, mo, scene, mv):
     """Initialize an episode whose pose and goal are in ``env.state``: clocks at 0, distances, potential, observation."""
     state = env.state
     params = scene.params
-    state[S_VX] = 0.0
-    state[S_VY] = 0.0
-    state[S_W] = 0.0
-    state[S_PATH] = 0.0
-    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    _start_state(state)
     cut = _sense_cutoff(params)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
     _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], cut, _pair_cache(env))

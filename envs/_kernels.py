@@ -78,7 +78,9 @@ P_IMG_HALF, P_IMG_PIX, P_IMG_TOL = 19, 20, 21  # image window: half side, pixel 
 P_FLANDMARKS = 22  # 1: the field table holds landmark fields, S_FROW the goal's cell (polyworld.sim.tasks, "Landmarks")
 P_POSE = 23  # 1: the observation ends with the pose (observe_pose=True, _observe_pose)
 P_POSE_CX, P_POSE_CY, P_POSE_HX, P_POSE_HY = 24, 25, 26, 27  # the world bounds' centre and half sides
-N_PARAMS = 28
+P_VEL_SCALE = 28  # MultiNavigate: relative speeds in the observation are divided by this
+P_CUTOFF = 29  # MultiNavigate: distance within which the robots' pair distances are exact
+N_PARAMS = 30
 #: entries of the pose observation (observe_pose=True): x, y normalized in the world bounds, cos and sin of the heading
 N_POSE = 4
 
@@ -88,6 +90,13 @@ N_CHANNELS = 3
 #: value of a set pixel; the goal channel's direction marker (goal outside the window) is GOAL_MARKER
 PIXEL_ON = 255
 GOAL_MARKER = 128
+
+# the observation vector, as every environment lays it out: the goal (N_OBS_GOAL entries, _observe_goal), the
+# velocity (N_OBS_VEL entries, _observe_velocity), then the k nearest obstacles (Navigate: distance and direction,
+# 3 entries each; NavigateDynamic and MultiNavigate also the relative velocity, SLOT entries each, _observe_slot)
+N_OBS_GOAL = 5
+N_OBS_VEL = 3
+SLOT = 5
 
 # out[] of a step (float64)
 O_REWARD, O_COLLIDED, O_SUCCESS, O_CLEARANCE, O_COST, O_GOAL_DIST, O_T = 0, 1, 2, 3, 4, 5, 6
@@ -283,6 +292,75 @@ def _sense_cutoff(params):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _observe_velocity(obs, i, state, params):
+    """Observation entries ``i`` to ``i + 2``: the body-frame velocity of the last step over ``max_speed`` and ``max_turn_rate``."""
+    obs[i] = state[S_VX] / params[P_VMAX]
+    obs[i + 1] = state[S_VY] / params[P_VMAX]
+    obs[i + 2] = state[S_W] / params[P_WMAX]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _next_nearest(best, n, sr, last_d, last_o):
+    """The nearest body of ``best[0:n]`` (distances) after ``(last_d, last_o)`` in (distance, index) order, within ``sr``.
+
+    Returns ``(o, d)``, ``o = -1`` when there is none.  Called ``k`` times, from
+    ``(-inf, -1)`` and then from the last one returned, it gives the ``k`` nearest within
+    ``sr``, nearest first, ties to the lower index.
+    """
+    o_sel = -1
+    d_sel = np.inf
+    for o in range(n):
+        d = best[o]
+        if not d <= sr or d < last_d or (d == last_d and o <= last_o):
+            continue
+        if d < d_sel:
+            d_sel = d
+            o_sel = o
+    return o_sel, d_sel
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe_slot(obs, i, d, nx, ny, ux, uy, c, s, sr, vs):
+    """A sensed body's :data:`SLOT` entries at ``i``: distance ``d`` over ``sr``, then the unit direction ``(nx, ny)``
+    and the relative velocity ``(ux, uy)`` over ``vs`` (clipped to [-1, 1]), both from the world frame into the robot's
+    (heading cosine and sine ``(c, s)``)."""
+    obs[i] = d / sr
+    obs[i + 1] = c * nx + s * ny
+    obs[i + 2] = -s * nx + c * ny
+    obs[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
+    obs[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _observe_unsensed(obs, i):
+    """The :data:`SLOT` entries at ``i`` of a body not sensed (fewer than ``k`` within ``sensor_range``): 1, then zeros."""
+    obs[i] = 1.0
+    for q in range(1, SLOT):
+        obs[i + q] = 0.0
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _reward(state, params, phi, clear, collided, success):
+    """The reward of a step (:func:`_navigate_step`'s docstring) that ends at potential ``phi``; ``state[S_PHI]`` becomes it.
+
+    Shaping ``gamma phi - state[S_PHI]``, the clearance penalty for clearance ``clear``,
+    the collision penalty, the success bonus and the time charge.  Every environment's
+    step (Navigate's, NavigateDynamic's, MultiNavigate's robots') scores with it.
+    """
+    r = params[P_GAMMA] * phi - state[S_PHI]
+    margin = params[P_MARGIN]
+    if margin > 0.0 and clear < margin:
+        r -= params[P_W_CLEAR] * (margin - clear) / margin
+    if collided:
+        r -= params[P_W_COLLIDE]
+    if success:
+        r += params[P_BONUS]
+    r -= params[P_W_TIME]
+    state[S_PHI] = phi
+    return r
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _observe_goal(obs, state, params, x, y, c, s):
     """Observation entries 0-4: the goal in the robot's frame (``(c, s)`` its heading's cosine and sine)
     over the goal scale, its unit direction, and its distance over ``sensor_range`` capped at 1."""
@@ -316,6 +394,32 @@ def _observe_pose(obs, i, params, x, y, c, s):
     obs[i + 3] = s
 
 
+@kernel(numpy_errors=True, allocates=False)
+def _observe_end(env, params, clear):
+    """The outputs every observation ends with: the clearance ``clear`` (capped already) and the safety cost into
+    ``env.out``, and ``(x, y, g_x, g_y)`` of ``env.state`` into ``env.goal_out``."""
+    state = env.state
+    out = env.out
+    out[O_CLEARANCE] = clear
+    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
+    goal_out = env.goal_out
+    goal_out[0] = state[S_X]
+    goal_out[1] = state[S_Y]
+    goal_out[2] = state[S_GX]
+    goal_out[3] = state[S_GY]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _start_state(state):
+    """The state entries an episode starts with, its pose and goal given: at rest, nothing driven, the Euclidean goal
+    distance as the last finite geodesic one."""
+    state[S_VX] = 0.0
+    state[S_VY] = 0.0
+    state[S_W] = 0.0
+    state[S_PATH] = 0.0
+    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+
+
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _observe(env, scene):
     """Write the observation of ``env.state`` into ``env.obs``.
@@ -342,15 +446,13 @@ def _observe(env, scene):
     i = 0
     if not scene.goal_conditioned:
         _observe_goal(obs, state, params, x, y, c, s)
-        i = 5
+        i = N_OBS_GOAL
     else:
         obs[0] = c
         obs[1] = s
         i = 2
-    obs[i] = state[S_VX] / params[P_VMAX]
-    obs[i + 1] = state[S_VY] / params[P_VMAX]
-    obs[i + 2] = state[S_W] / params[P_WMAX]
-    i += 3
+    _observe_velocity(obs, i, state, params)
+    i += N_OBS_VEL
     # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
     # obstacle's parts and the robot's parts; the cache holds the pairs within the
     # sensing cutoff), in one scan over the pairs.  The slots being filled hold,
@@ -426,14 +528,7 @@ def _observe(env, scene):
         )  # fmt: skip
     if params[P_POSE] > 0.0:
         _observe_pose(obs, i + scene.lidar_angles.shape[0], params, x, y, c, s)
-    out = env.out
-    out[O_CLEARANCE] = clear
-    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
-    goal_out = env.goal_out
-    goal_out[0] = x
-    goal_out[1] = y
-    goal_out[2] = state[S_GX]
-    goal_out[3] = state[S_GY]
+    _observe_end(env, params, clear)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -498,11 +593,7 @@ def _navigate_reset(env, scene):
     """
     state = env.state
     params = scene.params
-    state[S_VX] = 0.0
-    state[S_VY] = 0.0
-    state[S_W] = 0.0
-    state[S_PATH] = 0.0
-    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    _start_state(state)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
     _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], _sense_cutoff(params), _pair_cache(env))
     state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
@@ -544,19 +635,8 @@ def _score(env, scene, collided, t):
         phi = 0.0
     else:
         phi = -params[P_W_PROGRESS] * _goal_distance(state, scene)
-    r = params[P_GAMMA] * phi - state[S_PHI]
     out = env.out
-    clear = out[O_CLEARANCE]
-    margin = params[P_MARGIN]
-    if margin > 0.0 and clear < margin:
-        r -= params[P_W_CLEAR] * (margin - clear) / margin
-    if collided:
-        r -= params[P_W_COLLIDE]
-    if success:
-        r += params[P_BONUS]
-    r -= params[P_W_TIME]
-    state[S_PHI] = phi
-    out[O_REWARD] = r
+    out[O_REWARD] = _reward(state, params, phi, out[O_CLEARANCE], collided, success)
     out[O_COLLIDED] = 1.0 if collided else 0.0
     out[O_SUCCESS] = 1.0 if success else 0.0
     out[O_GOAL_DIST] = de

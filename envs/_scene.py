@@ -52,7 +52,32 @@ from ._kernels import (  # fmt: skip
     _sense_cutoff,
 )
 
-__all__ = ["SceneSettings", "SceneBuild", "build_scene"]
+__all__ = ["SceneSettings", "SceneBuild", "build_scene", "shared_params"]
+
+#: The settings every environment's ``P_*`` array holds, by keyword (:func:`shared_params`), and their entries.
+SHARED_PARAMS = {
+    "dt": P_DT, "max_speed": P_VMAX, "max_turn_rate": P_WMAX, "success_radius": P_SUCCESS_R,
+    "progress_weight": P_W_PROGRESS, "clearance_weight": P_W_CLEAR, "clearance_margin": P_MARGIN,
+    "collision_penalty": P_W_COLLIDE, "success_bonus": P_BONUS, "gamma": P_GAMMA, "time_penalty": P_W_TIME,
+    "sensor_range": P_SENSOR_R,
+}  # fmt: skip
+
+
+def shared_params(radius: float, bounds, **settings) -> np.ndarray:
+    """A ``P_*`` array (:mod:`polyworld.envs._kernels`) with the entries every environment sets, the others 0.
+
+    ``settings`` are the values of :data:`SHARED_PARAMS` by name (all of them); then the
+    robot's ``radius`` and the goal scale: the diagonal of ``bounds`` plus the robot's diameter.
+    """
+    if set(settings) != set(SHARED_PARAMS):
+        raise ValueError(f"settings (current value: {sorted(settings)}) must be exactly {sorted(SHARED_PARAMS)}")
+    P = np.zeros(N_PARAMS)
+    for name, j in SHARED_PARAMS.items():
+        P[j] = settings[name]
+    b = bounds
+    P[P_RADIUS] = radius
+    P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
+    return P
 
 
 class SceneSettings(NamedTuple):
@@ -162,22 +187,8 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     grid, grid_cells = world.part_grid
     angles, lgrid, lcells = _lidar(s.lidar_rays, W, woff)  # ray angles and the culling grid
     b = world.bounds
-    P = np.zeros(N_PARAMS)
-    P[P_DT] = s.dt
-    P[P_VMAX] = s.max_speed
-    P[P_WMAX] = s.max_turn_rate
-    P[P_RADIUS] = radius
-    P[P_SUCCESS_R] = s.success_radius
-    P[P_W_PROGRESS] = s.progress_weight
-    P[P_W_CLEAR] = s.clearance_weight
-    P[P_MARGIN] = s.clearance_margin
-    P[P_W_COLLIDE] = s.collision_penalty
-    P[P_BONUS] = s.success_bonus
-    P[P_GAMMA] = s.gamma
-    P[P_W_TIME] = s.time_penalty
-    P[P_SENSOR_R] = s.sensor_range
+    P = shared_params(radius, b, **{name: getattr(s, name) for name in SHARED_PARAMS})
     P[P_LIDAR_R] = s.lidar_range
-    P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
     P[P_IMG_HALF] = 0.5 * s.image_extent
     P[P_IMG_PIX] = s.image_extent / s.image_size
     P[P_POSE] = float(bool(s.observe_pose))

@@ -39,8 +39,6 @@ from polyworld.sim.motion import (  # fmt: skip
     ACTION_DIM,
     DYNAMICS,
     PairCache,
-    RobotParts,
-    WorldParts,
     _displacement,
     _pair_distances_near,
     _place,
@@ -52,17 +50,41 @@ from polyworld.sim.motion import (  # fmt: skip
 from polyworld.sim.multisweep import Fleet, _move_robots, _robot_pairs
 from polyworld.sim.world import World, resolve_world
 
+from ._kernels import (  # fmt: skip
+    N_OBS_GOAL,
+    N_OBS_VEL,
+    N_STATE,
+    P_CUTOFF,
+    P_DT,
+    P_RADIUS,
+    P_SENSOR_R,
+    P_SUCCESS_R,
+    P_VEL_SCALE,
+    P_VMAX,
+    P_W_PROGRESS,
+    P_WMAX,
+    S_GX,
+    S_GY,
+    S_PHI,
+    S_VX,
+    S_VY,
+    S_W,
+    SLOT,
+    _next_nearest,
+    _observe_goal,
+    _observe_slot,
+    _observe_unsensed,
+    _observe_velocity,
+    _reward,
+    _robot_parts,
+    _world_parts,
+)
+from ._scene import shared_params
+
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
 
-#: Entries per sensed obstacle or robot: distance, direction (2), relative velocity (2).
-SLOT = 5
-#: Per-robot state columns.
-X_GX, X_GY, X_VX, X_VY, X_W, X_PHI = 0, 1, 2, 3, 4, 5
-N_ST = 6
-#: Parameters (the kernel reads them from one float64 array).
-Q_DT, Q_VMAX, Q_WMAX, Q_RADIUS, Q_SUCCESS_R, Q_W_PROGRESS, Q_W_CLEAR, Q_MARGIN = 0, 1, 2, 3, 4, 5, 6, 7
-Q_W_COLLIDE, Q_BONUS, Q_GAMMA, Q_W_TIME, Q_SENSOR_R, Q_GOAL_SCALE, Q_VEL_SCALE, Q_CUTOFF = 8, 9, 10, 11, 12, 13, 14, 15
-N_Q = 16
+# Each robot's state and the settings are laid out as one Navigate environment's (polyworld.envs._kernels: S_*, the
+# pose columns unused, the poses being in Robots.X; P_*, with P_VEL_SCALE and P_CUTOFF), and so is each observation.
 #: Preset tasks (``task=``): "swap" puts the robots on a circle of radius 3.5 about the
 #: centre of the empty 10 x 10 world, facing the centre, each with the diametrically
 #: opposite point as its goal.
@@ -76,19 +98,19 @@ DRAW_TRIES = 1000
 class MultiScene(NamedTuple):
     """What the robots of one configuration share; the kernels only read it."""
 
-    #: float64 (N_Q,): the ``Q_*`` settings
+    #: float64 (N_Q,): the ``P_*`` settings (:mod:`polyworld.envs._kernels`)
     params: np.ndarray
     #: dynamics model (:data:`polyworld.sim.motion.DYNAMICS` code)
     dynamics: int
     #: the robot's convex parts (local frame) and their offsets
     R: np.ndarray
     roff: np.ndarray
-    #: the world's convex parts, offsets, broad-phase bounds, part grid (:class:`polyworld.sim.motion.WorldParts`)
+    #: the world's convex parts, offsets, broad-phase bounds, part grid (as :class:`polyworld.envs._kernels.Scene`'s)
     W: np.ndarray
     woff: np.ndarray
-    wb: np.ndarray
+    part_bounds: np.ndarray
     grid: np.ndarray
-    gcells: np.ndarray
+    grid_cells: np.ndarray
     #: each world part's obstacle, and the number of obstacles
     owner: np.ndarray
     nob: int
@@ -100,7 +122,7 @@ class MultiScene(NamedTuple):
 class Robots(NamedTuple):
     """One environment's arrays of its K robots (the vector environment's: the same with a leading axis)."""
 
-    #: float64 (K, 3): poses; (K, N_ST): the ``X_*`` state; (K, 3): the step's displacements
+    #: float64 (K, 3): poses; (K, N_STATE): the ``S_*`` state; (K, 3): the step's displacements
     X: np.ndarray
     S: np.ndarray
     D: np.ndarray
@@ -139,18 +161,6 @@ def _robots_row(robots, i):
     )  # fmt: skip
 
 
-@kernel(inline=True, numpy_errors=True, allocates=False)
-def _robot_parts(scene):
-    """The robot of a :class:`MultiScene` as the motion kernels take it (:class:`polyworld.sim.motion.RobotParts`)."""
-    return RobotParts(scene.R, scene.roff, scene.params[Q_RADIUS])
-
-
-@kernel(inline=True, numpy_errors=True, allocates=False)
-def _world_parts(scene):
-    """The static world of a :class:`MultiScene` (:class:`polyworld.sim.motion.WorldParts`)."""
-    return WorldParts(scene.W, scene.woff, scene.wb, scene.grid, scene.gcells)
-
-
 @kernel(numpy_errors=True, allocates=False)
 def _multi_observe(scene, env):
     """Every robot's observation into ``env.obs[k]`` (the Observation Space table) and its clearance into ``env.clear[k]``.
@@ -165,8 +175,8 @@ def _multi_observe(scene, env):
     N = X.shape[0]
     Ms = nears.shape[1] - 1
     nrr = rr.shape[2]
-    sr = prm[Q_SENSOR_R]
-    vs = prm[Q_VEL_SCALE]
+    sr = prm[P_SENSOR_R]
+    vs = prm[P_VEL_SCALE]
     for k in range(N):
         o = obs[k]
         x = X[k, 0]
@@ -174,26 +184,11 @@ def _multi_observe(scene, env):
         th = X[k, 2]
         c = math.cos(th)
         s = math.sin(th)
-        ex = S[k, X_GX] - x
-        ey = S[k, X_GY] - y
-        lx = c * ex + s * ey
-        ly = -s * ex + c * ey
-        o[0] = lx / prm[Q_GOAL_SCALE]
-        o[1] = ly / prm[Q_GOAL_SCALE]
-        dg = math.sqrt(lx * lx + ly * ly)
-        if dg > 0.0:
-            o[2] = lx / dg
-            o[3] = ly / dg
-        else:
-            o[2] = 1.0
-            o[3] = 0.0
-        o[4] = min(dg, sr) / sr
-        o[5] = S[k, X_VX] / prm[Q_VMAX]
-        o[6] = S[k, X_VY] / prm[Q_VMAX]
-        o[7] = S[k, X_W] / prm[Q_WMAX]
-        vxw = c * S[k, X_VX] - s * S[k, X_VY]
-        vyw = s * S[k, X_VX] + c * S[k, X_VY]
-        w = S[k, X_W]
+        _observe_goal(o, S[k], prm, x, y, c, s)
+        _observe_velocity(o, N_OBS_GOAL, S[k], prm)
+        vxw = c * S[k, S_VX] - s * S[k, S_VY]
+        vyw = s * S[k, S_VX] + c * S[k, S_VY]
+        w = S[k, S_W]
         cl = np.inf
         # ---- static obstacles: each one's nearest part pair
         cache = caches[k]
@@ -210,21 +205,11 @@ def _multi_observe(scene, env):
             if d < best[q]:
                 best[q] = d
                 bestp[q] = p
-        i = 8
+        i = N_OBS_GOAL + N_OBS_VEL
         last_d = -np.inf
         last_q = -1
         for _m in range(k_obs):
-            q_sel = -1
-            d_sel = np.inf
-            for q in range(nob):
-                d = best[q]
-                if not d <= sr or d < last_d or (d == last_d and q <= last_q):
-                    continue
-                if d < d_sel:
-                    d_sel = d
-                    q_sel = q
-            for z in range(SLOT):
-                o[i + z] = 0.0
+            q_sel, d_sel = _next_nearest(best, nob, sr, last_d, last_q)
             if q_sel >= 0:
                 last_d = d_sel
                 last_q = q_sel
@@ -232,13 +217,9 @@ def _multi_observe(scene, env):
                 # a static point's velocity (0) minus the robot's witness point's v + w x (a - p)
                 ux = -(vxw - w * (row[4] - y))
                 uy = -(vyw + w * (row[3] - x))
-                o[i] = row[0] / sr
-                o[i + 1] = c * row[1] + s * row[2]
-                o[i + 2] = -s * row[1] + c * row[2]
-                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+                _observe_slot(o, i, row[0], row[1], row[2], ux, uy, c, s, sr, vs)
             else:
-                o[i] = 1.0
+                _observe_unsensed(o, i)
             i += SLOT
         # ---- other robots: each one's nearest part pair (rows of a < b seen from either side)
         for b in range(N):
@@ -262,17 +243,7 @@ def _multi_observe(scene, env):
         last_d = -np.inf
         last_q = -1
         for _m in range(k_rob):
-            q_sel = -1
-            d_sel = np.inf
-            for b in range(N):
-                d = best[b]
-                if not d <= sr or d < last_d or (d == last_d and b <= last_q):
-                    continue
-                if d < d_sel:
-                    d_sel = d
-                    q_sel = b
-            for z in range(SLOT):
-                o[i + z] = 0.0
+            q_sel, d_sel = _next_nearest(best, N, sr, last_d, last_q)
             if q_sel >= 0:
                 last_d = d_sel
                 last_q = q_sel
@@ -287,21 +258,16 @@ def _multi_observe(scene, env):
                     mx, my, ox, oy = row[5], row[6], row[3], row[4]
                 cb = math.cos(X[b, 2])
                 sb = math.sin(X[b, 2])
-                vbx = cb * S[b, X_VX] - sb * S[b, X_VY]
-                vby = sb * S[b, X_VX] + cb * S[b, X_VY]
-                wb = S[b, X_W]
+                vbx = cb * S[b, S_VX] - sb * S[b, S_VY]
+                vby = sb * S[b, S_VX] + cb * S[b, S_VY]
+                wb = S[b, S_W]
                 # the other's witness point velocity minus mine (each v + w x (point - reference))
                 ux = (vbx - wb * (oy - X[b, 1])) - (vxw - w * (my - y))
                 uy = (vby + wb * (ox - X[b, 0])) - (vyw + w * (mx - x))
-                o[i] = row[0] / sr
-                o[i + 1] = c * nx + s * ny
-                o[i + 2] = -s * nx + c * ny
-                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+                _observe_slot(o, i, row[0], nx, ny, ux, uy, c, s, sr, vs)
             else:
-                o[i] = 1.0
+                _observe_unsensed(o, i)
             i += SLOT
-
 
 @kernel(numpy_errors=True, allocates=False)
 def _multi_step(A, active, scene, env):
@@ -315,52 +281,42 @@ def _multi_step(A, active, scene, env):
     prm = scene.params
     X, S, D, alive, coll, clear, rew, succ = env.X, env.S, env.D, env.alive, env.fleet.coll, env.clear, env.rew, env.succ
     N = X.shape[0]
-    dt = prm[Q_DT]
+    dt = prm[P_DT]
     for k in range(N):
         D[k, 0] = 0.0
         D[k, 1] = 0.0
         D[k, 2] = 0.0
         if active[k]:
-            vx, vy, w = _velocity3(A[k], scene.dynamics, prm[Q_VMAX], prm[Q_WMAX])
-            S[k, X_VX] = vx
-            S[k, X_VY] = vy
-            S[k, X_W] = w
+            vx, vy, w = _velocity3(A[k], scene.dynamics, prm[P_VMAX], prm[P_WMAX])
+            S[k, S_VX] = vx
+            S[k, S_VY] = vy
+            S[k, S_W] = w
             dx, dy, dth = _displacement(X[k, 2], vx, vy, w, dt)
             D[k, 0] = dx
             D[k, 1] = dy
             D[k, 2] = dth
         else:
-            S[k, X_VX] = 0.0
-            S[k, X_VY] = 0.0
-            S[k, X_W] = 0.0
-    _move_robots(_robot_parts(scene), _world_parts(scene), prm[Q_CUTOFF], X, D, alive, env.fleet)
+            S[k, S_VX] = 0.0
+            S[k, S_VY] = 0.0
+            S[k, S_W] = 0.0
+    _move_robots(_robot_parts(scene), _world_parts(scene), prm[P_CUTOFF], X, D, alive, env.fleet)
     for k in range(N):
         if coll[k]:
-            S[k, X_VX] = 0.0
-            S[k, X_VY] = 0.0
-            S[k, X_W] = 0.0
+            S[k, S_VX] = 0.0
+            S[k, S_VY] = 0.0
+            S[k, S_W] = 0.0
     _multi_observe(scene, env)
     for k in range(N):
         rew[k] = 0.0
         succ[k] = False
         if not active[k]:
             continue
-        ex = S[k, X_GX] - X[k, 0]
-        ey = S[k, X_GY] - X[k, 1]
+        ex = S[k, S_GX] - X[k, 0]
+        ey = S[k, S_GY] - X[k, 1]
         de = math.sqrt(ex * ex + ey * ey)
-        success = de <= prm[Q_SUCCESS_R]
-        phi = 0.0 if success else -prm[Q_W_PROGRESS] * de
-        r = prm[Q_GAMMA] * phi - S[k, X_PHI]
-        margin = prm[Q_MARGIN]
-        if margin > 0.0 and clear[k] < margin:
-            r -= prm[Q_W_CLEAR] * (margin - clear[k]) / margin
-        if coll[k]:
-            r -= prm[Q_W_COLLIDE]
-        if success:
-            r += prm[Q_BONUS]
-        r -= prm[Q_W_TIME]
-        S[k, X_PHI] = phi
-        rew[k] = r
+        success = de <= prm[P_SUCCESS_R]
+        phi = 0.0 if success else -prm[P_W_PROGRESS] * de
+        rew[k] = _reward(S[k], prm, phi, clear[k], coll[k], success)
         succ[k] = success
 
 
@@ -378,13 +334,13 @@ def _multi_reset(scene, env):
     world = _world_parts(scene)
     N = X.shape[0]
     for k in range(N):
-        S[k, X_VX] = 0.0
-        S[k, X_VY] = 0.0
-        S[k, X_W] = 0.0
-        S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
+        S[k, S_VX] = 0.0
+        S[k, S_VY] = 0.0
+        S[k, S_W] = 0.0
+        S[k, S_PHI] = -prm[P_W_PROGRESS] * math.sqrt((S[k, S_GX] - X[k, 0]) ** 2 + (S[k, S_GY] - X[k, 1]) ** 2)
         _place(scene.R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[Q_CUTOFF], PairCache(fleet.caches[k], fleet.nears[k], RWs[k]))
-    _robot_pairs(RWs, scene.roff, prm[Q_RADIUS], X, env.alive, prm[Q_CUTOFF], fleet.rr, fleet.near)
+        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[P_CUTOFF], PairCache(fleet.caches[k], fleet.nears[k], RWs[k]))
+    _robot_pairs(RWs, scene.roff, prm[P_RADIUS], X, env.alive, prm[P_CUTOFF], fleet.rr, fleet.near)
     _multi_observe(scene, env)
 
 
@@ -725,27 +681,25 @@ class MultiNavigateEnv(ParallelEnv):
         nr = self._roff.shape[0] - 1
         b = w.bounds
         reach = dt * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
-        prm = np.zeros(N_Q)
-        prm[Q_DT], prm[Q_VMAX], prm[Q_WMAX], prm[Q_RADIUS] = dt, max_speed, max_turn_rate, self._radius
-        prm[Q_SUCCESS_R], prm[Q_W_PROGRESS], prm[Q_W_CLEAR], prm[Q_MARGIN] = (
-            success_radius, progress_weight, clearance_weight, clearance_margin,
+        prm = shared_params(
+            self._radius, b, dt=dt, max_speed=max_speed, max_turn_rate=max_turn_rate, success_radius=success_radius,
+            progress_weight=progress_weight, clearance_weight=clearance_weight, clearance_margin=clearance_margin,
+            collision_penalty=collision_penalty, success_bonus=success_bonus, gamma=gamma, time_penalty=time_penalty,
+            sensor_range=sensor_range,
         )  # fmt: skip
-        prm[Q_W_COLLIDE], prm[Q_BONUS], prm[Q_GAMMA], prm[Q_W_TIME] = collision_penalty, success_bonus, gamma, time_penalty
-        prm[Q_SENSOR_R] = sensor_range
-        prm[Q_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
-        prm[Q_VEL_SCALE] = 2.0 * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
+        prm[P_VEL_SCALE] = 2.0 * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
         # exact distances within the sensor range, the clearance margin and any step's reach (both robots')
-        prm[Q_CUTOFF] = max(sensor_range, clearance_margin, 2.0 * reach + 4.0 * CONTACT_SKIN)
+        prm[P_CUTOFF] = max(sensor_range, clearance_margin, 2.0 * reach + 4.0 * CONTACT_SKIN)
         self._prm = prm
         self._dyn = DYNAMICS[dynamics]
         self._X = np.zeros((N, 3))
-        self._S = np.zeros((N, N_ST))
+        self._S = np.zeros((N, N_STATE))
         self._D = np.zeros((N, 3))
         self._X0 = np.zeros((N, 3))
         self._alive = np.ones(N, dtype=np.bool_)
         self._active = np.zeros(N, dtype=np.bool_)
         self._RWs = np.zeros((N,) + self._R.shape)
-        Ms = slots_for(self._grid, self._gcells, self._radius, float(prm[Q_CUTOFF]))
+        Ms = slots_for(self._grid, self._gcells, self._radius, float(prm[P_CUTOFF]))
         self._caches = np.zeros((N, nr * Ms, 7))
         self._nears = np.zeros((N, Ms + 1), dtype=np.int64)
         self._rr = np.zeros((N, N, nr * nr, 7))
@@ -810,8 +764,8 @@ class MultiNavigateEnv(ParallelEnv):
         self._X[:] = starts
         self._X[:, 2] = np.arctan2(np.sin(starts[:, 2]), np.cos(starts[:, 2]))
         self._S[:] = 0.0
-        self._S[:, X_GX] = goals[:, 0]
-        self._S[:, X_GY] = goals[:, 1]
+        self._S[:, S_GX] = goals[:, 0]
+        self._S[:, S_GY] = goals[:, 1]
         self._active[:] = True
         self._steps = 0
         _multi_reset_plain(self._scene(), self._robots())
@@ -857,7 +811,7 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _info(self, k, collided):
         """Robot k's info: success, collision, goal distance, clearance, and ``t``: the fraction of its step performed."""
-        g = self._S[k, X_GX : X_GY + 1]
+        g = self._S[k, S_GX : S_GY + 1]
         return {
             "is_success": bool(self._succ[k]) if self._steps else False,
             "collided": collided,
@@ -938,7 +892,7 @@ class MultiNavigateEnv(ParallelEnv):
     @property
     def goals(self) -> np.ndarray:
         """Every robot's goal ``(x, y)``, a ``(K, 2)`` copy."""
-        return self._S[:, X_GX : X_GY + 1].copy()
+        return self._S[:, S_GX : S_GY + 1].copy()
 
     def state(self) -> np.ndarray:
         """The global state: poses, goals and last velocities of all robots, flattened (float32)."""
@@ -960,13 +914,13 @@ class MultiNavigateEnv(ParallelEnv):
         if self._renderer is None:
             self._renderer = Renderer(self.world, render_mode="rgb_array")
         rd = self._renderer
-        rd.draw(self._X[0].copy(), goal=self._S[0, X_GX : X_GY + 1].copy())
+        rd.draw(self._X[0].copy(), goal=self._S[0, S_GX : S_GY + 1].copy())
         surf = rd._canvas
         dot = max(2, int(round(min(rd.size) / 200)))
         rad = max(dot + 2, int(round(0.12 * rd.scale)))
         for k in range(self.num_robots):
             col = self.PALETTE[k % len(self.PALETTE)]
-            rd._dot(surf, self._S[k, X_GX : X_GY + 1], rad, col, COLORS["goal_edge"])
+            rd._dot(surf, self._S[k, S_GX : S_GY + 1], rad, col, COLORS["goal_edge"])
         for k in range(self.num_robots):
             col = self.PALETTE[k % len(self.PALETTE)]
             rd._polygon(surf, self._Rpoly.transformed(tuple(self._X[k])).vertices, fill=col, edge=COLORS["robot_edge"])

@@ -22,10 +22,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
+from polyworld.envs._kernels import N_STATE, S_GX, S_GY
 from polyworld.envs.multi import (
-    N_ST,
-    X_GX,
-    X_GY,
     MultiNavigateEnv,
     MultiScene,
     _multi_reset,
@@ -106,7 +104,7 @@ def _vector_multi_step(counter, skip, A, run, toc, max_steps, steps, scene, robo
                 if t or u:
                     run[i, k] = False
                 any_run = any_run or run[i, k]
-                gdist[i, k] = math.hypot(S[i, k, X_GX] - X[i, k, 0], S[i, k, X_GY] - X[i, k, 1])
+                gdist[i, k] = math.hypot(S[i, k, S_GX] - X[i, k, 0], S[i, k, S_GY] - X[i, k, 1])
             ended[i] = not any_run
 
 
@@ -131,7 +129,7 @@ def _vector_multi_reset(counter, mask, scene, robots, gdist):
             _multi_reset(scene, _robots_row(robots, i))
             for k in range(K):
                 tr[i, k] = 0.0
-                gdist[i, k] = math.hypot(S[i, k, X_GX] - X[i, k, 0], S[i, k, X_GY] - X[i, k, 1])
+                gdist[i, k] = math.hypot(S[i, k, S_GX] - X[i, k, 0], S[i, k, S_GY] - X[i, k, 1])
 
 
 # ------------------------------------------------------------------------------ the vector env
@@ -303,7 +301,7 @@ class MultiNavigateVectorEnv(VectorEnv):
         Ms = tpl._nears.shape[1] - 1
         nb = tpl._best.shape[0]
         self._X = np.zeros((N, K, 3))
-        self._S = np.zeros((N, K, N_ST))
+        self._S = np.zeros((N, K, N_STATE))
         self._D = np.zeros((N, K, 3))
         self._X0 = np.zeros((N, K, 3))
         self._alive = np.ones((N, K), dtype=np.bool_)
@@ -347,7 +345,7 @@ class MultiNavigateVectorEnv(VectorEnv):
     @property
     def goals(self) -> np.ndarray:
         """Every robot's goal ``(x, y)``, an ``(N, K, 2)`` copy."""
-        return self._S[:, :, X_GX : X_GY + 1].copy()
+        return self._S[:, :, S_GX : S_GY + 1].copy()
 
     @property
     def episode_steps(self) -> np.ndarray:
@@ -410,7 +408,7 @@ class MultiNavigateVectorEnv(VectorEnv):
             self._X[idx] = Q
             self._X[idx, :, 2] = th
             self._S[idx] = 0.0
-            self._S[idx, :, X_GX : X_GY + 1] = G
+            self._S[idx, :, S_GX : S_GY + 1] = G
         else:
             saved = tpl.np_random
             try:
@@ -420,8 +418,8 @@ class MultiNavigateVectorEnv(VectorEnv):
                     self._X[i] = Q
                     self._X[i, :, 2] = np.arctan2(np.sin(Q[:, 2]), np.cos(Q[:, 2]))
                     self._S[i] = 0.0
-                    self._S[i, :, X_GX] = G[:, 0]
-                    self._S[i, :, X_GY] = G[:, 1]
+                    self._S[i, :, S_GX] = G[:, 0]
+                    self._S[i, :, S_GY] = G[:, 1]
             finally:
                 tpl.np_random = saved
         self._run[idx] = True

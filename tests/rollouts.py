@@ -49,8 +49,11 @@ def check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info):
         assert vinfo["_" + k][i]
 
 
-def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STEP, **kw):
-    """Step a vector env and n single envs side by side; return the counts of (terminations, truncations)."""
+def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STEP, check=None, **kw):
+    """Step a vector env and n single envs side by side; return the counts of (terminations, truncations).
+
+    ``check(t, i, venv, env, info)``, when given, runs after each comparison of env ``i`` at step ``t``.
+    """
     venv = make_vec(env_id, n, autoreset_mode=mode, **kw)
     singles = [gym.make(env_id, **kw) for _ in range(n)]
     vo, vinfo = venv.reset(seed=seed)
@@ -82,6 +85,8 @@ def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STE
                 elif mode is AutoresetMode.SAME_STEP:
                     assert not vinfo["_final_obs"][i]
             check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info)
+            if check is not None:
+                check(t, i, venv, e, info)
             done[i] = te or tr
     venv.close()
     return counts

@@ -56,7 +56,8 @@ rotating in place against a wall counts as closing in (the ``r |dtheta|`` term):
 back off first.
 
 One core serves every sweep: :func:`_reach` (``L``), :func:`_closing` (``mu``),
-:func:`_advance_bound` (the advance a pair allows, or a contact), :func:`_scan_static`
+:func:`_advance_bound` (the advance a pair allows, or a contact), :func:`_advance_outcome`
+(what the advance of an iteration means: go on, done, stalled), :func:`_scan_static`
 (that bound over a robot's static candidates), :func:`_update_static` (their distances
 at the next iterate) and :func:`_meets_static` (the final contact test, before a roll
 back).  :func:`_advance` is one robot among static parts; :mod:`polyworld.sim.sweep`
@@ -393,6 +394,26 @@ def _advance_bound(d, mu):
     return (d - CONTACT_SKIN) / mu
 
 
+#: What the advance an iteration found means (:func:`_advance_outcome`): go on, the step is done, the advance stalled.
+CA_GO, CA_DONE, CA_STALL = 0, 1, 2
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _advance_outcome(tau, rem, it):
+    """What an advance ``tau`` (no contact) with ``rem`` of the step left, after ``it`` advances, means.
+
+    :data:`CA_DONE` when it covers the rest of the step (``tau >= rem``: certified to the
+    end); :data:`CA_STALL` when it is below ``ADVANCE_MIN_STEP`` or ``ADVANCE_MAX_ITERS``
+    advances were made (the caller halts bodies there, a contact, conservatively);
+    :data:`CA_GO` otherwise: advance by ``tau`` and iterate.
+    """
+    if tau >= rem:
+        return CA_DONE
+    if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        return CA_STALL
+    return CA_GO
+
+
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau):
     """The CA bound over a robot's static candidates: the pairs in ``near``'s slots with ``cache`` distance ``<= reach``.
@@ -519,10 +540,11 @@ def _advance(robot, world, cutoff, x, y, th, dx, dy, dth, pc):
         if tau < 0.0:  # a contact
             collided = True
             break
-        if tau >= rem:
+        outcome = _advance_outcome(tau, rem, it)
+        if outcome == CA_DONE:
             t = 1.0
             break
-        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        if outcome == CA_STALL:
             collided = True
             break
         t += tau

@@ -59,14 +59,17 @@ from typing import NamedTuple
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
+from polyworld.constants import ADVANCE_MAX_ITERS, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
 from polyworld.sim.motion import (  # the conservative-advancement core
+    CA_DONE,
+    CA_STALL,
     PairCache,
     RobotParts,
     WorldParts,
     _advance_bound,
+    _advance_outcome,
     _closing,
     _meets_static,
     _pair_distances_near,
@@ -252,10 +255,11 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
                     break
         if event:
             continue
-        if tau >= rem:
+        outcome = _advance_outcome(tau, rem, it)
+        if outcome == CA_DONE:
             t = 1.0
             break
-        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        if outcome == CA_STALL:
             if it >= ADVANCE_MAX_ITERS or lim_a < 0:
                 for k in range(N):
                     if tr[k] < 0.0:

@@ -75,10 +75,13 @@ from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKI
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
 from polyworld.sim.motion import (  # the conservative-advancement core
+    CA_DONE,
+    CA_STALL,
     PairCache,
     RobotParts,
     WorldParts,
     _advance_bound,
+    _advance_outcome,
     _closing,
     _far,
     _meets_static,
@@ -262,10 +265,11 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
             continue
         if not robot_moves and active == 0:
             break
-        if tau >= rem:
+        outcome = _advance_outcome(tau, rem, it)
+        if outcome == CA_DONE:
             t = 1.0
             break
-        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        if outcome == CA_STALL:
             collided = True
             if it >= ADVANCE_MAX_ITERS or lim_kind < 0:
                 if robot_moves:

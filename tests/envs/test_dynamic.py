@@ -19,12 +19,12 @@ import naive
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from rollouts import run_equivalence
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import DYNAMIC_IDS
 from polyworld.envs.dynamic import NavigateDynamicEnv, NavigateDynamicVectorEnv
 from polyworld.envs.navigate import NavigateEnv
-from polyworld.envs.vector import INFO_KEYS
 from polyworld.geometry.polygon import Polygon
 from polyworld.sim.moving import MovingObstacle, _mover_closing, _mover_pose, moving_from_dict, pack_moving
 from polyworld.sim.sweep import advance_moving
@@ -422,40 +422,16 @@ def test_registration_and_pickle():
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_single_equals_vector_bit_for_bit(mode):
-    n, seed, steps = 4, 3, 700
-    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode)
-    assert isinstance(venv.unwrapped, NavigateDynamicVectorEnv)
-    singles = [gym.make(ENV_ID) for _ in range(n)]
-    vo, vinfo = venv.reset(seed=seed)
-    for i, e in enumerate(singles):
-        o, info = e.reset(seed=seed + i)
-        assert np.array_equal(vo[i], o)
-    venv.action_space.seed(seed)
-    done = [False] * n
-    ends = collided = 0
-    for t in range(steps):
-        actions = venv.action_space.sample()
-        vo, vr, vte, vtr, vinfo = venv.step(actions)
-        for i, e in enumerate(singles):
-            if mode is AutoresetMode.NEXT_STEP and done[i]:
-                o, info = e.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, info = e.step(actions[i])
-            assert vr[i] == r and bool(vte[i]) == te and bool(vtr[i]) == tr, (t, i)
-            if mode is AutoresetMode.SAME_STEP and (te or tr):
-                assert np.array_equal(vinfo["final_obs"][i], o), (t, i)
-                o, info = e.reset()
-            else:
-                for k in INFO_KEYS:
-                    if k in info:
-                        assert vinfo[k][i] == info[k], (t, i, k)
-            assert np.array_equal(vo[i], o), (t, i)
-            assert all(np.array_equal(p, q) for p, q in zip(venv.unwrapped.moving_obstacles(i), e.unwrapped.moving_obstacles()))
-            done[i] = te or tr
-            ends += te or tr
-            collided += bool(info.get("collided"))
-    assert ends > 0 and collided > 0  # autoresets and contacts were exercised
+    collided = 0
+
+    def same_movers(t, i, venv, e, info):
+        nonlocal collided
+        assert isinstance(venv.unwrapped, NavigateDynamicVectorEnv)
+        assert all(np.array_equal(p, q) for p, q in zip(venv.unwrapped.moving_obstacles(i), e.unwrapped.moving_obstacles())), (t, i)
+        collided += bool(info.get("collided"))
+
+    term, trunc = run_equivalence(ENV_ID, n=4, steps=700, seed=3, mode=mode, check=same_movers)
+    assert term + trunc > 0 and collided > 0  # autoresets and contacts were exercised
 
 
 def test_parallel_vector_kernel_equals_serial():
