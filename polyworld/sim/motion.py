@@ -56,8 +56,8 @@ rotating in place against a wall counts as closing in (the ``r |dtheta|`` term):
 back off first.
 
 One core serves every sweep: :func:`_reach` (``L``), :func:`_closing` (``mu``),
-:func:`_advance_bound` (the advance a pair allows, or a contact), :func:`_advance_outcome`
-(what the advance of an iteration means: go on, done, stalled), :func:`_scan_static`
+:func:`_advance_bound` (the advance a pair allows, or a contact), :func:`_advance_to`
+(the next iterate, or the step done, or stalled), :func:`_scan_static`
 (that bound over a robot's static candidates), :func:`_update_static` (their distances
 at the next iterate) and :func:`_meets_static` (the final contact test, before a roll
 back).  :func:`_advance` is one robot among static parts; :mod:`polyworld.sim.sweep`
@@ -394,24 +394,24 @@ def _advance_bound(d, mu):
     return (d - CONTACT_SKIN) / mu
 
 
-#: What the advance an iteration found means (:func:`_advance_outcome`): go on, the step is done, the advance stalled.
+#: What the advance an iteration found means (:func:`_advance_to`): go on, the step is done, the advance stalled.
 CA_GO, CA_DONE, CA_STALL = 0, 1, 2
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
-def _advance_outcome(tau, rem, it):
-    """What an advance ``tau`` (no contact) with ``rem`` of the step left, after ``it`` advances, means.
+def _advance_to(t, tau, rem, it):
+    """The next iterate of an advance ``tau`` (no contact) from ``t``, ``rem = 1 - t`` of the step left, ``it`` advances made.
 
-    :data:`CA_DONE` when it covers the rest of the step (``tau >= rem``: certified to the
-    end); :data:`CA_STALL` when it is below ``ADVANCE_MIN_STEP`` or ``ADVANCE_MAX_ITERS``
-    advances were made (the caller halts bodies there, a contact, conservatively);
-    :data:`CA_GO` otherwise: advance by ``tau`` and iterate.
+    Returns ``(t', outcome)``: ``(1, CA_DONE)`` when ``tau`` covers the rest of the step
+    (certified to the end); ``(t, CA_STALL)`` when it is below ``ADVANCE_MIN_STEP`` or
+    ``ADVANCE_MAX_ITERS`` advances were made (the caller halts bodies there, a contact,
+    conservatively); ``(t + tau, CA_GO)`` otherwise: the bodies move there and it iterates.
     """
     if tau >= rem:
-        return CA_DONE
+        return 1.0, CA_DONE
     if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
-        return CA_STALL
-    return CA_GO
+        return t, CA_STALL
+    return t + tau, CA_GO
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -540,18 +540,32 @@ def _advance(robot, world, cutoff, x, y, th, dx, dy, dth, pc):
         if tau < 0.0:  # a contact
             collided = True
             break
-        outcome = _advance_outcome(tau, rem, it)
-        if outcome == CA_DONE:
-            t = 1.0
+        t, outcome = _advance_to(t, tau, rem, it)
+        if outcome != CA_GO:
+            collided = outcome == CA_STALL
             break
-        if outcome == CA_STALL:
-            collided = True
-            break
-        t += tau
         it += 1
         _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
         _update_static(RW, roff, W, woff, cache, near, reach)
     return t, collided, it
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _place_at(robot, world, cutoff, x, y, th, dx, dy, dth, t, pc):
+    """Place the robot at ``q(t) = q0 + t (dx, dy, dth)`` and compute its pair distances there (the end of a step).
+
+    :func:`_pair_distances_near` with cutoff ``max(cutoff, reach)``, ``reach = |dp| + r
+    |dtheta| + 2 CONTACT_SKIN``: every pair the step could have reached gets a slot, for
+    the final contact test.  Returns ``(x', y', theta', reach, cut)``, the angle unwrapped.
+    """
+    reach = _reach(dx, dy, dth, robot.radius) + 2.0 * CONTACT_SKIN
+    cut = max(cutoff, reach)
+    nx_ = x + t * dx
+    ny_ = y + t * dy
+    nth = th + t * dth
+    _place(robot.R, nx_, ny_, nth, pc.RW)
+    _pair_distances_near(robot, world, nx_, ny_, cut, pc)
+    return nx_, ny_, nth, reach, cut
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -581,13 +595,7 @@ def _move(robot, world, cutoff, state, dx, dy, dth, pc):
     y = state[1]
     th = state[2]
     t, collided, _it = _advance(robot, world, cutoff, x, y, th, dx, dy, dth, pc)
-    reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
-    cut = max(cutoff, reach)
-    nx_ = x + t * dx
-    ny_ = y + t * dy
-    nth = th + t * dth
-    _place(R, nx_, ny_, nth, RW)
-    _pair_distances_near(robot, world, nx_, ny_, cut, pc)
+    nx_, ny_, nth, reach, cut = _place_at(robot, world, cutoff, x, y, th, dx, dy, dth, t, pc)
     # verify with the contact test (seed F.2) every pair the motion could reach (the
     # parts without a slot are farther than cut >= reach)
     if _meets_static(RW, roff, world.W, world.woff, cache, near, reach):

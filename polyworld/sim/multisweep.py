@@ -62,23 +62,7 @@ from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import (  # the conservative-advancement core
-    CA_DONE,
-    CA_STALL,
-    PairCache,
-    RobotParts,
-    WorldParts,
-    _advance_bound,
-    _advance_outcome,
-    _closing,
-    _meets_static,
-    _pair_distances_near,
-    _place,
-    _reach,
-    _scan_static,
-    _update_static,
-    _wrap_angle,
-)
+from polyworld.sim import motion as core  # the conservative-advancement core
 
 __all__ = []
 
@@ -172,7 +156,7 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
         coll[k] = False
     for k in range(N):
         if alive[k]:
-            Lmax = max(Lmax, _reach(D[k, 0], D[k, 1], D[k, 2], radius))
+            Lmax = max(Lmax, core._reach(D[k, 0], D[k, 1], D[k, 2], radius))
     if Lmax == 0.0:
         return 0
     # candidates of the robot pairs: discs within L_a + L_b + 3 skin (the static ones: cache <= reach)
@@ -180,15 +164,15 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
     for a in range(N):
         for b in range(a + 1, N):
             if near[a, b]:
-                La = _reach(D[a, 0], D[a, 1], D[a, 2], radius)
-                Lb = _reach(D[b, 0], D[b, 1], D[b, 2], radius)
+                La = core._reach(D[a, 0], D[a, 1], D[a, 2], radius)
+                Lb = core._reach(D[b, 0], D[b, 1], D[b, 2], radius)
                 ex = X[a, 0] - X[b, 0]
                 ey = X[a, 1] - X[b, 1]
                 if math.sqrt(ex * ex + ey * ey) - 2.0 * radius > La + Lb + 3.0 * CONTACT_SKIN:
                     near[a, b] = False
     # tr[k] < 0 encodes "still moving" during the loop (set to the fraction when it halts)
     for k in range(N):
-        if alive[k] and _reach(D[k, 0], D[k, 1], D[k, 2], radius) > 0.0:
+        if alive[k] and core._reach(D[k, 0], D[k, 1], D[k, 2], radius) > 0.0:
             tr[k] = -1.0
     t = 0.0
     it = 0
@@ -203,8 +187,8 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
             if tr[k] >= 0.0:
                 continue
             nmov += 1
-            reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
-            s, p = _scan_static(caches[k], nears[k], nr, reach, D[k, 0], D[k, 1], radius, D[k, 2], tau)
+            reach = core._reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+            s, p = core._scan_static(caches[k], nears[k], nr, reach, D[k, 0], D[k, 1], radius, D[k, 2], tau)
             if s < 0.0:  # a contact
                 event = True
                 tr[k] = t
@@ -233,10 +217,10 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
                     d = row[0]
                     mu = 0.0
                     if ma:
-                        mu += _closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
+                        mu += core._closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
                     if mb:
-                        mu += _closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
-                    s = _advance_bound(d, mu)
+                        mu += core._closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
+                    s = core._advance_bound(d, mu)
                     if s < 0.0:  # a contact
                         event = True
                         break
@@ -255,11 +239,10 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
                     break
         if event:
             continue
-        outcome = _advance_outcome(tau, rem, it)
-        if outcome == CA_DONE:
-            t = 1.0
+        t, outcome = core._advance_to(t, tau, rem, it)
+        if outcome == core.CA_DONE:
             break
-        if outcome == CA_STALL:
+        if outcome == core.CA_STALL:
             if it >= ADVANCE_MAX_ITERS or lim_a < 0:
                 for k in range(N):
                     if tr[k] < 0.0:
@@ -274,15 +257,14 @@ def _sweep_robots(robot, world, X, D, alive, fleet):
                     tr[lim_b] = t
                 coll[lim_b] = True
             continue
-        t += tau
         it += 1
         for k in range(N):
             if tr[k] < 0.0:
-                _place(R, X[k, 0] + t * D[k, 0], X[k, 1] + t * D[k, 1], X[k, 2] + t * D[k, 2], RWs[k])
+                core._place(R, X[k, 0] + t * D[k, 0], X[k, 1] + t * D[k, 1], X[k, 2] + t * D[k, 2], RWs[k])
         for k in range(N):
             if tr[k] < 0.0:
-                reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
-                _update_static(RWs[k], roff, W, woff, caches[k], nears[k], reach)
+                reach = core._reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+                core._update_static(RWs[k], roff, W, woff, caches[k], nears[k], reach)
         for a in range(N):
             for b in range(a + 1, N):
                 if near[a, b] and (tr[a] < 0.0 or tr[b] < 0.0):
@@ -309,7 +291,7 @@ def _move_robots(robot, world, cutoff, X, D, alive, fleet):
     final configuration is verified with the contact test (seed F.2); were any pair to
     meet, every robot goes back to ``X0`` (its start, copied here) with a collision.
     """
-    robot, world, fleet = RobotParts(*robot), WorldParts(*world), Fleet(*fleet)
+    robot, world, fleet = core.RobotParts(*robot), core.WorldParts(*world), Fleet(*fleet)
     R, roff, radius = robot
     W, woff = world.W, world.woff
     RWs, caches, nears, rr, near, tr, coll, X0 = fleet
@@ -319,18 +301,18 @@ def _move_robots(robot, world, cutoff, X, D, alive, fleet):
         for c in range(3):
             X0[k, c] = X[k, c]
         if alive[k]:
-            _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+            core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
     _sweep_robots(robot, world, X, D, alive, fleet)
     for k in range(N):
         if alive[k]:
             for c in range(3):
                 X[k, c] = X0[k, c] + tr[k] * D[k, c]
-            _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-            _pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, PairCache(caches[k], nears[k], RWs[k]))
+            core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+            core._pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, core.PairCache(caches[k], nears[k], RWs[k]))
     _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     bad = False
     for k in range(N):
-        if alive[k] and _meets_static(RWs[k], roff, W, woff, caches[k], nears[k], cutoff):
+        if alive[k] and core._meets_static(RWs[k], roff, W, woff, caches[k], nears[k], cutoff):
             bad = True
     for a in range(N):
         for b in range(a + 1, N):
@@ -347,9 +329,9 @@ def _move_robots(robot, world, cutoff, X, D, alive, fleet):
                 tr[k] = 0.0
                 for c in range(3):
                     X[k, c] = X0[k, c]
-                _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-                _pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, PairCache(caches[k], nears[k], RWs[k]))
+                core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+                core._pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, core.PairCache(caches[k], nears[k], RWs[k]))
         _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     for k in range(N):
-        X[k, 2] = _wrap_angle(X[k, 2])
+        X[k, 2] = core._wrap_angle(X[k, 2])
     return bad

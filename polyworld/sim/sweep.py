@@ -74,25 +74,7 @@ from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import (  # the conservative-advancement core
-    CA_DONE,
-    CA_STALL,
-    PairCache,
-    RobotParts,
-    WorldParts,
-    _advance_bound,
-    _advance_outcome,
-    _closing,
-    _far,
-    _meets_static,
-    _pair_distances_near,
-    _pair_gjk,
-    _place,
-    _reach,
-    _scan_static,
-    _update_static,
-    _wrap_angle,
-)
+from polyworld.sim import motion as core  # the conservative-advancement core
 from polyworld.sim.moving import M_VMAX, _mover_closing, _place_mover
 
 __all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
@@ -146,12 +128,12 @@ def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
     KM = moff.shape[0] - 1
     for j in range(KM):
         m = mowner[j]
-        if _far(mwb, j, x, y, radius, lim[m] + CONTACT_SKIN):
+        if core._far(mwb, j, x, y, radius, lim[m] + CONTACT_SKIN):
             for i in range(nr):
                 mcache[i * KM + j, 0] = np.inf
         else:
             for i in range(nr):
-                _pair_gjk(RW, roff, MW, moff, i, j, i * KM + j, mcache)
+                core._pair_gjk(RW, roff, MW, moff, i, j, i * KM + j, mcache)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -182,7 +164,7 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
     Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
     ns = near[0]
     KM = moff.shape[0] - 1
-    Lr = _reach(dx, dy, dth, radius)
+    Lr = core._reach(dx, dy, dth, radius)
     reach = Lr + 2.0 * CONTACT_SKIN
     for m in range(M):
         halt[m] = 1.0
@@ -219,7 +201,7 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
         lim_p = -1
         event = False
         if robot_moves:
-            s, p = _scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau)
+            s, p = core._scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau)
             if s < 0.0:  # a contact
                 robot_moves = False
                 tr = t
@@ -241,7 +223,7 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
             ny = mcache[p, 2]
             mu = 0.0
             if robot_moves:
-                mu += _closing(nx, ny, dx, dy, radius, dth)
+                mu += core._closing(nx, ny, dx, dy, radius, dth)
             if on_m:
                 mu += dtau * _mover_closing(MP, WP, m, clock[m] + t * dtau, clock[m] + dtau, nx, ny)
             if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
@@ -265,11 +247,10 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
             continue
         if not robot_moves and active == 0:
             break
-        outcome = _advance_outcome(tau, rem, it)
-        if outcome == CA_DONE:
-            t = 1.0
+        t, outcome = core._advance_to(t, tau, rem, it)
+        if outcome == core.CA_DONE:
             break
-        if outcome == CA_STALL:
+        if outcome == core.CA_STALL:
             collided = True
             if it >= ADVANCE_MAX_ITERS or lim_kind < 0:
                 if robot_moves:
@@ -289,20 +270,19 @@ def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
                     halt[m] = t
                     active -= 1
             continue
-        t += tau
         it += 1
         if robot_moves:
-            _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
+            core._place(R, x + t * dx, y + t * dy, th + t * dth, RW)
         for m in range(M):
             if halt[m] == 1.0:
                 _place_mover(ML, moff, MP, WP, m, clock[m] + t * dtau, MW, mwb)
         if robot_moves:
-            _update_static(RW, roff, W, woff, cache, near, reach)
+            core._update_static(RW, roff, W, woff, cache, near, reach)
         for p in range(nr * KM):
             if mcache[p, 0] < np.inf:
                 m = mowner[p % KM]
                 if robot_moves or halt[m] == 1.0:
-                    _pair_gjk(RW, roff, MW, moff, p // KM, p % KM, p, mcache)
+                    core._pair_gjk(RW, roff, MW, moff, p // KM, p % KM, p, mcache)
     if robot_moves:
         tr = t
     if rest:
@@ -326,7 +306,7 @@ def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mv, mo):
     contact test (seed F.2); were it to fail, every body goes back to its start (verified by
     the previous step).  Returns ``(t, collided)``.
     """
-    robot, world, pc = RobotParts(*robot), WorldParts(*world), PairCache(*pc)
+    robot, world, pc = core.RobotParts(*robot), core.WorldParts(*world), core.PairCache(*pc)
     mv, mo = Movers(*mv), Motion(*mo)
     R, roff, radius = robot
     cache, near, RW = pc
@@ -336,34 +316,28 @@ def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mv, mo):
     y = state[1]
     th = state[2]
     M = MP.shape[0]
-    _place(R, x, y, th, RW)
+    core._place(R, x, y, th, RW)
     tr, collided, _it = _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth)
-    reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
-    cut = max(cutoff, reach)
-    nx_ = x + tr * dx
-    ny_ = y + tr * dy
-    nth = th + tr * dth
-    _place(R, nx_, ny_, nth, RW)
+    nx_, ny_, nth, reach, cut = core._place_at(robot, world, cutoff, x, y, th, dx, dy, dth, tr, pc)
     for m in range(M):
         _place_mover(ML, moff, MP, WP, m, clock[m] + halt[m] * dtau, MW, mwb)
         lim[m] = cut
-    _pair_distances_near(robot, world, nx_, ny_, cut, pc)
     _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
     if _overlaps(RW, roff, world.W, world.woff, cache, near, reach, MW, moff, mcache):
         tr = 0.0
         collided = True
         nx_, ny_, nth = x, y, th
-        _place(R, x, y, th, RW)
+        core._place(R, x, y, th, RW)
         for m in range(M):
             halt[m] = 0.0
             _place_mover(ML, moff, MP, WP, m, clock[m], MW, mwb)
-        _pair_distances_near(robot, world, x, y, cut, pc)
+        core._pair_distances_near(robot, world, x, y, cut, pc)
         _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
     for m in range(M):
         clock[m] += halt[m] * dtau
     state[0] = nx_
     state[1] = ny_
-    state[2] = _wrap_angle(nth)
+    state[2] = core._wrap_angle(nth)
     return tr, collided
 
 
@@ -389,14 +363,14 @@ def _advance_two(A, rA, qA, dqA, B, rB, qB, dqB, AW, BW):
     t = 0.0
     it = 0
     while True:
-        _place(A, xA + t * dxA, yA + t * dyA, thA + t * dthA, AW)
-        _place(B, xB + t * dxB, yB + t * dyB, thB + t * dthB, BW)
+        core._place(A, xA + t * dxA, yA + t * dyA, thA + t * dthA, AW)
+        core._place(B, xB + t * dxB, yB + t * dyB, thB + t * dthB, BW)
         d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])
         if d <= 0.0:
             return t, True
         nx = (bx - ax) / d
         ny = (by - ay) / d
-        s = _advance_bound(d, _closing(nx, ny, dxA, dyA, rA, dthA) + _closing(-nx, -ny, dxB, dyB, rB, dthB))
+        s = core._advance_bound(d, core._closing(nx, ny, dxA, dyA, rA, dthA) + core._closing(-nx, -ny, dxB, dyB, rB, dthB))
         if s < 0.0:  # a contact
             return t, True
         if s >= 1.0 - t:  # inf: the pair cannot close in
@@ -442,8 +416,8 @@ def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool
     t, hit = _advance_two(VA, PA.radius, tuple(qa.tolist()), tuple(da.tolist()), VB, PB.radius, tuple(qb.tolist()),
                           tuple(db.tolist()), AW, BW)  # fmt: skip
     if hit and t == 0.0:
-        _place(VA, qa[0], qa[1], qa[2], AW)
-        _place(VB, qb[0], qb[1], qb[2], BW)
+        core._place(VA, qa[0], qa[1], qa[2], AW)
+        core._place(VB, qb[0], qb[1], qb[2], BW)
         if _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])[0] <= 0.0:
             raise GeometryError(f"pose_a {tuple(qa.tolist())} and pose_b {tuple(qb.tolist())} put A and B in contact")
     return float(t), bool(hit)
@@ -456,7 +430,7 @@ def _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
 
     The contact test of seed F.2 (:func:`polyworld.geometry.contact._intersects_convex`).
     """
-    if _meets_static(RW, roff, W, woff, cache, near, reach):
+    if core._meets_static(RW, roff, W, woff, cache, near, reach):
         return True
     nr = roff.shape[0] - 1
     KM = moff.shape[0] - 1
@@ -573,7 +547,7 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     grid, gcells = world_grid(wb)
     near = np.arange(-1, K, dtype=np.int64)  # every part in a slot of its own: slot a = part a
     near[0] = K
-    _place(Rv, q[0], q[1], q[2], RW)
+    core._place(Rv, q[0], q[1], q[2], RW)
     _pair_distances(RW, roff, W, woff, np.ones(1, dtype=np.bool_), False, cache)
     from polyworld.sim.moving import _place_movers
 
@@ -585,8 +559,8 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     state = q.copy()
     halt = np.zeros(M)
     t, collided = _move_dynamic(
-        RobotParts(Rv, roff, R.radius), WorldParts(W, woff, wb, grid, gcells), math.inf, state, dq[0], dq[1], dq[2],
-        PairCache(cache, near, RW), Movers(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, 0, 1.0, float(dtau), 0.0),
+        core.RobotParts(Rv, roff, R.radius), core.WorldParts(W, woff, wb, grid, gcells), math.inf, state, dq[0], dq[1], dq[2],
+        core.PairCache(cache, near, RW), Movers(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, 0, 1.0, float(dtau), 0.0),
         Motion(clk, MW, mwb, mcache, halt, lim, np.zeros(0), np.zeros(0, dtype=np.int64)),
     )  # fmt: skip
     d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)
