@@ -476,6 +476,15 @@ def _draw_tasks(u, draw_starts, draw_goals, bounds, radius, gap, min_goal, goal_
     return j
 
 
+def _finite_array(value, shape):
+    """``value`` as a float64 array if it is one of ``shape`` with finite entries, else None."""
+    try:
+        A = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return A if A.shape == shape and np.all(np.isfinite(A)) else None
+
+
 def draw_tasks(rng, env, Q, G, draw_starts=True, draw_goals=True) -> None:
     """Draw ``env``'s random starts into ``Q`` (K, 3) and goals into ``G`` (K, 2) from ``rng`` (a numpy Generator, advanced).
 
@@ -823,11 +832,8 @@ class MultiNavigateEnv(ParallelEnv):
     # ------------------------------------------------------------------ tasks
     def _check_starts(self, starts):
         N = self.num_robots
-        try:
-            Q = np.array(starts, dtype=np.float64)
-        except (TypeError, ValueError):
-            Q = None
-        if Q is None or Q.shape != (N, 3) or not np.all(np.isfinite(Q)):
+        Q = _finite_array(starts, (N, 3))
+        if Q is None:
             raise ValueError(f"starts (current value: {starts!r}) must be {N} finite poses (x, y, theta)")
         k, j = _start_conflicts(self._R, self._roff, self._radius, self._W, self._woff, Q, np.zeros_like(self._RWs))
         if k >= 0 and j < 0:
@@ -841,11 +847,8 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _check_goals(self, goals):
         N = self.num_robots
-        try:
-            G = np.array(goals, dtype=np.float64)
-        except (TypeError, ValueError):
-            G = None
-        if G is None or G.shape != (N, 2) or not np.all(np.isfinite(G)):
+        G = _finite_array(goals, (N, 2))
+        if G is None:
             raise ValueError(f"goals (current value: {goals!r}) must be {N} finite points (x, y)")
         b = self.world.bounds
         for k in range(N):
