@@ -217,10 +217,14 @@ def max_distance_to_polyline(pixels, S):
     return max(min(naive.point_segment_distance(p, S[i], S[i + 1]) for i in range(len(S) - 1)) for p in pixels)
 
 
-@pytest.mark.parametrize("empty", [None, [], np.zeros((0, 2)), np.zeros((0, 3)), [(3.0, 4.0)]])
-def test_empty_trail_draws_nothing(renderer, empty):
+EMPTY_OVERLAYS = [("trail", e) for e in (None, [], np.zeros((0, 2)), np.zeros((0, 3)), [(3.0, 4.0)])]
+EMPTY_OVERLAYS += [("witnesses", e) for e in (None, [], ())]
+
+
+@pytest.mark.parametrize("key, empty", EMPTY_OVERLAYS)
+def test_empty_overlays_draw_nothing(renderer, key, empty):
     base = renderer.draw((5.0, 5.0, 0.0))
-    assert np.array_equal(renderer.draw((5.0, 5.0, 0.0), trail=empty), base)
+    assert np.array_equal(renderer.draw((5.0, 5.0, 0.0), **{key: empty}), base)
 
 
 def test_trail_is_drawn_along_the_points(renderer):
@@ -234,12 +238,6 @@ def test_trail_is_drawn_along_the_points(renderer):
     assert max_distance_to_polyline(px[:: max(1, len(px) // 300)], renderer.to_screen(trail[:, :2])) <= 2.5
     # poses (k, 3) and positions (k, 2) draw the same
     assert np.array_equal(renderer.draw(pose, trail=trail[:, :2]), frame)
-
-
-@pytest.mark.parametrize("empty", [None, [], ()])
-def test_empty_witnesses_draw_nothing(renderer, empty):
-    base = renderer.draw((5.0, 5.0, 0.0))
-    assert np.array_equal(renderer.draw((5.0, 5.0, 0.0), witnesses=empty), base)
 
 
 def test_witness_segments_and_dots(renderer):
