@@ -307,7 +307,7 @@ def test_geodesic_shaping_on_a_world_too_large_for_the_fields_of_every_cell():
     assert FIELD_MAX_BYTES >= 2 * get_task_tables("maze").fields.size  # the layouts keep the fields of every cell
 
 
-@pytest.mark.parametrize("n, side, seed, gap", [(300, 60, 11, 1.0), (120, 25, 3, 0.4), (40, 12, 8, 2.0)])
+@pytest.mark.parametrize("n, side, seed, gap", [(300, 60, 11, 1.0), (120, 25, 3, 0.4), (40, 20, 8, 1.5)])
 def test_generate_draws_the_worlds_testing_every_circle_draws(monkeypatch, n, side, seed, gap):
     """World.generate tests only the circles in nearby cells: the same worlds, bit for bit, as testing all of them."""
     fast = pw.World.generate(n, bounds=(0, 0, side, side), seed=seed, min_gap=gap)
