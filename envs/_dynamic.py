@@ -5,11 +5,13 @@
 environment per call (the vector environment in one loop over them), so both give the
 same results bit for bit.  They reuse the layouts of :mod:`polyworld.envs._kernels`
 (``S_*``, ``P_*``, ``O_*``, :class:`~polyworld.envs._kernels.Scene`,
-:class:`~polyworld.envs._kernels.Buffers`) and add two bundles:
+:class:`~polyworld.envs._kernels.Buffers`) and add the two bundles of
+:mod:`polyworld.sim.sweep`:
 
-* :class:`Movers`: the moving obstacles, shared and read only (:class:`polyworld.sim.moving.PackedMoving`);
-* :class:`Motion`: one environment's moving-obstacle arrays: script clocks, placed
-  parts and their bounds, the (robot part, moving part) pair cache, scratch.
+* :class:`~polyworld.sim.sweep.Movers`: the moving obstacles, shared and read only
+  (:class:`polyworld.sim.moving.PackedMoving`);
+* :class:`~polyworld.sim.sweep.Motion`: one environment's moving-obstacle arrays: script
+  clocks, placed parts and their bounds, the (robot part, moving part) pair cache, scratch.
 
 The robot's motion is swept jointly with the obstacles' by
 :func:`polyworld.sim.sweep._move_dynamic` (conservative advancement on relative motion).
@@ -18,7 +20,6 @@ The robot's motion is swept jointly with the obstacles' by
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -26,21 +27,19 @@ from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
 from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
-from polyworld.sim.sweep import _move_dynamic, _mover_pairs
+from polyworld.sim.sweep import Motion, Movers, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    O_CLEARANCE,
-    O_COST,
+    N_OBS_GOAL,
+    N_OBS_VEL,
     O_GOAL_DIST,
     P_DT,
-    P_MARGIN,
     P_RADIUS,
     P_SENSOR_R,
     P_VMAX,
     P_W_PROGRESS,
     P_WMAX,
-    S_FIELD_LAST,
     S_GX,
     S_GY,
     S_PATH,
@@ -51,13 +50,23 @@ from ._kernels import (  # fmt: skip
     S_W,
     S_X,
     S_Y,
+    SLOT,
     Buffers,
     Scene,
     _clearance_cap,
     _goal_distance,
+    _next_nearest,
+    _observe_end,
     _observe_goal,
+    _observe_slot,
+    _observe_unsensed,
+    _observe_velocity,
+    _pair_cache,
+    _robot_parts,
     _score,
     _sense_cutoff,
+    _start_state,
+    _world_parts,
 )
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
@@ -68,45 +77,6 @@ START_CLEAR_STEPS = 10
 #: Task draws a reset tries for a start clear of the moving obstacles before it takes the
 #: fallback task (checked clear when the environment is built).
 DRAW_TRIES = 64
-#: Entries per sensed obstacle in the observation: distance, direction (2), relative velocity (2).
-SLOT = 5
-
-
-class Movers(NamedTuple):
-    """The moving obstacles of a world (:func:`polyworld.sim.moving.pack_moving`); the kernels only read them."""
-
-    #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
-    ML: np.ndarray
-    moff: np.ndarray
-    mowner: np.ndarray
-    #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
-    MP: np.ndarray
-    WP: np.ndarray
-    #: obstacle index of moving obstacle 0 in the observation (static obstacles and walls come first)
-    first_id: int
-    #: relative speeds are divided by this (an upper bound: robot point speed plus the fastest obstacle's)
-    vel_scale: float
-    #: seconds of script per step (dt) and the start's clearance horizon in seconds
-    dtau: float
-    horizon: float
-
-
-class Motion(NamedTuple):
-    """One environment's moving-obstacle arrays (the vector environment's: a leading axis of environments)."""
-
-    #: float64 (M,): each obstacle's script time
-    clock: np.ndarray
-    #: float64 like Movers.ML: the parts placed at ``clock``; their broad-phase bounds (7 per part)
-    MW: np.ndarray
-    mwb: np.ndarray
-    #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
-    mcache: np.ndarray
-    #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
-    halt: np.ndarray
-    lim: np.ndarray
-    #: scratch of the observation: each obstacle's nearest pair (float distance, int pair code)
-    best: np.ndarray
-    bestp: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -122,7 +92,7 @@ def _motion_row(motion, i):
 def _observe_dynamic(env, mo, scene, mv):
     """Write the observation of ``env.state`` into ``env.obs`` (NavigateDynamicEnv's Observation Space).
 
-    Entries 0-7 as Navigate's; then ``k`` slots of :data:`SLOT` entries for the ``k``
+    Entries 0-7 as Navigate's; then ``k`` slots of :data:`~polyworld.envs._kernels.SLOT` entries for the ``k``
     nearest obstacles within ``sensor_range`` (static, walls and moving alike; ties:
     lower obstacle index first): GJK distance / sensor_range, unit direction robot ->
     obstacle (robot frame), and the velocity of the obstacle's witness point relative
@@ -141,9 +111,7 @@ def _observe_dynamic(env, mo, scene, mv):
     c = math.cos(th)
     s = math.sin(th)
     _observe_goal(obs, state, params, x, y, c, s)
-    obs[5] = state[S_VX] / params[P_VMAX]
-    obs[6] = state[S_VY] / params[P_VMAX]
-    obs[7] = state[S_W] / params[P_WMAX]
+    _observe_velocity(obs, N_OBS_GOAL, state, params)
     sr = params[P_SENSOR_R]
     best = mo.best
     bestp = mo.bestp
@@ -179,26 +147,13 @@ def _observe_dynamic(env, mo, scene, mv):
     vyw = s * state[S_VX] + c * state[S_VY]
     w = state[S_W]
     k = scene.k_nearest
-    i = 8
+    i = N_OBS_GOAL + N_OBS_VEL
     last_d = -np.inf
     last_o = -1
     for _m in range(k):
-        # the next nearest after (last_d, last_o) in (distance, index) order, within sensor_range
-        o_sel = -1
-        d_sel = np.inf
-        for o in range(nob):
-            d = best[o]
-            if not d <= sr:
-                continue
-            if d < last_d or (d == last_d and o <= last_o):
-                continue
-            if d < d_sel:
-                d_sel = d
-                o_sel = o
+        o_sel, d_sel = _next_nearest(best, nob, sr, last_d, last_o)
         if o_sel < 0:
-            for q in range(SLOT):
-                obs[i + q] = 0.0
-            obs[i] = 1.0
+            _observe_unsensed(obs, i)
             i += SLOT
             continue
         last_d = d_sel
@@ -215,22 +170,10 @@ def _observe_dynamic(env, mo, scene, mv):
         # minus the robot's witness point velocity v_ref + w x (a - p)
         ux -= vxw - w * (row[4] - y)
         uy -= vyw + w * (row[3] - x)
-        obs[i] = row[0] / sr
-        obs[i + 1] = c * row[1] + s * row[2]
-        obs[i + 2] = -s * row[1] + c * row[2]
-        vs = mv.vel_scale
-        obs[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-        obs[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+        _observe_slot(obs, i, row[0], row[1], row[2], ux, uy, c, s, sr, mv.vel_scale)
         i += SLOT
     clear = min(clear, _clearance_cap(params))
-    out = env.out
-    out[O_CLEARANCE] = clear
-    out[O_COST] = max(0.0, params[P_MARGIN] - clear)
-    goal_out = env.goal_out
-    goal_out[0] = x
-    goal_out[1] = y
-    goal_out[2] = state[S_GX]
-    goal_out[3] = state[S_GY]
+    _observe_end(env, params, clear)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -238,17 +181,10 @@ def _dynamic_reset(env, mo, scene, mv):
     """Initialize an episode whose pose and goal are in ``env.state``: clocks at 0, distances, potential, observation."""
     state = env.state
     params = scene.params
-    state[S_VX] = 0.0
-    state[S_VY] = 0.0
-    state[S_W] = 0.0
-    state[S_PATH] = 0.0
-    state[S_FIELD_LAST] = math.sqrt((state[S_GX] - state[S_X]) ** 2 + (state[S_GY] - state[S_Y]) ** 2)
+    _start_state(state)
     cut = _sense_cutoff(params)
     _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
-    _pair_distances_near(
-        env.RW, scene.roff, scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells, state[S_X], state[S_Y],
-        params[P_RADIUS], cut, env.cache, env.near,
-    )  # fmt: skip
+    _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], cut, _pair_cache(env))
     for m in range(mo.clock.shape[0]):
         mo.clock[m] = 0.0
         mo.lim[m] = cut
@@ -279,9 +215,7 @@ def _dynamic_step(action, env, mo, scene, mv):
     y0 = state[S_Y]
     dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
     t, collided = _move_dynamic(
-        scene.R, scene.roff, params[P_RADIUS], scene.W, scene.woff, scene.part_bounds, scene.grid, scene.grid_cells,
-        _sense_cutoff(params), state, dx, dy, dth, env.cache, env.RW, env.near,
-        mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mo.MW, mo.mwb, mo.mcache, mo.clock, mv.dtau, mo.halt, mo.lim,
+        _robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env), mv, mo,
     )  # fmt: skip
     if collided:
         state[S_VX] = 0.0

@@ -4,12 +4,17 @@
 the same function.  One step of all K robots is one numba call (:func:`_multi_step`):
 dynamics, the joint continuous-collision sweep of :mod:`polyworld.sim.multisweep`, rewards
 and every robot's observation.
+
+The kernels take two named bundles, as :mod:`polyworld.envs._kernels` does (its docstring
+says why Python hands them over as plain tuples): :class:`MultiScene`, what the robots of
+one configuration share, and :class:`Robots`, one environment's arrays of its K robots.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -33,6 +38,7 @@ from polyworld.geometry.polygon import pack_parts
 from polyworld.sim.motion import (  # fmt: skip
     ACTION_DIM,
     DYNAMICS,
+    PairCache,
     _displacement,
     _pair_distances_near,
     _place,
@@ -41,20 +47,44 @@ from polyworld.sim.motion import (  # fmt: skip
     slots_for,
     world_grid,
 )
-from polyworld.sim.multisweep import _move_robots, _robot_pairs
+from polyworld.sim.multisweep import Fleet, _move_robots, _robot_pairs
 from polyworld.sim.world import World, resolve_world
+
+from ._kernels import (  # fmt: skip
+    N_OBS_GOAL,
+    N_OBS_VEL,
+    N_STATE,
+    P_CUTOFF,
+    P_DT,
+    P_RADIUS,
+    P_SENSOR_R,
+    P_SUCCESS_R,
+    P_VEL_SCALE,
+    P_VMAX,
+    P_W_PROGRESS,
+    P_WMAX,
+    S_GX,
+    S_GY,
+    S_PHI,
+    S_VX,
+    S_VY,
+    S_W,
+    SLOT,
+    _next_nearest,
+    _observe_goal,
+    _observe_slot,
+    _observe_unsensed,
+    _observe_velocity,
+    _reward,
+    _robot_parts,
+    _world_parts,
+)
+from ._scene import shared_params
 
 __all__ = ["MultiNavigateEnv", "parallel_env", "TASKS"]
 
-#: Entries per sensed obstacle or robot: distance, direction (2), relative velocity (2).
-SLOT = 5
-#: Per-robot state columns.
-X_GX, X_GY, X_VX, X_VY, X_W, X_PHI = 0, 1, 2, 3, 4, 5
-N_ST = 6
-#: Parameters (the kernel reads them from one float64 array).
-Q_DT, Q_VMAX, Q_WMAX, Q_RADIUS, Q_SUCCESS_R, Q_W_PROGRESS, Q_W_CLEAR, Q_MARGIN = 0, 1, 2, 3, 4, 5, 6, 7
-Q_W_COLLIDE, Q_BONUS, Q_GAMMA, Q_W_TIME, Q_SENSOR_R, Q_GOAL_SCALE, Q_VEL_SCALE, Q_CUTOFF = 8, 9, 10, 11, 12, 13, 14, 15
-N_Q = 16
+# Each robot's state and the settings are laid out as one Navigate environment's (polyworld.envs._kernels: S_*, the
+# pose columns unused, the poses being in Robots.X; P_*, with P_VEL_SCALE and P_CUTOFF), and so is each observation.
 #: Preset tasks (``task=``): "swap" puts the robots on a circle of radius 3.5 about the
 #: centre of the empty 10 x 10 world, facing the centre, each with the diametrically
 #: opposite point as its goal.
@@ -64,20 +94,89 @@ SWAP_RADIUS = 3.5
 DRAW_TRIES = 1000
 
 
-# ------------------------------------------------------------------------------ kernels
-@kernel(numpy_errors=True, allocates=False)
-def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear):
-    """Every robot's observation into ``obs[k]`` (the Observation Space table) and its clearance into ``clear[k]``.
+# ------------------------------------------------------------------------------ bundles
+class MultiScene(NamedTuple):
+    """What the robots of one configuration share; the kernels only read it."""
 
-    ``caches[k]`` / ``nears[k]`` hold robot k's static pair rows in slots, ``rr`` / ``near`` the robot pairs
-    (:func:`polyworld.sim.multisweep._robot_pairs`), all at the current poses ``X``.
-    ``best`` / ``bestp`` are scratch of ``max(nob, N)`` entries.
+    #: float64 (N_Q,): the ``P_*`` settings (:mod:`polyworld.envs._kernels`)
+    params: np.ndarray
+    #: dynamics model (:data:`polyworld.sim.motion.DYNAMICS` code)
+    dynamics: int
+    #: the robot's convex parts (local frame) and their offsets
+    R: np.ndarray
+    roff: np.ndarray
+    #: the world's convex parts, offsets, broad-phase bounds, part grid (as :class:`polyworld.envs._kernels.Scene`'s)
+    W: np.ndarray
+    woff: np.ndarray
+    part_bounds: np.ndarray
+    grid: np.ndarray
+    grid_cells: np.ndarray
+    #: each world part's obstacle, and the number of obstacles
+    owner: np.ndarray
+    nob: int
+    #: obstacles and robots reported in each observation
+    k_obs: int
+    k_rob: int
+
+
+class Robots(NamedTuple):
+    """One environment's arrays of its K robots (the vector environment's: the same with a leading axis)."""
+
+    #: float64 (K, 3): poses; (K, N_STATE): the ``S_*`` state; (K, 3): the step's displacements
+    X: np.ndarray
+    S: np.ndarray
+    D: np.ndarray
+    #: bool (K,): which robots are bodies
+    alive: np.ndarray
+    #: the sweep's arrays: placements, pair caches, fractions performed, collisions
+    fleet: Fleet
+    #: float32 (K, D): the observations
+    obs: np.ndarray
+    #: scratch of the observation: ``max(nob, K)`` distances and pair codes
+    best: np.ndarray
+    bestp: np.ndarray
+    #: float64 (K,): clearances; rewards; bool (K,): successes
+    clear: np.ndarray
+    rew: np.ndarray
+    succ: np.ndarray
+
+
+# ------------------------------------------------------------------------------ kernels
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _named_robots(robots):
+    """A :class:`Robots` bundle handed over as plain nested tuples, named (its :class:`~polyworld.sim.multisweep.Fleet` too)."""
+    X, S, D, alive, fleet, obs, best, bestp, clear, rew, succ = robots
+    return Robots(X, S, D, alive, Fleet(*fleet), obs, best, bestp, clear, rew, succ)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _robots_row(robots, i):
+    """Environment ``i``'s :class:`Robots` of the vector environment's batched ones."""
+    r = robots
+    f = r.fleet
+    fleet = Fleet(f.RWs[i], f.caches[i], f.nears[i], f.rr[i], f.near[i], f.tr[i], f.coll[i], f.X0[i])
+    return Robots(
+        X=r.X[i], S=r.S[i], D=r.D[i], alive=r.alive[i], fleet=fleet, obs=r.obs[i], best=r.best[i], bestp=r.bestp[i],
+        clear=r.clear[i], rew=r.rew[i], succ=r.succ[i],
+    )  # fmt: skip
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_observe(scene, env):
+    """Every robot's observation into ``env.obs[k]`` (the Observation Space table) and its clearance into ``env.clear[k]``.
+
+    ``env.caches[k]`` / ``env.nears[k]`` hold robot k's static pair rows in slots, ``env.rr`` /
+    ``env.near`` the robot pairs (:func:`polyworld.sim.multisweep._robot_pairs`), all at the
+    current poses ``env.X``.  ``env.best`` / ``env.bestp`` are scratch of ``max(nob, N)`` entries.
     """
+    X, S, obs, best, bestp, clear = env.X, env.S, env.obs, env.best, env.bestp, env.clear
+    caches, nears, rr, near = env.fleet.caches, env.fleet.nears, env.fleet.rr, env.fleet.near
+    prm, owner, nob, k_obs, k_rob = scene.params, scene.owner, scene.nob, scene.k_obs, scene.k_rob
     N = X.shape[0]
     Ms = nears.shape[1] - 1
     nrr = rr.shape[2]
-    sr = prm[Q_SENSOR_R]
-    vs = prm[Q_VEL_SCALE]
+    sr = prm[P_SENSOR_R]
+    vs = prm[P_VEL_SCALE]
     for k in range(N):
         o = obs[k]
         x = X[k, 0]
@@ -85,26 +184,11 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
         th = X[k, 2]
         c = math.cos(th)
         s = math.sin(th)
-        ex = S[k, X_GX] - x
-        ey = S[k, X_GY] - y
-        lx = c * ex + s * ey
-        ly = -s * ex + c * ey
-        o[0] = lx / prm[Q_GOAL_SCALE]
-        o[1] = ly / prm[Q_GOAL_SCALE]
-        dg = math.sqrt(lx * lx + ly * ly)
-        if dg > 0.0:
-            o[2] = lx / dg
-            o[3] = ly / dg
-        else:
-            o[2] = 1.0
-            o[3] = 0.0
-        o[4] = min(dg, sr) / sr
-        o[5] = S[k, X_VX] / prm[Q_VMAX]
-        o[6] = S[k, X_VY] / prm[Q_VMAX]
-        o[7] = S[k, X_W] / prm[Q_WMAX]
-        vxw = c * S[k, X_VX] - s * S[k, X_VY]
-        vyw = s * S[k, X_VX] + c * S[k, X_VY]
-        w = S[k, X_W]
+        _observe_goal(o, S[k], prm, x, y, c, s)
+        _observe_velocity(o, N_OBS_GOAL, S[k], prm)
+        vxw = c * S[k, S_VX] - s * S[k, S_VY]
+        vyw = s * S[k, S_VX] + c * S[k, S_VY]
+        w = S[k, S_W]
         cl = np.inf
         # ---- static obstacles: each one's nearest part pair
         cache = caches[k]
@@ -121,21 +205,11 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
             if d < best[q]:
                 best[q] = d
                 bestp[q] = p
-        i = 8
+        i = N_OBS_GOAL + N_OBS_VEL
         last_d = -np.inf
         last_q = -1
         for _m in range(k_obs):
-            q_sel = -1
-            d_sel = np.inf
-            for q in range(nob):
-                d = best[q]
-                if not d <= sr or d < last_d or (d == last_d and q <= last_q):
-                    continue
-                if d < d_sel:
-                    d_sel = d
-                    q_sel = q
-            for z in range(SLOT):
-                o[i + z] = 0.0
+            q_sel, d_sel = _next_nearest(best, nob, sr, last_d, last_q)
             if q_sel >= 0:
                 last_d = d_sel
                 last_q = q_sel
@@ -143,13 +217,9 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
                 # a static point's velocity (0) minus the robot's witness point's v + w x (a - p)
                 ux = -(vxw - w * (row[4] - y))
                 uy = -(vyw + w * (row[3] - x))
-                o[i] = row[0] / sr
-                o[i + 1] = c * row[1] + s * row[2]
-                o[i + 2] = -s * row[1] + c * row[2]
-                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+                _observe_slot(o, i, row[0], row[1], row[2], ux, uy, c, s, sr, vs)
             else:
-                o[i] = 1.0
+                _observe_unsensed(o, i)
             i += SLOT
         # ---- other robots: each one's nearest part pair (rows of a < b seen from either side)
         for b in range(N):
@@ -173,17 +243,7 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
         last_d = -np.inf
         last_q = -1
         for _m in range(k_rob):
-            q_sel = -1
-            d_sel = np.inf
-            for b in range(N):
-                d = best[b]
-                if not d <= sr or d < last_d or (d == last_d and b <= last_q):
-                    continue
-                if d < d_sel:
-                    d_sel = d
-                    q_sel = b
-            for z in range(SLOT):
-                o[i + z] = 0.0
+            q_sel, d_sel = _next_nearest(best, N, sr, last_d, last_q)
             if q_sel >= 0:
                 last_d = d_sel
                 last_q = q_sel
@@ -198,96 +258,106 @@ def _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob,
                     mx, my, ox, oy = row[5], row[6], row[3], row[4]
                 cb = math.cos(X[b, 2])
                 sb = math.sin(X[b, 2])
-                vbx = cb * S[b, X_VX] - sb * S[b, X_VY]
-                vby = sb * S[b, X_VX] + cb * S[b, X_VY]
-                wb = S[b, X_W]
+                vbx = cb * S[b, S_VX] - sb * S[b, S_VY]
+                vby = sb * S[b, S_VX] + cb * S[b, S_VY]
+                wb = S[b, S_W]
                 # the other's witness point velocity minus mine (each v + w x (point - reference))
                 ux = (vbx - wb * (oy - X[b, 1])) - (vxw - w * (my - y))
                 uy = (vby + wb * (ox - X[b, 0])) - (vyw + w * (mx - x))
-                o[i] = row[0] / sr
-                o[i + 1] = c * nx + s * ny
-                o[i + 2] = -s * nx + c * ny
-                o[i + 3] = min(1.0, max(-1.0, (c * ux + s * uy) / vs))
-                o[i + 4] = min(1.0, max(-1.0, (-s * ux + c * uy) / vs))
+                _observe_slot(o, i, row[0], nx, ny, ux, uy, c, s, sr, vs)
             else:
-                o[i] = 1.0
+                _observe_unsensed(o, i)
             i += SLOT
 
-
 @kernel(numpy_errors=True, allocates=False)
-def _multi_step(A, active, dynamics, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, D, alive,
-                RWs, caches, nears, rr, near, tr, coll, X0, obs, best, bestp, clear, rew, succ):  # fmt: skip
+def _multi_step(A, active, scene, env):
     """One step of every robot: dynamics, the joint sweep, rewards (NavigateEnv's terms), observations.
 
     ``A[k]`` is robot k's action, already in [-1, 1]; a robot not ``active`` (its episode
-    ended) stays where it is, a body at rest, with reward 0.
+    ended) stays where it is, a body at rest, with reward 0.  ``scene`` and ``env`` are
+    :class:`MultiScene` and :class:`Robots` (named tuples, as the kernels pass them; Python
+    calls :func:`_multi_step_plain`).
     """
+    prm = scene.params
+    X, S, D, alive, coll, clear, rew, succ = env.X, env.S, env.D, env.alive, env.fleet.coll, env.clear, env.rew, env.succ
     N = X.shape[0]
-    dt = prm[Q_DT]
+    dt = prm[P_DT]
     for k in range(N):
         D[k, 0] = 0.0
         D[k, 1] = 0.0
         D[k, 2] = 0.0
         if active[k]:
-            vx, vy, w = _velocity3(A[k], dynamics, prm[Q_VMAX], prm[Q_WMAX])
-            S[k, X_VX] = vx
-            S[k, X_VY] = vy
-            S[k, X_W] = w
+            vx, vy, w = _velocity3(A[k], scene.dynamics, prm[P_VMAX], prm[P_WMAX])
+            S[k, S_VX] = vx
+            S[k, S_VY] = vy
+            S[k, S_W] = w
             dx, dy, dth = _displacement(X[k, 2], vx, vy, w, dt)
             D[k, 0] = dx
             D[k, 1] = dy
             D[k, 2] = dth
         else:
-            S[k, X_VX] = 0.0
-            S[k, X_VY] = 0.0
-            S[k, X_W] = 0.0
-    _move_robots(R, roff, prm[Q_RADIUS], W, woff, wb, grid, gcells, prm[Q_CUTOFF], X, D, alive, RWs, caches, nears, rr,
-                 near, tr, coll, X0)  # fmt: skip
+            S[k, S_VX] = 0.0
+            S[k, S_VY] = 0.0
+            S[k, S_W] = 0.0
+    _move_robots(_robot_parts(scene), _world_parts(scene), prm[P_CUTOFF], X, D, alive, env.fleet)
     for k in range(N):
         if coll[k]:
-            S[k, X_VX] = 0.0
-            S[k, X_VY] = 0.0
-            S[k, X_W] = 0.0
-    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+            S[k, S_VX] = 0.0
+            S[k, S_VY] = 0.0
+            S[k, S_W] = 0.0
+    _multi_observe(scene, env)
     for k in range(N):
         rew[k] = 0.0
         succ[k] = False
         if not active[k]:
             continue
-        ex = S[k, X_GX] - X[k, 0]
-        ey = S[k, X_GY] - X[k, 1]
+        ex = S[k, S_GX] - X[k, 0]
+        ey = S[k, S_GY] - X[k, 1]
         de = math.sqrt(ex * ex + ey * ey)
-        success = de <= prm[Q_SUCCESS_R]
-        phi = 0.0 if success else -prm[Q_W_PROGRESS] * de
-        r = prm[Q_GAMMA] * phi - S[k, X_PHI]
-        margin = prm[Q_MARGIN]
-        if margin > 0.0 and clear[k] < margin:
-            r -= prm[Q_W_CLEAR] * (margin - clear[k]) / margin
-        if coll[k]:
-            r -= prm[Q_W_COLLIDE]
-        if success:
-            r += prm[Q_BONUS]
-        r -= prm[Q_W_TIME]
-        S[k, X_PHI] = phi
-        rew[k] = r
+        success = de <= prm[P_SUCCESS_R]
+        phi = 0.0 if success else -prm[P_W_PROGRESS] * de
+        rew[k] = _reward(S[k], prm, phi, clear[k], coll[k], success)
         succ[k] = success
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, k_obs, k_rob, X, S, alive, RWs, caches, nears, rr,
-                 near, obs, best, bestp, clear):  # fmt: skip
-    """Distances, potentials and observations of a new episode whose poses are in ``X`` and goals in ``S``."""
+def _multi_reset(scene, env):
+    """Distances, potentials and observations of a new episode whose poses are in ``env.X`` and goals in ``env.S``.
+
+    ``scene`` and ``env`` are :class:`MultiScene` and :class:`Robots` (named; Python calls
+    :func:`_multi_reset_plain`).
+    """
+    prm = scene.params
+    X, S, fleet = env.X, env.S, env.fleet
+    RWs = fleet.RWs
+    robot = _robot_parts(scene)
+    world = _world_parts(scene)
     N = X.shape[0]
     for k in range(N):
-        S[k, X_VX] = 0.0
-        S[k, X_VY] = 0.0
-        S[k, X_W] = 0.0
-        S[k, X_PHI] = -prm[Q_W_PROGRESS] * math.sqrt((S[k, X_GX] - X[k, 0]) ** 2 + (S[k, X_GY] - X[k, 1]) ** 2)
-        _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-        _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], prm[Q_RADIUS], prm[Q_CUTOFF],
-                             caches[k], nears[k])  # fmt: skip
-    _robot_pairs(RWs, roff, prm[Q_RADIUS], X, alive, prm[Q_CUTOFF], rr, near)
-    _multi_observe(X, S, caches, nears, rr, near, owner, nob, prm, k_obs, k_rob, obs, best, bestp, clear)
+        S[k, S_VX] = 0.0
+        S[k, S_VY] = 0.0
+        S[k, S_W] = 0.0
+        S[k, S_PHI] = -prm[P_W_PROGRESS] * math.sqrt((S[k, S_GX] - X[k, 0]) ** 2 + (S[k, S_GY] - X[k, 1]) ** 2)
+        _place(scene.R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+        _pair_distances_near(robot, world, X[k, 0], X[k, 1], prm[P_CUTOFF], PairCache(fleet.caches[k], fleet.nears[k], RWs[k]))
+    _robot_pairs(RWs, scene.roff, prm[P_RADIUS], X, env.alive, prm[P_CUTOFF], fleet.rr, fleet.near)
+    _multi_observe(scene, env)
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_step_plain(A, active, scene, env):
+    """:func:`_multi_step` called from Python, the bundles as plain tuples.
+
+    The bundles are named here, so :func:`_multi_step` is compiled once, for the named
+    bundles the vector environment's kernel passes too.
+    """
+    _multi_step(A, active, MultiScene(*scene), _named_robots(env))
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _multi_reset_plain(scene, env):
+    """:func:`_multi_reset` called from Python, the bundles as plain tuples (named here, as :func:`_multi_step_plain`)."""
+    _multi_reset(MultiScene(*scene), _named_robots(env))
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -404,6 +474,15 @@ def _draw_tasks(u, draw_starts, draw_goals, bounds, radius, gap, min_goal, goal_
         if not found:
             return -2 - K - k
     return j
+
+
+def _finite_array(value, shape):
+    """``value`` as a float64 array if it is one of ``shape`` with finite entries, else None."""
+    try:
+        A = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return A if A.shape == shape and np.all(np.isfinite(A)) else None
 
 
 def draw_tasks(rng, env, Q, G, draw_starts=True, draw_goals=True) -> None:
@@ -611,27 +690,25 @@ class MultiNavigateEnv(ParallelEnv):
         nr = self._roff.shape[0] - 1
         b = w.bounds
         reach = dt * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
-        prm = np.zeros(N_Q)
-        prm[Q_DT], prm[Q_VMAX], prm[Q_WMAX], prm[Q_RADIUS] = dt, max_speed, max_turn_rate, self._radius
-        prm[Q_SUCCESS_R], prm[Q_W_PROGRESS], prm[Q_W_CLEAR], prm[Q_MARGIN] = (
-            success_radius, progress_weight, clearance_weight, clearance_margin,
+        prm = shared_params(
+            self._radius, b, dt=dt, max_speed=max_speed, max_turn_rate=max_turn_rate, success_radius=success_radius,
+            progress_weight=progress_weight, clearance_weight=clearance_weight, clearance_margin=clearance_margin,
+            collision_penalty=collision_penalty, success_bonus=success_bonus, gamma=gamma, time_penalty=time_penalty,
+            sensor_range=sensor_range,
         )  # fmt: skip
-        prm[Q_W_COLLIDE], prm[Q_BONUS], prm[Q_GAMMA], prm[Q_W_TIME] = collision_penalty, success_bonus, gamma, time_penalty
-        prm[Q_SENSOR_R] = sensor_range
-        prm[Q_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * self._radius
-        prm[Q_VEL_SCALE] = 2.0 * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
+        prm[P_VEL_SCALE] = 2.0 * (math.sqrt(2.0) * max_speed + self._radius * max_turn_rate)
         # exact distances within the sensor range, the clearance margin and any step's reach (both robots')
-        prm[Q_CUTOFF] = max(sensor_range, clearance_margin, 2.0 * reach + 4.0 * CONTACT_SKIN)
+        prm[P_CUTOFF] = max(sensor_range, clearance_margin, 2.0 * reach + 4.0 * CONTACT_SKIN)
         self._prm = prm
         self._dyn = DYNAMICS[dynamics]
         self._X = np.zeros((N, 3))
-        self._S = np.zeros((N, N_ST))
+        self._S = np.zeros((N, N_STATE))
         self._D = np.zeros((N, 3))
         self._X0 = np.zeros((N, 3))
         self._alive = np.ones(N, dtype=np.bool_)
         self._active = np.zeros(N, dtype=np.bool_)
         self._RWs = np.zeros((N,) + self._R.shape)
-        Ms = slots_for(self._grid, self._gcells, self._radius, float(prm[Q_CUTOFF]))
+        Ms = slots_for(self._grid, self._gcells, self._radius, float(prm[P_CUTOFF]))
         self._caches = np.zeros((N, nr * Ms, 7))
         self._nears = np.zeros((N, Ms + 1), dtype=np.int64)
         self._rr = np.zeros((N, N, nr * nr, 7))
@@ -667,9 +744,16 @@ class MultiNavigateEnv(ParallelEnv):
     def action_space(self, agent):
         return self._act_space
 
-    def _kernel_args(self):
-        return (self._prm, self._R, self._roff, self._W, self._woff, self._wb, self._grid, self._gcells, self._owner,
-                self._nob, self.k_obstacles, self.k_robots)  # fmt: skip
+    def _scene(self):
+        """The :class:`MultiScene` bundle, a plain tuple (:mod:`polyworld.envs._kernels` says why)."""
+        return (self._prm, self._dyn, self._R, self._roff, self._W, self._woff, self._wb, self._grid, self._gcells,
+                self._owner, self._nob, self.k_obstacles, self.k_robots)  # fmt: skip
+
+    def _robots(self):
+        """The :class:`Robots` bundle of this environment's arrays, a plain tuple."""
+        fleet = (self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll, self._X0)
+        return (self._X, self._S, self._D, self._alive, fleet, self._obs, self._best, self._bestp, self._clear, self._rew,
+                self._succ)  # fmt: skip
 
     def reset(self, seed=None, options=None):
         """Start an episode of every robot: ``options={"starts": (K, 3), "goals": (K, 2)}`` or drawn ones (Starting State).
@@ -689,13 +773,11 @@ class MultiNavigateEnv(ParallelEnv):
         self._X[:] = starts
         self._X[:, 2] = np.arctan2(np.sin(starts[:, 2]), np.cos(starts[:, 2]))
         self._S[:] = 0.0
-        self._S[:, X_GX] = goals[:, 0]
-        self._S[:, X_GY] = goals[:, 1]
+        self._S[:, S_GX] = goals[:, 0]
+        self._S[:, S_GY] = goals[:, 1]
         self._active[:] = True
         self._steps = 0
-        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
-        _multi_reset(prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S, self._alive, self._RWs,
-                     self._caches, self._nears, self._rr, self._near, self._obs, self._best, self._bestp, self._clear)  # fmt: skip
+        _multi_reset_plain(self._scene(), self._robots())
         self.agents = list(self.possible_agents)
         obs = {a: self._obs[k].copy() for k, a in enumerate(self.possible_agents)}
         infos = {a: self._info(k, False) for k, a in enumerate(self.possible_agents)}
@@ -720,10 +802,7 @@ class MultiNavigateEnv(ParallelEnv):
         for k, a in enumerate(self.possible_agents):
             if act[k] and a not in actions:
                 self._A[k] = 0.0  # an agent without an action stands still
-        prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr = self._kernel_args()
-        _multi_step(self._A, act, self._dyn, prm, R, roff, W, woff, wb, grid, gcells, owner, nob, ko, kr, self._X, self._S,
-                    self._D, self._alive, self._RWs, self._caches, self._nears, self._rr, self._near, self._tr, self._coll,
-                    self._X0, self._obs, self._best, self._bestp, self._clear, self._rew, self._succ)  # fmt: skip
+        _multi_step_plain(self._A, act, self._scene(), self._robots())
         self._steps += 1
         trunc_all = self._steps >= self.max_steps
         obs, rew, term, trunc, infos = {}, {}, {}, {}, {}
@@ -741,7 +820,7 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _info(self, k, collided):
         """Robot k's info: success, collision, goal distance, clearance, and ``t``: the fraction of its step performed."""
-        g = self._S[k, X_GX : X_GY + 1]
+        g = self._S[k, S_GX : S_GY + 1]
         return {
             "is_success": bool(self._succ[k]) if self._steps else False,
             "collided": collided,
@@ -753,11 +832,8 @@ class MultiNavigateEnv(ParallelEnv):
     # ------------------------------------------------------------------ tasks
     def _check_starts(self, starts):
         N = self.num_robots
-        try:
-            Q = np.array(starts, dtype=np.float64)
-        except (TypeError, ValueError):
-            Q = None
-        if Q is None or Q.shape != (N, 3) or not np.all(np.isfinite(Q)):
+        Q = _finite_array(starts, (N, 3))
+        if Q is None:
             raise ValueError(f"starts (current value: {starts!r}) must be {N} finite poses (x, y, theta)")
         k, j = _start_conflicts(self._R, self._roff, self._radius, self._W, self._woff, Q, np.zeros_like(self._RWs))
         if k >= 0 and j < 0:
@@ -771,11 +847,8 @@ class MultiNavigateEnv(ParallelEnv):
 
     def _check_goals(self, goals):
         N = self.num_robots
-        try:
-            G = np.array(goals, dtype=np.float64)
-        except (TypeError, ValueError):
-            G = None
-        if G is None or G.shape != (N, 2) or not np.all(np.isfinite(G)):
+        G = _finite_array(goals, (N, 2))
+        if G is None:
             raise ValueError(f"goals (current value: {goals!r}) must be {N} finite points (x, y)")
         b = self.world.bounds
         for k in range(N):
@@ -822,7 +895,7 @@ class MultiNavigateEnv(ParallelEnv):
     @property
     def goals(self) -> np.ndarray:
         """Every robot's goal ``(x, y)``, a ``(K, 2)`` copy."""
-        return self._S[:, X_GX : X_GY + 1].copy()
+        return self._S[:, S_GX : S_GY + 1].copy()
 
     def state(self) -> np.ndarray:
         """The global state: poses, goals and last velocities of all robots, flattened (float32)."""
@@ -844,13 +917,13 @@ class MultiNavigateEnv(ParallelEnv):
         if self._renderer is None:
             self._renderer = Renderer(self.world, render_mode="rgb_array")
         rd = self._renderer
-        rd.draw(self._X[0].copy(), goal=self._S[0, X_GX : X_GY + 1].copy())
+        rd.draw(self._X[0].copy(), goal=self._S[0, S_GX : S_GY + 1].copy())
         surf = rd._canvas
         dot = max(2, int(round(min(rd.size) / 200)))
         rad = max(dot + 2, int(round(0.12 * rd.scale)))
         for k in range(self.num_robots):
             col = self.PALETTE[k % len(self.PALETTE)]
-            rd._dot(surf, self._S[k, X_GX : X_GY + 1], rad, col, COLORS["goal_edge"])
+            rd._dot(surf, self._S[k, S_GX : S_GY + 1], rad, col, COLORS["goal_edge"])
         for k in range(self.num_robots):
             col = self.PALETTE[k % len(self.PALETTE)]
             rd._polygon(surf, self._Rpoly.transformed(tuple(self._X[k])).vertices, fill=col, edge=COLORS["robot_edge"])

@@ -44,29 +44,45 @@ however thin or fast the bodies, since each advance is bounded by every pair tha
 meet.  The final configuration is verified with the contact test (seed F.2); were it
 to fail (it cannot, by the bounds, beyond round-off), every robot goes back to its
 start of the step.
+
+The kernels take the robots' shape and the static world as the bundles of
+:mod:`polyworld.sim.motion` (:class:`~polyworld.sim.motion.RobotParts`,
+:class:`~polyworld.sim.motion.WorldParts`) and the K robots' working arrays as one more,
+:class:`Fleet`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
+from polyworld.constants import ADVANCE_MAX_ITERS, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex  # contact test of seed F.2
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import (  # the conservative-advancement core
-    _advance_bound,
-    _closing,
-    _meets_static,
-    _pair_distances_near,
-    _place,
-    _reach,
-    _scan_static,
-    _update_static,
-    _wrap_angle,
-)
+from polyworld.sim import motion as core  # the conservative-advancement core
 
 __all__ = []
+
+
+class Fleet(NamedTuple):
+    """The K robots' working arrays (leading axis: the robot)."""
+
+    #: float64 (K, n, 2): each robot's placed vertices
+    RWs: np.ndarray
+    #: each robot's static pair distances in slots (:class:`polyworld.sim.motion.PairCache`'s ``cache`` and ``near``)
+    caches: np.ndarray
+    nears: np.ndarray
+    #: float64 (K, K, parts^2, 7) and bool (K, K): the robot pairs (:func:`_robot_pairs`)
+    rr: np.ndarray
+    near: np.ndarray
+    #: float64 (K,), bool (K,): the fraction each robot performed, whether it stopped at a contact
+    tr: np.ndarray
+    coll: np.ndarray
+    #: float64 (K, 3): the start poses of the step (scratch of the roll back)
+    X0: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -116,16 +132,20 @@ def _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll):
+def _sweep_robots(robot, world, X, D, alive, fleet):
     """Advance every alive robot ``k`` along ``X[k] + t D[k]`` jointly, to the first contacts (module docstring).
 
-    On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
+    ``robot``, ``world`` and ``fleet`` are the bundles of the module docstring (names below
+    are :class:`Fleet`'s fields).  On entry ``RWs[k]`` holds robot k placed at ``X[k]``, ``caches[k]`` / ``nears[k]`` its
     static pair distances there in slots, as :func:`polyworld.sim.motion._pair_distances_near`
     leaves them (exact within its reach; pair (part i, slot a) at ``i * Ms + a``).
     ``rr`` / ``near`` are scratch (:func:`_robot_pairs`).  On return ``tr[k]`` is the fraction robot k performed,
     ``coll[k]`` whether it stopped at a contact; ``RWs`` holds the robots at their last
     placement.  Returns the number of advances.  A robot not ``alive`` is not a body.
     """
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    RWs, caches, nears, rr, near, tr, coll, _X0 = fleet
     N = X.shape[0]
     nr = roff.shape[0] - 1
     npp = nr * nr
@@ -136,7 +156,7 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
         coll[k] = False
     for k in range(N):
         if alive[k]:
-            Lmax = max(Lmax, _reach(D[k, 0], D[k, 1], D[k, 2], radius))
+            Lmax = max(Lmax, core._reach(D[k, 0], D[k, 1], D[k, 2], radius))
     if Lmax == 0.0:
         return 0
     # candidates of the robot pairs: discs within L_a + L_b + 3 skin (the static ones: cache <= reach)
@@ -144,15 +164,15 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
     for a in range(N):
         for b in range(a + 1, N):
             if near[a, b]:
-                La = _reach(D[a, 0], D[a, 1], D[a, 2], radius)
-                Lb = _reach(D[b, 0], D[b, 1], D[b, 2], radius)
+                La = core._reach(D[a, 0], D[a, 1], D[a, 2], radius)
+                Lb = core._reach(D[b, 0], D[b, 1], D[b, 2], radius)
                 ex = X[a, 0] - X[b, 0]
                 ey = X[a, 1] - X[b, 1]
                 if math.sqrt(ex * ex + ey * ey) - 2.0 * radius > La + Lb + 3.0 * CONTACT_SKIN:
                     near[a, b] = False
     # tr[k] < 0 encodes "still moving" during the loop (set to the fraction when it halts)
     for k in range(N):
-        if alive[k] and _reach(D[k, 0], D[k, 1], D[k, 2], radius) > 0.0:
+        if alive[k] and core._reach(D[k, 0], D[k, 1], D[k, 2], radius) > 0.0:
             tr[k] = -1.0
     t = 0.0
     it = 0
@@ -167,8 +187,8 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
             if tr[k] >= 0.0:
                 continue
             nmov += 1
-            reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
-            s, p = _scan_static(caches[k], nears[k], nr, reach, D[k, 0], D[k, 1], radius, D[k, 2], tau)
+            reach = core._reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+            s, p = core._scan_static(caches[k], nears[k], nr, reach, D[k, 0], D[k, 1], radius, D[k, 2], tau)
             if s < 0.0:  # a contact
                 event = True
                 tr[k] = t
@@ -197,10 +217,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
                     d = row[0]
                     mu = 0.0
                     if ma:
-                        mu += _closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
+                        mu += core._closing(row[1], row[2], D[a, 0], D[a, 1], radius, D[a, 2])
                     if mb:
-                        mu += _closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
-                    s = _advance_bound(d, mu)
+                        mu += core._closing(-row[1], -row[2], D[b, 0], D[b, 1], radius, D[b, 2])
+                    s = core._advance_bound(d, mu)
                     if s < 0.0:  # a contact
                         event = True
                         break
@@ -219,10 +239,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
                     break
         if event:
             continue
-        if tau >= rem:
-            t = 1.0
+        t, outcome = core._advance_to(t, tau, rem, it)
+        if outcome == core.CA_DONE:
             break
-        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        if outcome == core.CA_STALL:
             if it >= ADVANCE_MAX_ITERS or lim_a < 0:
                 for k in range(N):
                     if tr[k] < 0.0:
@@ -237,15 +257,14 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
                     tr[lim_b] = t
                 coll[lim_b] = True
             continue
-        t += tau
         it += 1
         for k in range(N):
             if tr[k] < 0.0:
-                _place(R, X[k, 0] + t * D[k, 0], X[k, 1] + t * D[k, 1], X[k, 2] + t * D[k, 2], RWs[k])
+                core._place(R, X[k, 0] + t * D[k, 0], X[k, 1] + t * D[k, 1], X[k, 2] + t * D[k, 2], RWs[k])
         for k in range(N):
             if tr[k] < 0.0:
-                reach = _reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
-                _update_static(RWs[k], roff, W, woff, caches[k], nears[k], reach)
+                reach = core._reach(D[k, 0], D[k, 1], D[k, 2], radius) + 2.0 * CONTACT_SKIN
+                core._update_static(RWs[k], roff, W, woff, caches[k], nears[k], reach)
         for a in range(N):
             for b in range(a + 1, N):
                 if near[a, b] and (tr[a] < 0.0 or tr[b] < 0.0):
@@ -259,9 +278,10 @@ def _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr,
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive, RWs, caches, nears, rr, near, tr, coll, X0):
+def _move_robots(robot, world, cutoff, X, D, alive, fleet):
     """Move every alive robot ``X[k]`` by ``D[k]`` with joint continuous collision (:func:`_sweep_robots`).
 
+    ``robot``, ``world`` and ``fleet`` as :func:`_sweep_robots` takes them (named or plain tuples).
     ``caches[k]`` / ``nears[k]`` must hold robot k's static pair distances at ``X[k]`` as
     :func:`polyworld.sim.motion._pair_distances_near` leaves them with ``cutoff`` (at least
     every robot's reach) and the world's part grid ``(grid, gcells)``.  On return ``X``
@@ -271,25 +291,28 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
     final configuration is verified with the contact test (seed F.2); were any pair to
     meet, every robot goes back to ``X0`` (its start, copied here) with a collision.
     """
+    robot, world, fleet = core.RobotParts(*robot), core.WorldParts(*world), Fleet(*fleet)
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    RWs, caches, nears, rr, near, tr, coll, X0 = fleet
     N = X.shape[0]
     nr = roff.shape[0] - 1
     for k in range(N):
         for c in range(3):
             X0[k, c] = X[k, c]
         if alive[k]:
-            _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-    _sweep_robots(R, roff, radius, W, woff, X, D, alive, RWs, caches, nears, rr, near, tr, coll)
+            core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+    _sweep_robots(robot, world, X, D, alive, fleet)
     for k in range(N):
         if alive[k]:
             for c in range(3):
                 X[k, c] = X0[k, c] + tr[k] * D[k, c]
-            _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-            _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
-                                 nears[k])
+            core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+            core._pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, core.PairCache(caches[k], nears[k], RWs[k]))
     _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     bad = False
     for k in range(N):
-        if alive[k] and _meets_static(RWs[k], roff, W, woff, caches[k], nears[k], cutoff):
+        if alive[k] and core._meets_static(RWs[k], roff, W, woff, caches[k], nears[k], cutoff):
             bad = True
     for a in range(N):
         for b in range(a + 1, N):
@@ -306,10 +329,9 @@ def _move_robots(R, roff, radius, W, woff, wb, grid, gcells, cutoff, X, D, alive
                 tr[k] = 0.0
                 for c in range(3):
                     X[k, c] = X0[k, c]
-                _place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
-                _pair_distances_near(RWs[k], roff, W, woff, wb, grid, gcells, X[k, 0], X[k, 1], radius, cutoff, caches[k],
-                                 nears[k])
+                core._place(R, X[k, 0], X[k, 1], X[k, 2], RWs[k])
+                core._pair_distances_near(robot, world, X[k, 0], X[k, 1], cutoff, core.PairCache(caches[k], nears[k], RWs[k]))
         _robot_pairs(RWs, roff, radius, X, alive, cutoff, rr, near)
     for k in range(N):
-        X[k, 2] = _wrap_angle(X[k, 2])
+        X[k, 2] = core._wrap_angle(X[k, 2])
     return bad

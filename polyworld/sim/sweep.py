@@ -53,6 +53,14 @@ advance below ``ADVANCE_MIN_STEP`` halts the bodies of the pair that limits it;
 the robot, because every pair involves it.  The final configuration is verified by
 the contact test (seed F.2); were it to fail (it cannot, by the bound, beyond
 round-off), the caller puts every body back at the start of the step.
+
+The kernels take the robot, the static world and its pair cache as the bundles of
+:mod:`polyworld.sim.motion` (:class:`~polyworld.sim.motion.RobotParts`,
+:class:`~polyworld.sim.motion.WorldParts`, :class:`~polyworld.sim.motion.PairCache`) and the
+moving obstacles as two more: :class:`Movers` (shared, read only) and :class:`Motion`
+(one environment's clocks, placements, pair cache and scratch).  Their fields ``first_id``,
+``vel_scale``, ``horizon``, ``best`` and ``bestp`` serve the observation of
+:mod:`polyworld.envs._dynamic`; the sweep reads the others.
 """
 
 from __future__ import annotations
@@ -66,22 +74,47 @@ from polyworld._numba import kernel
 from polyworld.constants import ADVANCE_MAX_ITERS, ADVANCE_MIN_STEP, CONTACT_SKIN
 from polyworld.geometry.contact import _intersects_convex
 from polyworld.geometry.gjk import _gjk2d_range  # GJK distance of seed F.5
-from polyworld.sim.motion import (  # the conservative-advancement core
-    _advance_bound,
-    _closing,
-    _far,
-    _meets_static,
-    _pair_distances_near,
-    _pair_gjk,
-    _place,
-    _reach,
-    _scan_static,
-    _update_static,
-    _wrap_angle,
-)
+from polyworld.sim import motion as core  # the conservative-advancement core
 from polyworld.sim.moving import M_VMAX, _mover_closing, _place_mover
 
 __all__ = ["advance_moving", "MovingAdvanceResult", "time_of_contact"]
+
+
+class Movers(NamedTuple):
+    """The moving obstacles of a world (:func:`polyworld.sim.moving.pack_moving`); the kernels only read them."""
+
+    #: the obstacles' convex parts in their local frames, part offsets, owning obstacle
+    ML: np.ndarray
+    moff: np.ndarray
+    mowner: np.ndarray
+    #: trajectories (``polyworld.sim.moving.M_*`` rows) and the patrols' waypoints
+    MP: np.ndarray
+    WP: np.ndarray
+    #: obstacle index of moving obstacle 0 in an observation (static obstacles and walls come first)
+    first_id: int
+    #: relative speeds in an observation are divided by this (robot point speed plus the fastest obstacle's)
+    vel_scale: float
+    #: seconds of script per step (dt) and a start's clearance horizon in seconds
+    dtau: float
+    horizon: float
+
+
+class Motion(NamedTuple):
+    """One environment's moving-obstacle arrays (a vector environment's: a leading axis of environments)."""
+
+    #: float64 (M,): each obstacle's script time
+    clock: np.ndarray
+    #: float64 like Movers.ML: the parts placed at ``clock``; their broad-phase bounds (7 per part)
+    MW: np.ndarray
+    mwb: np.ndarray
+    #: float64 (robot parts x moving parts, 7): pair distances at the current configuration (inf beyond the cutoff)
+    mcache: np.ndarray
+    #: float64 (M,) scratch of the sweep: halt fractions, broad-phase limits
+    halt: np.ndarray
+    lim: np.ndarray
+    #: scratch of an observation: each obstacle's nearest pair (float distance, int pair code)
+    best: np.ndarray
+    bestp: np.ndarray
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -95,38 +128,43 @@ def _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache):
     KM = moff.shape[0] - 1
     for j in range(KM):
         m = mowner[j]
-        if _far(mwb, j, x, y, radius, lim[m] + CONTACT_SKIN):
+        if core._far(mwb, j, x, y, radius, lim[m] + CONTACT_SKIN):
             for i in range(nr):
                 mcache[i * KM + j, 0] = np.inf
         else:
             for i in range(nr):
-                _pair_gjk(RW, roff, MW, moff, i, j, i * KM + j, mcache)
+                core._pair_gjk(RW, roff, MW, moff, i, j, i * KM + j, mcache)
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
-           x, y, th, dx, dy, dth, halt, lim):  # fmt: skip
+def _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth):
     """Advance the robot along ``q0 + t (dx, dy, dth)`` and the moving obstacles along their scripts, jointly.
 
-    ``t`` in [0, 1] is the fraction of the step; moving obstacle ``m``'s script time is
-    ``clock[m] + t dtau`` while it moves.  On entry ``RW`` holds the robot placed at
-    ``q0``, ``cache`` / ``near`` the static pair distances there in slots, as
-    :func:`polyworld.sim.motion._pair_distances_near` leaves them (exact for every pair within
-    the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` / ``mwb`` the moving
-    parts placed at ``clock`` and their bounds; ``mcache`` (robot parts x moving parts,
-    7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
+    ``robot``, ``world``, ``pc``, ``mv`` and ``mo`` are the bundles of the module docstring
+    (names below are their fields).  ``t`` in [0, 1] is the fraction of the step; moving
+    obstacle ``m``'s script time is ``clock[m] + t dtau`` while it moves (``dtau = mv.dtau``).  On entry ``RW``
+    holds the robot placed at ``q0``, ``cache`` / ``near`` the static pair distances there
+    in slots, as :func:`polyworld.sim.motion._pair_distances_near` leaves them (exact for
+    every pair within the robot's reach ``|dp| + radius |dth| + 2 CONTACT_SKIN``), ``MW`` /
+    ``mwb`` the moving parts placed at ``clock`` and their bounds; ``mcache`` (robot parts
+    x moving parts, 7), ``halt`` (M, float) and ``lim`` (M, float) are scratch.
 
     Returns ``(t_robot, collided, iterations)``; ``halt[m]`` is the fraction at which
     obstacle ``m`` stopped (1: it ran the whole step).  On return ``RW``, ``MW`` and
     ``mwb`` hold the final placements; ``cache`` / ``mcache`` the candidates'
     distances at the last iterate (others stale).  See the module docstring.
     """
+    R, roff, radius = robot
+    W, woff = world.W, world.woff
+    cache, near, RW = pc
+    ML, moff, mowner, MP, WP, dtau = mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mv.dtau
+    clock, MW, mwb, mcache, halt, lim = mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim
     M = MP.shape[0]
     nr = roff.shape[0] - 1
     Ms = near.shape[0] - 1  # static slots: pair (i, slot a) at i * Ms + a, slots a < near[0] in use
     ns = near[0]
     KM = moff.shape[0] - 1
-    Lr = _reach(dx, dy, dth, radius)
+    Lr = core._reach(dx, dy, dth, radius)
     reach = Lr + 2.0 * CONTACT_SKIN
     for m in range(M):
         halt[m] = 1.0
@@ -163,7 +201,7 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
         lim_p = -1
         event = False
         if robot_moves:
-            s, p = _scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau)
+            s, p = core._scan_static(cache, near, nr, reach, dx, dy, radius, dth, tau)
             if s < 0.0:  # a contact
                 robot_moves = False
                 tr = t
@@ -185,7 +223,7 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
             ny = mcache[p, 2]
             mu = 0.0
             if robot_moves:
-                mu += _closing(nx, ny, dx, dy, radius, dth)
+                mu += core._closing(nx, ny, dx, dy, radius, dth)
             if on_m:
                 mu += dtau * _mover_closing(MP, WP, m, clock[m] + t * dtau, clock[m] + dtau, nx, ny)
             if d <= 0.0 or (mu > 0.0 and d <= 2.0 * CONTACT_SKIN):
@@ -209,10 +247,10 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
             continue
         if not robot_moves and active == 0:
             break
-        if tau >= rem:
-            t = 1.0
+        t, outcome = core._advance_to(t, tau, rem, it)
+        if outcome == core.CA_DONE:
             break
-        if tau < ADVANCE_MIN_STEP or it >= ADVANCE_MAX_ITERS:
+        if outcome == core.CA_STALL:
             collided = True
             if it >= ADVANCE_MAX_ITERS or lim_kind < 0:
                 if robot_moves:
@@ -232,20 +270,19 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
                     halt[m] = t
                     active -= 1
             continue
-        t += tau
         it += 1
         if robot_moves:
-            _place(R, x + t * dx, y + t * dy, th + t * dth, RW)
+            core._place(R, x + t * dx, y + t * dy, th + t * dth, RW)
         for m in range(M):
             if halt[m] == 1.0:
                 _place_mover(ML, moff, MP, WP, m, clock[m] + t * dtau, MW, mwb)
         if robot_moves:
-            _update_static(RW, roff, W, woff, cache, near, reach)
+            core._update_static(RW, roff, W, woff, cache, near, reach)
         for p in range(nr * KM):
             if mcache[p, 0] < np.inf:
                 m = mowner[p % KM]
                 if robot_moves or halt[m] == 1.0:
-                    _pair_gjk(RW, roff, MW, moff, p // KM, p % KM, p, mcache)
+                    core._pair_gjk(RW, roff, MW, moff, p // KM, p % KM, p, mcache)
     if robot_moves:
         tr = t
     if rest:
@@ -254,13 +291,13 @@ def _sweep(R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, 
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx, dy, dth, cache, RW, near,
-                  ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau, halt, lim):  # fmt: skip
-    """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``dtau`` seconds of script.
+def _move_dynamic(robot, world, cutoff, state, dx, dy, dth, pc, mv, mo):
+    """Step the robot at ``state[0:3]`` by ``(dx, dy, dth)`` and the moving obstacles by ``mv.dtau`` seconds of script.
 
-    :func:`_sweep`, then every body placed at its final configuration: the robot at
-    ``q(t)`` (``state[0:3]`` updated, angle wrapped), obstacle ``m`` at ``clock[m] +
-    halt[m] dtau`` (``clock`` updated).  ``cache`` must hold the static pair distances
+    The bundles as :func:`_sweep` takes them, named or plain tuples.  :func:`_sweep`, then
+    every body placed at its final configuration: the robot at ``q(t)`` (``state[0:3]``
+    updated, angle wrapped), obstacle ``m`` at ``clock[m] + halt[m] dtau`` (``clock``
+    updated).  ``cache`` must hold the static pair distances
     at the start pose in the slots of ``near`` (exact within the robot's reach; ``(grid,
     gcells)`` the world's part grid) and ``MW`` / ``mwb`` the moving parts at ``clock``;
     on return ``cache`` / ``near`` hold :func:`polyworld.sim.motion._pair_distances_near`
@@ -269,51 +306,49 @@ def _move_dynamic(R, roff, radius, W, woff, wb, grid, gcells, cutoff, state, dx,
     contact test (seed F.2); were it to fail, every body goes back to its start (verified by
     the previous step).  Returns ``(t, collided)``.
     """
+    robot, world, pc = core.RobotParts(*robot), core.WorldParts(*world), core.PairCache(*pc)
+    mv, mo = Movers(*mv), Motion(*mo)
+    R, roff, radius = robot
+    cache, near, RW = pc
+    ML, moff, mowner, MP, WP, dtau = mv.ML, mv.moff, mv.mowner, mv.MP, mv.WP, mv.dtau
+    clock, MW, mwb, mcache, halt, lim = mo.clock, mo.MW, mo.mwb, mo.mcache, mo.halt, mo.lim
     x = state[0]
     y = state[1]
     th = state[2]
     M = MP.shape[0]
-    _place(R, x, y, th, RW)
-    tr, collided, _it = _sweep(
-        R, roff, radius, W, woff, cache, near, RW, ML, moff, mowner, MP, WP, MW, mwb, mcache, clock, dtau,
-        x, y, th, dx, dy, dth, halt, lim,
-    )  # fmt: skip
-    reach = _reach(dx, dy, dth, radius) + 2.0 * CONTACT_SKIN
-    cut = max(cutoff, reach)
-    nx_ = x + tr * dx
-    ny_ = y + tr * dy
-    nth = th + tr * dth
-    _place(R, nx_, ny_, nth, RW)
+    core._place(R, x, y, th, RW)
+    tr, collided, _it = _sweep(robot, world, pc, mv, mo, x, y, th, dx, dy, dth)
+    nx_, ny_, nth, reach, cut = core._place_at(robot, world, cutoff, x, y, th, dx, dy, dth, tr, pc)
     for m in range(M):
         _place_mover(ML, moff, MP, WP, m, clock[m] + halt[m] * dtau, MW, mwb)
         lim[m] = cut
-    _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, nx_, ny_, radius, cut, cache, near)
     _mover_pairs(RW, roff, radius, nx_, ny_, MW, moff, mowner, mwb, lim, mcache)
-    if _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
+    if _overlaps(RW, roff, world.W, world.woff, cache, near, reach, MW, moff, mcache):
         tr = 0.0
         collided = True
         nx_, ny_, nth = x, y, th
-        _place(R, x, y, th, RW)
+        core._place(R, x, y, th, RW)
         for m in range(M):
             halt[m] = 0.0
             _place_mover(ML, moff, MP, WP, m, clock[m], MW, mwb)
-        _pair_distances_near(RW, roff, W, woff, wb, grid, gcells, x, y, radius, cut, cache, near)
+        core._pair_distances_near(robot, world, x, y, cut, pc)
         _mover_pairs(RW, roff, radius, x, y, MW, moff, mowner, mwb, lim, mcache)
     for m in range(M):
         clock[m] += halt[m] * dtau
     state[0] = nx_
     state[1] = ny_
-    state[2] = _wrap_angle(nth)
+    state[2] = core._wrap_angle(nth)
     return tr, collided
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dyB, dthB, AW, BW):
+def _advance_two(A, rA, qA, dqA, B, rB, qB, dqB, AW, BW):
     """Conservative advancement of two convex bodies, each on its own line in SE(2), to first contact.
 
     ``A`` and ``B`` are convex CCW vertex arrays in their local frames (radii ``rA``,
     ``rB`` about their reference points), placed at ``q_A(t) = q_A + t dq_A`` and
-    ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1]; ``AW``, ``BW`` are scratch of their shapes.
+    ``q_B(t) = q_B + t dq_B``, ``t`` in [0, 1] (each of ``qA``, ``dqA``, ``qB``, ``dqB`` a
+    tuple ``(x, y, theta)``); ``AW``, ``BW`` are scratch of their shapes.
     The relative CA bound of the module docstring with ``mu = _closing(n, A) +
     _closing(-n, B)`` (:func:`polyworld.sim.motion._closing`): the building block of robot-robot sweeps.  Returns ``(t,
     contact)``: the first ``t`` at which they come within ``2 CONTACT_SKIN`` closing in
@@ -321,17 +356,21 @@ def _advance_two(A, rA, xA, yA, thA, dxA, dyA, dthA, B, rB, xB, yB, thB, dxB, dy
     never meet in the step.  An advance below ``ADVANCE_MIN_STEP`` or
     ``ADVANCE_MAX_ITERS`` iterations count as contact (conservative).
     """
+    xA, yA, thA = qA
+    dxA, dyA, dthA = dqA
+    xB, yB, thB = qB
+    dxB, dyB, dthB = dqB
     t = 0.0
     it = 0
     while True:
-        _place(A, xA + t * dxA, yA + t * dyA, thA + t * dthA, AW)
-        _place(B, xB + t * dxB, yB + t * dyB, thB + t * dthB, BW)
+        core._place(A, xA + t * dxA, yA + t * dyA, thA + t * dthA, AW)
+        core._place(B, xB + t * dxB, yB + t * dyB, thB + t * dthB, BW)
         d, ax, ay, bx, by, _nx, _ny, _it, _st = _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])
         if d <= 0.0:
             return t, True
         nx = (bx - ax) / d
         ny = (by - ay) / d
-        s = _advance_bound(d, _closing(nx, ny, dxA, dyA, rA, dthA) + _closing(-nx, -ny, dxB, dyB, rB, dthB))
+        s = core._advance_bound(d, core._closing(nx, ny, dxA, dyA, rA, dthA) + core._closing(-nx, -ny, dxB, dyB, rB, dthB))
         if s < 0.0:  # a contact
             return t, True
         if s >= 1.0 - t:  # inf: the pair cannot close in
@@ -374,11 +413,11 @@ def time_of_contact(A, B, pose_a, delta_a, pose_b, delta_b) -> tuple[float, bool
             raise GeometryError(f"{name} (current value: {raw!r}) must be three finite numbers (dx, dy, dtheta)")
     VA, VB = np.ascontiguousarray(PA.vertices), np.ascontiguousarray(PB.vertices)
     AW, BW = np.empty_like(VA), np.empty_like(VB)
-    t, hit = _advance_two(VA, PA.radius, qa[0], qa[1], qa[2], da[0], da[1], da[2],
-                          VB, PB.radius, qb[0], qb[1], qb[2], db[0], db[1], db[2], AW, BW)  # fmt: skip
+    t, hit = _advance_two(VA, PA.radius, tuple(qa.tolist()), tuple(da.tolist()), VB, PB.radius, tuple(qb.tolist()),
+                          tuple(db.tolist()), AW, BW)  # fmt: skip
     if hit and t == 0.0:
-        _place(VA, qa[0], qa[1], qa[2], AW)
-        _place(VB, qb[0], qb[1], qb[2], BW)
+        core._place(VA, qa[0], qa[1], qa[2], AW)
+        core._place(VB, qb[0], qb[1], qb[2], BW)
         if _gjk2d_range(AW, 0, AW.shape[0], BW, 0, BW.shape[0])[0] <= 0.0:
             raise GeometryError(f"pose_a {tuple(qa.tolist())} and pose_b {tuple(qb.tolist())} put A and B in contact")
     return float(t), bool(hit)
@@ -391,7 +430,7 @@ def _overlaps(RW, roff, W, woff, cache, near, reach, MW, moff, mcache):
 
     The contact test of seed F.2 (:func:`polyworld.geometry.contact._intersects_convex`).
     """
-    if _meets_static(RW, roff, W, woff, cache, near, reach):
+    if core._meets_static(RW, roff, W, woff, cache, near, reach):
         return True
     nr = roff.shape[0] - 1
     KM = moff.shape[0] - 1
@@ -508,7 +547,7 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     grid, gcells = world_grid(wb)
     near = np.arange(-1, K, dtype=np.int64)  # every part in a slot of its own: slot a = part a
     near[0] = K
-    _place(Rv, q[0], q[1], q[2], RW)
+    core._place(Rv, q[0], q[1], q[2], RW)
     _pair_distances(RW, roff, W, woff, np.ones(1, dtype=np.bool_), False, cache)
     from polyworld.sim.moving import _place_movers
 
@@ -520,8 +559,9 @@ def advance_moving(robot, obstacles, moving, pose, delta, dtau, clocks=None, bou
     state = q.copy()
     halt = np.zeros(M)
     t, collided = _move_dynamic(
-        Rv, roff, R.radius, W, woff, wb, grid, gcells, math.inf, state, dq[0], dq[1], dq[2], cache, RW, near,
-        pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, MW, mwb, mcache, clk, float(dtau), halt, lim,
+        core.RobotParts(Rv, roff, R.radius), core.WorldParts(W, woff, wb, grid, gcells), math.inf, state, dq[0], dq[1], dq[2],
+        core.PairCache(cache, near, RW), Movers(pm.local, pm.offsets, pm.owner, pm.params, pm.waypoints, 0, 1.0, float(dtau), 0.0),
+        Motion(clk, MW, mwb, mcache, halt, lim, np.zeros(0), np.zeros(0, dtype=np.int64)),
     )  # fmt: skip
     d = min(cache[:, 0].min() if cache.shape[0] else math.inf, mcache[:, 0].min() if mcache.shape[0] else math.inf)
     return MovingAdvanceResult(state, float(t), bool(collided), clk, float(d))
