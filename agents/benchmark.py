@@ -206,7 +206,8 @@ def finish_run(run: Path, keep=KEEP) -> None:
         if f.name not in keep:
             shutil.rmtree(f) if f.is_dir() else f.unlink()
     slim.slim_model(run / common.MODEL_FILE)
-    thin_curve(run / common.CURVE_CSV)
+    if (run / common.CURVE_CSV).exists():
+        thin_curve(run / common.CURVE_CSV)
 
 
 def thin_curve(path: Path, rows: int = CURVE_ROWS) -> None:
