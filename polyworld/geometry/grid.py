@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.constants import PART_GRID_PAD, length_scale
+from polyworld.constants import PART_GRID_PAD
 from polyworld.errors import GeometryError
 
 __all__ = ["part_grid", "grid_query", "grid_capacity", "grid_neighbourhoods", "PARTS_PER_CELL"]
@@ -102,62 +102,119 @@ def part_grid(boxes, cell=None) -> tuple[np.ndarray, np.ndarray]:
     >>> sorted(out[: grid_query(G, C, 2.0, 0.5, 5.0, out)].tolist())
     [0, 1]
     """
-    B = np.asarray(boxes, dtype=np.float64)
-    if B.ndim != 2 or B.shape[1] != 4 or not np.all(np.isfinite(B)) or np.any(B[:, 2] < B[:, 0]) or np.any(B[:, 3] < B[:, 1]):
+    B = np.ascontiguousarray(boxes, dtype=np.float64)
+    s = _box_scale(B) if B.ndim == 2 and B.shape[1] == 4 else -1.0
+    if not s >= 1.0:
         raise GeometryError(
             f"boxes (shape {B.shape}) must be a (K, 4) array of finite (x_min, y_min, x_max, y_max) with min <= max"
         )
     if cell is not None and not (isinstance(cell, (int, float, np.integer, np.floating)) and cell > 0):
         raise GeometryError(f"cell (current value: {cell!r}) must be a positive number (or None)")
     K = B.shape[0]
-    delta = PART_GRID_PAD * length_scale(B)
+    delta = PART_GRID_PAD * s
     if K == 0:
         return np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, delta, 0.0]), np.zeros(2, dtype=np.int64)
-    x0, y0 = float(B[:, 0].min()), float(B[:, 1].min())
-    width = max(float(B[:, 2].max()) - x0, 1e-300)
-    height = max(float(B[:, 3].max()) - y0, 1e-300)
-    if cell is None:
+    return _part_grid(np.ascontiguousarray(B), delta, -1.0 if cell is None else float(cell))
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _box_scale(B):
+    """:func:`polyworld.constants.length_scale` of boxes ``B`` (K, 4), or -1 when one is not finite or has a min above its max."""
+    s = 1.0
+    for k in range(B.shape[0]):
+        for q in range(4):
+            v = B[k, q]
+            if not math.isfinite(v):
+                return -1.0
+            s = max(s, abs(v))
+        if B[k, 2] < B[k, 0] or B[k, 3] < B[k, 1]:
+            return -1.0
+    return s
+
+
+@kernel(numpy_errors=True)
+def _part_grid(B, delta, cell):
+    """:func:`part_grid` of ``K >= 1`` valid boxes ``B`` (C-contiguous), query padding ``delta``, cell side ``cell``
+    (``< 0``: None, the default side)."""
+    K = B.shape[0]
+    x0 = B[0, 0]
+    y0 = B[0, 1]
+    x1 = B[0, 2]
+    y1 = B[0, 3]
+    for k in range(1, K):
+        x0 = min(x0, B[k, 0])
+        y0 = min(y0, B[k, 1])
+        x1 = max(x1, B[k, 2])
+        y1 = max(y1, B[k, 3])
+    width = max(x1 - x0, 1e-300)
+    height = max(y1 - y0, 1e-300)
+    if cell < 0.0:
         h = max(math.sqrt(width * height * PARTS_PER_CELL / K), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
         if not h > 0.0:  # every box a single point, all at one place
             h = 1.0
     else:
-        h = max(float(cell), width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
+        h = max(cell, width / MAX_CELLS_PER_AXIS, height / MAX_CELLS_PER_AXIS)
     nx = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(width / h))))
     ny = max(1, min(MAX_CELLS_PER_AXIS, int(math.ceil(height / h))))
     inv_h = 1.0 / h
-    G = np.array([x0, y0, h, inv_h, float(nx), float(ny), delta, float(K)])
-    a0, a1, b0, b1 = _cell_ranges(x0, y0, inv_h, nx, ny, B[:, 0], B[:, 2], B[:, 1], B[:, 3])
-    starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
-    first = np.column_stack([a0, b0]).reshape(-1)
-    C = np.concatenate([starts, listed, first])
+    G = np.empty(G_HEADER)
+    G[G_X0] = x0
+    G[G_Y0] = y0
+    G[G_H] = h
+    G[G_INV_H] = inv_h
+    G[G_NX] = float(nx)
+    G[G_NY] = float(ny)
+    G[G_PAD] = delta
+    G[G_K] = float(K)
+    a0, a1, b0, b1 = _cell_ranges(x0, y0, inv_h, nx, ny, B, 0.0)
+    nc = nx * ny
+    n = 0
+    for k in range(K):
+        n += (a1[k] - a0[k] + 1) * (b1[k] - b0[k] + 1)
+    C = np.zeros(nc + 1 + n + 2 * K, dtype=np.int64)
+    _fill_cell_lists(a0, a1, b0, b1, nx, C[: nc + 1], C[nc + 1 : nc + 1 + n])
+    F = nc + 1 + n
+    for k in range(K):
+        C[F + 2 * k] = a0[k]
+        C[F + 2 * k + 1] = b0[k]
     return G, C
 
 
-def _cell_ranges(x0, y0, inv_h, nx, ny, x_lo, x_hi, y_lo, y_hi):
-    """The cell index ranges ``(i0, i1, j0, j1)`` (inclusive, int64 arrays) of boxes on the lattice of
-    lower corner ``(x0, y0)``, cell side ``1 / inv_h`` and ``nx x ny`` cells, by the grid's index rule
-    ``floor((v - x0) / h)`` clamped (the same operations as :func:`_grid_index`)."""
+@kernel(inline=True, numpy_errors=True)
+def _cell_ranges(x0, y0, inv_h, nx, ny, B, ep):
+    """The cell index ranges ``(i0, i1, j0, j1)`` (inclusive, int64 arrays) of boxes ``B`` grown by ``ep`` on the
+    lattice of lower corner ``(x0, y0)``, cell side ``1 / inv_h`` and ``nx x ny`` cells, by the grid's index rule
+    ``floor((v - x0) / h)`` clamped to the lattice."""
+    K = B.shape[0]
+    i0 = np.empty(K, dtype=np.int64)
+    i1 = np.empty(K, dtype=np.int64)
+    j0 = np.empty(K, dtype=np.int64)
+    j1 = np.empty(K, dtype=np.int64)
+    for k in range(K):
+        i0[k] = _clamped_cell(B[k, 0] - ep, x0, inv_h, nx)
+        i1[k] = _clamped_cell(B[k, 2] + ep, x0, inv_h, nx)
+        j0[k] = _clamped_cell(B[k, 1] - ep, y0, inv_h, ny)
+        j1[k] = _clamped_cell(B[k, 3] + ep, y0, inv_h, ny)
+    return i0, i1, j0, j1
 
-    def index(v, v0, n):
-        return np.clip(np.floor((v - v0) * inv_h), 0, n - 1).astype(np.int64)
 
-    return index(x_lo, x0, nx), index(x_hi, x0, nx), index(y_lo, y0, ny), index(y_hi, y0, ny)
-
-
-def _cell_lists(a0, a1, b0, b1, nx, ny):
-    """Item ``k`` listed in each cell of its range ``[a0[k], a1[k]] x [b0[k], b1[k]]``: the cell starts
-    (``nx ny + 1``) and the items, cell by cell (``c = i + nx j``), ascending within a cell."""
-    a0, a1, b0, b1 = (np.ascontiguousarray(v, dtype=np.int64) for v in (a0, a1, b0, b1))
-    starts = np.zeros(nx * ny + 1, dtype=np.int64)
-    listed = np.empty(int(np.sum((a1 - a0 + 1) * (b1 - b0 + 1))), dtype=np.int64)
-    _fill_cell_lists(a0, a1, b0, b1, nx, starts, listed)
-    return starts, listed
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _clamped_cell(v, v0, inv_h, n):
+    """``floor((v - v0) / h)`` clamped to ``[0, n - 1]``, for finite ``v`` (the boxes' rule)."""
+    f = np.floor((v - v0) * inv_h)
+    if f < 0.0:
+        return 0
+    if f > n - 1:
+        return n - 1
+    return int(f)
 
 
 @kernel(allocates=False)
 def _fill_cell_lists(a0, a1, b0, b1, nx, starts, listed):
-    """:func:`_cell_lists` by a counting sort: count each cell's items, then place the items in ascending
-    order (so each cell's list is ascending, as a stable sort by cell gives)."""
+    """Item ``k`` listed in each cell of its range ``[a0[k], a1[k]] x [b0[k], b1[k]]``: the cell starts
+    (``starts``, ``nx ny + 1`` zeros on entry) and the items, cell by cell (``c = i + nx j``), ascending within a cell
+    (``listed``), by a counting sort: count each cell's items, then place the items in ascending order (as a
+    stable sort by cell gives)."""
     nc = starts.shape[0] - 1
     for k in range(a0.shape[0]):
         for j in range(b0[k], b1[k] + 1):
@@ -227,11 +284,32 @@ def grid_neighbourhoods(G, C, boxes, e: float) -> tuple[np.ndarray, np.ndarray]:
     hn = max(min(h, NB_CELL_PER_E * ep), NB_MIN_CELL * h)
     nx = max(1, int(math.ceil(G[G_NX] * h / hn)))
     ny = max(1, int(math.ceil(G[G_NY] * h / hn)))
+    return _neighbourhoods(G, C, np.ascontiguousarray(B), float(e), ep, hn, nx, ny)
+
+
+@kernel(numpy_errors=True)
+def _neighbourhoods(G, C, B, e, ep, hn, nx, ny):
+    """:func:`grid_neighbourhoods` on a lattice of ``nx x ny`` cells of side ``hn`` from the grid's corner, padding ``ep``."""
     inv = 1.0 / hn
-    a0, a1, b0, b1 = _cell_ranges(G[G_X0], G[G_Y0], inv, nx, ny, B[:, 0] - ep, B[:, 2] + ep, B[:, 1] - ep, B[:, 3] + ep)
-    starts, listed = _cell_lists(a0, a1, b0, b1, nx, ny)
-    G2 = np.concatenate([G, [float(e), float(C.shape[0]), G[G_X0], G[G_Y0], hn, inv, float(nx), float(ny)]])
-    return G2, np.concatenate([C, starts, listed])
+    a0, a1, b0, b1 = _cell_ranges(G[G_X0], G[G_Y0], inv, nx, ny, B, ep)
+    n = 0
+    for k in range(B.shape[0]):
+        n += (a1[k] - a0[k] + 1) * (b1[k] - b0[k] + 1)
+    m = C.shape[0]
+    C2 = np.zeros(m + nx * ny + 1 + n, dtype=np.int64)
+    C2[:m] = C
+    _fill_cell_lists(a0, a1, b0, b1, nx, C2[m : m + nx * ny + 1], C2[m + nx * ny + 1 :])
+    G2 = np.empty(G_HEADER + 8)
+    G2[:G_HEADER] = G
+    G2[G_NB_E] = e
+    G2[G_NB_OFF] = float(m)
+    G2[G_NB_X0] = G[G_X0]
+    G2[G_NB_Y0] = G[G_Y0]
+    G2[G_NB_H] = hn
+    G2[G_NB_INV_H] = inv
+    G2[G_NB_NX] = float(nx)
+    G2[G_NB_NY] = float(ny)
+    return G2, C2
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -343,11 +421,22 @@ def grid_capacity(G, C, e: float) -> int:
     if not e < math.inf:
         return K
     nx, ny = int(G[G_NX]), int(G[G_NY])
-    nc = nx * ny
-    counts = np.diff(C[: nc + 1]).reshape(ny, nx)
-    B = int(math.floor(2.0 * (e + G[G_PAD]) * G[G_INV_H])) + 3
-    bx, by = min(B, nx), min(B, ny)
+    B = min(int(math.floor(2.0 * (e + G[G_PAD]) * G[G_INV_H])) + 3, max(nx, ny))
+    return int(min(K, _block_max(C, nx, ny, B)))
+
+
+@kernel(numpy_errors=True)
+def _block_max(C, nx, ny, B):
+    """The largest number of listings in any ``min(B, nx) x min(B, ny)`` block of the grid's cells (summed areas)."""
+    bx = min(B, nx)
+    by = min(B, ny)
     S = np.zeros((ny + 1, nx + 1), dtype=np.int64)
-    S[1:, 1:] = counts.cumsum(axis=0).cumsum(axis=1)
-    block = S[by:, bx:] - S[:-by, bx:] - S[by:, :-bx] + S[:-by, :-bx]
-    return int(min(K, block.max()))
+    for j in range(ny):
+        for i in range(nx):
+            c = i + nx * j
+            S[j + 1, i + 1] = C[c + 1] - C[c] + S[j, i + 1] + S[j + 1, i] - S[j, i]
+    best = 0
+    for j in range(ny - by + 1):
+        for i in range(nx - bx + 1):
+            best = max(best, S[j + by, i + bx] - S[j, i + bx] - S[j + by, i] + S[j, i])
+    return best

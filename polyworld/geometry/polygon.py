@@ -138,7 +138,7 @@ class Polygon:
     [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]]
     """
 
-    __slots__ = ("_v", "_convex", "_parts", "_halfplanes", "_area", "_centroid", "__weakref__")
+    __slots__ = ("_v", "_convex", "_parts", "_halfplanes", "_area", "_centroid", "_radius", "__weakref__")
 
     def __init__(self, vertices):
         V, index = _clean(vertices)
@@ -164,6 +164,7 @@ class Polygon:
         self._parts = None
         self._halfplanes = None
         self._centroid = None
+        self._radius = None
 
     @classmethod
     def _from_clean(cls, V: np.ndarray) -> Polygon:
@@ -280,7 +281,9 @@ class Polygon:
         Rotating the polygon by ``dtheta`` about its origin moves no point farther
         than ``radius * |dtheta|``: the bound conservative advancement uses.
         """
-        return float(np.max(np.hypot(self._v[:, 0], self._v[:, 1])))
+        if self._radius is None:
+            self._radius = float(np.max(np.hypot(self._v[:, 0], self._v[:, 1])))
+        return self._radius
 
     def reflex_vertices(self) -> np.ndarray:
         """Indices of the reflex vertices (interior angle above pi)."""

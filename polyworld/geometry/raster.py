@@ -64,20 +64,28 @@ def part_halfplanes(V, off) -> np.ndarray:
     >>> part_halfplanes(V, np.array([0, 4])).tolist()
     [[0.0, -1.0, 0.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [-1.0, 0.0, 0.0]]
     """
-    V = np.asarray(V, dtype=np.float64)
-    off = np.asarray(off, dtype=np.int64)
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    off = np.ascontiguousarray(off, dtype=np.int64)
     H = np.zeros((V.shape[0], 3))
-    if off.shape[0] < 2:
-        return H
-    # every part's edges at once: vertex j's successor within its part (the last one's is the part's first)
-    nxt = np.arange(1, V.shape[0] + 1, dtype=np.int64)
-    nxt[off[1:] - 1] = off[:-1]
-    E = V[nxt] - V
-    N = np.stack([E[:, 1], -E[:, 0]], axis=1)
-    N = N / np.hypot(N[:, 0], N[:, 1])[:, None] + 0.0  # + 0.0 turns -0.0 into 0.0
-    H[:, :2] = N
-    H[:, 2] = N[:, 0] * V[:, 0] + N[:, 1] * V[:, 1]
+    _part_halfplanes(V, off, H)
     return H
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _part_halfplanes(V, off, H):
+    """:func:`part_halfplanes` into ``H``: edge ``j`` runs from vertex ``j`` to its successor within its part (the
+    last one's is the part's first); its normal ``(e_y, -e_x) / hypot`` (``+ 0.0`` turns -0.0 into 0.0)."""
+    for i in range(off.shape[0] - 1):
+        for j in range(off[i], off[i + 1]):
+            k = j + 1 if j + 1 < off[i + 1] else off[i]
+            ex = V[k, 0] - V[j, 0]
+            ey = V[k, 1] - V[j, 1]
+            d = np.hypot(ey, -ex)
+            a = ey / d + 0.0
+            b = -ex / d + 0.0
+            H[j, 0] = a
+            H[j, 1] = b
+            H[j, 2] = a * V[j, 0] + b * V[j, 1]
 
 
 def pixel_centres(pose, n: int, extent: float) -> np.ndarray:

@@ -361,7 +361,7 @@ class Mazes(Family):
         hi = np.arange(n) * p + h + c - rho
         ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
-        world = World(bars, (0.0, 0.0, size, size), R, name=f"mazes[{k}]")
+        world = World._trusted(tuple(bars), (0.0, 0.0, float(size), float(size)), R, f"mazes[{k}]")
         return Level(world, sites, np.zeros((0, 3)), k, self)
 
 
@@ -488,7 +488,7 @@ class Rooms(Family):
         hi[-1] = self.size - rho
         ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
-        world = World(bars, (0.0, 0.0, self.size, self.size), R, name=f"rooms[{k}]")
+        world = World._trusted(tuple(bars), (0.0, 0.0, self.size, self.size), R, f"rooms[{k}]")
         return Level(world, sites, np.zeros((0, 3)), k, self)
 
 
@@ -586,7 +586,7 @@ class Clutter(Family):
         rho = R.radius + LEVEL_CLEARANCE
         sites = np.array([[rho, rho, self.size - rho, self.size - rho]])
         holes = np.column_stack([centres[:, 0], centres[:, 1], centres[:, 2] + rho])
-        world = World(polys, tuple(b.tolist()), R, name=f"clutter[{k}]")
+        world = World._trusted(tuple(polys), (0.0, 0.0, self.size, self.size), R, f"clutter[{k}]")
         return Level(world, sites, holes, k, self)
 
 

@@ -254,16 +254,7 @@ class World:
         R = _as_robot(robot)
         if not isinstance(name, str):
             raise ValueError(f"name (current value: {name!r}) must be a string")
-        W = WALL_THICKNESS
-        xmin, ymin, xmax, ymax = b
-        # four boxes, CCW from their lower left corner, of positive area (xmin < xmax, ymin < ymax): valid as
-        # they are (what Polygon's checks would return, without their cost on every world of a level family)
-        walls = tuple(Polygon._from_clean(np.array(V, dtype=np.float64)) for V in (
-            [(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)],  # bottom
-            [(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)],  # right
-            [(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)],  # top
-            [(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)],  # left
-        ))  # fmt: skip
+        walls = _walls(b)
         object.__setattr__(self, "_obstacles", obs)
         object.__setattr__(self, "_bounds", b)
         object.__setattr__(self, "_robot", R)
@@ -276,6 +267,30 @@ class World:
         object.__setattr__(self, "_part_grid_near", {})
         object.__setattr__(self, "_hash", None)
         object.__setattr__(self, "_moving", _as_moving(moving, b))
+
+    @classmethod
+    def _trusted(cls, obstacles: tuple, bounds: tuple, robot: Polygon, name: str) -> World:
+        """A World of already valid parts, none re-checked: a tuple of Polygons that reach inside ``bounds`` (a tuple
+        of 4 floats, ``xmin < xmax``, ``ymin < ymax``), a robot Polygon and a name (the level families' worlds).
+
+        The walls of the bounds and the robot's packed parts are shared with the worlds made before with the
+        same ones (both immutable)."""
+        w = cls.__new__(cls)
+        walls = _WALLS.get(bounds)
+        if walls is None:
+            if len(_WALLS) >= 64:
+                _WALLS.clear()
+            walls = _WALLS[bounds] = _walls(bounds)
+        rp = _ROBOT_PACKED.get(id(robot))
+        if rp is None or rp[0] is not robot:
+            if len(_ROBOT_PACKED) >= 64:
+                _ROBOT_PACKED.clear()
+            rp = _ROBOT_PACKED[id(robot)] = (robot, _pack((robot,)))
+        for key, value in (("_obstacles", obstacles), ("_bounds", bounds), ("_robot", robot), ("_name", name),
+                           ("_walls", walls), ("_packed", None), ("_robot_packed", rp[1]), ("_part_grid", None),
+                           ("_part_boxes", None), ("_part_grid_near", {}), ("_hash", None), ("_moving", ())):  # fmt: skip
+            object.__setattr__(w, key, value)
+        return w
 
     def __setattr__(self, key, value):
         raise AttributeError(f"World is immutable: cannot set {key!r} (use with_robot or build a new World)")
@@ -695,6 +710,25 @@ class World:
 
 #: Whole-layout attempts of :meth:`World.generate` before it gives up.
 _GENERATE_RESTARTS = 50
+
+
+def _walls(b) -> tuple:
+    """The four wall boxes of bounds ``b`` (bottom, right, top, left), ``WALL_THICKNESS`` thick."""
+    W = WALL_THICKNESS
+    xmin, ymin, xmax, ymax = b
+    # four boxes, CCW from their lower left corner, of positive area (xmin < xmax, ymin < ymax): valid as
+    # they are (what Polygon's checks would return, without their cost on every world of a level family)
+    return tuple(Polygon._from_clean(np.array(V, dtype=np.float64)) for V in (
+        [(xmin - W, ymin - W), (xmax + W, ymin - W), (xmax + W, ymin), (xmin - W, ymin)],  # bottom
+        [(xmax, ymin), (xmax + W, ymin), (xmax + W, ymax), (xmax, ymax)],  # right
+        [(xmin - W, ymax), (xmax + W, ymax), (xmax + W, ymax + W), (xmin - W, ymax + W)],  # top
+        [(xmin - W, ymin), (xmin, ymin), (xmin, ymax), (xmin - W, ymax)],  # left
+    ))  # fmt: skip
+
+
+#: The walls of :meth:`World._trusted` by bounds, and the robots' packed parts by robot (each a few entries).
+_WALLS: dict = {}
+_ROBOT_PACKED: dict = {}
 
 
 def _place_circles(rng, n, lo, hi, gap, b, tries):
