@@ -113,6 +113,48 @@ _NO_LIDAR: list = []
 _ROBOTS: dict = {}
 
 
+#: The ``P_*`` entries of settings (those that do not depend on the world), by settings, made once each.
+_PARAMS: dict = {}
+
+
+def _settings_params(s: SceneSettings) -> np.ndarray:
+    got = _PARAMS.get(s)
+    if got is None:
+        if len(_PARAMS) >= 64:
+            _PARAMS.clear()
+        got = np.zeros(N_PARAMS)
+        got[P_DT] = s.dt
+        got[P_VMAX] = s.max_speed
+        got[P_WMAX] = s.max_turn_rate
+        got[P_SUCCESS_R] = s.success_radius
+        got[P_W_PROGRESS] = s.progress_weight
+        got[P_W_CLEAR] = s.clearance_weight
+        got[P_MARGIN] = s.clearance_margin
+        got[P_W_COLLIDE] = s.collision_penalty
+        got[P_BONUS] = s.success_bonus
+        got[P_GAMMA] = s.gamma
+        got[P_W_TIME] = s.time_penalty
+        got[P_SENSOR_R] = s.sensor_range
+        got[P_LIDAR_R] = s.lidar_range
+        got[P_IMG_HALF] = 0.5 * s.image_extent
+        got[P_IMG_PIX] = s.image_extent / s.image_size
+        got.setflags(write=False)
+        _PARAMS[s] = got
+    return got
+
+
+def _robot_scale(R) -> float:
+    key = R.tobytes()
+    got = _SCALES.get(key)
+    if got is None:
+        got = _SCALES[key] = length_scale(R)
+    return got
+
+
+#: :func:`polyworld.constants.length_scale` of the robots' packed parts, by their bytes.
+_SCALES: dict = {}
+
+
 def _lidar(n_rays, W, woff):
     if n_rays:
         return lidar_arrays(n_rays, W, woff)
@@ -148,32 +190,19 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     woff = np.ascontiguousarray(W_.offsets)
     owner = np.ascontiguousarray(W_.owner)
     # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
-    assert np.all(np.diff(owner) >= 0), "packed world parts must be grouped by obstacle"
+    assert (owner[1:] >= owner[:-1]).all(), "packed world parts must be grouped by obstacle"
     wb = part_bounds(W, woff)
     radius = float(world.robot.radius)
     # the uniform grid over the world's parts (built once per world, shared through the world's cache)
     grid, grid_cells = world.part_grid
     angles, lgrid, lcells = _lidar(s.lidar_rays, W, woff)  # ray angles and the culling grid
     b = world.bounds
-    P = np.zeros(N_PARAMS)
-    P[P_DT] = s.dt
-    P[P_VMAX] = s.max_speed
-    P[P_WMAX] = s.max_turn_rate
+    P = _settings_params(s).copy()
     P[P_RADIUS] = radius
-    P[P_SUCCESS_R] = s.success_radius
-    P[P_W_PROGRESS] = s.progress_weight
-    P[P_W_CLEAR] = s.clearance_weight
-    P[P_MARGIN] = s.clearance_margin
-    P[P_W_COLLIDE] = s.collision_penalty
-    P[P_BONUS] = s.success_bonus
-    P[P_GAMMA] = s.gamma
-    P[P_W_TIME] = s.time_penalty
-    P[P_SENSOR_R] = s.sensor_range
-    P[P_LIDAR_R] = s.lidar_range
     P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
-    P[P_IMG_HALF] = 0.5 * s.image_extent
-    P[P_IMG_PIX] = s.image_extent / s.image_size
-    P[P_IMG_TOL] = REL_EPS * length_scale(W, R, np.asarray(b, dtype=np.float64).reshape(2, 2))
+    # length_scale(W, R, bounds): the largest |coordinate| of the world's parts is that of their boxes
+    boxes = world.part_boxes
+    P[P_IMG_TOL] = REL_EPS * max(length_scale(boxes), _robot_scale(R), length_scale(b))
     # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
     # can list near any point, polyworld.sim.motion.slots_for)
     M = slots_for(grid, grid_cells, radius, float(_sense_cutoff(P)))

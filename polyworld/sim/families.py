@@ -572,17 +572,18 @@ class Clutter(Family):
         centres = centres[:placed]
         polys = []
         hull = np.empty((8, 2))
-        for p_, q in enumerate(which[:placed].tolist()):
-            cx, cy, r = centres[p_]
-            c, s_ = math.cos(turns[q]), math.sin(turns[q])
-            rot = np.array([[c, s_], [-s_, c]])
-            if nonconvex[q]:
-                V, parts = _template(int(kinds[q]))
-                polys.append(Polygon._from_clean_parts((V * r) @ rot + (cx, cy), [(Q * r) @ rot + (cx, cy) for Q in parts]))
+        out = np.empty((placed, 8, 2))
+        nc, kd, tn, nv = nonconvex.tolist(), kinds.tolist(), turns.tolist(), nverts.tolist()
+        for p_, (q, (cx, cy, r)) in enumerate(zip(which[:placed].tolist(), centres.tolist())):
+            c, s_ = math.cos(tn[q]), math.sin(tn[q])
+            if nc[q]:
+                # the outline and its parts in one product (row by row the same as one product each)
+                V, cuts, parts = _template(kd[q])
+                X = (V * r) @ np.array([[c, s_], [-s_, c]]) + (cx, cy)
+                polys.append(Polygon._from_clean_parts(X[: cuts[0]], [X[a:b] for a, b in zip(cuts[:-1], cuts[1:])]))
             else:
-                out = np.empty((8, 2))
-                h = _convex_obstacle(r, int(nverts[q]), jitter[q], spread[q], c, s_, cx, cy, hull, out)
-                polys.append(Polygon._from_clean(out[:h]))
+                h = _convex_obstacle(r, nv[q], jitter[q], spread[q], c, s_, cx, cy, hull, out[p_])
+                polys.append(Polygon._from_clean(out[p_, :h]))
         rho = R.radius + LEVEL_CLEARANCE
         sites = np.array([[rho, rho, self.size - rho, self.size - rho]])
         holes = np.column_stack([centres[:, 0], centres[:, 1], centres[:, 2] + rho])
@@ -595,12 +596,14 @@ _TEMPLATES: dict = {}
 
 
 def _template(kind: int):
-    """``(vertices, convex parts)`` of shape ``("L", "T", "V")[kind]`` at radius 1 (CCW, :meth:`Polygon.convex_parts`)."""
+    """Shape ``("L", "T", "V")[kind]`` at radius 1: its vertices then its convex parts' (CCW, :meth:`Polygon.convex_parts`)
+    stacked, the row ends of each (the outline's first), and the parts' vertex arrays."""
     got = _TEMPLATES.get(kind)
     if got is None:
         P = Polygon(_shape(("L", "T", "V")[kind], 1.0))
-        got = (P.vertices, [Q.vertices for Q in P.convex_parts()])
-        _TEMPLATES[kind] = got
+        parts = [Q.vertices for Q in P.convex_parts()]
+        cuts = np.cumsum([P.n] + [Q.shape[0] for Q in parts]).tolist()
+        got = _TEMPLATES[kind] = (np.vstack([P.vertices] + parts), cuts, parts)
     return got
 
 
@@ -772,7 +775,7 @@ class SiteTables:
         w = level.world
         self.sites = np.ascontiguousarray(level.sites, dtype=np.float64)
         areas = (self.sites[:, 2] - self.sites[:, 0]) * (self.sites[:, 3] - self.sites[:, 1])
-        if self.sites.shape[0] == 0 or not np.all(areas > 0.0):
+        if self.sites.shape[0] == 0 or not (areas > 0.0).all():
             raise AssertionError(f"level {level.index} of {level.family!r} has an empty site")
         self.cum = np.cumsum(areas)
         self.holes = np.ascontiguousarray(level.holes, dtype=np.float64).reshape(-1, 3)

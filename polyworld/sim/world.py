@@ -286,8 +286,17 @@ class World:
             if len(_ROBOT_PACKED) >= 64:
                 _ROBOT_PACKED.clear()
             rp = _ROBOT_PACKED[id(robot)] = (robot, _pack((robot,)))
+        # pack_parts(obstacles + walls), without its checks: each polygon's convex parts, in order
+        parts = [Q._v for P in obstacles + walls for Q in ((P,) if P._convex else P._parts)]
+        counts = [1 if P._convex else len(P._parts) for P in obstacles + walls]
+        V = np.concatenate(parts, axis=0)
+        off = np.zeros(len(parts) + 1, dtype=np.int64)
+        np.cumsum([v.shape[0] for v in parts], out=off[1:])
+        owner = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+        for a in (V, off, owner):
+            a.setflags(write=False)
         for key, value in (("_obstacles", obstacles), ("_bounds", bounds), ("_robot", robot), ("_name", name),
-                           ("_walls", walls), ("_packed", None), ("_robot_packed", rp[1]), ("_part_grid", None),
+                           ("_walls", walls), ("_packed", PackedWorld(V, off, owner)), ("_robot_packed", rp[1]), ("_part_grid", None),
                            ("_part_boxes", None), ("_part_grid_near", {}), ("_hash", None), ("_moving", ())):  # fmt: skip
             object.__setattr__(w, key, value)
         return w
