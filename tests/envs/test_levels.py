@@ -239,9 +239,10 @@ def test_rod_rejected_where_it_cannot_turn():
         family("mazes", corridor=1.0).level("rod", 0)
 
 
-def _single_rollout(env_id, kwargs, seed, actions, mode):
-    """Observations, rewards, flags and infos of one single environment driven like a vector env's row."""
-    env = gym.make(env_id, **kwargs)
+def _single_rollout(env_id, kwargs, seed, actions, mode, env=None):
+    """Observations, rewards, flags and infos of one single environment driven like a vector env's row
+    (``env``: that environment, reset with ``seed``; else a new one of ``env_id`` and ``kwargs``)."""
+    env = gym.make(env_id, **kwargs) if env is None else env
     obs, info = env.reset(seed=seed)
     rows = [("reset", obs, info)]
     done = False
@@ -300,6 +301,39 @@ def test_vector_equals_single_envs_with_level_switches(name, extra, mode):
                     assert _eq(v, info["final_info"][k][i]), (i, t, k)
     assert len(levels) >= 3  # the rollouts switched levels
     envs.close()
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_threaded_vector_equals_single_envs_with_level_switches(mode):
+    """Above PARALLEL_MIN_ENVS the thread team steps the environments: still N single environments seeded seed + i."""
+    from polyworld.envs.vector import PARALLEL_MIN_ENVS
+
+    N, T, seed = PARALLEL_MIN_ENVS, 16, 5
+    kwargs = dict(num_levels=32, start_level=3, max_episode_steps=5)
+    envs = gym.make_vec(IDS["clutter"], num_envs=N, vectorization_mode="vector_entry_point", autoreset_mode=mode,
+                        num_threads=4, **kwargs)  # fmt: skip
+    assert envs.unwrapped.num_threads == 4
+    rng = np.random.default_rng(1)
+    acts = rng.uniform(-1, 1, size=(T, N) + envs.single_action_space.shape).astype(np.float32)
+    vobs, vinfo = envs.reset(seed=seed)
+    steps = [envs.step(acts[t]) for t in range(T)]
+    envs.close()
+    single = gym.make(IDS["clutter"], **kwargs)  # one environment, reset with each seed in turn
+    levels = set()
+    for i in range(N):
+        rows = _single_rollout(None, None, seed + i, acts[:, i], mode, env=single)
+        assert np.array_equal(rows[0][1], vobs[i]) and rows[0][2]["level"] == vinfo["level"][i]
+        for t, (obs, r, term, trunc, info) in enumerate(steps):
+            row = rows[t + 1]
+            assert np.array_equal(row[1], obs[i]) and (row[2], row[3], row[4]) == (r[i], term[i], trunc[i]), (i, t)
+            for k, v in row[5].items():
+                assert _eq(v, info[k][i]), (i, t, k)
+            levels.add(row[5]["level"])
+            if len(row) == 7:
+                assert info["_final_obs"][i] and np.array_equal(row[6][0], info["final_obs"][i]), (i, t)
+                for k, v in row[6][1].items():
+                    assert _eq(v, info["final_info"][k][i]), (i, t, k)
+    assert len(levels) == 32  # every level of the split played, switches included
 
 
 @pytest.mark.parametrize("env_id", LEVEL_IDS)
