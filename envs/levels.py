@@ -13,18 +13,16 @@ import math
 from collections import OrderedDict, namedtuple
 from typing import NamedTuple
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 from gymnasium.vector import AutoresetMode
-from gymnasium.vector.utils import batch_space
 
 from polyworld._numba import kernel
-from polyworld._team import _claim_run, default_threads
+from polyworld._team import _claim_run
 from polyworld.sim.families import FAMILIES, SiteTables, draw_level_index, draw_task
 from polyworld.sim.families import family as make_family
 from polyworld.sim.motion import _wrap_angle
-from polyworld.sim.tasks import STREAM_WORDS, stream_state
+from polyworld.sim.tasks import STREAM_WORDS
 from polyworld.sim.world import _as_robot
 
 from ._kernels import (  # fmt: skip
@@ -52,17 +50,14 @@ from ._kernels import (  # fmt: skip
 )
 from ._scene import build_scene
 from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
-from .navigate import NavigateEnv
+from .navigate import NavigateEnv, _check_reset_seed
 from .vector import (  # fmt: skip
     CLAIM_CHUNK,
-    PARALLEL_MIN_ENVS,
     RENDER_ENVS,
     Episodes,
     NavigateVectorEnv,
     Results,
     Rules,
-    _as_mode,
-    _check_vector_args,
     _end_step,
     _info_row,
 )
@@ -290,13 +285,8 @@ class NavigateLevelsEnv(NavigateEnv):
                 level = self._check_level_option(options["level"])
             start = None if options.get("start") is None else self._check_start(options["start"])
             goal = None if options.get("goal") is None else self._check_goal(options["goal"])
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-            raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0 or None")
-        gym.Env.reset(self, seed=seed)
-        if seed is not None:
-            self._stream = stream_state(int(seed))
-        elif self._stream is None:
-            self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
+        _check_reset_seed(seed)
+        self._seed_stream(seed)
         if level is None:
             level = draw_level_index(self._stream, self.start_level, self.num_levels)
         self._load_level(level)
@@ -313,25 +303,7 @@ class NavigateLevelsEnv(NavigateEnv):
             length = self._plan_length(start, goal)
         else:
             start, goal = task[:3], task[3:]
-        self._goal_pose = np.array(goal, dtype=np.float64)
-        self._start_pose = np.array(start, dtype=np.float64)
-        st = self._state
-        st[S_X], st[S_Y], st[S_TH] = start[0], start[1], _wrap_angle(start[2])
-        st[S_GX], st[S_GY] = goal[0], goal[1]
-        st[S_FROW] = -1.0
-        self._kernel_reset()
-        if self._images:
-            _observe_image(self._state, self._image, self._spans, self._imaging_args)
-        self._shortest = float(length)
-        self._needs_reset = False
-        self._path = None
-        self._trail = [st[S_X : S_Y + 1].copy()] if self.render_mode is not None else []
-        info = self._info()
-        if self.check_pymunk:
-            self._check_pymunk()
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), info
+        return self._start_episode(start, goal, -1, length)  # Euclidean shaping: no field row
 
     def _info(self) -> dict:
         info = super()._info()
@@ -523,23 +495,9 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
                  full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
                  parallel=None, num_threads=None, **kwargs):  # fmt: skip
-        # the base class validates its arguments and builds the template; its task tables are not built
-        self._init_checks(num_envs, max_episode_steps, autoreset_mode, render_mode, parallel, num_threads, render_envs,
-                          seed_stride, kwargs)  # fmt: skip
-        tpl = self._template_class(**kwargs)
-        self._template = tpl
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.render_mode = render_mode
-        self.render_envs = int(render_envs)
-        self.full_info = bool(full_info)
-        self.seed_stride = None if seed_stride is None else int(seed_stride)
-        self.metadata = dict(self.metadata, autoreset_mode=_as_mode(autoreset_mode))
-        self.goal_conditioned = tpl.goal_conditioned
-        self.single_observation_space = tpl.observation_space
-        self.single_action_space = tpl.action_space
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        # the base class's checks and template; the template's task tables are not built
+        tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
+                                  seed_stride, parallel, num_threads, kwargs)  # fmt: skip
         self._cache_levels = tpl._levels
         self._pool = None
         self._tables = None
@@ -587,55 +545,12 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
         self._pending = np.zeros(N, dtype=np.bool_)
         self._episodes = tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
                                         drawn=self._drawn))  # fmt: skip
-        self._rewards = np.zeros(N)
-        self._terminated = np.zeros(N, dtype=np.bool_)
-        self._truncated = np.zeros(N, dtype=np.bool_)
-        self._ended = np.zeros(N, dtype=np.bool_)
-        self._final_obs = np.zeros_like(self._obs)
-        self._final_image = np.zeros_like(self._image)
-        self._final_state = np.zeros_like(self._states)
-        self._final_goal = np.zeros_like(self._goal_out)
-        self._final_out = np.zeros_like(self._outs)
-        self._final_path = np.zeros(N)
-        self._final_task = np.full(N, -1, dtype=np.int64)
-        n_info = N if self.full_info else 0
-        self._results = tuple(Results(
-            rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
-            final_obs=self._final_obs, final_goal=self._final_goal, final_out=self._final_out,
-            final_path=self._final_path, final_task=self._final_task, final_state=self._final_state,
-            info_success=np.zeros(n_info, dtype=np.bool_), info_collided=np.zeros(n_info, dtype=np.bool_),
-            info_clearance=np.zeros(n_info), info_cost=np.zeros(n_info), info_path=np.zeros(n_info),
-            info_shortest=np.zeros(n_info), info_known=np.zeros(n_info, dtype=np.bool_),
-            pool_lengths=np.zeros(0),
-        ))  # fmt: skip
+        self._init_results(task=-1)
         for i in range(N):
             self._write_row(i, first)
         self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)
-        self._all = np.ones(N, dtype=np.bool_)
-        self._all.setflags(write=False)
         self._none = np.zeros(0, dtype=np.bool_)
-        self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
-        self.num_threads = (default_threads() if num_threads is None else int(num_threads)) if self._parallel else 1
-        self._seeded = False
-        self._needs_reset = True
-        self._renderer = None
-        self.closed = False
-
-    def _init_checks(self, num_envs, max_episode_steps, autoreset_mode, render_mode, parallel, num_threads, render_envs,
-                     seed_stride, kwargs):  # fmt: skip
-        """NavigateVectorEnv's checks of its own arguments (the same messages)."""
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
-        ):
-            raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
-        if seed_stride is not None and (
-            isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
-        ):
-            raise ValueError(f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})")
-        _as_mode(autoreset_mode)
-        _check_vector_args(self.metadata, render_mode, parallel, num_threads, render_envs, kwargs)
+        self._init_team(parallel, num_threads)
 
     # ------------------------------------------------------------------ the bank
     def _buffers_tuple(self):
@@ -728,37 +643,14 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
         ``seed`` as for NavigateVectorEnv; ``options``: None, or a dict with ``"reset_mask"``
         (bool array) and / or ``"level"`` (an int, or ``num_envs`` ints: the levels to play).
         """
-        mask = self._all
+        mask = self._reset_mask(options, ("reset_mask", "level"))
         levels = None
-        if options is not None:
-            if not isinstance(options, dict):
-                raise ValueError(f"options (current value: {options!r}) must be a dict or None")
-            extra = sorted(set(options) - {"reset_mask", "level"})
-            if extra:
-                raise ValueError(f"reset options {extra} are unknown: the choices are ['level', 'reset_mask']")
-            if "reset_mask" in options:
-                m = np.asarray(options["reset_mask"])
-                if m.shape != (self.num_envs,) or m.dtype != np.bool_:
-                    raise ValueError(
-                        f"reset_mask (current value: {options['reset_mask']!r}) must be a bool array of shape ({self.num_envs},)"
-                    )
-                if self._needs_reset and not m.all():
-                    raise ValueError("reset_mask must select every environment at the first reset")
-                mask = m
-            if options.get("level") is not None:
-                lv = np.asarray(options["level"])
-                if lv.shape not in ((), (self.num_envs,)) or not np.issubdtype(lv.dtype, np.integer) or (lv < 0).any():
-                    raise ValueError(f"level (current value: {options['level']!r}) must be an integer >= 0 or {self.num_envs} of them")
-                levels = np.broadcast_to(lv, (self.num_envs,))[mask]
-        seeds = self._check_seed(seed)
-        if seeds is not None or not self._seeded:
-            gym.vector.VectorEnv.reset(self, seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
-        if seeds is None and not self._seeded:
-            seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=self.num_envs, dtype=np.int64)]
-        if seeds is not None:
-            for i in np.flatnonzero(mask):
-                self._rng[i] = stream_state(seeds[i])
-            self._seeded = True
+        if options is not None and options.get("level") is not None:
+            lv = np.asarray(options["level"])
+            if lv.shape not in ((), (self.num_envs,)) or not np.issubdtype(lv.dtype, np.integer) or (lv < 0).any():
+                raise ValueError(f"level (current value: {options['level']!r}) must be an integer >= 0 or {self.num_envs} of them")
+            levels = np.broadcast_to(lv, (self.num_envs,))[mask]
+        self._seed_streams(seed, mask)
         self._renew_outputs(keep=not mask.all())
         idx = np.flatnonzero(mask)
         self._switch(idx, levels)

@@ -23,12 +23,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
 from polyworld.envs.multi import N_ST, X_GX, X_GY, MultiNavigateEnv, _multi_reset, _multi_step, parallel_env
-from polyworld.envs.vector import _clip_actions
+from polyworld.envs.vector import AUTORESET_MODES, _as_mode, _brief, _clip_actions, _seed_list
 from polyworld.sim.motion import ACTION_DIM
 
 __all__ = ["MultiNavigateVectorEnv", "vector_env", "AUTORESET_MODES", "INFO_KEYS"]
 
-AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 #: The per-robot info arrays of every step, each of shape (N, K) (the class docstring's Infos).
 INFO_KEYS = ("stepped", "is_success", "collided", "goal_distance", "clearance", "t")
 #: Environments per run that a thread of the batched kernels claims (:func:`polyworld._team._claim_run`).
@@ -116,25 +115,6 @@ def _vector_multi_reset(counter, mask, prm, R, roff, W, woff, wb, grid, gcells, 
 
 
 # ------------------------------------------------------------------------------ the vector env
-def _brief(x) -> str:
-    """A short repr of an action batch for error messages (large arrays by shape and dtype)."""
-    if isinstance(x, np.ndarray) and x.size > 12:
-        return f"array of shape {x.shape}, dtype {x.dtype}"
-    return " ".join(repr(x).split())
-
-
-def _as_mode(value):
-    if isinstance(value, AutoresetMode) and value in AUTORESET_MODES:
-        return value
-    for m in AUTORESET_MODES:
-        if value == m.value or value == m.name:
-            return m
-    raise ValueError(
-        f"autoreset_mode (current value: {value!r}) must be one of {[m.name for m in AUTORESET_MODES]} "
-        f"(gymnasium.vector.AutoresetMode)"
-    )
-
-
 def _count(name, v, lo=1):
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
         raise ValueError(f"{name} (current value: {v!r}) must be an integer >= {lo}")
@@ -410,22 +390,7 @@ class MultiNavigateVectorEnv(VectorEnv):
                      self._rr, self._near, self._best, self._bestp, self._obs, self._clear, self._tr, self._gdist)  # fmt: skip
 
     def _check_seed(self, seed):
-        N = self.num_envs
-        if seed is None:
-            return None
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
-            return [int(seed) + i for i in range(N)]
-        try:
-            seeds = list(seed)
-        except TypeError:
-            seeds = None
-        if seeds is None or len(seeds) != N or not all(
-            isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0 for s in seeds
-        ):
-            raise ValueError(f"seed (current value: {seed!r}) must be an int >= 0, None or a list of {N} ints >= 0")
-        return [int(s) for s in seeds]
+        return _seed_list(seed, self.num_envs)
 
     def _check_options(self, options):
         if options is None:

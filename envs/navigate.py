@@ -109,6 +109,12 @@ def _goal_distances(min_goal_distance, max_goal_distance) -> tuple:
     return lo, hi
 
 
+
+def _check_reset_seed(seed) -> None:
+    """A reset's ``seed``: None or an integer >= 0 (ValueError naming it otherwise)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0 or None")
+
 class NavigateEnv(gym.Env, EzPickle):
     r"""A polygon robot drives to a goal among polygon obstacles.
 
@@ -640,8 +646,7 @@ class NavigateEnv(gym.Env, EzPickle):
             goal = options.get("goal")
         start = None if start is None else self._check_start(start)
         goal = None if goal is None else self._check_goal(goal)
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-            raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0 or None")
+        _check_reset_seed(seed)
         if start is not None and self._touches(start):
             raise ValueError(
                 f"start (current value: {tuple(float(v) for v in start)}) puts the robot in contact with an obstacle"
@@ -649,11 +654,7 @@ class NavigateEnv(gym.Env, EzPickle):
         tables = self.task_tables
         if goal is not None and start is not None:
             goal = self._goal_heading(goal, start)
-        super().reset(seed=seed)
-        if seed is not None:
-            self._stream = stream_state(int(seed))
-        elif self._stream is None:
-            self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
+        self._seed_stream(seed)
         length = math.nan
         row = -1
         if start is None or goal is None:
@@ -676,6 +677,19 @@ class NavigateEnv(gym.Env, EzPickle):
                     f"goal {tuple(float(v) for v in goal[:2])} lies in a cell of the task lattice with no free node: "
                     f"Euclidean shaping this episode"
                 )
+        return self._start_episode(start, goal, row, length)
+
+    def _seed_stream(self, seed) -> None:
+        """Gymnasium's reset of ``np_random``, and the task stream: seeded by ``seed``, else drawn from ``np_random`` once."""
+        gym.Env.reset(self, seed=seed)
+        if seed is not None:
+            self._stream = stream_state(int(seed))
+        elif self._stream is None:
+            self._stream = stream_state(int(self.np_random.integers(0, 2**63, dtype=np.int64)))
+
+    def _start_episode(self, start, goal, row: int, length: float):
+        """Start the episode from pose ``start`` to ``goal`` (field row ``row``, shortest path ``length`` or NaN):
+        the state, the reset kernel, the first observation and infos (:meth:`reset`'s return)."""
         self._goal_pose = np.array(goal, dtype=np.float64)
         self._start_pose = np.array(start, dtype=np.float64)
         st = self._state

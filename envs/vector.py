@@ -414,9 +414,21 @@ def _as_mode(value):
     )
 
 
-def _check_vector_args(metadata, render_mode, parallel, num_threads, render_envs, kwargs) -> None:
+def _check_vector_args(metadata, num_envs, max_episode_steps, seed_stride, autoreset_mode, render_mode, parallel, num_threads,
+                       render_envs, kwargs) -> AutoresetMode:
     """The vector environments' own arguments, each refused with its value and what is allowed
-    (NavigateVectorEnv and the level families' vector env share them)."""
+    (NavigateVectorEnv and the level families' vector env share them); returns the autoreset mode."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
+    if max_episode_steps is not None and (
+        isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
+    ):
+        raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
+    if seed_stride is not None and (
+        isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
+    ):
+        raise ValueError(f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})")
+    mode = _as_mode(autoreset_mode)
     if render_mode is not None and render_mode not in metadata["render_modes"]:
         raise ValueError(f"render_mode (current value: {render_mode!r}) must be one of {metadata['render_modes']} or None")
     if parallel is not None and not isinstance(parallel, (bool, np.bool_)):
@@ -430,6 +442,28 @@ def _check_vector_args(metadata, render_mode, parallel, num_threads, render_envs
     for name in ("info_witnesses", "check_pymunk", "render_cobstacles"):
         if kwargs.get(name):
             raise ValueError(f"{name} (current value: {kwargs[name]!r}) is only served by the single environment NavigateEnv")
+    return mode
+
+
+def _seed_list(seed, N: int, stride=None):
+    """The per-environment seeds of a vector reset's ``seed`` (None stays None): an int ``s`` gives ``s + i`` (``s *
+    stride + i`` with a ``stride``), a list of ``N`` ints itself; raises naming a bad one."""
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if seed < 0:
+            raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
+        base = int(seed) if stride is None else int(seed) * stride
+        return [base + i for i in range(N)]
+    try:
+        seeds = list(seed)
+    except TypeError:
+        seeds = None
+    if seeds is None or len(seeds) != N or not all(
+        isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0 for s in seeds
+    ):
+        raise ValueError(f"seed (current value: {seed!r}) must be an int >= 0, None or a list of {N} ints >= 0")
+    return [int(s) for s in seeds]
 
 
 class NavigateVectorEnv(VectorEnv):
@@ -543,36 +577,9 @@ class NavigateVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
                  full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
                  parallel=None, num_threads=None, **kwargs):  # fmt: skip
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs (current value: {num_envs!r}) must be an integer >= 1")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1
-        ):
-            raise ValueError(f"max_episode_steps (current value: {max_episode_steps!r}) must be an integer >= 1 or None")
-        if seed_stride is not None and (
-            isinstance(seed_stride, bool) or not isinstance(seed_stride, (int, np.integer)) or seed_stride < num_envs
-        ):
-            raise ValueError(
-                f"seed_stride (current value: {seed_stride!r}) must be None or an integer >= num_envs ({num_envs})"
-            )
-        mode = _as_mode(autoreset_mode)
-        _check_vector_args(self.metadata, render_mode, parallel, num_threads, render_envs, kwargs)
-        # the template validates every other argument and builds the packed tables
-        tpl = self._template_class(**kwargs)
-        self._template = tpl
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.render_mode = render_mode
-        self.render_envs = int(render_envs)
-        self.full_info = bool(full_info)
-        self.seed_stride = None if seed_stride is None else int(seed_stride)
-        self.metadata = dict(self.metadata, autoreset_mode=mode)
+        tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
+                                  seed_stride, parallel, num_threads, kwargs)  # fmt: skip
         self.world = tpl.world
-        self.goal_conditioned = tpl.goal_conditioned
-        self.single_observation_space = tpl.observation_space
-        self.single_action_space = tpl.action_space
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
 
         # ---- where tasks come from (tables built once per process, shared with NavigateEnv)
         tables = tpl.task_tables  # also sets the field lattice in tpl._params
@@ -625,6 +632,37 @@ class NavigateVectorEnv(VectorEnv):
         episodes = Episodes(
             steps=self._steps, pending=np.zeros(N, dtype=np.bool_), rng=self._rng, task=self._task, drawn=self._drawn
         )
+        self._init_results(task=0)
+        # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
+        self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
+        self._init_team(parallel, num_threads)
+
+    def _init_template(self, num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs, seed_stride,
+                       parallel, num_threads, kwargs):  # fmt: skip
+        """Check the vector environment's own arguments, make the template single environment (which validates the
+        others) and set the attributes and spaces of both; returns the template."""
+        mode = _check_vector_args(self.metadata, num_envs, max_episode_steps, seed_stride, autoreset_mode, render_mode,
+                                  parallel, num_threads, render_envs, kwargs)  # fmt: skip
+        tpl = self._template_class(**kwargs)
+        self._template = tpl
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.render_envs = int(render_envs)
+        self.full_info = bool(full_info)
+        self.seed_stride = None if seed_stride is None else int(seed_stride)
+        self.metadata = dict(self.metadata, autoreset_mode=mode)
+        self.goal_conditioned = tpl.goal_conditioned
+        self.single_observation_space = tpl.observation_space
+        self.single_action_space = tpl.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        return tpl
+
+    def _init_results(self, task: int) -> None:
+        """The step's outputs and the final rows of SAME_STEP (:class:`Results`), the final tasks at ``task``,
+        for buffers ``_obs``, ``_image``, ``_states``, ``_goal_out``, ``_outs`` and the task set's ``_lengths``."""
+        N = self.num_envs
         self._rewards = np.zeros(N)
         self._terminated = np.zeros(N, dtype=np.bool_)
         self._truncated = np.zeros(N, dtype=np.bool_)
@@ -635,7 +673,7 @@ class NavigateVectorEnv(VectorEnv):
         self._final_goal = np.zeros_like(self._goal_out)
         self._final_out = np.zeros_like(self._outs)
         self._final_path = np.zeros(N)
-        self._final_task = np.zeros(N, dtype=np.int64)
+        self._final_task = np.full(N, task, dtype=np.int64)
         n_info = N if self.full_info else 0  # the kernels write no infos into empty columns
         self._results = tuple(Results(
             rewards=self._rewards, terminated=self._terminated, truncated=self._truncated, ended=self._ended,
@@ -646,9 +684,10 @@ class NavigateVectorEnv(VectorEnv):
             info_shortest=np.zeros(n_info), info_known=np.zeros(n_info, dtype=np.bool_),
             pool_lengths=np.ascontiguousarray(self._lengths, dtype=np.float64),
         ))  # fmt: skip
-        # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
-        self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
-        self._all = np.ones(N, dtype=np.bool_)
+
+    def _init_team(self, parallel, num_threads) -> None:
+        """The thread team's size, and the state before the first reset."""
+        self._all = np.ones(self.num_envs, dtype=np.bool_)
         self._all.setflags(write=False)
         self._parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
         #: threads that make each kernel call (1: the calling thread alone)
@@ -830,23 +869,7 @@ class NavigateVectorEnv(VectorEnv):
 
     def _check_seed(self, seed):
         """The list of per-environment seeds of ``seed`` (None stays None); raises naming a bad one."""
-        N = self.num_envs
-        if seed is None:
-            return None
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed (current value: {seed!r}) must be an integer >= 0")
-            base = int(seed) if self.seed_stride is None else int(seed) * self.seed_stride
-            return [base + i for i in range(N)]
-        try:
-            seeds = list(seed)
-        except TypeError:
-            seeds = None
-        if seeds is None or len(seeds) != N or not all(
-            isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0 for s in seeds
-        ):
-            raise ValueError(f"seed (current value: {seed!r}) must be an int >= 0, None or a list of {N} ints >= 0")
-        return [int(s) for s in seeds]
+        return _seed_list(seed, self.num_envs, self.seed_stride)
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed=None, options=None):
@@ -858,13 +881,25 @@ class NavigateVectorEnv(VectorEnv):
         seeded from fresh entropy).  ``options``: None or ``{"reset_mask": bool array
         (num_envs,)}`` to reset only some environments.
         """
+        mask = self._reset_mask(options, ("reset_mask",))
+        self._seed_streams(seed, mask)
+        self._renew_outputs(keep=not mask.all())
+        self._run_reset(mask)
+        self._needs_reset = False
+        self._ended[:] = False
+        self._draw_images()
+        return self._observations(self._obs, self._goal_out, self._image, copy=False), self._infos()
+
+    def _reset_mask(self, options, keys: tuple) -> np.ndarray:
+        """The environments a reset's ``options`` select (``"reset_mask"``; all without one), the option names
+        ``keys`` (sorted in the message) allowed; raises naming a bad one."""
         mask = self._all
         if options is not None:
             if not isinstance(options, dict):
                 raise ValueError(f"options (current value: {options!r}) must be a dict or None")
-            extra = sorted(set(options) - {"reset_mask"})
+            extra = sorted(set(options) - set(keys))
             if extra:
-                raise ValueError(f"reset options {extra} are unknown: the vector environment accepts ['reset_mask']")
+                raise ValueError(f"reset options {extra} are unknown: the vector environment accepts {sorted(keys)}")
             if "reset_mask" in options:
                 m = np.asarray(options["reset_mask"])
                 if m.shape != (self.num_envs,) or m.dtype != np.bool_:
@@ -874,21 +909,20 @@ class NavigateVectorEnv(VectorEnv):
                 if self._needs_reset and not m.all():
                     raise ValueError("reset_mask must select every environment at the first reset")
                 mask = m
+        return mask
+
+    def _seed_streams(self, seed, mask) -> None:
+        """Seed the task streams of the environments of ``mask`` from ``seed`` (:meth:`_check_seed`); without one,
+        from ``np_random`` at the first reset (the streams go on after it)."""
         seeds = self._check_seed(seed)
         if seeds is not None or not self._seeded:
-            super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
+            VectorEnv.reset(self, seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
         if seeds is None and not self._seeded:
             seeds = [int(s) for s in self.np_random.integers(0, 2**63, size=self.num_envs, dtype=np.int64)]
         if seeds is not None:
             for i in np.flatnonzero(mask):
                 self._rng[i] = stream_state(seeds[i])
             self._seeded = True
-        self._renew_outputs(keep=not mask.all())
-        self._run_reset(mask)
-        self._needs_reset = False
-        self._ended[:] = False
-        self._draw_images()
-        return self._observations(self._obs, self._goal_out, self._image, copy=False), self._infos()
 
     def _convert_actions(self, actions):
         N = self.num_envs
