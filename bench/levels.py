@@ -14,6 +14,18 @@ with a new world every episode (``num_levels=0``) beside one fixed world
 wider window (64 x 64 pixels over 8 x 8 units) beside the vector one.
 
     python bench/levels.py [--levels 500] [--seconds 3] [--num-envs 64]
+
+Measured on the 2-core development host (2026-12-23, load average about 10: CPU time of the
+process, the commit before the level fast path and after it alternated, 400 new levels each;
+the vector rates at N = 64, one level vs a new level every episode, CPU time):
+
+========= ============== ============= ======================= ======================
+family    µs/level before µs/level after new / one level before new / one level after
+========= ============== ============= ======================= ======================
+clutter   1,310          655           0.22                    0.31
+mazes     998            606           —                       0.57
+rooms     1,356          680           —                       0.45
+========= ============== ============= ======================= ======================
 """
 
 from __future__ import annotations
