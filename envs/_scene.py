@@ -74,10 +74,14 @@ def shared_params(radius: float, bounds, **settings) -> np.ndarray:
     P = np.zeros(N_PARAMS)
     for name, j in SHARED_PARAMS.items():
         P[j] = settings[name]
-    b = bounds
     P[P_RADIUS] = radius
-    P[P_GOAL_SCALE] = math.hypot(b[2] - b[0], b[3] - b[1]) + 2.0 * radius
+    P[P_GOAL_SCALE] = goal_scale(bounds, radius)
     return P
+
+
+def goal_scale(bounds, radius: float) -> float:
+    """The scale of the goal observation: the diagonal of ``bounds`` plus the robot's diameter."""
+    return math.hypot(bounds[2] - bounds[0], bounds[3] - bounds[1]) + 2.0 * radius
 
 
 class SceneSettings(NamedTuple):
@@ -145,6 +149,37 @@ _NO_LIDAR: list = []
 _ROBOTS: dict = {}
 
 
+#: The ``P_*`` entries of settings (those that do not depend on the world), by settings, made once each.
+_PARAMS: dict = {}
+
+
+def _settings_params(s: SceneSettings) -> np.ndarray:
+    got = _PARAMS.get(s)
+    if got is None:
+        if len(_PARAMS) >= 64:
+            _PARAMS.clear()
+        got = shared_params(0.0, (0.0, 0.0, 0.0, 0.0), **{name: getattr(s, name) for name in SHARED_PARAMS})
+        got[P_LIDAR_R] = s.lidar_range
+        got[P_IMG_HALF] = 0.5 * s.image_extent
+        got[P_IMG_PIX] = s.image_extent / s.image_size
+        got[P_POSE] = float(bool(s.observe_pose))
+        got.setflags(write=False)
+        _PARAMS[s] = got
+    return got
+
+
+def _robot_scale(R) -> float:
+    key = R.tobytes()
+    got = _SCALES.get(key)
+    if got is None:
+        got = _SCALES[key] = length_scale(R)
+    return got
+
+
+#: :func:`polyworld.constants.length_scale` of the robots' packed parts, by their bytes.
+_SCALES: dict = {}
+
+
 def _lidar(n_rays, W, woff):
     if n_rays:
         return lidar_arrays(n_rays, W, woff)
@@ -180,21 +215,21 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     woff = np.ascontiguousarray(W_.offsets)
     owner = np.ascontiguousarray(W_.owner)
     # the kernels rely on each obstacle's parts being consecutive (World.packed makes them so)
-    assert np.all(np.diff(owner) >= 0), "packed world parts must be grouped by obstacle"
+    assert (owner[1:] >= owner[:-1]).all(), "packed world parts must be grouped by obstacle"
     wb = part_bounds(W, woff)
     radius = float(world.robot.radius)
     # the uniform grid over the world's parts (built once per world, shared through the world's cache)
     grid, grid_cells = world.part_grid
     angles, lgrid, lcells = _lidar(s.lidar_rays, W, woff)  # ray angles and the culling grid
     b = world.bounds
-    P = shared_params(radius, b, **{name: getattr(s, name) for name in SHARED_PARAMS})
-    P[P_LIDAR_R] = s.lidar_range
-    P[P_IMG_HALF] = 0.5 * s.image_extent
-    P[P_IMG_PIX] = s.image_extent / s.image_size
-    P[P_POSE] = float(bool(s.observe_pose))
+    P = _settings_params(s).copy()
+    P[P_RADIUS] = radius
+    P[P_GOAL_SCALE] = goal_scale(b, radius)
     P[P_POSE_CX], P[P_POSE_CY] = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
     P[P_POSE_HX], P[P_POSE_HY] = 0.5 * (b[2] - b[0]), 0.5 * (b[3] - b[1])
-    P[P_IMG_TOL] = REL_EPS * length_scale(W, R, np.asarray(b, dtype=np.float64).reshape(2, 2))
+    # length_scale(W, R, bounds): the largest |coordinate| of the world's parts is that of their boxes
+    boxes = world.part_boxes
+    P[P_IMG_TOL] = REL_EPS * max(length_scale(boxes), _robot_scale(R), length_scale(b))
     # the step's pair cache: the pairs of the parts near the robot only, in slots (as many as the grid
     # can list near any point, polyworld.sim.motion.slots_for)
     M = slots_for(grid, grid_cells, radius, float(_sense_cutoff(P)))
