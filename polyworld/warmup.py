@@ -160,7 +160,8 @@ def groups() -> dict:
     for env_id in _env_ids():
         if env_id == "polyworld/Navigate-v0":
             continue
-        short = env_id.split("/")[1].split("-")[0].removeprefix("Navigate").lower()  # "corridor", "dynamic"
+        name, version = env_id.split("/")[1].rsplit("-", 1)
+        short = name.removeprefix("Navigate").lower() + ("" if version == "v0" else f"-{version}")  # "corridor-v1"
         out[short] = (f"{env_id}: gym.make and gym.make_vec, reset, step",
                       lambda i=env_id: (_single(i), _vector(i)))  # fmt: skip
     out["images"] = ('observation_mode="image": single and vector', _images)

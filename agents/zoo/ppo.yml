@@ -214,6 +214,42 @@ polyworld/NavigateMaze-v0:
     terminate_on_collision: true
     time_penalty: 0.01
     gamma: 0.999
+polyworld/NavigateCorridor-v1:
+  n_timesteps: 5000000
+  n_envs: 64
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.999)
+  n_steps: 256
+  batch_size: 4096
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.999
+  gae_lambda: 0.98
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[128, 128], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+    gamma: 0.999
+polyworld/NavigateMaze-v1:
+  n_timesteps: 5000000
+  n_envs: 64
+  normalize: dict(norm_obs=True, norm_reward=True, gamma=0.999)
+  n_steps: 256
+  batch_size: 4096
+  n_epochs: 4
+  learning_rate: lin_1.0e-3
+  gamma: 0.999
+  gae_lambda: 0.98
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[128, 128], activation_fn=nn.Tanh, log_std_init=-0.5)
+  policy: MlpPolicy
+  env_kwargs:
+    terminate_on_collision: true
+    time_penalty: 0.01
+    gamma: 0.999
 polyworld/NavigatePiano-v0:
   n_timesteps: 12000000
   n_envs: 64

@@ -27,6 +27,8 @@ ALLOWED_WARNINGS = (
     # gymnasium's checker asks for render_mode-specific checks we skip (render is
     # tested separately below with render_mode="rgb_array")
     "skip_render_check",
+    # the checkers record every warning ("always"), Gymnasium's "out of date" of a v0 kept beside its v1 too
+    "is out of date. You should consider upgrading to version `v1`",
 )
 
 
