@@ -19,6 +19,7 @@ import math
 import os
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -560,3 +561,29 @@ def to_jsonable(x):
     if isinstance(x, float) and not np.isfinite(x):
         return None
     return x
+
+
+def step_timer(venv, clock=time.perf_counter):
+    """``venv`` behind a pass-through wrapper whose ``seconds`` add up ``clock``'s time in ``step_async`` + ``step_wait``."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class StepTimer(VecEnvWrapper):
+        def __init__(self, venv):
+            super().__init__(venv)
+            self.seconds = 0.0
+
+        def reset(self):
+            return self.venv.reset()
+
+        def step_async(self, actions):
+            t = clock()
+            self.venv.step_async(actions)
+            self.seconds += clock() - t
+
+        def step_wait(self):
+            t = clock()
+            out = self.venv.step_wait()
+            self.seconds += clock() - t
+            return out
+
+    return StepTimer(venv)

@@ -70,33 +70,6 @@ CONFIGS = {
 }
 
 
-def _timer(venv):
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    class CpuTimer(VecEnvWrapper):
-        """Pass-through wrapper that adds up the CPU time of ``step_async`` + ``step_wait``."""
-
-        def __init__(self, venv):
-            super().__init__(venv)
-            self.seconds = 0.0
-
-        def reset(self):
-            return self.venv.reset()
-
-        def step_async(self, actions):
-            t = time.process_time()
-            self.venv.step_async(actions)
-            self.seconds += time.process_time() - t
-
-        def step_wait(self):
-            t = time.process_time()
-            out = self.venv.step_wait()
-            self.seconds += time.process_time() - t
-            return out
-
-    return CpuTimer(venv)
-
-
 def measure(overrides: dict, rollouts: int = ROLLOUTS) -> dict:
     """CPU microseconds per environment step of collection, of the env inside it, and of the update."""
     import torch
@@ -114,7 +87,7 @@ def measure(overrides: dict, rollouts: int = ROLLOUTS) -> dict:
 
     base = SB3VecEnv(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs))
     base.seed(0)
-    timer = _timer(base)
+    timer = common.step_timer(base, clock=time.process_time)
     venv = VecNormalize(VecMonitor(timer), **dict(hp["normalize"]))
     model = PPO("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **common.algo_kwargs(hp, "ppo", venv))
     spent = {"collect": 0.0, "update": 0.0}

@@ -57,33 +57,6 @@ RESET_ENVS = 256
 RESET_REPEATS = 20
 
 
-def _timer_class():
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    class StepTimer(VecEnvWrapper):
-        """Pass-through wrapper that adds up the wall time of ``step_async`` + ``step_wait``."""
-
-        def __init__(self, venv):
-            super().__init__(venv)
-            self.seconds = 0.0
-
-        def reset(self):
-            return self.venv.reset()
-
-        def step_async(self, actions):
-            t = time.perf_counter()
-            self.venv.step_async(actions)
-            self.seconds += time.perf_counter() - t
-
-        def step_wait(self):
-            t = time.perf_counter()
-            out = self.venv.step_wait()
-            self.seconds += time.perf_counter() - t
-            return out
-
-    return StepTimer
-
-
 def _make(kind, n, env_kwargs, seed=0):
     """The bottom vector env of ``kind`` with the timer above it, VecMonitor, and the timer itself."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
@@ -99,7 +72,7 @@ def _make(kind, n, env_kwargs, seed=0):
         fns = [lambda: gym.make(ENV_ID, **env_kwargs) for _ in range(n)]
         base = SubprocVecEnv(fns, start_method="fork") if kind == "subproc" else DummyVecEnv(fns)
         base.seed(seed)
-    timer = _timer_class()(base)
+    timer = common.step_timer(base)
     return VecMonitor(timer), timer
 
 
