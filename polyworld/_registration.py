@@ -88,22 +88,14 @@ def register_all() -> None:
         warnings.filterwarnings("ignore", message=f".*The environment {re.escape(env_id)} is out of date",
                                 category=DeprecationWarning)  # fmt: skip
 
-    for env_id, (kwargs, steps) in CONFIGS.items():
-        if env_id in registry:
-            continue
-        extra = {} if VECTOR_ENTRY_POINT is None else {"vector_entry_point": VECTOR_ENTRY_POINT}
-        register(id=env_id, entry_point=ENTRY_POINT, max_episode_steps=steps, kwargs=dict(kwargs), **extra)
-    for env_id, (kwargs, steps) in DYNAMIC_CONFIGS.items():
-        if env_id in registry:
-            continue
-        register(
-            id=env_id, entry_point=DYNAMIC_ENTRY_POINT, vector_entry_point=DYNAMIC_VECTOR_ENTRY_POINT,
-            max_episode_steps=steps, kwargs=dict(kwargs),
-        )
-    for env_id, (kwargs, steps) in LEVEL_CONFIGS.items():
-        if env_id in registry:
-            continue
-        register(
-            id=env_id, entry_point=LEVEL_ENTRY_POINT, vector_entry_point=LEVEL_VECTOR_ENTRY_POINT,
-            max_episode_steps=steps, kwargs=dict(kwargs),
-        )
+    families = (
+        (CONFIGS, ENTRY_POINT, VECTOR_ENTRY_POINT),
+        (DYNAMIC_CONFIGS, DYNAMIC_ENTRY_POINT, DYNAMIC_VECTOR_ENTRY_POINT),
+        (LEVEL_CONFIGS, LEVEL_ENTRY_POINT, LEVEL_VECTOR_ENTRY_POINT),
+    )
+    for configs, entry_point, vector_entry_point in families:
+        extra = {} if vector_entry_point is None else {"vector_entry_point": vector_entry_point}
+        for env_id, (kwargs, steps) in configs.items():
+            if env_id in registry:
+                continue
+            register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs=dict(kwargs), **extra)
