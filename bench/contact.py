@@ -26,19 +26,15 @@ REPEATS = 5
 
 
 @kernel
-def _scan_all(V, n, hits):
+def _test_all(V, n, walk, hits):
+    """``hits[p]``: whether the n-gons ``V[2p]`` and ``V[2p + 1]`` meet, by the walk or by the scan."""
     for p in range(hits.shape[0]):
         R = V[2 * p, :n]
         O = V[2 * p + 1, :n]
-        hits[p] = not (_separated_scan(R, O, 0.0) or _separated_scan(O, R, 0.0))
-
-
-@kernel
-def _walk_all(V, n, hits):
-    for p in range(hits.shape[0]):
-        R = V[2 * p, :n]
-        O = V[2 * p + 1, :n]
-        hits[p] = not (_separated_walk(R, O, 0.0) or _separated_walk(O, R, 0.0))
+        if walk:
+            hits[p] = not (_separated_walk(R, O, 0.0) or _separated_walk(O, R, 0.0))
+        else:
+            hits[p] = not (_separated_scan(R, O, 0.0) or _separated_scan(O, R, 0.0))
 
 
 def _pairs(n: int, rng) -> np.ndarray:
@@ -51,12 +47,12 @@ def _pairs(n: int, rng) -> np.ndarray:
     return V
 
 
-def _time(f, V, n, hits) -> float:
-    f(V, n, hits)  # compile and warm
+def _time(walk, V, n, hits) -> float:
+    _test_all(V, n, walk, hits)  # compile and warm
     best = math.inf
     for _ in range(REPEATS):
         t0 = time.perf_counter()
-        f(V, n, hits)
+        _test_all(V, n, walk, hits)
         best = min(best, time.perf_counter() - t0)
     return 1e9 * best / hits.shape[0]
 
@@ -70,8 +66,8 @@ def main():
         V = _pairs(n, rng)
         h1 = np.zeros(PAIRS, dtype=np.bool_)
         h2 = np.zeros(PAIRS, dtype=np.bool_)
-        ts = _time(_scan_all, V, n, h1)
-        tw = _time(_walk_all, V, n, h2)
+        ts = _time(False, V, n, h1)
+        tw = _time(True, V, n, h2)
         assert np.array_equal(h1, h2)
         print(f"| {n} | {n * n} | {ts:.0f} | {tw:.0f} | {ts / tw:.2f} | {h1.mean():.2f} |", flush=True)
 
