@@ -68,6 +68,17 @@ from polyworld.geometry.polyhedron import Polyhedron  # noqa: E402
 THREADS = default_threads()
 
 
+def _print_table(rows, ratios) -> None:
+    """Print ``rows`` of (query, seconds per pair) in ns per pair, then one column per ratio
+    ``(title, reference seconds, decimals)``: the time over the reference, ``-`` without one."""
+    w = max(len(r[0]) for r in rows) + 2
+    print(f"{'query':<{w}}{'ns / pair':>11}" + "".join(f"{title:>10}" for title, _, _ in ratios))
+    print("-" * (w + 11 + 10 * len(ratios)))
+    for name, t in rows:
+        cells = "".join(f"{t / ref:>10.{k}f}" if ref else f"{'-':>10}" for _, ref, k in ratios)
+        print(f"{name:<{w}}{t * 1e9:>11.1f}{cells}")
+
+
 def random_octagons(rng, n):
     """n random convex 8-gons, (n, 8, 2): 8 sorted angles on a rotated ellipse."""
     t = np.sort(rng.uniform(0.0, 2 * math.pi, (n, 8)), axis=1)
@@ -162,13 +173,7 @@ def bench3d(args):
     print(f"3D: {N:,} random pairs of {len(shapes):,} random convex polyhedra, {nverts:.2f} hull vertices on "
           f"average ({np.mean(dist == 0):.0%} overlap)")
     print()
-    rows = list(t_batched.items()) + list(t_calls.items())
-    w = max(len(r[0]) for r in rows) + 2
-    print(f"{'query':<{w}}{'ns / pair':>11}{'x coal':>10}")
-    print("-" * (w + 21))
-    for name, t in rows:
-        xc = f"{t / t_coal:>10.3f}" if t_coal else f"{'-':>10}"
-        print(f"{name:<{w}}{t * 1e9:>11.1f}{xc}")
+    _print_table(list(t_batched.items()) + list(t_calls.items()), [("x coal", t_coal, 3)])
     print()
     if t_coal:
         t_b = t_batched["3D batch_distance kernel, 1 thread"]
@@ -468,13 +473,7 @@ def main(argv=None):
     print(f"best of {args.repeats} interleaved repeats; threads of the threaded rows: {THREADS}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
     print()
-    rows = list(t_batched.items()) + list(t_calls.items())
-    w = max(len(r[0]) for r in rows) + 2
-    print(f"{'query':<{w}}{'ns / pair':>11}{'x C GJK':>10}{'x pymunk':>10}")
-    print("-" * (w + 31))
-    for name, t in rows:
-        xc = f"{t / t_c:>10.2f}" if t_c else f"{'-':>10}"
-        print(f"{name:<{w}}{t * 1e9:>11.1f}{xc}{t / t_pm:>10.4f}")
+    _print_table(list(t_batched.items()) + list(t_calls.items()), [("x C GJK", t_c, 2), ("x pymunk", t_pm, 4)])
     print()
     t_over = t_calls["pw.distance(A, B), one call"] - t_batched["batch_distance convex kernel, 1 thread"]
     print(f"one-call overhead of pw.distance over the batched kernel: {t_over * 1e9:.0f} ns per call")
