@@ -87,29 +87,30 @@ def test_contact_f_at_another_heading():
     assert "robot edge 0" in repr(c)
 
 
+def applicable(P, Q):
+    """Every (edge k of P, vertex j of Q) with ``n_k . (q_{j-1} - q_j) >= 0`` and ``n_k . (q_{j+1} - q_j) >= 0``,
+    ``n_k`` the outward normal of edge k: F.3 with P the robot, F.5 with P the obstacle, by brute force."""
+    n, m = len(P), len(Q)
+    pairs = []
+    for k in range(n):
+        e = P[(k + 1) % n] - P[k]
+        normal = np.array([e[1], -e[0]]) / np.hypot(*e)
+        for j in range(m):
+            if (Q[j - 1] - Q[j]) @ normal >= 0 and (Q[(j + 1) % m] - Q[j]) @ normal >= 0:
+                pairs.append((k, j))
+    return pairs
+
+
 def test_contacts_applicability_brute_force():
     """contacts() lists exactly the pairs satisfying F.3 / F.5, one per edge when no edges are parallel."""
     rng = np.random.default_rng(12)
     for _ in range(200):
         R, O, (_, _, t) = random_pair(rng)
         Rw = naive.transform(R, (0, 0, t))
-        n, m = len(R), len(O)
-        expect = []
-        for i in range(n):
-            e = Rw[(i + 1) % n] - Rw[i]
-            nr = np.array([e[1], -e[0]]) / np.hypot(*e)
-            for j in range(m):
-                if (O[j - 1] - O[j]) @ nr >= 0 and (O[(j + 1) % m] - O[j]) @ nr >= 0:  # F.3
-                    expect.append(("A", i, j))
-        for j in range(m):
-            e = O[(j + 1) % m] - O[j]
-            nw = np.array([e[1], -e[0]]) / np.hypot(*e)
-            for i in range(n):
-                if (Rw[i - 1] - Rw[i]) @ nw >= 0 and (Rw[(i + 1) % n] - Rw[i]) @ nw >= 0:  # F.5
-                    expect.append(("B", i, j))
+        expect = [("A", i, j) for i, j in applicable(Rw, O)] + [("B", i, j) for j, i in applicable(O, Rw)]  # F.3, F.5
         got = [(c.kind, c.robot_index, c.obstacle_index) for c in contacts(R, O, t)]
         assert got == expect
-        assert len(got) == n + m  # random shapes: no parallel edges
+        assert len(got) == len(R) + len(O)  # random shapes: no parallel edges
 
 
 def test_parallel_edges_give_both_contacts():
