@@ -14,7 +14,7 @@ import numpy as np
 
 from polyworld.errors import GeometryError
 
-__all__ = ["finite", "positive", "nonneg", "count", "as_pose", "as_points", "convex"]
+__all__ = ["finite", "positive", "nonneg", "count", "as_pose", "as_vector3", "as_points", "convex"]
 
 
 def _float(value) -> float:
@@ -79,15 +79,29 @@ def as_pose(pose, name: str = "pose") -> np.ndarray:
     """
     if pose is None:
         return np.zeros(3)
+    return as_vector3(pose, name, "be a sequence (x, y, theta) of numbers", "have exactly three entries (x, y, theta)")
+
+
+def as_vector3(value, name: str, must: str, must_shape: str) -> np.ndarray:
+    """``value`` as a finite float64 array of shape (3,); an error says that ``name`` must ``must``
+    (not numbers), must ``must_shape`` (another shape) or must be finite.
+
+    >>> as_vector3([1, 2, 3], "center", "be three numbers (x, y, z)", "be three numbers (x, y, z)").tolist()
+    [1.0, 2.0, 3.0]
+    >>> as_vector3([1, 2], "center", "be three numbers (x, y, z)", "be three numbers (x, y, z)")
+    Traceback (most recent call last):
+    ...
+    polyworld.errors.GeometryError: center (current value: [1, 2]) must be three numbers (x, y, z), got shape (2,)
+    """
     try:
-        q = np.asarray(pose, dtype=np.float64)
+        a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {pose!r}) must be a sequence (x, y, theta) of numbers") from exc
-    if q.shape != (3,):
-        raise GeometryError(f"{name} (current value: {pose!r}) must have exactly three entries (x, y, theta), got shape {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise GeometryError(f"{name} (current value: {tuple(q.tolist())}) must be finite")
-    return q
+        raise GeometryError(f"{name} (current value: {value!r}) must {must}") from exc
+    if a.shape != (3,):
+        raise GeometryError(f"{name} (current value: {value!r}) must {must_shape}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise GeometryError(f"{name} (current value: {tuple(a.tolist())}) must be finite")
+    return a
 
 
 def as_points(value, name: str, ncols=(2,), min_rows: int = 0) -> np.ndarray:

@@ -61,7 +61,7 @@ import math
 
 import numpy as np
 
-from polyworld._checks import as_points
+from polyworld._checks import as_points, as_vector3
 from polyworld._numba import kernel
 from polyworld.constants import (
     EPA_MAX_ITERS,
@@ -1230,15 +1230,7 @@ def as_polyhedron(shape, name: str = "shape") -> Polyhedron:
 
 
 def _as_vector(v, name: str) -> np.ndarray:
-    try:
-        a = np.array(v, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"{name} (current value: {v!r}) must be three numbers (x, y, z)") from exc
-    if a.shape != (3,):
-        raise GeometryError(f"{name} (current value: {v!r}) must be three numbers (x, y, z), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise GeometryError(f"{name} (current value: {tuple(a.tolist())}) must be finite")
-    return a
+    return as_vector3(v, name, "be three numbers (x, y, z)", "be three numbers (x, y, z)")
 
 
 def _as_rotation(R, name: str = "rotation") -> np.ndarray:
