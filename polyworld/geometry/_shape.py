@@ -28,14 +28,16 @@ class VertexShape:
         return np.asarray(self._v, dtype=dtype)
 
 
-def coerce(cls, shape, name: str):
+def coerce(cls, shape, name: str, what: str | None = None, error: type[Exception] = GeometryError):
     """``shape`` as an instance of ``cls`` (an instance passes through; anything else is ``cls(shape)``).
 
-    A ``GeometryError`` of the constructor is raised again with ``name`` in front.
+    A ``GeometryError`` of the constructor is raised again as ``error`` with ``name`` in front,
+    or with ``name (current value: shape) is not what`` when ``what`` is given.
     """
     if isinstance(shape, cls):
         return shape
     try:
         return cls(shape)
     except GeometryError as exc:
-        raise GeometryError(f"{name}: {exc}") from None
+        where = name if what is None else f"{name} (current value: {shape!r}) is not {what}"
+        raise error(f"{where}: {exc}") from None

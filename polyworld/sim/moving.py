@@ -37,7 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from polyworld._numba import kernel
-from polyworld.errors import GeometryError
+from polyworld.geometry._shape import coerce
 from polyworld.geometry.polygon import Polygon, pack_parts
 from polyworld.geometry.se2 import _transform
 from polyworld.sim.motion import BOUND_STRIDE, _part_bounds
@@ -243,12 +243,7 @@ class MovingObstacle:
 
 
 def _polygon(vertices) -> Polygon:
-    if isinstance(vertices, Polygon):
-        return vertices
-    try:
-        return Polygon(vertices)
-    except GeometryError as exc:
-        raise ValueError(f"vertices (current value: {vertices!r}) is not a polygon: {exc}") from None
+    return coerce(Polygon, vertices, "vertices", what="a polygon", error=ValueError)
 
 
 def moving_from_dict(data, where: str = "moving obstacle") -> MovingObstacle:
@@ -392,6 +387,16 @@ def _patrol_segment(MP, WP, m, tau):
     return k, s
 
 
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _patrol_edge(MP, WP, m, k):
+    """Segment ``k`` of patrol ``m``'s loop: ``(a, ex, ey)``, its first waypoint's row ``a`` of ``WP`` and the
+    vector ``e`` from that waypoint to the next one (the loop closes back to the first)."""
+    w0 = int(MP[m, M_C])
+    a = w0 + k
+    b = w0 + (k + 1) % int(MP[m, M_D])
+    return a, WP[b, 0] - WP[a, 0], WP[b, 1] - WP[a, 1]
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _mover_pose(MP, WP, m, tau):
     """Pose of moving obstacle ``m``'s reference point at script time ``tau``: ``(x, y, cos theta, sin theta)``."""
@@ -402,12 +407,7 @@ def _mover_pose(MP, WP, m, tau):
         return x, y, 1.0, 0.0
     if kind == PATROL:
         k, s = _patrol_segment(MP, WP, m, tau)
-        w0 = int(MP[m, M_C])
-        nw = int(MP[m, M_D])
-        a = w0 + k
-        b = w0 + (k + 1) % nw
-        ex = WP[b, 0] - WP[a, 0]
-        ey = WP[b, 1] - WP[a, 1]
+        a, ex, ey = _patrol_edge(MP, WP, m, k)
         f = (s - WP[a, 2]) / math.sqrt(ex * ex + ey * ey)
         return WP[a, 0] + f * ex, WP[a, 1] + f * ey, 1.0, 0.0
     th = MP[m, M_C] * tau
@@ -424,12 +424,7 @@ def _mover_velocity(MP, WP, m, tau, px, py):
         return sx * MP[m, M_C], sy * MP[m, M_D]
     if kind == PATROL:
         k, _s = _patrol_segment(MP, WP, m, tau)
-        w0 = int(MP[m, M_C])
-        nw = int(MP[m, M_D])
-        a = w0 + k
-        b = w0 + (k + 1) % nw
-        ex = WP[b, 0] - WP[a, 0]
-        ey = WP[b, 1] - WP[a, 1]
+        _a, ex, ey = _patrol_edge(MP, WP, m, k)
         f = MP[m, M_A] / math.sqrt(ex * ex + ey * ey)
         return f * ex, f * ey
     w = MP[m, M_C]  # w x (p - pivot)
@@ -483,10 +478,7 @@ def _mover_closing(MP, WP, m, ta, tb, nx, ny):
                 start = WP[w0 + k, 2] + (Ltot if k <= ka else 0.0)
                 if start > sa + travel:
                     break
-            a = w0 + k
-            b = w0 + (k + 1) % nw
-            ex = WP[b, 0] - WP[a, 0]
-            ey = WP[b, 1] - WP[a, 1]
+            _a, ex, ey = _patrol_edge(MP, WP, m, k)
             v = -(nx * ex + ny * ey) * speed / math.sqrt(ex * ex + ey * ey)
             if v > best:
                 best = v
