@@ -300,6 +300,31 @@ def _beyond(f, ex, ey, a, b):
 
 
 @kernel(inline=True)
+def _edge(P, i):
+    """Edge ``i`` of the polygon ``P`` (n, 2): ``(i1, ex, ey)``, the index of its end vertex (0 after the last)
+    and its vector ``e = p_{i1} - p_i``; its outward normal, CCW, is ``(e_y, -e_x)``, of length ``|e|``."""
+    i1 = i + 1 if i + 1 < P.shape[0] else 0
+    return i1, P[i1, 0] - P[i, 0], P[i1, 1] - P[i, 1]
+
+
+@kernel(inline=True)
+def _least(Q, nx, ny, px, py):
+    """``(min_j n . (q_j - p), the first j that attains it)`` over the rows ``q_j`` of ``Q``.
+
+    The applicable vertex of an edge of normal ``n`` through ``p`` and its ``f``
+    (eqs. F.4, F.6), by a scan of all of ``Q``.
+    """
+    f = nx * (Q[0, 0] - px) + ny * (Q[0, 1] - py)
+    jm = 0
+    for j in range(1, Q.shape[0]):
+        g = nx * (Q[j, 0] - px) + ny * (Q[j, 1] - py)
+        if g < f:
+            f = g
+            jm = j
+    return f, jm
+
+
+@kernel(inline=True)
 def _separated_scan(P, Q, pm):
     """Whether an edge normal of ``P`` separates ``Q``: ``min_j n_i . (q_j - p_i) > tol``.
 
@@ -309,22 +334,13 @@ def _separated_scan(P, Q, pm):
     (0 in the world frame; ``max(|x|, |y|)`` in a robot frame placed at ``(x, y)``).
     """
     n = P.shape[0]
-    m = Q.shape[0]
     for i in range(n):
-        i1 = i + 1 if i + 1 < n else 0
-        ex = P[i1, 0] - P[i, 0]
-        ey = P[i1, 1] - P[i, 1]
+        i1, ex, ey = _edge(P, i)
         nx = ey  # outward normal of a CCW edge, length |e|
         ny = -ex
         px = P[i, 0]
         py = P[i, 1]
-        f = nx * (Q[0, 0] - px) + ny * (Q[0, 1] - py)
-        jm = 0
-        for j in range(1, m):
-            g = nx * (Q[j, 0] - px) + ny * (Q[j, 1] - py)
-            if g < f:
-                f = g
-                jm = j
+        f, jm = _least(Q, nx, ny, px, py)
         if f > 0.0:
             ma = pm + max(max(abs(px), abs(py)), max(abs(P[i1, 0]), abs(P[i1, 1])))
             mb = pm + max(abs(Q[jm, 0]), abs(Q[jm, 1]))
@@ -350,18 +366,10 @@ def _separated_walk(P, Q, pm):
     m = Q.shape[0]
     nx = P[1, 1] - P[0, 1]
     ny = -(P[1, 0] - P[0, 0])
-    j = 0
-    best = nx * Q[0, 0] + ny * Q[0, 1]
-    for jj in range(1, m):
-        g = nx * Q[jj, 0] + ny * Q[jj, 1]
-        if g < best:
-            best = g
-            j = jj
+    j = _least(Q, nx, ny, 0.0, 0.0)[1]
     steps = 0
     for i in range(n):
-        i1 = i + 1 if i + 1 < n else 0
-        ex = P[i1, 0] - P[i, 0]
-        ey = P[i1, 1] - P[i, 1]
+        i1, ex, ey = _edge(P, i)
         nx = ey
         ny = -ex
         while steps < 2 * m:
@@ -428,21 +436,13 @@ def _intersects_convex_pose(Rlocal, O, x, y, c, s):
         return not (_separated_walk(Rlocal, Ol, pm) or _separated_walk(Ol, Rlocal, pm))
     # Type A (F.3, F.4).
     for i in range(n):
-        i1 = i + 1 if i + 1 < n else 0
-        lx = Rlocal[i1, 0] - Rlocal[i, 0]
-        ly = Rlocal[i1, 1] - Rlocal[i, 1]
+        i1, lx, ly = _edge(Rlocal, i)
         kx = ly  # local outward normal, length |e|
         ky = -lx
         k = kx * Rlocal[i, 0] + ky * Rlocal[i, 1]  # n_i^loc . r_i^loc
         nx = c * kx - s * ky  # n_i(theta) = Rot n_i^loc
         ny = s * kx + c * ky
-        f = nx * (O[0, 0] - x) + ny * (O[0, 1] - y)
-        jm = 0
-        for j in range(1, m):
-            g = nx * (O[j, 0] - x) + ny * (O[j, 1] - y)
-            if g < f:
-                f = g
-                jm = j
+        f, jm = _least(O, nx, ny, x, y)
         f -= k
         if f > 0.0:
             ma = pm + max(abs(Rlocal[i, 0]) + abs(Rlocal[i, 1]), abs(Rlocal[i1, 0]) + abs(Rlocal[i1, 1]))
@@ -450,20 +450,12 @@ def _intersects_convex_pose(Rlocal, O, x, y, c, s):
                 return False
     # Type B (F.5, F.6).
     for j in range(m):
-        j1 = j + 1 if j + 1 < m else 0
-        ex = O[j1, 0] - O[j, 0]
-        ey = O[j1, 1] - O[j, 1]
+        j1, ex, ey = _edge(O, j)
         nx = ey
         ny = -ex
         mx = c * nx + s * ny  # Rot^T n_j^W
         my = -s * nx + c * ny
-        f = mx * Rlocal[0, 0] + my * Rlocal[0, 1]
-        im = 0
-        for i in range(1, n):
-            g = mx * Rlocal[i, 0] + my * Rlocal[i, 1]
-            if g < f:
-                f = g
-                im = i
+        f, im = _least(Rlocal, mx, my, 0.0, 0.0)
         f += nx * (x - O[j, 0]) + ny * (y - O[j, 1])
         if f > 0.0:
             ma = max(max(abs(O[j, 0]), abs(O[j, 1])), max(abs(O[j1, 0]), abs(O[j1, 1])))
