@@ -205,6 +205,31 @@ def _hit_edges(G, C, base, c, ox, oy, ux, uy, best):
 
 
 @kernel(inline=True, numpy_errors=True)
+def _clip_slab(o, u, r, lo, hi, t0, t1):
+    """``[t0, t1]`` cut to the ``t`` at which the ray ``o + t u`` (one coordinate, ``r = 1 / u``) lies in
+    ``[lo, hi]``, and whether it ever does: False for a ray parallel to the slab outside it."""
+    if u != 0.0:
+        ta = (lo - o) * r
+        tb = (hi - o) * r
+        if ta > tb:
+            ta, tb = tb, ta
+        return max(t0, ta), min(t1, tb), True
+    return t0, t1, not (o < lo or o > hi)
+
+
+@kernel(inline=True, numpy_errors=True)
+def _axis_step(o, u, r, i, n, lo, h):
+    """Amanatides & Woo's quantities along one axis for a ray ``o + t u`` (``r = 1 / u``) in cell ``i`` of
+    ``n`` cells of side ``h`` from ``lo``: the step of the cell index (+-1, 0 along the other axis), the
+    boundary crossings left, the ``t`` of the next boundary and the ``t`` between two boundaries."""
+    if u > 0.0:
+        return 1, n - 1 - i, (lo + (i + 1) * h - o) * r, h * r
+    if u < 0.0:
+        return -1, i, (lo + i * h - o) * r, -h * r
+    return 0, 0, np.inf, 0.0
+
+
+@kernel(inline=True, numpy_errors=True)
 def _cast_ray_grid(G, C, ox, oy, ux, uy, max_range):
     """:func:`_cast_ray` through the grid of :func:`lidar_grid`: the same result, bit for bit
     (module docstring), visiting only the cells the ray crosses before its first hit."""
@@ -230,25 +255,11 @@ def _cast_ray_grid(G, C, ox, oy, ux, uy, max_range):
     if not (x0 <= ox <= x1 and y0 <= oy <= y1):
         # From outside: clip the ray to the grid's box (no edge lies outside it, by
         # more than the padding), and start at the cell where it enters.
-        if ux != 0.0:
-            ta = (x0 - ox) * rx
-            tb = (x1 - ox) * rx
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-        elif ox < x0 or ox > x1:
+        t0, t1, crosses = _clip_slab(ox, ux, rx, x0, x1, t0, t1)
+        if not crosses:
             return best
-        if uy != 0.0:
-            ta = (y0 - oy) * ry
-            tb = (y1 - oy) * ry
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-        elif oy < y0 or oy > y1:
-            return best
-        if t0 > t1:
+        t0, t1, crosses = _clip_slab(oy, uy, ry, y0, y1, t0, t1)
+        if not crosses or t0 > t1:
             return best
     # The cell of the entry point, then Amanatides & Woo's traversal: tx, ty are the t
     # at which the ray crosses the next vertical and the next horizontal cell boundary,
@@ -257,36 +268,9 @@ def _cast_ray_grid(G, C, ox, oy, ux, uy, max_range):
     # mx, my count the crossings left in x and in y before the ray leaves the grid.
     ix = min(max(int(math.floor((ox + t0 * ux - x0) * inv_h)), 0), nx - 1)
     iy = min(max(int(math.floor((oy + t0 * uy - y0) * inv_h)), 0), ny - 1)
-    if ux > 0.0:
-        sx = 1
-        mx = nx - 1 - ix
-        tx = (x0 + (ix + 1) * h - ox) * rx
-        dtx = h * rx
-    elif ux < 0.0:
-        sx = -1
-        mx = ix
-        tx = (x0 + ix * h - ox) * rx
-        dtx = -h * rx
-    else:
-        sx = 0
-        mx = 0
-        tx = np.inf
-        dtx = 0.0
-    if uy > 0.0:
-        sy = nx
-        my = ny - 1 - iy
-        ty = (y0 + (iy + 1) * h - oy) * ry
-        dty = h * ry
-    elif uy < 0.0:
-        sy = -nx
-        my = iy
-        ty = (y0 + iy * h - oy) * ry
-        dty = -h * ry
-    else:
-        sy = 0
-        my = 0
-        ty = np.inf
-        dty = 0.0
+    sx, mx, tx, dtx = _axis_step(ox, ux, rx, ix, nx, x0, h)
+    sy, my, ty, dty = _axis_step(oy, uy, ry, iy, ny, y0, h)
+    sy *= nx
     c = ix + nx * iy
     while True:
         best = _hit_edges(G, C, base, c, ox, oy, ux, uy, best)
