@@ -49,7 +49,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import polyworld as pw  # noqa: E402
 from polyworld._team import default_threads  # noqa: E402
-from polyworld.geometry.batch import (  # noqa: E402  # noqa: E402
+from polyworld.geometry.batch import (  # noqa: E402
     PolygonSet,
     PolyhedronSet,
     _batch_distance,
