@@ -87,40 +87,28 @@ def test_a_busy_team_runs_the_call_on_the_caller_alone():
     assert entered[0] == 3 and np.all(hits == 1)
 
 
-def test_a_workers_exception_is_raised_by_run_and_the_team_stays_usable():
+@pytest.mark.parametrize("failing", ["worker", "caller"])
+def test_an_exception_is_raised_after_the_other_share_ended_and_the_team_stays_usable(failing):
+    """An exception in a worker's share or in the calling thread's is raised by ``run`` only after the other share
+    ran to its end (the workers write the caller's arrays); the team then runs calls with all its threads."""
     t = Team()
     main = threading.get_ident()
     finished = []
 
     def call():
-        if threading.get_ident() != main:
-            raise ValueError("worker failed")
-        finished.append("caller")
+        me = "caller" if threading.get_ident() == main else "worker"
+        if me == failing:
+            raise ValueError(f"{me} failed")
+        if me == "worker":
+            threading.Event().wait(0.2)  # a slow worker: the caller's exception must wait for it
+        finished.append(me)
 
-    with pytest.raises(ValueError, match="worker failed"):
+    with pytest.raises(ValueError, match=f"{failing} failed"):
         t.run(call, 2)
-    assert finished == ["caller"]  # the caller's share ran to its end first
+    assert finished == ["caller" if failing == "worker" else "worker"]
     call, entered, hits = _job()
     t.run(call, 2)
     assert entered[0] == 2 and np.all(hits == 1)
-
-
-def test_the_callers_exception_waits_for_the_workers():
-    """An exception in the calling thread's share is raised only after the workers returned (they write the caller's arrays)."""
-    t = Team()
-    main = threading.get_ident()
-    done = []
-
-    def call():
-        if threading.get_ident() == main:
-            raise KeyError("caller failed")
-        release_after = threading.Event()
-        release_after.wait(0.2)
-        done.append("worker")
-
-    with pytest.raises(KeyError):
-        t.run(call, 2)
-    assert done == ["worker"]
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")

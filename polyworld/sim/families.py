@@ -61,7 +61,7 @@ from polyworld.constants import LEVEL_CLEARANCE
 from polyworld.geometry.polygon import Polygon
 from polyworld.sim.planning import _pose_free
 from polyworld.sim.tasks import GOAL_TRIES, START_TRIES, _draw_index, _draw_uniform
-from polyworld.sim.world import World, _extent, _shape
+from polyworld.sim.world import World, _extent, _maze_bars, _shape
 from polyworld.sim.world import _as_robot as _as_robot_polygon
 
 __all__ = ["FAMILIES", "Level", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
@@ -173,6 +173,13 @@ class Family(ABC):
     def level(self, robot, level: int) -> Level:
         """Level ``level`` (an integer >= 0) of this family for ``robot`` (a preset name or polygon)."""
 
+    def _checked(self, robot, level) -> tuple[int, Polygon]:
+        """``(level, robot)`` validated: the level an integer >= 0, the robot a polygon that :meth:`check` accepts."""
+        k = _check_level(level)
+        R = _as_robot(robot)
+        self.check(R)
+        return k, R
+
     def world(self, robot, level: int) -> World:
         """The world of :meth:`level`."""
         return self.level(robot, level).world
@@ -206,6 +213,16 @@ def _check_level(level) -> int:
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or level < 0:
         raise ValueError(f"level (current value: {level!r}) must be an integer >= 0")
     return int(level)
+
+
+def _check_passage(name: str, value: float, robot, why: str) -> None:
+    """Raise ValueError unless the parameter ``name`` (``value``) exceeds the robot's diameter plus clearance."""
+    rho = _as_robot(robot).radius + LEVEL_CLEARANCE
+    if not value > 2.0 * rho:
+        raise ValueError(
+            f"{name} (current value: {value!r}) must exceed the robot's diameter plus clearance "
+            f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that {why}"
+        )
 
 
 def _bar(x0, y0, x1, y1) -> Polygon:
@@ -315,47 +332,16 @@ class Mazes(Family):
         self.wall = _float_param("wall", wall, 0.0, 100.0, lo_open=True)
 
     def check(self, robot):
-        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
-        if not self.corridor > 2.0 * rho:
-            raise ValueError(
-                f"corridor (current value: {self.corridor!r}) must exceed the robot's diameter plus clearance "
-                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that it can turn in every cell"
-            )
+        _check_passage("corridor", self.corridor, robot, "it can turn in every cell")
 
     def level(self, robot, level):
-        k = _check_level(level)
-        R = _as_robot(robot)
-        self.check(R)
+        k, R = self._checked(robot, level)
         n, c, t = self.cells, self.corridor, self.wall
         p = c + t
         h = 0.5 * t
         size = n * p
         right, up = _perfect_tree(self.rng(k), n, n)
-        bars = []
-        for i in range(n - 1):  # vertical lines x = (i + 1) p: runs of walls between (i, j) and (i + 1, j)
-            x = (i + 1) * p
-            j = 0
-            while j < n:
-                if right[i, j]:
-                    m = j
-                    while m + 1 < n and right[i, m + 1]:
-                        m += 1
-                    bars.append(_bar(x - h, max(0.0, j * p - h), x + h, min(size, (m + 1) * p + h)))
-                    j = m + 1
-                else:
-                    j += 1
-        for j in range(n - 1):  # horizontal lines y = (j + 1) p
-            y = (j + 1) * p
-            i = 0
-            while i < n:
-                if up[i, j]:
-                    m = i
-                    while m + 1 < n and up[m + 1, j]:
-                        m += 1
-                    bars.append(_bar(max(0.0, i * p - h), y - h, min(size, (m + 1) * p + h), y + h))
-                    i = m + 1
-                else:
-                    i += 1
+        bars = _maze_bars(right, up, p, h, size, _bar)
         rho = R.radius + LEVEL_CLEARANCE
         lo = np.arange(n) * p + h + rho
         hi = np.arange(n) * p + h + c - rho
@@ -543,17 +529,10 @@ class Clutter(Family):
         return int(round(self.density * self.size * self.size / (math.pi * er2)))
 
     def check(self, robot):
-        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
-        if not self.min_gap > 2.0 * rho:
-            raise ValueError(
-                f"min_gap (current value: {self.min_gap!r}) must exceed the robot's diameter plus clearance "
-                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that every passage lets it through at any heading"
-            )
+        _check_passage("min_gap", self.min_gap, robot, "every passage lets it through at any heading")
 
     def level(self, robot, level):
-        k = _check_level(level)
-        R = _as_robot(robot)
-        self.check(R)
+        k, R = self._checked(robot, level)
         rng = self.rng(k)
         n, T = self.n_obstacles, self.max_tries
         b = np.array([0.0, 0.0, self.size, self.size])

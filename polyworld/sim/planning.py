@@ -1626,12 +1626,17 @@ def get_planner(world, resolution=None, n_theta: int = 16, margin=None, dynamics
     if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.floating)):
         raise ValueError(f"resolution (current value: {resolution!r}) must be a positive finite number or None")
     key = (world, float(resolution), int(n_theta), margin, dynamics)
-    p = _CACHE.get(key)
-    if p is None:
-        p = Planner(world, resolution=resolution, n_theta=n_theta, margin=margin, dynamics=dynamics)
-        _CACHE[key] = p
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
+    return _lru_get(_CACHE, key, _CACHE_SIZE,
+                   lambda: Planner(world, resolution=resolution, n_theta=n_theta, margin=margin, dynamics=dynamics))
+
+
+def _lru_get(cache: OrderedDict, key, size: int, build):
+    """``cache[key]``, made by ``build()`` on a miss; ``cache`` keeps its ``size`` most recently used entries."""
+    got = cache.get(key)
+    if got is None:
+        got = cache[key] = build()
+        while len(cache) > size:
+            cache.popitem(last=False)
     else:
-        _CACHE.move_to_end(key)
-    return p
+        cache.move_to_end(key)
+    return got

@@ -95,7 +95,7 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.geometry.se2 import _wrap_angle as _wrap
-from polyworld.sim.planning import _cube_node, _field_cube, _field_interp, _pose_free, _search
+from polyworld.sim.planning import _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
@@ -634,15 +634,7 @@ def get_task_tables(world) -> TaskTables:
 
     if not isinstance(world, World):
         world = resolve_world(world)
-    t = _TABLES.get(world)
-    if t is None:
-        t = TaskTables(world)
-        _TABLES[world] = t
-        while len(_TABLES) > _TABLES_CACHE_SIZE:
-            _TABLES.popitem(last=False)
-    else:
-        _TABLES.move_to_end(world)
-    return t
+    return _lru_get(_TABLES, world, _TABLES_CACHE_SIZE, lambda: TaskTables(world))
 
 
 # ------------------------------------------------------------------------------ the fixed task set
@@ -748,12 +740,4 @@ def get_task_pool(planner, min_distance: float, max_distance=None, size: int = T
     lo = float(min_distance)
     hi = None if max_distance is None else float(max_distance)
     key = (planner.world, planner.resolution, planner.n_theta, planner.margin, planner.dynamics, lo, hi, int(size), int(seed))
-    pool = _POOLS.get(key)
-    if pool is None:
-        pool = TaskPool(planner, lo, hi, int(size), int(seed))
-        _POOLS[key] = pool
-        while len(_POOLS) > _POOL_CACHE_SIZE:
-            _POOLS.popitem(last=False)
-    else:
-        _POOLS.move_to_end(key)
-    return pool
+    return _lru_get(_POOLS, key, _POOL_CACHE_SIZE, lambda: TaskPool(planner, lo, hi, int(size), int(seed)))

@@ -864,32 +864,43 @@ def _maze(seed: int, n: int = 5, cell: float = 2.0, t: float = 0.2) -> list[Poly
             up[i, min(b, j)] = False
         seen[a, b] = True
         stack.append((a, b))
-    h = 0.5 * t
+    return _maze_bars(right, up, cell, 0.5 * t, n * cell, _bar)
+
+
+def _runs(walls) -> list[tuple[int, int]]:
+    """The runs of True in the 1-D boolean sequence ``walls``: ``(first, last)`` index pairs, in order."""
+    runs = []
+    n = len(walls)
+    j = 0
+    while j < n:
+        if walls[j]:
+            k = j
+            while k + 1 < n and walls[k + 1]:
+                k += 1
+            runs.append((j, k))
+            j = k + 1
+        else:
+            j += 1
+    return runs
+
+
+def _maze_bars(right, up, pitch: float, h: float, size: float, bar) -> list:
+    """The walls of a grid maze of cells ``pitch`` wide as bars ``2 h`` thick, made by ``bar(x0, y0, x1, y1)``.
+
+    ``right[i, j]`` is the wall between cells ``(i, j)`` and ``(i + 1, j)``, ``up[i, j]``
+    the one between ``(i, j)`` and ``(i, j + 1)``.  Each run of walls on one grid line
+    is one bar (bars overlap at the junctions, which is allowed), clipped to
+    ``[0, size]``: the vertical lines first, then the horizontal ones.
+    """
     bars = []
-    for i in range(n - 1):  # vertical lines x = (i + 1) * cell
-        x = (i + 1) * cell
-        j = 0
-        while j < n:
-            if right[i, j]:
-                k = j
-                while k + 1 < n and right[i, k + 1]:
-                    k += 1
-                bars.append(_bar(x - h, max(0.0, j * cell - h), x + h, min(n * cell, (k + 1) * cell + h)))
-                j = k + 1
-            else:
-                j += 1
-    for j in range(n - 1):  # horizontal lines y = (j + 1) * cell
-        y = (j + 1) * cell
-        i = 0
-        while i < n:
-            if up[i, j]:
-                k = i
-                while k + 1 < n and up[k + 1, j]:
-                    k += 1
-                bars.append(_bar(max(0.0, i * cell - h), y - h, min(n * cell, (k + 1) * cell + h), y + h))
-                i = k + 1
-            else:
-                i += 1
+    for i in range(right.shape[0]):  # vertical lines x = (i + 1) pitch
+        x = (i + 1) * pitch
+        for j, k in _runs(right[i]):
+            bars.append(bar(x - h, max(0.0, j * pitch - h), x + h, min(size, (k + 1) * pitch + h)))
+    for j in range(up.shape[1]):  # horizontal lines y = (j + 1) pitch
+        y = (j + 1) * pitch
+        for i, k in _runs(up[:, j]):
+            bars.append(bar(max(0.0, i * pitch - h), y - h, min(size, (k + 1) * pitch + h), y + h))
     return bars
 
 
