@@ -717,20 +717,20 @@ def _draw_site_point(S, sites, cum, holes, out):
 
 
 @kernel(numpy_errors=True)
-def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out, buf):
+def _draw_level_task(S, lo, hi, sites, cum, holes, shapes, bounds, out, buf):
     """Draw a task on a level's sites from stream ``S``: start ``out[0:3]``, goal ``out[3:6]``.
 
     Start and goal are site points (:func:`_draw_site_point`) with headings uniform in
     ``(-pi, pi)``, ``lo <= |goal - start| <= hi``, and both pass the exact contact test
-    (:func:`polyworld.sim.planning._pose_free`).  Returns 0, or -2 when :data:`polyworld.sim.tasks.START_TRIES`
-    starts found no goal.  Returns -1 if a site pose failed the contact test (a broken
-    certificate: never, the tests check).
+    (:func:`polyworld.sim.planning._pose_free` on ``shapes``, a :class:`polyworld.sim.planning.Shapes`).
+    Returns 0, or -2 when :data:`polyworld.sim.tasks.START_TRIES` starts found no goal.
+    Returns -1 if a site pose failed the contact test (a broken certificate: never, the tests check).
     """
     for _ in range(START_TRIES):
         if not _draw_site_point(S, sites, cum, holes, out[0:2]):
             continue
         out[2] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
-        if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[0], out[1], out[2], buf):
+        if not _pose_free(shapes, bounds, out[0], out[1], out[2], buf):
             return -1
         for _g in range(GOAL_TRIES):
             if not _draw_site_point(S, sites, cum, holes, out[3:5]):
@@ -739,7 +739,7 @@ def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wb
             if d < lo or d > hi:
                 continue
             out[5] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
-            if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[3], out[4], out[5], buf):
+            if not _pose_free(shapes, bounds, out[3], out[4], out[5], buf):
                 return -1
             return 0
     return -2
@@ -748,7 +748,7 @@ def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wb
 class SiteTables:
     """A level's arrays for :func:`draw_task`: sites, cumulative areas, holes, and the world's contact-test arrays."""
 
-    __slots__ = ("sites", "cum", "holes", "R", "roff", "rrad", "W", "woff", "wbox", "grid", "gcells", "bounds", "buf")
+    __slots__ = ("sites", "cum", "holes", "R", "roff", "rrad", "W", "woff", "wbox", "grid", "gcells", "shapes", "bounds", "buf")
 
     def __init__(self, level: Level):
         w = level.world
@@ -767,6 +767,7 @@ class SiteTables:
         self.woff = np.ascontiguousarray(Wp.offsets)
         self.wbox = np.ascontiguousarray(w.part_boxes)
         self.grid, self.gcells = w.part_grid
+        self.shapes = (self.R, self.roff, self.rrad, self.W, self.woff, self.wbox, self.grid, self.gcells)  # planning.Shapes
         self.bounds = np.asarray(w.bounds, dtype=np.float64)
         self.buf = np.empty_like(self.R)
 
@@ -781,8 +782,7 @@ def draw_task(tables: SiteTables, stream, lo: float, hi: float) -> np.ndarray:
     t = tables
     out = np.empty(6)
     for a, b in ((lo, hi), (0.0, math.inf)):
-        code = _draw_level_task(stream, a, b, t.sites, t.cum, t.holes, t.R, t.roff, t.rrad, t.W, t.woff, t.wbox,
-                                t.grid, t.gcells, t.bounds, out, t.buf)  # fmt: skip
+        code = _draw_level_task(stream, a, b, t.sites, t.cum, t.holes, t.shapes, t.bounds, out, t.buf)
         if code == 0:
             return out
         if code == -1:

@@ -63,6 +63,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -115,6 +116,55 @@ DEFAULT_RESOLUTION = 0.1
 
 #: Default cost of turning, world units per radian (see :class:`Planner`).
 _ROTATION_WEIGHT = 0.05
+
+
+# ============================================================================ bundles
+class Shapes(NamedTuple):
+    """The robot and the obstacles as the planning kernels read them (:class:`Planner` packs them once).
+
+    Python hands the kernels a plain tuple of these fields (numba's dispatcher types it in
+    its compiled fast path); the kernels that Python calls rebuild the bundle first.
+    """
+
+    #: float64 (n, 2): the robot's convex parts in its local frame, and their offsets
+    R: np.ndarray
+    roff: np.ndarray
+    #: the robot's radius about its reference point
+    radius: float
+    #: float64 (m, 2): the obstacles' convex parts, world frame, and their offsets
+    W: np.ndarray
+    woff: np.ndarray
+    #: float64 (parts, 4): each part's bounding box ``(x0, y0, x1, y1)``
+    wbox: np.ndarray
+    #: the uniform grid over the parts (:mod:`polyworld.geometry.grid`): header and cell lists
+    grid: np.ndarray
+    gcells: np.ndarray
+
+
+class Graph(NamedTuple):
+    """The certified lattice as the search kernels read it."""
+
+    #: uint16 (nx, ny, T): each node's edge mask (bit ``b``: an edge along direction ``b``)
+    edges: np.ndarray
+    #: float64 (10,): the cost of a move along each direction
+    step_cost: np.ndarray
+    #: int64 (10,) each: the directions' steps in i, j and heading
+    DI: np.ndarray
+    DJ: np.ndarray
+    DK: np.ndarray
+    #: the centre of cell (0, 0) and the lattice step
+    x0: float
+    y0: float
+    h: float
+
+
+class SearchWork(NamedTuple):
+    """The arrays a search writes: distances and parents per node, and the lazy heap's keys and values."""
+
+    dist: np.ndarray
+    parent: np.ndarray
+    hk: np.ndarray
+    hv: np.ndarray
 
 
 # ============================================================================ kernels
@@ -229,7 +279,7 @@ def _bbox_gap(box, x, y):
 
 
 @kernel
-def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, x, y, th, cap, buf):
+def _pose_clearance(shapes, x, y, th, cap, buf):
     """``min(cap, distance between the robot at (x, y, th) and the obstacles)`` by GJK (seed F.5).
 
     Obstacle parts whose bounding box is farther than ``rrad + best`` from ``(x, y)``
@@ -239,6 +289,7 @@ def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, x, y, th, cap
     the result, a minimum, does not depend on their order: it is the scan over all
     parts' bit for bit.
     """
+    Rloc, roff, rrad, W, woff, wbox, grid, gcells = Shapes(*shapes)
     c = math.cos(th)
     s = math.sin(th)
     _transform(Rloc, x, y, c, s, buf)
@@ -267,7 +318,7 @@ def _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, x, y, th, cap
 
 
 @kernel
-def _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, x, y, th, buf):
+def _pose_free(shapes, bounds, x, y, th, buf):
     """Exact test (seed F.2 contacts, :func:`polyworld.geometry.contact._intersects_convex_pose`):
     the robot at ``(x, y, th)`` lies inside the bounds and touches no obstacle part.
 
@@ -275,6 +326,7 @@ def _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, x, y, th, 
     of ``(x, y)`` whose box lies within ``rrad`` (the robot's disc); an "any" over them,
     the scan over all parts' result exactly (:mod:`polyworld.geometry.grid`).
     """
+    Rloc, roff, rrad, W, woff, wbox, grid, gcells = Shapes(*shapes)
     c = math.cos(th)
     s = math.sin(th)
     _transform(Rloc, x, y, c, s, buf)
@@ -301,16 +353,17 @@ def _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, x, y, th, 
 
 
 @kernel
-def _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
+def _certify(shapes, ax, ay, ath, dx, dy, dth, ca, cb, margin, budget, buf):
     """Whether the straight motion ``q(t) = (ax + t dx, ay + t dy, ath + t dth)``, t in [0, 1],
     keeps clearance above ``margin``, given clearances (or lower bounds) ``ca``, ``cb`` at its ends.
 
     Bisection on ``(c_0 - m) + (c_1 - m) > D (t_1 - t_0)`` with ``D = |(dx, dy)| + rrad |dth|``
     (module docstring); midpoint clearances by GJK, at most ``budget`` of them.
     """
+    shapes = Shapes(*shapes)
     if ca <= margin or cb <= margin:
         return False
-    D = math.sqrt(dx * dx + dy * dy) + rrad * abs(dth)
+    D = math.sqrt(dx * dx + dy * dy) + shapes.radius * abs(dth)
     st0 = np.empty(64)
     st1 = np.empty(64)
     sc0 = np.empty(64)
@@ -336,9 +389,7 @@ def _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, dx, dy,
         # Capped at margin + the piece's bound: a midpoint that clear certifies both
         # halves at once ((cm - m) > D (t1 - t0) / 2), and the cap lets the distance
         # query skip every obstacle part farther away than that.
-        cm = _pose_clearance(
-            Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax + tm * dx, ay + tm * dy, ath + tm * dth, margin + D * (t1 - t0), buf
-        )
+        cm = _pose_clearance(shapes, ax + tm * dx, ay + tm * dy, ath + tm * dth, margin + D * (t1 - t0), buf)
         evals += 1
         if cm <= margin:
             return False
@@ -355,13 +406,15 @@ def _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, dx, dy,
 
 
 @kernel
-def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, x0, y0, budget, DI, DJ, DK, edges):
+def _build_edges(clear, h, dth, margin, shapes, x0, y0, budget, DI, DJ, DK, edges):
     """Certify every lattice edge (forward directions 0, 2, 4, 6, 8 and their mirrors).
 
     Returns the number of edges that needed GJK bisection.
     """
+    shapes = Shapes(*shapes)
+    rrad = shapes.radius
     nx, ny, T = clear.shape
-    buf = np.empty((Rloc.shape[0], 2))
+    buf = np.empty((shapes.R.shape[0], 2))
     edges[:, :, :] = 0
     hard = 0
     for i in range(nx):
@@ -386,10 +439,7 @@ def _build_edges(clear, h, dth, margin, Rloc, roff, rrad, W, woff, wbox, grid, g
                     ok = (ca - margin) + (cb - margin) > D
                     if not ok:
                         hard += 1
-                        ok = _certify(
-                            Rloc, roff, rrad, W, woff, wbox, grid, gcells, x0 + i * h, y0 + j * h, k * dth, ddx, ddy, ddt, ca, cb,
-                            margin, budget, buf,
-                        )
+                        ok = _certify(shapes, x0 + i * h, y0 + j * h, k * dth, ddx, ddy, ddt, ca, cb, margin, budget, buf)
                     if ok:
                         edges[i, j, k] |= np.uint16(1 << b)
                         edges[i2, j2, k2] |= np.uint16(1 << (b ^ 1))
@@ -444,16 +494,18 @@ def _heap_pop(hk, hv, n):
 
 
 @kernel
-def _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src, src_cost, tgt_cost, gx, gy, use_heuristic, dist, parent, hk, hv):
+def _search(graph, src, src_cost, tgt_cost, gx, gy, use_heuristic, work):
     """Dijkstra (``use_heuristic`` False) or A* over the certified lattice.
 
     Multi-source: ``dist[src[q]] = src_cost[q]``.  With A* the heuristic is the
     straight-line distance from a node to ``(gx, gy)``; the search stops when the
     smallest ``f`` left reaches the best ``dist[u] + tgt_cost[u]`` found.  Returns
-    ``(best_total, best_node, settled)``; ``parent`` holds the search tree.  Heap
-    entries (arrays ``hk``, ``hv``) are lazy: an entry whose key exceeds the node's
+    ``(best_total, best_node, settled)``; ``work.parent`` holds the search tree.  Heap
+    entries (arrays ``work.hk``, ``work.hv``) are lazy: an entry whose key exceeds the node's
     current ``f`` is stale.  ``best_node`` is -2 when the heap arrays are too small.
     """
+    edges, step_cost, DI, DJ, DK, x0, y0, h = Graph(*graph)
+    dist, parent, hk, hv = SearchWork(*work)
     nx, ny, T = edges.shape
     N = nx * ny * T
     flat = edges.reshape(N)
@@ -550,17 +602,20 @@ def _components(edges, DI, DJ, DK, free, labels):
 
 
 @kernel
-def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells,
-            px, py, pth, cp, budget, out_ids, out_cost):
-    """Link the continuous pose ``(px, py, pth)`` (clearance ``cp``) to nearby free nodes.
+def _attach(lattice, shapes, steps, margin, link_margin, wrot, budget, q, cp, out_ids, out_cost):
+    """Link the continuous pose ``q = (px, py, pth)`` (clearance ``cp``) to nearby free nodes.
 
-    Candidates: the two lattice headings around ``pth`` and the cells within ``steps``
-    lattice steps whose clearance exceeds ``margin``; each straight motion is
-    certified (:func:`_certify`) to keep clearance above ``link_margin``.  Writes node
-    ids and motion costs; returns their number.
+    ``lattice`` is ``(clear, x0, y0, h, dth)``: the node clearances, the centre of cell
+    (0, 0), the step and the heading step.  Candidates: the two lattice headings around
+    ``pth`` and the cells within ``steps`` lattice steps whose clearance exceeds
+    ``margin``; each straight motion is certified (:func:`_certify`) to keep clearance
+    above ``link_margin``.  Writes node ids and motion costs; returns their number.
     """
+    shapes = Shapes(*shapes)
+    clear, x0, y0, h, dth = lattice
+    px, py, pth = q[0], q[1], q[2]
     nx, ny, T = clear.shape
-    buf = np.empty((Rloc.shape[0], 2))
+    buf = np.empty((shapes.R.shape[0], 2))
     u = _wrap_angle(pth) / dth
     if u < 0.0:
         u += T
@@ -578,7 +633,7 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
                     continue
                 dx = x0 + i * h - px
                 dy = y0 + j * h - py
-                if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, dx, dy, dt, cp, cb, link_margin, budget, buf):
+                if _certify(shapes, px, py, pth, dx, dy, dt, cp, cb, link_margin, budget, buf):
                     out_ids[cnt] = (i * ny + j) * T + k
                     out_cost[cnt] = math.sqrt(dx * dx + dy * dy) + wrot * abs(dt)
                     cnt += 1
@@ -586,29 +641,44 @@ def _attach(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff,
 
 
 @kernel
-def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budget, max_dth, keep):
+def _shortcut(Q, C, margin, shapes, budget, max_dth, unicycle, keep, phis):
     """Greedy shortcutting: from waypoint ``a``, jump to the farthest ``b`` whose direct
-    motion is certified (scanning forward until the first failure).  ``Q`` (K, 3) are the
-    waypoints with headings unwrapped along the path, ``C`` their clearances.  Writes the
-    kept indices into ``keep``; returns their number.
+    motion is certified, scanning forward until the first failure.  ``Q`` (K, 3) are the
+    waypoints with headings unwrapped along the path, ``C`` their clearances.
+
+    The direct motion is the straight one (:func:`_certify`; a heading change above
+    ``max_dth`` ends the scan), or with ``unicycle`` rotate-drive-rotate
+    (:func:`_rdr_link`; a jump to ``a + 1`` keeps the path's own move).  Writes the kept
+    indices into ``keep`` and, for a unicycle, each jump's drive heading into ``phis``
+    (NaN for the path's own moves; holonomic: NaN throughout); returns the number of
+    kept indices.
     """
+    shapes = Shapes(*shapes)
     K = Q.shape[0]
-    buf = np.empty((Rloc.shape[0], 2))
+    buf = np.empty((shapes.R.shape[0], 2))
     n = 0
     keep[n] = 0
     n += 1
     a = 0
     while a < K - 1:
         best = a + 1
+        best_phi = np.nan
         for b in range(a + 2, K):
-            dt = Q[b, 2] - Q[a, 2]
-            if abs(dt) > max_dth:
-                break
-            if _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2],
-                        Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget, buf):
-                best = b
+            phi = np.nan
+            if unicycle:
+                ok, phi, _turn = _rdr_link(shapes, Q[a, 0], Q[a, 1], Q[a, 2], C[a], Q[b, 0], Q[b, 1], Q[b, 2], C[b], margin, budget,
+                                           buf)  # fmt: skip
             else:
+                dt = Q[b, 2] - Q[a, 2]
+                if abs(dt) > max_dth:
+                    break
+                ok = _certify(shapes, Q[a, 0], Q[a, 1], Q[a, 2], Q[b, 0] - Q[a, 0], Q[b, 1] - Q[a, 1], dt, C[a], C[b], margin, budget,
+                              buf)  # fmt: skip
+            if not ok:
                 break
+            best = b
+            best_phi = phi
+        phis[n - 1] = best_phi
         keep[n] = best
         n += 1
         a = best
@@ -616,7 +686,7 @@ def _shortcut(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budge
 
 
 @kernel
-def _rdr_link(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, ca, bx, by, bth, cb, margin, budget, buf):
+def _rdr_link(shapes, ax, ay, ath, ca, bx, by, bth, cb, margin, budget, buf):
     """Certify the unicycle motion rotate-drive-rotate from pose ``a`` to pose ``b``.
 
     Turn in place at ``(ax, ay)`` from ``ath`` to the heading ``phi`` of the segment
@@ -630,12 +700,13 @@ def _rdr_link(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, ca, bx
     Returns ``(ok, phi, cost_turn)``: ``phi`` unwrapped near ``ath`` and the total
     turning in radians (``|phi - ath| + |bth - phi|``).
     """
+    shapes = Shapes(*shapes)
     dx = bx - ax
     dy = by - ay
     d = math.sqrt(dx * dx + dy * dy)
     if d == 0.0:
         r = _wrap_angle(bth - ath)
-        ok = _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, 0.0, 0.0, r, ca, cb, margin, budget, buf)
+        ok = _certify(shapes, ax, ay, ath, 0.0, 0.0, r, ca, cb, margin, budget, buf)
         return ok, ath, abs(r)
     r1 = _wrap_angle(math.atan2(dy, dx) - ath)
     if r1 > 0.5 * math.pi:
@@ -644,26 +715,25 @@ def _rdr_link(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, ca, bx
         r1 += math.pi
     phi = ath + r1
     r2 = _wrap_angle(bth - phi)
-    cap = margin + d + rrad * (abs(r1) + abs(r2))
+    cap = margin + d + shapes.radius * (abs(r1) + abs(r2))
     c1 = ca
     if r1 != 0.0:
-        c1 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, phi, cap, buf)
-        if not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, ath, 0.0, 0.0, r1, ca, c1, margin, budget, buf):
+        c1 = _pose_clearance(shapes, ax, ay, phi, cap, buf)
+        if not _certify(shapes, ax, ay, ath, 0.0, 0.0, r1, ca, c1, margin, budget, buf):
             return False, phi, 0.0
     c2 = cb
     if r2 != 0.0:
-        c2 = _pose_clearance(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bx, by, phi, cap, buf)
-    if not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, ax, ay, phi, dx, dy, 0.0, c1, c2, margin, budget, buf):
+        c2 = _pose_clearance(shapes, bx, by, phi, cap, buf)
+    if not _certify(shapes, ax, ay, phi, dx, dy, 0.0, c1, c2, margin, budget, buf):
         return False, phi, 0.0
-    if r2 != 0.0 and not _certify(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bx, by, phi, 0.0, 0.0, r2, c2, cb, margin, budget, buf):
+    if r2 != 0.0 and not _certify(shapes, bx, by, phi, 0.0, 0.0, r2, c2, cb, margin, budget, buf):
         return False, phi, 0.0
     return True, phi, abs(r1) + abs(r2)
 
 
 @kernel
-def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rloc, roff, rrad, W, woff, wbox, grid, gcells,
-                     px, py, pth, cp, budget, out_ids, out_cost, out_phi):
-    """:func:`_attach` for a unicycle: link ``(px, py, pth)`` to nearby free nodes by
+def _attach_unicycle(lattice, shapes, steps, margin, link_margin, wrot, budget, q, cp, out_ids, out_cost, out_phi):
+    """:func:`_attach` for a unicycle: link ``q = (px, py, pth)`` to nearby free nodes by
     rotate-drive-rotate motions (:func:`_rdr_link`).
 
     Candidates: the cells within ``steps`` lattice steps, each at the two lattice
@@ -671,8 +741,11 @@ def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rl
     for the cell the pose sits on exactly).  Writes node ids, motion costs (distance
     plus ``wrot`` times the turning) and ``phi``; returns their number.
     """
+    shapes = Shapes(*shapes)
+    clear, x0, y0, h, dth = lattice
+    px, py, pth = q[0], q[1], q[2]
     nx, ny, T = clear.shape
-    buf = np.empty((Rloc.shape[0], 2))
+    buf = np.empty((shapes.R.shape[0], 2))
     ic = int(round((px - x0) / h))
     jc = int(round((py - y0) / h))
     cnt = 0
@@ -698,50 +771,13 @@ def _attach_unicycle(clear, x0, y0, h, dth, steps, margin, link_margin, wrot, Rl
                 cb = clear[i, j, k]
                 if cb <= margin:
                     continue
-                ok, phi, turn = _rdr_link(
-                    Rloc, roff, rrad, W, woff, wbox, grid, gcells, px, py, pth, cp, x0 + i * h, y0 + j * h, k * dth, cb, link_margin,
-                    budget, buf,
-                )
+                ok, phi, turn = _rdr_link(shapes, px, py, pth, cp, x0 + i * h, y0 + j * h, k * dth, cb, link_margin, budget, buf)
                 if ok:
                     out_ids[cnt] = (i * ny + j) * T + k
                     out_cost[cnt] = d + wrot * turn
                     out_phi[cnt] = phi
                     cnt += 1
     return cnt
-
-
-@kernel
-def _shortcut_unicycle(Q, C, margin, Rloc, roff, rrad, W, woff, wbox, grid, gcells, budget, keep, phis):
-    """:func:`_shortcut` for a unicycle: from waypoint ``a``, jump to the farthest ``b``
-    whose rotate-drive-rotate motion (:func:`_rdr_link`) is certified, scanning forward
-    until the first failure; a jump to ``a + 1`` keeps the path's own move.  Writes the
-    kept indices into ``keep`` and each jump's drive heading into ``phis`` (NaN for
-    the path's own moves); returns the number of kept indices.
-    """
-    K = Q.shape[0]
-    buf = np.empty((Rloc.shape[0], 2))
-    n = 0
-    keep[n] = 0
-    n += 1
-    a = 0
-    while a < K - 1:
-        best = a + 1
-        best_phi = np.nan
-        for b in range(a + 2, K):
-            ok, phi, _turn = _rdr_link(
-                Rloc, roff, rrad, W, woff, wbox, grid, gcells, Q[a, 0], Q[a, 1], Q[a, 2], C[a], Q[b, 0], Q[b, 1], Q[b, 2], C[b], margin,
-                budget, buf,
-            )
-            if ok:
-                best = b
-                best_phi = phi
-            else:
-                break
-        phis[n - 1] = best_phi
-        keep[n] = best
-        n += 1
-        a = best
-    return n
 
 
 @kernel(inline=True)
@@ -779,9 +815,10 @@ def _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta):
 
 
 @kernel(inline=True)
-def _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y):
+def _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y):
     """Node ``n`` (0-7, ``n = 4 a + 2 b + c``: x, y and heading offsets) of the cube of
-    :func:`_field_cube`: ``(i, j, k, trilinear weight, |(x, y) - node|)``."""
+    :func:`_field_cube` (``cube``): ``(i, j, k, trilinear weight, |(x, y) - node|)``."""
+    i0, j0, k0, fu, fv, fw = cube
     a = n >> 2
     b = (n >> 1) & 1
     c = n & 1
@@ -792,6 +829,19 @@ def _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y):
     kk = (k0 + c) % ntheta
     wc = fw if c == 1 else 1.0 - fw
     return ii, jj, kk, wa * wb * wc, math.hypot(x - (x0 + ii * h), y - (y0 + jj * h))
+
+
+@kernel(inline=True)
+def _blend(acc, best, allfin, known, g, wt, dxy):
+    """One node's term of :func:`_field_interp`: ``(acc + wt g, min(best, g + dxy), allfin)`` when its value ``g``
+    is ``known``, else ``(acc, best, False)``."""
+    if known:
+        acc += wt * g
+        if g + dxy < best:
+            best = g + dxy
+    else:
+        allfin = False
+    return acc, best, allfin
 
 
 @kernel(inline=True)
@@ -810,20 +860,14 @@ def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     """
     nx = grid.shape[0]
     ny = grid.shape[1]
-    i0, j0, k0, fu, fv, fw = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
+    cube = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
     acc = 0.0
     allfin = True
     best = np.inf
     for n in range(8):
-        ii, jj, kk, wt, dxy = _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y)
+        ii, jj, kk, wt, dxy = _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y)
         raw = grid[ii, jj, kk]
-        if raw != unreachable:
-            g = scale * raw
-            acc += wt * g
-            if g + dxy < best:
-                best = g + dxy
-        else:
-            allfin = False
+        acc, best, allfin = _blend(acc, best, allfin, raw != unreachable, scale * raw, wt, dxy)
     return acc if allfin else best
 
 
@@ -1134,6 +1178,7 @@ class Planner:
             self._wbox[o] = (V[:, 0].min(), V[:, 1].min(), V[:, 0].max(), V[:, 1].max())
         self._bounds = np.array(world.bounds, dtype=np.float64)
         self._grid, self._gcells = world.part_grid  # broad phase of the clearance and contact queries
+        self._shapes = tuple(Shapes(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells))
         # theta-slices of the C-obstacles (seed F.4), star algorithm per part pair (F.3).
         P = self._roff.shape[0] - 1
         ks = np.arange(T) * self.dtheta
@@ -1152,11 +1197,7 @@ class Planner:
         self.free = clear > self.margin
         edges = np.empty((nx, ny, T), dtype=np.uint16)
         self.hard_edges = int(
-            _build_edges(
-                clear, h, self.dtheta, self.margin, self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox,
-                self._grid, self._gcells,
-                x0, y0, PLAN_MAX_EVALS, _DI, _DJ, _DK, edges,
-            )
+            _build_edges(clear, h, self.dtheta, self.margin, self._shapes, x0, y0, PLAN_MAX_EVALS, _DI, _DJ, _DK, edges)
         )
         if dynamics == "unicycle":
             edges &= _unicycle_edge_mask(T)[None, None, :]
@@ -1167,8 +1208,15 @@ class Planner:
         self.build_seconds = time.perf_counter() - t_start
 
     # ------------------------------------------------------------------ geometry
-    def _args(self):
-        return (self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells)
+    def _lattice(self) -> tuple:
+        """The lattice as :func:`_attach` reads it: node clearances, the centre of cell (0, 0), step, heading step."""
+        x0, y0 = self.origin
+        return (self.clearance_grid, x0, y0, self.resolution, self.dtheta)
+
+    def _graph(self) -> tuple:
+        """The certified lattice as :func:`_search` reads it (a :class:`Graph`, as a plain tuple)."""
+        x0, y0 = self.origin
+        return (self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution)
 
     def node_pose(self, i: int, j: int, k: int) -> np.ndarray:
         """The pose of lattice node ``(i, j, k)`` (heading wrapped to ``(-pi, pi]``)."""
@@ -1189,13 +1237,12 @@ class Planner:
         (touching counts as collision).
         """
         q = as_pose(pose)
-        return bool(_pose_free(self._Rloc, self._roff, self._rrad, self._W, self._woff, self._wbox, self._grid, self._gcells,
-                               self._bounds, q[0], q[1], q[2], self._buf))
+        return bool(_pose_free(self._shapes, self._bounds, q[0], q[1], q[2], self._buf))
 
     def clearance(self, pose) -> float:
         """Distance between the robot at ``pose`` and the nearest obstacle or wall (GJK, seed F.5)."""
         q = as_pose(pose)
-        return float(_pose_clearance(*self._args(), q[0], q[1], q[2], np.inf, self._buf))
+        return float(_pose_clearance(self._shapes, q[0], q[1], q[2], np.inf, self._buf))
 
     def cobstacles(self, theta) -> list:
         """The C-obstacle slice at heading ``theta`` (seed F.4): convex Polygons, world frame.
@@ -1224,7 +1271,7 @@ class Planner:
         ca = self.clearance(qa)
         cb = self.clearance(qb)
         return bool(
-            _certify(*self._args(), qa[0], qa[1], qa[2], qb[0] - qa[0], qb[1] - qa[1], dt, ca, cb, self.margin, PLAN_MAX_EVALS, self._buf)
+            _certify(self._shapes, qa[0], qa[1], qa[2], qb[0] - qa[0], qb[1] - qa[1], dt, ca, cb, self.margin, PLAN_MAX_EVALS, self._buf)
         )
 
     def motion_free(self, qa, qb) -> bool:
@@ -1249,11 +1296,8 @@ class Planner:
         n = 2 * (2 * _ATTACH_STEPS + 1) ** 2
         ids = np.empty(n, dtype=np.int64)
         cost = np.empty(n)
-        x0, y0 = self.origin
-        cnt = _attach(
-            self.clearance_grid, x0, y0, self.resolution, self.dtheta, _ATTACH_STEPS, self.margin, self._link_margin(cq),
-            self.rotation_weight, *self._args(), q[0], q[1], q[2], cq, PLAN_MAX_EVALS, ids, cost,
-        )
+        cnt = _attach(self._lattice(), self._shapes, _ATTACH_STEPS, self.margin, self._link_margin(cq), self.rotation_weight,
+                      PLAN_MAX_EVALS, np.asarray(q, dtype=np.float64), cq, ids, cost)  # fmt: skip
         return ids[:cnt], cost[:cnt]
 
     def _attach_unicycle(self, q, cq, pre: bool = False):
@@ -1268,7 +1312,6 @@ class Planner:
         ids = np.empty(n, dtype=np.int64)
         cost = np.empty(n)
         phi = np.empty(n)
-        x0, y0 = self.origin
         lm = self._link_margin(cq)
         h = self.resolution
         c, s_ = math.cos(q[2]), math.sin(q[2])
@@ -1280,12 +1323,12 @@ class Planner:
                 if not self.is_free(start):
                     continue
                 cs = self.clearance(start)
-                if not _certify(*self._args(), q[0], q[1], q[2], start[0] - q[0], start[1] - q[1], 0.0, cq, cs, lm,
+                if not _certify(self._shapes, q[0], q[1], q[2], start[0] - q[0], start[1] - q[1], 0.0, cq, cs, lm,
                                 PLAN_MAX_EVALS, self._buf):  # fmt: skip
                     continue
             cnt = _attach_unicycle(
-                self.clearance_grid, x0, y0, h, self.dtheta, _ATTACH_STEPS, self.margin, min(lm, self._link_margin(cs)),
-                self.rotation_weight, *self._args(), start[0], start[1], start[2], cs, PLAN_MAX_EVALS, ids, cost, phi,
+                self._lattice(), self._shapes, _ATTACH_STEPS, self.margin, min(lm, self._link_margin(cs)), self.rotation_weight,
+                PLAN_MAX_EVALS, np.asarray(start, dtype=np.float64), cs, ids, cost, phi,
             )
             if cnt:
                 extra = abs(drive)
@@ -1301,7 +1344,7 @@ class Planner:
         """
         if self.dynamics == "unicycle":
             ok, _phi, turn = _rdr_link(
-                *self._args(), qa[0], qa[1], qa[2], self.clearance(qa), qb[0], qb[1], qb[2], self.clearance(qb),
+                self._shapes, qa[0], qa[1], qa[2], self.clearance(qa), qb[0], qb[1], qb[2], self.clearance(qb),
                 self.margin, PLAN_MAX_EVALS, self._buf,
             )
             return math.hypot(qb[0] - qa[0], qb[1] - qa[1]) + self.rotation_weight * turn if ok else math.inf
@@ -1327,15 +1370,11 @@ class Planner:
         N = int(np.prod(self.shape))
         dist = np.empty(N)
         parent = np.empty(N, dtype=np.int64)
-        x0, y0 = self.origin
         cap = 3 * N + src.shape[0] + 16
         while True:
             hk = np.empty(cap)
             hv = np.empty(cap, dtype=np.int64)
-            best, node, settled = _search(
-                self.edges, self._step_cost, _DI, _DJ, _DK, x0, y0, self.resolution, src, src_cost, tgt, gx, gy,
-                use_heuristic, dist, parent, hk, hv,
-            )
+            best, node, settled = _search(self._graph(), src, src_cost, tgt, gx, gy, use_heuristic, (dist, parent, hk, hv))
             if node != -2:
                 return best, int(node), dist, parent
             cap *= 4
@@ -1373,7 +1412,7 @@ class Planner:
         dt = float(wrap_angle(qg[2] - qs[2]))
         d = math.hypot(qg[0] - qs[0], qg[1] - qs[1])
         if abs(dt) <= _SHORTCUT_MAX_DTHETA and _certify(
-            *self._args(), qs[0], qs[1], qs[2], qg[0] - qs[0], qg[1] - qs[1], dt, cs, cg,
+            self._shapes, qs[0], qs[1], qs[2], qg[0] - qs[0], qg[1] - qs[1], dt, cs, cg,
             min(self._link_margin(cs), self._link_margin(cg)), PLAN_MAX_EVALS, self._buf,
         ):
             return PlanResult(True, np.array([qs, qg]), d, d + self.rotation_weight * abs(dt), "ok")
@@ -1394,7 +1433,7 @@ class Planner:
         if shortcut and Q.shape[0] > 2:
             C = self._clearances(Q)
             keep = np.empty(Q.shape[0], dtype=np.int64)
-            n = _shortcut(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, _SHORTCUT_MAX_DTHETA, keep)
+            n = _shortcut(Q, C, self.margin, self._shapes, PLAN_MAX_EVALS, _SHORTCUT_MAX_DTHETA, False, keep, np.empty(Q.shape[0]))
             Q = Q[keep[:n]]
         length = float(np.sum(np.hypot(np.diff(Q[:, 0]), np.diff(Q[:, 1]))))
         cost = length + self.rotation_weight * float(np.sum(np.abs(np.diff(Q[:, 2]))))
@@ -1418,12 +1457,12 @@ class Planner:
 
     def _clearances(self, Q) -> np.ndarray:
         """Exact clearance of the robot at each pose of ``Q`` (the shortcut passes' input)."""
-        return np.array([_pose_clearance(*self._args(), q[0], q[1], q[2], np.inf, self._buf) for q in Q])
+        return np.array([_pose_clearance(self._shapes, q[0], q[1], q[2], np.inf, self._buf) for q in Q])
 
     def _plan_unicycle(self, qs, qg, cs, cg, shortcut, fail) -> PlanResult:
         """:meth:`plan` for a unicycle: admissible moves only (module docstring, Dynamics)."""
         lm = min(self._link_margin(cs), self._link_margin(cg))
-        ok, phi, _turn = _rdr_link(*self._args(), qs[0], qs[1], qs[2], cs, qg[0], qg[1], qg[2], cg, lm, PLAN_MAX_EVALS, self._buf)
+        ok, phi, _turn = _rdr_link(self._shapes, qs[0], qs[1], qs[2], cs, qg[0], qg[1], qg[2], cg, lm, PLAN_MAX_EVALS, self._buf)
         if ok:
             return self._unicycle_result(np.array([qs, [qs[0], qs[1], phi], [qg[0], qg[1], phi], qg]))
         s_ids, s_cost, s_phi, s_pre = self._attach_unicycle(qs, cs, pre=True)
@@ -1450,7 +1489,7 @@ class Planner:
             C = self._clearances(Q)
             keep = np.empty(Q.shape[0], dtype=np.int64)
             phis = np.empty(Q.shape[0])
-            n = _shortcut_unicycle(Q, C, self.margin, *self._args(), PLAN_MAX_EVALS, keep, phis)
+            n = _shortcut(Q, C, self.margin, self._shapes, PLAN_MAX_EVALS, _SHORTCUT_MAX_DTHETA, True, keep, phis)
             rows = [Q[0]]
             for t in range(n - 1):
                 i, j = keep[t], keep[t + 1]

@@ -95,7 +95,7 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.geometry.se2 import _wrap_angle as _wrap
-from polyworld.sim.planning import _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
+from polyworld.sim.planning import _blend, _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
@@ -213,11 +213,12 @@ def stream_states(seeds) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ drawing kernels
 @kernel(numpy_errors=True)
-def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
+def _node_pose(S, u, tp, clear, shapes, bounds, out, buf):
     """Write a pose near free lattice node ``u`` into ``out[0:3]`` (step 1 of the module docstring).
 
-    Returns False when not even the node's own pose passes the exact contact test (the
-    node's rasterized clearance and the contact test disagree: a draw of another node follows).
+    ``shapes`` is the :class:`polyworld.sim.planning.Shapes` bundle.  Returns False when
+    not even the node's own pose passes the exact contact test (the node's rasterized
+    clearance and the contact test disagree: a draw of another node follows).
     """
     T = int(tp[T_NT])
     ny = int(tp[T_NY])
@@ -241,7 +242,7 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds,
             dy *= f
             dt *= f
         th = _wrap(tn + dt)
-        if _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn + dx, yn + dy, th, buf):
+        if _pose_free(shapes, bounds, xn + dx, yn + dy, th, buf):
             out[0] = xn + dx
             out[1] = yn + dy
             out[2] = th
@@ -250,7 +251,7 @@ def _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds,
     out[0] = xn
     out[1] = yn
     out[2] = th
-    return _pose_free(Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells, bounds, xn, yn, th, buf)
+    return _pose_free(shapes, bounds, xn, yn, th, buf)
 
 
 @kernel(numpy_errors=True)
@@ -266,9 +267,10 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
     ny = int(tp[T_NY])
     h = tp[T_H]
     slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
+    shapes = (Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells)
     for _ in range(START_TRIES):
         u = nodes[_draw_index(S, n)]
-        if not _node_pose(S, u, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[0:3], buf):
+        if not _node_pose(S, u, tp, clear, shapes, bounds, out[0:3], buf):
             continue
         lab = labels[u]
         a = comp_off[lab]
@@ -282,7 +284,7 @@ def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, ro
             dn = h * math.sqrt(float((gi - su) ** 2 + (gj - sv) ** 2))
             if dn < lo - slack or dn > hi + slack:
                 continue
-            if not _node_pose(S, v, tp, clear, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out[3:6], buf):
+            if not _node_pose(S, v, tp, clear, shapes, bounds, out[3:6], buf):
                 continue
             d = math.sqrt((out[3] - out[0]) ** 2 + (out[4] - out[1]) ** 2)
             if d < lo or d > hi:
@@ -336,12 +338,12 @@ def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
     ny = fields.shape[1]
     gi = cell // ny
     gj = cell - gi * ny
-    i0, j0, k0, fu, fv, fw = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
+    cube = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
     acc = 0.0
     allfin = True
     best = np.inf
     for n in range(8):
-        ii, jj, kk, wt, dxy = _cube_node(n, i0, j0, k0, fu, fv, fw, nx, ny, ntheta, x0, y0, h, x, y)
+        ii, jj, kk, wt, dxy = _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y)
         node = np.int64(-1)  # the node's bound, in quanta (-1: no landmark reaches both)
         for m in range(fields.shape[3]):
             f = np.int64(fields[ii, jj, kk, m])  # signed: the differences below may be negative
@@ -350,25 +352,20 @@ def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
             lo = np.int64(fields[gi, gj, ntheta, m])
             if lo != FIELD_UNREACHABLE:
                 node = max(node, lo - f, f - np.int64(fields[gi, gj, ntheta + 1, m]), 0)
-        if node >= 0:
-            g = q * node
-            acc += wt * g
-            if g + dxy < best:
-                best = g + dxy
-        else:
-            allfin = False
+        acc, best, allfin = _blend(acc, best, allfin, node >= 0, q * node, wt, dxy)
     return acc if allfin else best
 
 
 @kernel
-def _build_cell_fields(edges, free, step_cost, DI, DJ, DK, x0, y0, h, cells, quantum, out):
+def _build_cell_fields(graph, free, cells, quantum, out):
     """Dijkstra from every cell of ``cells`` (flat ``i * ny + j``): ``out[r, node]`` = cost / quantum.
 
     Sources: the cell's free nodes, every heading, cost 0.  Values are rounded to the
     nearest multiple of ``quantum``, capped at 65534; 65535 where unreachable.
-    Returns the largest finite cost seen (before rounding).
+    ``graph`` is the lattice's :class:`polyworld.sim.planning.Graph`.  Returns the largest
+    finite cost seen (before rounding).
     """
-    nx, ny, T = edges.shape
+    nx, ny, T = graph[0].shape
     N = nx * ny * T
     dist = np.empty(N)
     parent = np.empty(N, dtype=np.int64)
@@ -388,7 +385,7 @@ def _build_cell_fields(edges, free, step_cost, DI, DJ, DK, x0, y0, h, cells, qua
             if fr[q]:
                 src[ns] = q
                 ns += 1
-        _search(edges, step_cost, DI, DJ, DK, x0, y0, h, src[:ns], src_cost[:ns], tgt, 0.0, 0.0, False, dist, parent, hk, hv)
+        _search(graph, src[:ns], src_cost[:ns], tgt, 0.0, 0.0, False, (dist, parent, hk, hv))
         for q in range(N):
             d = dist[q]
             if d < np.inf:
@@ -553,8 +550,6 @@ class TaskTables:
         return self._fields
 
     def _build_fields(self):
-        from polyworld.sim.planning import _DI, _DJ, _DK
-
         L = self.lattice
         nx, ny, T = L.shape
         N = nx * ny * T
@@ -577,7 +572,7 @@ class TaskTables:
             fin = dist[np.isfinite(dist)]
             ecc = max(ecc, float(fin.max()) if fin.size else 0.0)
         self.quantum = max(2.0 * ecc / 65000.0, 1e-6)
-        args = (L.edges, L.free, L._step_cost, _DI, _DJ, _DK, L.origin[0], L.origin[1], L.resolution)
+        args = (L._graph(), L.free)
         if not self.n_landmarks:
             out = np.empty((self.cells.size, N), dtype=np.uint16)
             _build_cell_fields(*args, self.cells, self.quantum, out)

@@ -470,13 +470,11 @@ def test_cobstacles_slice_agrees_with_the_exact_test(cluttered):
 
 
 def test_search_reports_a_full_heap(cluttered):
-    from polyworld.sim.planning import _DI, _DJ, _DK, _search
+    from polyworld.sim.planning import _search
 
     P = cluttered
     N = int(np.prod(P.shape))
     node = int(np.ravel_multi_index((50, 50, 0), P.shape))
-    out = _search(
-        P.edges, P._step_cost, _DI, _DJ, _DK, P.origin[0], P.origin[1], P.resolution, np.array([node]), np.zeros(1),
-        np.full(N, np.inf), 0.0, 0.0, False, np.empty(N), np.empty(N, dtype=np.int64), np.empty(2), np.empty(2, dtype=np.int64),
-    )
+    work = (np.empty(N), np.empty(N, dtype=np.int64), np.empty(2), np.empty(2, dtype=np.int64))
+    out = _search(P._graph(), np.array([node]), np.zeros(1), np.full(N, np.inf), 0.0, 0.0, False, work)
     assert out[1] == -2
