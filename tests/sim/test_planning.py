@@ -107,6 +107,7 @@ def test_edges_are_symmetric(cluttered):
 
     nx, ny, T = E.shape
     rng = np.random.default_rng(2)
+    checked = 0
     for _ in range(2000):
         i, j, k = int(rng.integers(1, nx - 1)), int(rng.integers(1, ny - 1)), int(rng.integers(0, T))
         for b in range(10):
@@ -114,6 +115,8 @@ def test_edges_are_symmetric(cluttered):
                 i2, j2, k2 = i + _DI[b], j + _DJ[b], (k + _DK[b]) % T
                 assert (E[i2, j2, k2] >> (b ^ 1)) & 1
                 assert cluttered.free[i, j, k] and cluttered.free[i2, j2, k2]
+                checked += 1
+    assert checked > 5000  # the nodes drawn have edges (a lattice without any would pass the loop)
 
 
 def test_certified_edges_are_collision_free(cluttered):
@@ -327,11 +330,11 @@ def test_distance_field_zero_at_goal_and_monotone_along_the_path(cluttered):
     d = np.hypot(P.origin[0] + ii * h - g[0], P.origin[1] + jj * h - g[1])
     assert np.all(F.grid[fin] >= d - 1e-9)
     assert math.hypot(*(g[:2] - s[:2])) <= F.value(s) <= r.cost + 2 * h
-    # lookup at a node returns its value
+    # lookup at a node returns its value (a reached node: the check must not be skipped)
     i, j, k = 40, 60, 3
-    if fin[i, j, k]:
-        x, y, t = P.node_pose(i, j, k)
-        assert _field_lookup(F.grid, P.origin[0], P.origin[1], h, P.n_theta, x, y, t) == pytest.approx(F.grid[i, j, k])
+    assert fin[i, j, k]
+    x, y, t = P.node_pose(i, j, k)
+    assert _field_lookup(F.grid, P.origin[0], P.origin[1], h, P.n_theta, x, y, t) == pytest.approx(F.grid[i, j, k])
     # blocked nodes are unreachable
     assert np.all(np.isinf(F.grid[~P.free]))
 
