@@ -253,6 +253,7 @@ def test_lidar_against_naive(seed):
     rng = np.random.default_rng(seed)
     obstacles = [random_polygon(rng, False, 0.8, rng.uniform(-4, 4, 2)) for _ in range(6)]
     angles = ray_angles(24)
+    cast = 0
     for _ in range(10):
         p = rng.uniform(-5, 5, 2)
         if any(naive.point_in_polygon(p, O.vertices) for O in obstacles):
@@ -262,6 +263,8 @@ def test_lidar_against_naive(seed):
         for a, ri in zip(angles, r):
             u = np.array([math.cos(theta + a), math.sin(theta + a)])
             assert math.isclose(ri, naive_ray(p, u, obstacles, 6.0), abs_tol=1e-9)
+        cast += 1
+    assert cast >= 5  # most origins fall outside the obstacles: the comparison ran
 
 
 def brute_and_culled(W, woff, ox, oy, theta, angles, max_range):
