@@ -61,7 +61,7 @@ from polyworld.constants import LEVEL_CLEARANCE
 from polyworld.geometry.polygon import Polygon
 from polyworld.sim.planning import _pose_free
 from polyworld.sim.tasks import GOAL_TRIES, START_TRIES, _draw_index, _draw_uniform
-from polyworld.sim.world import World, _extent, _shape
+from polyworld.sim.world import World, _extent, _maze_bars, _shape
 from polyworld.sim.world import _as_robot as _as_robot_polygon
 
 __all__ = ["FAMILIES", "Level", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
@@ -173,6 +173,13 @@ class Family(ABC):
     def level(self, robot, level: int) -> Level:
         """Level ``level`` (an integer >= 0) of this family for ``robot`` (a preset name or polygon)."""
 
+    def _checked(self, robot, level) -> tuple[int, Polygon]:
+        """``(level, robot)`` validated: the level an integer >= 0, the robot a polygon that :meth:`check` accepts."""
+        k = _check_level(level)
+        R = _as_robot(robot)
+        self.check(R)
+        return k, R
+
     def world(self, robot, level: int) -> World:
         """The world of :meth:`level`."""
         return self.level(robot, level).world
@@ -206,6 +213,16 @@ def _check_level(level) -> int:
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or level < 0:
         raise ValueError(f"level (current value: {level!r}) must be an integer >= 0")
     return int(level)
+
+
+def _check_passage(name: str, value: float, robot, why: str) -> None:
+    """Raise ValueError unless the parameter ``name`` (``value``) exceeds the robot's diameter plus clearance."""
+    rho = _as_robot(robot).radius + LEVEL_CLEARANCE
+    if not value > 2.0 * rho:
+        raise ValueError(
+            f"{name} (current value: {value!r}) must exceed the robot's diameter plus clearance "
+            f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that {why}"
+        )
 
 
 def _bar(x0, y0, x1, y1) -> Polygon:
@@ -315,47 +332,16 @@ class Mazes(Family):
         self.wall = _float_param("wall", wall, 0.0, 100.0, lo_open=True)
 
     def check(self, robot):
-        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
-        if not self.corridor > 2.0 * rho:
-            raise ValueError(
-                f"corridor (current value: {self.corridor!r}) must exceed the robot's diameter plus clearance "
-                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that it can turn in every cell"
-            )
+        _check_passage("corridor", self.corridor, robot, "it can turn in every cell")
 
     def level(self, robot, level):
-        k = _check_level(level)
-        R = _as_robot(robot)
-        self.check(R)
+        k, R = self._checked(robot, level)
         n, c, t = self.cells, self.corridor, self.wall
         p = c + t
         h = 0.5 * t
         size = n * p
         right, up = _perfect_tree(self.rng(k), n, n)
-        bars = []
-        for i in range(n - 1):  # vertical lines x = (i + 1) p: runs of walls between (i, j) and (i + 1, j)
-            x = (i + 1) * p
-            j = 0
-            while j < n:
-                if right[i, j]:
-                    m = j
-                    while m + 1 < n and right[i, m + 1]:
-                        m += 1
-                    bars.append(_bar(x - h, max(0.0, j * p - h), x + h, min(size, (m + 1) * p + h)))
-                    j = m + 1
-                else:
-                    j += 1
-        for j in range(n - 1):  # horizontal lines y = (j + 1) p
-            y = (j + 1) * p
-            i = 0
-            while i < n:
-                if up[i, j]:
-                    m = i
-                    while m + 1 < n and up[m + 1, j]:
-                        m += 1
-                    bars.append(_bar(max(0.0, i * p - h), y - h, min(size, (m + 1) * p + h), y + h))
-                    i = m + 1
-                else:
-                    i += 1
+        bars = _maze_bars(right, up, p, h, size, _bar)
         rho = R.radius + LEVEL_CLEARANCE
         lo = np.arange(n) * p + h + rho
         hi = np.arange(n) * p + h + c - rho
@@ -543,17 +529,10 @@ class Clutter(Family):
         return int(round(self.density * self.size * self.size / (math.pi * er2)))
 
     def check(self, robot):
-        rho = _as_robot(robot).radius + LEVEL_CLEARANCE
-        if not self.min_gap > 2.0 * rho:
-            raise ValueError(
-                f"min_gap (current value: {self.min_gap!r}) must exceed the robot's diameter plus clearance "
-                f"2 (radius + LEVEL_CLEARANCE) = {2.0 * rho!r}, so that every passage lets it through at any heading"
-            )
+        _check_passage("min_gap", self.min_gap, robot, "every passage lets it through at any heading")
 
     def level(self, robot, level):
-        k = _check_level(level)
-        R = _as_robot(robot)
-        self.check(R)
+        k, R = self._checked(robot, level)
         rng = self.rng(k)
         n, T = self.n_obstacles, self.max_tries
         b = np.array([0.0, 0.0, self.size, self.size])
@@ -738,20 +717,20 @@ def _draw_site_point(S, sites, cum, holes, out):
 
 
 @kernel(numpy_errors=True)
-def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out, buf):
+def _draw_level_task(S, lo, hi, sites, cum, holes, shapes, bounds, out, buf):
     """Draw a task on a level's sites from stream ``S``: start ``out[0:3]``, goal ``out[3:6]``.
 
     Start and goal are site points (:func:`_draw_site_point`) with headings uniform in
     ``(-pi, pi)``, ``lo <= |goal - start| <= hi``, and both pass the exact contact test
-    (:func:`polyworld.sim.planning._pose_free`).  Returns 0, or -2 when :data:`polyworld.sim.tasks.START_TRIES`
-    starts found no goal.  Returns -1 if a site pose failed the contact test (a broken
-    certificate: never, the tests check).
+    (:func:`polyworld.sim.planning._pose_free` on ``shapes``, a :class:`polyworld.sim.planning.Shapes`).
+    Returns 0, or -2 when :data:`polyworld.sim.tasks.START_TRIES` starts found no goal.
+    Returns -1 if a site pose failed the contact test (a broken certificate: never, the tests check).
     """
     for _ in range(START_TRIES):
         if not _draw_site_point(S, sites, cum, holes, out[0:2]):
             continue
         out[2] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
-        if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[0], out[1], out[2], buf):
+        if not _pose_free(shapes, bounds, out[0], out[1], out[2], buf):
             return -1
         for _g in range(GOAL_TRIES):
             if not _draw_site_point(S, sites, cum, holes, out[3:5]):
@@ -760,7 +739,7 @@ def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wb
             if d < lo or d > hi:
                 continue
             out[5] = (2.0 * _draw_uniform(S) - 1.0) * math.pi
-            if not _pose_free(Rloc, roff, rrad, W, woff, wbox, grid, gcells, bounds, out[3], out[4], out[5], buf):
+            if not _pose_free(shapes, bounds, out[3], out[4], out[5], buf):
                 return -1
             return 0
     return -2
@@ -769,7 +748,7 @@ def _draw_level_task(S, lo, hi, sites, cum, holes, Rloc, roff, rrad, W, woff, wb
 class SiteTables:
     """A level's arrays for :func:`draw_task`: sites, cumulative areas, holes, and the world's contact-test arrays."""
 
-    __slots__ = ("sites", "cum", "holes", "R", "roff", "rrad", "W", "woff", "wbox", "grid", "gcells", "bounds", "buf")
+    __slots__ = ("sites", "cum", "holes", "R", "roff", "rrad", "W", "woff", "wbox", "grid", "gcells", "shapes", "bounds", "buf")
 
     def __init__(self, level: Level):
         w = level.world
@@ -788,6 +767,7 @@ class SiteTables:
         self.woff = np.ascontiguousarray(Wp.offsets)
         self.wbox = np.ascontiguousarray(w.part_boxes)
         self.grid, self.gcells = w.part_grid
+        self.shapes = (self.R, self.roff, self.rrad, self.W, self.woff, self.wbox, self.grid, self.gcells)  # planning.Shapes
         self.bounds = np.asarray(w.bounds, dtype=np.float64)
         self.buf = np.empty_like(self.R)
 
@@ -802,8 +782,7 @@ def draw_task(tables: SiteTables, stream, lo: float, hi: float) -> np.ndarray:
     t = tables
     out = np.empty(6)
     for a, b in ((lo, hi), (0.0, math.inf)):
-        code = _draw_level_task(stream, a, b, t.sites, t.cum, t.holes, t.R, t.roff, t.rrad, t.W, t.woff, t.wbox,
-                                t.grid, t.gcells, t.bounds, out, t.buf)  # fmt: skip
+        code = _draw_level_task(stream, a, b, t.sites, t.cum, t.holes, t.shapes, t.bounds, out, t.buf)
         if code == 0:
             return out
         if code == -1:

@@ -107,6 +107,7 @@ def test_edges_are_symmetric(cluttered):
 
     nx, ny, T = E.shape
     rng = np.random.default_rng(2)
+    checked = 0
     for _ in range(2000):
         i, j, k = int(rng.integers(1, nx - 1)), int(rng.integers(1, ny - 1)), int(rng.integers(0, T))
         for b in range(10):
@@ -114,6 +115,8 @@ def test_edges_are_symmetric(cluttered):
                 i2, j2, k2 = i + _DI[b], j + _DJ[b], (k + _DK[b]) % T
                 assert (E[i2, j2, k2] >> (b ^ 1)) & 1
                 assert cluttered.free[i, j, k] and cluttered.free[i2, j2, k2]
+                checked += 1
+    assert checked > 5000  # the nodes drawn have edges (a lattice without any would pass the loop)
 
 
 def test_certified_edges_are_collision_free(cluttered):
@@ -327,11 +330,11 @@ def test_distance_field_zero_at_goal_and_monotone_along_the_path(cluttered):
     d = np.hypot(P.origin[0] + ii * h - g[0], P.origin[1] + jj * h - g[1])
     assert np.all(F.grid[fin] >= d - 1e-9)
     assert math.hypot(*(g[:2] - s[:2])) <= F.value(s) <= r.cost + 2 * h
-    # lookup at a node returns its value
+    # lookup at a node returns its value (a reached node: the check must not be skipped)
     i, j, k = 40, 60, 3
-    if fin[i, j, k]:
-        x, y, t = P.node_pose(i, j, k)
-        assert _field_lookup(F.grid, P.origin[0], P.origin[1], h, P.n_theta, x, y, t) == pytest.approx(F.grid[i, j, k])
+    assert fin[i, j, k]
+    x, y, t = P.node_pose(i, j, k)
+    assert _field_lookup(F.grid, P.origin[0], P.origin[1], h, P.n_theta, x, y, t) == pytest.approx(F.grid[i, j, k])
     # blocked nodes are unreachable
     assert np.all(np.isinf(F.grid[~P.free]))
 
@@ -470,13 +473,11 @@ def test_cobstacles_slice_agrees_with_the_exact_test(cluttered):
 
 
 def test_search_reports_a_full_heap(cluttered):
-    from polyworld.sim.planning import _DI, _DJ, _DK, _search
+    from polyworld.sim.planning import _search
 
     P = cluttered
     N = int(np.prod(P.shape))
     node = int(np.ravel_multi_index((50, 50, 0), P.shape))
-    out = _search(
-        P.edges, P._step_cost, _DI, _DJ, _DK, P.origin[0], P.origin[1], P.resolution, np.array([node]), np.zeros(1),
-        np.full(N, np.inf), 0.0, 0.0, False, np.empty(N), np.empty(N, dtype=np.int64), np.empty(2), np.empty(2, dtype=np.int64),
-    )
+    work = (np.empty(N), np.empty(N, dtype=np.int64), np.empty(2), np.empty(2, dtype=np.int64))
+    out = _search(P._graph(), np.array([node]), np.zeros(1), np.full(N, np.inf), 0.0, 0.0, False, work)
     assert out[1] == -2
