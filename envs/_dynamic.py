@@ -25,7 +25,7 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.constants import CONTACT_SKIN
-from polyworld.sim.motion import _displacement, _pair_distances_near, _pair_gjk, _place, _velocity3
+from polyworld.sim.motion import _pair_gjk, _place
 from polyworld.sim.moving import M_VMAX, _mover_velocity, _place_movers
 from polyworld.sim.sweep import Motion, Movers, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
@@ -34,17 +34,8 @@ from ._kernels import (  # fmt: skip
     N_OBS_GOAL,
     N_OBS_VEL,
     O_GOAL_DIST,
-    P_DT,
     P_RADIUS,
     P_SENSOR_R,
-    P_VMAX,
-    P_W_PROGRESS,
-    P_WMAX,
-    S_GX,
-    S_GY,
-    S_PATH,
-    S_PHI,
-    S_TH,
     S_VX,
     S_VY,
     S_W,
@@ -53,8 +44,10 @@ from ._kernels import (  # fmt: skip
     SLOT,
     Buffers,
     Scene,
+    _achieved,
     _clearance_cap,
-    _goal_distance,
+    _commanded,
+    _goal_euclid,
     _next_nearest,
     _observe_end,
     _observe_goal,
@@ -62,10 +55,11 @@ from ._kernels import (  # fmt: skip
     _observe_unsensed,
     _observe_velocity,
     _pair_cache,
+    _pose_trig,
     _robot_parts,
     _score,
     _sense_cutoff,
-    _start_state,
+    _start_episode,
     _world_parts,
 )
 
@@ -105,11 +99,7 @@ def _observe_dynamic(env, mo, scene, mv):
     obs = env.obs
     params = scene.params
     owner = scene.owner
-    x = state[S_X]
-    y = state[S_Y]
-    th = state[S_TH]
-    c = math.cos(th)
-    s = math.sin(th)
+    x, y, _th, c, s = _pose_trig(state)
     _observe_goal(obs, state, params, x, y, c, s)
     _observe_velocity(obs, N_OBS_GOAL, state, params)
     sr = params[P_SENSOR_R]
@@ -181,24 +171,16 @@ def _dynamic_reset(env, mo, scene, mv):
     """Initialize an episode whose pose and goal are in ``env.state``: clocks at 0, distances, potential, observation."""
     state = env.state
     params = scene.params
-    _start_state(state)
+    _start_episode(env, scene)
     cut = _sense_cutoff(params)
-    _place(scene.R, state[S_X], state[S_Y], state[S_TH], env.RW)
-    _pair_distances_near(_robot_parts(scene), _world_parts(scene), state[S_X], state[S_Y], cut, _pair_cache(env))
     for m in range(mo.clock.shape[0]):
         mo.clock[m] = 0.0
         mo.lim[m] = cut
     _place_movers(mv.ML, mv.moff, mv.MP, mv.WP, mo.clock, mo.MW, mo.mwb)
     _mover_pairs(env.RW, scene.roff, params[P_RADIUS], state[S_X], state[S_Y], mo.MW, mv.moff, mv.mowner, mo.mwb, mo.lim,
                  mo.mcache)  # fmt: skip
-    state[S_PHI] = -params[P_W_PROGRESS] * _goal_distance(state, scene)
-    out = env.out
-    for q in range(out.shape[0]):
-        out[q] = 0.0
     _observe_dynamic(env, mo, scene, mv)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+    env.out[O_GOAL_DIST] = _goal_euclid(state)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -208,24 +190,13 @@ def _dynamic_step(action, env, mo, scene, mv):
     The reward is :func:`polyworld.envs._kernels._navigate_step`'s (:func:`polyworld.envs._kernels._score`).
     """
     state = env.state
-    params = scene.params
-    vx, vy, w = _velocity3(action, scene.dynamics, params[P_VMAX], params[P_WMAX])
-    dt = params[P_DT]
     x0 = state[S_X]
     y0 = state[S_Y]
-    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
+    vx, vy, w, dx, dy, dth = _commanded(action, state, scene)
     t, collided = _move_dynamic(
-        _robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env), mv, mo,
+        _robot_parts(scene), _world_parts(scene), _sense_cutoff(scene.params), state, dx, dy, dth, _pair_cache(env), mv, mo,
     )  # fmt: skip
-    if collided:
-        state[S_VX] = 0.0
-        state[S_VY] = 0.0
-        state[S_W] = 0.0
-    else:
-        state[S_VX] = vx
-        state[S_VY] = vy
-        state[S_W] = w
-    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
+    _achieved(state, collided, vx, vy, w, x0, y0)
     _observe_dynamic(env, mo, scene, mv)
     _score(env, scene, collided, t)
 

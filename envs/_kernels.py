@@ -236,6 +236,21 @@ def _prefetch_row(buffers, i):
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
+def _pose_trig(state):
+    """``(x, y, th, cos th, sin th)`` of the pose in ``state`` (``S_*`` layout): what every observation starts from."""
+    th = state[S_TH]
+    return state[S_X], state[S_Y], th, math.cos(th), math.sin(th)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _goal_euclid(state):
+    """The Euclidean distance from the reference point to the goal (``S_*`` layout)."""
+    ex = state[S_GX] - state[S_X]
+    ey = state[S_GY] - state[S_Y]
+    return math.sqrt(ex * ex + ey * ey)
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
 def _goal_distance(state, scene):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
@@ -247,9 +262,7 @@ def _goal_distance(state, scene):
     about the robot (cells it counts blocked although the exact robot is free), the
     last finite value stands in.  Otherwise the Euclidean distance to the goal.
     """
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
+    de = _goal_euclid(state)
     if state[S_FROW] < 0.0:
         return de
     p = scene.params
@@ -434,11 +447,7 @@ def _observe(env, scene):
     obs = env.obs
     params = scene.params
     owner = scene.owner
-    x = state[S_X]
-    y = state[S_Y]
-    th = state[S_TH]
-    c = math.cos(th)
-    s = math.sin(th)
+    x, y, th, c, s = _pose_trig(state)
     k = scene.k_nearest
     nr = scene.roff.shape[0] - 1
     near = env.near
@@ -555,11 +564,7 @@ def _observe_image(state, image, spans, imaging):
             for q in range(image.shape[2]):
                 image[r, k, q] = 0
     p = im.params
-    x = state[S_X]
-    y = state[S_Y]
-    th = state[S_TH]
-    c = math.cos(th)
-    s = math.sin(th)
+    x, y, _th, c, s = _pose_trig(state)
     h = p[P_IMG_HALF]
     pix = p[P_IMG_PIX]
     tol = p[P_IMG_TOL]
@@ -584,12 +589,12 @@ def _observe_image(state, image, spans, imaging):
     )  # fmt: skip
 
 
-@kernel(numpy_errors=True, allocates=False)
-def _navigate_reset(env, scene):
-    """Initialize an episode whose pose and goal are already in ``env.state``: distances, potential, observation.
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _start_episode(env, scene):
+    """What every reset does before it observes, the pose and goal in ``env.state``: the state at rest, the robot
+    placed, the static pair distances (:func:`_sense_cutoff`), the potential, and ``env.out`` zeroed.
 
-    ``env`` and ``scene`` are :class:`Buffers` and :class:`Scene` (named tuples, as the
-    kernels pass them; Python calls :func:`_navigate_reset_plain`).
+    NavigateDynamic's reset adds its moving obstacles after it (they read none of what follows the pair distances).
     """
     state = env.state
     params = scene.params
@@ -600,10 +605,18 @@ def _navigate_reset(env, scene):
     out = env.out
     for q in range(out.shape[0]):
         out[q] = 0.0
+
+
+@kernel(numpy_errors=True, allocates=False)
+def _navigate_reset(env, scene):
+    """Initialize an episode whose pose and goal are already in ``env.state``: distances, potential, observation.
+
+    ``env`` and ``scene`` are :class:`Buffers` and :class:`Scene` (named tuples, as the
+    kernels pass them; Python calls :func:`_navigate_reset_plain`).
+    """
+    _start_episode(env, scene)
     _observe(env, scene)
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    out[O_GOAL_DIST] = math.sqrt(ex * ex + ey * ey)
+    env.out[O_GOAL_DIST] = _goal_euclid(env.state)
 
 
 @kernel(numpy_errors=True, allocates=False)
@@ -627,9 +640,7 @@ def _score(env, scene, collided, t):
     """
     state = env.state
     params = scene.params
-    ex = state[S_GX] - state[S_X]
-    ey = state[S_GY] - state[S_Y]
-    de = math.sqrt(ex * ex + ey * ey)
+    de = _goal_euclid(state)
     success = de <= params[P_SUCCESS_R]
     if success:
         phi = 0.0
@@ -641,6 +652,31 @@ def _score(env, scene, collided, t):
     out[O_SUCCESS] = 1.0 if success else 0.0
     out[O_GOAL_DIST] = de
     out[O_T] = t
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _commanded(action, state, scene):
+    """The body-frame velocity ``(vx, vy, w)`` that ``action`` (clipped already) commands under ``scene.dynamics``, and
+    the displacement ``(dx, dy, dth)`` it asks of the pose in ``state`` over ``dt``: what every step's sweep moves."""
+    params = scene.params
+    vx, vy, w = _velocity3(action, scene.dynamics, params[P_VMAX], params[P_WMAX])
+    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, params[P_DT])
+    return vx, vy, w, dx, dy, dth
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _achieved(state, collided, vx, vy, w, x0, y0):
+    """After a step's sweep from ``(x0, y0)``: the velocity achieved (the commanded one, zero after a collision)
+    and the path driven, into ``state``."""
+    if collided:
+        state[S_VX] = 0.0
+        state[S_VY] = 0.0
+        state[S_W] = 0.0
+    else:
+        state[S_VX] = vx
+        state[S_VY] = vy
+        state[S_W] = w
+    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
 
 
 @kernel(inline=True, numpy_errors=True, allocates=False)
@@ -658,22 +694,11 @@ def _navigate_step(action, env, scene):
     bonus, minus ``w_time``.
     """
     state = env.state
-    params = scene.params
-    vx, vy, w = _velocity3(action, scene.dynamics, params[P_VMAX], params[P_WMAX])
-    dt = params[P_DT]
     x0 = state[S_X]
     y0 = state[S_Y]
-    dx, dy, dth = _displacement(state[S_TH], vx, vy, w, dt)
-    t, collided = _move(_robot_parts(scene), _world_parts(scene), _sense_cutoff(params), state, dx, dy, dth, _pair_cache(env))
-    if collided:
-        state[S_VX] = 0.0
-        state[S_VY] = 0.0
-        state[S_W] = 0.0
-    else:
-        state[S_VX] = vx
-        state[S_VY] = vy
-        state[S_W] = w
-    state[S_PATH] += math.sqrt((state[S_X] - x0) ** 2 + (state[S_Y] - y0) ** 2)
+    vx, vy, w, dx, dy, dth = _commanded(action, state, scene)
+    t, collided = _move(_robot_parts(scene), _world_parts(scene), _sense_cutoff(scene.params), state, dx, dy, dth, _pair_cache(env))
+    _achieved(state, collided, vx, vy, w, x0, y0)
     _observe(env, scene)
     _score(env, scene, collided, t)
 
