@@ -587,3 +587,13 @@ def step_timer(venv, clock=time.perf_counter):
             return out
 
     return StepTimer(venv)
+
+
+def interleaved_best(runners: dict, repeats: int) -> dict:
+    """Best rate of each runner (a callable that returns a rate, higher is better) over ``repeats`` rounds, run
+    round-robin so that the load of a shared machine hits all of them alike (``bench/envs.py``, ``bench/multi.py``)."""
+    best = {k: 0.0 for k in runners}
+    for _ in range(repeats):
+        for k, run in runners.items():
+            best[k] = max(best[k], run())
+    return best

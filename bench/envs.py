@@ -36,7 +36,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numba
@@ -44,6 +46,9 @@ import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld.envs._kernels import _observe_image
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
+from common import interleaved_best  # noqa: E402  (agents/common.py: the round-robin best of the runners)
 
 IMAGE_KW = {"observation_mode": "image", "image_size": 64}
 #: Navigation peers: ID -> the module whose import registers it.
@@ -156,16 +161,6 @@ def make_multi_runner(num_robots: int, n_steps: int, seed: int = 0):
         return robot_steps / (time.perf_counter() - t0)
 
     return run
-
-
-def interleaved_best(runners: dict, repeats: int) -> dict:
-    """Best steps/s of each runner over ``repeats`` rounds, run round-robin so that the
-    load of a shared machine hits all of them alike."""
-    best = {k: 0.0 for k in runners}
-    for _ in range(repeats):
-        for k, run in runners.items():
-            best[k] = max(best[k], run())
-    return best
 
 
 def main() -> None:

@@ -26,13 +26,18 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
 import polyworld.multi
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
+from common import interleaved_best  # noqa: E402  (agents/common.py: the round-robin best of the runners)
 
 
 def make_vector_runner(num_envs: int, num_robots: int, n_steps: int, seed: int = 0, **kwargs):
@@ -99,15 +104,6 @@ def make_single_vector_runner(num_envs: int, n_steps: int, seed: int = 0):
         return num_envs * n_steps / (time.perf_counter() - t0)
 
     return run
-
-
-def interleaved_best(runners: dict, repeats: int) -> dict:
-    """Best rate of each runner over ``repeats`` rounds, run round-robin."""
-    best = {k: 0.0 for k in runners}
-    for _ in range(repeats):
-        for k, run in runners.items():
-            best[k] = max(best[k], run())
-    return best
 
 
 def main() -> None:
