@@ -132,35 +132,11 @@ def make_runner(env_id: str, n_steps: int, seed: int = 0, **kwargs):
 
 
 def make_multi_runner(num_robots: int, n_steps: int, seed: int = 0):
-    """A callable that runs ``n_steps`` random steps of the K-robot ParallelEnv and returns robot-steps/s."""
-    import polyworld.multi
+    """A callable that runs ``n_steps`` random steps of the K-robot ParallelEnv and returns robot-steps/s
+    (``bench/multi.py``'s ``make_parallel_runner`` on the cluttered layout)."""
+    from multi import make_parallel_runner  # bench/multi.py, beside this script
 
-    env = polyworld.multi.parallel_env(num_robots=num_robots, world="cluttered")
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1.0, 1.0, (n_steps, num_robots, 3)).astype(np.float32)
-    names = env.possible_agents
-
-    def episode_steps(steps):
-        for A in steps:
-            if not env.agents:
-                env.reset()
-            env.step({a: A[env._index[a]] for a in env.agents})
-
-    episode_steps(actions[:200])  # warm-up: compile, fill caches
-
-    def run() -> float:
-        env.reset(seed=seed)
-        t0 = time.perf_counter()
-        robot_steps = 0
-        for A in actions:
-            if not env.agents:
-                env.reset()
-            robot_steps += len(env.agents)
-            env.step({a: A[k] for k, a in enumerate(names) if a in env.agents})
-        return robot_steps / (time.perf_counter() - t0)
-
-    return run
+    return make_parallel_runner(num_robots, n_steps, seed, warmup=200, world="cluttered")
 
 
 def main() -> None:

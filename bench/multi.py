@@ -61,14 +61,15 @@ def make_vector_runner(num_envs: int, num_robots: int, n_steps: int, seed: int =
     return run
 
 
-def make_parallel_runner(num_robots: int, n_steps: int, seed: int = 0, **kwargs):
-    """A callable that runs ``n_steps`` random steps of ``parallel_env`` and returns robot-steps/s (robots running)."""
+def make_parallel_runner(num_robots: int, n_steps: int, seed: int = 0, warmup: int = 50, **kwargs):
+    """A callable that runs ``n_steps`` random steps of ``parallel_env`` and returns robot-steps/s (robots running),
+    after ``warmup`` steps (compile, fill caches)."""
     env = polyworld.multi.parallel_env(num_robots=num_robots, **kwargs)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (n_steps, num_robots, 3)).astype(np.float32)
     names = env.possible_agents
     env.reset(seed=seed)
-    for A in actions[:50]:
+    for A in actions[:warmup]:
         if not env.agents:
             env.reset()
         env.step({a: A[k] for k, a in enumerate(names) if a in env.agents})

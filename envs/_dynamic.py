@@ -31,8 +31,6 @@ from polyworld.sim.sweep import Motion, Movers, _move_dynamic, _mover_pairs
 from polyworld.sim.tasks import _draw_task
 
 from ._kernels import (  # fmt: skip
-    N_OBS_GOAL,
-    N_OBS_VEL,
     O_GOAL_DIST,
     P_RADIUS,
     P_SENSOR_R,
@@ -50,12 +48,10 @@ from ._kernels import (  # fmt: skip
     _goal_euclid,
     _next_nearest,
     _observe_end,
-    _observe_goal,
+    _observe_head,
     _observe_slot,
     _observe_unsensed,
-    _observe_velocity,
     _pair_cache,
-    _pose_trig,
     _robot_parts,
     _score,
     _sense_cutoff,
@@ -99,9 +95,7 @@ def _observe_dynamic(env, mo, scene, mv):
     obs = env.obs
     params = scene.params
     owner = scene.owner
-    x, y, _th, c, s = _pose_trig(state)
-    _observe_goal(obs, state, params, x, y, c, s)
-    _observe_velocity(obs, N_OBS_GOAL, state, params)
+    x, y, _th, c, s, i = _observe_head(env, scene)  # goal_conditioned is refused: the goal, then the velocity
     sr = params[P_SENSOR_R]
     best = mo.best
     bestp = mo.bestp
@@ -137,7 +131,6 @@ def _observe_dynamic(env, mo, scene, mv):
     vyw = s * state[S_VX] + c * state[S_VY]
     w = state[S_W]
     k = scene.k_nearest
-    i = N_OBS_GOAL + N_OBS_VEL
     last_d = -np.inf
     last_o = -1
     for _m in range(k):

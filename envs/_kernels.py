@@ -394,6 +394,30 @@ def _observe_goal(obs, state, params, x, y, c, s):
     obs[4] = min(dg, params[P_SENSOR_R]) / params[P_SENSOR_R]
 
 
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _observe_head(env, scene):
+    """The entries every observation vector starts with, into ``env.obs``: the goal (:data:`N_OBS_GOAL` entries,
+    :func:`_observe_goal`), or when ``scene.goal_conditioned`` the heading's cosine and sine (the goal is in the Dict
+    observation's other keys), then the velocity (:data:`N_OBS_VEL` entries, :func:`_observe_velocity`).
+
+    Returns the pose and its heading's cosine and sine, ``(x, y, th, c, s)`` (:func:`_pose_trig`), and the index of
+    the next entry.
+    """
+    state = env.state
+    obs = env.obs
+    params = scene.params
+    x, y, th, c, s = _pose_trig(state)
+    if not scene.goal_conditioned:
+        _observe_goal(obs, state, params, x, y, c, s)
+        i = N_OBS_GOAL
+    else:
+        obs[0] = c
+        obs[1] = s
+        i = 2
+    _observe_velocity(obs, i, state, params)
+    return x, y, th, c, s, i + N_OBS_VEL
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _observe_pose(obs, i, params, x, y, c, s):
     """Observation entries ``i`` to ``i + 3`` (``observe_pose=True``): the reference point's ``x, y`` mapped from the
@@ -442,26 +466,15 @@ def _observe(env, scene):
     writes the minimum clearance (capped at :func:`_clearance_cap`) and the safety cost into
     ``env.out`` and ``(x, y, g_x, g_y)`` into ``env.goal_out``.
     """
-    state = env.state
     cache = env.cache
     obs = env.obs
     params = scene.params
     owner = scene.owner
-    x, y, th, c, s = _pose_trig(state)
+    x, y, th, c, s, i = _observe_head(env, scene)
     k = scene.k_nearest
     nr = scene.roff.shape[0] - 1
     near = env.near
     M = near.shape[0] - 1
-    i = 0
-    if not scene.goal_conditioned:
-        _observe_goal(obs, state, params, x, y, c, s)
-        i = N_OBS_GOAL
-    else:
-        obs[0] = c
-        obs[1] = s
-        i = 2
-    _observe_velocity(obs, i, state, params)
-    i += N_OBS_VEL
     # The k nearest obstacles within sensor_range, by exact GJK distance (min over the
     # obstacle's parts and the robot's parts; the cache holds the pairs within the
     # sensing cutoff), in one scan over the pairs.  The slots being filled hold,

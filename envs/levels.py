@@ -22,12 +22,9 @@ from polyworld._team import _claim_run
 from polyworld.sim.families import FAMILIES, SiteTables, draw_level_index, draw_task
 from polyworld.sim.families import family as make_family
 from polyworld.sim.motion import _wrap_angle
-from polyworld.sim.tasks import STREAM_WORDS
 from polyworld.sim.world import _as_robot
 
 from ._kernels import (  # fmt: skip
-    N_OUT,
-    N_STATE,
     O_CLEARANCE,
     O_COLLIDED,
     O_REWARD,
@@ -544,30 +541,12 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
         self._final_level = np.zeros(N, dtype=np.int64)
 
         # ---- buffers (NavigateVectorEnv's, the pair cache at the largest slots of any level so far)
-        self._table = tpl._table
-        self._adim = tpl._action.shape[0]
+        self._episodes = self._init_buffers(tpl, task=-1)
         self._nr = tpl._roff.shape[0] - 1
         self._slots = bld.slots
-        self._states = np.zeros((N, N_STATE))
-        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
-        self._goal_out = np.zeros((N, 4))
-        self._outs = np.zeros((N, N_OUT))
-        self.observation_mode = tpl.observation_mode
-        self._images = tpl._images
-        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
-        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
         self._pair_cache = np.zeros((N, self._nr * self._slots, 7))
         self._near = np.zeros((N, self._slots + 1), dtype=np.int64)
         self._RWs = np.zeros((N,) + tpl._RW.shape)
-        self._A = np.zeros((N, self._adim))
-        self._steps = np.zeros(N, dtype=np.int64)
-        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
-        self._task = np.full(N, -1, dtype=np.int64)
-        self._drawn = np.zeros((N, 6))
-        self._pending = np.zeros(N, dtype=np.bool_)
-        self._episodes = tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
-                                        drawn=self._drawn))  # fmt: skip
-        self._init_results(task=-1)
         for i in range(N):
             self._write_row(i, first)
         self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)

@@ -32,7 +32,7 @@ from polyworld.envs.multi import (
     _robots_row,
     parallel_env,
 )
-from polyworld.envs.vector import AUTORESET_MODES, _as_mode, _brief, _clip_actions, _seed_list
+from polyworld.envs.vector import AUTORESET_MODES, _as_mode, _brief, _clip_actions, _OneBatchVecEnv, _seed_list
 from polyworld.sim.motion import ACTION_DIM
 
 __all__ = ["MultiNavigateVectorEnv", "vector_env", "AUTORESET_MODES", "INFO_KEYS"]
@@ -559,7 +559,7 @@ def _sb3_classes():
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise gym.error.DependencyNotInstalled('stable-baselines3 is not installed: run `pip install "polyworld[train]"`') from exc
 
-    class SB3MultiVecEnv(VecEnv):
+    class SB3MultiVecEnv(_OneBatchVecEnv, VecEnv):
         """Adapt a :class:`MultiNavigateVectorEnv` to stable-baselines3's ``VecEnv``: one slot per robot, N K slots.
 
         Slot ``i K + k`` is robot k of environment i; one policy drives them all
@@ -578,6 +578,8 @@ def _sb3_classes():
         and leaves those steps out of every loss and minibatch: PPO trains on real
         transitions only, with no ghost episodes.
         """
+
+        _index_name = "slots"
 
         def __init__(self, vector_env):
             venv = getattr(vector_env, "unwrapped", vector_env)
@@ -648,28 +650,6 @@ def _sb3_classes():
                     self._len[j] = 0
             self.stepped = stepped.copy()
             return v._obs.reshape(n, -1), rew, dones, infos
-
-        def close(self):
-            self.venv.close()
-
-        def _indices(self, indices):
-            return list(self._get_indices(indices))
-
-        # One vector env holds every slot: reads give its value for each index, writes must cover all slots.
-        def get_attr(self, attr_name, indices=None):
-            return [getattr(self.venv, attr_name)] * len(self._indices(indices))
-
-        def set_attr(self, attr_name, value, indices=None):
-            if sorted(set(self._indices(indices))) != list(range(self.num_envs)):
-                raise ValueError(f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} slots")
-            setattr(self.venv, attr_name, value)
-
-        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-            return [result] * len(self._indices(indices))
-
-        def env_is_wrapped(self, wrapper_class, indices=None):
-            return [False] * len(self._indices(indices))
 
         def get_images(self):
             return [None] * self.num_envs

@@ -608,33 +608,15 @@ class NavigateVectorEnv(VectorEnv):
 
         # ---- buffers
         N = self.num_envs
-        self._table = tpl._table
-        self._adim = tpl._action.shape[0]
-        self._states = np.zeros((N, N_STATE))
-        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
-        self._goal_out = np.zeros((N, 4))
-        self._outs = np.zeros((N, N_OUT))
-        self.observation_mode = tpl.observation_mode
-        self._images = tpl._images
-        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
-        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        episodes = self._init_buffers(tpl, task=0)
         self._imaging_args = tuple(tpl._imaging._replace(params=self._params))
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
             near=np.zeros((N,) + tpl._near.shape, dtype=np.int64),
             obs=self._obs, goal_out=self._goal_out, out=self._outs,
         )  # fmt: skip
-        self._A = np.zeros((N, self._adim))
-        self._steps = np.zeros(N, dtype=np.int64)
-        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
-        self._task = np.zeros(N, dtype=np.int64)
-        self._drawn = np.zeros((N, 6))
-        episodes = Episodes(
-            steps=self._steps, pending=np.zeros(N, dtype=np.bool_), rng=self._rng, task=self._task, drawn=self._drawn
-        )
-        self._init_results(task=0)
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
-        self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
+        self._kernel_args = (tuple(buffers), tuple(scene), episodes, tuple(tasks))
         self._init_team(parallel, num_threads)
 
     def _init_template(self, num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs, seed_stride,
@@ -659,6 +641,32 @@ class NavigateVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         return tpl
+
+    def _init_buffers(self, tpl, task: int) -> tuple:
+        """The per-environment arrays of every batched Navigate environment, shaped after the template ``tpl``: state,
+        observation, goal pair, outputs, image, actions, episode counters and streams, the task indices at ``task``,
+        and the step's :class:`Results` (:meth:`_init_results`, which reads ``_lengths``: set it first).  Returns the
+        :class:`Episodes` bundle as a plain tuple.  The pair cache is the subclass's (its slots differ)."""
+        N = self.num_envs
+        self._table = tpl._table
+        self._adim = tpl._action.shape[0]
+        self._states = np.zeros((N, N_STATE))
+        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
+        self._goal_out = np.zeros((N, 4))
+        self._outs = np.zeros((N, N_OUT))
+        self.observation_mode = tpl.observation_mode
+        self._images = tpl._images
+        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
+        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        self._A = np.zeros((N, self._adim))
+        self._steps = np.zeros(N, dtype=np.int64)
+        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
+        self._task = np.full(N, task, dtype=np.int64)
+        self._drawn = np.zeros((N, 6))
+        self._pending = np.zeros(N, dtype=np.bool_)
+        self._init_results(task=task)
+        return tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
+                              drawn=self._drawn))  # fmt: skip
 
     def _init_results(self, task: int) -> None:
         """The step's outputs and the final rows of SAME_STEP (:class:`Results`), the final tasks at ``task``,
@@ -1079,6 +1087,46 @@ def _sb3_base():
     return VecEnv
 
 
+class _OneBatchVecEnv:
+    """The attribute and method access of an SB3 ``VecEnv`` adapter whose one batched environment ``self.venv`` serves
+    every index (``SB3VecEnv`` here, ``SB3MultiVecEnv`` of :mod:`polyworld.envs.multi_vector`; listed before ``VecEnv``
+    among the bases).
+
+    The batched environment holds one copy of each attribute and method for all its
+    indices: reads give that value for every index, a write must cover every index, and
+    a method runs once (its result given for each index).
+    """
+
+    #: what one index of the adapter is, in errors
+    _index_name = "environments"
+
+    def close(self):
+        self.venv.close()
+
+    def _indices(self, indices):
+        return list(self._get_indices(indices))
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self.venv, attr_name)] * len(self._indices(indices))
+
+    def set_attr(self, attr_name, value, indices=None):
+        chosen = sorted(set(self._indices(indices)))
+        if chosen != list(range(self.num_envs)):
+            raise ValueError(
+                f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} {self._index_name}: "
+                f"the batched environment has one {attr_name!r} for all of them"
+            )
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        chosen = self._indices(indices)
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result] * len(chosen)
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * len(self._indices(indices))
+
+
 _SB3_CLASS = None
 
 
@@ -1088,7 +1136,7 @@ def _sb3_class():
         return _SB3_CLASS
     VecEnv = _sb3_base()
 
-    class SB3VecEnv(VecEnv):
+    class SB3VecEnv(_OneBatchVecEnv, VecEnv):
         """Adapt a :class:`NavigateVectorEnv` to stable-baselines3's ``VecEnv`` interface.
 
         SB3 resets an environment in the step that ends it, so the adapter switches the
@@ -1150,35 +1198,6 @@ def _sb3_class():
                     d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
                     v._final_info_row(i, d)
             return obs, rew, dones, out
-
-        def close(self):
-            self.venv.close()
-
-        def _indices(self, indices):
-            return list(self._get_indices(indices))
-
-        # The batched environment holds one copy of each attribute and method for all
-        # its environments: reads give that value for every index, a write must cover
-        # every environment, and a method runs once (its result given for each index).
-        def get_attr(self, attr_name, indices=None):
-            return [getattr(self.venv, attr_name)] * len(self._indices(indices))
-
-        def set_attr(self, attr_name, value, indices=None):
-            chosen = sorted(set(self._indices(indices)))
-            if chosen != list(range(self.num_envs)):
-                raise ValueError(
-                    f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} environments: "
-                    f"the batched environment has one {attr_name!r} for all of them"
-                )
-            setattr(self.venv, attr_name, value)
-
-        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            chosen = self._indices(indices)
-            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-            return [result] * len(chosen)
-
-        def env_is_wrapped(self, wrapper_class, indices=None):
-            return [False] * len(self._indices(indices))
 
         def get_images(self):
             if self.venv.render_mode != "rgb_array":

@@ -76,24 +76,25 @@ def robot_overlaps(world: World, pose) -> bool:
 
 
 # ----------------------------------------------------------------------------- checkers
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_gymnasium_check_env(env_id):
+def _gymnasium_check(env):
     from gymnasium.utils.env_checker import check_env
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(gym.make(env_id).unwrapped, skip_render_check=True)
-    bad = [str(w.message) for w in caught if not _allowed(w)]
-    assert not bad, bad
+    check_env(env, skip_render_check=True)
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_sb3_check_env(env_id):
+def _sb3_check(env):
     from stable_baselines3.common.env_checker import check_env
 
+    check_env(env, warn=True)
+
+
+@pytest.mark.parametrize("checker", [_gymnasium_check, _sb3_check], ids=["gymnasium", "sb3"])
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_check_env(env_id, checker):
+    """Gymnasium's and stable-baselines3's checkers pass, with no warning outside ALLOWED_WARNINGS."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(gym.make(env_id).unwrapped, warn=True)
+        checker(gym.make(env_id).unwrapped)
     bad = [str(w.message) for w in caught if not _allowed(w)]
     assert not bad, bad
 
