@@ -13,7 +13,6 @@ from gymnasium import spaces
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run
-from polyworld.sim.motion import _wrap_angle
 from polyworld.sim.moving import pack_moving
 
 from ._dynamic import (  # fmt: skip
@@ -31,19 +30,28 @@ from ._dynamic import (  # fmt: skip
 )
 from ._kernels import (  # fmt: skip
     O_REWARD,
-    S_FROW,
     S_GX,
     S_GY,
     S_TH,
     S_X,
-    S_Y,
     Buffers,
     Scene,
     _prefetch_row,
     _row,
 )
 from .navigate import NavigateEnv
-from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step, _info_row
+from .vector import (  # fmt: skip
+    CLAIM_CHUNK,
+    Episodes,
+    NavigateVectorEnv,
+    Results,
+    Rules,
+    TaskSource,
+    _end_step,
+    _info_row,
+    _no_step,
+    _set_task,
+)
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
@@ -307,12 +315,7 @@ def _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks):
         ep.rng[i], ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row, ts.wbox,
         ts.bounds, ts.fallback, scn, mo, mv, d, env.RW,
     )  # fmt: skip
-    st[S_X] = d[0]
-    st[S_Y] = d[1]
-    st[S_TH] = _wrap_angle(d[2])
-    st[S_GX] = d[3]
-    st[S_GY] = d[4]
-    st[S_FROW] = float(row) if scn.geodesic else -1.0
+    _set_task(st, d, float(row) if scn.geodesic else -1.0)
     _dynamic_reset(env, mo, scn, mv)
     ep.steps[i] = 0
     ep.pending[i] = False
@@ -332,9 +335,7 @@ def _dyn_step_one(i, A, buffers, motion, scene, movers, episodes, tasks, rules, 
     res.ended[i] = False
     if ep.pending[i]:
         _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks)
-        res.rewards[i] = 0.0
-        res.terminated[i] = False
-        res.truncated[i] = False
+        _no_step(i, res)
         return
     env = _row(bufs, i)
     out = env.out

@@ -21,21 +21,14 @@ from polyworld._numba import kernel
 from polyworld._team import _claim_run
 from polyworld.sim.families import FAMILIES, SiteTables, draw_level_index, draw_task
 from polyworld.sim.families import family as make_family
-from polyworld.sim.motion import _wrap_angle
 from polyworld.sim.world import _as_robot
 
 from ._kernels import (  # fmt: skip
     O_CLEARANCE,
-    O_COLLIDED,
-    O_REWARD,
-    O_SUCCESS,
-    P_W_COLLIDE,
-    S_FROW,
     S_GX,
     S_GY,
     S_TH,
     S_X,
-    S_Y,
     Buffers,
     Imaging,
     Scene,
@@ -57,6 +50,9 @@ from .vector import (  # fmt: skip
     Rules,
     _end_step,
     _info_row,
+    _no_step,
+    _set_task,
+    _vector_reward,
 )
 
 __all__ = ["NavigateLevelsEnv", "NavigateLevelsVectorEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
@@ -411,21 +407,13 @@ def _levels_step_one(i, A, buffers, base, bank, episodes, rules, results):
     res.ended[i] = False
     if ep.pending[i]:
         ep.pending[i] = False
-        res.rewards[i] = 0.0
-        res.terminated[i] = False
-        res.truncated[i] = False
+        _no_step(i, res)
         return
     env = _row(bufs, i)
     b = LevelBase(*base)
     scn = _scene_of(b, LevelBank(*bank), i)
-    out = env.out
     _navigate_step(A[i], env, scn)
-    if scn.goal_conditioned:
-        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
-        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
-    else:
-        r = out[O_REWARD]
-    if _end_step(i, env, r, ep, rl, res):
+    if _end_step(i, env, _vector_reward(env.out, scn), ep, rl, res):
         ep.pending[i] = True
 
 
@@ -456,14 +444,7 @@ def _levels_reset(idx, buffers, base, bank, episodes, results):
     for q in range(idx.shape[0]):
         i = idx[q]
         env = _row(bufs, i)
-        st = env.state
-        d = ep.drawn[i]
-        st[S_X] = d[0]
-        st[S_Y] = d[1]
-        st[S_TH] = _wrap_angle(d[2])
-        st[S_GX] = d[3]
-        st[S_GY] = d[4]
-        st[S_FROW] = -1.0
+        _set_task(env.state, ep.drawn[i], -1.0)  # Euclidean shaping: no field row
         _navigate_reset(env, _scene_of(b, bk, i))
         ep.steps[i] = 0
         _info_row(i, buffers, episodes, results)

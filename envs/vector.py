@@ -148,6 +148,36 @@ _RESULTS_INFOS = tuple(Results._fields.index(k) for k in INFO_COLUMNS + ("info_k
 
 
 # ------------------------------------------------------------------------------ kernels
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _set_task(st, d, frow):
+    """The task ``d`` (start ``x, y, th``, goal ``x, y``, as the task draws write it) into the state ``st``, the heading
+    wrapped, and the goal's field row ``frow`` (-1: Euclidean shaping).  Every batched reset's."""
+    st[S_X] = d[0]
+    st[S_Y] = d[1]
+    st[S_TH] = _wrap_angle(d[2])
+    st[S_GX] = d[3]
+    st[S_GY] = d[4]
+    st[S_FROW] = frow
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _no_step(i, res):
+    """Environment ``i``'s results of a step it spends on its reset (NEXT_STEP's autoreset): reward 0, no flags."""
+    res.rewards[i] = 0.0
+    res.terminated[i] = False
+    res.truncated[i] = False
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _vector_reward(out, scene):
+    """The reward a step with outputs ``out`` reports: ``out[O_REWARD]``, or when ``scene.goal_conditioned`` the
+    sparse reward (0 at a success, else -1) less the collision penalty, as NavigateGoalEnv's ``compute_reward``."""
+    if scene.goal_conditioned:
+        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
+        return r - scene.params[P_W_COLLIDE] * out[O_COLLIDED]
+    return out[O_REWARD]
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _reset_one(i, buffers, scene, episodes, tasks):
     """Start a new episode of environment ``i`` on a task its stream draws.
@@ -182,12 +212,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
             for q in range(6):
                 d[q] = ts.fallback[q]
             row = int(ts.fallback[6])
-    st[S_X] = d[0]
-    st[S_Y] = d[1]
-    st[S_TH] = _wrap_angle(d[2])
-    st[S_GX] = d[3]
-    st[S_GY] = d[4]
-    st[S_FROW] = float(row) if scene.geodesic else -1.0
+    _set_task(st, d, float(row) if scene.geodesic else -1.0)
     _navigate_reset(env, scene)
     ep.steps[i] = 0
     ep.pending[i] = False
@@ -246,19 +271,11 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     res.ended[i] = False
     if ep.pending[i]:
         _reset_one(i, buffers, scene, episodes, tasks)
-        res.rewards[i] = 0.0
-        res.terminated[i] = False
-        res.truncated[i] = False
+        _no_step(i, res)
         return
     env = _row(bufs, i)
-    out = env.out
     _navigate_step(A[i], env, scn)
-    if scn.goal_conditioned:
-        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
-        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
-    else:
-        r = out[O_REWARD]
-    if _end_step(i, env, r, ep, rules, res):
+    if _end_step(i, env, _vector_reward(env.out, scn), ep, rules, res):
         _reset_one(i, buffers, scene, episodes, tasks)
 
 
