@@ -582,14 +582,7 @@ def _sb3_classes():
         _index_name = "slots"
 
         def __init__(self, vector_env):
-            venv = getattr(vector_env, "unwrapped", vector_env)
-            if not isinstance(venv, MultiNavigateVectorEnv):
-                raise ValueError(
-                    f"vector_env (current value: {vector_env!r}) must be a MultiNavigateVectorEnv (polyworld.multi.vector_env)"
-                )
-            self.venv = venv
-            venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
-            venv._needs_reset = True
+            venv = self._adopt(vector_env, MultiNavigateVectorEnv, "polyworld.multi.vector_env")
             self.K = venv.num_robots
             n = venv.num_envs * venv.num_robots
             super().__init__(n, venv.single_observation_space, venv.single_action_space)

@@ -1117,6 +1117,18 @@ class _OneBatchVecEnv:
     #: what one index of the adapter is, in errors
     _index_name = "environments"
 
+    def _adopt(self, vector_env, cls, made_by):
+        """The batched environment of ``vector_env`` (itself or its ``unwrapped``), checked to be a ``cls`` (``made_by``
+        says how one is made, in the error), as ``self.venv``: switched to SAME_STEP autoreset (SB3's convention),
+        a reset to follow.  Returns it."""
+        venv = getattr(vector_env, "unwrapped", vector_env)
+        if not isinstance(venv, cls):
+            raise ValueError(f"vector_env (current value: {vector_env!r}) must be a {cls.__name__} ({made_by})")
+        self.venv = venv
+        venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
+        venv._needs_reset = True
+        return venv
+
     def close(self):
         self.venv.close()
 
@@ -1176,14 +1188,7 @@ def _sb3_class():
         """
 
         def __init__(self, vector_env):
-            venv = getattr(vector_env, "unwrapped", vector_env)
-            if not isinstance(venv, NavigateVectorEnv):
-                raise ValueError(
-                    f"vector_env (current value: {vector_env!r}) must be a NavigateVectorEnv (gym.make_vec of a polyworld ID)"
-                )
-            self.venv = venv
-            venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
-            venv._needs_reset = True
+            venv = self._adopt(vector_env, NavigateVectorEnv, "gym.make_vec of a polyworld ID")
             self._actions = None
             super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
