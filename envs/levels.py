@@ -43,7 +43,6 @@ from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
 from .navigate import NavigateEnv, _check_reset_seed
 from .vector import (  # fmt: skip
     CLAIM_CHUNK,
-    RENDER_ENVS,
     Episodes,
     NavigateVectorEnv,
     Results,
@@ -492,12 +491,9 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
 
     _template_class = NavigateLevelsEnv
 
-    def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
-                 parallel=None, num_threads=None, **kwargs):  # fmt: skip
-        # the base class's checks and template; the template's task tables are not built
-        tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
-                                  seed_stride, parallel, num_threads, kwargs)  # fmt: skip
+    def _init_envs(self, tpl) -> None:
+        """The level cache, the bank of level rows, buffers and kernel arguments (the template's task tables are not
+        built: every level has its own)."""
         self._cache_levels = tpl._levels
         self._pool = None
         self._tables = None
@@ -532,7 +528,6 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
             self._write_row(i, first)
         self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)
         self._none = np.zeros(0, dtype=np.bool_)
-        self._init_team(parallel, num_threads)
 
     # ------------------------------------------------------------------ the bank
     def _buffers_tuple(self):

@@ -596,6 +596,12 @@ class NavigateVectorEnv(VectorEnv):
                  parallel=None, num_threads=None, **kwargs):  # fmt: skip
         tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
                                   seed_stride, parallel, num_threads, kwargs)  # fmt: skip
+        self._init_envs(tpl)
+        self._init_team(parallel, num_threads)
+
+    def _init_envs(self, tpl) -> None:
+        """The world, tasks, scene, buffers and kernel arguments of the environments, from the template ``tpl``
+        (:meth:`_init_template`'s, arguments checked); the level vector environment has its own."""
         self.world = tpl.world
 
         # ---- where tasks come from (tables built once per process, shared with NavigateEnv)
@@ -634,7 +640,6 @@ class NavigateVectorEnv(VectorEnv):
         )  # fmt: skip
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
         self._kernel_args = (tuple(buffers), tuple(scene), episodes, tuple(tasks))
-        self._init_team(parallel, num_threads)
 
     def _init_template(self, num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs, seed_stride,
                        parallel, num_threads, kwargs):  # fmt: skip
