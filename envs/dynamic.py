@@ -40,18 +40,7 @@ from ._kernels import (  # fmt: skip
     _row,
 )
 from .navigate import NavigateEnv
-from .vector import (  # fmt: skip
-    CLAIM_CHUNK,
-    Episodes,
-    NavigateVectorEnv,
-    Results,
-    Rules,
-    TaskSource,
-    _end_step,
-    _info_row,
-    _no_step,
-    _set_task,
-)
+from .vector import CLAIM_CHUNK, Episodes, NavigateVectorEnv, Results, Rules, TaskSource, _end_step, _info_row, _no_step, _set_task
 
 __all__ = ["NavigateDynamicEnv", "NavigateDynamicVectorEnv"]
 
