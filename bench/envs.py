@@ -36,7 +36,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numba
@@ -44,6 +46,9 @@ import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld.envs._kernels import _observe_image
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
+from common import interleaved_best  # noqa: E402  (agents/common.py: the round-robin best of the runners)
 
 IMAGE_KW = {"observation_mode": "image", "image_size": 64}
 #: Navigation peers: ID -> the module whose import registers it.
@@ -127,45 +132,11 @@ def make_runner(env_id: str, n_steps: int, seed: int = 0, **kwargs):
 
 
 def make_multi_runner(num_robots: int, n_steps: int, seed: int = 0):
-    """A callable that runs ``n_steps`` random steps of the K-robot ParallelEnv and returns robot-steps/s."""
-    import polyworld.multi
+    """A callable that runs ``n_steps`` random steps of the K-robot ParallelEnv and returns robot-steps/s
+    (``bench/multi.py``'s ``make_parallel_runner`` on the cluttered layout)."""
+    from multi import make_parallel_runner  # bench/multi.py, beside this script
 
-    env = polyworld.multi.parallel_env(num_robots=num_robots, world="cluttered")
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1.0, 1.0, (n_steps, num_robots, 3)).astype(np.float32)
-    names = env.possible_agents
-
-    def episode_steps(steps):
-        for A in steps:
-            if not env.agents:
-                env.reset()
-            env.step({a: A[env._index[a]] for a in env.agents})
-
-    episode_steps(actions[:200])  # warm-up: compile, fill caches
-
-    def run() -> float:
-        env.reset(seed=seed)
-        t0 = time.perf_counter()
-        robot_steps = 0
-        for A in actions:
-            if not env.agents:
-                env.reset()
-            robot_steps += len(env.agents)
-            env.step({a: A[k] for k, a in enumerate(names) if a in env.agents})
-        return robot_steps / (time.perf_counter() - t0)
-
-    return run
-
-
-def interleaved_best(runners: dict, repeats: int) -> dict:
-    """Best steps/s of each runner over ``repeats`` rounds, run round-robin so that the
-    load of a shared machine hits all of them alike."""
-    best = {k: 0.0 for k in runners}
-    for _ in range(repeats):
-        for k, run in runners.items():
-            best[k] = max(best[k], run())
-    return best
+    return make_parallel_runner(num_robots, n_steps, seed, warmup=200, world="cluttered")
 
 
 def main() -> None:

@@ -26,13 +26,18 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import polyworld  # noqa: F401  (registers the IDs)
 import polyworld.multi
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
+from common import interleaved_best  # noqa: E402  (agents/common.py: the round-robin best of the runners)
 
 
 def make_vector_runner(num_envs: int, num_robots: int, n_steps: int, seed: int = 0, **kwargs):
@@ -56,14 +61,15 @@ def make_vector_runner(num_envs: int, num_robots: int, n_steps: int, seed: int =
     return run
 
 
-def make_parallel_runner(num_robots: int, n_steps: int, seed: int = 0, **kwargs):
-    """A callable that runs ``n_steps`` random steps of ``parallel_env`` and returns robot-steps/s (robots running)."""
+def make_parallel_runner(num_robots: int, n_steps: int, seed: int = 0, warmup: int = 50, **kwargs):
+    """A callable that runs ``n_steps`` random steps of ``parallel_env`` and returns robot-steps/s (robots running),
+    after ``warmup`` steps (compile, fill caches)."""
     env = polyworld.multi.parallel_env(num_robots=num_robots, **kwargs)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (n_steps, num_robots, 3)).astype(np.float32)
     names = env.possible_agents
     env.reset(seed=seed)
-    for A in actions[:50]:
+    for A in actions[:warmup]:
         if not env.agents:
             env.reset()
         env.step({a: A[k] for k, a in enumerate(names) if a in env.agents})
@@ -99,15 +105,6 @@ def make_single_vector_runner(num_envs: int, n_steps: int, seed: int = 0):
         return num_envs * n_steps / (time.perf_counter() - t0)
 
     return run
-
-
-def interleaved_best(runners: dict, repeats: int) -> dict:
-    """Best rate of each runner over ``repeats`` rounds, run round-robin."""
-    best = {k: 0.0 for k in runners}
-    for _ in range(repeats):
-        for k, run in runners.items():
-            best[k] = max(best[k], run())
-    return best
 
 
 def main() -> None:

@@ -21,24 +21,14 @@ from polyworld._numba import kernel
 from polyworld._team import _claim_run
 from polyworld.sim.families import FAMILIES, SiteTables, draw_level_index, draw_task
 from polyworld.sim.families import family as make_family
-from polyworld.sim.motion import _wrap_angle
-from polyworld.sim.tasks import STREAM_WORDS
 from polyworld.sim.world import _as_robot
 
 from ._kernels import (  # fmt: skip
-    N_OUT,
-    N_STATE,
     O_CLEARANCE,
-    O_COLLIDED,
-    O_REWARD,
-    O_SUCCESS,
-    P_W_COLLIDE,
-    S_FROW,
     S_GX,
     S_GY,
     S_TH,
     S_X,
-    S_Y,
     Buffers,
     Imaging,
     Scene,
@@ -53,13 +43,15 @@ from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
 from .navigate import NavigateEnv, _check_reset_seed
 from .vector import (  # fmt: skip
     CLAIM_CHUNK,
-    RENDER_ENVS,
     Episodes,
     NavigateVectorEnv,
     Results,
     Rules,
     _end_step,
     _info_row,
+    _no_step,
+    _set_task,
+    _vector_reward,
 )
 
 __all__ = ["NavigateLevelsEnv", "NavigateLevelsVectorEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
@@ -414,21 +406,13 @@ def _levels_step_one(i, A, buffers, base, bank, episodes, rules, results):
     res.ended[i] = False
     if ep.pending[i]:
         ep.pending[i] = False
-        res.rewards[i] = 0.0
-        res.terminated[i] = False
-        res.truncated[i] = False
+        _no_step(i, res)
         return
     env = _row(bufs, i)
     b = LevelBase(*base)
     scn = _scene_of(b, LevelBank(*bank), i)
-    out = env.out
     _navigate_step(A[i], env, scn)
-    if scn.goal_conditioned:
-        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
-        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
-    else:
-        r = out[O_REWARD]
-    if _end_step(i, env, r, ep, rl, res):
+    if _end_step(i, env, _vector_reward(env.out, scn), ep, rl, res):
         ep.pending[i] = True
 
 
@@ -459,14 +443,7 @@ def _levels_reset(idx, buffers, base, bank, episodes, results):
     for q in range(idx.shape[0]):
         i = idx[q]
         env = _row(bufs, i)
-        st = env.state
-        d = ep.drawn[i]
-        st[S_X] = d[0]
-        st[S_Y] = d[1]
-        st[S_TH] = _wrap_angle(d[2])
-        st[S_GX] = d[3]
-        st[S_GY] = d[4]
-        st[S_FROW] = -1.0
+        _set_task(env.state, ep.drawn[i], -1.0)  # Euclidean shaping: no field row
         _navigate_reset(env, _scene_of(b, bk, i))
         ep.steps[i] = 0
         _info_row(i, buffers, episodes, results)
@@ -514,12 +491,9 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
 
     _template_class = NavigateLevelsEnv
 
-    def __init__(self, num_envs: int = 1, max_episode_steps=None, *, autoreset_mode=AutoresetMode.NEXT_STEP,
-                 full_info: bool = True, render_mode=None, render_envs: int = RENDER_ENVS, seed_stride=None,
-                 parallel=None, num_threads=None, **kwargs):  # fmt: skip
-        # the base class's checks and template; the template's task tables are not built
-        tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
-                                  seed_stride, parallel, num_threads, kwargs)  # fmt: skip
+    def _init_envs(self, tpl) -> None:
+        """The level cache, the bank of level rows, buffers and kernel arguments (the template's task tables are not
+        built: every level has its own)."""
         self._cache_levels = tpl._levels
         self._pool = None
         self._tables = None
@@ -544,35 +518,16 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
         self._final_level = np.zeros(N, dtype=np.int64)
 
         # ---- buffers (NavigateVectorEnv's, the pair cache at the largest slots of any level so far)
-        self._table = tpl._table
-        self._adim = tpl._action.shape[0]
+        self._episodes = self._init_buffers(tpl, task=-1)
         self._nr = tpl._roff.shape[0] - 1
         self._slots = bld.slots
-        self._states = np.zeros((N, N_STATE))
-        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
-        self._goal_out = np.zeros((N, 4))
-        self._outs = np.zeros((N, N_OUT))
-        self.observation_mode = tpl.observation_mode
-        self._images = tpl._images
-        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
-        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
         self._pair_cache = np.zeros((N, self._nr * self._slots, 7))
         self._near = np.zeros((N, self._slots + 1), dtype=np.int64)
         self._RWs = np.zeros((N,) + tpl._RW.shape)
-        self._A = np.zeros((N, self._adim))
-        self._steps = np.zeros(N, dtype=np.int64)
-        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
-        self._task = np.full(N, -1, dtype=np.int64)
-        self._drawn = np.zeros((N, 6))
-        self._pending = np.zeros(N, dtype=np.bool_)
-        self._episodes = tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
-                                        drawn=self._drawn))  # fmt: skip
-        self._init_results(task=-1)
         for i in range(N):
             self._write_row(i, first)
         self._kernel_args = (self._buffers_tuple(), self._bank_tuple(), self._episodes, None)
         self._none = np.zeros(0, dtype=np.bool_)
-        self._init_team(parallel, num_threads)
 
     # ------------------------------------------------------------------ the bank
     def _buffers_tuple(self):

@@ -148,6 +148,36 @@ _RESULTS_INFOS = tuple(Results._fields.index(k) for k in INFO_COLUMNS + ("info_k
 
 
 # ------------------------------------------------------------------------------ kernels
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _set_task(st, d, frow):
+    """The task ``d`` (start ``x, y, th``, goal ``x, y``, as the task draws write it) into the state ``st``, the heading
+    wrapped, and the goal's field row ``frow`` (-1: Euclidean shaping).  Every batched reset's."""
+    st[S_X] = d[0]
+    st[S_Y] = d[1]
+    st[S_TH] = _wrap_angle(d[2])
+    st[S_GX] = d[3]
+    st[S_GY] = d[4]
+    st[S_FROW] = frow
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _no_step(i, res):
+    """Environment ``i``'s results of a step it spends on its reset (NEXT_STEP's autoreset): reward 0, no flags."""
+    res.rewards[i] = 0.0
+    res.terminated[i] = False
+    res.truncated[i] = False
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _vector_reward(out, scene):
+    """The reward a step with outputs ``out`` reports: ``out[O_REWARD]``, or when ``scene.goal_conditioned`` the
+    sparse reward (0 at a success, else -1) less the collision penalty, as NavigateGoalEnv's ``compute_reward``."""
+    if scene.goal_conditioned:
+        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
+        return r - scene.params[P_W_COLLIDE] * out[O_COLLIDED]
+    return out[O_REWARD]
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _reset_one(i, buffers, scene, episodes, tasks):
     """Start a new episode of environment ``i`` on a task its stream draws.
@@ -182,12 +212,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
             for q in range(6):
                 d[q] = ts.fallback[q]
             row = int(ts.fallback[6])
-    st[S_X] = d[0]
-    st[S_Y] = d[1]
-    st[S_TH] = _wrap_angle(d[2])
-    st[S_GX] = d[3]
-    st[S_GY] = d[4]
-    st[S_FROW] = float(row) if scene.geodesic else -1.0
+    _set_task(st, d, float(row) if scene.geodesic else -1.0)
     _navigate_reset(env, scene)
     ep.steps[i] = 0
     ep.pending[i] = False
@@ -246,19 +271,11 @@ def _step_one(i, A, buffers, scene, episodes, tasks, rules, results):
     res.ended[i] = False
     if ep.pending[i]:
         _reset_one(i, buffers, scene, episodes, tasks)
-        res.rewards[i] = 0.0
-        res.terminated[i] = False
-        res.truncated[i] = False
+        _no_step(i, res)
         return
     env = _row(bufs, i)
-    out = env.out
     _navigate_step(A[i], env, scn)
-    if scn.goal_conditioned:
-        r = 0.0 if out[O_SUCCESS] != 0.0 else -1.0
-        r = r - scn.params[P_W_COLLIDE] * out[O_COLLIDED]
-    else:
-        r = out[O_REWARD]
-    if _end_step(i, env, r, ep, rules, res):
+    if _end_step(i, env, _vector_reward(env.out, scn), ep, rules, res):
         _reset_one(i, buffers, scene, episodes, tasks)
 
 
@@ -579,6 +596,12 @@ class NavigateVectorEnv(VectorEnv):
                  parallel=None, num_threads=None, **kwargs):  # fmt: skip
         tpl = self._init_template(num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs,
                                   seed_stride, parallel, num_threads, kwargs)  # fmt: skip
+        self._init_envs(tpl)
+        self._init_team(parallel, num_threads)
+
+    def _init_envs(self, tpl) -> None:
+        """The world, tasks, scene, buffers and kernel arguments of the environments, from the template ``tpl``
+        (:meth:`_init_template`'s, arguments checked); the level vector environment has its own."""
         self.world = tpl.world
 
         # ---- where tasks come from (tables built once per process, shared with NavigateEnv)
@@ -608,34 +631,15 @@ class NavigateVectorEnv(VectorEnv):
 
         # ---- buffers
         N = self.num_envs
-        self._table = tpl._table
-        self._adim = tpl._action.shape[0]
-        self._states = np.zeros((N, N_STATE))
-        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
-        self._goal_out = np.zeros((N, 4))
-        self._outs = np.zeros((N, N_OUT))
-        self.observation_mode = tpl.observation_mode
-        self._images = tpl._images
-        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
-        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        episodes = self._init_buffers(tpl, task=0)
         self._imaging_args = tuple(tpl._imaging._replace(params=self._params))
         buffers = Buffers(
             state=self._states, cache=np.zeros((N,) + tpl._cache.shape), RW=np.zeros((N,) + tpl._RW.shape),
             near=np.zeros((N,) + tpl._near.shape, dtype=np.int64),
             obs=self._obs, goal_out=self._goal_out, out=self._outs,
         )  # fmt: skip
-        self._A = np.zeros((N, self._adim))
-        self._steps = np.zeros(N, dtype=np.int64)
-        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
-        self._task = np.zeros(N, dtype=np.int64)
-        self._drawn = np.zeros((N, 6))
-        episodes = Episodes(
-            steps=self._steps, pending=np.zeros(N, dtype=np.bool_), rng=self._rng, task=self._task, drawn=self._drawn
-        )
-        self._init_results(task=0)
         # the kernels' arguments after the first: plain tuples (see polyworld.envs._kernels)
-        self._kernel_args = (tuple(buffers), tuple(scene), tuple(episodes), tuple(tasks))
-        self._init_team(parallel, num_threads)
+        self._kernel_args = (tuple(buffers), tuple(scene), episodes, tuple(tasks))
 
     def _init_template(self, num_envs, max_episode_steps, autoreset_mode, full_info, render_mode, render_envs, seed_stride,
                        parallel, num_threads, kwargs):  # fmt: skip
@@ -659,6 +663,32 @@ class NavigateVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         return tpl
+
+    def _init_buffers(self, tpl, task: int) -> tuple:
+        """The per-environment arrays of every batched Navigate environment, shaped after the template ``tpl``: state,
+        observation, goal pair, outputs, image, actions, episode counters and streams, the task indices at ``task``,
+        and the step's :class:`Results` (:meth:`_init_results`, which reads ``_lengths``: set it first).  Returns the
+        :class:`Episodes` bundle as a plain tuple.  The pair cache is the subclass's (its slots differ)."""
+        N = self.num_envs
+        self._table = tpl._table
+        self._adim = tpl._action.shape[0]
+        self._states = np.zeros((N, N_STATE))
+        self._obs = np.zeros((N, tpl._obs.shape[0]), dtype=np.float32)
+        self._goal_out = np.zeros((N, 4))
+        self._outs = np.zeros((N, N_OUT))
+        self.observation_mode = tpl.observation_mode
+        self._images = tpl._images
+        self._image = np.zeros((N,) + tpl._image.shape, dtype=np.uint8)
+        self._spans = np.zeros((N,) + tpl._spans.shape, dtype=np.int64)
+        self._A = np.zeros((N, self._adim))
+        self._steps = np.zeros(N, dtype=np.int64)
+        self._rng = np.zeros((N, STREAM_WORDS), dtype=np.int64)
+        self._task = np.full(N, task, dtype=np.int64)
+        self._drawn = np.zeros((N, 6))
+        self._pending = np.zeros(N, dtype=np.bool_)
+        self._init_results(task=task)
+        return tuple(Episodes(steps=self._steps, pending=self._pending, rng=self._rng, task=self._task,
+                              drawn=self._drawn))  # fmt: skip
 
     def _init_results(self, task: int) -> None:
         """The step's outputs and the final rows of SAME_STEP (:class:`Results`), the final tasks at ``task``,
@@ -1079,6 +1109,58 @@ def _sb3_base():
     return VecEnv
 
 
+class _OneBatchVecEnv:
+    """The attribute and method access of an SB3 ``VecEnv`` adapter whose one batched environment ``self.venv`` serves
+    every index (``SB3VecEnv`` here, ``SB3MultiVecEnv`` of :mod:`polyworld.envs.multi_vector`; listed before ``VecEnv``
+    among the bases).
+
+    The batched environment holds one copy of each attribute and method for all its
+    indices: reads give that value for every index, a write must cover every index, and
+    a method runs once (its result given for each index).
+    """
+
+    #: what one index of the adapter is, in errors
+    _index_name = "environments"
+
+    def _adopt(self, vector_env, cls, made_by):
+        """The batched environment of ``vector_env`` (itself or its ``unwrapped``), checked to be a ``cls`` (``made_by``
+        says how one is made, in the error), as ``self.venv``: switched to SAME_STEP autoreset (SB3's convention),
+        a reset to follow.  Returns it."""
+        venv = getattr(vector_env, "unwrapped", vector_env)
+        if not isinstance(venv, cls):
+            raise ValueError(f"vector_env (current value: {vector_env!r}) must be a {cls.__name__} ({made_by})")
+        self.venv = venv
+        venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
+        venv._needs_reset = True
+        return venv
+
+    def close(self):
+        self.venv.close()
+
+    def _indices(self, indices):
+        return list(self._get_indices(indices))
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self.venv, attr_name)] * len(self._indices(indices))
+
+    def set_attr(self, attr_name, value, indices=None):
+        chosen = sorted(set(self._indices(indices)))
+        if chosen != list(range(self.num_envs)):
+            raise ValueError(
+                f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} {self._index_name}: "
+                f"the batched environment has one {attr_name!r} for all of them"
+            )
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        chosen = self._indices(indices)
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result] * len(chosen)
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * len(self._indices(indices))
+
+
 _SB3_CLASS = None
 
 
@@ -1088,7 +1170,7 @@ def _sb3_class():
         return _SB3_CLASS
     VecEnv = _sb3_base()
 
-    class SB3VecEnv(VecEnv):
+    class SB3VecEnv(_OneBatchVecEnv, VecEnv):
         """Adapt a :class:`NavigateVectorEnv` to stable-baselines3's ``VecEnv`` interface.
 
         SB3 resets an environment in the step that ends it, so the adapter switches the
@@ -1111,14 +1193,7 @@ def _sb3_class():
         """
 
         def __init__(self, vector_env):
-            venv = getattr(vector_env, "unwrapped", vector_env)
-            if not isinstance(venv, NavigateVectorEnv):
-                raise ValueError(
-                    f"vector_env (current value: {vector_env!r}) must be a NavigateVectorEnv (gym.make_vec of a polyworld ID)"
-                )
-            self.venv = venv
-            venv.metadata = dict(venv.metadata, autoreset_mode=AutoresetMode.SAME_STEP)
-            venv._needs_reset = True
+            venv = self._adopt(vector_env, NavigateVectorEnv, "gym.make_vec of a polyworld ID")
             self._actions = None
             super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
@@ -1150,35 +1225,6 @@ def _sb3_class():
                     d["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
                     v._final_info_row(i, d)
             return obs, rew, dones, out
-
-        def close(self):
-            self.venv.close()
-
-        def _indices(self, indices):
-            return list(self._get_indices(indices))
-
-        # The batched environment holds one copy of each attribute and method for all
-        # its environments: reads give that value for every index, a write must cover
-        # every environment, and a method runs once (its result given for each index).
-        def get_attr(self, attr_name, indices=None):
-            return [getattr(self.venv, attr_name)] * len(self._indices(indices))
-
-        def set_attr(self, attr_name, value, indices=None):
-            chosen = sorted(set(self._indices(indices)))
-            if chosen != list(range(self.num_envs)):
-                raise ValueError(
-                    f"indices (current value: {indices!r}) must be None or cover all {self.num_envs} environments: "
-                    f"the batched environment has one {attr_name!r} for all of them"
-                )
-            setattr(self.venv, attr_name, value)
-
-        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            chosen = self._indices(indices)
-            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-            return [result] * len(chosen)
-
-        def env_is_wrapped(self, wrapper_class, indices=None):
-            return [False] * len(self._indices(indices))
 
         def get_images(self):
             if self.venv.render_mode != "rgb_array":
