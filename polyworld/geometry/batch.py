@@ -34,6 +34,7 @@ import math
 
 import numpy as np
 
+from polyworld._attrs import readonly
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
 from polyworld.errors import GeometryError
@@ -89,15 +90,8 @@ class _PackedSet:
     __slots__ = ("_shapes", "_vertices", "_offsets")
     _KEY = ""
 
-    @property
-    def vertices(self) -> np.ndarray:
-        """The packed vertices, one item (convex part or polyhedron) after another, read-only."""
-        return self._vertices
-
-    @property
-    def offsets(self) -> np.ndarray:
-        """Item ``k`` is ``vertices[offsets[k]:offsets[k + 1]]``, read-only."""
-        return self._offsets
+    vertices = readonly("_vertices", np.ndarray, "The packed vertices, one item (convex part or polyhedron) after another, read-only.")
+    offsets = readonly("_offsets", np.ndarray, "Item ``k`` is ``vertices[offsets[k]:offsets[k + 1]]``, read-only.")
 
     def __len__(self) -> int:
         return len(self._shapes)
@@ -173,20 +167,9 @@ class PolygonSet(_PackedSet):
         part_offsets.setflags(write=False)
         self._part_offsets = part_offsets
 
-    @property
-    def polygons(self) -> tuple:
-        """The packed polygons, in input order."""
-        return self._shapes
-
-    @property
-    def owner(self) -> np.ndarray:
-        """Owning polygon of each part, shape (K,), read-only."""
-        return self._owner
-
-    @property
-    def part_offsets(self) -> np.ndarray:
-        """Part ranges of each polygon, shape (N + 1,), read-only."""
-        return self._part_offsets
+    polygons = readonly("_shapes", tuple, "The packed polygons, in input order.")
+    owner = readonly("_owner", np.ndarray, "Owning polygon of each part, shape (K,), read-only.")
+    part_offsets = readonly("_part_offsets", np.ndarray, "Part ranges of each polygon, shape (N + 1,), read-only.")
 
     @property
     def n_parts(self) -> int:
@@ -264,15 +247,8 @@ class PolyhedronSet(_PackedSet):
         for a in (self._vertices, self._offsets, self._scales):
             a.setflags(write=False)
 
-    @property
-    def polyhedra(self) -> tuple:
-        """The packed polyhedra, in input order."""
-        return self._shapes
-
-    @property
-    def scales(self) -> np.ndarray:
-        """``max(1, max |coordinate|)`` of each polyhedron, shape (N,), read-only."""
-        return self._scales
+    polyhedra = readonly("_shapes", tuple, "The packed polyhedra, in input order.")
+    scales = readonly("_scales", np.ndarray, "``max(1, max |coordinate|)`` of each polyhedron, shape (N,), read-only.")
 
     def __repr__(self) -> str:
         n = len(self._shapes)

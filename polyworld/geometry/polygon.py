@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from polyworld._attrs import readonly
 from polyworld._numba import kernel
 from polyworld.constants import ANGLE_EPS, REL_EPS, length_scale
 from polyworld.errors import GeometryError
@@ -190,10 +191,7 @@ class Polygon(VertexShape):
         self._init_clean(np.asarray(state["vertices"], dtype=np.float64))
 
     # ------------------------------------------------------------------ properties
-    @property
-    def vertices(self) -> np.ndarray:
-        """Vertices, shape (n, 2), counter-clockwise, read-only, no closing vertex."""
-        return self._v
+    vertices = readonly("_v", np.ndarray, "Vertices, shape (n, 2), counter-clockwise, read-only, no closing vertex.")
 
     @property
     def n(self) -> int:
@@ -203,15 +201,8 @@ class Polygon(VertexShape):
     def __len__(self) -> int:
         return self._v.shape[0]
 
-    @property
-    def is_convex(self) -> bool:
-        """True when every interior angle is below pi (after cleaning, none equals pi)."""
-        return self._convex
-
-    @property
-    def area(self) -> float:
-        """Area (positive)."""
-        return self._area
+    is_convex = readonly("_convex", bool, "True when every interior angle is below pi (after cleaning, none equals pi).")
+    area = readonly("_area", float, "Area (positive).")
 
     @property
     def centroid(self) -> np.ndarray:

@@ -61,6 +61,7 @@ import math
 
 import numpy as np
 
+from polyworld._attrs import readonly
 from polyworld._checks import as_points, as_vector3
 from polyworld._numba import kernel
 from polyworld.constants import (
@@ -1082,25 +1083,15 @@ class Polyhedron(VertexShape):
         self._init_clean(np.asarray(state["vertices"], dtype=np.float64), np.asarray(state["faces"], dtype=np.int64))
 
     # ------------------------------------------------------------------ properties
-    @property
-    def vertices(self) -> np.ndarray:
-        """Hull vertices (extreme points only), shape (k, 3), read-only."""
-        return self._v
+    vertices = readonly("_v", np.ndarray, "Hull vertices (extreme points only), shape (k, 3), read-only.")
+    faces = readonly("_f", np.ndarray, "Triangles ``(i, j, k)`` into ``vertices``, shape (f, 3), counter-clockwise seen from outside.")
+    face_normals = readonly(
+        "_fn", np.ndarray, "Unit outward normal of each triangle of ``faces``, shape (f, 3): ``(v_j - v_i) x (v_k - v_i)`` normalised."
+    )
 
-    @property
-    def faces(self) -> np.ndarray:
-        """Triangles ``(i, j, k)`` into ``vertices``, shape (f, 3), counter-clockwise seen from outside."""
-        return self._f
-
-    @property
-    def face_normals(self) -> np.ndarray:
-        """Unit outward normal of each triangle of ``faces``, shape (f, 3): ``(v_j - v_i) x (v_k - v_i)`` normalised."""
-        return self._fn
-
-    @property
-    def face_offsets(self) -> np.ndarray:
-        """``c_f = n_f . v_i`` of each triangle, shape (f,): its points satisfy ``n_f . x - c_f = 0``."""
-        return self._fc
+    face_offsets = readonly(
+        "_fc", np.ndarray, "``c_f = n_f . v_i`` of each triangle, shape (f,): its points satisfy ``n_f . x - c_f = 0``."
+    )
 
     @property
     def halfspaces(self) -> np.ndarray:
@@ -1111,20 +1102,12 @@ class Polyhedron(VertexShape):
         """
         return self._h
 
-    @property
-    def edges(self) -> np.ndarray:
-        """Edges ``(i, j)``, ``i < j``, between distinct face planes, shape (e, 2)."""
-        return self._e
+    edges = readonly("_e", np.ndarray, "Edges ``(i, j)``, ``i < j``, between distinct face planes, shape (e, 2).")
+    volume = readonly(
+        "_volume", float, "Volume: ``sum det(v_i, v_j, v_k) / 6`` over the faces (divergence theorem), about a local origin."
+    )
 
-    @property
-    def volume(self) -> float:
-        """Volume: ``sum det(v_i, v_j, v_k) / 6`` over the faces (divergence theorem), about a local origin."""
-        return self._volume
-
-    @property
-    def centroid(self) -> np.ndarray:
-        """Centroid of the solid, shape (3,): volume-weighted centroids of the cone tetrahedra."""
-        return self._centroid
+    centroid = readonly("_centroid", np.ndarray, "Centroid of the solid, shape (3,): volume-weighted centroids of the cone tetrahedra.")
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from polyworld._attrs import readonly
 from polyworld.errors import GeometryError, InfeasibleError
 from polyworld.geometry.polygon import Polygon, pack_parts
 from polyworld.sim.moving import MovingObstacle, moving_from_dict
@@ -305,39 +306,26 @@ class World:
         raise AttributeError(f"World is immutable: cannot set {key!r} (use with_robot or build a new World)")
 
     # ------------------------------------------------------------------ properties
-    @property
-    def obstacles(self) -> tuple[Polygon, ...]:
-        """The obstacles, world frame, as given (convex or not)."""
-        return self._obstacles
-
-    @property
-    def bounds(self) -> tuple[float, float, float, float]:
-        """``(xmin, ymin, xmax, ymax)``."""
-        return self._bounds
-
-    @property
-    def robot(self) -> Polygon:
-        """The robot in its local frame (origin = the reference point of the pose)."""
-        return self._robot
+    obstacles = readonly("_obstacles", tuple[Polygon, ...], "The obstacles, world frame, as given (convex or not).")
+    bounds = readonly("_bounds", tuple[float, float, float, float], "``(xmin, ymin, xmax, ymax)``.")
+    robot = readonly("_robot", Polygon, "The robot in its local frame (origin = the reference point of the pose).")
 
     @property
     def name(self) -> str:
         return self._name
 
-    @property
-    def walls(self) -> tuple[Polygon, ...]:
-        """Four boxes just outside the bounds (bottom, right, top, left), ``WALL_THICKNESS`` thick."""
-        return self._walls
+    walls = readonly(
+        "_walls", tuple[Polygon, ...], "Four boxes just outside the bounds (bottom, right, top, left), ``WALL_THICKNESS`` thick."
+    )
 
     @property
     def all_obstacles(self) -> tuple[Polygon, ...]:
         """``obstacles + walls``: everything the robot must not touch."""
         return self._obstacles + self._walls
 
-    @property
-    def moving(self) -> tuple:
-        """The moving obstacles (:class:`polyworld.sim.moving.MovingObstacle`; empty for a static world)."""
-        return self._moving
+    moving = readonly(
+        "_moving", tuple, "The moving obstacles (:class:`polyworld.sim.moving.MovingObstacle`; empty for a static world)."
+    )
 
     @property
     def robot_parts(self) -> list[Polygon]:
