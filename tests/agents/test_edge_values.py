@@ -20,21 +20,47 @@ sys.path.insert(0, str(ROOT / "agents"))
 NAV = "polyworld/Navigate-v0"
 
 
-@pytest.mark.parametrize("args, message", [
+#: Refusals of every script: (bad arguments, message).
+COMMON_REFUSALS = [
     (["--n-episodes", "0"], "n_episodes (current value: 0) must be at least 1"),
-    (["--record-episodes", "-1"], "record_episodes (current value: -1) must be at least 0"),
     (["--seed", "-1"], "seed (current value: -1) must be at least 0"),
-    (["--eval-seed", "-3"], "eval_seed (current value: -3) must be at least 0"),
-    (["--eval-freq", "-1"], "eval_freq (current value: -1) must be at least 0"),
-    (["--torch-threads", "0"], "torch_threads (current value: 0) must be at least 1"),
-    (["--total-timesteps", "0"], "total_timesteps (current value: 0) must be at least 1"),
+]
+#: Each script's refusals: its output argument and a name for it in the test's folder, its other arguments, then its
+#: own (bad arguments, message) pairs besides COMMON_REFUSALS; every one is refused before anything is written there.
+REFUSALS = {
+    "demo.py": ("--out", "demo", ["--no-progress-bar"], [
+        (["--record-episodes", "-1"], "record_episodes (current value: -1) must be at least 0"),
+        (["--eval-seed", "-3"], "eval_seed (current value: -3) must be at least 0"),
+        (["--eval-freq", "-1"], "eval_freq (current value: -1) must be at least 0"),
+        (["--torch-threads", "0"], "torch_threads (current value: 0) must be at least 1"),
+        (["--total-timesteps", "0"], "total_timesteps (current value: 0) must be at least 1"),
+    ]),
+    "evaluate.py": ("--output", "eval.json", ["--env-id", "CartPole-v1", "--policies", "random"], [
+        (["--plot-episodes", "0"], "plot_episodes (current value: 0) must be at least 1"),
+        (["--tasks", "pool"], "tasks (current value: 'pool') must be one of ['env', 'fresh']"),
+        (["--policies", "expert"], "policy (current value: 'expert') must be one of ['model', 'planner', 'random']"),
+    ]),
+    "record.py": ("--output", "clip", ["--policy", "random", "--env-id", NAV], [
+        (["--size", "8"], "size (current value: 8) must be at least 16"),
+        (["--fps", "0"], "fps (current value: 0) must be at least 1"),
+        (["--frame-skip", "0"], "frame_skip (current value: 0) must be at least 1"),
+        (["--hold", "-1"], "hold (current value: -1) must be at least 0"),
+        (["--n-witnesses", "-1"], "n_witnesses (current value: -1) must be at least 0"),
+        (["--max-steps", "0"], "max_steps (current value: 0) must be at least 1"),
+        (["--formats", "webm"], "format (current value: 'webm') must be 'gif' or 'mp4'"),
+    ]),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("script, args, message", [
+    (script, args, message) for script, (*_, own) in REFUSALS.items() for args, message in COMMON_REFUSALS + own
 ])  # fmt: skip
-def test_demo_refuses_before_training(tmp_path, run_main, args, message):
-    out = tmp_path / "demo"
+def test_scripts_refuse_before_writing(tmp_path, run_main, script, args, message):
+    flag, name, fixed, _ = REFUSALS[script]
     with pytest.raises(ValueError) as e:
-        run_main("demo.py", "--out", out, "--no-progress-bar", *args)
+        run_main(script, flag, tmp_path / name, *fixed, *args)
     assert message in str(e.value)
-    assert not out.exists()  # refused before the run folder was made
+    assert not list(tmp_path.iterdir())  # refused before the run folder or any output was made
 
 
 @pytest.mark.slow
@@ -52,46 +78,12 @@ def test_demo_without_recording(tmp_path, run_main):
         assert Path(path).exists(), path
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--n-episodes", "0"], "n_episodes (current value: 0) must be at least 1"),
-    (["--seed", "-1"], "seed (current value: -1) must be at least 0"),
-    (["--plot-episodes", "0"], "plot_episodes (current value: 0) must be at least 1"),
-    (["--tasks", "pool"], "tasks (current value: 'pool') must be one of ['env', 'fresh']"),
-    (["--policies", "expert"], "policy (current value: 'expert') must be one of ['model', 'planner', 'random']"),
-])  # fmt: skip
-def test_evaluate_refuses(tmp_path, run_main, args, message):
-    out = tmp_path / "eval.json"
-    with pytest.raises(ValueError) as e:
-        run_main("evaluate.py", "--env-id", "CartPole-v1", "--policies", "random", "--output", out, *args)
-    assert message in str(e.value)
-    assert not out.exists()
-
-
 def test_evaluate_one_episode(tmp_path, run_main):
     out = tmp_path / "eval.json"
     run_main("evaluate.py", "--env-id", "CartPole-v1", "--policies", "random", "--n-episodes", 1, "--seed", 0,
              "--output", out)  # fmt: skip
     result = json.loads(out.read_text())
     assert result["policies"]["random"]["n_episodes"] == 1 and [e["seed"] for e in result["episodes"]["random"]] == [0]
-
-
-@pytest.mark.parametrize("args, message", [
-    (["--n-episodes", "0"], "n_episodes (current value: 0) must be at least 1"),
-    (["--seed", "-1"], "seed (current value: -1) must be at least 0"),
-    (["--size", "8"], "size (current value: 8) must be at least 16"),
-    (["--fps", "0"], "fps (current value: 0) must be at least 1"),
-    (["--frame-skip", "0"], "frame_skip (current value: 0) must be at least 1"),
-    (["--hold", "-1"], "hold (current value: -1) must be at least 0"),
-    (["--n-witnesses", "-1"], "n_witnesses (current value: -1) must be at least 0"),
-    (["--max-steps", "0"], "max_steps (current value: 0) must be at least 1"),
-    (["--formats", "webm"], "format (current value: 'webm') must be 'gif' or 'mp4'"),
-])  # fmt: skip
-def test_record_refuses(tmp_path, run_main, args, message):
-    out = tmp_path / "clip"
-    with pytest.raises(ValueError) as e:
-        run_main("record.py", "--policy", "random", "--env-id", NAV, "--output", out, *args)
-    assert message in str(e.value)
-    assert not list(tmp_path.iterdir())  # nothing written
 
 
 def test_record_at_the_smallest_allowed_values(tmp_path, run_main):
