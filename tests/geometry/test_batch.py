@@ -11,21 +11,8 @@ import pytest
 
 import polyworld as pw
 from polyworld.constants import length_scale
-from polyworld.geometry.batch import (
-    CLAIM_PAIRS,
-    PolygonSet,
-    PolyhedronSet,
-    _batch_distance,
-    _batch_distance3d,
-    _batch_distance_convex,
-    _batch_intersects,
-    _batch_intersects3d,
-    _batch_intersects_convex,
-    _run,
-    batch_distance,
-    batch_intersects,
-    distances_to_set,
-)
+from polyworld.geometry import batch
+from polyworld.geometry.batch import CLAIM_PAIRS, PolygonSet, PolyhedronSet, _run, batch_distance, batch_intersects, distances_to_set
 from polyworld.geometry.polyhedron import _gjk3d
 
 #: The 3D tests' xdist group, with tests/geometry/test_polyhedron.py's: one worker compiles the 3D
@@ -144,17 +131,17 @@ def test_convex_fast_path_equals_part_pair_kernel():
     for SA, SB, n in ((As, Bs, 300), (As[:1], Bs, 300), (As, Bs[:1], 300)):
         fast = np.empty(n)
         general = np.empty(n)
-        _run(_batch_distance_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+        _run(batch._batch_distance_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
              int(len(SB) > 1), fast)
-        _run(_batch_distance, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets,
+        _run(batch._batch_distance, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets, SB.part_offsets,
              general)
         np.testing.assert_array_equal(fast, general)
         np.testing.assert_array_equal(fast, batch_distance(SA, SB))
         hit_fast = np.empty(n, dtype=np.bool_)
         hit_general = np.empty(n, dtype=np.bool_)
-        _run(_batch_intersects_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
+        _run(batch._batch_intersects_convex, False, SA.vertices, SA.offsets, SB.vertices, SB.offsets, int(len(SA) > 1),
              int(len(SB) > 1), hit_fast)
-        _run(_batch_intersects, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets,
+        _run(batch._batch_intersects, False, SA.vertices, SA.offsets, SA.part_offsets, SB.vertices, SB.offsets,
              SB.part_offsets, hit_general)
         np.testing.assert_array_equal(hit_fast, hit_general)
         assert 0 < hit_fast.sum() < n
@@ -395,6 +382,6 @@ def test_batch_3d_degenerate_pairs():
 def test_batch_3d_kernels_allocate_nothing():
     """Compiled without numba's reference counting: such a kernel cannot allocate (numba
     refuses to compile an allocation without NRT), so no pair allocates."""
-    for k in (_batch_distance3d, _batch_intersects3d, _gjk3d):
+    for k in (batch._batch_distance3d, batch._batch_intersects3d, _gjk3d):
         assert k.targetoptions.get("_nrt") is False
         assert k.targetoptions.get("error_model") == "numpy"
