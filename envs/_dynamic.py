@@ -58,6 +58,7 @@ from ._kernels import (  # fmt: skip
     _start_episode,
     _world_parts,
 )
+from .vector import TaskSource, _task_shapes
 
 #: Steps over which a reset's start pose is certified clear of every moving obstacle's
 #: swept volume (the robot at rest there: the obstacle's points move at most
@@ -238,25 +239,25 @@ def _start_clear(R, roff, x, y, th, RW, mo, mv):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _draw_dynamic_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, wbox, bounds, fallback, scene, mo, mv,
-                       out, RW):  # fmt: skip
+def _draw_dynamic_task(S, tasks, scene, mo, mv, out, RW):
     """Draw a task from stream ``S`` whose start is clear of the moving obstacles (:func:`_start_clear`).
 
-    :func:`polyworld.sim.tasks._draw_task` up to :data:`DRAW_TRIES` times; a draw that gives
-    up, or no clear start in that many, takes the ``fallback`` task (start, goal, row:
-    checked clear when the environment was built).  Returns the goal's field row;
-    ``out`` gets start and goal.
+    :func:`polyworld.sim.tasks._draw_task` on ``tasks`` (a :class:`polyworld.envs.vector.TaskSource`)
+    up to :data:`DRAW_TRIES` times; a draw that gives up, or no clear start in that many,
+    takes the ``fallback`` task (start, goal, row: checked clear when the environment was
+    built).  Returns the goal's field row; ``out`` gets start and goal.
     """
+    ts = TaskSource(*tasks)
     scene = Scene(*scene)
     mo = Motion(*mo)
     mv = Movers(*mv)
+    shapes = _task_shapes(scene, ts)
     for _ in range(DRAW_TRIES):
-        row = _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, scene.R, scene.roff, scene.W,
-                         scene.woff, wbox, scene.grid, scene.grid_cells, bounds, out, RW)  # fmt: skip
+        row = _draw_task(S, ts.lo, ts.hi, ts.lattice, shapes, ts.bounds, out, RW)
         if row == -2:
             break
         if _start_clear(scene.R, scene.roff, out[0], out[1], out[2], RW, mo, mv):
             return row
     for q in range(6):
-        out[q] = fallback[q]
-    return int(fallback[6])
+        out[q] = ts.fallback[q]
+    return int(ts.fallback[6])

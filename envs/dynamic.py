@@ -241,8 +241,7 @@ class NavigateDynamicEnv(NavigateEnv):
         lo, hi = self._distance_bounds()
         return TaskSource(
             pool_starts=np.zeros((0, 3)), pool_goals=np.zeros((0, 3)), pool_rows=np.zeros(0, dtype=np.int64), lo=lo, hi=hi,
-            tparams=tables.tparams, nodes=tables.nodes, labels=tables.labels, comp_off=tables.comp_off,
-            clear=tables.clear, cell_row=tables.cell_row, wbox=tables.wbox, bounds=tables.bounds,
+            lattice=tables.task_lattice, wbox=tables.wbox, bounds=tables.bounds,
             fallback=self._fallback_for(lo, hi),
         )  # fmt: skip
 
@@ -269,10 +268,8 @@ class NavigateDynamicEnv(NavigateEnv):
     def _draw(self, tables):
         ts = self._task_source()
         out = np.zeros(6)
-        row = _draw_dynamic_task(
-            self._stream, ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row, ts.wbox,
-            ts.bounds, ts.fallback, self._scene_args, self._scratch_motion(), self._movers_args, out, np.empty_like(self._RW),
-        )  # fmt: skip
+        row = _draw_dynamic_task(self._stream, ts, self._scene_args, self._scratch_motion(), self._movers_args, out,
+                                 np.empty_like(self._RW))  # fmt: skip
         return out[:3].copy(), out[3:].copy(), int(row)
 
     def _kernel_reset(self):
@@ -300,10 +297,7 @@ def _dyn_reset_one(i, buffers, motion, scene, movers, episodes, tasks):
     st = env.state
     d = ep.drawn[i]
     ep.task[i] = -1
-    row = _draw_dynamic_task(
-        ep.rng[i], ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row, ts.wbox,
-        ts.bounds, ts.fallback, scn, mo, mv, d, env.RW,
-    )  # fmt: skip
+    row = _draw_dynamic_task(ep.rng[i], ts, scn, mo, mv, d, env.RW)
     _set_task(st, d, float(row) if scn.geodesic else -1.0)
     _dynamic_reset(env, mo, scn, mv)
     ep.steps[i] = 0

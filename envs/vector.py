@@ -17,7 +17,8 @@ from gymnasium.vector.utils import batch_space
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
 from polyworld.sim.motion import _wrap_angle
-from polyworld.sim.tasks import STREAM_WORDS, _draw_index, _draw_task, stream_state
+from polyworld.sim.planning import Shapes
+from polyworld.sim.tasks import STREAM_WORDS, T_RRAD, TaskLattice, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
     N_OUT,
@@ -90,13 +91,9 @@ class TaskSource(NamedTuple):
     #: least and largest start-goal distance of drawn tasks
     lo: float
     hi: float
-    #: the arrays of polyworld.sim.tasks.TaskTables that polyworld.sim.tasks._draw_task reads
-    tparams: np.ndarray
-    nodes: np.ndarray
-    labels: np.ndarray
-    comp_off: np.ndarray
-    clear: np.ndarray
-    cell_row: np.ndarray
+    #: what polyworld.sim.tasks._draw_task reads of polyworld.sim.tasks.TaskTables: the TaskLattice bundle,
+    #: the obstacle parts' boxes and the world's bounds
+    lattice: tuple
     wbox: np.ndarray
     bounds: np.ndarray
     #: the task taken when a draw gives up (start, goal, field row: TaskTables.fallback)
@@ -178,6 +175,14 @@ def _vector_reward(out, scene):
     return out[O_REWARD]
 
 
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _task_shapes(scene, ts):
+    """The :class:`polyworld.sim.planning.Shapes` that :func:`polyworld.sim.tasks._draw_task` reads: the scene's
+    robot, parts and part grid, ``ts``'s part boxes (a :class:`TaskSource`) and its lattice's robot radius."""
+    return Shapes(scene.R, scene.roff, TaskLattice(*ts.lattice).tparams[T_RRAD], scene.W, scene.woff, ts.wbox,
+                  scene.grid, scene.grid_cells)  # fmt: skip
+
+
 @kernel(numpy_errors=True, allocates=False)
 def _reset_one(i, buffers, scene, episodes, tasks):
     """Start a new episode of environment ``i`` on a task its stream draws.
@@ -204,10 +209,7 @@ def _reset_one(i, buffers, scene, episodes, tasks):
         row = ts.pool_rows[k]
     else:
         ep.task[i] = -1
-        row = _draw_task(
-            ep.rng[i], ts.lo, ts.hi, ts.tparams, ts.nodes, ts.labels, ts.comp_off, ts.clear, ts.cell_row,
-            scene.R, scene.roff, scene.W, scene.woff, ts.wbox, scene.grid, scene.grid_cells, ts.bounds, d, env.RW,
-        )  # fmt: skip
+        row = _draw_task(ep.rng[i], ts.lo, ts.hi, ts.lattice, _task_shapes(scene, ts), ts.bounds, d, env.RW)
         if row == -2:
             for q in range(6):
                 d[q] = ts.fallback[q]
@@ -622,8 +624,7 @@ class NavigateVectorEnv(VectorEnv):
             self._lengths = np.zeros(0)
         tasks = TaskSource(
             pool_starts=pool_starts, pool_goals=pool_goals, pool_rows=pool_rows, lo=lo, hi=hi,
-            tparams=tables.tparams, nodes=tables.nodes, labels=tables.labels, comp_off=tables.comp_off,
-            clear=tables.clear, cell_row=tables.cell_row, wbox=tables.wbox, bounds=tables.bounds,
+            lattice=tables.task_lattice, wbox=tables.wbox, bounds=tables.bounds,
             fallback=self._fallback,
         )  # fmt: skip
         self._params = tpl._params.copy()

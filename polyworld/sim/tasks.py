@@ -90,12 +90,13 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
+from typing import NamedTuple
 
 import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.geometry.se2 import _wrap_angle as _wrap
-from polyworld.sim.planning import _blend, _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
+from polyworld.sim.planning import Shapes, _blend, _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
@@ -146,6 +147,24 @@ STREAM_WORDS = 6
 # Task-lattice numbers passed to the kernels (a float64 array).
 T_X0, T_Y0, T_H, T_NT, T_MARGIN, T_RRAD, T_NX, T_NY = 0, 1, 2, 3, 4, 5, 6, 7
 N_TPARAMS = 8
+
+
+class TaskLattice(NamedTuple):
+    """The task lattice as the draw kernels read it (:class:`TaskTables` packs it once: ``task_lattice``).
+
+    Python hands the kernels a plain tuple of these fields; :func:`_draw_task` rebuilds the bundle.
+    """
+
+    #: float64 (N_TPARAMS,): the lattice numbers (``T_*`` indices)
+    tparams: np.ndarray
+    #: int64: the free nodes grouped by component, each node's component, the components' offsets into ``nodes``
+    nodes: np.ndarray
+    labels: np.ndarray
+    comp_off: np.ndarray
+    #: float64 (nx, ny, n_theta): node clearances
+    clear: np.ndarray
+    #: int64 (nx * ny,): each cell's field row
+    cell_row: np.ndarray
 
 
 # ------------------------------------------------------------------------------ streams
@@ -255,19 +274,21 @@ def _node_pose(S, u, tp, clear, shapes, bounds, out, buf):
 
 
 @kernel(numpy_errors=True)
-def _draw_task(S, lo, hi, tp, nodes, labels, comp_off, clear, cell_row, Rloc, roff, W, woff, wbox, grid, gcells, bounds, out, buf):
+def _draw_task(S, lo, hi, lattice, shapes, bounds, out, buf):
     """Draw a certified task from stream ``S`` (the module docstring): start ``out[0:3]``, goal ``out[3:6]``.
 
-    ``lo <= |goal - start| <= hi`` in ``(x, y)``.  Returns the goal cell's field row
-    (``cell_row``; ``>= 0``), or -2 when :data:`START_TRIES` starts found no goal (``out``
-    then holds nothing of use: the caller takes the fallback task).
+    ``lo <= |goal - start| <= hi`` in ``(x, y)``.  ``lattice`` is the :class:`TaskLattice`
+    bundle and ``shapes`` the :class:`polyworld.sim.planning.Shapes` bundle (its radius the
+    lattice's ``tparams[T_RRAD]``).  Returns the goal cell's field row (``cell_row``;
+    ``>= 0``), or -2 when :data:`START_TRIES` starts found no goal (``out`` then holds
+    nothing of use: the caller takes the fallback task).
     """
+    tp, nodes, labels, comp_off, clear, cell_row = TaskLattice(*lattice)
     n = nodes.shape[0]
     T = int(tp[T_NT])
     ny = int(tp[T_NY])
     h = tp[T_H]
     slack = h * math.sqrt(2.0)  # how far the offsets move the two poses apart, at most
-    shapes = (Rloc, roff, tp[T_RRAD], W, woff, wbox, grid, gcells)
     for _ in range(START_TRIES):
         u = nodes[_draw_index(S, n)]
         if not _node_pose(S, u, tp, clear, shapes, bounds, out[0:3], buf):
@@ -421,6 +442,10 @@ class TaskTables:
         Row of :attr:`fields` of each ``(x, y)`` cell (-1: the cell has no free node).
     tparams : ndarray of float64
         Lattice numbers of the kernels (``T_*`` indices).
+    task_lattice : tuple
+        :class:`TaskLattice` of these arrays, as a plain tuple (what :func:`_draw_task` reads).
+    shapes : tuple
+        :class:`polyworld.sim.planning.Shapes` of the lattice's robot and obstacles, as a plain tuple.
     wbox, grid, gcells, bounds
         Obstacle-part bounding boxes, their part grid (:attr:`polyworld.sim.world.World.part_grid`,
         the broad phase) and the world's bounds, for the exact contact test.
@@ -475,6 +500,8 @@ class TaskTables:
         self.wbox = np.ascontiguousarray(L._wbox)
         self.grid, self.gcells = L._grid, L._gcells
         self.bounds = np.ascontiguousarray(L._bounds)
+        self.task_lattice = tuple(TaskLattice(tp, self.nodes, self.labels, self.comp_off, self.clear, self.cell_row))
+        self.shapes = tuple(Shapes(self.Rloc, self.roff, tp[T_RRAD], self.W, self.woff, self.wbox, self.grid, self.gcells))
         self._fields = None
         #: the landmark cells (flat indices; built with the fields), None without landmarks
         self.landmarks = None
@@ -510,10 +537,7 @@ class TaskTables:
 
     def _draw(self, S, lo, hi, out):
         buf = np.empty_like(self.Rloc)
-        return int(
-            _draw_task(S, lo, hi, self.tparams, self.nodes, self.labels, self.comp_off, self.clear, self.cell_row,
-                       self.Rloc, self.roff, self.W, self.woff, self.wbox, self.grid, self.gcells, self.bounds, out, buf)
-        )  # fmt: skip
+        return int(_draw_task(S, lo, hi, self.task_lattice, self.shapes, self.bounds, out, buf))
 
     def draw(self, S, min_distance: float, max_distance=None):
         """Draw one task from stream ``S`` (advanced): ``(start, goal, field row)``.
