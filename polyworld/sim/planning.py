@@ -832,9 +832,16 @@ def _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y):
 
 
 @kernel(inline=True)
-def _blend(acc, best, allfin, known, g, wt, dxy):
-    """One node's term of :func:`_field_interp`: ``(acc + wt g, min(best, g + dxy), allfin)`` when its value ``g``
-    is ``known``, else ``(acc, best, False)``."""
+def _blend_start():
+    """The state ``(acc, best, allfin)`` of :func:`_field_interp`'s blend before its first node: no term, all known."""
+    return 0.0, np.inf, True
+
+
+@kernel(inline=True)
+def _blend(state, known, g, wt, dxy):
+    """One node's term of :func:`_field_interp`: state ``(acc, best, allfin)`` becomes ``(acc + wt g, min(best, g +
+    dxy), allfin)`` when its value ``g`` is ``known``, else ``(acc, best, False)``."""
+    acc, best, allfin = state
     if known:
         acc += wt * g
         if g + dxy < best:
@@ -842,6 +849,13 @@ def _blend(acc, best, allfin, known, g, wt, dxy):
     else:
         allfin = False
     return acc, best, allfin
+
+
+@kernel(inline=True)
+def _blend_value(state):
+    """The blend's value after the 8 nodes: the trilinear sum ``acc`` when every node was known, else ``best``."""
+    acc, best, allfin = state
+    return acc if allfin else best
 
 
 @kernel(inline=True)
@@ -861,14 +875,12 @@ def _field_interp(grid, x0, y0, h, ntheta, x, y, theta, scale, unreachable):
     nx = grid.shape[0]
     ny = grid.shape[1]
     cube = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
-    acc = 0.0
-    allfin = True
-    best = np.inf
+    state = _blend_start()
     for n in range(8):
         ii, jj, kk, wt, dxy = _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y)
         raw = grid[ii, jj, kk]
-        acc, best, allfin = _blend(acc, best, allfin, raw != unreachable, scale * raw, wt, dxy)
-    return acc if allfin else best
+        state = _blend(state, raw != unreachable, scale * raw, wt, dxy)
+    return _blend_value(state)
 
 
 @kernel

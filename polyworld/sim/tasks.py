@@ -96,7 +96,18 @@ import numpy as np
 
 from polyworld._numba import kernel
 from polyworld.geometry.se2 import _wrap_angle as _wrap
-from polyworld.sim.planning import Shapes, _blend, _cube_node, _field_cube, _field_interp, _lru_get, _pose_free, _search
+from polyworld.sim.planning import (
+    Shapes,
+    _blend,
+    _blend_start,
+    _blend_value,
+    _cube_node,
+    _field_cube,
+    _field_interp,
+    _lru_get,
+    _pose_free,
+    _search,
+)
 
 __all__ = [
     "TaskTables", "get_task_tables", "TaskPool", "get_task_pool", "stream_state", "stream_states",
@@ -360,9 +371,7 @@ def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
     gi = cell // ny
     gj = cell - gi * ny
     cube = _field_cube(nx, ny, x0, y0, h, ntheta, x, y, theta)
-    acc = 0.0
-    allfin = True
-    best = np.inf
+    state = _blend_start()
     for n in range(8):
         ii, jj, kk, wt, dxy = _cube_node(n, cube, nx, ny, ntheta, x0, y0, h, x, y)
         node = np.int64(-1)  # the node's bound, in quanta (-1: no landmark reaches both)
@@ -373,8 +382,8 @@ def _landmark_bound(fields, cell, x0, y0, h, ntheta, q, x, y, theta):
             lo = np.int64(fields[gi, gj, ntheta, m])
             if lo != FIELD_UNREACHABLE:
                 node = max(node, lo - f, f - np.int64(fields[gi, gj, ntheta + 1, m]), 0)
-        acc, best, allfin = _blend(acc, best, allfin, node >= 0, q * node, wt, dxy)
-    return acc if allfin else best
+        state = _blend(state, node >= 0, q * node, wt, dxy)
+    return _blend_value(state)
 
 
 @kernel
