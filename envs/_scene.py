@@ -113,20 +113,14 @@ class SceneSettings(NamedTuple):
 
 
 class SceneBuild(NamedTuple):
-    """What :func:`build_scene` derives from one world (arrays are the kernels' own, C-contiguous)."""
+    """What :func:`build_scene` derives from one world (arrays are the kernels' own, C-contiguous).
 
-    #: the robot's convex parts (local frame) and offsets; the world's parts, offsets and owning obstacle
-    R: np.ndarray
-    roff: np.ndarray
-    W: np.ndarray
-    woff: np.ndarray
-    owner: np.ndarray
-    #: broad-phase bounds of the world's parts (:func:`polyworld.sim.motion.part_bounds`)
-    part_bounds: np.ndarray
+    The robot's and the world's arrays and the ``P_*`` settings are ``scene``'s fields (the
+    settings' field-lattice entries stay zero until the task tables set them).
+    """
+
     #: the robot's radius about its reference point
     radius: float
-    #: the ``P_*`` settings (the field lattice's entries zero until the task tables set them)
-    params: np.ndarray
     #: pair-cache slots per robot part (:func:`polyworld.sim.motion.slots_for`)
     slots: int
     #: the step's bundles
@@ -136,7 +130,7 @@ class SceneBuild(NamedTuple):
     def nbytes(self) -> int:
         """Bytes of the arrays of this build (those it shares with the world's caches included)."""
         seen, total = set(), 0
-        for a in tuple(self.scene) + tuple(self.imaging) + (self.R, self.roff):
+        for a in tuple(self.scene) + tuple(self.imaging):
             if isinstance(a, np.ndarray) and id(a) not in seen:
                 seen.add(id(a))
                 total += a.nbytes
@@ -252,5 +246,4 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     imaging = Imaging(
         params=P, H=image_H, woff=woff, part_bounds=wb, parts=image_parts, RH=RH, roff=roff, rbounds=rbounds,
     )  # fmt: skip
-    return SceneBuild(R=R, roff=roff, W=W, woff=woff, owner=owner, part_bounds=wb, radius=radius, params=P, slots=M,
-                      scene=scene, imaging=imaging)  # fmt: skip
+    return SceneBuild(radius=radius, slots=M, scene=scene, imaging=imaging)

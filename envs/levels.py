@@ -551,7 +551,7 @@ class NavigateLevelsVectorEnv(NavigateVectorEnv):
                 self._bank[field] = dst = new
                 grew = True
             dst[i, : a.shape[0]] = a
-        self._bank["nwoff"][i] = b.woff.shape[0]
+        self._bank["nwoff"][i] = b.scene.woff.shape[0]
         self._bank["parts"][i] = b.imaging.parts
         if b.slots > self._slots:  # more slots: the same pairs at their slots in a larger cache
             N, M0, M1 = self.num_envs, self._slots, b.slots

@@ -601,13 +601,14 @@ class NavigateEnv(gym.Env, EzPickle):
     def _use_scene(self, build):
         """Step on the world of ``build`` (:func:`polyworld.envs._scene.build_scene`): its arrays, bundles and a pair cache
         of its slots.  :meth:`_bind_buffers` must follow once the episode's buffers exist."""
-        self._R, self._roff, self._W, self._woff = build.R, build.roff, build.W, build.woff
-        self._owner, self._wb, self._radius = build.owner, build.part_bounds, build.radius
+        sc = build.scene
+        self._R, self._roff, self._W, self._woff = sc.R, sc.roff, sc.W, sc.woff
+        self._owner, self._wb, self._radius = sc.owner, sc.part_bounds, build.radius
         self._npairs = (self._roff.shape[0] - 1) * (self._woff.shape[0] - 1)  # all (robot part, world part) pairs
         self._RW = np.empty_like(self._R)
-        self._grid, self._grid_cells = build.scene.grid, build.scene.grid_cells
-        self._goal_scale = float(build.params[P_GOAL_SCALE])
-        self._params = build.params
+        self._grid, self._grid_cells = sc.grid, sc.grid_cells
+        self._goal_scale = float(sc.params[P_GOAL_SCALE])
+        self._params = sc.params
         # the step's pair cache: the pairs of the parts near the robot only, in slots, and the part of each
         # slot (near[0]: how many)
         self._cache = np.zeros(((self._roff.shape[0] - 1) * build.slots, 7))
