@@ -49,6 +49,18 @@ def check_same(t, i, vo, vr, vte, vtr, vinfo, o, r, te, tr, info):
         assert vinfo["_" + k][i]
 
 
+def lockstep(a, b, seed, steps, action_seed):
+    """Reset envs ``a`` and ``b`` (single or vector) with ``seed`` (their first observations equal), then step
+    both with the same actions (``a``'s action space seeded ``action_seed``): yields ``(t, a's step, b's step)``."""
+    oa, _ = a.reset(seed=seed)
+    ob, _ = b.reset(seed=seed)
+    assert same_obs(oa, ob)
+    a.action_space.seed(action_seed)
+    for t in range(steps):
+        act = a.action_space.sample()
+        yield t, a.step(act), b.step(act)
+
+
 def run_equivalence(env_id, n=4, steps=1000, seed=3, mode=AutoresetMode.NEXT_STEP, check=None, **kw):
     """Step a vector env and n single envs side by side; return the counts of (terminations, truncations).
 

@@ -19,7 +19,7 @@ import naive
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from rollouts import run_equivalence
+from rollouts import lockstep, run_equivalence
 
 import polyworld  # noqa: F401  (registers the IDs)
 from polyworld._registration import DYNAMIC_IDS
@@ -437,14 +437,7 @@ def test_single_equals_vector_bit_for_bit(mode):
 def test_parallel_vector_kernel_equals_serial():
     a = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", parallel=True)
     b = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", parallel=False)
-    oa, _ = a.reset(seed=9)
-    ob, _ = b.reset(seed=9)
-    assert np.array_equal(oa, ob)
-    a.action_space.seed(9)
-    for _ in range(200):
-        act = a.action_space.sample()
-        ra = a.step(act)
-        rb = b.step(act)
+    for _, ra, rb in lockstep(a, b, seed=9, steps=200, action_seed=9):
         assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
 
 

@@ -15,7 +15,7 @@ import gymnasium as gym
 import naive
 import numpy as np
 import pytest
-from rollouts import run_equivalence
+from rollouts import lockstep, run_equivalence
 
 import polyworld as pw
 import polyworld.sim.world as world_module
@@ -188,14 +188,7 @@ def test_env_with_the_grid_equals_the_env_scanning_every_part(env_id):
     K, nr = ub._woff.shape[0] - 1, ub._roff.shape[0] - 1  # a slot for every part
     ub._cache, ub._near = np.zeros((nr * K, 7)), np.zeros(K + 1, dtype=np.int64)
     ub._buffers = tuple(Buffers(*ub._buffers)._replace(cache=ub._cache, near=ub._near))
-    oa, _ = a.reset(seed=7)
-    ob, _ = b.reset(seed=7)
-    assert np.array_equal(oa, ob)
-    a.action_space.seed(0)
-    for t in range(1500):
-        act = a.action_space.sample()
-        ra = a.step(act)
-        rb = b.step(act)
+    for t, ra, rb in lockstep(a, b, seed=7, steps=1500, action_seed=0):
         assert np.array_equal(ra[0], rb[0]) and ra[1:4] == rb[1:4] and ra[4] == rb[4], t
         assert np.array_equal(a.unwrapped._state[:N_STATE], ub._state[:N_STATE])
         if ra[2] or ra[3]:
