@@ -24,6 +24,8 @@ Examples
 
     python agents/levels_benchmark.py                                     # 27 runs (many hours)
     python agents/levels_benchmark.py --families clutter --num-levels 0   # the unbounded clutter runs
+    python agents/levels_benchmark.py --families mazes --num-levels 0 --variant lidar \\
+        --env-kwargs lidar_rays=32 lidar_range=8                          # an observation variant, rows of its own
     python agents/levels_benchmark.py --table-only
 """
 
@@ -63,6 +65,11 @@ class Args:
     """environments of the training vector env (default: the entry's)"""
     n_eval: int = 100
     """evaluation episodes on each split"""
+    env_kwargs: list[str] = field(default_factory=list)
+    """NAME=VALUE arguments of the ID for training and both evaluations (an observation variant, e.g. lidar_rays=32)"""
+    variant: str = ""
+    """the name of that variant: its runs go to <family>-<variant>_n<N>_s<seed> and its rows say it (required with
+    --env-kwargs)"""
     out: str = str(ROOT / "docs" / "levels_benchmark")
     """the folder of the runs and the table"""
     table_only: bool = False
@@ -74,10 +81,11 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
     from evaluate import evaluate
 
     env_id = IDS[family]
-    run = Path(a.out) / "runs" / f"{family}_n{n}_s{seed}"
+    run = Path(a.out) / "runs" / run_name(a, family, n, seed)
+    extra = common.parse_kv(a.env_kwargs, "--env-kwargs")
     train_dir = run / "train"
     cmd = [sys.executable, str(AGENTS / "train.py"), "--env-id", env_id, "--algo", "ppo", "--seed", str(seed),
-           "--run-dir", str(train_dir), "--no-progress-bar", "--env-kwargs", f"num_levels={n}", "start_level=0"]  # fmt: skip
+           "--run-dir", str(train_dir), "--no-progress-bar", "--env-kwargs", f"num_levels={n}", "start_level=0", *a.env_kwargs]  # fmt: skip
     if a.total_timesteps is not None:
         cmd += ["--total-timesteps", str(a.total_timesteps)]
     if a.n_envs is not None:
@@ -90,9 +98,10 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
         else:
             subprocess.run(cmd, check=True)
     wall = time.perf_counter() - t0
-    splits = {"train": {"num_levels": n, "start_level": 0}, "test": {"num_levels": 0, "start_level": TEST_START}}
-    res = {"family": family, "env_id": env_id, "num_levels": n, "seed": seed, "train_wall_s": round(wall, 1),
-           "command": " ".join(cmd)}  # fmt: skip
+    splits = {"train": {**extra, "num_levels": n, "start_level": 0},
+              "test": {**extra, "num_levels": 0, "start_level": TEST_START}}
+    res = {"family": family, "variant": a.variant, "env_id": env_id, "num_levels": n, "seed": seed,
+           "train_wall_s": round(wall, 1), "command": " ".join(cmd)}  # fmt: skip
     train_json = train_dir / "train.json"
     if train_json.exists():
         res["timesteps"] = json.loads(train_json.read_text()).get("timesteps")
@@ -109,12 +118,18 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
     return res
 
 
+def run_name(a: Args, family: str, n: int, seed: int) -> str:
+    """The folder of one run under ``<out>/runs``."""
+    return f"{family}{'-' + a.variant if a.variant else ''}_n{n}_s{seed}"
+
+
 def table(out: Path) -> str:
     """The markdown table of every result file under ``out/runs`` (mean +- std over seeds)."""
     rows = {}
     for f in sorted((out / "runs").glob("*/result.json")):
         r = json.loads(f.read_text())
-        rows.setdefault((r["family"], r["num_levels"]), []).append(r)
+        fam = r["family"] + (f" ({r['variant']})" if r.get("variant") else "")
+        rows.setdefault((fam, r["num_levels"]), []).append(r)
 
     def ms(v):
         v = np.asarray(v, dtype=float)
@@ -123,7 +138,8 @@ def table(out: Path) -> str:
     lines = ["| family | num_levels | seeds | train success | test success | gap | train SPL | test SPL |",
              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     order = {name: i for i, name in enumerate(IDS)}
-    for (fam, n), rs in sorted(rows.items(), key=lambda kv: (order.get(kv[0][0], 9), kv[0][1] == 0, kv[0][1])):
+    for (fam, n), rs in sorted(rows.items(), key=lambda kv: (order.get(kv[0][0].split()[0], 9), kv[0][0], kv[0][1] == 0,
+                                                               kv[0][1])):
         lines.append(f"| {fam} | {n if n else 'unbounded'} | {len(rs)} | {ms([r['train']['success'] for r in rs])} | "
                      f"{ms([r['test']['success'] for r in rs])} | {ms([r['gap'] for r in rs])} | "
                      f"{ms([r['train']['spl'] for r in rs])} | {ms([r['test']['spl'] for r in rs])} |")  # fmt: skip
@@ -143,14 +159,20 @@ def main(argv=None) -> int:
     for n in a.num_levels:
         if n < 0:
             raise ValueError(f"num_levels (current value: {n!r}) must be integers >= 0 (0: unbounded)")
+    common.parse_kv(a.env_kwargs, "--env-kwargs")
+    if bool(a.env_kwargs) != bool(a.variant):
+        raise ValueError(f"variant (current value: {a.variant!r}) must name the variant exactly when --env-kwargs is "
+                         f"given (current value: {a.env_kwargs!r})")
+    if a.variant and not a.variant.replace("-", "").replace("_", "").isalnum():
+        raise ValueError(f"variant (current value: {a.variant!r}) must be letters, digits, '-' and '_' (a folder name)")
     out = Path(a.out)
     if not a.table_only:
         for fam in a.families:
             for n in a.num_levels:
                 for seed in a.seeds:
-                    if (out / "runs" / f"{fam}_n{n}_s{seed}" / "result.json").exists():
+                    if (out / "runs" / run_name(a, fam, n, seed) / "result.json").exists():
                         continue
-                    print(f"levels benchmark: {fam} num_levels={n} seed={seed}", flush=True)
+                    print(f"levels benchmark: {run_name(a, fam, n, seed)}", flush=True)
                     run_one(a, fam, n, seed)
     out.mkdir(parents=True, exist_ok=True)
     print(table(out))

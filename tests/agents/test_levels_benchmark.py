@@ -27,3 +27,36 @@ def test_levels_benchmark_trains_evaluates_tabulates_and_resumes(tmp_path, run_m
     stamp = (run / "result.json").stat().st_mtime_ns
     run_main("levels_benchmark.py", *argv)  # resuming trains nothing
     assert (run / "result.json").stat().st_mtime_ns == stamp
+
+
+def _result(family, n, seed, success, variant=""):
+    return {"family": family, "variant": variant, "num_levels": n, "seed": seed, "gap": 0.0,
+            "train": {"success": success, "spl": 0.5}, "test": {"success": success, "spl": 0.5}}  # fmt: skip
+
+
+def test_levels_table_keeps_variants_apart(tmp_path):
+    import levels_benchmark as lb
+
+    for name, r in {"mazes_n0_s0": _result("mazes", 0, 0, 0.3), "mazes_n0_s1": _result("mazes", 0, 1, 0.5),
+                    "mazes-lidar_n0_s0": _result("mazes", 0, 0, 0.9, "lidar")}.items():  # fmt: skip
+        (tmp_path / "runs" / name).mkdir(parents=True)
+        (tmp_path / "runs" / name / "result.json").write_text(json.dumps(r))
+    text = lb.table(tmp_path)
+    assert "| mazes | unbounded | 2 | 0.40 +- 0.10 |" in text
+    assert "| mazes (lidar) | unbounded | 1 | 0.90 |" in text
+    assert lb.run_name(lb.Args(variant="lidar"), "mazes", 100, 2) == "mazes-lidar_n100_s2"
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [(["--env-kwargs", "lidar_rays=32"], "variant"), (["--variant", "lidar"], "variant"),
+     (["--env-kwargs", "lidar_rays", "--variant", "lidar"], "env-kwargs"),
+     (["--env-kwargs", "lidar_rays=8", "--variant", "a/b"], "variant"),
+     (["--families", "caves"], "families"), (["--num-levels", "-1"], "num_levels")],
+)  # fmt: skip
+def test_levels_benchmark_refuses_bad_arguments(tmp_path, argv, match):
+    import levels_benchmark as lb
+
+    with pytest.raises(ValueError, match=match):
+        lb.main([*argv, "--out", str(tmp_path), "--table-only"])
+    assert not (tmp_path / "table.md").exists()
