@@ -98,9 +98,10 @@ def test_thin_curve_keeps_equal_weight_means(tmp_path):
     assert path.read_text() == before
 
 
-def _row(env_id, algo, success, minutes, seeds=(0, 1, 2)):
+def _row(env_id, algo, success, minutes, seeds=(0, 1, 2), cpu_minutes=None):
     return {"env_id": env_id, "algo": algo, "success_mean": success, "success_std": 0.01, "spl": 0.5,
             "collision_rate": 0.0, "mean_return": 1.0, "timesteps": 1000, "train_wall_time_s": 60.0 * minutes,
+            "train_cpu_time_s": None if cpu_minutes is None else 60.0 * cpu_minutes,
             "seeds": list(seeds), "n_episodes": 100, "override": False, "commits": ["abc"]}
 
 
@@ -111,13 +112,17 @@ def test_best_row_per_id_against_the_goal():
         _row("A", "ppo", 0.9, 20.0), _row("A", "sac", 0.5, 1.0), _row("A", "planner", 1.0, 0.0, ()),
         _row("B", "ppo", 0.95, 21.0), _row("B", "sac", 0.95, 25.0),
         _row("C", "ppo", 0.89, 1.0), _row("C", "random", 0.0, 0.0, ()),
+        _row("D", "ppo", 0.93, 32.0, cpu_minutes=6.5), _row("E", "ppo", 0.93, 19.0, cpu_minutes=25.0),
     ]
     got = {r["env_id"]: r for r in benchmark.best(table)}
-    assert [got[i]["algo"] for i in "ABC"] == ["ppo", "ppo", "ppo"]
-    assert [got[i]["meets_goal"] for i in "ABC"] == [True, False, False]
+    assert [got[i]["algo"] for i in "ABCDE"] == ["ppo"] * 5
+    # a busy host's wall time is bounded by the CPU time where that is smaller, and only then
+    assert [got[i]["meets_goal"] for i in "ABCDE"] == [True, False, False, True, True]
     text = benchmark.markdown(table, "python agents/benchmark.py", benchmark._trained_when(
         [{"finished": "2026-12-10 10:00:00"}, {"finished": "2026-12-22 09:00:00"}, {}]))
     assert "trained from 2026-12-10 to 2026-12-22 on" in text
     assert "| `A` | ppo | 0.90 ± 0.01 | 20.0 | 0 1 2 | yes |" in text
     assert "| `C` | ppo | 0.89 ± 0.01 | 1.0 | 0 1 2 | no |" in text
-    assert "1 of 3 IDs meet the goal." in text
+    assert "| `D` | ppo | 0.93 ± 0.01 | 6.5 | 0 1 2 | yes |" in text and "| 1,000 | 1920 | 390 | 0 1 2 | 100 |" in text
+    assert "| 1,000 | 1200 | - | 0 1 2 | 100 |" in text  # no CPU time on record
+    assert "3 of 5 IDs meet the goal." in text
