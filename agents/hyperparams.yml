@@ -149,9 +149,10 @@ ppo:
     <<: *ppo_geodesic
     n_timesteps: 5000000
   polyworld/NavigateMaze-v1:
-    # The corridor-v1 entry on the maze.
+    # The corridor-v1 entry on the maze, twice as long: at 5M steps 0.90, 0.90 and 0.89
+    # held-out over 3 seeds, the training success still rising at the end.
     <<: *ppo_geodesic
-    n_timesteps: 5000000
+    n_timesteps: 10000000
   polyworld/NavigatePiano-v0:
     # The corridor's entry: 0.45 +- 0.00 held-out over 3 seeds at 12M steps, the training
     # success flat at about 0.42 from the first million steps on.  In seed 0's trial every
