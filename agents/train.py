@@ -449,7 +449,8 @@ def main(argv=None) -> Path:
     args = common.parse_args(Args, argv)
     run_dir = train(args, given=given_fields(argv))
     stats = json.loads((run_dir / STATS_FILE).read_text())
-    print(f"trained {args.algo} on {args.env_id}: {stats['timesteps']} steps in {stats['learn_time_s']} s "
+    ran = json.loads((run_dir / common.ARGS_FILE).read_text())  # a resumed run's own algo and ID, not the defaults
+    print(f"trained {ran['algo']} on {ran['env_id']}: {stats['timesteps']} steps in {stats['learn_time_s']} s "
           f"({stats['steps_per_s']} steps/s)")
     print(f"run folder: {run_dir}")
     return run_dir

@@ -94,6 +94,7 @@ def test_sac_resumes_with_its_replay_buffer(tmp_path, run_main):
 
     ran = run_main("train.py", "--resume", run, "--no-progress-bar")
     check_continued(run, ckpt_rows, last.timesteps, 640, ran)
+    assert f"trained sac on {NAV}: 640 steps" in ran.stdout  # the run's algo, not the command line's default
     # the buffer went on from the checkpoint's: the newest checkpoint holds every transition of the run
     newest = checkpoint.latest_checkpoint(run)
     assert newest.timesteps > last.timesteps
