@@ -119,6 +119,33 @@ class MultiScene(NamedTuple):
     k_rob: int
 
 
+class DrawRules(NamedTuple):
+    """The numbers :func:`_draw_tasks` draws starts and goals by (Python passes a plain tuple)."""
+
+    #: float64 (4,): the world's bounds ``(x0, y0, x1, y1)``
+    bounds: np.ndarray
+    #: the robot's radius; the clearance a start or goal keeps from obstacles and earlier starts
+    radius: float
+    gap: float
+    #: least distance of a goal from its start, and between goals
+    min_goal: float
+    goal_sep: float
+
+
+class DrawShapes(NamedTuple):
+    """The robot and the world as :func:`_draw_tasks` tests a draw against them (Python passes a plain tuple)."""
+
+    #: the robot's convex parts (local frame) and their offsets
+    R: np.ndarray
+    roff: np.ndarray
+    #: the world's convex parts, their offsets, and their broad-phase bounds (7 per part)
+    W: np.ndarray
+    woff: np.ndarray
+    wb: np.ndarray
+    #: scratch: the robot's parts placed in the world frame
+    RW: np.ndarray
+
+
 class Robots(NamedTuple):
     """One environment's arrays of its K robots (the vector environment's: the same with a leading axis)."""
 
@@ -408,8 +435,11 @@ def _fits(R, roff, W, woff, wb, radius, x, y, th, gap, RW):
 
 
 @kernel(numpy_errors=True, allocates=False)
-def _draw_tasks(u, draw_starts, draw_goals, bounds, radius, gap, min_goal, goal_sep, R, roff, W, woff, wb, RW, Q, G):
+def _draw_tasks(u, draw_starts, draw_goals, rules, shapes, Q, G):
     """Rejection sampling of the starts ``Q`` (K, 3) and goals ``G`` (K, 2) from uniform doubles ``u`` in [0, 1).
+
+    ``rules`` (:class:`DrawRules`) and ``shapes`` (:class:`DrawShapes`) come as plain
+    tuples of those fields.
 
     The draws of :meth:`MultiNavigateEnv._tasks` (Starting State), each value
     ``lo + (hi - lo) u[j]``: exactly what ``Generator.uniform(lo, hi)`` gives for the
@@ -422,6 +452,8 @@ def _draw_tasks(u, draw_starts, draw_goals, bounds, radius, gap, min_goal, goal_
     not drawn.  Returns the doubles used (>= 0), ``-1`` when ``u`` ran out first,
     ``-2 - k`` when robot k found no start, ``-2 - K - k`` when it found no goal.
     """
+    bounds, radius, gap, min_goal, goal_sep = DrawRules(*rules)
+    R, roff, W, woff, wb, RW = DrawShapes(*shapes)
     K = Q.shape[0]
     n = u.shape[0]
     x0 = bounds[0] + radius
@@ -498,12 +530,12 @@ def draw_tasks(rng, env, Q, G, draw_starts=True, draw_goals=True) -> None:
     K = Q.shape[0]
     need = 40 * K
     gap = max(env.clearance_margin, 4.0 * CONTACT_SKIN)
+    rules = tuple(DrawRules(env._bounds, env._radius, gap, env.min_goal_distance, 2.0 * (env._radius + env.success_radius)))
+    shapes = tuple(DrawShapes(env._R, env._roff, env._W, env._woff, env._wb, env._RW1))
     while True:
         state = bg.state
         u = rng.random(need)
-        used = _draw_tasks(u, draw_starts, draw_goals, env._bounds, env._radius, gap, env.min_goal_distance,
-                           2.0 * (env._radius + env.success_radius),
-                           env._R, env._roff, env._W, env._woff, env._wb, env._RW1, Q, G)  # fmt: skip
+        used = _draw_tasks(u, draw_starts, draw_goals, rules, shapes, Q, G)
         bg.state = state
         if used >= 0:
             bg.advance(used)
