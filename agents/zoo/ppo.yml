@@ -233,7 +233,7 @@ polyworld/NavigateCorridor-v1:
     time_penalty: 0.01
     gamma: 0.999
 polyworld/NavigateMaze-v1:
-  n_timesteps: 5000000
+  n_timesteps: 10000000
   n_envs: 64
   normalize: dict(norm_obs=True, norm_reward=True, gamma=0.999)
   n_steps: 256
