@@ -128,8 +128,7 @@ def table(out: Path) -> str:
     rows = {}
     for f in sorted((out / "runs").glob("*/result.json")):
         r = json.loads(f.read_text())
-        fam = r["family"] + (f" ({r['variant']})" if r.get("variant") else "")
-        rows.setdefault((fam, r["num_levels"]), []).append(r)
+        rows.setdefault((r["family"], r.get("variant", ""), r["num_levels"]), []).append(r)
 
     def ms(v):
         v = np.asarray(v, dtype=float)
@@ -138,8 +137,9 @@ def table(out: Path) -> str:
     lines = ["| family | num_levels | seeds | train success | test success | gap | train SPL | test SPL |",
              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     order = {name: i for i, name in enumerate(IDS)}
-    for (fam, n), rs in sorted(rows.items(), key=lambda kv: (order.get(kv[0][0].split()[0], 9), kv[0][0], kv[0][1] == 0,
-                                                               kv[0][1])):
+    for (family, variant, n), rs in sorted(rows.items(), key=lambda kv: (order.get(kv[0][0], 9), kv[0][1], kv[0][2] == 0,
+                                                                           kv[0][2])):
+        fam = family + (f" ({variant})" if variant else "")
         lines.append(f"| {fam} | {n if n else 'unbounded'} | {len(rs)} | {ms([r['train']['success'] for r in rs])} | "
                      f"{ms([r['test']['success'] for r in rs])} | {ms([r['gap'] for r in rs])} | "
                      f"{ms([r['train']['spl'] for r in rs])} | {ms([r['test']['spl'] for r in rs])} |")  # fmt: skip
