@@ -43,6 +43,7 @@ from polyworld._numba import _prefetch, kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.geometry.lidar import _cast_rays_grid_scaled
 from polyworld.geometry.raster import _fill_convex, _fill_disk, _fill_parts
+from polyworld.sim.families import door_distance
 from polyworld.sim.motion import (
     PairCache,
     RobotParts,
@@ -80,7 +81,8 @@ P_POSE = 23  # 1: the observation ends with the pose (observe_pose=True, _observ
 P_POSE_CX, P_POSE_CY, P_POSE_HX, P_POSE_HY = 24, 25, 26, 27  # the world bounds' centre and half sides
 P_VEL_SCALE = 28  # MultiNavigate: relative speeds in the observation are divided by this
 P_CUTOFF = 29  # MultiNavigate: distance within which the robots' pair distances are exact
-N_PARAMS = 30
+P_DOORS = 30  # 1: shaping by the level's doors (Scene.doors, polyworld.sim.families.door_distance)
+N_PARAMS = 31
 #: entries of the pose observation (observe_pose=True): x, y normalized in the world bounds, cos and sin of the heading
 N_POSE = 4
 
@@ -137,6 +139,8 @@ class Scene(NamedTuple):
     lidar_angles: np.ndarray
     lidar_grid: np.ndarray
     lidar_cells: np.ndarray
+    #: a level's door table (:func:`polyworld.sim.families.door_table`) when ``params[P_DOORS]``; else a placeholder
+    doors: np.ndarray
 
 
 class Buffers(NamedTuple):
@@ -254,7 +258,9 @@ def _goal_euclid(state):
 def _goal_distance(state, scene):
     """Distance to the goal used by the shaping potential: geodesic or Euclidean.
 
-    With ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
+    With ``params[P_DOORS]`` the path through the level's doors
+    (:func:`polyworld.sim.families.door_distance` on ``scene.doors``).  With
+    ``state[S_FROW] >= 0`` the geodesic cost to the goal's cell, read from row
     ``S_FROW`` of the goal-cell field table ``scene.fields`` of :class:`polyworld.sim.tasks.TaskTables`
     (:func:`polyworld.sim.tasks._field_lookup_q`), or on a world too large for those, the
     landmarks' lower bound on it (:func:`polyworld.sim.tasks._landmark_bound`, ``S_FROW`` the
@@ -262,10 +268,11 @@ def _goal_distance(state, scene):
     about the robot (cells it counts blocked although the exact robot is free), the
     last finite value stands in.  Otherwise the Euclidean distance to the goal.
     """
-    de = _goal_euclid(state)
-    if state[S_FROW] < 0.0:
-        return de
     p = scene.params
+    if p[P_DOORS] > 0.0:
+        return door_distance(scene.doors, state[S_X], state[S_Y], state[S_GX], state[S_GY])
+    if state[S_FROW] < 0.0:
+        return _goal_euclid(state)
     if p[P_FLANDMARKS] > 0.0:  # a large world: the landmarks' lower bound
         g = _landmark_bound(
             scene.fields, int(state[S_FROW]), p[P_FX0], p[P_FY0], p[P_FH], scene.field_n_theta, p[P_FQ],

@@ -25,6 +25,7 @@ from polyworld.sim.motion import DYNAMICS, part_bounds, slots_for
 from ._kernels import (  # fmt: skip
     N_PARAMS,
     P_BONUS,
+    P_DOORS,
     P_DT,
     P_GAMMA,
     P_GOAL_SCALE,
@@ -110,6 +111,8 @@ class SceneSettings(NamedTuple):
     image_extent: float
     #: the observation ends with the pose (NavigateEnv's ``observe_pose``)
     observe_pose: bool = False
+    #: shaping by a level's doors (:class:`polyworld.envs.levels.NavigateLevelsEnv`, ``shaping="geodesic"``)
+    doors: bool = False
 
 
 class SceneBuild(NamedTuple):
@@ -143,6 +146,9 @@ _NO_LIDAR: list = []
 _ROBOTS: dict = {}
 
 
+#: The door table of a scene without door shaping (never read: ``params[P_DOORS]`` is 0).
+_NO_DOORS = np.zeros(1)
+_NO_DOORS.setflags(write=False)
 #: The ``P_*`` entries of settings (those that do not depend on the world), by settings, made once each.
 _PARAMS: dict = {}
 
@@ -193,14 +199,17 @@ def _robot_arrays(R, roff):
     return got
 
 
-def build_scene(world, settings: SceneSettings) -> SceneBuild:
+def build_scene(world, settings: SceneSettings, doors=None) -> SceneBuild:
     """Every per-world array of the Navigate kernels, for ``world`` (and its robot) under ``settings``.
 
     The field table of geodesic shaping is a placeholder here (a ``(1, 1, 1, 1)``
     uint16 table, ``field_n_theta = 0``): it comes from the task tables on first
-    reset (:attr:`NavigateEnv.task_tables`).
+    reset (:attr:`NavigateEnv.task_tables`).  ``doors``: the level's door table
+    (:func:`polyworld.sim.families.door_table`), required when ``settings.doors``.
     """
     s = settings
+    if s.doors != (doors is not None):
+        raise ValueError(f"door shaping (settings.doors = {s.doors!r}) needs a door table, and only it takes one")
     W_ = world.packed
     Rp = world.robot_packed
     R = np.ascontiguousarray(Rp.vertices)
@@ -221,6 +230,7 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
     P[P_GOAL_SCALE] = goal_scale(b, radius)
     P[P_POSE_CX], P[P_POSE_CY] = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
     P[P_POSE_HX], P[P_POSE_HY] = 0.5 * (b[2] - b[0]), 0.5 * (b[3] - b[1])
+    P[P_DOORS] = float(doors is not None)
     # length_scale(W, R, bounds): the largest |coordinate| of the world's parts is that of their boxes
     boxes = world.part_boxes
     P[P_IMG_TOL] = REL_EPS * max(length_scale(boxes), _robot_scale(R), length_scale(b))
@@ -240,7 +250,7 @@ def build_scene(world, settings: SceneSettings) -> SceneBuild:
         R=R, roff=roff, W=W, woff=woff, owner=owner, part_bounds=wb,
         grid=grid, grid_cells=grid_cells,
         fields=np.full((1, 1, 1, 1), 65535, dtype=np.uint16),
-        lidar_angles=angles, lidar_grid=lgrid, lidar_cells=lcells,
+        lidar_angles=angles, lidar_grid=lgrid, lidar_cells=lcells, doors=_NO_DOORS if doors is None else doors,
     )  # fmt: skip
     RH, rbounds = _robot_arrays(R, roff)
     imaging = Imaging(

@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode
 
 from polyworld._numba import kernel
 from polyworld._team import _claim_run
-from polyworld.sim.families import FAMILIES, SiteTables, draw_level_index, draw_task
+from polyworld.sim.families import FAMILIES, MAX_DOORS, SiteTables, door_table, draw_level_index, draw_task
 from polyworld.sim.families import family as make_family
 from polyworld.sim.world import _as_robot
 
@@ -90,9 +90,10 @@ class LevelCache:
         self.builds = 0
 
     def build(self, k: int) -> LevelEntry:
-        """Level ``k`` built afresh (not cached)."""
+        """Level ``k`` built afresh (not cached); with door shaping (``settings.doors``) its door table too."""
         lvl = self.family.level(self.robot, k)
-        return LevelEntry(lvl, SiteTables(lvl), build_scene(lvl.world, self.settings))
+        doors = door_table(lvl.cells) if self.settings.doors else None
+        return LevelEntry(lvl, SiteTables(lvl), build_scene(lvl.world, self.settings, doors))
 
     def get(self, k: int) -> LevelEntry:
         e = self._entries.get(k)
@@ -183,8 +184,14 @@ class NavigateLevelsEnv(NavigateEnv):
 
     ## Rewards
 
-    NavigateEnv's, with Euclidean shaping: the geodesic tables cost 30-40 MB and tens of
-    milliseconds a world (``shaping="geodesic"`` is refused).
+    NavigateEnv's.  The shaping distance is Euclidean (``shaping="auto"`` or
+    ``"euclidean"``), or on mazes and rooms with ``shaping="geodesic"`` the shortest path
+    through the level's doors (:func:`polyworld.sim.families.door_distance`: the path of
+    a point that passes each door at its midpoint, from the level's cells and doors,
+    a table of ``8 P**2`` bytes for ``P`` doors built with the level, 4.6 KiB on the
+    default mazes).  NavigateEnv's geodesic, over the robot's C-space lattice, would
+    cost 30-40 MB and tens of milliseconds a world; the doors' ignores the robot's shape
+    and heading.
 
     ## Episode End
 
@@ -234,16 +241,26 @@ class NavigateLevelsEnv(NavigateEnv):
         if family_params is not None and not isinstance(family_params, dict):
             raise ValueError(f"family_params (current value: {family_params!r}) must be a dict or None")
         self.num_levels, self.start_level = _check_levels(num_levels, start_level)
-        if kwargs.get("shaping", "euclidean") not in ("euclidean", "auto"):
-            raise ValueError(
-                f"shaping (current value: {kwargs['shaping']!r}) must be 'euclidean' on level families "
-                "(the geodesic tables cost tens of milliseconds a world)"
-            )
-        kwargs["shaping"] = "euclidean"
+        shaping = kwargs.get("shaping", "auto")
+        if shaping not in ("auto", "euclidean", "geodesic"):
+            raise ValueError(f"shaping (current value: {shaping!r}) must be one of ['auto', 'euclidean', 'geodesic']")
         robot = kwargs.pop("robot", None) or "box"
         fam = make_family(family, **(family_params or {}))
         R = _as_robot(robot)
         fam.check(R)  # the robot's size against the family's passages: ValueError naming the value
+        if shaping == "geodesic":
+            doors = fam.max_doors()
+            if doors is None:
+                raise ValueError(
+                    f"shaping (current value: {shaping!r}) must be 'euclidean' or 'auto' on {family} levels: they have "
+                    "no cells and doors to measure a geodesic by ('geodesic' is for mazes and rooms)"
+                )
+            if doors > MAX_DOORS:
+                raise ValueError(
+                    f"shaping (current value: {shaping!r}) needs a door table per level, and these levels have up to "
+                    f"{doors} doors, over MAX_DOORS = {MAX_DOORS}: use fewer cells or rooms, or 'euclidean'"
+                )
+        kwargs["shaping"] = "euclidean"  # NavigateEnv's lattice fields stay off: the door table replaces them
         if cache_levels is None:
             cap = min(self.num_levels, DEFAULT_CACHE_LEVELS) if self.num_levels else DEFAULT_CACHE_LEVELS
         elif isinstance(cache_levels, bool) or not isinstance(cache_levels, (int, np.integer)) or cache_levels < 0:
@@ -252,6 +269,7 @@ class NavigateLevelsEnv(NavigateEnv):
             cap = int(cache_levels)
         first = fam.level(R, self.start_level)
         super().__init__(world=first.world, **kwargs)
+        kwargs["shaping"] = self.shaping = "geodesic" if shaping == "geodesic" else "euclidean"
         EzPickle.__init__(self, family=family, num_levels=num_levels, start_level=start_level,
                           family_params=family_params, cache_levels=cache_levels, robot=robot, **kwargs)  # fmt: skip
         self.family = fam
@@ -273,6 +291,9 @@ class NavigateLevelsEnv(NavigateEnv):
             if self._renderer is not None:
                 self._renderer.close()
                 self._renderer = None
+
+    def _scene_settings(self):
+        return super()._scene_settings()._replace(doors=self.shaping == "geodesic")
 
     def _check_level_option(self, k):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
@@ -367,6 +388,7 @@ class LevelBank(NamedTuple):
     lidar_cells: np.ndarray
     H: np.ndarray
     parts: np.ndarray
+    doors: np.ndarray
 
 
 #: The bank's fields and where a scene build keeps each: (field, bundle, name in it).
@@ -374,6 +396,7 @@ _BANK_SOURCES = (
     ("params", "scene", "params"), ("W", "scene", "W"), ("woff", "scene", "woff"), ("owner", "scene", "owner"),
     ("part_bounds", "scene", "part_bounds"), ("grid", "scene", "grid"), ("grid_cells", "scene", "grid_cells"),
     ("lidar_grid", "scene", "lidar_grid"), ("lidar_cells", "scene", "lidar_cells"), ("H", "imaging", "H"),
+    ("doors", "scene", "doors"),
 )  # fmt: skip
 
 
@@ -385,7 +408,7 @@ def _scene_of(base, bank, i):
         geodesic=base.geodesic, field_n_theta=base.field_n_theta, R=base.R, roff=base.roff, W=bank.W[i],
         woff=bank.woff[i, : bank.nwoff[i]], owner=bank.owner[i], part_bounds=bank.part_bounds[i], grid=bank.grid[i],
         grid_cells=bank.grid_cells[i], fields=base.fields, lidar_angles=base.lidar_angles,
-        lidar_grid=bank.lidar_grid[i], lidar_cells=bank.lidar_cells[i],
+        lidar_grid=bank.lidar_grid[i], lidar_cells=bank.lidar_cells[i], doors=bank.doors[i],
     )  # fmt: skip
 
 

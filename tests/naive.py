@@ -7,6 +7,7 @@ per area.
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
@@ -620,3 +621,38 @@ def place_circles(rng, n, lo, hi, gap, b, tries):
         else:
             return out
     return out
+
+
+# --------------------------------------------------------------------- level doors
+def _door_cell(cells, x, y) -> int:
+    """The flat cell ``i * n + j`` of a CellGraph that holds ``(x, y)``, clamped to the grid."""
+    n = cells.n
+    i = min(n - 1, max(0, math.floor((x - cells.x0) / cells.pitch)))
+    j = min(n - 1, max(0, math.floor((y - cells.y0) / cells.pitch)))
+    return i * n + j
+
+
+def door_distance(cells, p, g) -> float:
+    """polyworld.sim.families.door_distance by Dijkstra (heapq) from p to g over straight segments, each inside one
+    cell of ``cells`` (a CellGraph): p to the doors of its cell, a door to the doors sharing a cell with it, the
+    goal's cell's doors to g, and p to g when they share a cell."""
+    cp, cg = _door_cell(cells, *p), _door_cell(cells, *g)
+    pts = [tuple(p)] + [tuple(d) for d in cells.doors] + [tuple(g)]
+    goal = len(pts) - 1
+    of = [{cp}] + [set(map(int, j)) for j in cells.joins] + [{cg}]
+    dist = [math.inf] * len(pts)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        if u == goal:
+            return d
+        for v in range(len(pts)):
+            if v != u and of[u] & of[v]:
+                nd = d + math.dist(pts[u], pts[v])
+                if nd < dist[v]:
+                    dist[v] = nd
+                    heapq.heappush(heap, (nd, v))
+    return math.inf

@@ -64,8 +64,8 @@ from polyworld.sim.tasks import GOAL_TRIES, START_TRIES, _draw_index, _draw_unif
 from polyworld.sim.world import World, _extent, _maze_bars, _shape
 from polyworld.sim.world import _as_robot as _as_robot_polygon
 
-__all__ = ["FAMILIES", "Level", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
-           "draw_task", "draw_level_index", "SITE_TRIES"]  # fmt: skip
+__all__ = ["FAMILIES", "Level", "CellGraph", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
+           "draw_task", "draw_level_index", "door_table", "door_distance", "SITE_TRIES", "MAX_DOORS"]  # fmt: skip
 
 #: The family names of :func:`family`.
 FAMILIES = ("clutter", "mazes", "rooms")
@@ -76,8 +76,13 @@ SITE_TRIES = 64
 #: Levels per draw of an unbounded level range (``num_levels = 0``): 2**62, two 31-bit draws of the stream.
 UNBOUNDED_LEVELS = 2**62
 
-#: A level: its world, its sites (rectangles, minus holes; see the module docstring), its index and family.
-Level = namedtuple("Level", ["world", "sites", "holes", "index", "family"])
+#: A level: its world, its sites (rectangles, minus holes; see the module docstring), its index and family, and
+#: its :class:`CellGraph` (mazes and rooms; None for clutter).
+Level = namedtuple("Level", ["world", "sites", "holes", "index", "family", "cells"], defaults=(None,))
+#: The cells of a maze or rooms level and the doors that join them: ``n`` x ``n`` square cells of side ``pitch``
+#: from ``(x0, y0)``, cell ``(i, j)`` (``i`` along x) flat ``i * n + j``; ``doors`` (P, 2) the midpoints of the
+#: openings, on the wall's centre line, and ``joins`` (P, 2) the two cells each joins (:func:`door_table`).
+CellGraph = namedtuple("CellGraph", ["x0", "y0", "pitch", "n", "doors", "joins"])
 
 
 # ------------------------------------------------------------------------------ seeds
@@ -179,6 +184,10 @@ class Family(ABC):
         R = _as_robot(robot)
         self.check(R)
         return k, R
+
+    def max_doors(self) -> int | None:
+        """The most doors of a level's :class:`CellGraph` (None: the family's levels have no cells)."""
+        return None
 
     def world(self, robot, level: int) -> World:
         """The world of :meth:`level`."""
@@ -348,7 +357,21 @@ class Mazes(Family):
         ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
         world = World._trusted(tuple(bars), (0.0, 0.0, float(size), float(size)), R, f"mazes[{k}]")
-        return Level(world, sites, np.zeros((0, 3)), k, self)
+        # the openings' midpoints: on the wall's line, halfway along the free side of the cells they join
+        side_lo = np.arange(n) * p + h
+        side_hi = np.arange(1, n + 1) * p - h
+        side_lo[0], side_hi[-1] = 0.0, size
+        mid = 0.5 * (side_lo + side_hi)
+        ri, rj = np.nonzero(~right)
+        ui, uj = np.nonzero(~up)
+        doors = np.vstack([np.column_stack([(ri + 1) * p, mid[rj]]), np.column_stack([mid[ui], (uj + 1) * p])])
+        joins = np.vstack([np.column_stack([ri * n + rj, (ri + 1) * n + rj]), np.column_stack([ui * n + uj, ui * n + uj + 1])])
+        cells = CellGraph(0.0, 0.0, p, n, doors, joins.astype(np.int64))
+        return Level(world, sites, np.zeros((0, 3)), k, self, cells)
+
+    def max_doors(self) -> int:
+        """The doors of every level: a spanning tree of the cells has ``cells**2 - 1`` edges."""
+        return self.cells * self.cells - 1
 
 
 class Rooms(Family):
@@ -442,30 +465,40 @@ class Rooms(Family):
         u_pos_r = rng.uniform(size=right.shape)
         u_pos_u = rng.uniform(size=up.shape)
         bars = []
+        doors, joins = [], []
 
         def wall_with_door(lo, hi, has_door, narrow_u, pos_u):
-            """The bar pieces (along the wall's own axis) of the inner wall over [lo, hi], minus its door."""
+            """The bar pieces (along the wall's own axis) of the inner wall over [lo, hi], minus its door, and the
+            door's centre along that axis (None without a door)."""
             if not has_door:
-                return [(lo, hi)]
+                return [(lo, hi)], None
             width = dn if narrow_u < self.narrow else dw
             # the door centre: the crossing line y_c - s0 at least rho from both rooms' walls, the door inside the wall
             a = lo + h + max(rho + s0, 0.5 * width)
             b = hi - h - max(rho + s0, 0.5 * width)
             c = a + pos_u * (b - a)
-            return [(lo, c - 0.5 * width), (c + 0.5 * width, hi)]
+            return [(lo, c - 0.5 * width), (c + 0.5 * width, hi)], c
 
         for i in range(n - 1):  # vertical walls x = (i + 1) p, one per room row j
             x = (i + 1) * p
             for j in range(n):
                 has = (not right[i, j]) or bool(extra_r[i, j])
-                for y0, y1 in wall_with_door(j * p, (j + 1) * p, has, u_narrow_r[i, j], u_pos_r[i, j]):
+                pieces, c = wall_with_door(j * p, (j + 1) * p, has, u_narrow_r[i, j], u_pos_r[i, j])
+                if c is not None:
+                    doors.append((x, c))
+                    joins.append((i * n + j, (i + 1) * n + j))
+                for y0, y1 in pieces:
                     bars.append(_bar(x - h, max(0.0, y0 - h) if y0 == j * p else y0, x + h,
                                      min(self.size, y1 + h) if y1 == (j + 1) * p else y1))  # fmt: skip
         for j in range(n - 1):  # horizontal walls y = (j + 1) p, one per room column i
             y = (j + 1) * p
             for i in range(n):
                 has = (not up[i, j]) or bool(extra_u[i, j])
-                for x0, x1 in wall_with_door(i * p, (i + 1) * p, has, u_narrow_u[i, j], u_pos_u[i, j]):
+                pieces, c = wall_with_door(i * p, (i + 1) * p, has, u_narrow_u[i, j], u_pos_u[i, j])
+                if c is not None:
+                    doors.append((c, y))
+                    joins.append((i * n + j, i * n + j + 1))
+                for x0, x1 in pieces:
                     bars.append(_bar(max(0.0, x0 - h) if x0 == i * p else x0, y - h,
                                      min(self.size, x1 + h) if x1 == (i + 1) * p else x1, y + h))  # fmt: skip
         lo = np.arange(n) * p + h + rho
@@ -475,7 +508,13 @@ class Rooms(Family):
         ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
         world = World._trusted(tuple(bars), (0.0, 0.0, self.size, self.size), R, f"rooms[{k}]")
-        return Level(world, sites, np.zeros((0, 3)), k, self)
+        cells = CellGraph(0.0, 0.0, p, n, np.array(doors, dtype=np.float64), np.array(joins, dtype=np.int64))
+        return Level(world, sites, np.zeros((0, 3)), k, self, cells)
+
+    def max_doors(self) -> int:
+        """The most doors a level can have: the tree's ``rooms**2 - 1``, or with ``loops > 0`` every inner wall's."""
+        n = self.rooms
+        return 2 * n * (n - 1) if self.loops > 0.0 else n * n - 1
 
 
 class Clutter(Family):
@@ -797,3 +836,130 @@ def draw_level_index(stream, start_level: int, num_levels: int) -> int:
     a = int(_draw_index(stream, 2**31))
     b = int(_draw_index(stream, 2**31))
     return int(start_level) + (a << 31 | b)
+
+
+# ------------------------------------------------------------------------------ the doors' geodesic
+#: The most doors a level's :func:`door_table` holds: its door-to-door table takes ``8 P**2`` bytes (512 KiB here).
+MAX_DOORS = 256
+#: Where :func:`door_table`'s parts start: the header ``(x0, y0, pitch, n, P)``, then each cell's four door slots.
+_T_HEAD = 5
+
+
+def door_table(cells: CellGraph) -> np.ndarray:
+    """The array :func:`door_distance` reads: a level's cells, doors, and the shortest door-to-door paths.
+
+    One float64 vector: ``(x0, y0, pitch, n, P)``; for each cell (flat ``i * n + j``) the
+    indices of its doors, four slots, ``-1`` for none (a cell of a square grid has at
+    most four neighbours, and a wall holds at most one door); the doors' ``(x, y)``; and
+    ``D``, P x P row-major: the length of the shortest polyline from door ``a`` to door
+    ``b`` whose corners are doors and whose every segment joins two doors of one cell
+    (Floyd-Warshall, Floyd 1962, on the graph of those segments).  A cell's free square
+    is convex, so each segment is free for a point.  Raises ValueError with more than
+    :data:`MAX_DOORS` doors.
+    """
+    n = int(cells.n)
+    P = int(cells.doors.shape[0])
+    if P > MAX_DOORS:
+        raise ValueError(
+            f"a level of {P} doors is over MAX_DOORS = {MAX_DOORS} (its door table would take {8 * P * P} bytes): "
+            f"use fewer cells or rooms, or Euclidean shaping"
+        )
+    C = n * n
+    table = np.empty(_T_HEAD + 4 * C + 2 * P + P * P)
+    table[:_T_HEAD] = (cells.x0, cells.y0, cells.pitch, n, P)
+    _fill_door_table(np.ascontiguousarray(cells.doors, dtype=np.float64), np.ascontiguousarray(cells.joins, dtype=np.int64),
+                     C, table)  # fmt: skip
+    table.setflags(write=False)
+    return table
+
+
+@kernel
+def _fill_door_table(doors, joins, C, table):
+    """:func:`door_table`'s cell slots, door positions and door-to-door lengths into ``table`` (its header set)."""
+    P = doors.shape[0]
+    slots = table[_T_HEAD : _T_HEAD + 4 * C]
+    slots[:] = -1.0
+    for a in range(P):
+        for e in range(2):
+            c = joins[a, e]
+            for q in range(4):
+                if slots[4 * c + q] < 0.0:
+                    slots[4 * c + q] = a
+                    break
+    xy = table[_T_HEAD + 4 * C : _T_HEAD + 4 * C + 2 * P]
+    for a in range(P):
+        xy[2 * a] = doors[a, 0]
+        xy[2 * a + 1] = doors[a, 1]
+    D = table[_T_HEAD + 4 * C + 2 * P :].reshape(P, P)
+    D[:, :] = math.inf
+    for a in range(P):
+        D[a, a] = 0.0
+    for c in range(C):
+        for q in range(4):
+            a = int(slots[4 * c + q])
+            if a < 0:
+                break
+            for r in range(q + 1, 4):
+                b = int(slots[4 * c + r])
+                if b < 0:
+                    break
+                d = math.hypot(xy[2 * a] - xy[2 * b], xy[2 * a + 1] - xy[2 * b + 1])
+                if d < D[a, b]:
+                    D[a, b] = d
+                    D[b, a] = d
+    for m in range(P):
+        for a in range(P):
+            dam = D[a, m]
+            if dam == math.inf:
+                continue
+            for b in range(P):
+                d = dam + D[m, b]
+                if d < D[a, b]:
+                    D[a, b] = d
+
+
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _door_cell(table, x, y):
+    """The flat cell of :func:`door_table` ``table`` that holds ``(x, y)`` (clamped to the grid)."""
+    n = int(table[3])
+    h = table[2]
+    i = min(n - 1, max(0, int(math.floor((x - table[0]) / h))))
+    j = min(n - 1, max(0, int(math.floor((y - table[1]) / h))))
+    return i * n + j
+
+
+@kernel(numpy_errors=True, allocates=False)
+def door_distance(table, x, y, gx, gy):
+    """The length of the shortest path from ``(x, y)`` to ``(gx, gy)`` through the doors of :func:`door_table` ``table``.
+
+    In one cell the straight line (the cell is convex); otherwise the least ``|p - a| +
+    D[a, b] + |b - g|`` over the doors ``a`` of the point's cell and ``b`` of the goal's:
+    the shortest polyline whose corners are doors, each segment in one cell (the
+    geodesic of a point that must pass each door at its midpoint).  It is at least the
+    straight-line distance, and it is continuous across a door's midpoint.  A point
+    off the cells' grid counts in the nearest cell.
+    """
+    ci = _door_cell(table, x, y)
+    cg = _door_cell(table, gx, gy)
+    if ci == cg:
+        return math.hypot(gx - x, gy - y)
+    n = int(table[3])
+    P = int(table[4])
+    base_xy = _T_HEAD + 4 * n * n
+    base_d = base_xy + 2 * P
+    best = math.inf
+    for q in range(4):
+        a = int(table[_T_HEAD + 4 * ci + q])
+        if a < 0:
+            break
+        da = math.hypot(table[base_xy + 2 * a] - x, table[base_xy + 2 * a + 1] - y)
+        for r in range(4):
+            b = int(table[_T_HEAD + 4 * cg + r])
+            if b < 0:
+                break
+            d = da + table[base_d + a * P + b] + math.hypot(gx - table[base_xy + 2 * b], gy - table[base_xy + 2 * b + 1])
+            if d < best:
+                best = d
+    if best == math.inf:  # no door joins the cells (not a level of a family): the straight line
+        return math.hypot(gx - x, gy - y)
+    return best

@@ -234,6 +234,54 @@ def test_bad_env_arguments_raise(bad):
         gym.make("polyworld/NavigateLevels-v0", **bad)
 
 
+@pytest.mark.parametrize("name", ["mazes", "rooms"])
+def test_geodesic_shaping_is_the_doors_potential(name):
+    """shaping="geodesic" changes only the shaping term: gamma Phi(s') - Phi(s) with Phi = -w d, d the doors' path
+    (tests/sim/test_doors.py's Dijkstra), 0 at a success; the same motion as Euclidean shaping."""
+    kw = dict(num_levels=20, max_episode_steps=60)
+    geo, euc = gym.make(IDS[name], shaping="geodesic", **kw), gym.make(IDS[name], shaping="euclidean", **kw)
+    u = geo.unwrapped
+    assert u.shaping == "geodesic" and euc.unwrapped.shaping == "euclidean"
+    w, gamma = u.weights["progress_weight"], u.gamma
+    rng = np.random.default_rng(3)
+    checked = 0
+    for ep in range(6):
+        _, ig = geo.reset(seed=ep)
+        _, ie = euc.reset(seed=ep)
+        assert ig["level"] == ie["level"]
+        cells = u._entry.level.cells
+        g = u.goal
+
+        def phis(pose, success, cells=cells, g=g):
+            if success:
+                return 0.0, 0.0
+            return -w * naive.door_distance(cells, pose[:2], g), -w * math.dist(pose[:2], g)
+
+        before = phis(u.pose, False)
+        for _ in range(60):
+            a = rng.uniform(-1, 1, geo.action_space.shape).astype(np.float32)
+            _, rg, tg, trg, info = geo.step(a)
+            _, re, te, tre, _ = euc.step(a)
+            assert (tg, trg) == (te, tre) and np.array_equal(u.pose, euc.unwrapped.pose)
+            after = phis(u.pose, info["is_success"])
+            expect = (gamma * after[0] - before[0]) - (gamma * after[1] - before[1])
+            assert rg - re == pytest.approx(expect, abs=1e-9)
+            checked += 1
+            before = after
+            if tg or trg:
+                break
+    assert checked >= 100
+
+
+def test_geodesic_shaping_refused_without_doors():
+    with pytest.raises(ValueError, match="shaping .*no cells"):
+        gym.make("polyworld/NavigateLevels-v0", shaping="geodesic")
+    with pytest.raises(ValueError, match="shaping .*MAX_DOORS"):
+        gym.make("polyworld/NavigateMazes-v0", shaping="geodesic", family_params={"cells": 17})
+    with pytest.raises(ValueError, match="shaping .*'auto', 'euclidean', 'geodesic'"):
+        gym.make("polyworld/NavigateRooms-v0", shaping="doors")
+
+
 def test_rod_rejected_where_it_cannot_turn():
     with pytest.raises(ValueError, match="corridor"):
         family("mazes", corridor=1.0).level("rod", 0)
@@ -272,7 +320,8 @@ def _eq(a, b):
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("name, extra", [("clutter", {}), ("mazes", {"observation_mode": "image+vector", "image_size": 16,
-                                                                      "image_extent": 6.0}), ("rooms", {"lidar_rays": 8})])  # fmt: skip
+                                                                      "image_extent": 6.0}), ("rooms", {"lidar_rays": 8}),
+                                         ("rooms", {"shaping": "geodesic"})])  # fmt: skip
 def test_vector_equals_single_envs_with_level_switches(name, extra, mode):
     N, T, seed = 3, 70, 11
     kwargs = dict(num_levels=5, start_level=40, max_episode_steps=9, **extra)
