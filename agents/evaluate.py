@@ -176,8 +176,9 @@ def fresh_task(env, seed: int) -> dict:
 def run_episode(env, act, seed: int, options: dict | None = None, trace: dict | None = None) -> dict:
     """Run one episode and return its record (return, length, success, collisions, SPL terms).
 
-    ``trace``, a dict, receives the episode's ``"goal"`` and its ``"poses"``, an array of the
-    robot's pose (``env.unwrapped.pose``) at the reset and after every step.
+    ``trace``, a dict, receives the episode's ``"goal"``, its ``"world"`` (``env.unwrapped.world``
+    at the reset: a level environment's changes every episode) and its ``"poses"``, an array
+    of the robot's pose (``env.unwrapped.pose``) at the reset and after every step.
     """
     obs, info = env.reset(seed=seed, options=options or None)
     if hasattr(act, "reset"):
@@ -185,6 +186,7 @@ def run_episode(env, act, seed: int, options: dict | None = None, trace: dict | 
     poses = None
     if trace is not None:
         trace["goal"] = np.asarray(env.unwrapped.goal, dtype=float).copy()
+        trace["world"] = env.unwrapped.world
         poses = [np.asarray(env.unwrapped.pose, dtype=float).copy()]
     ell = info.get("shortest_path_length")
     if ell is None and hasattr(env.unwrapped, "shortest_path_length"):
@@ -309,9 +311,10 @@ def plot_paths(env_id: str, env_kwargs: dict | None, records: list[dict], traces
 
     Saves a PNG at ``path`` and returns the figure.
 
-    A panel shows the obstacles and walls, the path of the robot's reference point (red when
-    the episode failed, blue when it succeeded), the robot's footprint at the start (green)
-    and at the end (the path's colour) and the goal position (a star).
+    A panel shows the episode's world (its trace's ``"world"``; else the environment's), the
+    path of the robot's reference point (red when the episode failed, blue when it
+    succeeded), the robot's footprint at the start (green) and at the end (the path's
+    colour) and the goal position (a star).
     """
     if n_panels < 1:
         raise ValueError(f"n_panels (current value: {n_panels!r}) must be at least 1")
@@ -320,16 +323,18 @@ def plot_paths(env_id: str, env_kwargs: dict | None, records: list[dict], traces
     from polyworld.view.plot import _draw_polygon_2d, _new_figure
 
     env = common.make_env(env_id, env_kwargs=env_kwargs)
-    world = env.unwrapped.world
-    robot = world.robot
+    default = env.unwrapped.world
     env.close()
     order = sorted(range(len(records)), key=lambda i: (bool(records[i]["success"]), i))[:n_panels]
     cols = min(4, len(order))
     rows = -(-len(order) // cols)
-    x0, y0, x1, y1 = world.bounds
+    x0, y0, x1, y1 = default.bounds
     fig = _new_figure((3.2 * cols, 3.2 * rows * (y1 - y0) / max(x1 - x0, 1e-9) + 0.4))
     for n, i in enumerate(order):
         ax = fig.add_subplot(rows, cols, n + 1)
+        world = traces[i].get("world", default)
+        robot = world.robot
+        x0, y0, x1, y1 = world.bounds
         for P in world.all_obstacles:
             _draw_polygon_2d(ax, P, facecolor="0.55", edgecolor="0.3", lw=0.5)
         e, q, goal = records[i], traces[i]["poses"], traces[i]["goal"]

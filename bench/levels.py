@@ -10,8 +10,10 @@ level (:meth:`polyworld.envs.levels.LevelCache.nbytes`); then env-steps/s of the
 environment (``gym.make_vec``, N = 64, random actions, the registered episode length)
 with a new world every episode (``num_levels=0``) beside one fixed world
 (``num_levels=1``) and the fixed-world native ``NavigateVectorEnv`` of
-``polyworld/Navigate-v0``, in the same run, alternated; and the image observation at a
-wider window (64 x 64 pixels over 8 x 8 units) beside the vector one.
+``polyworld/Navigate-v0``, in the same run, alternated; the image observation at a
+wider window (64 x 64 pixels over 8 x 8 units) beside the vector one; and on mazes and
+rooms the cost of ``shaping="geodesic"``: the door table per level
+(:func:`polyworld.sim.families.door_table`) and the vector rate beside Euclidean shaping.
 
     python bench/levels.py [--levels 500] [--seconds 3] [--num-envs 64]
 
@@ -139,7 +141,34 @@ def main(argv=None) -> int:
                                    image_extent=8.0, vectorization_mode="vector_entry_point")  # fmt: skip
         rv, ri = rate(vec, a.seconds)[0], rate(img, a.seconds)[0]
         print(f"{name:8s} vector {rv:10,.0f}   image+vector 64 x 64 over 8 x 8 units {ri:10,.0f} ({ri / rv:.2f})", flush=True)
+    print(f"\nshaping, N = {N}, new level every episode, env-steps/s, alternated twice; the door table's us per level:")
+    for name in ("mazes", "rooms"):
+        if name not in a.families:
+            continue
+        us = door_table_us(name, a.levels)
+        mk = {sh: lambda name=name, sh=sh: gym.make_vec(IDS[name], num_envs=N, shaping=sh,  # noqa: E731
+                                                        vectorization_mode="vector_entry_point")  # fmt: skip
+              for sh in ("euclidean", "geodesic")}
+        r = {sh: [] for sh in mk}
+        for _ in range(2):
+            for sh, m in mk.items():
+                r[sh].append(rate(m, a.seconds)[0])
+        e, g = np.mean(r["euclidean"]), np.mean(r["geodesic"])
+        print(f"{name:8s} door table {us:6.1f} us   euclidean {e:10,.0f}   geodesic (doors) {g:10,.0f} ({g / e:.2f})", flush=True)
     return 0
+
+
+def door_table_us(name: str, n: int) -> float:
+    """Mean microseconds of thread CPU time of :func:`polyworld.sim.families.door_table` over ``n`` unseen levels."""
+    from polyworld.sim.families import door_table
+
+    fam = family(name)
+    cells = [fam.level("box", k).cells for k in range(10**6, 10**6 + n)]
+    door_table(cells[0])  # compile and warm
+    t0 = time.thread_time()
+    for c in cells:
+        door_table(c)
+    return (time.thread_time() - t0) / n * 1e6
 
 
 if __name__ == "__main__":

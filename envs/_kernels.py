@@ -43,7 +43,7 @@ from polyworld._numba import _prefetch, kernel
 from polyworld.constants import CONTACT_SKIN
 from polyworld.geometry.lidar import _cast_rays_grid_scaled
 from polyworld.geometry.raster import _fill_convex, _fill_disk, _fill_parts
-from polyworld.sim.families import door_distance
+from polyworld.sim.families import door_distance, door_waypoint
 from polyworld.sim.motion import (
     PairCache,
     RobotParts,
@@ -82,9 +82,12 @@ P_POSE_CX, P_POSE_CY, P_POSE_HX, P_POSE_HY = 24, 25, 26, 27  # the world bounds'
 P_VEL_SCALE = 28  # MultiNavigate: relative speeds in the observation are divided by this
 P_CUTOFF = 29  # MultiNavigate: distance within which the robots' pair distances are exact
 P_DOORS = 30  # 1: shaping by the level's doors (Scene.doors, polyworld.sim.families.door_distance)
-N_PARAMS = 31
+P_WAYPOINT = 31  # 1: the observation ends with the doors' next waypoint (observe_waypoint=True, _observe_waypoint)
+N_PARAMS = 32
 #: entries of the pose observation (observe_pose=True): x, y normalized in the world bounds, cos and sin of the heading
 N_POSE = 4
+#: entries of the waypoint observation (observe_waypoint=True): its unit direction in the robot's frame, its distance
+N_WAYPOINT = 3
 
 # image channels (uint8, channels last) and their values
 C_OBSTACLES, C_GOAL, C_ROBOT = 0, 1, 2
@@ -139,7 +142,8 @@ class Scene(NamedTuple):
     lidar_angles: np.ndarray
     lidar_grid: np.ndarray
     lidar_cells: np.ndarray
-    #: a level's door table (:func:`polyworld.sim.families.door_table`) when ``params[P_DOORS]``; else a placeholder
+    #: a level's door table (:func:`polyworld.sim.families.door_table`) when ``params[P_DOORS]`` or
+    #: ``params[P_WAYPOINT]``; else a placeholder
     doors: np.ndarray
 
 
@@ -439,6 +443,28 @@ def _observe_pose(obs, i, params, x, y, c, s):
 
 
 @kernel(numpy_errors=True, allocates=False)
+def _observe_waypoint(obs, i, state, scene, x, y, c, s):
+    """Observation entries ``i`` to ``i + 2`` (``observe_waypoint=True``): the unit direction, in the robot's frame
+    (``(c, s)`` its heading's cosine and sine), of the next corner of the doors' path to the goal
+    (:func:`polyworld.sim.families.door_waypoint` on ``scene.doors``), then its distance over ``sensor_range``
+    capped at 1.  In the goal's cell the corner is the goal."""
+    wx, wy = door_waypoint(scene.doors, x, y, state[S_GX], state[S_GY])
+    ex = wx - x
+    ey = wy - y
+    lx = c * ex + s * ey
+    ly = -s * ex + c * ey
+    d = math.sqrt(lx * lx + ly * ly)
+    if d > 0.0:
+        obs[i] = lx / d
+        obs[i + 1] = ly / d
+    else:
+        obs[i] = 1.0
+        obs[i + 1] = 0.0
+    sr = scene.params[P_SENSOR_R]
+    obs[i + 2] = min(d, sr) / sr
+
+
+@kernel(numpy_errors=True, allocates=False)
 def _observe_end(env, params, clear):
     """The outputs every observation ends with: the clearance ``clear`` (capped already) and the safety cost into
     ``env.out``, and ``(x, y, g_x, g_y)`` of ``env.state`` into ``env.goal_out``."""
@@ -555,8 +581,12 @@ def _observe(env, scene):
             scene.lidar_grid, scene.lidar_cells, x, y, th, scene.lidar_angles, params[P_LIDAR_R], params[P_LIDAR_R],
             obs, i,
         )  # fmt: skip
+    i += scene.lidar_angles.shape[0]
     if params[P_POSE] > 0.0:
-        _observe_pose(obs, i + scene.lidar_angles.shape[0], params, x, y, c, s)
+        _observe_pose(obs, i, params, x, y, c, s)
+        i += N_POSE
+    if params[P_WAYPOINT] > 0.0:
+        _observe_waypoint(obs, i, env.state, scene, x, y, c, s)
     _observe_end(env, params, clear)
 
 

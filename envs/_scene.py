@@ -47,6 +47,7 @@ from ._kernels import (  # fmt: skip
     P_W_COLLIDE,
     P_W_PROGRESS,
     P_W_TIME,
+    P_WAYPOINT,
     P_WMAX,
     Imaging,
     Scene,
@@ -112,7 +113,9 @@ class SceneSettings(NamedTuple):
     #: the observation ends with the pose (NavigateEnv's ``observe_pose``)
     observe_pose: bool = False
     #: shaping by a level's doors (:class:`polyworld.envs.levels.NavigateLevelsEnv`, ``shaping="geodesic"``)
-    doors: bool = False
+    door_shaping: bool = False
+    #: the observation ends with the doors' next waypoint (NavigateLevelsEnv's ``observe_waypoint``)
+    observe_waypoint: bool = False
 
 
 class SceneBuild(NamedTuple):
@@ -163,6 +166,8 @@ def _settings_params(s: SceneSettings) -> np.ndarray:
         got[P_IMG_HALF] = 0.5 * s.image_extent
         got[P_IMG_PIX] = s.image_extent / s.image_size
         got[P_POSE] = float(bool(s.observe_pose))
+        got[P_DOORS] = float(bool(s.door_shaping))
+        got[P_WAYPOINT] = float(bool(s.observe_waypoint))
         got.setflags(write=False)
         _PARAMS[s] = got
     return got
@@ -205,11 +210,15 @@ def build_scene(world, settings: SceneSettings, doors=None) -> SceneBuild:
     The field table of geodesic shaping is a placeholder here (a ``(1, 1, 1, 1)``
     uint16 table, ``field_n_theta = 0``): it comes from the task tables on first
     reset (:attr:`NavigateEnv.task_tables`).  ``doors``: the level's door table
-    (:func:`polyworld.sim.families.door_table`), required when ``settings.doors``.
+    (:func:`polyworld.sim.families.door_table`), given exactly when ``settings`` shape or
+    observe by the doors.
     """
     s = settings
-    if s.doors != (doors is not None):
-        raise ValueError(f"door shaping (settings.doors = {s.doors!r}) needs a door table, and only it takes one")
+    if (s.door_shaping or s.observe_waypoint) != (doors is not None):
+        raise ValueError(
+            f"door_shaping = {s.door_shaping!r} and observe_waypoint = {s.observe_waypoint!r} take a door table "
+            f"exactly when either is True (doors given: {doors is not None})"
+        )
     W_ = world.packed
     Rp = world.robot_packed
     R = np.ascontiguousarray(Rp.vertices)
@@ -230,7 +239,6 @@ def build_scene(world, settings: SceneSettings, doors=None) -> SceneBuild:
     P[P_GOAL_SCALE] = goal_scale(b, radius)
     P[P_POSE_CX], P[P_POSE_CY] = 0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3])
     P[P_POSE_HX], P[P_POSE_HY] = 0.5 * (b[2] - b[0]), 0.5 * (b[3] - b[1])
-    P[P_DOORS] = float(doors is not None)
     # length_scale(W, R, bounds): the largest |coordinate| of the world's parts is that of their boxes
     boxes = world.part_boxes
     P[P_IMG_TOL] = REL_EPS * max(length_scale(boxes), _robot_scale(R), length_scale(b))

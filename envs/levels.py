@@ -57,7 +57,7 @@ from .vector import (  # fmt: skip
 __all__ = ["NavigateLevelsEnv", "NavigateLevelsVectorEnv", "LevelCache", "LEVEL_ARGUMENTS", "DEFAULT_CACHE_LEVELS"]
 
 #: The level environment's own arguments (beside NavigateEnv's, less ``world``, ``world_seed``, ``task_set``).
-LEVEL_ARGUMENTS = ("family", "num_levels", "start_level", "family_params", "cache_levels")
+LEVEL_ARGUMENTS = ("family", "num_levels", "start_level", "family_params", "cache_levels", "observe_waypoint")
 #: Levels a cache keeps unless told (``cache_levels=None``): all of a bounded ``num_levels`` up to this many,
 #: else this many (the arrays of a built default level take 28-36 KiB, :meth:`LevelCache.nbytes`: about 36 MiB
 #: for a full cache; bench/levels.py measures them).
@@ -90,9 +90,9 @@ class LevelCache:
         self.builds = 0
 
     def build(self, k: int) -> LevelEntry:
-        """Level ``k`` built afresh (not cached); with door shaping (``settings.doors``) its door table too."""
+        """Level ``k`` built afresh (not cached); with door shaping or the waypoint observation its door table too."""
         lvl = self.family.level(self.robot, k)
-        doors = door_table(lvl.cells) if self.settings.doors else None
+        doors = door_table(lvl.cells) if self.settings.door_shaping or self.settings.observe_waypoint else None
         return LevelEntry(lvl, SiteTables(lvl), build_scene(lvl.world, self.settings, doors))
 
     def get(self, k: int) -> LevelEntry:
@@ -229,7 +229,7 @@ class NavigateLevelsEnv(NavigateEnv):
     """
 
     def __init__(self, family: str = "clutter", num_levels: int = 0, start_level: int = 0, family_params=None,
-                 cache_levels=None, **kwargs):  # fmt: skip
+                 cache_levels=None, observe_waypoint: bool = False, **kwargs):  # fmt: skip
         for name in _REFUSED:
             if name in kwargs:
                 raise ValueError(
@@ -248,18 +248,25 @@ class NavigateLevelsEnv(NavigateEnv):
         fam = make_family(family, **(family_params or {}))
         R = _as_robot(robot)
         fam.check(R)  # the robot's size against the family's passages: ValueError naming the value
-        if shaping == "geodesic":
+        if not isinstance(observe_waypoint, (bool, np.bool_)):
+            raise ValueError(f"observe_waypoint (current value: {observe_waypoint!r}) must be True or False")
+        for name, value, wants in (("shaping", shaping, shaping == "geodesic"), ("observe_waypoint", observe_waypoint,
+                                                                                 bool(observe_waypoint))):  # fmt: skip
+            if not wants:
+                continue
             doors = fam.max_doors()
             if doors is None:
                 raise ValueError(
-                    f"shaping (current value: {shaping!r}) must be 'euclidean' or 'auto' on {family} levels: they have "
-                    "no cells and doors to measure a geodesic by ('geodesic' is for mazes and rooms)"
+                    f"{name} (current value: {value!r}) needs a level's cells and doors, and {family} levels have "
+                    f"none: {name}={value!r} is for mazes and rooms"
                 )
             if doors > MAX_DOORS:
                 raise ValueError(
-                    f"shaping (current value: {shaping!r}) needs a door table per level, and these levels have up to "
-                    f"{doors} doors, over MAX_DOORS = {MAX_DOORS}: use fewer cells or rooms, or 'euclidean'"
+                    f"{name} (current value: {value!r}) needs a door table per level, and these levels have up to "
+                    f"{doors} doors, over MAX_DOORS = {MAX_DOORS}: use fewer cells or rooms"
                 )
+        self._door_shaping = shaping == "geodesic"
+        self.observe_waypoint = bool(observe_waypoint)
         kwargs["shaping"] = "euclidean"  # NavigateEnv's lattice fields stay off: the door table replaces them
         if cache_levels is None:
             cap = min(self.num_levels, DEFAULT_CACHE_LEVELS) if self.num_levels else DEFAULT_CACHE_LEVELS
@@ -267,11 +274,12 @@ class NavigateLevelsEnv(NavigateEnv):
             raise ValueError(f"cache_levels (current value: {cache_levels!r}) must be an integer >= 0 or None")
         else:
             cap = int(cache_levels)
-        first = fam.level(R, self.start_level)
-        super().__init__(world=first.world, **kwargs)
-        kwargs["shaping"] = self.shaping = "geodesic" if shaping == "geodesic" else "euclidean"
+        self._first = fam.level(R, self.start_level)
+        super().__init__(world=self._first.world, **kwargs)
+        kwargs["shaping"] = self.shaping = "geodesic" if self._door_shaping else "euclidean"
         EzPickle.__init__(self, family=family, num_levels=num_levels, start_level=start_level,
-                          family_params=family_params, cache_levels=cache_levels, robot=robot, **kwargs)  # fmt: skip
+                          family_params=family_params, cache_levels=cache_levels, observe_waypoint=observe_waypoint,
+                          robot=robot, **kwargs)  # fmt: skip
         self.family = fam
         self._levels = LevelCache(fam, R, self._scene_settings(), cap)
         self.level = -1
@@ -293,7 +301,12 @@ class NavigateLevelsEnv(NavigateEnv):
                 self._renderer = None
 
     def _scene_settings(self):
-        return super()._scene_settings()._replace(doors=self.shaping == "geodesic")
+        return super()._scene_settings()._replace(door_shaping=self._door_shaping, observe_waypoint=self.observe_waypoint)
+
+    def _build_scene(self):
+        s = self._scene_settings()
+        doors = door_table(self._first.cells) if s.door_shaping or s.observe_waypoint else None
+        return build_scene(self.world, s, doors)
 
     def _check_level_option(self, k):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:

@@ -29,6 +29,7 @@ from ._kernels import (  # fmt: skip
     N_OUT,
     N_POSE,
     N_STATE,
+    N_WAYPOINT,
     O_CLEARANCE,
     O_COLLIDED,
     O_COST,
@@ -384,6 +385,9 @@ class NavigateEnv(gym.Env, EzPickle):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
     #: Whether the class steps moving obstacles (:class:`polyworld.envs.dynamic.NavigateDynamicEnv` does).
     _serves_moving = False
+    #: the observation ends with the doors' next waypoint (level families with doors only:
+    #: :class:`polyworld.envs.levels.NavigateLevelsEnv`'s ``observe_waypoint``)
+    observe_waypoint = False
 
 
     def __new__(cls, *args, **kwargs):
@@ -519,7 +523,7 @@ class NavigateEnv(gym.Env, EzPickle):
         # ---- the per-world arrays and the step's bundles (one build: polyworld.envs._scene)
         self._images = self.observation_mode != "vector"
         n_img = self.image_size if self._images else 0
-        self._use_scene(build_scene(self.world, self._scene_settings()))
+        self._use_scene(self._build_scene())
         b = self.world.bounds
 
         # ---- spaces
@@ -533,7 +537,7 @@ class NavigateEnv(gym.Env, EzPickle):
             self._table = np.array([a for _, a in table], dtype=np.float64)
         head = 2 if self.goal_conditioned else 5
         n_sensed = head + 3 + 3 * self.k_nearest + self.lidar_rays
-        n_obs = n_sensed + (N_POSE if self.observe_pose else 0)
+        n_obs = n_sensed + (N_POSE if self.observe_pose else 0) + (N_WAYPOINT if self.observe_waypoint else 0)
         lo = np.full(n_obs, -1.0, dtype=np.float32)
         hi = np.ones(n_obs, dtype=np.float32)
         i0 = head + 3
@@ -541,6 +545,8 @@ class NavigateEnv(gym.Env, EzPickle):
             lo[4] = 0.0
         lo[i0 : i0 + 3 * self.k_nearest : 3] = 0.0
         lo[i0 + 3 * self.k_nearest : n_sensed] = 0.0  # the pose entries, if any, keep [-1, 1]
+        if self.observe_waypoint:
+            lo[-1] = 0.0  # the waypoint's distance; its direction keeps [-1, 1]
         vec_space = spaces.Box(lo, hi, dtype=np.float32)
         image_space = spaces.Box(0, 255, shape=(self.image_size, self.image_size, N_CHANNELS), dtype=np.uint8)
         if self.observation_mode == "image":
@@ -584,6 +590,10 @@ class NavigateEnv(gym.Env, EzPickle):
         self._pool = None
         self._stream = None  # MRG32k3a state of the task stream (polyworld.sim.tasks)
         self._start_pose = np.zeros(3)
+
+    def _build_scene(self):
+        """The scene build of ``self.world`` (:func:`polyworld.envs._scene.build_scene`) at construction."""
+        return build_scene(self.world, self._scene_settings())
 
     def _scene_settings(self) -> SceneSettings:
         """The settings that the per-world arrays depend on (:func:`polyworld.envs._scene.build_scene`)."""

@@ -65,7 +65,7 @@ from polyworld.sim.world import World, _extent, _maze_bars, _shape
 from polyworld.sim.world import _as_robot as _as_robot_polygon
 
 __all__ = ["FAMILIES", "Level", "CellGraph", "Family", "Clutter", "Mazes", "Rooms", "family", "level_entropy", "robot_strip",
-           "draw_task", "draw_level_index", "door_table", "door_distance", "SITE_TRIES", "MAX_DOORS"]  # fmt: skip
+           "draw_task", "draw_level_index", "door_table", "door_distance", "door_waypoint", "SITE_TRIES", "MAX_DOORS"]  # fmt: skip
 
 #: The family names of :func:`family`.
 FAMILIES = ("clutter", "mazes", "rooms")
@@ -357,21 +357,47 @@ class Mazes(Family):
         ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         sites = np.column_stack([lo[ii.ravel()], lo[jj.ravel()], hi[ii.ravel()], hi[jj.ravel()]])
         world = World._trusted(tuple(bars), (0.0, 0.0, float(size), float(size)), R, f"mazes[{k}]")
-        # the openings' midpoints: on the wall's line, halfway along the free side of the cells they join
-        side_lo = np.arange(n) * p + h
-        side_hi = np.arange(1, n + 1) * p - h
-        side_lo[0], side_hi[-1] = 0.0, size
-        mid = 0.5 * (side_lo + side_hi)
-        ri, rj = np.nonzero(~right)
-        ui, uj = np.nonzero(~up)
-        doors = np.vstack([np.column_stack([(ri + 1) * p, mid[rj]]), np.column_stack([mid[ui], (uj + 1) * p])])
-        joins = np.vstack([np.column_stack([ri * n + rj, (ri + 1) * n + rj]), np.column_stack([ui * n + uj, ui * n + uj + 1])])
-        cells = CellGraph(0.0, 0.0, p, n, doors, joins.astype(np.int64))
-        return Level(world, sites, np.zeros((0, 3)), k, self, cells)
+        doors = np.empty((n * n - 1, 2))
+        joins = np.empty((n * n - 1, 2), dtype=np.int64)
+        _maze_doors(right, up, p, h, float(size), doors, joins)
+        return Level(world, sites, np.zeros((0, 3)), k, self, CellGraph(0.0, 0.0, p, n, doors, joins))
 
     def max_doors(self) -> int:
         """The doors of every level: a spanning tree of the cells has ``cells**2 - 1`` edges."""
         return self.cells * self.cells - 1
+
+
+@kernel
+def _maze_doors(right, up, p, h, size, doors, joins):
+    """The openings of a perfect maze (:func:`_perfect_tree`'s ``right``, ``up``; pitch ``p``, walls ``2 h`` thick)
+    into ``doors`` (their midpoints: on the wall's line, halfway along the free side of the cells they join) and
+    ``joins`` (the two cells, flat ``i * n + j``), the openings across x first."""
+    n = up.shape[0]
+    q = 0
+    for i in range(n - 1):
+        for j in range(n):
+            if not right[i, j]:
+                doors[q, 0] = (i + 1) * p
+                doors[q, 1] = _side_mid(j, n, p, h, size)
+                joins[q, 0] = i * n + j
+                joins[q, 1] = (i + 1) * n + j
+                q += 1
+    for i in range(n):
+        for j in range(n - 1):
+            if not up[i, j]:
+                doors[q, 0] = _side_mid(i, n, p, h, size)
+                doors[q, 1] = (j + 1) * p
+                joins[q, 0] = i * n + j
+                joins[q, 1] = i * n + j + 1
+                q += 1
+
+
+@kernel(inline=True)
+def _side_mid(j, n, p, h, size):
+    """The middle of cell ``j``'s free side along one axis: ``[j p + h, (j + 1) p - h]``, the outer cells to the bounds."""
+    lo = 0.0 if j == 0 else j * p + h
+    hi = size if j == n - 1 else (j + 1) * p - h
+    return 0.5 * (lo + hi)
 
 
 class Rooms(Family):
@@ -928,6 +954,42 @@ def _door_cell(table, x, y):
     return i * n + j
 
 
+@kernel(inline=True, numpy_errors=True, allocates=False)
+def _door_route(table, x, y, gx, gy):
+    """``(length, corner x, corner y)`` of :func:`door_distance`'s path: its length and its first corner (the door
+    it leaves the point's cell by; the goal itself when they share a cell, or no door joins the cells)."""
+    ci = _door_cell(table, x, y)
+    cg = _door_cell(table, gx, gy)
+    if ci == cg:
+        return math.hypot(gx - x, gy - y), gx, gy
+    n = int(table[3])
+    P = int(table[4])
+    base_xy = _T_HEAD + 4 * n * n
+    base_d = base_xy + 2 * P
+    best = math.inf
+    wx = gx
+    wy = gy
+    for q in range(4):
+        a = int(table[_T_HEAD + 4 * ci + q])
+        if a < 0:
+            break
+        ax = table[base_xy + 2 * a]
+        ay = table[base_xy + 2 * a + 1]
+        da = math.hypot(ax - x, ay - y)
+        for r in range(4):
+            b = int(table[_T_HEAD + 4 * cg + r])
+            if b < 0:
+                break
+            d = da + table[base_d + a * P + b] + math.hypot(gx - table[base_xy + 2 * b], gy - table[base_xy + 2 * b + 1])
+            if d < best:
+                best = d
+                wx = ax
+                wy = ay
+    if best == math.inf:  # no door joins the cells (not a level of a family): the straight line
+        return math.hypot(gx - x, gy - y), gx, gy
+    return best, wx, wy
+
+
 @kernel(numpy_errors=True, allocates=False)
 def door_distance(table, x, y, gx, gy):
     """The length of the shortest path from ``(x, y)`` to ``(gx, gy)`` through the doors of :func:`door_table` ``table``.
@@ -939,27 +1001,12 @@ def door_distance(table, x, y, gx, gy):
     straight-line distance, and it is continuous across a door's midpoint.  A point
     off the cells' grid counts in the nearest cell.
     """
-    ci = _door_cell(table, x, y)
-    cg = _door_cell(table, gx, gy)
-    if ci == cg:
-        return math.hypot(gx - x, gy - y)
-    n = int(table[3])
-    P = int(table[4])
-    base_xy = _T_HEAD + 4 * n * n
-    base_d = base_xy + 2 * P
-    best = math.inf
-    for q in range(4):
-        a = int(table[_T_HEAD + 4 * ci + q])
-        if a < 0:
-            break
-        da = math.hypot(table[base_xy + 2 * a] - x, table[base_xy + 2 * a + 1] - y)
-        for r in range(4):
-            b = int(table[_T_HEAD + 4 * cg + r])
-            if b < 0:
-                break
-            d = da + table[base_d + a * P + b] + math.hypot(gx - table[base_xy + 2 * b], gy - table[base_xy + 2 * b + 1])
-            if d < best:
-                best = d
-    if best == math.inf:  # no door joins the cells (not a level of a family): the straight line
-        return math.hypot(gx - x, gy - y)
-    return best
+    return _door_route(table, x, y, gx, gy)[0]
+
+
+@kernel(numpy_errors=True, allocates=False)
+def door_waypoint(table, x, y, gx, gy):
+    """``(x, y)`` of the first corner of :func:`door_distance`'s path: the door by which the shortest path leaves the
+    point's cell (the goal when they share a cell)."""
+    _, wx, wy = _door_route(table, x, y, gx, gy)
+    return wx, wy

@@ -273,13 +273,56 @@ def test_geodesic_shaping_is_the_doors_potential(name):
     assert checked >= 100
 
 
+@pytest.mark.parametrize("name", ["mazes", "rooms"])
+def test_waypoint_observation_is_on_a_shortest_door_path(name):
+    """observe_waypoint=True: the last 3 entries are the unit direction (robot frame) and the capped distance of a
+    corner w with |p - w| + d(w, g) = d(p, g) (tests/naive.py's Dijkstra), w a door of p's cell or the goal."""
+    env = gym.make(IDS[name], observe_waypoint=True, num_levels=20, max_episode_steps=40)
+    u = env.unwrapped
+    assert env.observation_space.shape == (gym.make(IDS[name]).observation_space.shape[0] + 3,)
+    assert u.shaping == "euclidean"  # the observation alone does not change the shaping
+    rng = np.random.default_rng(4)
+    checked = 0
+    for ep in range(8):
+        obs, _ = env.reset(seed=ep)
+        cells = u._entry.level.cells
+        g = u.goal
+        for _ in range(40):
+            assert env.observation_space.contains(obs)
+            x, y, th = u.pose
+            ux, uy, dist = (float(v) for v in obs[-3:])
+            c, s_ = math.cos(th), math.sin(th)
+            corners = [tuple(g)] + [tuple(d) for d, j in zip(cells.doors, cells.joins) if naive._door_cell(cells, x, y) in j]
+            total = naive.door_distance(cells, (x, y), g)
+            fits = []
+            for w in corners:
+                ex, ey = w[0] - x, w[1] - y
+                lx, ly = c * ex + s_ * ey, -s_ * ex + c * ey
+                d = math.hypot(lx, ly)
+                on_path = d + naive.door_distance(cells, w, g) == pytest.approx(total, rel=1e-9, abs=1e-9)
+                if on_path and d > 1e-9 and abs(ux - lx / d) < 1e-5 and abs(uy - ly / d) < 1e-5:
+                    fits.append(abs(dist - min(d, u.sensor_range) / u.sensor_range) < 1e-5)
+            assert fits and all(fits), (ep, x, y)
+            checked += 1
+            obs, _, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            if term or trunc:
+                break
+    assert checked >= 150
+
+
 def test_geodesic_shaping_refused_without_doors():
-    with pytest.raises(ValueError, match="shaping .*no cells"):
+    with pytest.raises(ValueError, match="shaping .*cells and doors"):
         gym.make("polyworld/NavigateLevels-v0", shaping="geodesic")
     with pytest.raises(ValueError, match="shaping .*MAX_DOORS"):
         gym.make("polyworld/NavigateMazes-v0", shaping="geodesic", family_params={"cells": 17})
     with pytest.raises(ValueError, match="shaping .*'auto', 'euclidean', 'geodesic'"):
         gym.make("polyworld/NavigateRooms-v0", shaping="doors")
+    with pytest.raises(ValueError, match="observe_waypoint .*cells and doors"):
+        gym.make("polyworld/NavigateLevels-v0", observe_waypoint=True)
+    with pytest.raises(ValueError, match="observe_waypoint .*True or False"):
+        gym.make("polyworld/NavigateMazes-v0", observe_waypoint="yes")
+    with pytest.raises(ValueError, match="observe_waypoint .*MAX_DOORS"):
+        gym.make_vec("polyworld/NavigateMazes-v0", num_envs=2, observe_waypoint=True, family_params={"cells": 17})
 
 
 def test_rod_rejected_where_it_cannot_turn():
@@ -321,7 +364,7 @@ def _eq(a, b):
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("name, extra", [("clutter", {}), ("mazes", {"observation_mode": "image+vector", "image_size": 16,
                                                                       "image_extent": 6.0}), ("rooms", {"lidar_rays": 8}),
-                                         ("rooms", {"shaping": "geodesic"})])  # fmt: skip
+                                         ("rooms", {"shaping": "geodesic", "observe_waypoint": True})])  # fmt: skip
 def test_vector_equals_single_envs_with_level_switches(name, extra, mode):
     N, T, seed = 3, 70, 11
     kwargs = dict(num_levels=5, start_level=40, max_episode_steps=9, **extra)
