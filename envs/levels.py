@@ -168,6 +168,12 @@ class NavigateLevelsEnv(NavigateEnv):
     lidar rays if any), or with ``observation_mode="image+vector"`` its ``Dict`` of the
     egocentric image and that vector: ``NavigateMazesImage-v0`` and ``NavigateRoomsImage-v0``
     draw a 64 x 64 image of an 8 x 8 unit window, wide enough to show the way round a wall.
+    With ``observe_waypoint=True`` (mazes and rooms) the vector ends with 3 more entries:
+    the unit direction, in the robot's frame, of the next corner of the doors' path to the
+    goal (:func:`polyworld.sim.families.door_waypoint`: the door by which the shortest path
+    through the doors leaves the robot's cell, the goal in the goal's cell), in [-1, 1],
+    and its distance over ``sensor_range``, capped at 1, in [0, 1].  It tells the policy
+    the route, as a global planner tells a local one.
 
     ## Starting State
 
@@ -210,6 +216,8 @@ class NavigateLevelsEnv(NavigateEnv):
     | `start_level` | `0` | first level of the split |
     | `family_params` | `None` | the family's parameters (:mod:`polyworld.sim.families`), a dict |
     | `cache_levels` | `None` | built levels kept (`None`: `min(num_levels, 1024)`, 1024 when unbounded; 0: none) |
+    | `observe_waypoint` | `False` | end the vector with the doors' next waypoint (mazes and rooms) |
+    | `shaping` | `"auto"` | `auto` or `euclidean`: the straight line; `geodesic` (mazes and rooms): the doors' path |
 
     ```python
     >>> import gymnasium as gym, polyworld
