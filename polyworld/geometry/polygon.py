@@ -73,7 +73,8 @@ def _segments_intersect(p1, p2, q1, q2, tol: float) -> bool:
     def on_seg(a, b, c, lab):
         # c within tol of segment ab (lab = |b - a|)
         ab = b - a
-        t = float(np.dot(c - a, ab)) / (lab * lab)
+        ac = c - a
+        t = float(ac[0] * ab[0] + ac[1] * ab[1]) / (lab * lab)  # not np.dot: BLAS kernels differ by CPU
         t = min(1.0, max(0.0, t))
         return float(np.hypot(*(a + t * ab - c))) <= tol
 

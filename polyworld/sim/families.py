@@ -134,7 +134,7 @@ def robot_strip(robot) -> tuple:
         e = V[(i + 1) % n] - V[i]
         L = math.hypot(e[0], e[1])
         nx, ny = e[1] / L, -e[0] / L
-        proj = V @ np.array([nx, ny])
+        proj = V[:, 0] * nx + V[:, 1] * ny  # elementwise, not a matrix product: BLAS kernels differ by CPU
         w = float(proj.max() - proj.min())
         if w < best[0]:
             best = (w, nx, ny, 0.5 * float(proj.max() + proj.min()))
@@ -556,9 +556,11 @@ class Clutter(Family):
         for p_, (q, (cx, cy, r)) in enumerate(zip(which[:placed].tolist(), centres.tolist())):
             c, s_ = math.cos(tn[q]), math.sin(tn[q])
             if nc[q]:
-                # the outline and its parts in one product (row by row the same as one product each)
+                # the outline and its parts turned and moved in one go (row by row the same as each on its own);
+                # elementwise, not a matrix product: BLAS kernels differ by CPU (FMA or not) in the last bits
                 V, cuts, parts = _template(kd[q])
-                X = (V * r) @ np.array([[c, s_], [-s_, c]]) + (cx, cy)
+                x, y = V[:, 0] * r, V[:, 1] * r
+                X = np.column_stack([x * c - y * s_ + cx, x * s_ + y * c + cy])
                 polys.append(Polygon._from_clean_parts(X[: cuts[0]], [X[a:b] for a, b in zip(cuts[:-1], cuts[1:])]))
             else:
                 h = _convex_obstacle(r, nv[q], jitter[q], spread[q], c, s_, cx, cy, hull, out[p_])

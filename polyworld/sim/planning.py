@@ -1199,7 +1199,10 @@ class Planner:
         CV = np.empty((max_v, 2))
         coff = np.empty(n_pairs + 1, dtype=np.int64)
         cbox = np.empty((n_pairs, 4))
-        used = _build_cobstacles(self._Rloc, self._roff, self._W, self._woff, np.cos(ks), np.sin(ks), CV, coff, cbox)
+        # math.cos and math.sin per heading, not numpy's, whose SIMD code is chosen by CPU (SVML on AVX-512)
+        cos = np.array([math.cos(t) for t in ks.tolist()])
+        sin = np.array([math.sin(t) for t in ks.tolist()])
+        used = _build_cobstacles(self._Rloc, self._roff, self._W, self._woff, cos, sin, CV, coff, cbox)
         self._CV, self._coff, self._cbox, self._per_slice = CV[:used], coff, cbox, P * K
         # Node clearances, capped just above the longest lattice motion (+ 2 margins).
         self._cap = max(math.sqrt(2.0) * h, self._rrad * self.dtheta) + 2.0 * self.margin + h

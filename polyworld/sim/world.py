@@ -163,7 +163,7 @@ def _extent(P: Polygon) -> tuple[float, float]:
     for i in range(n):
         e = V[(i + 1) % n] - V[i]
         nrm = np.array([e[1], -e[0]]) / math.hypot(e[0], e[1])
-        proj = V @ nrm
+        proj = V[:, 0] * nrm[0] + V[:, 1] * nrm[1]  # elementwise, not a matrix product: BLAS kernels differ by CPU
         width = min(width, float(proj.max() - proj.min()))
     return length, width
 
@@ -701,7 +701,9 @@ class World:
                 V = _random_convex(rng, r)
             t = rng.uniform(-math.pi, math.pi)
             c, s = math.cos(t), math.sin(t)
-            polys.append(Polygon(V @ np.array([[c, s], [-s, c]]) + (cx, cy)))
+            # turned by t and moved, elementwise, not a matrix product: BLAS kernels differ by CPU (FMA or not)
+            x, y = V[:, 0], V[:, 1]
+            polys.append(Polygon(np.column_stack([x * c - y * s + cx, x * s + y * c + cy])))
         return cls(polys, b, robot, name=f"generated(seed={seed!r})")
 
 
@@ -772,7 +774,12 @@ def _random_convex(rng, r: float) -> np.ndarray:
     # the convex hull of the points (some may fall inside it) makes it convex.
     t = (np.arange(k) + rng.uniform(-0.3, 0.3, k)) * (2 * math.pi / k)
     rad = r * rng.uniform(0.75, 1.0, k)
-    return _hull(np.column_stack([rad * np.cos(t), rad * np.sin(t)]))
+    # math.cos and math.sin per angle, not numpy's: numpy may evaluate them with SIMD code chosen by CPU
+    # (SVML on AVX-512), which is not correctly rounded and differs in the last bits from other CPUs
+    ts = t.tolist()
+    cos = np.array([math.cos(v) for v in ts])
+    sin = np.array([math.sin(v) for v in ts])
+    return _hull(np.column_stack([rad * cos, rad * sin]))
 
 
 def _hull(P: np.ndarray) -> np.ndarray:
