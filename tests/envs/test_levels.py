@@ -13,6 +13,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import platform
 import subprocess
 import sys
 
@@ -157,6 +159,96 @@ def test_same_world_in_a_second_process():
         f = family(name)
         mine = [world_hash(f.world("lshape", k)) for k in list(range(20)) + [10**6, 2**40]]
         assert got[name] == mine
+
+
+def test_clutter_nonconvex_obstacles_equal_python_floats_bit_for_bit():
+    """The non-convex obstacles of 300 clutter levels, outline and convex parts, equal their placement recomputed in
+    Python floats (math.cos, *, -, +) from the level's draws, bit for bit: no matrix product (BLAS kernels differ by
+    CPU: FMA or not) places them."""
+    from polyworld.sim.families import _place_kernel, _template
+
+    fam = family("clutter")
+    n, T = fam.n_obstacles, fam.max_tries
+    checked = 0
+    for k in range(300):
+        rng = fam.rng(k)  # Clutter.level's draws, in its order (the convex polygons' come after)
+        radii = 0.5 * rng.uniform(fam.size_min, fam.size_max, n)
+        U = rng.random((n, T, 2))
+        nonconvex = (rng.random(n) < fam.nonconvex).tolist()
+        kinds = rng.integers(0, 3, n).tolist()
+        turns = rng.uniform(-math.pi, math.pi, n).tolist()
+        centres = np.zeros((n, 3))
+        which = np.zeros(n, dtype=np.int64)
+        placed = _place_kernel(radii, U, np.array([0.0, 0.0, fam.size, fam.size]), fam.min_gap, centres, which)
+        lvl = fam.level("box", k)
+        assert len(lvl.world.obstacles) == placed
+        assert lvl.holes[:, :2].tobytes() == centres[:placed, :2].tobytes()
+        for P, q, (cx, cy, r) in zip(lvl.world.obstacles, which[:placed].tolist(), centres[:placed].tolist()):
+            if not nonconvex[q]:
+                continue
+            V, cuts, _ = _template(kinds[q])
+            c, s = math.cos(turns[q]), math.sin(turns[q])
+            X = np.array([((x * r) * c - (y * r) * s + cx, (x * r) * s + (y * r) * c + cy) for x, y in V.tolist()])
+            assert P.vertices.tobytes() == X[: cuts[0]].tobytes(), (k, q)
+            parts = [Q.vertices.tobytes() for Q in P.convex_parts()]
+            assert parts == [X[a:b].tobytes() for a, b in zip(cuts[:-1], cuts[1:])], (k, q)
+            checked += 1
+    assert checked > 500
+
+
+def test_robot_strip_equals_python_floats_bit_for_bit():
+    """robot_strip (the rooms' door widths) projects elementwise, not by a matrix product (BLAS kernels differ by CPU)."""
+    from polyworld.geometry.polygon import Polygon
+    from polyworld.sim.families import robot_strip
+    from polyworld.sim.world import robot_preset
+
+    robots = [robot_preset(name) for name in ROBOT_PRESETS] + [Polygon.regular(7, 0.4, phase=0.5), Polygon.regular(5, 0.4, phase=0.1)]
+    for R in robots:
+        V = R.vertices.tolist()
+        best = (math.inf, 0.0, 0.0, 0.0)
+        for i in range(len(V)):
+            (ax, ay), (bx, by) = V[i], V[(i + 1) % len(V)]
+            L = math.hypot(bx - ax, by - ay)
+            nx, ny = (by - ay) / L, -(bx - ax) / L
+            proj = [x * nx + y * ny for x, y in V]
+            w = max(proj) - min(proj)
+            if w < best[0]:
+                best = (w, nx, ny, 0.5 * (max(proj) + min(proj)))
+        assert robot_strip(R)[1:] == best, V
+
+
+_KERNELS_CHILD = """
+import hashlib, json, numpy as np
+from polyworld.sim.families import family
+from polyworld.sim.world import World, dynamic_layout
+def h(w):
+    d = hashlib.sha256()
+    for P in w.obstacles:
+        d.update(P.vertices.tobytes())
+        for Q in P.convex_parts():
+            d.update(Q.vertices.tobytes())
+    return d.hexdigest()
+out = [h(family(name).world(robot, k)) for name in ("clutter", "mazes", "rooms") for robot in ("box", "triangle") for k in range(20)]
+out += [h(World.generate(12, size=(0.5, 1.5), seed=s, min_gap=1.0)) for s in range(20)]
+out += [h(World.layout("cluttered")), h(dynamic_layout())]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"), reason="x86-64 kernel names")
+def test_same_worlds_with_other_cpu_kernels():
+    """The levels and World.generate's worlds do not depend on which CPU kernels numpy runs: a process that runs
+    OpenBLAS's kernels for a CPU without FMA (OPENBLAS_CORETYPE) and none of numpy's dispatched SIMD code
+    (NPY_DISABLE_CPU_FEATURES; SVML on AVX-512) builds the same worlds bit for bit."""
+    try:
+        from numpy._core import _multiarray_umath as mu
+    except ImportError:  # numpy < 2
+        from numpy.core import _multiarray_umath as mu
+    simd = [f for f in getattr(mu, "__cpu_dispatch__", []) if getattr(mu, "__cpu_features__", {}).get(f)]
+    env = dict(os.environ, OPENBLAS_CORETYPE="Sandybridge", NPY_DISABLE_CPU_FEATURES=" ".join(simd))
+    runs = [subprocess.run([sys.executable, "-c", _KERNELS_CHILD], capture_output=True, text=True, check=True, env=e).stdout
+            for e in (None, env)]  # fmt: skip
+    assert json.loads(runs[0]) == json.loads(runs[1])
 
 
 @pytest.mark.parametrize("name", FAMILIES)

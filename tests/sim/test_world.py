@@ -252,6 +252,69 @@ def test_generate_sizes_and_bounds():
         assert D <= 0.5 + 1e-9
 
 
+def _generate_in_python_floats(n, size, seed, min_gap, max_tries=200, bounds=(0.0, 0.0, 10.0, 10.0)):
+    """World.generate's obstacle vertices, recomputed from the same draws in Python floats (math.cos, *, -, +).
+
+    Python float arithmetic and math's functions do not depend on the CPU's vector units, so these are the
+    vertices every machine must give.  None where generate finds no layout."""
+    from polyworld.sim.world import _GENERATE_RESTARTS, _hull, _place_circles, _shape
+
+    lo, hi = size
+    rng = np.random.default_rng(seed)
+    for _ in range(_GENERATE_RESTARTS):
+        centres = _place_circles(rng, n, lo, hi, min_gap, bounds, max_tries)
+        if len(centres) == n:
+            break
+    else:
+        return None
+    out = []
+    for cx, cy, r in centres:
+        if rng.uniform() < 1 / 3:
+            V = _shape(("L", "T", "V")[int(rng.integers(0, 3))], r).tolist()
+        else:
+            k = int(rng.integers(5, 9))
+            jit = rng.uniform(-0.3, 0.3, k).tolist()
+            rad = [r * u for u in rng.uniform(0.75, 1.0, k).tolist()]
+            ang = [(j + jit[j]) * (2 * math.pi / k) for j in range(k)]
+            V = _hull(np.array([(rad[j] * math.cos(ang[j]), rad[j] * math.sin(ang[j])) for j in range(k)])).tolist()
+        t = rng.uniform(-math.pi, math.pi)
+        c, s = math.cos(t), math.sin(t)
+        out.append([(x * c - y * s + cx, x * s + y * c + cy) for x, y in V])
+    return out
+
+
+@pytest.mark.parametrize("n, size, min_gap", [(12, (0.5, 1.5), 1.0), (6, (0.5, 1.2), 1.2)])  # the cluttered, dynamic layouts
+def test_generate_equals_python_floats_bit_for_bit(n, size, min_gap):
+    """No matrix product (BLAS kernels differ by CPU: FMA or not) nor numpy sin/cos (SIMD, chosen by CPU) in generate:
+    its vertices equal the Python-float recomputation bit for bit (cleaning drops no vertex of these)."""
+    checked = 0
+    for seed in range(150):
+        want = _generate_in_python_floats(n, size, seed, min_gap)
+        if want is None:
+            continue
+        w = World.generate(n, size=size, seed=seed, min_gap=min_gap)
+        assert len(w.obstacles) == len(want)
+        for P, V in zip(w.obstacles, want):
+            assert P.vertices.tobytes() == np.array(V, dtype=np.float64).tobytes(), (seed, P.vertices.tolist(), V)
+        checked += 1
+    assert checked >= 140
+
+
+def test_extent_equals_python_floats_bit_for_bit():
+    """_extent (the piano's gap) projects elementwise, not by a matrix product (BLAS kernels differ by CPU)."""
+    for P in [robot_preset(name) for name in ROBOT_PRESETS] + [Polygon.regular(7, 0.4, phase=0.5), Polygon.regular(5, 0.4, phase=0.1)]:
+        V = P.vertices.tolist()
+        width = math.inf
+        for i in range(len(V)):
+            (ax, ay), (bx, by) = V[i], V[(i + 1) % len(V)]
+            ex, ey = bx - ax, by - ay
+            L = math.hypot(ex, ey)
+            nx, ny = ey / L, -ex / L
+            proj = [x * nx + y * ny for x, y in V]
+            width = min(width, max(proj) - min(proj))
+        assert _extent(P)[1] == width, V
+
+
 def test_generate_infeasible_says_how_many_were_placed():
     with pytest.raises(InfeasibleError, match=r"placed at most \d+ of 200 obstacles"):
         World.generate(n_obstacles=200, seed=0, max_tries=20)
