@@ -26,6 +26,8 @@ Examples
     python agents/levels_benchmark.py --families clutter --num-levels 0   # the unbounded clutter runs
     python agents/levels_benchmark.py --families mazes --num-levels 0 --variant lidar \\
         --env-kwargs lidar_rays=32 lidar_range=8                          # an observation variant, rows of its own
+    python agents/levels_benchmark.py --families rooms --num-levels 0 --variant far \\
+        --hp gamma=0.999 "normalize={norm_obs: true, norm_reward: true, gamma: 0.999}"  # hyperparameters too
     python agents/levels_benchmark.py --table-only
 """
 
@@ -67,9 +69,11 @@ class Args:
     """evaluation episodes on each split"""
     env_kwargs: list[str] = field(default_factory=list)
     """NAME=VALUE arguments of the ID for training and both evaluations (an observation variant, e.g. lidar_rays=32)"""
+    hp: list[str] = field(default_factory=list)
+    """KEY=VALUE hyperparameter overrides of train.py (its --hp) for the variant, e.g. gamma=0.999"""
     variant: str = ""
     """the name of that variant: its runs go to <family>-<variant>_n<N>_s<seed> and its rows say it (required with
-    --env-kwargs)"""
+    --env-kwargs or --hp)"""
     out: str = str(ROOT / "docs" / "levels_benchmark")
     """the folder of the runs and the table"""
     table_only: bool = False
@@ -90,6 +94,8 @@ def run_one(a: Args, family: str, n: int, seed: int) -> dict:
         cmd += ["--total-timesteps", str(a.total_timesteps)]
     if a.n_envs is not None:
         cmd += ["--n-envs", str(a.n_envs)]
+    if a.hp:
+        cmd += ["--hp", *a.hp]
     t0 = time.perf_counter()
     if not (train_dir / "train.json").exists():
         if (train_dir / common.ARGS_FILE).exists():  # started and killed: on from its last checkpoint
@@ -160,9 +166,10 @@ def main(argv=None) -> int:
         if n < 0:
             raise ValueError(f"num_levels (current value: {n!r}) must be integers >= 0 (0: unbounded)")
     common.parse_kv(a.env_kwargs, "--env-kwargs")
-    if bool(a.env_kwargs) != bool(a.variant):
-        raise ValueError(f"variant (current value: {a.variant!r}) must name the variant exactly when --env-kwargs is "
-                         f"given (current value: {a.env_kwargs!r})")
+    common.parse_kv(a.hp, "--hp")
+    if bool(a.env_kwargs or a.hp) != bool(a.variant):
+        raise ValueError(f"variant (current value: {a.variant!r}) must name the variant exactly when --env-kwargs or "
+                         f"--hp is given (current values: {a.env_kwargs!r}, {a.hp!r})")
     if a.variant and not a.variant.replace("-", "").replace("_", "").isalnum():
         raise ValueError(f"variant (current value: {a.variant!r}) must be letters, digits, '-' and '_' (a folder name)")
     out = Path(a.out)

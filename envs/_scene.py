@@ -149,7 +149,7 @@ _NO_LIDAR: list = []
 _ROBOTS: dict = {}
 
 
-#: The door table of a scene without door shaping (never read: ``params[P_DOORS]`` is 0).
+#: The door table of a scene that neither shapes nor observes by the doors (never read: ``P_DOORS`` and ``P_WAYPOINT`` are 0).
 _NO_DOORS = np.zeros(1)
 _NO_DOORS.setflags(write=False)
 #: The ``P_*`` entries of settings (those that do not depend on the world), by settings, made once each.

@@ -194,8 +194,8 @@ class NavigateLevelsEnv(NavigateEnv):
     ``"euclidean"``), or on mazes and rooms with ``shaping="geodesic"`` the shortest path
     through the level's doors (:func:`polyworld.sim.families.door_distance`: the path of
     a point that passes each door at its midpoint, from the level's cells and doors,
-    a table of ``8 P**2`` bytes for ``P`` doors built with the level, 4.6 KiB on the
-    default mazes).  NavigateEnv's geodesic, over the robot's C-space lattice, would
+    a table of about ``8 P**2`` bytes for ``P`` doors built with the level, 5.7 KiB on
+    the default mazes).  NavigateEnv's geodesic, over the robot's C-space lattice, would
     cost 30-40 MB and tens of milliseconds a world; the doors' ignores the robot's shape
     and heading.
 

@@ -389,7 +389,6 @@ class NavigateEnv(gym.Env, EzPickle):
     #: :class:`polyworld.envs.levels.NavigateLevelsEnv`'s ``observe_waypoint``)
     observe_waypoint = False
 
-
     def __new__(cls, *args, **kwargs):
         # goal_conditioned=True gives the subclass that has compute_reward: tools
         # (stable-baselines3's checker, HER) take any env with compute_reward for a

@@ -17,7 +17,6 @@ from gymnasium.vector.utils import batch_space
 from polyworld._numba import kernel
 from polyworld._team import _claim_run, default_threads, launch
 from polyworld.sim.motion import _wrap_angle
-from polyworld.sim.planning import Shapes
 from polyworld.sim.tasks import STREAM_WORDS, T_RRAD, TaskLattice, _draw_index, _draw_task, stream_state
 
 from ._kernels import (  # fmt: skip
@@ -178,9 +177,12 @@ def _vector_reward(out, scene):
 @kernel(inline=True, numpy_errors=True, allocates=False)
 def _task_shapes(scene, ts):
     """The :class:`polyworld.sim.planning.Shapes` that :func:`polyworld.sim.tasks._draw_task` reads: the scene's
-    robot, parts and part grid, ``ts``'s part boxes (a :class:`TaskSource`) and its lattice's robot radius."""
-    return Shapes(scene.R, scene.roff, TaskLattice(*ts.lattice).tparams[T_RRAD], scene.W, scene.woff, ts.wbox,
-                  scene.grid, scene.grid_cells)  # fmt: skip
+    robot, parts and part grid, ``ts``'s part boxes (a :class:`TaskSource`) and its lattice's robot radius.
+
+    A plain tuple, as :class:`polyworld.sim.tasks.TaskTables` passes it from Python: one compiled signature of
+    ``_draw_task`` (and of the planning kernels it calls) serves both."""
+    return (scene.R, scene.roff, TaskLattice(*ts.lattice).tparams[T_RRAD], scene.W, scene.woff, ts.wbox,
+            scene.grid, scene.grid_cells)  # fmt: skip
 
 
 @kernel(numpy_errors=True, allocates=False)

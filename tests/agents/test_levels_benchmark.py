@@ -51,7 +51,8 @@ def test_levels_table_keeps_variants_apart(tmp_path):
     "argv, match",
     [(["--env-kwargs", "lidar_rays=32"], "variant"), (["--variant", "lidar"], "variant"),
      (["--env-kwargs", "lidar_rays", "--variant", "lidar"], "env-kwargs"),
-     (["--env-kwargs", "lidar_rays=8", "--variant", "a/b"], "variant"),
+     (["--env-kwargs", "lidar_rays=8", "--variant", "a/b"], "variant"), (["--hp", "gamma=0.999"], "variant"),
+     (["--hp", "gamma", "--variant", "far"], "--hp"),
      (["--families", "caves"], "families"), (["--num-levels", "-1"], "num_levels")],
 )  # fmt: skip
 def test_levels_benchmark_refuses_bad_arguments(tmp_path, argv, match):
