@@ -19,7 +19,10 @@ tasks for every policy) it measures:
 
 The policies: ``model`` (a run folder of ``train.py``, with its VecNormalize statistics;
 deterministic actions unless ``--no-deterministic``), ``planner`` (polyworld's planner
-followed by ``env.unwrapped.expert_action()``) and ``random`` (``action_space.sample()``).
+followed by ``env.unwrapped.expert_action()``), ``random`` (``action_space.sample()``) and
+``waypoint`` (on maze and rooms levels with ``observe_waypoint=True``, holonomic and
+continuous: full speed toward the observed next door, no turning; the route followed
+blindly, a baseline for what the policy must add).
 Tasks: ``--tasks env`` (default) resets episode ``i`` with ``seed + i``; polyworld's
 environments then draw a fresh task from their own distribution (:mod:`polyworld.sim.tasks`;
 ``--env-kwargs task_set=benchmark`` gives the fixed benchmark set instead). ``--tasks
@@ -52,7 +55,7 @@ from pathlib import Path
 import common
 import numpy as np
 
-POLICIES = ("model", "planner", "random")
+POLICIES = ("model", "planner", "random", "waypoint")
 
 
 @dataclass
@@ -131,6 +134,21 @@ def make_policy(name: str, env, model=None, vecnorm=None, deterministic: bool = 
 
         def act(obs):
             return env.action_space.sample()
+
+    elif name == "waypoint":
+        u = env.unwrapped
+        if not getattr(u, "observe_waypoint", False) or getattr(u, "dynamics", None) != "holonomic" or getattr(
+            u, "action_type", None
+        ) != "continuous":
+            raise ValueError(
+                f"policy 'waypoint' needs a level environment with observe_waypoint=True, holonomic dynamics and "
+                f"continuous actions; {env.spec.id if env.spec else env!r} has observe_waypoint="
+                f"{getattr(u, 'observe_waypoint', False)!r}, dynamics={getattr(u, 'dynamics', None)!r}"
+            )
+
+        def act(obs):
+            v = obs["vector"] if isinstance(obs, dict) else obs
+            return np.array([v[-3], v[-2], 0.0], dtype=np.float32)  # the waypoint's unit direction, robot frame
 
     else:
         raise ValueError(f"policy (current value: {name!r}) must be one of {list(POLICIES)}")

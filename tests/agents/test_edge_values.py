@@ -38,7 +38,7 @@ REFUSALS = {
     "evaluate.py": ("--output", "eval.json", ["--env-id", "CartPole-v1", "--policies", "random"], [
         (["--plot-episodes", "0"], "plot_episodes (current value: 0) must be at least 1"),
         (["--tasks", "pool"], "tasks (current value: 'pool') must be one of ['env', 'fresh']"),
-        (["--policies", "expert"], "policy (current value: 'expert') must be one of ['model', 'planner', 'random']"),
+        (["--policies", "expert"], "policy (current value: 'expert') must be one of ['model', 'planner', 'random', 'waypoint']"),
     ]),
     "record.py": ("--output", "clip", ["--policy", "random", "--env-id", NAV], [
         (["--size", "8"], "size (current value: 8) must be at least 16"),

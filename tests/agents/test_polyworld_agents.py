@@ -393,3 +393,15 @@ def test_curriculum_refuses_a_start_below_the_env_minimum_and_a_foreign_env():
     assert maze.get_attr("max_goal_distance") == [None, None]  # unchanged
     with pytest.raises(ValueError, match="needs a polyworld environment"):
         common.make_curriculum_callback(common.goal_curriculum({"start": 3.0}), 100, common.make_vec("CartPole-v1", 1, 0))
+
+
+def test_waypoint_policy_follows_the_doors():
+    """evaluate's 'waypoint' policy drives at the observed next door: it solves unseen mazes (whose openings span the
+    corridor) and is refused where there is no waypoint to follow."""
+    kw = {"observe_waypoint": True, "num_levels": 0, "start_level": 10**6}
+    res = evaluate.evaluate("polyworld/NavigateMazes-v0", ["waypoint"], n_episodes=20, seed=0, env_kwargs=kw)
+    assert res["policies"]["waypoint"]["success_rate"] >= 0.9
+    with pytest.raises(ValueError, match="policy 'waypoint' needs .*observe_waypoint=True"):
+        evaluate.evaluate("polyworld/NavigateMazes-v0", ["waypoint"], n_episodes=1)
+    with pytest.raises(ValueError, match="policy 'waypoint' needs"):
+        evaluate.evaluate("polyworld/Navigate-v0", ["waypoint"], n_episodes=1)
