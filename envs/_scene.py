@@ -117,6 +117,11 @@ class SceneSettings(NamedTuple):
     #: the observation ends with the doors' next waypoint (NavigateLevelsEnv's ``observe_waypoint``)
     observe_waypoint: bool = False
 
+    @property
+    def needs_doors(self) -> bool:
+        """Whether a scene build under these settings takes a level's door table."""
+        return self.door_shaping or self.observe_waypoint
+
 
 class SceneBuild(NamedTuple):
     """What :func:`build_scene` derives from one world (arrays are the kernels' own, C-contiguous).
@@ -214,7 +219,7 @@ def build_scene(world, settings: SceneSettings, doors=None) -> SceneBuild:
     observe by the doors.
     """
     s = settings
-    if (s.door_shaping or s.observe_waypoint) != (doors is not None):
+    if s.needs_doors != (doors is not None):
         raise ValueError(
             f"door_shaping = {s.door_shaping!r} and observe_waypoint = {s.observe_waypoint!r} take a door table "
             f"exactly when either is True (doors given: {doors is not None})"

@@ -40,7 +40,7 @@ from ._kernels import (  # fmt: skip
 )
 from ._scene import build_scene
 from .navigate import ARGUMENTS as _NAVIGATE_ARGUMENTS
-from .navigate import NavigateEnv, _check_reset_seed
+from .navigate import SHAPING, NavigateEnv, _check_reset_seed, _choice
 from .vector import (  # fmt: skip
     CLAIM_CHUNK,
     Episodes,
@@ -92,8 +92,7 @@ class LevelCache:
     def build(self, k: int) -> LevelEntry:
         """Level ``k`` built afresh (not cached); with door shaping or the waypoint observation its door table too."""
         lvl = self.family.level(self.robot, k)
-        doors = door_table(lvl.cells) if self.settings.door_shaping or self.settings.observe_waypoint else None
-        return LevelEntry(lvl, SiteTables(lvl), build_scene(lvl.world, self.settings, doors))
+        return LevelEntry(lvl, SiteTables(lvl), _level_scene(lvl, self.settings))
 
     def get(self, k: int) -> LevelEntry:
         e = self._entries.get(k)
@@ -131,6 +130,26 @@ def _entry_nbytes(e: LevelEntry) -> int:
             seen.add(id(a))
             total += a.nbytes
     return total
+
+
+def _level_scene(level, settings):
+    """:func:`polyworld.envs._scene.build_scene` of a level's world, with its door table when ``settings`` need one."""
+    return build_scene(level.world, settings, door_table(level.cells) if settings.needs_doors else None)
+
+
+def _check_doors(name: str, value, fam) -> None:
+    """Raise ValueError unless ``fam``'s levels have a door table for argument ``name`` (``value``) to use."""
+    doors = fam.max_doors()
+    if doors is None:
+        raise ValueError(
+            f"{name} (current value: {value!r}) needs a level's cells and doors, and {fam.name} levels have "
+            f"none: {name}={value!r} is for mazes and rooms"
+        )
+    if doors > MAX_DOORS:
+        raise ValueError(
+            f"{name} (current value: {value!r}) needs a door table per level, and these levels have up to "
+            f"{doors} doors, over MAX_DOORS = {MAX_DOORS}: use fewer cells or rooms"
+        )
 
 
 def _check_levels(num_levels, start_level):
@@ -249,30 +268,17 @@ class NavigateLevelsEnv(NavigateEnv):
         if family_params is not None and not isinstance(family_params, dict):
             raise ValueError(f"family_params (current value: {family_params!r}) must be a dict or None")
         self.num_levels, self.start_level = _check_levels(num_levels, start_level)
-        shaping = kwargs.get("shaping", "auto")
-        if shaping not in ("auto", "euclidean", "geodesic"):
-            raise ValueError(f"shaping (current value: {shaping!r}) must be one of ['auto', 'euclidean', 'geodesic']")
+        shaping = _choice("shaping", kwargs.get("shaping", "auto"), SHAPING)
         robot = kwargs.pop("robot", None) or "box"
         fam = make_family(family, **(family_params or {}))
         R = _as_robot(robot)
         fam.check(R)  # the robot's size against the family's passages: ValueError naming the value
         if not isinstance(observe_waypoint, (bool, np.bool_)):
             raise ValueError(f"observe_waypoint (current value: {observe_waypoint!r}) must be True or False")
-        for name, value, wants in (("shaping", shaping, shaping == "geodesic"), ("observe_waypoint", observe_waypoint,
-                                                                                 bool(observe_waypoint))):  # fmt: skip
-            if not wants:
-                continue
-            doors = fam.max_doors()
-            if doors is None:
-                raise ValueError(
-                    f"{name} (current value: {value!r}) needs a level's cells and doors, and {family} levels have "
-                    f"none: {name}={value!r} is for mazes and rooms"
-                )
-            if doors > MAX_DOORS:
-                raise ValueError(
-                    f"{name} (current value: {value!r}) needs a door table per level, and these levels have up to "
-                    f"{doors} doors, over MAX_DOORS = {MAX_DOORS}: use fewer cells or rooms"
-                )
+        if shaping == "geodesic":
+            _check_doors("shaping", shaping, fam)
+        if observe_waypoint:
+            _check_doors("observe_waypoint", observe_waypoint, fam)
         self._door_shaping = shaping == "geodesic"
         self.observe_waypoint = bool(observe_waypoint)
         kwargs["shaping"] = "euclidean"  # NavigateEnv's lattice fields stay off: the door table replaces them
@@ -312,9 +318,7 @@ class NavigateLevelsEnv(NavigateEnv):
         return super()._scene_settings()._replace(door_shaping=self._door_shaping, observe_waypoint=self.observe_waypoint)
 
     def _build_scene(self):
-        s = self._scene_settings()
-        doors = door_table(self._first.cells) if s.door_shaping or s.observe_waypoint else None
-        return build_scene(self.world, s, doors)
+        return _level_scene(self._first, self._scene_settings())
 
     def _check_level_option(self, k):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
